@@ -1,0 +1,38 @@
+# Two entry points for a fresh clone (see README):
+#   make run    - the main job
+#   make test   - the whole test suite
+# Both create the project venv (.venv) with the pinned versions first.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: run test venv bench lock clean
+
+$(STAMP): requirements/lock.txt setup.py setup.cfg
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements/top.txt -c requirements/lock.txt
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+run: $(STAMP)
+	@mkdir -p runs
+	$(BIN)/python -m bearingless_ros static config/table1_cantilever.yaml --json runs/table1_cantilever.json
+
+test: $(STAMP)
+	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest $(PYTEST_ARGS)
+
+bench: $(STAMP)
+	$(BIN)/python bench/run.py
+
+lock:
+	rm -rf /tmp/bearingless_lock && $(PYTHON) -m venv /tmp/bearingless_lock
+	/tmp/bearingless_lock/bin/pip install -r requirements/top.txt
+	{ echo "# Constraints for the project venv: exact versions of its whole closure (used with -c;"; \
+	  echo "# some names are distributions bundled inside the ROS wheels). Regenerate: make lock"; \
+	  /tmp/bearingless_lock/bin/pip freeze --all; } > requirements/lock.txt
+
+clean:
+	rm -rf $(VENV) build install log

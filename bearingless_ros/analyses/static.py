@@ -1,0 +1,187 @@
+"""Nonlinear static (and steady-rotation) analysis with load stepping.
+
+The applied loads, gravity, prescribed support motions and the rotor speed are
+ramped together by a load factor from the start state to 1 (formulation note,
+"Analyses": static / steady state drop the frame-a rates).  Each step is a
+Newton solve; a failed step is retried with half the increment (cut-back), an
+easy one lets the next step grow.
+
+Rotations of any size: after every accepted step the rotation chart is
+re-centred if some rotation parameter has moved past ``recentre_angle`` from
+the chart's reference (``StructuralSystem.rechart``).  The new reference is
+the half-way rotation of the largest one, so a field spanning up to 4 pi
+stays inside the Wiener–Milenkovic chart (singular at 2 pi).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mechanics.rotations import quaternion_multiply, wm_scale_angle, wm_to_quaternion
+from ..mechanics.system import Inputs, StructuralSystem
+from .newton import NewtonOptions, newton_solve
+from .results import BeamResult, JointLoad, beam_results, joint_loads
+
+__all__ = ["StaticOptions", "StaticReport", "StaticSolution", "solve_static", "IDENTITY_CHART"]
+
+IDENTITY_CHART = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
+class StaticOptions:
+    """Load stepping settings.
+
+    load_steps : initial number of equal load increments
+    max_cutbacks : how many times a step may be halved in a whole solve
+    min_step : smallest load-factor increment before giving up
+    growth : increment growth after a step that converged in <= 4 iterations
+    recentre_angle : chart re-centring threshold (rad)
+    newton : Newton settings of each step
+    """
+
+    load_steps: int = 1
+    max_cutbacks: int = 20
+    min_step: float = 1e-4
+    growth: float = 1.5
+    recentre_angle: float = np.pi
+    newton: NewtonOptions = NewtonOptions()
+
+
+@dataclass
+class StaticReport:
+    """Convergence report of a static solve."""
+
+    converged: bool
+    iterations: int
+    load_steps: int
+    cutbacks: int
+    residual_norm: float
+    reason: str
+    load_factor: float
+    recentrings: int = 0
+    steps: list[tuple[float, int, float]] = field(default_factory=list)
+
+    def summary(self) -> str:
+        state = "converged" if self.converged else "NOT converged"
+        return (f"{state}: {self.iterations} Newton iterations in {self.load_steps} load "
+                f"steps ({self.cutbacks} cut-backs), scaled residual {self.residual_norm:.2e}, "
+                f"load factor {self.load_factor:g} ({self.reason})")
+
+
+@dataclass
+class StaticSolution:
+    """State of a solved system: unknowns ``x`` in chart ``q_ref``."""
+
+    system: StructuralSystem
+    x: np.ndarray
+    q_ref: np.ndarray
+    inputs: Inputs
+    report: StaticReport
+
+    @property
+    def beams(self) -> dict[str, BeamResult]:
+        """Per-beam result arrays (points, displacements, rotations, loads)."""
+        return beam_results(self.system, self.x, self.q_ref)
+
+    @property
+    def joints(self) -> dict[str, JointLoad]:
+        """Loads of every joint (clevis, hub, supports) on its slave beam."""
+        return joint_loads(self.system, self.x, self.q_ref)
+
+
+def _max_rotation(system: StructuralSystem, x: np.ndarray) -> tuple[float, np.ndarray]:
+    cols = system.rotation_columns()
+    p = x[cols]
+    n = np.linalg.norm(p, axis=1)
+    k = int(np.argmax(n))
+    return float(4.0 * np.arctan(n[k] / 4.0)), p[k]
+
+
+def _equilibrium(system, inputs, q_ref, xdot):
+    def fun(x, want_jacobian):
+        r, vx, _ = system.residual(x, xdot, inputs, q_ref, want_jacobian)
+        return r, (system.csc(vx) if want_jacobian else None)
+    return fun
+
+
+def solve_static(
+    system: StructuralSystem,
+    inputs: Inputs = Inputs(),
+    options: StaticOptions = StaticOptions(),
+    x0: np.ndarray | None = None,
+    q_ref: np.ndarray | None = None,
+    start_factor: float = 0.0,
+) -> StaticSolution:
+    """Solve the static (steady, if ``inputs.rotor_speed`` != 0) equilibrium.
+
+    The load factor runs from ``start_factor`` (state ``x0``, default the
+    undeformed state) to ``inputs.load_factor``; the rotor speed is ramped in
+    proportion.  Returns the last converged state and a report; when the
+    solve fails, ``report.converged`` is False and the state is the last one
+    that converged (``report.load_factor`` tells how far it got).
+    """
+    x = system.zero_state() if x0 is None else np.array(x0, dtype=float)
+    q = IDENTITY_CHART.copy() if q_ref is None else np.array(q_ref, dtype=float)
+    xdot = np.zeros(system.n)
+    target = float(inputs.load_factor)
+    omega_target = float(inputs.rotor_speed)
+
+    def inputs_at(lf: float) -> Inputs:
+        frac = lf / target if target != 0 else 1.0
+        return Inputs(rotor_speed=omega_target * frac, load_factor=lf)
+
+    lf = float(start_factor)
+    span = target - lf
+    step = span / max(1, options.load_steps)
+    rep = StaticReport(False, 0, 0, 0, np.nan, "not started", lf)
+    x_prev, lf_prev = None, None
+    if span == 0.0:
+        step = 0.0
+    while True:
+        done = abs(target - lf) <= 1e-14 * max(1.0, abs(target))
+        if done and rep.load_steps > 0:
+            break
+        lf_try = target if (done or abs(step) >= abs(target - lf)) else lf + step
+        if x_prev is not None and lf != lf_prev:
+            x_guess = x + (x - x_prev) * ((lf_try - lf) / (lf - lf_prev))
+        else:
+            x_guess = x
+        x_new, nrep = newton_solve(_equilibrium(system, inputs_at(lf_try), q, xdot), x_guess,
+                                   system.row_scale, system.col_scale, options.newton)
+        if not nrep.converged and x_guess is not x:
+            # the secant predictor can overshoot near limit points: retry from x
+            x_new, nrep2 = newton_solve(_equilibrium(system, inputs_at(lf_try), q, xdot), x,
+                                        system.row_scale, system.col_scale, options.newton)
+            nrep2.iterations += nrep.iterations
+            nrep = nrep2
+        rep.iterations += nrep.iterations
+        rep.residual_norm = nrep.residual_norm
+        if nrep.converged:
+            x_prev, lf_prev = x, lf
+            x, lf = x_new, lf_try
+            rep.load_steps += 1
+            rep.steps.append((lf, nrep.iterations, nrep.residual_norm))
+            rep.load_factor = lf
+            angle, p_max = _max_rotation(system, x)
+            if angle > options.recentre_angle:
+                q_new = quaternion_multiply(q, wm_to_quaternion(wm_scale_angle(p_max, 0.5)))
+                x = system.rechart(x, q, q_new)
+                if x_prev is not None:
+                    x_prev = system.rechart(x_prev, q, q_new)
+                q = q_new
+                rep.recentrings += 1
+            if nrep.iterations <= 4:
+                step *= options.growth
+            if abs(target - lf) <= 1e-14 * max(1.0, abs(target)):
+                rep.converged = True
+                rep.reason = nrep.reason
+                break
+        else:
+            rep.cutbacks += 1
+            step = 0.5 * (lf_try - lf)
+            if rep.cutbacks > options.max_cutbacks or abs(step) < options.min_step * max(abs(span), 1e-300):
+                rep.reason = (f"step at load factor {lf_try:.6g} failed ({nrep.reason}) "
+                              f"after {rep.cutbacks} cut-backs")
+                break
+    return StaticSolution(system, x, q, inputs_at(lf), rep)

@@ -1,0 +1,451 @@
+"""The model YAML: schema, loading and building the structural system.
+
+``load_config(path)`` validates a YAML file against ``MODEL_SCHEMA`` and
+returns a ``ModelConfig``; ``build_system(config)`` turns it into a
+``StructuralSystem`` plus solver options.  Every field, unit, default and
+range is documented in ``docs/config.md``, rendered from the schema.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..analyses.newton import NewtonOptions
+from ..analyses.static import StaticOptions
+from ..mechanics.beam import Beam, DistributedLoad, PointLoad
+from ..mechanics.connections import Joint, PointRef
+from ..mechanics.geometry import Arc, Polyline
+from ..mechanics.section import Section, diagonal_section
+from ..mechanics.system import Inputs, StructuralSystem
+from .schema import (
+    Choice, ConfigError, Flag, ListOf, Matrix, Number, Record, Text, Vector,
+)
+
+__all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "ConfigError", "yaml_load"]
+
+NAME = r"[A-Za-z][A-Za-z0-9_]*"
+
+# --------------------------------------------------------------------- specs
+def _pos(doc, unit, default=None, **kw):
+    from .schema import REQUIRED
+    return Number(doc=doc, unit=unit, default=REQUIRED if default is None else default,
+                  minimum=0.0, exclusive_minimum=True, **kw)
+
+
+def _check_section(sec: dict) -> None:
+    diag = [k for k in ("EA", "GJ", "EI_flap", "EI_lag") if sec[k] is not None]
+    if sec["stiffness_matrix"] is None and len(diag) < 4:
+        missing = [k for k in ("EA", "GJ", "EI_flap", "EI_lag") if sec[k] is None]
+        raise ValueError(missing[0], "required field is missing (or give stiffness_matrix)")
+    if sec["stiffness_matrix"] is not None and (diag or sec["GA2"] is not None or sec["GA3"] is not None):
+        raise ValueError("stiffness_matrix", "give either stiffness_matrix or the diagonal "
+                                             "shorthand (EA, GA2, GA3, GJ, EI_flap, EI_lag), not both")
+    if sec["stiffness_matrix"] is not None:
+        k = np.array(sec["stiffness_matrix"])
+        if not np.allclose(k, k.T, rtol=1e-9, atol=0.0):
+            raise ValueError("stiffness_matrix", "must be symmetric")
+        if np.linalg.eigvalsh(0.5 * (k + k.T)).min() <= 0:
+            raise ValueError("stiffness_matrix", "must be positive definite")
+    if sec["mass_matrix"] is not None:
+        if any(sec[k] not in (None, 0.0) for k in ("mass_per_length", "i22", "i33")) or sec["i11"] is not None:
+            raise ValueError("mass_matrix", "give either mass_matrix or mass_per_length/i11/i22/i33, not both")
+        m = np.array(sec["mass_matrix"])
+        if not np.allclose(m, m.T, rtol=1e-9, atol=1e-300):
+            raise ValueError("mass_matrix", "must be symmetric")
+        if np.linalg.eigvalsh(0.5 * (m + m.T)).min() < -1e-12 * max(1.0, abs(m).max()):
+            raise ValueError("mass_matrix", "must be positive semi-definite")
+
+
+SECTION = Record(
+    title="cross-section properties",
+    doc="Diagonal shorthand or full 6x6 matrices, in the section frame b "
+        "(e1 along the beam, e2 lag/in-plane, e3 flap/out-of-plane).",
+    fields={
+        "EA": Number(doc="axial stiffness", unit="N", default=None, minimum=0, exclusive_minimum=True),
+        "GA2": Number(doc="shear stiffness along e2; omit for shear-rigid", unit="N", default=None,
+                      minimum=0, exclusive_minimum=True, allow_infinite=True),
+        "GA3": Number(doc="shear stiffness along e3; omit for shear-rigid", unit="N", default=None,
+                      minimum=0, exclusive_minimum=True, allow_infinite=True),
+        "GJ": Number(doc="torsional stiffness", unit="N m^2", default=None, minimum=0, exclusive_minimum=True),
+        "EI_flap": Number(doc="flap bending stiffness (about e2, deflection along e3)", unit="N m^2",
+                          default=None, minimum=0, exclusive_minimum=True),
+        "EI_lag": Number(doc="lag bending stiffness (about e3, deflection along e2)", unit="N m^2",
+                         default=None, minimum=0, exclusive_minimum=True),
+        "stiffness_matrix": Matrix(doc="full symmetric positive-definite 6x6 sectional stiffness, "
+                                       "order (F1, F2, F3, M1, M2, M3) vs (gamma11, 2gamma12, 2gamma13, "
+                                       "kappa1, kappa2, kappa3)", unit="N, N m, N m^2", default=None),
+        "mass_per_length": Number(doc="mass per unit length", unit="kg/m", default=0.0, minimum=0),
+        "i11": Number(doc="polar (torsional) mass moment of inertia per length; default i22 + i33",
+                      unit="kg m", default=None, minimum=0),
+        "i22": Number(doc="mass moment of inertia per length about e2 (flapwise)", unit="kg m",
+                      default=0.0, minimum=0),
+        "i33": Number(doc="mass moment of inertia per length about e3 (lagwise)", unit="kg m",
+                      default=0.0, minimum=0),
+        "mass_offset": Vector(doc="centre-of-mass offset (xi2, xi3) from the reference line", unit="m",
+                              length=2, default=[0.0, 0.0]),
+        "mass_matrix": Matrix(doc="full symmetric 6x6 sectional mass matrix (instead of the shorthand)",
+                              unit="kg/m, kg, kg m", default=None),
+    },
+    check=_check_section,
+)
+
+SECTION_STATION = Record(
+    title="section at a station",
+    doc="A section at arc length `s`; element properties are interpolated linearly at element centres.",
+    fields={"s": Number(doc="arc length of the station from the beam start", unit="m", minimum=0.0),
+            **SECTION.fields},
+    check=_check_section,
+)
+
+
+def _check_geometry(g: dict) -> None:
+    if g["keypoints"] is not None:
+        kp = np.array(g["keypoints"], dtype=float)
+        seg = np.linalg.norm(np.diff(kp, axis=0), axis=1)
+        if np.any(seg <= 1e-12):
+            k = int(np.argmin(seg))
+            raise ValueError(f"keypoints[{k + 1}]", "zero-length segment (coincides with the previous keypoint)")
+        if isinstance(g["elements"], list) and len(g["elements"]) != len(seg):
+            raise ValueError("elements", f"{len(g['elements'])} counts given for {len(seg)} segments")
+    if g["twist"] is not None and g["twist_stations"] is not None:
+        if len(g["twist"]) != len(g["twist_stations"]):
+            raise ValueError("twist", f"{len(g['twist'])} values for {len(g['twist_stations'])} twist_stations")
+        if any(b <= a for a, b in zip(g["twist_stations"], g["twist_stations"][1:])):
+            raise ValueError("twist_stations", "must be strictly increasing")
+
+
+ARC = Record(
+    title="circular arc",
+    fields={
+        "start": Vector(doc="start point", unit="m", default=[0.0, 0.0, 0.0]),
+        "tangent": Vector(doc="initial tangent direction", default=[1.0, 0.0, 0.0], nonzero=True),
+        "axis": Vector(doc="axis the arc turns about (normal to tangent)", default=[0.0, 0.0, 1.0], nonzero=True),
+        "radius": _pos("radius of curvature", "m"),
+        "angle": Number(doc="total turning angle", unit="rad", minimum=0.0, exclusive_minimum=True,
+                        maximum=2 * math.pi),
+    },
+)
+
+GEOMETRY = Record(
+    title="reference line and mesh",
+    fields={
+        "keypoints": ListOf(doc="points of a polyline reference line, hub frame",
+                            item=Vector(unit="m"), min_items=2, default=None),
+        "arc": ARC,
+        "elements": Choice(doc="number of elements (total, spread by segment length) or one count per segment",
+                           options=(Number(integer=True, minimum=1, maximum=10000),
+                                    ListOf(item=Number(integer=True, minimum=1, maximum=10000), min_items=1)),
+                           default=10),
+        "normal": Vector(doc="reference direction for the section axis e3 (its part normal to the beam)",
+                         default=[0.0, 0.0, 1.0], nonzero=True),
+        "twist": ListOf(doc="pretwist angles about e1 at `twist_stations` (default: at the keypoints, "
+                            "or uniform if one value)", item=Number(unit="rad"), min_items=1, default=None),
+        "twist_stations": ListOf(doc="arc lengths of the twist values", item=Number(unit="m", minimum=0.0),
+                                 min_items=1, default=None),
+    },
+    one_required=(("keypoints", "arc"),),
+    check=_check_geometry,
+)
+
+PRESCRIBED = Record(
+    title="prescribed support",
+    fields={
+        "type": Text(doc="support kind", choices=("prescribed",)),
+        "displacement": Vector(doc="prescribed displacement; `null` leaves a component free",
+                               unit="m", nullable=True, default=None),
+        "rotation": Vector(doc="prescribed rotation vector (axis x angle); omit to leave rotation free",
+                           unit="rad", default=None),
+    },
+)
+
+BOUNDARY = Choice(
+    doc="end condition: `free`, `clamped` (cantilever, Eq. 9) or a prescribed support",
+    options=(Text(choices=("free", "clamped")), PRESCRIBED),
+    default="free",
+)
+
+POINT_LOAD = Record(
+    title="point load",
+    fields={
+        "at": Choice(doc="point: `start`, `end` or a point index 0..N",
+                     options=(Text(choices=("start", "end")), Number(integer=True, minimum=0)), default=None),
+        "s": Number(doc="arc length of the point (must be a mesh point)", unit="m", minimum=0.0, default=None),
+        "force": Vector(doc="force", unit="N", default=[0.0, 0.0, 0.0]),
+        "moment": Vector(doc="moment", unit="N m", default=[0.0, 0.0, 0.0]),
+        "follower": Flag(doc="false: dead load in hub-frame components; true: follower load in the "
+                             "deformed section frame B (turns with the section)", default=False),
+    },
+    one_required=(("at", "s"),),
+)
+
+DISTRIBUTED_LOAD = Record(
+    title="distributed load",
+    fields={
+        "force": Vector(doc="force per unit length", unit="N/m", default=[0.0, 0.0, 0.0]),
+        "moment": Vector(doc="moment per unit length", unit="N m/m", default=[0.0, 0.0, 0.0]),
+        "follower": Flag(doc="false: hub-frame components; true: deformed section frame B", default=False),
+        "s_range": ListOf(doc="[s_start, s_end] arc-length range (elements whose centre lies in it); "
+                              "default the whole beam", item=Number(unit="m", minimum=0.0),
+                          min_items=2, max_items=2, default=None),
+    },
+)
+
+BEAM = Record(
+    title="one beam",
+    fields={
+        "name": Text(doc="unique beam name (letters, digits, underscores)", pattern=NAME),
+        "geometry": GEOMETRY,
+        "section": SECTION,
+        "sections": ListOf(doc="sections at stations along the beam (instead of `section`)",
+                           item=SECTION_STATION, min_items=1, default=None),
+        "start": BOUNDARY,
+        "end": BOUNDARY,
+        "point_loads": ListOf(doc="concentrated loads", item=POINT_LOAD, default=[]),
+        "distributed_loads": ListOf(doc="loads per unit length", item=DISTRIBUTED_LOAD, default=[]),
+    },
+    one_required=(("section", "sections"),),
+)
+
+ROTOR = Record(
+    title="hub frame motion",
+    fields={
+        "rotor_speed": Number(doc="rotor speed Omega about hub z (steady analyses)", unit="rad/s",
+                              default=0.0, minimum=-1e4, maximum=1e4),
+        "gravity": Vector(doc="gravitational acceleration in the hub frame", unit="m/s^2",
+                          default=[0.0, 0.0, 0.0]),
+    },
+)
+
+SOLVER = Record(
+    title="static solver",
+    fields={
+        "load_steps": Number(doc="initial number of load increments", integer=True, minimum=1,
+                             maximum=10000, default=1),
+        "max_iterations": Number(doc="Newton iterations per load step", integer=True, minimum=1,
+                                 maximum=1000, default=30),
+        "tolerance": Number(doc="scaled residual norm at which Newton stops", minimum=1e-15,
+                            maximum=1e-3, default=1e-10),
+        "max_cutbacks": Number(doc="step halvings allowed in one solve", integer=True, minimum=0,
+                               maximum=100, default=20),
+    },
+)
+
+
+def _check_model(m: dict) -> None:
+    names = [b["name"] for b in m["beams"]]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            raise ValueError(f"beams[{i}].name", f"duplicate beam name {n!r}")
+
+
+MODEL_SCHEMA = Record(
+    title="model file",
+    doc="A structural model: beams, their supports and loads.",
+    fields={
+        "name": Text(doc="model name", default="model"),
+        "description": Text(doc="free text", default=""),
+        "rotor": ROTOR,
+        "beams": ListOf(doc="the beams of the model", item=BEAM, min_items=1),
+        "solver": SOLVER,
+    },
+    check=_check_model,
+)
+
+
+# --------------------------------------------------------------------- loading
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``1e6`` and ``1.0e6`` as floats (YAML 1.2 style);
+    PyYAML's YAML 1.1 resolver would make them strings."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."),
+)
+
+
+def yaml_load(text: str):
+    """Parse YAML text with the project's loader."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """A validated model file: ``data`` is the filled mapping."""
+
+    path: str
+    data: dict
+
+    @property
+    def name(self) -> str:
+        return self.data["name"]
+
+
+def load_config(path: str | Path) -> ModelConfig:
+    """Read and validate a model YAML file (``ConfigError`` on any problem)."""
+    p = str(path)
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ConfigError(p, "", f"cannot read file ({exc.strerror or exc})") from None
+    try:
+        raw = yaml_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise ConfigError(p, "", f"invalid YAML ({where}{getattr(exc, 'problem', exc)})") from None
+    if raw is None:
+        raise ConfigError(p, "", "file is empty")
+    return ModelConfig(p, MODEL_SCHEMA.validate(raw, p, ""))
+
+
+# --------------------------------------------------------------------- building
+def _section(sec: dict) -> Section:
+    if sec["mass_matrix"] is not None:
+        mass = np.array(sec["mass_matrix"], dtype=float)
+    else:
+        mass = diagonal_section(1, 1, 1, 1, mass_per_length=sec["mass_per_length"], i11=sec["i11"],
+                                i22=sec["i22"], i33=sec["i33"], mass_offset=tuple(sec["mass_offset"])).mass
+    if sec["stiffness_matrix"] is not None:
+        return Section.from_stiffness(np.array(sec["stiffness_matrix"], dtype=float), mass)
+    s = diagonal_section(sec["EA"], sec["GJ"], sec["EI_flap"], sec["EI_lag"], GA2=sec["GA2"], GA3=sec["GA3"])
+    return Section(s.compliance, mass)
+
+
+def _line(g: dict):
+    normal = np.array(g["normal"], dtype=float)
+    if g["keypoints"] is not None:
+        kp = np.array(g["keypoints"], dtype=float)
+        seg = np.linalg.norm(np.diff(kp, axis=0), axis=1)
+        default_st = np.concatenate([[0.0], np.cumsum(seg)])
+    else:
+        a = g["arc"]
+        default_st = np.array([0.0, a["radius"] * a["angle"]])
+    tw = g["twist"]
+    if tw is None:
+        st, ang = np.zeros(1), np.zeros(1)
+    elif g["twist_stations"] is not None:
+        st, ang = np.array(g["twist_stations"]), np.array(tw)
+    elif len(tw) == 1:
+        st, ang = np.zeros(1), np.array(tw)
+    elif len(tw) == len(default_st):
+        st, ang = default_st, np.array(tw)
+    else:
+        raise ValueError("twist", f"{len(tw)} values for {len(default_st)} keypoints; give twist_stations")
+    if g["keypoints"] is not None:
+        return Polyline(twist_stations=st, twist_angles=ang, keypoints=kp, normal=normal)
+    return Arc(twist_stations=st, twist_angles=ang, start=np.array(a["start"]),
+               tangent=np.array(a["tangent"]), axis=np.array(a["axis"]), radius=a["radius"],
+               angle=a["angle"], normal=normal)
+
+
+def _point_index(beam: Beam, spec: dict, file: str, path: str) -> int:
+    if spec.get("s") is not None:
+        try:
+            return beam.point_at(spec["s"])
+        except ValueError as exc:
+            raise ConfigError(file, f"{path}.s", str(exc)) from None
+    at = spec["at"]
+    if at == "start":
+        return 0
+    if at == "end":
+        return beam.n_elements
+    if at > beam.n_elements:
+        raise ConfigError(file, f"{path}.at", f"beam '{beam.name}' has points 0..{beam.n_elements}, got {at}")
+    return int(at)
+
+
+def _support_joint(beam: Beam, point: int, bc, file: str, path: str) -> Joint | None:
+    ref = PointRef(beam.name, point)
+    if bc == "free":
+        return None
+    if bc == "clamped":
+        return Joint(f"hub/{beam.name}" if point == 0 else f"support/{beam.name}/{point}", ref)
+    disp = bc["displacement"]
+    rot = bc["rotation"]
+    if disp is None and rot is None:
+        raise ConfigError(file, path, "a prescribed support needs displacement and/or rotation")
+    axes = np.eye(3)[[i for i in range(3) if disp is not None and disp[i] is not None]]
+    u = np.array([0.0 if disp is None or v is None else v for v in (disp or [0, 0, 0])])
+    return Joint(f"support/{beam.name}/{point}", ref, None, axes=axes, rotation=rot is not None,
+                 prescribed_displacement=u,
+                 prescribed_rotation=np.zeros(3) if rot is None else np.array(rot, dtype=float))
+
+
+def build_beam(spec: dict, file: str, path: str) -> Beam:
+    """A Beam from one validated `beams[]` entry."""
+    g = spec["geometry"]
+    try:
+        line = _line(g)
+    except ValueError as exc:
+        fld, msg = exc.args if len(exc.args) == 2 else ("", str(exc))
+        raise ConfigError(file, f"{path}.geometry.{fld}".rstrip("."), msg) from None
+    if spec["section"] is not None:
+        sections = _section(spec["section"])
+    else:
+        sections = [(st["s"], _section(st)) for st in spec["sections"]]
+    dls = []
+    for i, d in enumerate(spec["distributed_loads"]):
+        lo, hi = d["s_range"] if d["s_range"] is not None else (0.0, math.inf)
+        if hi < lo:
+            raise ConfigError(file, f"{path}.distributed_loads[{i}].s_range", "must be [s_start, s_end] with s_end >= s_start")
+        dls.append(DistributedLoad(np.array(d["force"]), np.array(d["moment"]), d["follower"], lo, hi))
+    try:
+        return Beam(spec["name"], line, g["elements"], sections, dls)
+    except ValueError as exc:
+        raise ConfigError(file, f"{path}.geometry", str(exc)) from None
+
+
+def _check_supported(beams, joints, snubbers, file: str) -> None:
+    """Every beam must be tied to the ground through joints or snubbers,
+    otherwise the static problem has rigid-body modes (singular Jacobian)."""
+    grounded = set()
+    links = [(j.slave.beam, None if j.master is None else j.master.beam) for j in joints]
+    links += [(s.t.beam, s.f.beam) for s in snubbers]
+    grounded.update(a for a, b in links if b is None)
+    changed = True
+    while changed:
+        changed = False
+        for a, b in links:
+            if b is None:
+                continue
+            if (a in grounded) != (b in grounded):
+                grounded.update((a, b))
+                changed = True
+    for i, b in enumerate(beams):
+        if b.name not in grounded:
+            raise ConfigError(file, f"beams[{i}]", f"beam '{b.name}' is not supported: give it a clamped or "
+                                                  "prescribed end, or connect it to a supported beam")
+
+
+def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticOptions]:
+    """The structural system, its operating inputs and static solver options."""
+    d, file = config.data, config.path
+    beams, joints, loads = [], [], []
+    for i, spec in enumerate(d["beams"]):
+        path = f"beams[{i}]"
+        beam = build_beam(spec, file, path)
+        beams.append(beam)
+        for end, point in (("start", 0), ("end", beam.n_elements)):
+            j = _support_joint(beam, point, spec[end], file, f"{path}.{end}")
+            if j is not None:
+                joints.append(j)
+        for k, pl in enumerate(spec["point_loads"]):
+            pt = _point_index(beam, pl, file, f"{path}.point_loads[{k}]")
+            loads.append(PointLoad(beam.name, pt, np.array(pl["force"]), np.array(pl["moment"]), pl["follower"]))
+    _check_supported(beams, joints, [], file)
+    system = StructuralSystem(beams, joints, [], loads, gravity=d["rotor"]["gravity"], name=d["name"])
+    sv = d["solver"]
+    options = StaticOptions(load_steps=sv["load_steps"], max_cutbacks=sv["max_cutbacks"],
+                            newton=NewtonOptions(tolerance=sv["tolerance"], max_iterations=sv["max_iterations"]))
+    return system, Inputs(rotor_speed=d["rotor"]["rotor_speed"]), options

@@ -1,0 +1,215 @@
+"""Connections between beam points: rigid joints (Lagrange multipliers) and snubbers.
+
+A connection is described once here, in terms of the kinematics of the points
+it joins, and turned into rows and columns of the sparse system by
+``system.StructuralSystem``.  The rotor's clevis, its hub, a pitch link or an
+extra flexbeam are all instances of ``Joint`` (paper Eq. 12: "simply adding
+individual energy equations").
+
+Joint (paper Eqs. 7–9, formulation "Multibody")
+    A slave point is tied to a master point (or to the ground = hub) with a
+    constant offset ``d = X_slave - X_master`` (undeformed, frame *a*)::
+
+        C_u = n_k . (u_s - u_m - (R_m - I) d) = 0     (Eq. 8), k over axes
+        C_theta = theta_s - theta_m = 0                 (Eq. 7)
+
+    For the ground ``u_m = u_p`` (prescribed, default 0) and ``theta_m`` is the
+    chart parameter of a prescribed rotation (Eq. 9 for a cantilever).
+    The multipliers are loads: ``f = sum_k lambda_k n_k`` (N) and
+    ``m = lambda_theta`` (N m) act on the slave; the master receives ``-f``
+    and ``-m - (R_m d) x f`` so that the rigid link is in equilibrium.  Hence
+    ``(f, m)`` is the load the joint exerts on the slave beam and ``-(f, m)``
+    is what the slave beam transmits to the clevis (or to the hub).
+
+Snubber (paper Eqs. 13–14)
+    A 6-DOF spring and damper between points *t* and *f*, diagonal in the
+    snubber axes ``E`` (columns, frame *a*)::
+
+        F_t = -E K_u E^T (u_t - u_f) - E C_u E^T (u_t_dot - u_f_dot)
+        M_t = -E K_th E^T (th_t - th_f) - E C_th E^T (th_t_dot - th_f_dot)
+        F_f = -F_t,   M_f = -M_t - (x_t - x_f) x F_t
+
+    The last term keeps the pair in moment equilibrium when the two points do
+    not coincide (``x`` = deformed positions); it vanishes for the usual
+    coincident attachment.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .rotations import rotation_matrix_and_derivatives, skew
+
+__all__ = ["PointRef", "Joint", "Snubber"]
+
+
+@dataclass(frozen=True)
+class PointRef:
+    """Point ``point`` (0..N) of beam ``beam``."""
+
+    beam: str
+    point: int
+
+    def __str__(self) -> str:
+        return f"{self.beam}[{self.point}]"
+
+
+@dataclass(frozen=True)
+class Joint:
+    """Rigid joint of ``slave`` to ``master`` (``None`` = ground/hub).
+
+    Attributes
+    ----------
+    name : label used in results (e.g. ``clevis/flexbeam_1``, ``hub/flexbeam_1``)
+    slave, master : points joined
+    offset : (3,) ``d = X_slave - X_master`` in frame *a* (m); ignored for ground
+    axes : (k, 3) unit vectors (frame *a*) of the constrained translations;
+        default all three hub axes
+    rotation : whether the three rotations are tied (Eq. 7)
+    prescribed_displacement : (3,) ground displacement (m), scaled by the
+        load factor
+    prescribed_rotation : (3,) ground rotation vector (rad), scaled likewise
+    """
+
+    name: str
+    slave: PointRef
+    master: PointRef | None = None
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    axes: np.ndarray = field(default_factory=lambda: np.eye(3))
+    rotation: bool = True
+    prescribed_displacement: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    prescribed_rotation: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.axes) + (3 if self.rotation else 0)
+
+    @property
+    def n_translation(self) -> int:
+        return len(self.axes)
+
+    def equations(self, us, ths, um, thm, lam, R0, u_ground, theta_ground):
+        """Constraint residual and joint loads with their derivatives.
+
+        Parameters
+        ----------
+        us, ths : slave displacement (m) and rotation parameters (3,)
+        um, thm : master ones (ignored for ground)
+        lam : (n_rows,) multipliers
+        R0 : (3, 3) chart reference rotation
+        u_ground : (3,) prescribed ground displacement (m), for ground joints
+        theta_ground : (3,) chart parameters of the prescribed ground rotation
+
+        Returns
+        -------
+        c : (n_rows,) constraint residual
+        dc : (n_rows, 12) d c / d (us, ths, um, thm)
+        loads : (12,) loads on slave (f, m) and master (f, m), frame *a*
+        dloads_dlam : (12, n_rows)
+        dloads_dthm : (12, 3) derivative of the loads w.r.t. the master rotation
+        """
+        nt = self.n_translation
+        n = self.n_rows
+        ax = np.asarray(self.axes, dtype=float)
+        c = np.zeros(n)
+        dc = np.zeros((n, 12))
+        if self.master is None:
+            du = us - u_ground
+            rd = np.zeros(3)
+            drd = np.zeros((3, 3))
+        else:
+            R, dR = rotation_matrix_and_derivatives(thm)
+            d = np.asarray(self.offset, dtype=float)
+            rd = R0 @ R @ d                                   # R_m d
+            drd = np.column_stack([R0 @ dR[k] @ d for k in range(3)])
+            du = us - um - (rd - d)
+        c[:nt] = ax @ du
+        dc[:nt, 0:3] = ax
+        if self.master is not None:
+            dc[:nt, 6:9] = -ax
+            dc[:nt, 9:12] = -ax @ drd
+        if self.rotation:
+            other = theta_ground if self.master is None else thm
+            c[nt:] = ths - other
+            dc[nt:, 3:6] = np.eye(3)
+            if self.master is not None:
+                dc[nt:, 9:12] = -np.eye(3)
+        f = ax.T @ lam[:nt]
+        m = lam[nt:] if self.rotation else np.zeros(3)
+        loads = np.zeros(12)
+        dl = np.zeros((12, n))
+        loads[0:3] = f
+        loads[3:6] = m
+        dl[0:3, :nt] = ax.T
+        if self.rotation:
+            dl[3:6, nt:] = np.eye(3)
+        dthm = np.zeros((12, 3))
+        if self.master is not None:
+            loads[6:9] = -f
+            loads[9:12] = -m - np.cross(rd, f)
+            dl[6:9, :nt] = -ax.T
+            dl[9:12, :nt] = -skew(rd) @ ax.T
+            if self.rotation:
+                dl[9:12, nt:] = -np.eye(3)
+            dthm[9:12] = skew(f) @ drd
+        return c, dc, loads, dl, dthm
+
+
+@dataclass(frozen=True)
+class Snubber:
+    """Elastomeric snubber between torque-tube point ``t`` and flexbeam point ``f``.
+
+    Stiffness ``k_u`` (N/m), ``k_theta`` (N m/rad), damping ``c_u`` (N s/m),
+    ``c_theta`` (N m s/rad), each per axis of ``axes`` (rows = unit vectors in
+    frame *a*; default hub axes).
+    """
+
+    name: str
+    t: PointRef
+    f: PointRef
+    k_u: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    k_theta: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    c_u: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    c_theta: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    axes: np.ndarray = field(default_factory=lambda: np.eye(3))
+
+    def matrices(self):
+        """(K_u, K_theta, C_u, C_theta), each (3, 3) in frame *a*."""
+        e = np.asarray(self.axes, dtype=float).T
+        return tuple(e @ np.diag(np.asarray(v, dtype=float)) @ e.T
+                     for v in (self.k_u, self.k_theta, self.c_u, self.c_theta))
+
+    def equations(self, qt, qf, qt_dot, qf_dot, xt0, xf0):
+        """Snubber loads and derivatives.
+
+        ``q = (u, theta)`` (6,) of each point, ``q_dot`` their rates, ``x0``
+        the undeformed positions (3,).  Returns ``loads`` (12,) = loads on t
+        (f, m) then on f (f, m), frame *a*; ``dq`` (12, 12) w.r.t.
+        ``(q_t, q_f)`` and ``dq_dot`` (12, 12) w.r.t. ``(q_t_dot, q_f_dot)``.
+        """
+        Ku, Kt, Cu, Ct = self.matrices()
+        du = qt[0:3] - qf[0:3]
+        dth = qt[3:6] - qf[3:6]
+        dud = qt_dot[0:3] - qf_dot[0:3]
+        dthd = qt_dot[3:6] - qf_dot[3:6]
+        Ft = -Ku @ du - Cu @ dud
+        Mt = -Kt @ dth - Ct @ dthd
+        dx = (xt0 + qt[0:3]) - (xf0 + qf[0:3])
+        loads = np.concatenate([Ft, Mt, -Ft, -Mt - np.cross(dx, Ft)])
+        dq = np.zeros((12, 12))
+        dqd = np.zeros((12, 12))
+        # d Ft / d (u_t, u_f), d Mt / d (th_t, th_f)
+        dq[0:3, 0:3], dq[0:3, 6:9] = -Ku, Ku
+        dq[3:6, 3:6], dq[3:6, 9:12] = -Kt, Kt
+        dqd[0:3, 0:3], dqd[0:3, 6:9] = -Cu, Cu
+        dqd[3:6, 3:6], dqd[3:6, 9:12] = -Ct, Ct
+        dq[6:12] = -dq[0:6]
+        dqd[6:12] = -dqd[0:6]
+        # - d(dx x Ft) = Ft~ d(dx) - dx~ d(Ft)
+        sx, sf = skew(dx), skew(Ft)
+        dq[9:12, 0:3] += sf
+        dq[9:12, 6:9] -= sf
+        dq[9:12] -= sx @ dq[0:3]
+        dqd[9:12] -= sx @ dqd[0:3]
+        return loads, dq, dqd

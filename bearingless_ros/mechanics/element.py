@@ -1,0 +1,539 @@
+"""The mixed-form beam element (formulation note F1): residual and exact Jacobian.
+
+One function, ``element_residuals``, evaluates every element of every beam of a
+model in one compiled loop and, on request, the exact derivatives of the
+residual with respect to the element unknowns ``x`` and their rates ``xdot``.
+Statics, steady rotation, modal linearisation and time integration all call
+this one function: static = rates zero, steady = rates zero with ``omega``,
+dynamics = rates from the integrator.  Nothing here is written per analysis.
+
+Element unknowns (Eq. 6), per element, hub-frame *a* or section frame *B*::
+
+    x[0:3]   u      displacement of the element centre (a), m
+    x[3:6]   theta  WM rotation parameters (a chart, see rotations.py)
+    x[6:9]   F      internal force (B), N
+    x[9:12]  M      internal moment (B), N m
+    x[12:15] P      linear momentum per length (B), kg m/s / m
+    x[15:18] H      angular momentum per length (B), kg m^2/s / m
+
+Residual rows per element (``s`` = start point side, ``e`` = end point side)::
+
+    0:3 f_u^s   3:6 f_psi^s   6:9 f_F^s   9:12 f_M^s
+    12:15 f_u^e 15:18 f_psi^e 18:21 f_F^e 21:24 f_M^e
+    24:27 f_P   27:30 f_H
+
+Signs.  The point equations of formulation F2 read ``sum of element end
+contributions + external load = 0``; with that the end contributions are
+
+* ``f_u^{s,e}   = +/- A F + fbar - h G_P``
+* ``f_psi^{s,e} = +/- A M + mbar + h A (e1 + gamma) x F - h G_H``
+* ``f_F^{s,e}   = +/- u - h (A (e1 + gamma) - C^{ab} e1)``
+* ``f_M^{s,e}   = +/- theta - h Q^{-1} C^{ab} kappa``
+
+with ``h = Delta L / 2``, ``A = C^T C^{ab} = R0 R(theta) C^{ab}`` (B to a),
+``(gamma, kappa) = S (F, M)`` and the inertial terms (Hodges 1990, Eq. 3)
+
+* ``G_P = omega~ A P + d/dt(A P)``,
+* ``G_H = omega~ A H + d/dt(A H) + A V~ P``,
+* ``d/dt(A X) = R0 R (w x C^{ab} X) + A Xdot`` with ``w = Q theta_dot``.
+
+Writing the rate of ``A`` through ``Q`` keeps every Jacobian first order in the
+rotation derivatives (no second derivatives of ``R``).  The sign flip against
+the formulation note's ``f_u = -/+ ...`` is deliberate and checked by the
+tests: with it an end load ``P e1`` gives internal ``F = P e1`` and the root
+point's external load ``F_hat_1 = -P e1``.
+
+The element-centre equations use the momenta as unknowns (paper, Eq. 6) and
+impose the sectional mass law on the kinematic velocities of Eq. (3)::
+
+    V     = A^T (omega~ (r + u) + u_dot)            (B)
+    Omega = A^T omega + C^{abT} Q theta_dot         (B)
+    f_P = P - M11 V - M12 Omega,  f_H = H - M21 V - M22 Omega
+
+which stays well posed for massless parts (then ``P = H = 0``).
+
+Distributed loads per unit length: dead ``f, m`` (a), follower ``f_B, m_B``
+(B), and gravity ``g`` (a) acting on ``mu`` at the mass centre, lumped half to
+each end (``fbar = h (f + mu g + A f_B)``, ``mbar = h (m + A m_B + (A mu xi) x g)``).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .rotations import q_into, q_inverse_into, rotation_into
+
+__all__ = [
+    "N_ELEMENT_UNKNOWNS",
+    "N_ELEMENT_ROWS",
+    "element_residuals",
+    "jacobian_pattern",
+    "U", "THETA", "F", "M", "P", "H",
+    "ROW_FU_S", "ROW_FPSI_S", "ROW_FF_S", "ROW_FM_S",
+    "ROW_FU_E", "ROW_FPSI_E", "ROW_FF_E", "ROW_FM_E",
+    "ROW_FP", "ROW_FH",
+]
+
+N_ELEMENT_UNKNOWNS = 18
+N_ELEMENT_ROWS = 30
+
+U, THETA, F, M, P, H = 0, 3, 6, 9, 12, 15
+ROW_FU_S, ROW_FPSI_S, ROW_FF_S, ROW_FM_S = 0, 3, 6, 9
+ROW_FU_E, ROW_FPSI_E, ROW_FF_E, ROW_FM_E = 12, 15, 18, 21
+ROW_FP, ROW_FH = 24, 27
+
+
+@njit(cache=True, inline="always")
+def _mv(A, x, out):
+    for i in range(3):
+        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
+
+
+@njit(cache=True, inline="always")
+def _mtv(A, x, out):
+    for i in range(3):
+        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
+
+
+@njit(cache=True, inline="always")
+def _mm(A, B, out):
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@njit(cache=True, inline="always")
+def _cross(a, b, out):
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit(cache=True, inline="always")
+def _m6v(S, r0, c0, x, out):
+    """out = S[r0:r0+3, c0:c0+3] x."""
+    for i in range(3):
+        out[i] = S[r0 + i, c0] * x[0] + S[r0 + i, c0 + 1] * x[1] + S[r0 + i, c0 + 2] * x[2]
+
+
+@njit(cache=True)
+def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
+                      f_dead, m_dead, f_follower, m_follower, first_mass_moment,
+                      R0, omega, gravity, want_jacobian, res, jac_x, jac_xdot):
+    """Residuals (n, 30) and, if ``want_jacobian``, ``d res / d x`` and
+    ``d res / d xdot`` (n, 30, 18) of ``n`` elements (formulation F1).
+
+    Parameters
+    ----------
+    x, xdot : (n, 18) element unknowns and their rates (frame-a time rates).
+    frames : (n, 3, 3) ``C^{ab}`` at element centres.
+    compliance, mass : (n, 6, 6) sectional compliance ``S`` and mass matrix.
+    half_lengths : (n,) ``h = Delta L / 2`` (m).
+    centres : (n, 3) undeformed element-centre positions ``r`` (a, m).
+    f_dead, m_dead : (n, 3) dead distributed force (N/m) and moment (N m/m), a.
+    f_follower, m_follower : (n, 3) follower distributed loads, B components.
+    first_mass_moment : (n, 3) ``mu xi`` (kg), B components.
+    R0 : (3, 3) reference rotation of the rotation chart.
+    omega : (3,) angular velocity of frame a (rad/s), a components.
+    gravity : (3,) gravitational acceleration (m/s^2), a components.
+    res, jac_x, jac_xdot : outputs, overwritten.
+    """
+    n = x.shape[0]
+    if want_jacobian:
+        jac_x[:] = 0.0
+        jac_xdot[:] = 0.0
+
+    Rl = np.empty((3, 3))
+    dRl = np.empty((3, 3, 3))
+    Rt = np.empty((3, 3))
+    A = np.empty((3, 3))
+    dRt = np.empty((3, 3, 3))
+    dA = np.empty((3, 3, 3))
+    tmp33 = np.empty((3, 3))
+    Qi = np.empty((3, 3))
+    dQi = np.empty((3, 3, 3))
+    Q = np.empty((3, 3))
+    dQ = np.empty((3, 3, 3))
+    gam = np.empty(3)
+    kap = np.empty(3)
+    e1g = np.empty(3)
+    AF = np.empty(3)
+    AM = np.empty(3)
+    c = np.empty(3)
+    Ac = np.empty(3)
+    Ae = np.empty(3)
+    Cabk = np.empty(3)
+    QCk = np.empty(3)
+    w = np.empty(3)
+    ru = np.empty(3)
+    vv = np.empty(3)
+    V = np.empty(3)
+    Om = np.empty(3)
+    Cw = np.empty(3)
+    CP = np.empty(3)
+    CH = np.empty(3)
+    AP = np.empty(3)
+    AH = np.empty(3)
+    GP = np.empty(3)
+    GH = np.empty(3)
+    VxP = np.empty(3)
+    fl = np.empty(3)
+    ml = np.empty(3)
+    t1 = np.empty(3)
+    t2 = np.empty(3)
+    t3 = np.empty(3)
+    t4 = np.empty(3)
+    dV = np.empty((3, 3))      # column k: dV/dtheta_k
+    dVu = np.empty((3, 3))     # column j: dV/du_j
+    dOm = np.empty((3, 3))
+    dw = np.empty(3)
+    ej = np.empty(3)
+    Axi = np.empty(3)
+
+    for i in range(n):
+        u = x[i, 0:3]
+        th = x[i, 3:6]
+        Fv = x[i, 6:9]
+        Mv = x[i, 9:12]
+        Pv = x[i, 12:15]
+        Hv = x[i, 15:18]
+        ud = xdot[i, 0:3]
+        thd = xdot[i, 3:6]
+        Pd = xdot[i, 12:15]
+        Hd = xdot[i, 15:18]
+        Cab = frames[i]
+        S = compliance[i]
+        Ms = mass[i]
+        h = half_lengths[i]
+        mu = Ms[0, 0]
+
+        # --- kinematics of the rotation ------------------------------------
+        rotation_into(th, Rl, dRl, want_jacobian)
+        _mm(R0, Rl, Rt)
+        _mm(Rt, Cab, A)
+        q_inverse_into(th, Qi, dQi, want_jacobian)
+        q_into(th, Q, dQ, dQi, want_jacobian)
+        if want_jacobian:
+            for k in range(3):
+                _mm(R0, dRl[k], tmp33)
+                for a in range(3):
+                    for b in range(3):
+                        dRt[k, a, b] = tmp33[a, b]
+                _mm(tmp33, Cab, dA[k])
+
+        # --- strains and stress-resultant terms ------------------------------
+        for a in range(3):
+            gam[a] = 0.0
+            kap[a] = 0.0
+            for b in range(3):
+                gam[a] += S[a, b] * Fv[b] + S[a, b + 3] * Mv[b]
+                kap[a] += S[a + 3, b] * Fv[b] + S[a + 3, b + 3] * Mv[b]
+        e1g[0] = 1.0 + gam[0]
+        e1g[1] = gam[1]
+        e1g[2] = gam[2]
+        _mv(A, Fv, AF)
+        _mv(A, Mv, AM)
+        _cross(e1g, Fv, c)
+        _mv(A, c, Ac)
+        _mv(A, e1g, Ae)
+        _mv(Cab, kap, Cabk)
+        _mv(Qi, Cabk, QCk)
+
+        # --- velocities and momentum balance terms ---------------------------
+        _mv(Q, thd, w)
+        for a in range(3):
+            ru[a] = centres[i, a] + u[a]
+        _cross(omega, ru, vv)
+        for a in range(3):
+            vv[a] += ud[a]
+        _mtv(A, vv, V)
+        _mtv(A, omega, Om)
+        _mtv(Cab, w, Cw)
+        for a in range(3):
+            Om[a] += Cw[a]
+        _mv(Cab, Pv, CP)
+        _mv(Cab, Hv, CH)
+        _mv(A, Pv, AP)
+        _mv(A, Hv, AH)
+        _cross(omega, AP, GP)
+        _cross(w, CP, t1)
+        _mv(Rt, t1, t2)
+        _mv(A, Pd, t3)
+        for a in range(3):
+            GP[a] += t2[a] + t3[a]
+        _cross(omega, AH, GH)
+        _cross(w, CH, t1)
+        _mv(Rt, t1, t2)
+        _mv(A, Hd, t3)
+        _cross(V, Pv, VxP)
+        _mv(A, VxP, t4)
+        for a in range(3):
+            GH[a] += t2[a] + t3[a] + t4[a]
+
+        # --- distributed loads -----------------------------------------------
+        _mv(A, f_follower[i], t1)
+        _mv(A, m_follower[i], t2)
+        _mv(A, first_mass_moment[i], Axi)
+        _cross(Axi, gravity, t3)
+        for a in range(3):
+            fl[a] = h * (f_dead[i, a] + mu * gravity[a] + t1[a])
+            ml[a] = h * (m_dead[i, a] + t2[a] + t3[a])
+
+        # --- residual ----------------------------------------------------------
+        for a in range(3):
+            res[i, ROW_FU_S + a] = AF[a] + fl[a] - h * GP[a]
+            res[i, ROW_FU_E + a] = -AF[a] + fl[a] - h * GP[a]
+            res[i, ROW_FPSI_S + a] = AM[a] + ml[a] + h * Ac[a] - h * GH[a]
+            res[i, ROW_FPSI_E + a] = -AM[a] + ml[a] + h * Ac[a] - h * GH[a]
+            kin = h * (Ae[a] - Cab[a, 0])
+            res[i, ROW_FF_S + a] = u[a] - kin
+            res[i, ROW_FF_E + a] = -u[a] - kin
+            res[i, ROW_FM_S + a] = th[a] - h * QCk[a]
+            res[i, ROW_FM_E + a] = -th[a] - h * QCk[a]
+            res[i, ROW_FP + a] = Pv[a]
+            res[i, ROW_FH + a] = Hv[a]
+        for a in range(3):
+            for b in range(3):
+                res[i, ROW_FP + a] -= Ms[a, b] * V[b] + Ms[a, b + 3] * Om[b]
+                res[i, ROW_FH + a] -= Ms[a + 3, b] * V[b] + Ms[a + 3, b + 3] * Om[b]
+
+        if not want_jacobian:
+            continue
+
+        J = jac_x[i]
+        Jd = jac_xdot[i]
+
+        # --- derivatives with respect to theta (column THETA + k) -------------
+        for k in range(3):
+            col = THETA + k
+            # dV/dtheta_k and dOmega/dtheta_k
+            for a in range(3):
+                dV[a, k] = dA[k, 0, a] * vv[0] + dA[k, 1, a] * vv[1] + dA[k, 2, a] * vv[2]
+            _mv(dQ[k], thd, dw)
+            _mtv(Cab, dw, t1)
+            for a in range(3):
+                dOm[a, k] = (dA[k, 0, a] * omega[0] + dA[k, 1, a] * omega[1]
+                             + dA[k, 2, a] * omega[2] + t1[a])
+            # force rows: dA F, follower load, dG_P
+            _mv(dA[k], Fv, t1)
+            _mv(dA[k], f_follower[i], t2)
+            _mv(dA[k], Pv, t3)
+            _cross(omega, t3, GP)          # reuse GP as scratch: omega x dA P
+            _cross(w, CP, t4)
+            _mv(dRt[k], t4, t3)
+            for a in range(3):
+                GP[a] += t3[a]
+            _cross(dw, CP, t4)
+            _mv(Rt, t4, t3)
+            for a in range(3):
+                GP[a] += t3[a]
+            _mv(dA[k], Pd, t3)
+            for a in range(3):
+                GP[a] += t3[a]
+                dfl = h * t2[a]
+                J[ROW_FU_S + a, col] = t1[a] + dfl - h * GP[a]
+                J[ROW_FU_E + a, col] = -t1[a] + dfl - h * GP[a]
+            # moment rows: dA M, dA c, follower, gravity, dG_H
+            _mv(dA[k], Mv, t1)
+            _mv(dA[k], c, t2)
+            _mv(dA[k], m_follower[i], t3)
+            _mv(dA[k], first_mass_moment[i], t4)
+            _cross(t4, gravity, ej)
+            for a in range(3):
+                ml[a] = h * (t3[a] + ej[a])   # reuse ml as d mbar
+            _mv(dA[k], Hv, t3)
+            _cross(omega, t3, GH)
+            _cross(w, CH, t4)
+            _mv(dRt[k], t4, t3)
+            for a in range(3):
+                GH[a] += t3[a]
+            _cross(dw, CH, t4)
+            _mv(Rt, t4, t3)
+            for a in range(3):
+                GH[a] += t3[a]
+            _mv(dA[k], Hd, t3)
+            for a in range(3):
+                GH[a] += t3[a]
+            _mv(dA[k], VxP, t3)
+            for a in range(3):
+                GH[a] += t3[a]
+            for a in range(3):
+                ej[a] = dV[a, k]
+            _cross(ej, Pv, t4)
+            _mv(A, t4, t3)
+            for a in range(3):
+                GH[a] += t3[a]
+                J[ROW_FPSI_S + a, col] = t1[a] + ml[a] + h * t2[a] - h * GH[a]
+                J[ROW_FPSI_E + a, col] = -t1[a] + ml[a] + h * t2[a] - h * GH[a]
+            # compatibility rows
+            _mv(dA[k], e1g, t1)
+            _mv(dQi[k], Cabk, t2)
+            for a in range(3):
+                J[ROW_FF_S + a, col] = -h * t1[a]
+                J[ROW_FF_E + a, col] = -h * t1[a]
+                J[ROW_FM_S + a, col] = -h * t2[a]
+                J[ROW_FM_E + a, col] = -h * t2[a]
+            J[ROW_FM_S + k, col] += 1.0
+            J[ROW_FM_E + k, col] -= 1.0
+            # centre rows
+            for a in range(3):
+                acc_p = 0.0
+                acc_h = 0.0
+                for b in range(3):
+                    acc_p += Ms[a, b] * dV[b, k] + Ms[a, b + 3] * dOm[b, k]
+                    acc_h += Ms[a + 3, b] * dV[b, k] + Ms[a + 3, b + 3] * dOm[b, k]
+                J[ROW_FP + a, col] = -acc_p
+                J[ROW_FH + a, col] = -acc_h
+
+        # --- derivatives with respect to u (through V only, and f_F) ----------
+        for j in range(3):
+            col = U + j
+            J[ROW_FF_S + j, col] = 1.0
+            J[ROW_FF_E + j, col] = -1.0
+            for a in range(3):
+                ej[a] = 0.0
+            ej[j] = 1.0
+            _cross(omega, ej, t1)
+            _mtv(A, t1, t2)                   # dV/du_j
+            for a in range(3):
+                dVu[a, j] = t2[a]
+            _cross(t2, Pv, t3)
+            _mv(A, t3, t4)                    # dG_H/du_j
+            for a in range(3):
+                J[ROW_FPSI_S + a, col] = -h * t4[a]
+                J[ROW_FPSI_E + a, col] = -h * t4[a]
+                acc_p = 0.0
+                acc_h = 0.0
+                for b in range(3):
+                    acc_p += Ms[a, b] * t2[b]
+                    acc_h += Ms[a + 3, b] * t2[b]
+                J[ROW_FP + a, col] = -acc_p
+                J[ROW_FH + a, col] = -acc_h
+
+        # --- derivatives with respect to F and M (directly and via strains) ---
+        for j in range(6):
+            col = F + j
+            for a in range(3):
+                t1[a] = S[a, j]          # d gamma / d (F, M)_j
+                t2[a] = S[a + 3, j]      # d kappa / d (F, M)_j
+            # d c = d gamma x F + e1g x dF
+            _cross(t1, Fv, t3)
+            if j < 3:
+                for a in range(3):
+                    ej[a] = 0.0
+                ej[j] = 1.0
+                _cross(e1g, ej, t4)
+                for a in range(3):
+                    t3[a] += t4[a]
+            _mv(A, t3, t4)               # A dc
+            _mv(A, t1, t3)               # A d gamma
+            _mv(Cab, t2, ej)
+            _mv(Qi, ej, t2)              # Q^-1 Cab d kappa
+            for a in range(3):
+                J[ROW_FPSI_S + a, col] = h * t4[a]
+                J[ROW_FPSI_E + a, col] = h * t4[a]
+                J[ROW_FF_S + a, col] = -h * t3[a]
+                J[ROW_FF_E + a, col] = -h * t3[a]
+                J[ROW_FM_S + a, col] = -h * t2[a]
+                J[ROW_FM_E + a, col] = -h * t2[a]
+            for a in range(3):
+                if j < 3:
+                    J[ROW_FU_S + a, col] = A[a, j]
+                    J[ROW_FU_E + a, col] = -A[a, j]
+                else:
+                    J[ROW_FPSI_S + a, col] += A[a, j - 3]
+                    J[ROW_FPSI_E + a, col] -= A[a, j - 3]
+
+        # --- derivatives with respect to P and H -------------------------------
+        for j in range(3):
+            for a in range(3):
+                ej[a] = Cab[a, j]
+            _cross(w, ej, t1)
+            _mv(Rt, t1, t2)                  # Rt (w x Cab e_j)
+            for a in range(3):
+                t3[a] = A[a, j]
+            _cross(omega, t3, t1)            # omega x A e_j
+            for a in range(3):
+                dgp = t1[a] + t2[a]          # dG_P/dP_j = dG_H/dH_j
+                J[ROW_FU_S + a, P + j] = -h * dgp
+                J[ROW_FU_E + a, P + j] = -h * dgp
+                J[ROW_FPSI_S + a, H + j] = -h * dgp
+                J[ROW_FPSI_E + a, H + j] = -h * dgp
+            # dG_H/dP_j = A (V x e_j)
+            for a in range(3):
+                ej[a] = 0.0
+            ej[j] = 1.0
+            _cross(V, ej, t1)
+            _mv(A, t1, t2)
+            for a in range(3):
+                J[ROW_FPSI_S + a, P + j] += -h * t2[a]
+                J[ROW_FPSI_E + a, P + j] += -h * t2[a]
+            J[ROW_FP + j, P + j] = 1.0
+            J[ROW_FH + j, H + j] = 1.0
+
+        # --- derivatives with respect to the rates -----------------------------
+        for j in range(3):
+            # u_dot: V = A^T (... + u_dot)
+            for a in range(3):
+                t1[a] = A[j, a]              # dV/du_dot_j = A^T e_j
+            _cross(t1, Pv, t2)
+            _mv(A, t2, t3)
+            for a in range(3):
+                Jd[ROW_FPSI_S + a, U + j] = -h * t3[a]
+                Jd[ROW_FPSI_E + a, U + j] = -h * t3[a]
+                acc_p = 0.0
+                acc_h = 0.0
+                for b in range(3):
+                    acc_p += Ms[a, b] * t1[b]
+                    acc_h += Ms[a + 3, b] * t1[b]
+                Jd[ROW_FP + a, U + j] = -acc_p
+                Jd[ROW_FH + a, U + j] = -acc_h
+            # theta_dot: w = Q theta_dot
+            for a in range(3):
+                dw[a] = Q[a, j]
+            _cross(dw, CP, t1)
+            _mv(Rt, t1, t2)
+            _cross(dw, CH, t1)
+            _mv(Rt, t1, t3)
+            _mtv(Cab, dw, t4)                # dOmega/dtheta_dot_j
+            for a in range(3):
+                Jd[ROW_FU_S + a, THETA + j] = -h * t2[a]
+                Jd[ROW_FU_E + a, THETA + j] = -h * t2[a]
+                Jd[ROW_FPSI_S + a, THETA + j] = -h * t3[a]
+                Jd[ROW_FPSI_E + a, THETA + j] = -h * t3[a]
+                acc_p = 0.0
+                acc_h = 0.0
+                for b in range(3):
+                    acc_p += Ms[a, b + 3] * t4[b]
+                    acc_h += Ms[a + 3, b + 3] * t4[b]
+                Jd[ROW_FP + a, THETA + j] = -acc_p
+                Jd[ROW_FH + a, THETA + j] = -acc_h
+            # P_dot, H_dot
+            for a in range(3):
+                Jd[ROW_FU_S + a, P + j] = -h * A[a, j]
+                Jd[ROW_FU_E + a, P + j] = -h * A[a, j]
+                Jd[ROW_FPSI_S + a, H + j] = -h * A[a, j]
+                Jd[ROW_FPSI_E + a, H + j] = -h * A[a, j]
+
+
+def jacobian_pattern() -> np.ndarray:
+    """Structural non-zeros (30, 18) of ``d res/d x`` union ``d res/d xdot``.
+
+    Derived from the equations above (which unknowns each row can depend on);
+    the tests check that the kernel's Jacobian vanishes outside it.
+    """
+    pat = np.zeros((N_ELEMENT_ROWS, N_ELEMENT_UNKNOWNS), dtype=bool)
+    blk = {"u": U, "theta": THETA, "F": F, "M": M, "P": P, "H": H}
+    deps = {
+        (ROW_FU_S, ROW_FU_E): ("theta", "F", "P"),
+        (ROW_FPSI_S, ROW_FPSI_E): ("u", "theta", "F", "M", "P", "H"),
+        (ROW_FF_S, ROW_FF_E): ("u", "theta", "F", "M"),
+        (ROW_FM_S, ROW_FM_E): ("theta", "F", "M"),
+        (ROW_FP, ROW_FH): ("u", "theta", "P", "H"),
+    }
+    for rows, names in deps.items():
+        for r in rows:
+            for name in names:
+                c = blk[name]
+                pat[r:r + 3, c:c + 3] = True
+    return pat
