@@ -75,12 +75,15 @@ def newton_solve(
     modified: bool = False,
     cache: FactorCache | None = None,
     cache_key=None,
+    guard: Callable[[np.ndarray], str | None] | None = None,
 ) -> tuple[np.ndarray, NewtonReport]:
     """Solve ``residual(x) = 0`` from ``x0``.
 
     ``residual(x, want_jacobian)`` returns ``(r, J)`` with ``J`` a scaled CSC
-    matrix (or ``None`` when not asked).  Returns the last iterate and a
-    report; the caller decides what to do with a failure.
+    matrix (or ``None`` when not asked).  ``guard(x)`` may stop the iteration
+    early by returning a reason (e.g. the state left the rotation chart).
+    Returns the last iterate and a report; the caller decides what to do
+    with a failure.
     """
     x = x0.copy()
     r, _ = residual(x, False)
@@ -135,6 +138,10 @@ def newton_solve(
         if not np.isfinite(norm):
             cache.clear()
             return x, NewtonReport(False, it, norm, "non-finite residual", nfact, history)
+        stop = guard(x) if guard is not None else None
+        if stop:
+            cache.clear()
+            return x, NewtonReport(False, it, norm, stop, nfact, history)
         if norm <= options.tolerance:
             return x, NewtonReport(True, it, norm, "residual below tolerance", nfact, history)
         if small_step < 1e-14 and norm < 1e3 * options.tolerance:

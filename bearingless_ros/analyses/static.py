@@ -7,10 +7,14 @@ Newton solve; a failed step is retried with half the increment (cut-back), an
 easy one lets the next step grow.
 
 Rotations of any size: after every accepted step the rotation chart is
-re-centred if some rotation parameter has moved past ``recentre_angle`` from
-the chart's reference (``StructuralSystem.rechart``).  The new reference is
-the half-way rotation of the largest one, so a field spanning up to 4 pi
-stays inside the Wiener–Milenkovic chart (singular at 2 pi).
+re-centred if some rotation unknown has moved past ``recentre_angle`` from
+the chart's reference (``StructuralSystem.rechart``), and the step is solved
+again in the new chart.  The new reference is the geodesic midpoint of the
+two most distant rotations, so a field spanning up to 4 pi stays inside the
+Wiener–Milenkovic chart (singular at 2 pi).  Re-solving matters: the
+one-point rule is applied to the chart parameters, so the discrete solution
+is most accurate in a chart centred on the field; a step that ends deeper
+than ``max_chart_angle`` in its chart is cut back.
 """
 from __future__ import annotations
 
@@ -18,14 +22,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..mechanics.rotations import quaternion_multiply, wm_scale_angle, wm_to_quaternion
+from ..mechanics.rotations import (
+    quaternion_multiply,
+    quaternion_to_wm,
+    wm_scale_angle,
+    wm_to_quaternion,
+)
 from ..mechanics.system import Inputs, StructuralSystem
 from .newton import NewtonOptions, newton_solve
 from .results import BeamResult, JointLoad, beam_results, joint_loads
 
-__all__ = ["StaticOptions", "StaticReport", "StaticSolution", "solve_static", "IDENTITY_CHART"]
+__all__ = ["StaticOptions", "StaticReport", "StaticSolution", "solve_static", "IDENTITY_CHART",
+           "chart_angle", "centred_chart"]
 
 IDENTITY_CHART = np.array([1.0, 0.0, 0.0, 0.0])
+DEEP = "the step went too deep into the rotation chart"
 
 
 @dataclass(frozen=True)
@@ -36,7 +47,10 @@ class StaticOptions:
     max_cutbacks : how many times a step may be halved in a whole solve
     min_step : smallest load-factor increment before giving up
     growth : increment growth after a step that converged in <= 4 iterations
-    recentre_angle : chart re-centring threshold (rad)
+    recentre_angle : re-centre the rotation chart when a rotation unknown is
+        further than this from the chart reference (rad)
+    max_chart_angle : reject (and cut back) a step that ends further than this
+        from the chart reference (rad); the WM chart is singular at 2 pi
     newton : Newton settings of each step
     """
 
@@ -44,7 +58,8 @@ class StaticOptions:
     max_cutbacks: int = 20
     min_step: float = 1e-4
     growth: float = 1.5
-    recentre_angle: float = np.pi
+    recentre_angle: float = 0.75 * np.pi
+    max_chart_angle: float = 1.5 * np.pi
     newton: NewtonOptions = NewtonOptions()
 
 
@@ -90,12 +105,39 @@ class StaticSolution:
         return joint_loads(self.system, self.x, self.q_ref)
 
 
-def _max_rotation(system: StructuralSystem, x: np.ndarray) -> tuple[float, np.ndarray]:
-    cols = system.rotation_columns()
-    p = x[cols]
-    n = np.linalg.norm(p, axis=1)
-    k = int(np.argmax(n))
-    return float(4.0 * np.arctan(n[k] / 4.0)), p[k]
+def _quaternions(p: np.ndarray) -> np.ndarray:
+    """Quaternions (k, 4) of WM parameters (k, 3) (vectorised wm_to_quaternion)."""
+    s = np.sum(p * p, axis=1) / 16.0
+    return np.column_stack([(1.0 - s) / (1.0 + s), p / (2.0 * (1.0 + s))[:, None]])
+
+
+def _angles_from(q_a: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Rotation angles (rad, in [0, 2 pi]) from q_a to each row of q, on the
+    branch of the chart (no sign flip: a field spanning more than pi is
+    measured along itself, not the short way round)."""
+    return 2.0 * np.arccos(np.clip(q @ q_a, -1.0, 1.0))
+
+
+def chart_angle(system: StructuralSystem, x: np.ndarray) -> float:
+    """Largest rotation angle (rad) of any rotation unknown in its chart."""
+    n = np.linalg.norm(x[system.rotation_columns()], axis=1)
+    return float(4.0 * np.arctan(n.max() / 4.0)) if n.size else 0.0
+
+
+def centred_chart(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+    """A chart reference in the middle of the rotation field of ``x``.
+
+    Take the rotation furthest from the current reference (a) and the one
+    furthest from it (b); the new reference is the geodesic midpoint of a and
+    b, which halves the largest angle any unknown has to its reference.
+    """
+    p = x[system.rotation_columns()]
+    q = _quaternions(p)
+    a = int(np.argmax(np.linalg.norm(p, axis=1)))
+    b = int(np.argmax(_angles_from(q[a], q)))
+    rel = quaternion_multiply(np.array([q[a, 0], *(-q[a, 1:])]), q[b])
+    half = wm_scale_angle(quaternion_to_wm(rel), 0.5)
+    return quaternion_multiply(quaternion_multiply(q_ref, q[a]), wm_to_quaternion(half))
 
 
 def _equilibrium(system, inputs, q_ref, xdot):
@@ -131,6 +173,9 @@ def solve_static(
         frac = lf / target if target != 0 else 1.0
         return Inputs(rotor_speed=omega_target * frac, load_factor=lf)
 
+    def guard(xi: np.ndarray) -> str | None:
+        return DEEP if chart_angle(system, xi) > options.max_chart_angle else None
+
     lf = float(start_factor)
     span = target - lf
     step = span / max(1, options.load_steps)
@@ -148,29 +193,36 @@ def solve_static(
         else:
             x_guess = x
         x_new, nrep = newton_solve(_equilibrium(system, inputs_at(lf_try), q, xdot), x_guess,
-                                   system.row_scale, system.col_scale, options.newton)
-        if not nrep.converged and x_guess is not x:
+                                   system.row_scale, system.col_scale, options.newton, guard=guard)
+        if not nrep.converged and x_guess is not x and nrep.reason != DEEP:
             # the secant predictor can overshoot near limit points: retry from x
             x_new, nrep2 = newton_solve(_equilibrium(system, inputs_at(lf_try), q, xdot), x,
-                                        system.row_scale, system.col_scale, options.newton)
+                                        system.row_scale, system.col_scale, options.newton, guard=guard)
             nrep2.iterations += nrep.iterations
             nrep = nrep2
         rep.iterations += nrep.iterations
         rep.residual_norm = nrep.residual_norm
+        if nrep.converged and chart_angle(system, x_new) > options.recentre_angle:
+            q_new = centred_chart(system, x_new, q)
+            x_c = system.rechart(x_new, q, q_new)
+            x_c, nrep_c = newton_solve(_equilibrium(system, inputs_at(lf_try), q_new, xdot), x_c,
+                                       system.row_scale, system.col_scale, options.newton)
+            rep.iterations += nrep_c.iterations
+            rep.residual_norm = nrep_c.residual_norm
+            if nrep_c.converged:
+                x = system.rechart(x, q, q_new)
+                if x_prev is not None:
+                    x_prev = system.rechart(x_prev, q, q_new)
+                x_new, q = x_c, q_new
+                rep.recentrings += 1
+            else:
+                nrep = nrep_c
         if nrep.converged:
             x_prev, lf_prev = x, lf
             x, lf = x_new, lf_try
             rep.load_steps += 1
-            rep.steps.append((lf, nrep.iterations, nrep.residual_norm))
+            rep.steps.append((lf, nrep.iterations, rep.residual_norm))
             rep.load_factor = lf
-            angle, p_max = _max_rotation(system, x)
-            if angle > options.recentre_angle:
-                q_new = quaternion_multiply(q, wm_to_quaternion(wm_scale_angle(p_max, 0.5)))
-                x = system.rechart(x, q, q_new)
-                if x_prev is not None:
-                    x_prev = system.rechart(x_prev, q, q_new)
-                q = q_new
-                rep.recentrings += 1
             if nrep.iterations <= 4:
                 step *= options.growth
             if abs(target - lf) <= 1e-14 * max(1.0, abs(target)):

@@ -1,0 +1,46 @@
+"""Shared helpers for the tests: small model builders with SI inputs."""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("ROS_PYTHON_CHECK_FIELDS", "1")
+
+from bearingless_ros.mechanics.beam import Beam, DistributedLoad, PointLoad  # noqa: E402
+from bearingless_ros.mechanics.connections import Joint, PointRef  # noqa: E402
+from bearingless_ros.mechanics.geometry import Arc, Polyline  # noqa: E402
+from bearingless_ros.mechanics.section import diagonal_section  # noqa: E402
+from bearingless_ros.mechanics.system import StructuralSystem  # noqa: E402
+
+RIGID = 1e12
+
+
+def straight_beam(name="beam", length=1.0, elements=20, EI=1.0, EA=RIGID, GA=RIGID, GJ=1.0,
+                  EI_lag=None, start=(0.0, 0.0, 0.0), direction=(1.0, 0.0, 0.0), mass=0.0, **kw):
+    """Straight beam from ``start`` along ``direction`` with an isotropic section."""
+    p0 = np.asarray(start, dtype=float)
+    p1 = p0 + length * np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    sec = diagonal_section(EA=EA, GJ=GJ, EI_flap=EI, EI_lag=EI if EI_lag is None else EI_lag,
+                           GA2=GA, GA3=GA, mass_per_length=mass, i22=kw.pop("i22", 0.0),
+                           i33=kw.pop("i33", 0.0))
+    return Beam(name, Polyline(keypoints=np.array([p0, p1]), **kw), elements, sec)
+
+
+def cantilever(beam, tip_force=(0, 0, 0), tip_moment=(0, 0, 0), follower=False, dist=None):
+    """System: ``beam`` clamped at its start, loaded at its end."""
+    loads = [PointLoad(beam.name, beam.n_elements, np.asarray(tip_force, float),
+                       np.asarray(tip_moment, float), follower)]
+    if dist is not None:
+        beam.distributed_loads.append(dist)
+    return StructuralSystem([beam], [Joint(f"hub/{beam.name}", PointRef(beam.name, 0))], [], loads)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

@@ -1,0 +1,79 @@
+"""Assembled system (formulation F2, paper Eqs. 6-14): layout and exact Jacobian.
+
+The assembled Jacobian, with joints (Lagrange multipliers, offsets), a ground
+support with prescribed motion, follower point loads, a snubber, gravity and
+hub rotation all active, is checked against central finite differences of the
+assembled residual (step 1e-6, tolerance 1e-6 relative to the largest entry).
+"""
+import numpy as np
+
+from bearingless_ros.mechanics.beam import PointLoad
+from bearingless_ros.mechanics.connections import Joint, PointRef, Snubber
+from bearingless_ros.mechanics.system import Inputs, StructuralSystem
+from bearingless_ros.mechanics.rotations import rotation_vector_to_wm, wm_to_quaternion
+
+from conftest import straight_beam
+
+
+def _model():
+    a = straight_beam("a", length=1.0, elements=4, EI=2.0, EA=50.0, GA=40.0, GJ=3.0, mass=0.7, i22=0.01, i33=0.02)
+    b = straight_beam("b", length=0.8, elements=3, EI=1.5, EA=60.0, GA=30.0, GJ=2.0, mass=0.4,
+                      start=(1.0, 0.1, 0.0), direction=(1.0, 0.2, 0.1))
+    c = straight_beam("c", length=0.9, elements=3, EI=1.0, EA=70.0, GA=20.0, GJ=1.0, mass=0.2,
+                      start=(0.0, 0.3, 0.0))
+    joints = [
+        Joint("hub/a", PointRef("a", 0)),
+        Joint("clevis/b", PointRef("b", 0), PointRef("a", 4), offset=np.array([0.0, 0.1, 0.0])),
+        Joint("support/c", PointRef("c", 0), None, axes=np.eye(3)[[0, 2]], rotation=True,
+              prescribed_displacement=np.array([0.01, 0.0, -0.02]),
+              prescribed_rotation=np.array([0.0, 0.05, 0.0])),
+    ]
+    snub = [Snubber("s", PointRef("c", 3), PointRef("a", 2), k_u=np.array([5.0, 6.0, 7.0]),
+                    k_theta=np.array([1.0, 2.0, 3.0]), c_u=np.array([0.5, 0.6, 0.7]),
+                    c_theta=np.array([0.1, 0.2, 0.3]))]
+    loads = [PointLoad("a", 2, np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.0, 0.2]), True),
+             PointLoad("b", 3, np.array([0.0, 0.0, 1.0]), np.zeros(3), False),
+             PointLoad("c", 0, np.array([0.2, 0.1, 0.0]), np.array([0.0, 0.1, 0.0]), True)]
+    return StructuralSystem([a, b, c], joints, snub, loads, gravity=(0.0, 0.0, -9.81))
+
+
+def test_unknown_count_is_18n_plus_12_per_beam_plus_multipliers():
+    sys_ = _model()
+    # beam a has an exposed interior point (snubber at point 2): +6 unknowns
+    expected = (18 * 4 + 12 + 6) + (18 * 3 + 12) + (18 * 3 + 12) + (6 + 6 + 5)
+    assert sys_.n == expected
+    assert sys_.n_beam_unknowns == expected - 17
+
+
+def test_assembled_jacobian_matches_finite_differences(rng):
+    sys_ = _model()
+    x = rng.normal(size=sys_.n) * 0.2
+    xd = rng.normal(size=sys_.n) * 0.2
+    q = wm_to_quaternion(rotation_vector_to_wm(np.array([0.2, -0.4, 0.9])))
+    inp = Inputs(rotor_speed=3.0, load_factor=0.7)
+    r, vx, vxd = sys_.residual(x, xd, inp, q, True)
+    Jx = sys_.csc(vx.copy(), scaled=False).toarray()
+    Jxd = sys_.csc(vxd.copy(), scaled=False).toarray()
+    eps = 1e-6
+    fdx = np.zeros_like(Jx)
+    fdxd = np.zeros_like(Jx)
+    for c in range(sys_.n):
+        e = np.zeros(sys_.n)
+        e[c] = eps
+        fdx[:, c] = (sys_.residual(x + e, xd, inp, q)[0] - sys_.residual(x - e, xd, inp, q)[0]) / (2 * eps)
+        fdxd[:, c] = (sys_.residual(x, xd + e, inp, q)[0] - sys_.residual(x, xd - e, inp, q)[0]) / (2 * eps)
+    scale = np.abs(Jx).max()
+    assert np.abs(Jx - fdx).max() < 1e-6 * scale
+    assert np.abs(Jxd - fdxd).max() < 1e-6 * scale
+    # scaled matrix = D_r^-1 J D_c
+    Js = sys_.csc(vx.copy(), scaled=True).toarray()
+    assert np.allclose(Js, Jx * sys_.col_scale[None, :] / sys_.row_scale[:, None], rtol=1e-12, atol=0)
+
+
+def test_rest_state_without_loads_is_a_solution():
+    sys_ = _model()
+    sys_.set_point_loads([])
+    sys_.gravity = np.zeros(3)
+    r, _, _ = sys_.residual(np.zeros(sys_.n), np.zeros(sys_.n), Inputs(load_factor=0.0),
+                            np.array([1.0, 0, 0, 0]))
+    assert np.abs(r).max() < 1e-15
