@@ -63,8 +63,10 @@ def _check_section(sec: dict) -> None:
 
 SECTION = Record(
     title="cross-section properties",
-    doc="Diagonal shorthand or full 6x6 matrices, in the section frame b "
-        "(e1 along the beam, e2 lag/in-plane, e3 flap/out-of-plane).",
+    doc="Diagonal shorthand (`EA`, `GJ`, `EI_flap`, `EI_lag` required, `GA2`/`GA3` optional) "
+        "or a full `stiffness_matrix`; mass by `mass_per_length`/`i11`/`i22`/`i33`/`mass_offset` "
+        "or a full `mass_matrix`. Section frame b: e1 along the beam, e2 lag/in-plane, "
+        "e3 flap/out-of-plane.",
     fields={
         "EA": Number(doc="axial stiffness", unit="N", default=None, minimum=0, exclusive_minimum=True),
         "GA2": Number(doc="shear stiffness along e2; omit for shear-rigid", unit="N", default=None,
@@ -96,7 +98,9 @@ SECTION = Record(
 
 SECTION_STATION = Record(
     title="section at a station",
-    doc="A section at arc length `s`; element properties are interpolated linearly at element centres.",
+    doc="A section at arc length `s`. Element properties are the stiffness and mass "
+        "interpolated linearly in `s` at the element centre (compliance, where a section is "
+        "rigid in some mode), constant beyond the first and last station.",
     fields={"s": Number(doc="arc length of the station from the beam start", unit="m", minimum=0.0),
             **SECTION.fields},
     check=_check_section,

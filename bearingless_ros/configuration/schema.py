@@ -270,7 +270,11 @@ class ListOf(Spec):
     max_items: int | None = None
 
     def type_name(self) -> str:
-        return "list"
+        inner = self.item.type_name()
+        return "list of mappings" if inner == "mapping" else f"list of ({inner})"
+
+    def unit_text(self) -> str:
+        return self.item.unit_text()
 
     def allowed(self) -> str:
         hi = "" if self.max_items is None else f", at most {self.max_items}"
@@ -325,6 +329,8 @@ def _default_text(spec: Spec) -> str:
         return "required"
     if spec.default is None:
         return "—"
+    if isinstance(spec.default, bool):
+        return f"`{str(spec.default).lower()}`"
     return f"`{spec.default!r}`".replace("'", "")
 
 
@@ -335,6 +341,7 @@ def render_markdown(spec: Record, root: str = "") -> str:
     def walk(rec: Record, path: str) -> None:
         rows = ["| field | type | unit | default | allowed | meaning |", "|---|---|---|---|---|---|"]
         nested = []
+        grouped = {g for grp in rec.exclusive + rec.one_required for g in grp}
         for name, s in rec.fields.items():
             sub = s
             if isinstance(s, ListOf) and isinstance(s.item, Record):
@@ -345,9 +352,12 @@ def render_markdown(spec: Record, root: str = "") -> str:
                 for o in s.options:
                     if isinstance(o, Record):
                         nested.append((o, _join(path, name)))
-            doc = sub.doc.replace("|", "\\|").replace("\n", " ")
+            doc = (sub.doc or getattr(sub, "title", "")).replace("|", "\\|").replace("\n", " ")
+            if isinstance(sub, Record):
+                doc += " (table below)"
+            default = "— (see note)" if name in grouped else _default_text(sub)
             rows.append(f"| `{name}` | {sub.type_name()} | {sub.unit_text() or ''} | "
-                        f"{_default_text(sub)} | {sub.allowed()} | {doc} |")
+                        f"{default} | {sub.allowed()} | {doc} |")
         extra = []
         for grp in rec.one_required:
             extra.append(f"Exactly one of {', '.join(f'`{g}`' for g in grp)} is required.")

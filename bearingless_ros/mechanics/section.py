@@ -63,9 +63,21 @@ class Section:
         return np.array([m12[1, 2], m12[2, 0], m12[0, 1]])
 
     def interpolate(self, other: "Section", t: float) -> "Section":
-        """Linear interpolation of compliance and mass, ``t`` in [0, 1]."""
-        return Section((1 - t) * self.compliance + t * other.compliance,
-                       (1 - t) * self.mass + t * other.mass)
+        """Section a fraction ``t`` in [0, 1] of the way to ``other``.
+
+        Stiffness and mass are interpolated linearly (the way sectional data
+        are tabulated); where a section is rigid in some mode (singular
+        compliance) the compliance is interpolated instead.
+        """
+        mass = (1 - t) * self.mass + t * other.mass
+        try:
+            ka = np.linalg.inv(self.compliance)
+            kb = np.linalg.inv(other.compliance)
+        except np.linalg.LinAlgError:
+            return Section((1 - t) * self.compliance + t * other.compliance, mass)
+        if np.linalg.cond(self.compliance) > 1e14 or np.linalg.cond(other.compliance) > 1e14:
+            return Section((1 - t) * self.compliance + t * other.compliance, mass)
+        return Section(np.linalg.inv((1 - t) * ka + t * kb), mass)
 
 
 def _inverse_or_rigid(value: float | None) -> float:

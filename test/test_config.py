@@ -1,0 +1,176 @@
+"""Configuration: validation errors, CLI behaviour, docs kept in sync.
+
+Bad input must give a one-line error naming the file, the field and what is
+allowed, exit code 2 and no traceback (issue: solver core, "Interface").
+"""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from bearingless_ros.configuration.docs import config_reference
+from bearingless_ros.configuration.model_config import build_system, load_config
+from bearingless_ros.configuration.schema import ConfigError
+
+from conftest import ROOT
+
+GOOD = {
+    "name": "t",
+    "beams": [{
+        "name": "beam",
+        "geometry": {"keypoints": [[0, 0, 0], [1, 0, 0]], "elements": 8},
+        "section": {"EA": 1e6, "GJ": 10.0, "EI_flap": 2.0, "EI_lag": 20.0},
+        "start": "clamped",
+        "point_loads": [{"at": "end", "force": [0, 0, 1.0]}],
+    }],
+}
+
+
+def _write(tmp_path, data, name="m.yaml"):
+    p = tmp_path / name
+    p.write_text(yaml.safe_dump(data) if not isinstance(data, str) else data)
+    return p
+
+
+def _mutate(path, value):
+    import copy
+    d = copy.deepcopy(GOOD)
+    node = d
+    for k in path[:-1]:
+        node = node[k]
+    if value is KeyError:
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value
+    return d
+
+
+BAD = [
+    # (mutation path, value, expected field in message, expected text)
+    (("beams", 0, "section", "EI_flap"), KeyError, "beams[0].section.EI_flap", "required"),
+    (("beams", 0, "section", "EA"), "big", "beams[0].section.EA", "must be a number"),
+    (("beams", 0, "section", "GJ"), -5.0, "beams[0].section.GJ", "must be > 0"),
+    (("beams", 0, "geometry", "keypoints"), [[0, 0, 0], [0, 0, 0]], "beams[0].geometry.keypoints[1]", "zero-length"),
+    (("beams", 0, "section", "EIflap"), 3.0, "beams[0].section.EIflap", "unknown field"),
+    (("beams", 0, "geometry", "elements"), 0, "beams[0].geometry.elements", ">= 1"),
+    (("beams", 0, "start"), "welded", "beams[0].start", "one of free, clamped"),
+    (("beams", 0, "point_loads", 0, "at"), 99, "beams[0].point_loads[0].at", "points 0..8"),
+    (("beams", 0, "point_loads", 0, "force"), [0, 1], "beams[0].point_loads[0].force", "list of 3 numbers"),
+    (("beams", 0, "start"), "free", "beams[0]", "not supported"),
+    (("solver",), {"tolerance": 0.5}, "solver.tolerance", "<= 0.001"),
+    (("beams", 0, "section", "mass_per_length"), float("nan"), "beams[0].section.mass_per_length", "finite"),
+]
+
+
+@pytest.mark.parametrize("path,value,field,text", BAD, ids=[b[2] + ":" + b[3] for b in BAD])
+def test_bad_config_names_file_field_and_rule(tmp_path, path, value, field, text):
+    p = _write(tmp_path, _mutate(path, value))
+    with pytest.raises(ConfigError) as exc:
+        build_system(load_config(p))
+    msg = str(exc.value)
+    assert str(p) in msg and field in msg and text in msg, msg
+    assert "\n" not in msg
+
+
+def test_duplicate_beam_names(tmp_path):
+    d = _mutate(("name",), "x")
+    d["beams"].append(dict(d["beams"][0]))
+    with pytest.raises(ConfigError, match=r"beams\[1\]\.name: duplicate beam name 'beam'"):
+        load_config(_write(tmp_path, d))
+
+
+def test_yaml_syntax_error_and_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match="invalid YAML.*line 3"):
+        load_config(_write(tmp_path, "name: a\nbeams: [\n"))
+    with pytest.raises(ConfigError, match="cannot read file"):
+        load_config(tmp_path / "nope.yaml")
+
+
+def test_scientific_notation_without_sign_is_a_number(tmp_path):
+    p = _write(tmp_path, "name: a\nbeams:\n - name: b\n   geometry: {keypoints: [[0,0,0],[1,0,0]]}\n"
+                         "   section: {EA: 1.0e6, GJ: 1e2, EI_flap: 5e1, EI_lag: 1.0E3}\n   start: clamped\n")
+    cfg = load_config(p)
+    assert cfg.data["beams"][0]["section"]["EA"] == 1.0e6
+
+
+def test_full_matrices_and_stations(tmp_path):
+    k = np.diag([1e6, 1e5, 1e5, 10.0, 2.0, 20.0])
+    k[1, 5] = k[5, 1] = 100.0         # bend-shear coupling
+    d = _mutate(("beams", 0, "section"), None)
+    del d["beams"][0]["section"]
+    d["beams"][0]["sections"] = [
+        {"s": 0.0, "stiffness_matrix": k.tolist(), "mass_per_length": 1.0},
+        {"s": 1.0, "stiffness_matrix": (2 * k).tolist(), "mass_per_length": 2.0},
+    ]
+    system, _, _ = build_system(load_config(_write(tmp_path, d)))
+    c = system.compliance
+    assert np.allclose(np.linalg.inv(c[0]), k * (1 + 1 / 16), rtol=1e-12)   # first centre s = 1/16
+    assert system.mass[-1, 0, 0] == pytest.approx(1 + 15 / 16)
+    k[0, 1] = 5.0                      # not symmetric
+    d["beams"][0]["sections"][0]["stiffness_matrix"] = k.tolist()
+    with pytest.raises(ConfigError, match=r"sections\[0\]\.stiffness_matrix: must be symmetric"):
+        load_config(_write(tmp_path, d))
+
+
+def test_arc_geometry_and_prescribed_support(tmp_path):
+    d = _mutate(("beams", 0, "geometry"), {"arc": {"radius": 2.0, "angle": 0.5}, "elements": 6})
+    d["beams"][0]["end"] = {"type": "prescribed", "displacement": [None, None, 0.001]}
+    system, _, _ = build_system(load_config(_write(tmp_path, d)))
+    assert [j.name for j in system.joints] == ["hub/beam", "support/beam/6"]
+    assert system.joints[1].n_rows == 1
+
+
+def _cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "bearingless_ros", *args], capture_output=True,
+                          text=True, cwd=cwd or ROOT)
+
+
+def test_cli_static_writes_json(tmp_path):
+    out = tmp_path / "out.json"
+    proc = _cli("static", str(ROOT / "config" / "table1_cantilever.yaml"), "--json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert "tip displacement" in proc.stdout
+    d = json.loads(out.read_text())
+    b = d["beams"]["beam"]
+    n = 20
+    assert np.array(b["points"]).shape == (n + 1, 3)
+    assert np.array(b["displacements"]).shape == (n + 1, 3)
+    assert np.array(b["rotations"]).shape == (n + 1, 3)
+    assert np.array(b["forces"]).shape == (n, 3)
+    assert np.array(b["moments"]).shape == (n, 3)
+    assert b["converged"] is True and b["iterations"] >= 1
+    assert d["converged"] is True
+    assert np.allclose(np.array(b["points"])[-1], [1 - 0.05635, 0, 0.3016], atol=2e-4)
+    assert "hub/beam" in d["joints"]
+
+
+def test_cli_bad_config_exits_2_with_one_line(tmp_path):
+    p = _write(tmp_path, _mutate(("beams", 0, "section", "EA"), -1.0))
+    proc = _cli("static", str(p))
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "beams[0].section.EA" in lines[0] and str(p) in lines[0]
+
+
+def test_cli_bad_arguments_exit_2():
+    proc = _cli("static")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    proc = _cli("frobnicate")
+    assert proc.returncode == 2
+
+
+def test_docs_config_md_is_current():
+    """docs/config.md is generated from the schema; regenerate with
+    `python tools/gen_config_docs.py` when this fails."""
+    assert (ROOT / "docs" / "config.md").read_text() == config_reference()
+
+
+def test_shipped_configs_are_valid():
+    for p in sorted((ROOT / "config").glob("*.yaml")):
+        if p.name == "rotor_node.yaml":
+            continue
+        build_system(load_config(p))
