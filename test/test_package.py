@@ -1,0 +1,59 @@
+"""ROS 2 packaging: package.xml is valid for catkin_pkg (else colcon silently
+builds a plain Python package), and a colcon build installs the executables
+under lib/bearingless_ros where `ros2 run` looks, resolvable through the
+ament index (get_package_prefix)."""
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from catkin_pkg.package import parse_package
+
+from conftest import ROOT
+
+
+def test_package_xml_is_valid_ament_python():
+    pkg = parse_package(str(ROOT / "package.xml"))
+    pkg.validate()
+    assert pkg.name == "bearingless_ros" and pkg.package_format == 3
+    assert pkg.get_build_type() == "ament_python"
+    deps = {d.name for d in pkg.exec_depends}
+    assert {"rclpy", "geometry_msgs", "sensor_msgs", "std_msgs", "diagnostic_msgs"} <= deps
+    assert "python3-pytest" in {d.name for d in pkg.test_depends}
+    assert (ROOT / "resource" / "bearingless_ros").exists()
+
+
+def _copy_package(dst: Path) -> None:
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        (dst / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / f, dst / f)
+
+
+def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
+    colcon = Path(sys.executable).parent / "colcon"
+    src = tmp_path / "src" / "bearingless_ros"
+    src.mkdir(parents=True)
+    _copy_package(src)
+    proc = subprocess.run([str(colcon), "build", "--event-handlers", "console_direct-"], cwd=tmp_path,
+                          capture_output=True, text=True,
+                          env={**os.environ, "PATH": f"{colcon.parent}:{os.environ['PATH']}"})
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    prefix = tmp_path / "install" / "bearingless_ros"
+    assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / "bearingless_ros").exists()
+    assert (prefix / "share" / "bearingless_ros" / "package.xml").exists()
+    assert (prefix / "share" / "bearingless_ros" / "config" / "table1_cantilever.yaml").exists()
+    script = (
+        ". install/setup.sh && python -c \"import os; from ament_index_python.packages import "
+        "get_package_prefix; p = get_package_prefix('bearingless_ros'); "
+        "print(os.path.join(p, 'lib', 'bearingless_ros', 'bearingless-rotor'))\""
+    )
+    out = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True,
+                         env={**os.environ, "PATH": f"{colcon.parent}:{os.environ['PATH']}"})
+    assert out.returncode == 0, out.stderr
+    exe = Path(out.stdout.strip().splitlines()[-1])
+    assert exe == prefix / "lib" / "bearingless_ros" / "bearingless-rotor"
+    assert os.access(exe, os.X_OK)
+    run = subprocess.run([str(exe), "--help"], capture_output=True, text=True)
+    assert run.returncode == 0 and "static" in run.stdout
