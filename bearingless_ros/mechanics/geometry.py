@@ -189,7 +189,8 @@ class Mesh:
     ----------
     s_points : (N+1,) arc length of the element end points (m)
     s_centres : (N,) arc length of the element centres (m)
-    lengths : (N,) element lengths ``Delta L`` (m)
+    lengths : (N,) element lengths ``Delta L`` (m): the chord between the
+        element's end points (equal to the arc length on straight segments)
     x_points : (N+1, 3) undeformed point positions in *a* (m)
     x_centres : (N, 3) undeformed element-centre positions in *a* (m)
     frames : (N, 3, 3) ``C^{ab}`` at the element centres
@@ -233,11 +234,22 @@ def mesh_reference_line(line: ReferenceLine, elements: int | list[int]) -> Mesh:
     s_c = 0.5 * (s_pts[:-1] + s_pts[1:])
     frames = line.frame(s_c)
     pf = np.concatenate([line.frame(s_pts[:-1], side=1), line.frame(s_pts[-1:], side=-1)])
+    x_pts = line.position(s_pts)
+    # Elements are straight between their end points: Delta L is the chord,
+    # and the centre tangent must lie along it (true for segments and for
+    # circular arcs).  Then the discrete reference geometry closes exactly
+    # (x_{j+1} - x_j = Delta L C^{ab} e1), so discrete equilibrium of
+    # moments holds to round-off for curved beams too.
+    chord = np.diff(x_pts, axis=0)
+    lengths = np.linalg.norm(chord, axis=1)
+    along = np.einsum("ni,ni->n", chord / lengths[:, None], frames[:, :, 0])
+    if np.any(along < 1.0 - 1e-12):  # pragma: no cover - only for new curve types
+        raise ValueError("element chord is not along the centre tangent")
     return Mesh(
         s_points=s_pts,
         s_centres=s_c,
-        lengths=np.diff(s_pts),
-        x_points=line.position(s_pts),
+        lengths=lengths,
+        x_points=x_pts,
         x_centres=line.position(s_c),
         frames=frames,
         point_frames=pf,
