@@ -25,42 +25,57 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
+def _vec(v, fmt=".4e") -> str:
+    return "[" + ", ".join(f"{c: {fmt}}" for c in v) + "]"
+
+
 def _static(args) -> int:
     from .analyses.static import solve_static
     from .configuration.model_config import build_system, load_config
+    from .mechanics.system import Inputs
 
     cfg = load_config(args.config)
     system, inputs, options = build_system(cfg)
+    if args.rotor_speed is not None:
+        inputs = Inputs(rotor_speed=args.rotor_speed, load_factor=inputs.load_factor)
     t0 = time.perf_counter()
     sol = solve_static(system, inputs, options)
     wall = time.perf_counter() - t0
     rep = sol.report
-    beams = sol.beams
-    joints = sol.joints
+    beams, clevis, hub = sol.beams, sol.clevis_loads, sol.hub_reactions
+    others = {n: j for n, j in sol.joints.items()
+              if next(jj for jj in system.joints if jj.name == n).role not in ("hub", "clevis")}
     print(f"model {cfg.name!r}: {system.n} unknowns, {system.n_elements} elements, "
           f"rotor speed {sol.inputs.rotor_speed:g} rad/s")
     print(rep.summary() + f" in {wall * 1e3:.1f} ms")
+    print("tip displacement (m) and rotation (rad), hub frame:")
     for name, b in beams.items():
-        u = b.tip_displacement
-        print(f"  {name}: tip displacement [{u[0]: .6e}, {u[1]: .6e}, {u[2]: .6e}] m, "
-              f"tip rotation [{b.rotations[-1][0]: .5f}, {b.rotations[-1][1]: .5f}, "
-              f"{b.rotations[-1][2]: .5f}] rad")
-    for name, j in joints.items():
-        print(f"  {name}: force [{j.force[0]: .4e}, {j.force[1]: .4e}, {j.force[2]: .4e}] N, "
-              f"moment [{j.moment[0]: .4e}, {j.moment[1]: .4e}, {j.moment[2]: .4e}] N m")
+        print(f"  {name:14s} u {_vec(b.tip_displacement, '.6e')}  rot {_vec(b.rotations[-1], '.5f')}")
+    for cname, loads in clevis.items():
+        print(f"{cname} loads (transmitted by each beam to the clevis, hub frame):")
+        for name, ld in loads.items():
+            print(f"  {name:14s} F {_vec(ld.force)} N  M {_vec(ld.moment)} N m")
+    if hub:
+        print("hub reactions (on each beam root, hub frame):")
+        for name, ld in hub.items():
+            print(f"  {name:14s} F {_vec(ld.force)} N  M {_vec(ld.moment)} N m")
+    for name, j in others.items():
+        print(f"  {name}: F {_vec(j.force)} N  M {_vec(j.moment)} N m (on {j.slave})")
     if args.json:
         out = {
             "model": cfg.name,
             "config": str(cfg.path),
             "converged": rep.converged,
             "iterations": rep.iterations,
-            "report": {k: v for k, v in rep.__dict__.items()},
+            "report": dict(rep.__dict__),
             "rotor_speed": sol.inputs.rotor_speed,
             "load_factor": sol.inputs.load_factor,
             "units": {"length": "m", "angle": "rad", "force": "N", "moment": "N m"},
             "beams": {name: {**b.to_dict(), "converged": rep.converged, "iterations": rep.iterations}
                       for name, b in beams.items()},
-            "joints": {name: j.to_dict() for name, j in joints.items()},
+            "clevis": {c: {b: ld.to_dict() for b, ld in loads.items()} for c, loads in clevis.items()},
+            "hub": {b: ld.to_dict() for b, ld in hub.items()},
+            "joints": {name: j.to_dict() for name, j in sol.joints.items()},
         }
         path = Path(args.json)
         try:
@@ -80,6 +95,16 @@ def _jsonable(v):
     raise TypeError(f"not JSON serialisable: {type(v).__name__}")
 
 
+def _finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not np.isfinite(v) or abs(v) > 1e4:
+        raise argparse.ArgumentTypeError(f"must be finite and |value| <= 1e4, got {text}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="bearingless-rotor",
                 description="Geometrically exact multibody analysis of a bearingless rotor blade.")
@@ -87,6 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("static", help="nonlinear static (or steady rotating) solve of a model file")
     st.add_argument("config", help="model YAML file (see docs/config.md)")
     st.add_argument("--json", metavar="OUT", help="write per-beam result arrays to this JSON file")
+    st.add_argument("--rotor-speed", metavar="RAD_S", type=_finite_float, default=None,
+                    help="rotor speed (rad/s) of a steady rotating solve; default: the model's rotor.rotor_speed")
     st.set_defaults(func=_static)
     return p
 

@@ -47,11 +47,34 @@ def run() -> list[dict]:
     return rows
 
 
-if __name__ == "__main__":
-    common.pin_to_one_core()
-    print(common.machine())
-    for r in run():
+def run_rotor() -> list[dict]:
+    """Static solve of config/bo105_bmr.yaml (and the snubber variant), non-rotating
+    and at the nominal 425 RPM."""
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    rows = []
+    for name in ("bo105_bmr", "bo105_bmr_snubber"):
+        system, inputs, options = build_system(load_config(common.ROOT / "config" / f"{name}.yaml"))
+        for omega in (0.0, 44.506):
+            inp = Inputs(rotor_speed=omega)
+            sol = solve_static(system, inp, options)
+            t = common.timeit(lambda: solve_static(system, inp, options), repeat=20)
+            rows.append({"case": f"{name} at {omega:g} rad/s ({system.n} unknowns, "
+                                 f"{system.n_elements} elements)",
+                         "solve_ms": t["median"] * 1e3, "iterations": sol.report.iterations,
+                         "load_steps": sol.report.load_steps})
+    return rows
+
+
+def print_rows(rows: list[dict]) -> None:
+    for r in rows:
         print(r["case"])
         for k, v in r.items():
             if k != "case":
                 print(f"  {k:22s} {v:10.1f}" if isinstance(v, float) else f"  {k:22s} {v:10d}")
+
+
+if __name__ == "__main__":
+    common.pin_to_one_core()
+    print(common.machine())
+    print_rows(run())
+    print_rows(run_rotor())

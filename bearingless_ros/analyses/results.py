@@ -17,9 +17,11 @@ from ..mechanics.rotations import (
     quaternion_to_matrix,
     wm_to_quaternion,
 )
-from ..mechanics.system import StructuralSystem
+from ..mechanics.system import Inputs, StructuralSystem
 
-__all__ = ["BeamResult", "JointLoad", "beam_results", "joint_loads", "quaternion_to_rotation_vector"]
+__all__ = ["BeamResult", "JointLoad", "ConnectionLoad", "beam_results", "joint_loads",
+           "clevis_loads", "hub_reactions", "applied_point_loads", "global_balance",
+           "quaternion_to_rotation_vector"]
 
 
 def quaternion_to_rotation_vector(q: np.ndarray) -> np.ndarray:
@@ -144,3 +146,155 @@ def joint_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> d
         out[j.name] = JointLoad(j.name, j.slave.beam, None if j.master is None else j.master.beam,
                                 f, m, AB.T @ f, AB.T @ m)
     return out
+
+
+@dataclass
+class ConnectionLoad:
+    """Load at a beam's connection point (clevis or hub).
+
+    For the clevis: the force (N) and moment (N m, about the beam's own clevis
+    point) that the beam transmits *to* the clevis.  For the hub: the reaction
+    the hub exerts *on* the beam at its root.  ``force``/``moment`` in hub
+    frame a; ``force_local``/``moment_local`` in the connection frame (clevis:
+    the deformed blade-root section frame; hub: the undeformed root section
+    frame, which the clamp keeps).  ``position`` is the deformed point (m).
+    """
+
+    beam: str
+    point: int
+    position: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+    force_local: np.ndarray
+    moment_local: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+
+
+def _point_rotation(system, states, q_ref, ref) -> np.ndarray:
+    """Deformed section frame (3, 3) at a point: R0 R(theta) C^ab."""
+    _, th = states[ref.beam]
+    cab = system.layout(ref.beam).beam.mesh.point_frames[ref.point]
+    return quaternion_to_matrix(quaternion_multiply(q_ref, wm_to_quaternion(th[ref.point]))) @ cab
+
+
+def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> dict[str, dict[str, ConnectionLoad]]:
+    """Per clevis, per beam: the load the beam transmits to the clevis.
+
+    From the multipliers (paper Eqs. 11-12): member beam k receives
+    ``(f_k, m_k)`` from the clevis, so it transmits ``-(f_k, m_k)``; the
+    master (blade root) receives ``-f_k`` and ``-m_k - (R d_k) x f_k`` from
+    every member joint, so it transmits the negative of their sum.
+    """
+    states = system.point_states(x, q_ref)
+    by_name = {j.name: (j, cols) for j, cols in zip(system.joints, system.joint_cols)}
+    out = {}
+    for c in system.clevises:
+        frame = _point_rotation(system, states, q_ref, c.master)
+        u_m = states[c.master.beam][0][c.master.point]
+        x_m = system.undeformed_position(c.master) + u_m
+        loads = {}
+        f_master = np.zeros(3)
+        m_master = np.zeros(3)
+        for j in c.joints({r: system.undeformed_position(r) for r in (c.master, *c.members)}):
+            joint, cols = by_name[j.name]
+            lam = x[cols]
+            f, m = lam[0:3], lam[3:6]
+            u_s = states[j.slave.beam][0][j.slave.point]
+            x_s = system.undeformed_position(j.slave) + u_s
+            loads[j.slave.beam] = ConnectionLoad(j.slave.beam, j.slave.point, x_s, -f, -m,
+                                                 frame.T @ -f, frame.T @ -m)
+            f_master += f
+            m_master += m + np.cross(x_s - x_m, f)
+        loads[c.master.beam] = ConnectionLoad(c.master.beam, c.master.point, x_m, f_master, m_master,
+                                              frame.T @ f_master, frame.T @ m_master)
+        out[c.name] = loads
+    return out
+
+
+def hub_reactions(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> dict[str, ConnectionLoad]:
+    """Reaction of the hub on every cantilevered beam root (Eq. 9 multipliers)."""
+    states = system.point_states(x, q_ref)
+    out = {}
+    for j, cols in zip(system.joints, system.joint_cols):
+        if j.role != "hub":
+            continue
+        lam = x[cols]
+        f = np.asarray(j.axes, dtype=float).T @ lam[:j.n_translation]
+        m = lam[j.n_translation:] if j.rotation else np.zeros(3)
+        cab = system.layout(j.slave.beam).beam.mesh.point_frames[j.slave.point]
+        pos = system.undeformed_position(j.slave) + states[j.slave.beam][0][j.slave.point]
+        out[j.slave.beam] = ConnectionLoad(j.slave.beam, j.slave.point, pos, f, m, cab.T @ f, cab.T @ m)
+    return out
+
+
+def applied_point_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
+                        inputs: Inputs = Inputs()) -> dict[str, np.ndarray]:
+    """External loads per beam point (N+1, 6) = (force, moment) in frame a.
+
+    Point loads (dead, and follower turned with the section) plus the
+    distributed loads and gravity lumped half to each element end exactly as
+    the element equations lump them (formulation F1: fbar, mbar).
+    """
+    lf = float(inputs.load_factor)
+    states = system.point_states(x, q_ref)
+    R0 = quaternion_to_matrix(q_ref)
+    out = {lay.beam.name: np.zeros((lay.beam.n_points, 6)) for lay in system.layouts}
+    for ld in system.point_loads:
+        fm = np.concatenate([np.asarray(ld.force, float), np.asarray(ld.moment, float)]) * lf
+        if ld.follower:
+            A = _point_rotation(system, states, q_ref, _ref(ld.beam, ld.point))
+            fm = np.concatenate([A @ fm[0:3], A @ fm[3:6]])
+        out[ld.beam][ld.point] += fm
+    fd, md, ff, mf = system.dist_loads
+    g = lf * system.gravity
+    for lay in system.layouts:
+        sl = lay.elem_slice
+        xe = x[lay.elem_cols]
+        for i, e in enumerate(range(sl.start, sl.stop)):
+            A = R0 @ quaternion_to_matrix(wm_to_quaternion(xe[i, el.THETA:el.THETA + 3])) @ system.frames[e]
+            h = system.half_lengths[e]
+            mu = system.mass[e, 0, 0]
+            f = h * (lf * fd[e] + mu * g + A @ (lf * ff[e]))
+            m = h * (lf * md[e] + A @ (lf * mf[e]) + np.cross(A @ system.first_mass_moment[e], g))
+            out[lay.beam.name][i, 0:3] += f
+            out[lay.beam.name][i, 3:6] += m
+            out[lay.beam.name][i + 1, 0:3] += f
+            out[lay.beam.name][i + 1, 3:6] += m
+    return out
+
+
+def _ref(beam, point):
+    from ..mechanics.connections import PointRef
+    return PointRef(beam, point)
+
+
+def global_balance(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
+                   inputs: Inputs = Inputs()) -> tuple[np.ndarray, float]:
+    """Static balance of the whole model about the hub origin.
+
+    Returns the sum (6,) of all ground reactions (joints to the ground) and
+    applied loads, forces and moments about the origin of frame a (deformed
+    positions), and the magnitude of the applied loads for a relative check.
+    Snubbers and beam-to-beam joints are internal and drop out.
+    """
+    states = system.point_states(x, q_ref)
+    total = np.zeros(6)
+    scale = 0.0
+    for name, loads in applied_point_loads(system, x, q_ref, inputs).items():
+        pos = system.layout(name).beam.mesh.x_points + states[name][0]
+        total[0:3] += loads[:, 0:3].sum(axis=0)
+        total[3:6] += (np.cross(pos, loads[:, 0:3]) + loads[:, 3:6]).sum(axis=0)
+        scale = max(scale, np.abs(loads).max(initial=0.0),
+                    np.abs(np.cross(pos, loads[:, 0:3])).max(initial=0.0))
+    for j, cols in zip(system.joints, system.joint_cols):
+        if j.master is not None:
+            continue
+        lam = x[cols]
+        f = np.asarray(j.axes, dtype=float).T @ lam[:j.n_translation]
+        m = lam[j.n_translation:] if j.rotation else np.zeros(3)
+        pos = system.undeformed_position(j.slave) + states[j.slave.beam][0][j.slave.point]
+        total[0:3] += f
+        total[3:6] += np.cross(pos, f) + m
+    return total, scale

@@ -30,7 +30,15 @@ from ..mechanics.rotations import (
 )
 from ..mechanics.system import Inputs, StructuralSystem
 from .newton import NewtonOptions, newton_solve
-from .results import BeamResult, JointLoad, beam_results, joint_loads
+from .results import (
+    BeamResult,
+    ConnectionLoad,
+    JointLoad,
+    beam_results,
+    clevis_loads,
+    hub_reactions,
+    joint_loads,
+)
 
 __all__ = ["StaticOptions", "StaticReport", "StaticSolution", "solve_static", "IDENTITY_CHART",
            "chart_angle", "centred_chart"]
@@ -103,6 +111,16 @@ class StaticSolution:
     def joints(self) -> dict[str, JointLoad]:
         """Loads of every joint (clevis, hub, supports) on its slave beam."""
         return joint_loads(self.system, self.x, self.q_ref)
+
+    @property
+    def clevis_loads(self) -> dict[str, dict[str, ConnectionLoad]]:
+        """Per clevis, per beam: load the beam transmits to the clevis."""
+        return clevis_loads(self.system, self.x, self.q_ref)
+
+    @property
+    def hub_reactions(self) -> dict[str, ConnectionLoad]:
+        """Per cantilevered beam: reaction of the hub on the beam root."""
+        return hub_reactions(self.system, self.x, self.q_ref)
 
 
 def _quaternions(p: np.ndarray) -> np.ndarray:

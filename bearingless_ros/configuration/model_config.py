@@ -18,7 +18,7 @@ import yaml
 from ..analyses.newton import NewtonOptions
 from ..analyses.static import StaticOptions
 from ..mechanics.beam import Beam, DistributedLoad, PointLoad
-from ..mechanics.connections import Joint, PointRef
+from ..mechanics.connections import Clevis, Joint, PointRef, Snubber
 from ..mechanics.geometry import Arc, Polyline
 from ..mechanics.section import Section, diagonal_section
 from ..mechanics.system import Inputs, StructuralSystem
@@ -26,7 +26,7 @@ from .schema import (
     Choice, ConfigError, Flag, ListOf, Matrix, Number, Record, Text, Vector,
 )
 
-__all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "ConfigError", "yaml_load"]
+__all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "ConfigError", "yaml_load", "read_yaml"]
 
 NAME = r"[A-Za-z][A-Za-z0-9_]*"
 
@@ -218,8 +218,11 @@ BEAM = Record(
 ROTOR = Record(
     title="hub frame motion",
     fields={
-        "rotor_speed": Number(doc="rotor speed Omega about hub z (steady analyses)", unit="rad/s",
+        "rotor_speed": Number(doc="rotor speed Omega about hub z of the static/steady solve "
+                                  "(`static --rotor-speed` overrides it)", unit="rad/s",
                               default=0.0, minimum=-1e4, maximum=1e4),
+        "nominal_speed": Number(doc="nominal rotor speed (target of the default spin-up of time runs)",
+                                unit="rad/s", default=0.0, minimum=0.0, maximum=1e4),
         "gravity": Vector(doc="gravitational acceleration in the hub frame", unit="m/s^2",
                           default=[0.0, 0.0, 0.0]),
     },
@@ -240,6 +243,69 @@ SOLVER = Record(
 )
 
 
+POINT_REF = Record(
+    title="a point of a beam",
+    fields={
+        "beam": Text(doc="beam name", pattern=NAME),
+        "at": Choice(doc="point: `start`, `end` or a point index 0..N",
+                     options=(Text(choices=("start", "end")), Number(integer=True, minimum=0)), default=None),
+        "s": Number(doc="arc length of the point from the beam start (must be a mesh point)", unit="m",
+                    minimum=0.0, default=None),
+    },
+    one_required=(("at", "s"),),
+)
+
+CLEVIS = Record(
+    title="rigid clevis (paper Sec. 2.2, Eqs. 7-8)",
+    doc="The blade root (`master`) and the outboard ends of the flexbeams and the torque tube "
+        "(`members`) move as one rigid body; the constant offsets come from the undeformed "
+        "geometry. The joint multipliers are the clevis loads.",
+    default=None,
+    fields={
+        "name": Text(doc="name used in results", pattern=NAME, default="clevis"),
+        "master": POINT_REF,
+        "members": ListOf(doc="beam points tied to the master", item=POINT_REF, min_items=1),
+    },
+)
+
+JOINT = Record(
+    title="generic rigid joint (pitch link, extra support)",
+    doc="Ties `slave` to `master` (or to the ground when `master` is omitted) along the given "
+        "translation axes and, if `rotation`, in rotation (Eqs. 7-8); one Lagrange multiplier "
+        "per constrained component.",
+    fields={
+        "name": Text(doc="unique joint name", pattern=r"[A-Za-z][A-Za-z0-9_/]*"),
+        "slave": POINT_REF,
+        "master": Record(title=POINT_REF.title, fields=POINT_REF.fields, one_required=POINT_REF.one_required,
+                         default=None, doc="omit for a joint to the ground"),
+        "axes": ListOf(doc="unit vectors (hub frame) of the constrained translations; `[]` for none",
+                       item=Vector(nonzero=True), default=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                       max_items=3),
+        "rotation": Flag(doc="tie the three rotations", default=True),
+        "displacement": Vector(doc="prescribed ground displacement (ground joints only)", unit="m",
+                               default=[0.0, 0.0, 0.0]),
+    },
+)
+
+SNUBBER = Record(
+    title="elastomeric snubber (paper Sec. 2.3, Eqs. 13-14)",
+    doc="6-DOF spring and damper between a torque-tube point and a flexbeam point, diagonal in "
+        "`axes`.",
+    fields={
+        "name": Text(doc="name used in results", pattern=NAME, default="snubber"),
+        "torque_tube": POINT_REF,
+        "flexbeam": POINT_REF,
+        "stiffness_translation": Vector(doc="k_u per axis", unit="N/m", minimum=0.0),
+        "stiffness_rotation": Vector(doc="k_theta per axis", unit="N m/rad", minimum=0.0),
+        "damping_translation": Vector(doc="C_u per axis", unit="N s/m", minimum=0.0, default=[0.0, 0.0, 0.0]),
+        "damping_rotation": Vector(doc="C_theta per axis", unit="N m s/rad", minimum=0.0,
+                                   default=[0.0, 0.0, 0.0]),
+        "axes": Matrix(doc="rows: the snubber axes as orthonormal unit vectors in the hub frame",
+                       rows=3, cols=3, default=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+    },
+)
+
+
 def _check_model(m: dict) -> None:
     names = [b["name"] for b in m["beams"]]
     for i, n in enumerate(names):
@@ -251,10 +317,16 @@ MODEL_SCHEMA = Record(
     title="model file",
     doc="A structural model: beams, their supports and loads.",
     fields={
+        "extends": Text(doc="a model file (path relative to this one) whose fields this file "
+                            "overrides: mappings merge key by key, lists and values replace",
+                        default=None),
         "name": Text(doc="model name", default="model"),
         "description": Text(doc="free text", default=""),
         "rotor": ROTOR,
         "beams": ListOf(doc="the beams of the model", item=BEAM, min_items=1),
+        "clevis": CLEVIS,
+        "joints": ListOf(doc="further rigid joints", item=JOINT, default=[]),
+        "snubbers": ListOf(doc="elastomeric snubbers", item=SNUBBER, default=[]),
         "solver": SOLVER,
     },
     check=_check_model,
@@ -295,11 +367,18 @@ class ModelConfig:
         return self.data["name"]
 
 
-def load_config(path: str | Path) -> ModelConfig:
-    """Read and validate a model YAML file (``ConfigError`` on any problem)."""
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def read_yaml(path: Path, chain: tuple[str, ...] = ()) -> dict:
+    """Parse a model file with its `extends` chain merged (not yet validated)."""
     p = str(path)
     try:
-        text = Path(path).read_text()
+        text = path.read_text()
     except OSError as exc:
         raise ConfigError(p, "", f"cannot read file ({exc.strerror or exc})") from None
     try:
@@ -310,6 +389,27 @@ def load_config(path: str | Path) -> ModelConfig:
         raise ConfigError(p, "", f"invalid YAML ({where}{getattr(exc, 'problem', exc)})") from None
     if raw is None:
         raise ConfigError(p, "", "file is empty")
+    if not isinstance(raw, dict):
+        raise ConfigError(p, "", "must be a mapping of fields")
+    base = raw.get("extends")
+    if base is None:
+        return raw
+    if not isinstance(base, str):
+        raise ConfigError(p, "extends", f"must be a file name, got {base!r}")
+    base_path = (path.parent / base).resolve()
+    if str(base_path) in chain + (str(path.resolve()),):
+        raise ConfigError(p, "extends", f"circular extends ({base})")
+    inherited = read_yaml(base_path, chain + (str(path.resolve()),))
+    inherited.pop("extends", None)
+    merged = _merge(inherited, {k: v for k, v in raw.items() if k != "extends"})
+    merged["extends"] = base
+    return merged
+
+
+def load_config(path: str | Path) -> ModelConfig:
+    """Read and validate a model YAML file (``ConfigError`` on any problem)."""
+    p = str(path)
+    raw = read_yaml(Path(path))
     return ModelConfig(p, MODEL_SCHEMA.validate(raw, p, ""))
 
 
@@ -374,7 +474,9 @@ def _support_joint(beam: Beam, point: int, bc, file: str, path: str) -> Joint | 
     if bc == "free":
         return None
     if bc == "clamped":
-        return Joint(f"hub/{beam.name}" if point == 0 else f"support/{beam.name}/{point}", ref)
+        if point == 0:
+            return Joint(f"hub/{beam.name}", ref, role="hub")
+        return Joint(f"support/{beam.name}/{point}", ref, role="support")
     disp = bc["displacement"]
     rot = bc["rotation"]
     if disp is None and rot is None:
@@ -383,7 +485,16 @@ def _support_joint(beam: Beam, point: int, bc, file: str, path: str) -> Joint | 
     u = np.array([0.0 if disp is None or v is None else v for v in (disp or [0, 0, 0])])
     return Joint(f"support/{beam.name}/{point}", ref, None, axes=axes, rotation=rot is not None,
                  prescribed_displacement=u,
-                 prescribed_rotation=np.zeros(3) if rot is None else np.array(rot, dtype=float))
+                 prescribed_rotation=np.zeros(3) if rot is None else np.array(rot, dtype=float),
+                 role="support")
+
+
+def _resolve(beams: dict[str, Beam], spec: dict, file: str, path: str) -> PointRef:
+    """A validated point mapping -> PointRef (clear error for unknown beams)."""
+    name = spec["beam"]
+    if name not in beams:
+        raise ConfigError(file, f"{path}.beam", f"unknown beam {name!r} (beams: {', '.join(beams)})")
+    return PointRef(name, _point_index(beams[name], spec, file, path))
 
 
 def build_beam(spec: dict, file: str, path: str) -> Beam:
@@ -447,8 +558,55 @@ def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticO
         for k, pl in enumerate(spec["point_loads"]):
             pt = _point_index(beam, pl, file, f"{path}.point_loads[{k}]")
             loads.append(PointLoad(beam.name, pt, np.array(pl["force"]), np.array(pl["moment"]), pl["follower"]))
-    _check_supported(beams, joints, [], file)
-    system = StructuralSystem(beams, joints, [], loads, gravity=d["rotor"]["gravity"], name=d["name"])
+    by_name = {b.name: b for b in beams}
+    clevises = []
+    if d["clevis"] is not None:
+        c = d["clevis"]
+        master = _resolve(by_name, c["master"], file, "clevis.master")
+        members = tuple(_resolve(by_name, m, file, f"clevis.members[{k}]") for k, m in enumerate(c["members"]))
+        for k, m in enumerate(members):
+            if m == master or m in members[:k]:
+                raise ConfigError(file, f"clevis.members[{k}]", f"point {m} is listed twice in the clevis")
+        clevises.append(Clevis(c["name"], master, members))
+    for k, js in enumerate(d["joints"]):
+        path = f"joints[{k}]"
+        slave = _resolve(by_name, js["slave"], file, f"{path}.slave")
+        master = None if js["master"] is None else _resolve(by_name, js["master"], file, f"{path}.master")
+        axes = np.array(js["axes"], dtype=float).reshape(-1, 3)
+        axes = axes / np.linalg.norm(axes, axis=1, keepdims=True) if len(axes) else axes
+        if len(axes) == 0 and not js["rotation"]:
+            raise ConfigError(file, path, "constrains nothing: give axes and/or rotation: true")
+        offset = np.zeros(3) if master is None else (
+            by_name[slave.beam].mesh.x_points[slave.point] - by_name[master.beam].mesh.x_points[master.point])
+        joints.append(Joint(js["name"], slave, master, offset=offset, axes=axes, rotation=js["rotation"],
+                            prescribed_displacement=np.array(js["displacement"]), role="joint"))
+    snubbers = []
+    for k, sn in enumerate(d["snubbers"]):
+        path = f"snubbers[{k}]"
+        t = _resolve(by_name, sn["torque_tube"], file, f"{path}.torque_tube")
+        f = _resolve(by_name, sn["flexbeam"], file, f"{path}.flexbeam")
+        if t.beam == f.beam:
+            raise ConfigError(file, path, "torque_tube and flexbeam points must be on different beams")
+        ax = np.array(sn["axes"], dtype=float)
+        if not np.allclose(ax @ ax.T, np.eye(3), atol=1e-9):
+            raise ConfigError(file, f"{path}.axes", "rows must be orthonormal unit vectors")
+        snubbers.append(Snubber(sn["name"], t, f, k_u=np.array(sn["stiffness_translation"]),
+                                k_theta=np.array(sn["stiffness_rotation"]),
+                                c_u=np.array(sn["damping_translation"]),
+                                c_theta=np.array(sn["damping_rotation"]), axes=ax))
+    names = [j.name for j in joints] + [f"{c.name}/{m.beam}" for c in clevises for m in c.members]
+    for k, n in enumerate(names):
+        if n in names[:k]:
+            raise ConfigError(file, "joints", f"joint name {n!r} is used twice")
+    all_joints = joints + [j for c in clevises
+                           for j in c.joints({r: by_name[r.beam].mesh.x_points[r.point]
+                                              for r in (c.master, *c.members)})]
+    _check_supported(beams, all_joints, snubbers, file)
+    try:
+        system = StructuralSystem(beams, joints, snubbers, loads, gravity=d["rotor"]["gravity"],
+                                  name=d["name"], clevises=clevises)
+    except ValueError as exc:
+        raise ConfigError(file, "", str(exc)) from None
     sv = d["solver"]
     options = StaticOptions(load_steps=sv["load_steps"], max_cutbacks=sv["max_cutbacks"],
                             newton=NewtonOptions(tolerance=sv["tolerance"], max_iterations=sv["max_iterations"]))

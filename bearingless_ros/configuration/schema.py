@@ -151,12 +151,13 @@ class Vector(Spec):
     length: int = 3
     nullable: bool = False
     nonzero: bool = False
+    minimum: float | None = None
 
     def type_name(self) -> str:
         return f"list of {self.length} numbers"
 
     def allowed(self) -> str:
-        parts = ["finite"]
+        parts = ["finite"] if self.minimum is None else [f"each >= {self.minimum:g}"]
         if self.nullable:
             parts.append("`null` = unconstrained")
         if self.nonzero:
@@ -171,7 +172,7 @@ class Vector(Spec):
             if v is None and self.nullable:
                 out.append(None)
                 continue
-            out.append(Number().validate(v, file, f"{path}[{i}]"))
+            out.append(Number(unit=self.unit, minimum=self.minimum).validate(v, file, f"{path}[{i}]"))
         if self.nonzero and all(v == 0 for v in out if v is not None):
             raise ConfigError(file, path, "must not be the zero vector")
         return out

@@ -41,7 +41,7 @@ import numpy as np
 
 from .rotations import rotation_matrix_and_derivatives, skew
 
-__all__ = ["PointRef", "Joint", "Snubber"]
+__all__ = ["PointRef", "Joint", "Snubber", "Clevis"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,8 @@ class Joint:
     prescribed_displacement : (3,) ground displacement (m), scaled by the
         load factor
     prescribed_rotation : (3,) ground rotation vector (rad), scaled likewise
+    role : ``hub`` (cantilever at the hub, Eq. 9), ``clevis`` (Eqs. 7-8),
+        ``support`` or ``joint``; only used to report results
     """
 
     name: str
@@ -80,6 +82,7 @@ class Joint:
     rotation: bool = True
     prescribed_displacement: np.ndarray = field(default_factory=lambda: np.zeros(3))
     prescribed_rotation: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    role: str = "joint"
 
     @property
     def n_rows(self) -> int:
@@ -213,3 +216,24 @@ class Snubber:
         dq[9:12] -= sx @ dq[0:3]
         dqd[9:12] -= sx @ dqd[0:3]
         return loads, dq, dqd
+
+
+@dataclass(frozen=True)
+class Clevis:
+    """Rigid clevis (paper Sec. 2.2): the blade root (``master``) and the
+    outboard ends of the flexbeams and the torque tube (``members``) move as
+    one rigid body.  Expands into one full joint per member (Eqs. 7-8) with
+    the constant offset taken from the undeformed geometry; their multipliers
+    are the clevis loads.
+    """
+
+    name: str
+    master: PointRef
+    members: tuple[PointRef, ...]
+
+    def joints(self, positions: dict[PointRef, np.ndarray]) -> list[Joint]:
+        """Joints tying each member to the master; ``positions`` are the
+        undeformed positions (3,) of the points (m, frame a)."""
+        x0 = positions[self.master]
+        return [Joint(f"{self.name}/{m.beam}", m, self.master, offset=positions[m] - x0, role="clevis")
+                for m in self.members]

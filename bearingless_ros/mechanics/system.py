@@ -42,7 +42,7 @@ import scipy.sparse as sp
 
 from . import element as el
 from .beam import Beam, PointLoad
-from .connections import Joint, PointRef, Snubber
+from .connections import Clevis, Joint, PointRef, Snubber
 from .rotations import (
     quaternion_conjugate,
     quaternion_multiply,
@@ -102,17 +102,30 @@ class StructuralSystem:
     point_loads : concentrated loads
     gravity : (3,) gravitational acceleration in frame a (m/s^2)
     name : model name
+    clevises : rigid clevises, expanded into joints (role ``clevis``)
     """
 
     def __init__(self, beams: list[Beam], joints: list[Joint] = (),
                  snubbers: list[Snubber] = (), point_loads: list[PointLoad] = (),
-                 gravity=(0.0, 0.0, 0.0), name: str = "model") -> None:
+                 gravity=(0.0, 0.0, 0.0), name: str = "model",
+                 clevises: list[Clevis] = ()) -> None:
         self.name = name
         self.beams = list(beams)
         self.beam_index = {b.name: i for i, b in enumerate(self.beams)}
         if len(self.beam_index) != len(self.beams):
             raise ValueError("beam names must be unique")
-        self.joints = list(joints)
+        self.clevises = list(clevises)
+        joints = list(joints)
+        for c in self.clevises:
+            for ref in (c.master, *c.members):
+                self._check_ref(ref)
+            joints.extend(c.joints({r: self.undeformed_position(r) for r in (c.master, *c.members)}))
+        self.joints = joints
+        slaves = [j.slave for j in self.joints]
+        for i, r in enumerate(slaves):
+            if r in slaves[:i]:
+                raise ValueError(f"point {r} is the constrained (slave) point of two joints; "
+                                 "constrain it once (redundant constraints make the system singular)")
         self.snubbers = list(snubbers)
         self.gravity = np.asarray(gravity, dtype=float)
         for ref in self._all_refs():
@@ -132,6 +145,10 @@ class StructuralSystem:
         for s in self.snubbers:
             yield s.t
             yield s.f
+
+    def undeformed_position(self, ref: PointRef) -> np.ndarray:
+        """Undeformed position (3,) of a point, frame a (m)."""
+        return self.beams[self.beam_index[ref.beam]].mesh.x_points[ref.point].copy()
 
     def _check_ref(self, ref: PointRef) -> None:
         if ref.beam not in self.beam_index:
