@@ -24,6 +24,14 @@ __all__ = ["BeamResult", "JointLoad", "ConnectionLoad", "beam_results", "joint_l
            "quaternion_to_rotation_vector"]
 
 
+class _Plain:
+    """Mixin: the dataclass as plain JSON-ready data (arrays as lists)."""
+
+    def to_dict(self) -> dict:
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+
+
+
 def quaternion_to_rotation_vector(q: np.ndarray) -> np.ndarray:
     """Principal rotation vector (rad, angle <= pi) of a unit quaternion."""
     q = np.asarray(q, dtype=float)
@@ -36,7 +44,7 @@ def quaternion_to_rotation_vector(q: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class BeamResult:
+class BeamResult(_Plain):
     """Deformed state of one beam.
 
     s : (N+1,) arc length of the points (m)
@@ -67,12 +75,10 @@ class BeamResult:
         """Displacement (3,) of the last point (m)."""
         return self.displacements[-1]
 
-    def to_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
 
 
 @dataclass
-class JointLoad:
+class JointLoad(_Plain):
     """Load a joint exerts on its slave beam (hub frame a, and slave section frame).
 
     ``force``/``moment`` (N, N m) act on the slave beam at its joint point;
@@ -89,8 +95,6 @@ class JointLoad:
     force_local: np.ndarray
     moment_local: np.ndarray
 
-    def to_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
 
 
 def _total_quaternions(q_ref: np.ndarray, params: np.ndarray) -> np.ndarray:
@@ -149,7 +153,7 @@ def joint_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> d
 
 
 @dataclass
-class ConnectionLoad:
+class ConnectionLoad(_Plain):
     """Load at a beam's connection point (clevis or hub).
 
     For the clevis: the force (N) and moment (N m, about the beam's own clevis
@@ -168,8 +172,6 @@ class ConnectionLoad:
     force_local: np.ndarray
     moment_local: np.ndarray
 
-    def to_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
 
 
 def _point_rotation(system, states, q_ref, ref) -> np.ndarray:

@@ -116,6 +116,41 @@ def _m6v(S, r0, c0, x, out):
         out[i] = S[r0 + i, c0] * x[0] + S[r0 + i, c0 + 1] * x[1] + S[r0 + i, c0 + 2] * x[2]
 
 
+@njit(cache=True, inline="always")
+def _momentum_rate(A, Rt, Cab, omega, w, X, Xdot, out, s1, s2):
+    """``out = omega~ A X + d/dt(A X)`` with ``d/dt(A X) = Rt (w x C^ab X) + A Xdot``:
+    the inertial rate of a sectional momentum ``X`` (the G_P, G_H terms of F1)."""
+    _mv(A, X, s1)
+    _cross(omega, s1, out)
+    _mv(Cab, X, s1)
+    _cross(w, s1, s2)
+    _mv(Rt, s2, s1)
+    for a in range(3):
+        out[a] += s1[a]
+    _mv(A, Xdot, s1)
+    for a in range(3):
+        out[a] += s1[a]
+
+
+@njit(cache=True, inline="always")
+def _momentum_rate_dtheta(dA_k, dRt_k, Rt, omega, w, dw, CX, X, Xdot, out, s1, s2):
+    """d/d theta_k of ``_momentum_rate`` (``w = Q theta_dot`` depends on theta
+    through Q: ``dw = dQ_k theta_dot``; ``CX = C^ab X``)."""
+    _mv(dA_k, X, s1)
+    _cross(omega, s1, out)
+    _cross(w, CX, s2)
+    _mv(dRt_k, s2, s1)
+    for a in range(3):
+        out[a] += s1[a]
+    _cross(dw, CX, s2)
+    _mv(Rt, s2, s1)
+    for a in range(3):
+        out[a] += s1[a]
+    _mv(dA_k, Xdot, s1)
+    for a in range(3):
+        out[a] += s1[a]
+
+
 @njit(cache=True)
 def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                       f_dead, m_dead, f_follower, m_follower, first_mass_moment,
@@ -172,8 +207,6 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     Cw = np.empty(3)
     CP = np.empty(3)
     CH = np.empty(3)
-    AP = np.empty(3)
-    AH = np.empty(3)
     GP = np.empty(3)
     GH = np.empty(3)
     VxP = np.empty(3)
@@ -253,22 +286,12 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             Om[a] += Cw[a]
         _mv(Cab, Pv, CP)
         _mv(Cab, Hv, CH)
-        _mv(A, Pv, AP)
-        _mv(A, Hv, AH)
-        _cross(omega, AP, GP)
-        _cross(w, CP, t1)
-        _mv(Rt, t1, t2)
-        _mv(A, Pd, t3)
-        for a in range(3):
-            GP[a] += t2[a] + t3[a]
-        _cross(omega, AH, GH)
-        _cross(w, CH, t1)
-        _mv(Rt, t1, t2)
-        _mv(A, Hd, t3)
+        _momentum_rate(A, Rt, Cab, omega, w, Pv, Pd, GP, t1, t2)
+        _momentum_rate(A, Rt, Cab, omega, w, Hv, Hd, GH, t1, t2)
         _cross(V, Pv, VxP)
         _mv(A, VxP, t4)
         for a in range(3):
-            GH[a] += t2[a] + t3[a] + t4[a]
+            GH[a] += t4[a]
 
         # --- distributed loads -----------------------------------------------
         _mv(A, f_follower[i], t1)
@@ -317,19 +340,9 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             # force rows: dA F, follower load, dG_P
             _mv(dA[k], Fv, t1)
             _mv(dA[k], f_follower[i], t2)
-            _mv(dA[k], Pv, t3)
-            _cross(omega, t3, GP)          # reuse GP as scratch: omega x dA P
-            _cross(w, CP, t4)
-            _mv(dRt[k], t4, t3)
+            # dG_P/dtheta_k (GP reused as scratch: the residual is written)
+            _momentum_rate_dtheta(dA[k], dRt[k], Rt, omega, w, dw, CP, Pv, Pd, GP, t3, t4)
             for a in range(3):
-                GP[a] += t3[a]
-            _cross(dw, CP, t4)
-            _mv(Rt, t4, t3)
-            for a in range(3):
-                GP[a] += t3[a]
-            _mv(dA[k], Pd, t3)
-            for a in range(3):
-                GP[a] += t3[a]
                 dfl = h * t2[a]
                 J[ROW_FU_S + a, col] = t1[a] + dfl - h * GP[a]
                 J[ROW_FU_E + a, col] = -t1[a] + dfl - h * GP[a]
@@ -341,19 +354,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             _cross(t4, gravity, ej)
             for a in range(3):
                 ml[a] = h * (t3[a] + ej[a])   # reuse ml as d mbar
-            _mv(dA[k], Hv, t3)
-            _cross(omega, t3, GH)
-            _cross(w, CH, t4)
-            _mv(dRt[k], t4, t3)
-            for a in range(3):
-                GH[a] += t3[a]
-            _cross(dw, CH, t4)
-            _mv(Rt, t4, t3)
-            for a in range(3):
-                GH[a] += t3[a]
-            _mv(dA[k], Hd, t3)
-            for a in range(3):
-                GH[a] += t3[a]
+            _momentum_rate_dtheta(dA[k], dRt[k], Rt, omega, w, dw, CH, Hv, Hd, GH, t3, t4)
             _mv(dA[k], VxP, t3)
             for a in range(3):
                 GH[a] += t3[a]
