@@ -265,6 +265,6 @@ def test_nonconvergence_is_reported_with_last_good_state():
     rep = sol.report
     assert not rep.converged
     assert rep.load_factor < 1.0
-    assert "cut-backs" in rep.reason
+    assert "cut-backs" in rep.reason and "failed" in rep.reason
     assert rep.cutbacks == 3
     assert np.all(np.isfinite(sol.x))

@@ -132,7 +132,7 @@ def newton_solve(
                 rs_new = r_new / row_scale
                 new_norm = float(np.max(np.abs(rs_new)))
                 tries += 1
-        small_step = float(np.max(np.abs(dx / col_scale))) * step
+        small_step = float(np.max(np.abs(dx / col_scale))) * step / max(1.0, float(np.max(np.abs(x / col_scale))))
         x, rs, prev, norm = x_new, rs_new, norm, new_norm
         history.append(norm)
         if not np.isfinite(norm):
@@ -144,7 +144,7 @@ def newton_solve(
             return x, NewtonReport(False, it, norm, stop, nfact, history)
         if norm <= options.tolerance:
             return x, NewtonReport(True, it, norm, "residual below tolerance", nfact, history)
-        if small_step < 1e-14 and norm < 1e3 * options.tolerance:
+        if small_step < 1e-13 and norm < 1e3 * options.tolerance:
             return x, NewtonReport(True, it, norm, "step at round-off level", nfact, history)
         if norm > options.divergence_factor * norm0:
             cache.clear()

@@ -53,7 +53,7 @@ class StaticOptions:
 
     load_steps : initial number of equal load increments
     max_cutbacks : how many times a step may be halved in a whole solve
-    min_step : smallest load-factor increment before giving up
+    min_step : smallest continuation increment (fraction of the way) before giving up
     growth : increment growth after a step that converged in <= 4 iterations
     recentre_angle : re-centre the rotation chart when a rotation unknown is
         further than this from the chart reference (rad)
@@ -171,51 +171,47 @@ def solve_static(
     options: StaticOptions = StaticOptions(),
     x0: np.ndarray | None = None,
     q_ref: np.ndarray | None = None,
-    start_factor: float = 0.0,
+    start: Inputs | None = None,
 ) -> StaticSolution:
     """Solve the static (steady, if ``inputs.rotor_speed`` != 0) equilibrium.
 
-    The load factor runs from ``start_factor`` (state ``x0``, default the
-    undeformed state) to ``inputs.load_factor``; the rotor speed is ramped in
-    proportion.  Returns the last converged state and a report; when the
-    solve fails, ``report.converged`` is False and the state is the last one
-    that converged (``report.load_factor`` tells how far it got).
+    Continuation from the operating point ``start`` (state ``x0``; default:
+    at rest and unloaded, undeformed state) to ``inputs``: rotor speed and
+    load factor move together along a straight path, in steps that adapt to
+    the Newton effort.  Returns the last converged state and a report; when
+    the solve fails, ``report.converged`` is False and the state is the last
+    one that converged (``report.load_factor`` tells how far it got).
     """
     x = system.zero_state() if x0 is None else np.array(x0, dtype=float)
     q = IDENTITY_CHART.copy() if q_ref is None else np.array(q_ref, dtype=float)
     xdot = np.zeros(system.n)
-    target = float(inputs.load_factor)
-    omega_target = float(inputs.rotor_speed)
+    a = Inputs(0.0, 0.0) if start is None else start
+    b = inputs
 
-    def inputs_at(lf: float) -> Inputs:
-        frac = lf / target if target != 0 else 1.0
-        return Inputs(rotor_speed=omega_target * frac, load_factor=lf)
+    def inputs_at(tau: float) -> Inputs:
+        return Inputs(rotor_speed=a.rotor_speed + tau * (b.rotor_speed - a.rotor_speed),
+                      load_factor=a.load_factor + tau * (b.load_factor - a.load_factor))
 
     def guard(xi: np.ndarray) -> str | None:
         return DEEP if chart_angle(system, xi) > options.max_chart_angle else None
 
-    lf = float(start_factor)
-    span = target - lf
-    step = span / max(1, options.load_steps)
-    rep = StaticReport(False, 0, 0, 0, np.nan, "not started", lf)
-    x_prev, lf_prev = None, None
-    if span == 0.0:
-        step = 0.0
+    tau = 0.0
+    step = 1.0 / max(1, options.load_steps)
+    rep = StaticReport(False, 0, 0, 0, np.nan, "not started", a.load_factor)
+    x_prev, tau_prev = None, None
     while True:
-        done = abs(target - lf) <= 1e-14 * max(1.0, abs(target))
-        if done and rep.load_steps > 0:
-            break
-        lf_try = target if (done or abs(step) >= abs(target - lf)) else lf + step
-        if x_prev is not None and lf != lf_prev:
-            x_guess = x + (x - x_prev) * ((lf_try - lf) / (lf - lf_prev))
+        tau_try = min(1.0, tau + step)
+        if x_prev is not None:
+            x_guess = x + (x - x_prev) * ((tau_try - tau) / (tau - tau_prev))
         else:
             x_guess = x
-        x_new, nrep = newton_solve(_equilibrium(system, inputs_at(lf_try), q, xdot), x_guess,
-                                   system.row_scale, system.col_scale, options.newton, guard=guard)
+        fun = _equilibrium(system, inputs_at(tau_try), q, xdot)
+        x_new, nrep = newton_solve(fun, x_guess, system.row_scale, system.col_scale, options.newton,
+                                   guard=guard)
         if not nrep.converged and x_guess is not x and nrep.reason != DEEP:
             # the secant predictor can overshoot near limit points: retry from x
-            x_new, nrep2 = newton_solve(_equilibrium(system, inputs_at(lf_try), q, xdot), x,
-                                        system.row_scale, system.col_scale, options.newton, guard=guard)
+            x_new, nrep2 = newton_solve(fun, x, system.row_scale, system.col_scale, options.newton,
+                                        guard=guard)
             nrep2.iterations += nrep.iterations
             nrep = nrep2
         rep.iterations += nrep.iterations
@@ -223,7 +219,7 @@ def solve_static(
         if nrep.converged and chart_angle(system, x_new) > options.recentre_angle:
             q_new = centred_chart(system, x_new, q)
             x_c = system.rechart(x_new, q, q_new)
-            x_c, nrep_c = newton_solve(_equilibrium(system, inputs_at(lf_try), q_new, xdot), x_c,
+            x_c, nrep_c = newton_solve(_equilibrium(system, inputs_at(tau_try), q_new, xdot), x_c,
                                        system.row_scale, system.col_scale, options.newton)
             rep.iterations += nrep_c.iterations
             rep.residual_norm = nrep_c.residual_norm
@@ -236,22 +232,22 @@ def solve_static(
             else:
                 nrep = nrep_c
         if nrep.converged:
-            x_prev, lf_prev = x, lf
-            x, lf = x_new, lf_try
+            x_prev, tau_prev = x, tau
+            x, tau = x_new, tau_try
             rep.load_steps += 1
-            rep.steps.append((lf, nrep.iterations, rep.residual_norm))
-            rep.load_factor = lf
+            rep.load_factor = inputs_at(tau).load_factor
+            rep.steps.append((rep.load_factor, nrep.iterations, rep.residual_norm))
             if nrep.iterations <= 4:
                 step *= options.growth
-            if abs(target - lf) <= 1e-14 * max(1.0, abs(target)):
+            if tau >= 1.0:
                 rep.converged = True
                 rep.reason = nrep.reason
                 break
         else:
             rep.cutbacks += 1
-            step = 0.5 * (lf_try - lf)
-            if rep.cutbacks > options.max_cutbacks or abs(step) < options.min_step * max(abs(span), 1e-300):
-                rep.reason = (f"step at load factor {lf_try:.6g} failed ({nrep.reason}) "
+            step = 0.5 * (tau_try - tau)
+            if rep.cutbacks > options.max_cutbacks or step < options.min_step:
+                rep.reason = (f"step to {tau_try:.6g} of the way to the target failed ({nrep.reason}) "
                               f"after {rep.cutbacks} cut-backs")
                 break
-    return StaticSolution(system, x, q, inputs_at(lf), rep)
+    return StaticSolution(system, x, q, inputs_at(tau), rep)

@@ -22,16 +22,26 @@ Joint (paper Eqs. 7–9, formulation "Multibody")
     is what the slave beam transmits to the clevis (or to the hub).
 
 Snubber (paper Eqs. 13–14)
-    A 6-DOF spring and damper between points *t* and *f*, diagonal in the
-    snubber axes ``E`` (columns, frame *a*)::
+    A 6-DOF spring and damper between points *t* (torque tube) and *f*
+    (flexbeam), diagonal in the snubber axes ``E`` (columns, frame *a*, given
+    in the undeformed configuration).  The snubber is mounted on the
+    flexbeam: the offset ``d = X_t - X_f`` is a rigid arm carried by the
+    flexbeam section (as for the clevis, Eq. 8) and the axes turn with that
+    section (``R_f``, the flexbeam point's rotation)::
 
-        F_t = -E K_u E^T (u_t - u_f) - E C_u E^T (u_t_dot - u_f_dot)
-        M_t = -E K_th E^T (th_t - th_f) - E C_th E^T (th_t_dot - th_f_dot)
-        F_f = -F_t,   M_f = -M_t - (x_t - x_f) x F_t
+        du       = u_t - u_f - (R_f - I) d                 relative displacement
+        du_dot   = u_t_dot - u_f_dot - R_f (w_f x d),      w_f = Q(th_f) th_f_dot
+        du_obj   = du_dot - omega_f x du,                  omega_f = R_f w_f
+        K_a = R_f E K_u E^T R_f^T,  C_a likewise
+        F_t = -K_a du - C_a du_obj,       M_t = -E K_th E^T dth - E C_th E^T dth_dot
+        F_f = -F_t,                        M_f = -M_t - (x_t - x_f) x F_t
 
-    The last term keeps the pair in moment equilibrium when the two points do
-    not coincide (``x`` = deformed positions); it vanishes for the usual
-    coincident attachment.
+    with ``dth = th_t - th_f`` (the paper's Eq. 13 on rotation parameters) and
+    ``x`` the deformed positions.  Because the spring energy
+    ``1/2 du . K_a du`` does not change under a rigid rotation of both points,
+    the loads are in exact moment balance, and the translational damper's
+    power is exactly ``-du_obj . C_a du_obj``.  The rotational part is
+    balanced and energy consistent to first order in the rotations.
 """
 from __future__ import annotations
 
@@ -39,7 +49,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .rotations import rotation_matrix_and_derivatives, skew
+from .rotations import q_matrix_and_derivatives, rotation_matrix_and_derivatives, skew
 
 __all__ = ["PointRef", "Joint", "Snubber", "Clevis"]
 
@@ -183,39 +193,85 @@ class Snubber:
         return tuple(e @ np.diag(np.asarray(v, dtype=float)) @ e.T
                      for v in (self.k_u, self.k_theta, self.c_u, self.c_theta))
 
-    def equations(self, qt, qf, qt_dot, qf_dot, xt0, xf0):
+    def equations(self, qt, qf, qt_dot, qf_dot, offset, R0):
         """Snubber loads and derivatives.
 
-        ``q = (u, theta)`` (6,) of each point, ``q_dot`` their rates, ``x0``
-        the undeformed positions (3,).  Returns ``loads`` (12,) = loads on t
-        (f, m) then on f (f, m), frame *a*; ``dq`` (12, 12) w.r.t.
-        ``(q_t, q_f)`` and ``dq_dot`` (12, 12) w.r.t. ``(q_t_dot, q_f_dot)``.
+        ``q = (u, theta)`` (6,) of each point, ``q_dot`` their rates, ``offset``
+        the arm ``d = X_t - X_f`` (3,), ``R0`` the chart reference rotation.
+        Returns ``loads`` (12,) = loads on t (f, m) then on f (f, m), frame a;
+        ``dq`` (12, 12) w.r.t. ``(q_t, q_f)`` and ``dq_dot`` (12, 12) w.r.t.
+        ``(q_t_dot, q_f_dot)``.  Column blocks: 0:3 u_t, 3:6 th_t, 6:9 u_f,
+        9:12 th_f.
         """
-        Ku, Kt, Cu, Ct = self.matrices()
-        du = qt[0:3] - qf[0:3]
+        Kb, Kt, Cb, Ct = self.matrices()
+        d = np.asarray(offset, dtype=float)
+        thf, thf_dot = qf[3:6], qf_dot[3:6]
+        Rl, dRl = rotation_matrix_and_derivatives(thf)
+        Q, dQ = q_matrix_and_derivatives(thf)
+        R = R0 @ Rl                                      # R_f
+        dR = [R0 @ dRl[k] for k in range(3)]
+        arm = R @ d
+        w = Q @ thf_dot
+        om = R @ w                                       # spatial angular velocity of f
+        du = qt[0:3] - qf[0:3] - (arm - d)
+        dud = qt_dot[0:3] - qf_dot[0:3] - R @ np.cross(w, d)
+        v = dud - np.cross(om, du)                       # objective relative rate
+        Ka, Ca = R @ Kb @ R.T, R @ Cb @ R.T
         dth = qt[3:6] - qf[3:6]
-        dud = qt_dot[0:3] - qf_dot[0:3]
         dthd = qt_dot[3:6] - qf_dot[3:6]
-        Ft = -Ku @ du - Cu @ dud
+        Ft = -Ka @ du - Ca @ v
         Mt = -Kt @ dth - Ct @ dthd
-        dx = (xt0 + qt[0:3]) - (xf0 + qf[0:3])
-        loads = np.concatenate([Ft, Mt, -Ft, -Mt - np.cross(dx, Ft)])
+        sep = d + qt[0:3] - qf[0:3]                      # x_t - x_f
+        loads = np.concatenate([Ft, Mt, -Ft, -Mt - np.cross(sep, Ft)])
+
+        # d du: (3, 12)
+        ddu = np.zeros((3, 12))
+        ddu[:, 0:3] = np.eye(3)
+        ddu[:, 6:9] = -np.eye(3)
+        ddu[:, 9:12] = -np.column_stack([dR[k] @ d for k in range(3)])
+        # d v / d q and d v / d q_dot: (3, 12)
+        dv = -skew(om) @ ddu
+        dvd = np.zeros((3, 12))
+        dvd[:, 0:3] = np.eye(3)
+        dvd[:, 6:9] = -np.eye(3)
+        for k in range(3):
+            dwk = dQ[k] @ thf_dot
+            d_dud = -(dR[k] @ np.cross(w, d) + R @ np.cross(dwk, d))
+            d_om = dR[k] @ w + R @ dwk
+            dv[:, 9 + k] += d_dud - np.cross(d_om, du)
+        dvd[:, 9:12] = R @ skew(d) @ Q + skew(du) @ R @ Q
+        # d F_t = -(dKa du + Ka ddu) - (dCa v + Ca dv)
+        dF = -Ka @ ddu - Ca @ dv
+        dFd = -Ca @ dvd
+        for k in range(3):
+            dKa = dR[k] @ Kb @ R.T + R @ Kb @ dR[k].T
+            dCa = dR[k] @ Cb @ R.T + R @ Cb @ dR[k].T
+            dF[:, 9 + k] -= dKa @ du + dCa @ v
         dq = np.zeros((12, 12))
         dqd = np.zeros((12, 12))
-        # d Ft / d (u_t, u_f), d Mt / d (th_t, th_f)
-        dq[0:3, 0:3], dq[0:3, 6:9] = -Ku, Ku
+        dq[0:3], dqd[0:3] = dF, dFd
         dq[3:6, 3:6], dq[3:6, 9:12] = -Kt, Kt
-        dqd[0:3, 0:3], dqd[0:3, 6:9] = -Cu, Cu
         dqd[3:6, 3:6], dqd[3:6, 9:12] = -Ct, Ct
-        dq[6:12] = -dq[0:6]
-        dqd[6:12] = -dqd[0:6]
-        # - d(dx x Ft) = Ft~ d(dx) - dx~ d(Ft)
-        sx, sf = skew(dx), skew(Ft)
-        dq[9:12, 0:3] += sf
-        dq[9:12, 6:9] -= sf
-        dq[9:12] -= sx @ dq[0:3]
-        dqd[9:12] -= sx @ dqd[0:3]
+        dq[6:9], dqd[6:9] = -dF, -dFd
+        # M_f = -M_t - sep x F_t:  d(-sep x F_t) = F_t~ d(sep) - sep~ d(F_t)
+        ss = skew(sep)
+        dq[9:12] = -dq[3:6] - ss @ dF
+        dq[9:12, 0:3] += skew(Ft)
+        dq[9:12, 6:9] -= skew(Ft)
+        dqd[9:12] = -dqd[3:6] - ss @ dFd
         return loads, dq, dqd
+
+    def relative_motion(self, qt, qf, qt_dot, qf_dot, offset, R0):
+        """``(du, dth, du_obj, dth_dot, K_a, C_a)`` as the spring and damper
+        see them (for energy and dissipation bookkeeping)."""
+        Kb, _, Cb, _ = self.matrices()
+        d = np.asarray(offset, dtype=float)
+        R = R0 @ rotation_matrix_and_derivatives(qf[3:6])[0]
+        w = q_matrix_and_derivatives(qf[3:6])[0] @ qf_dot[3:6]
+        du = qt[0:3] - qf[0:3] - (R @ d - d)
+        dud = qt_dot[0:3] - qf_dot[0:3] - R @ np.cross(w, d)
+        v = dud - np.cross(R @ w, du)
+        return du, qt[3:6] - qf[3:6], v, qt_dot[3:6] - qf_dot[3:6], R @ Kb @ R.T, R @ Cb @ R.T
 
 
 @dataclass(frozen=True)

@@ -308,8 +308,11 @@ class StructuralSystem:
             else:
                 dead[rows] += fm
         self._dead_point = dead
+        signature = tuple((ld.beam, ld.point) for ld, _, _ in follower)
         self._follower = follower
-        self._build_pattern()
+        if signature != getattr(self, "_follower_signature", None):
+            self._follower_signature = signature
+            self._build_pattern()   # new follower targets change the sparsity pattern
 
     def _follower_source(self, ld: PointLoad) -> tuple[int, int]:
         """(global element index, sign) whose half-element gives the point's
@@ -423,7 +426,7 @@ class StructuralSystem:
             k = 0
         k = self._follower_terms(r, res, jx, R0, lf, want_jacobian, k)
         k = self._joint_terms(x, r, R0, q_ref, lf, want_jacobian, k)
-        k = self._snubber_terms(x, xdot, r, want_jacobian, k)
+        k = self._snubber_terms(x, xdot, r, R0, want_jacobian, k)
         if want_jacobian and k != len(vx):  # pragma: no cover - pattern bookkeeping
             raise RuntimeError("Jacobian pattern bookkeeping error")
         return r, vx, vxd
@@ -488,12 +491,11 @@ class StructuralSystem:
                     k += nn
         return k
 
-    def _snubber_terms(self, x, xdot, r, want_jacobian, k):
+    def _snubber_terms(self, x, xdot, r, R0, want_jacobian, k):
         for s in self.snubbers:
             ct, cf = self.point_columns(s.t), self.point_columns(s.f)
-            xt0 = self.layout(s.t.beam).beam.mesh.x_points[s.t.point]
-            xf0 = self.layout(s.f.beam).beam.mesh.x_points[s.f.point]
-            loads, dq, dqd = s.equations(x[ct], x[cf], xdot[ct], xdot[cf], xt0, xf0)
+            arm = self.undeformed_position(s.t) - self.undeformed_position(s.f)
+            loads, dq, dqd = s.equations(x[ct], x[cf], xdot[ct], xdot[cf], arm, R0)
             eq = np.concatenate([self.layout(s.t.beam).eq_rows[s.t.point],
                                  self.layout(s.f.beam).eq_rows[s.f.point]])
             r[eq] += loads

@@ -1,0 +1,202 @@
+"""Time integration of the full multibody system: generalized-alpha, first order.
+
+The residual ``R(xdot, x, t) = 0`` of ``StructuralSystem`` is first order in
+time; its rates appear linearly.  It is integrated with the generalized-alpha
+method for first-order systems (Jansen, Whiting & Hulbert 2000; formulation
+note, "Analyses / Time domain")::
+
+    x_{n+1}        = x_n + dt xdot_n + gamma dt (xdot_{n+1} - xdot_n)
+    xdot_{n+am}    = xdot_n + a_m (xdot_{n+1} - xdot_n)
+    x_{n+af}       = x_n + a_f (x_{n+1} - x_n)
+    R(xdot_{n+am}, x_{n+af}, t_{n+af}) = 0
+
+    a_m = (3 - rho_inf) / (2 (1 + rho_inf)),  a_f = 1 / (1 + rho_inf),
+    gamma = 1/2 + a_m - a_f
+
+Second order for any ``rho_inf`` in [0, 1]; ``rho_inf`` is the spectral radius
+at infinite frequency: 1 keeps everything (implicit midpoint rule, energy
+conserving for linear systems), smaller values damp the spurious
+high-frequency content of the algebraic variables (forces, moments,
+multipliers).  The Newton matrix is ``a_f J_x + a_m / (gamma dt) J_xdot`` from
+the same exact Jacobians as every other analysis.
+
+``Integrator`` is a steppable object (``step(dt, ...)``), as a ROS timer
+needs; ``simulate`` is a thin loop over it.  A step whose Newton iteration
+fails is retried as two half steps (recursively); if it still fails an
+``IntegrationError`` says when and why and the integrator keeps its last
+good state.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mechanics.beam import PointLoad
+from ..mechanics.system import Inputs, StructuralSystem
+from .newton import FactorCache, NewtonOptions, newton_solve
+from .static import StaticOptions, solve_static
+
+__all__ = ["TimeOptions", "StepReport", "IntegrationError", "Integrator", "generalized_alpha"]
+
+
+def generalized_alpha(rho_inf: float) -> tuple[float, float, float]:
+    """(a_m, a_f, gamma) of the first-order generalized-alpha method."""
+    if not 0.0 <= rho_inf <= 1.0:
+        raise ValueError(f"rho_inf must be in [0, 1], got {rho_inf}")
+    am = 0.5 * (3.0 - rho_inf) / (1.0 + rho_inf)
+    af = 1.0 / (1.0 + rho_inf)
+    return am, af, 0.5 + am - af
+
+
+@dataclass(frozen=True)
+class TimeOptions:
+    """Time integration settings.
+
+    rho_inf : spectral radius at infinity, 0..1 (1 = no numerical dissipation)
+    tolerance : scaled residual at which a step's Newton iteration stops
+    max_iterations : Newton iterations per (sub)step
+    max_cutbacks : how many times a failing step is halved
+    modified_newton : reuse the Newton matrix factorisation across
+        iterations and steps while it contracts well
+    """
+
+    rho_inf: float = 0.8
+    tolerance: float = 1e-9
+    max_iterations: int = 12
+    max_cutbacks: int = 5
+    modified_newton: bool = True
+
+
+@dataclass
+class StepReport:
+    """Outcome of one ``Integrator.step``."""
+
+    time: float
+    iterations: int
+    residual_norm: float
+    substeps: int
+    factorizations: int
+
+
+class IntegrationError(RuntimeError):
+    """A time step failed even after cut-backs; the integrator kept its state."""
+
+    def __init__(self, time: float, residual: float, reason: str) -> None:
+        self.time, self.residual, self.reason = time, residual, reason
+        super().__init__(f"time step from t = {time:.6g} s failed after cut-backs: {reason} "
+                         f"(scaled residual {residual:.3e}); the last good state is kept")
+
+
+def _load_list(loads) -> list[PointLoad]:
+    return list(loads) if loads is not None else []
+
+
+def _scaled(loads: list[PointLoad], w: float) -> list[PointLoad]:
+    return [PointLoad(ld.beam, ld.point, w * np.asarray(ld.force, float), w * np.asarray(ld.moment, float),
+                      ld.follower) for ld in loads]
+
+
+class Integrator:
+    """Generalized-alpha integrator of a ``StructuralSystem``.
+
+    Parameters
+    ----------
+    system : the model (its point loads are managed by the integrator)
+    x0, xdot0 : initial state and rates, shape (n,)
+    q_ref : rotation chart of the state (kept fixed during the run)
+    inputs : operating inputs at ``t0`` (rotor speed, rad/s)
+    loads : point loads acting at ``t0``
+    """
+
+    def __init__(self, system: StructuralSystem, x0: np.ndarray, xdot0: np.ndarray, q_ref: np.ndarray,
+                 inputs: Inputs = Inputs(), loads=None, t0: float = 0.0,
+                 options: TimeOptions = TimeOptions()) -> None:
+        self.system = system
+        self.options = options
+        self.am, self.af, self.gamma = generalized_alpha(options.rho_inf)
+        self.t = float(t0)
+        self.x = np.array(x0, dtype=float)
+        self.xdot = np.array(xdot0, dtype=float)
+        self.q_ref = np.array(q_ref, dtype=float)
+        self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
+        self.loads = _load_list(loads)
+        self._cache = FactorCache()
+        self.steps = 0
+        self.last_report: StepReport | None = None
+
+    @classmethod
+    def from_steady(cls, system: StructuralSystem, inputs: Inputs = Inputs(), loads=None,
+                    options: TimeOptions = TimeOptions(),
+                    static_options: StaticOptions = StaticOptions()) -> "Integrator":
+        """Start from the steady state at ``inputs`` (speed stepping from rest)."""
+        system.set_point_loads(_load_list(loads))
+        sol = solve_static(system, Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0), static_options)
+        if not sol.report.converged:
+            raise IntegrationError(0.0, sol.report.residual_norm,
+                                   f"initial steady state did not converge ({sol.report.reason})")
+        return cls(system, sol.x, np.zeros(system.n), sol.q_ref, sol.inputs, loads, 0.0, options)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, dt: float, inputs: Inputs | None = None, loads=None) -> StepReport:
+        """Advance by ``dt`` (s) to the inputs/loads given for the end of the
+        step (default: unchanged); both vary linearly over the step."""
+        if not (dt > 0.0 and np.isfinite(dt)):
+            raise ValueError(f"time step must be positive and finite, got {dt}")
+        target_in = self.inputs if inputs is None else Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
+        target_loads = self.loads if loads is None else _load_list(loads)
+        rep = self._advance(dt, target_in, target_loads, depth=0)
+        self.steps += 1
+        self.last_report = rep
+        return rep
+
+    def _advance(self, dt, target_in, target_loads, depth) -> StepReport:
+        ok, x1, xd1, iters, res, nfact, why = self._try(dt, target_in, target_loads)
+        if ok:
+            self.t += dt
+            self.x, self.xdot = x1, xd1
+            self.inputs, self.loads = target_in, target_loads
+            return StepReport(self.t, iters, res, 1, nfact)
+        if depth >= self.options.max_cutbacks:
+            raise IntegrationError(self.t, res, why)
+        self._cache.clear()
+        mid_in = Inputs(rotor_speed=0.5 * (self.inputs.rotor_speed + target_in.rotor_speed), load_factor=1.0)
+        mid_loads = _scaled(self.loads, 0.5) + _scaled(target_loads, 0.5)
+        t_start, x_save, xd_save, in_save, ld_save = self.t, self.x, self.xdot, self.inputs, self.loads
+        try:
+            r1 = self._advance(0.5 * dt, mid_in, mid_loads, depth + 1)
+            r2 = self._advance(0.5 * dt, target_in, target_loads, depth + 1)
+        except IntegrationError:
+            self.t, self.x, self.xdot, self.inputs, self.loads = t_start, x_save, xd_save, in_save, ld_save
+            raise
+        self.loads = target_loads
+        return StepReport(self.t, r1.iterations + r2.iterations, r2.residual_norm,
+                          r1.substeps + r2.substeps, r1.factorizations + r2.factorizations)
+
+    def _try(self, dt, target_in, target_loads):
+        sys_, am, af, g = self.system, self.am, self.af, self.gamma
+        xn, xdn = self.x, self.xdot
+        alpha_in = Inputs(rotor_speed=self.inputs.rotor_speed + af * (target_in.rotor_speed - self.inputs.rotor_speed),
+                          load_factor=1.0)
+        sys_.set_point_loads(_scaled(self.loads, 1.0 - af) + _scaled(target_loads, af))
+        # xdot_{n+1} = (x - x_n) / (g dt) - (1 - g) / g xdot_n, hence
+        # xdot_{n+am} = xdot_n (1 - am / g) - c x_n + c x with c = am / (g dt)
+        c_rate = am / (g * dt)
+        base_rate = xdn * (1.0 - am / g) - c_rate * xn
+
+        def fun(x, want_jacobian):
+            xa = xn + af * (x - xn)
+            xda = base_rate + c_rate * x
+            r, vx, vxd = sys_.residual(xa, xda, alpha_in, self.q_ref, want_jacobian)
+            if not want_jacobian:
+                return r, None
+            return r, sys_.csc(af * vx + c_rate * vxd)
+
+        x_guess = xn + dt * xdn
+        opts = NewtonOptions(tolerance=self.options.tolerance, max_iterations=self.options.max_iterations,
+                             divergence_factor=1e8, line_search=False)
+        key = (dt, sys_.pattern_version, self.options.rho_inf)
+        x1, rep = newton_solve(fun, x_guess, sys_.row_scale, sys_.col_scale, opts,
+                               modified=self.options.modified_newton, cache=self._cache, cache_key=key)
+        xd1 = (x1 - xn) / (g * dt) - ((1.0 - g) / g) * xdn
+        return rep.converged, x1, xd1, rep.iterations, rep.residual_norm, rep.factorizations, rep.reason

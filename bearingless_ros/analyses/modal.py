@@ -1,0 +1,185 @@
+"""Modal analysis about a steady (deformed, rotating) state, and speed sweeps.
+
+Formulation note, "Analyses / Modal": linearise the residual about the steady
+state, ``J_x dx + J_xdot dxdot = 0``; with ``dx = phi e^{s t}`` this is the
+generalised eigenproblem ``J_x phi = -s J_xdot phi``.  It is solved by
+shift-invert about ``sigma``: ``(J_x + sigma J_xdot)^{-1} J_xdot phi =
+phi / (sigma - s)``, whose largest eigenvalues are the modes nearest the
+shift.  ``J_xdot`` is singular (forces, moments and multipliers have no
+rates): those directions are infinite eigenvalues and drop out.
+
+Frequencies are in the rotating hub frame (as the blade sees them); the
+Coriolis and centrifugal terms come from the same residual as every other
+analysis.  Modes are tracked across a speed sweep by the modal assurance
+criterion (MAC) of their point displacement/rotation shapes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse.linalg as spla
+
+from ..mechanics import element as el
+from ..mechanics.system import Inputs, StructuralSystem
+from .static import StaticOptions, StaticSolution, solve_static
+
+__all__ = ["Mode", "ModalResult", "modal_analysis", "speed_sweep", "mac"]
+
+
+@dataclass
+class Mode:
+    """One vibration mode (rotating frame).
+
+    eigenvalue : s (1/s); the motion is Re(phi e^{s t})
+    frequency_hz : damped frequency |Im s| / 2 pi (Hz)
+    natural_frequency_hz : |s| / 2 pi (Hz)
+    damping_ratio : -Re s / |s|
+    shapes : per beam, complex (N+1, 6) point displacement (m) and rotation
+        parameter (rad) amplitudes in frame a, scaled to unit largest displacement
+    kind : dominant motion of the largest-amplitude beam: flap (z), lag (y),
+        axial (x) or torsion
+    """
+
+    eigenvalue: complex
+    frequency_hz: float
+    natural_frequency_hz: float
+    damping_ratio: float
+    shapes: dict[str, np.ndarray]
+    kind: str
+    vector: np.ndarray = field(repr=False, default=None)
+
+    def shape_vector(self) -> np.ndarray:
+        """All beams' point shapes stacked (for MAC)."""
+        return np.concatenate([v.ravel() for v in self.shapes.values()])
+
+
+@dataclass
+class ModalResult:
+    """Modes at one operating point, lowest frequency first."""
+
+    rotor_speed: float
+    modes: list[Mode]
+    steady: StaticSolution
+
+
+def mac(a: np.ndarray, b: np.ndarray) -> float:
+    """Modal assurance criterion of two complex shape vectors (0..1)."""
+    num = abs(np.vdot(a, b)) ** 2
+    den = np.vdot(a, a).real * np.vdot(b, b).real
+    return float(num / den) if den > 0 else 0.0
+
+
+def _linearisation(system: StructuralSystem, sol: StaticSolution):
+    xd = np.zeros(system.n)
+    _, vx, vxd = system.residual(sol.x, xd, sol.inputs, sol.q_ref, True)
+    A = system.csc(vx.copy(), scaled=True)
+    B = system.csc(vxd.copy(), scaled=True)
+    return A, B
+
+
+def _point_shapes(system: StructuralSystem, sol: StaticSolution, phi: np.ndarray) -> dict[str, np.ndarray]:
+    """Linearised point kinematics of a mode: d(u, theta) at every point from
+    the element rows that give the point values (``u_0 = f_F^s(0)``,
+    ``u_j = -f_F^e(j-1)``), times the element part of ``phi``."""
+    system.residual(sol.x, np.zeros(system.n), sol.inputs, sol.q_ref, True)
+    jx = system._jx
+    out = {}
+    for lay in system.layouts:
+        e0 = lay.elem_slice.start
+        n = lay.beam.n_elements
+        shp = np.zeros((n + 1, 6), dtype=complex)
+        ph0 = phi[lay.elem_cols[0]]
+        shp[0, 0:3] = jx[e0, el.ROW_FF_S:el.ROW_FF_S + 3] @ ph0
+        shp[0, 3:6] = jx[e0, el.ROW_FM_S:el.ROW_FM_S + 3] @ ph0
+        for i in range(n):
+            ph = phi[lay.elem_cols[i]]
+            shp[i + 1, 0:3] = -jx[e0 + i, el.ROW_FF_E:el.ROW_FF_E + 3] @ ph
+            shp[i + 1, 3:6] = -jx[e0 + i, el.ROW_FM_E:el.ROW_FM_E + 3] @ ph
+        out[lay.beam.name] = shp
+    return out
+
+
+def _classify(shapes: dict[str, np.ndarray], system: StructuralSystem) -> str:
+    name = max(shapes, key=lambda b: np.abs(shapes[b][:, 0:3]).max())
+    s = shapes[name]
+    L = system.layout(name).beam.length
+    # energies of the translation components and of twist over a lever of L/10
+    e = [np.sum(np.abs(s[:, k]) ** 2) for k in range(3)] + [np.sum(np.abs(s[:, 3] * 0.1 * L) ** 2)]
+    return ("axial", "lag", "flap", "torsion")[int(np.argmax(e))]
+
+
+def modal_analysis(system: StructuralSystem, steady: StaticSolution, n_modes: int = 8,
+                   sigma: float = 0.0) -> ModalResult:
+    """The ``n_modes`` modes nearest the shift ``sigma`` (1/s; 0 = lowest)
+    about the steady state ``steady`` (a converged ``solve_static`` result)."""
+    A, B = _linearisation(system, steady)
+    n = system.n
+    k = min(2 * n_modes + 6, n - 2)
+    M = (A + sigma * B).tocsc()
+    if n <= 100:
+        w, v = sla.eig(A.toarray(), -B.toarray())
+        ok = np.isfinite(w)
+        s_all, vecs = w[ok], v[:, ok]
+    else:
+        lu = spla.splu(M, permc_spec="COLAMD")
+        op = spla.LinearOperator((n, n), matvec=lambda y: lu.solve(B @ y), dtype=float)
+        nu, vecs = spla.eigs(op, k=k, which="LM", tol=1e-10, maxiter=5000)
+        keep = np.abs(nu) > 1e-300
+        s_all, vecs = sigma - 1.0 / nu[keep], vecs[:, keep]
+    # one of each conjugate pair: oscillatory modes with Im s > 0
+    sel = np.where(s_all.imag > 1e-8 * np.abs(s_all))[0]
+    order = sel[np.argsort(np.abs(s_all[sel].imag))][:n_modes]
+    modes = []
+    for idx in order:
+        s = complex(s_all[idx])
+        phi = vecs[:, idx] * system.col_scale
+        shapes = _point_shapes(system, steady, phi)
+        big = max(np.abs(v[:, 0:3]).max() for v in shapes.values())
+        ref = max(shapes.values(), key=lambda v: np.abs(v[:, 0:3]).max())
+        j = np.unravel_index(np.argmax(np.abs(ref[:, 0:3])), ref[:, 0:3].shape)
+        norm = ref[:, 0:3][j] / abs(ref[:, 0:3][j]) * big   # unit largest displacement, real there
+        shapes = {b: v / norm for b, v in shapes.items()}
+        modes.append(Mode(s, abs(s.imag) / (2 * np.pi), abs(s) / (2 * np.pi), -s.real / abs(s),
+                          shapes, _classify(shapes, system), phi / norm))
+    return ModalResult(steady.inputs.rotor_speed, modes, steady)
+
+
+def speed_sweep(system: StructuralSystem, speeds: np.ndarray, n_modes: int = 8,
+                options: StaticOptions = StaticOptions(), load_factor: float = 1.0,
+                track: bool = True) -> list[ModalResult]:
+    """Modal analyses at each rotor speed (rad/s), each steady state
+    continued from the previous one; with ``track`` the modes of each speed
+    are reordered to follow the previous speed's modes by MAC (a fan plot
+    line is then one physical mode even where frequencies cross)."""
+    results: list[ModalResult] = []
+    prev = None
+    for omega in speeds:
+        target = Inputs(rotor_speed=float(omega), load_factor=load_factor)
+        if prev is None:
+            sol = solve_static(system, target, options)
+        else:
+            sol = solve_static(system, target, options, x0=prev.x, q_ref=prev.q_ref, start=prev.inputs)
+        if not sol.report.converged:
+            raise RuntimeError(f"steady state at {omega:g} rad/s did not converge: {sol.report.summary()}")
+        res = modal_analysis(system, sol, n_modes=n_modes + 2 if track else n_modes)
+        if track and results:
+            res.modes = _track(results[-1].modes, res.modes, n_modes)
+        else:
+            res.modes = res.modes[:n_modes]
+        results.append(res)
+        prev = sol
+    return results
+
+
+def _track(previous: list[Mode], current: list[Mode], n: int) -> list[Mode]:
+    """Order ``current`` to follow ``previous`` by best MAC (greedy)."""
+    left = list(range(len(current)))
+    out = []
+    for p in previous[:n]:
+        if not left:
+            break
+        scores = [mac(p.shape_vector(), current[i].shape_vector()) for i in left]
+        out.append(current[left.pop(int(np.argmax(scores)))])
+    return out
