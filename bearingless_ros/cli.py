@@ -87,6 +87,134 @@ def _static(args) -> int:
     return EXIT_OK if rep.converged else EXIT_NOT_CONVERGED
 
 
+def _rpm_range(text: str) -> np.ndarray:
+    """``START:STOP:STEP`` (RPM, inclusive) or a comma list -> rad/s array."""
+    try:
+        if ":" in text:
+            a, b, c = (float(v) for v in text.split(":"))
+            if c <= 0 or b < a:
+                raise ValueError
+            rpm = np.arange(a, b + 0.5 * c, c)
+        else:
+            rpm = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected START:STOP:STEP or a comma list of RPM, got {text!r}") from None
+    if rpm.size == 0 or not np.all(np.isfinite(rpm)) or np.any(rpm < 0) or np.any(rpm > 1e5) or rpm.size > 500:
+        raise argparse.ArgumentTypeError(f"RPM values must be 0..1e5 and at most 500 of them, got {text!r}")
+    return rpm * 2 * np.pi / 60.0
+
+
+def _modes(args) -> int:
+    from .analyses.modal import speed_sweep
+    from .configuration.model_config import build_system, load_config
+    from .plots.fan import fan_table, plot_fan, write_fan_csv, write_fan_json
+
+    cfg = load_config(args.config)
+    system, _, options = build_system(cfg)
+    if args.unloaded:
+        system.set_point_loads([])
+    t0 = time.perf_counter()
+    try:
+        results = speed_sweep(system, args.rpm, n_modes=args.modes, options=options)
+    except RuntimeError as exc:
+        print(f"bearingless-rotor: {exc}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    rows = fan_table(results)
+    print(f"model {cfg.name!r}: {len(results)} speeds x {args.modes} modes in "
+          f"{time.perf_counter() - t0:.2f} s (frequencies in the rotating frame)")
+    header = "  rpm   " + " ".join(f"{'mode ' + str(k + 1):>14s}" for k in range(args.modes))
+    print(header)
+    for res in results:
+        cells = " ".join(f"{m.frequency_hz:9.3f} {m.kind[:4]:4s}" for m in res.modes)
+        print(f"{res.rotor_speed * 60 / (2 * np.pi):7.1f} {cells}")
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        stem = out / f"{cfg.name}_modes"
+        write_fan_csv(rows, f"{stem}.csv")
+        write_fan_json(rows, f"{stem}.json", {"model": cfg.name, "config": str(cfg.path),
+                                              "unloaded": args.unloaded})
+        plot_fan(rows, f"{stem}_fan.png", title=f"{cfg.name}: fan plot")
+    except OSError as exc:
+        print(f"bearingless-rotor: cannot write to {out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"wrote {stem}.csv, {stem}.json, {stem}_fan.png")
+    return EXIT_OK
+
+
+def _simulate(args) -> int:
+    from .analyses.dynamics import IntegrationError, TimeOptions
+    from .analyses.simulation import simulate
+    from .configuration.model_config import build_system, load_config
+    from .configuration.scenario import default_scenario, load_scenario
+
+    cfg = load_config(args.config)
+    system, _, options = build_system(cfg)
+    if args.scenario:
+        scenario = load_scenario(args.scenario, system)
+    else:
+        scenario = default_scenario(system, cfg.data["rotor"]["nominal_speed"])
+    duration = args.duration if args.duration is not None else scenario.duration
+    if duration is None:
+        print("bearingless-rotor: give --duration (the scenario sets none)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    opts = TimeOptions(rho_inf=args.rho_inf)
+    try:
+        hist = simulate(system, scenario, duration, args.dt, opts, options, every=args.every)
+        status = EXIT_OK
+    except IntegrationError as exc:
+        print(f"bearingless-rotor: {exc}", file=sys.stderr)
+        hist, status = exc.history, EXIT_NOT_CONVERGED
+    print(f"model {cfg.name!r}, scenario {scenario.name!r}: {hist.steps} steps of {args.dt:g} s "
+          f"to t = {hist.time[-1]:.4g} s in {hist.wall_time:.2f} s wall "
+          f"(real-time factor {hist.real_time_factor:.2f}, "
+          f"{np.mean(hist.iterations[1:]) if len(hist.iterations) > 1 else 0:.2f} Newton iterations/step)")
+    for lay in system.layouts:
+        b = lay.beam.name
+        u = [hist.series(f"tip/{b}/{c}")[-1] for c in "xyz"]
+        print(f"  {b:14s} tip displacement at the end {_vec(u, '.5e')} m")
+    for c in system.clevises:
+        for m in (*c.members, c.master):
+            f = np.array([hist.series(f"{c.name}/{m.beam}/f{k}") for k in "xyz"])
+            peak = np.abs(f).max(axis=1)
+            print(f"  {c.name}/{m.beam:10s} peak |F| per axis {_vec(peak)} N")
+    try:
+        if args.json:
+            hist.write_json(args.json)
+            print(f"wrote {args.json}")
+        if args.csv:
+            hist.write_csv(args.csv)
+            print(f"wrote {args.csv}")
+    except OSError as exc:
+        print(f"bearingless-rotor: cannot write output: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return status
+
+
+def _positive_float(text: str) -> float:
+    v = _finite_float(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return v
+
+
+def _unit_interval(text: str) -> float:
+    v = _finite_float(text)
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
+    return v
+
+
 def _jsonable(v):
     if isinstance(v, np.ndarray):
         return v.tolist()
@@ -115,6 +243,27 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--rotor-speed", metavar="RAD_S", type=_finite_float, default=None,
                     help="rotor speed (rad/s) of a steady rotating solve; default: the model's rotor.rotor_speed")
     st.set_defaults(func=_static)
+    md = sub.add_parser("modes", help="modal analysis about the steady state over a rotor-speed sweep (fan plot)")
+    md.add_argument("config", help="model YAML file")
+    md.add_argument("--rpm", type=_rpm_range, default=_rpm_range("0:450:25"),
+                    help="rotor speeds in RPM: START:STOP:STEP (inclusive) or a comma list (default 0:450:25)")
+    md.add_argument("--modes", type=_positive_int, default=8, help="number of modes (default 8)")
+    md.add_argument("--out", default="runs", help="output folder for CSV, JSON and the fan plot PNG")
+    md.add_argument("--unloaded", action="store_true",
+                    help="linearise about the steady state without the model's point loads")
+    md.set_defaults(func=_modes)
+    sm = sub.add_parser("simulate", help="time-domain simulation (generalized-alpha) of a scenario")
+    sm.add_argument("config", help="model YAML file")
+    sm.add_argument("--duration", type=_positive_float, default=None, help="simulated time (s)")
+    sm.add_argument("--dt", type=_positive_float, required=True, help="time step (s)")
+    sm.add_argument("--scenario", help="scenario YAML (speed schedule, load histories); "
+                                       "default: spin-up to the model's nominal speed")
+    sm.add_argument("--rho-inf", type=_unit_interval, default=0.8,
+                    help="numerical dissipation: spectral radius at infinity, 0..1 (default 0.8)")
+    sm.add_argument("--every", type=_positive_int, default=1, help="record every K-th step (default 1)")
+    sm.add_argument("--json", metavar="OUT", help="write the time history as JSON")
+    sm.add_argument("--csv", metavar="OUT", help="write the time history as CSV")
+    sm.set_defaults(func=_simulate)
     return p
 
 

@@ -31,7 +31,7 @@ def _eval(x, xd, args, jac=False):
     element_residuals(x, xd, args["frames"], args["compliance"], args["mass"], args["half_lengths"],
                       args["centres"], args["f_dead"], args["m_dead"], args["f_follower"],
                       args["m_follower"], args["first_mass_moment"], args["R0"], args["omega"],
-                      args["gravity"], jac, res, J, Jd)
+                      args["gravity"], args.get("load_factor", 0.7), jac, res, J, Jd)
     return res, J, Jd
 
 

@@ -34,7 +34,11 @@ import numpy as np
 
 from ..mechanics.beam import PointLoad
 from ..mechanics.system import Inputs, StructuralSystem
-from .newton import FactorCache, NewtonOptions, newton_solve
+from numba import njit
+
+from ..mechanics import assembly as asm
+from .newton import FactorCache
+from .sparse_lu import SparseLU, lu_solve
 from .static import StaticOptions, solve_static
 
 __all__ = ["TimeOptions", "StepReport", "IntegrationError", "Integrator", "generalized_alpha"]
@@ -59,6 +63,16 @@ class TimeOptions:
     max_cutbacks : how many times a failing step is halved
     modified_newton : reuse the Newton matrix factorisation across
         iterations and steps while it contracts well
+    convergence : ``checked`` - a step ends when the evaluated scaled
+        residual is below ``tolerance``; ``predicted`` - a Newton correction
+        is also accepted when the residual it leaves, predicted from the
+        measured contraction rate of the reused matrix, is below
+        ``tolerance`` (simplified Newton with rate-based stopping, Hairer &
+        Wanner, Solving ODEs II, IV.8); the prediction is checked against an
+        evaluated residual every ``verify_every`` steps and whenever the
+        matrix is refreshed.  ``predicted`` saves one residual evaluation
+        per step (real-time runs); ``checked`` is the default.
+    verify_every : steps between verifications in ``predicted`` mode
     """
 
     rho_inf: float = 0.8
@@ -66,6 +80,12 @@ class TimeOptions:
     max_iterations: int = 12
     max_cutbacks: int = 5
     modified_newton: bool = True
+    convergence: str = "checked"
+    verify_every: int = 8
+
+    def __post_init__(self) -> None:
+        if self.convergence not in ("checked", "predicted"):
+            raise ValueError(f"convergence must be 'checked' or 'predicted', not {self.convergence!r}")
 
 
 @dataclass
@@ -122,6 +142,9 @@ class Integrator:
         self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
         self.loads = _load_list(loads)
         self._cache = FactorCache()
+        self._load_key = None
+        self._rate = None            # measured residual contraction of the reused matrix
+        self._since_verify = 0
         self.steps = 0
         self.last_report: StepReport | None = None
 
@@ -173,30 +196,134 @@ class Integrator:
         return StepReport(self.t, r1.iterations + r2.iterations, r2.residual_norm,
                           r1.substeps + r2.substeps, r1.factorizations + r2.factorizations)
 
+    def _set_alpha_loads(self, target_loads) -> None:
+        """Loads at t_{n+af}: (1 - af) L_n + af L_{n+1}, rebuilt only when
+        either list changed (loads hold until replaced)."""
+        key = (id(self.loads), id(target_loads), self.system.loads_version)
+        if key == self._load_key:
+            return
+        self.system.set_point_loads(_scaled(self.loads, 1.0 - self.af) + _scaled(target_loads, self.af))
+        self._load_key = (id(self.loads), id(target_loads), self.system.loads_version)
+
     def _try(self, dt, target_in, target_loads):
-        sys_, am, af, g = self.system, self.am, self.af, self.gamma
+        """One generalized-alpha step by (simplified) Newton on x_{n+1}.
+
+        The iteration runs in compiled code (``_ga_newton``) with the factors
+        of the last Newton matrix; it returns to Python only to refresh that
+        matrix (no factors yet, slow contraction, or full Newton)."""
+        sys_, am, af, g, opt = self.system, self.am, self.af, self.gamma, self.options
         xn, xdn = self.x, self.xdot
-        alpha_in = Inputs(rotor_speed=self.inputs.rotor_speed + af * (target_in.rotor_speed - self.inputs.rotor_speed),
-                          load_factor=1.0)
-        sys_.set_point_loads(_scaled(self.loads, 1.0 - af) + _scaled(target_loads, af))
+        omega_a = self.inputs.rotor_speed + af * (target_in.rotor_speed - self.inputs.rotor_speed)
+        self._set_alpha_loads(target_loads)
         # xdot_{n+1} = (x - x_n) / (g dt) - (1 - g) / g xdot_n, hence
         # xdot_{n+am} = xdot_n (1 - am / g) - c x_n + c x with c = am / (g dt)
         c_rate = am / (g * dt)
         base_rate = xdn * (1.0 - am / g) - c_rate * xn
+        key = (dt, sys_.pattern_version, opt.rho_inf)
+        cache = self._cache
+        if cache.key != key:
+            cache.clear()
+        R0 = sys_.chart_matrix(self.q_ref)
+        P = sys_.packed
+        work = sys_.work_arrays()
+        n = sys_.n
+        buf = self._buffers(n)
+        x = xn + dt * xdn                      # predictor: constant rates
+        verify = (opt.convergence == "checked" or self._rate is None
+                  or self._since_verify >= opt.verify_every)
+        iters = nfact = 0
+        norm = np.inf
+        while True:
+            if cache.lu is None:
+                if nfact >= 3:
+                    return False, x, None, iters, norm, nfact, "Newton matrix refreshed 3 times without convergence"
+                xa = xn + af * (x - xn)
+                _, vx, vxd = sys_.residual(xa, base_rate + c_rate * x, Inputs(omega_a, 1.0), self.q_ref, True)
+                try:
+                    cache.lu = SparseLU(sys_.csc(af * vx + c_rate * vxd))
+                except RuntimeError as exc:
+                    cache.clear()
+                    return False, x, None, iters, norm, nfact, f"singular Newton matrix ({exc})"
+                cache.key = key
+                nfact += 1
+                verify = True
+            status, its, norm, rate = _ga_newton(
+                x, xn, base_rate, af, c_rate, omega_a, R0, self.q_ref, P, *work, *buf, sys_.row_scale,
+                sys_.col_scale, opt.tolerance, opt.max_iterations - iters, *cache.lu.arrays,
+                opt.convergence == "predicted" and not verify, -1.0 if self._rate is None else self._rate,
+                not opt.modified_newton)
+            iters += its
+            if rate > 0:
+                self._rate, self._since_verify = rate, 0
+            elif its:
+                self._since_verify += 1
+            if status == 0:
+                break
+            if status == 1:                    # refresh the Newton matrix and go on
+                cache.clear()
+                continue
+            cache.clear()
+            why = "non-finite residual" if not np.isfinite(norm) else "maximum iterations reached"
+            return False, x, None, iters, norm, nfact, why
+        xd1 = (x - xn) / (g * dt) - ((1.0 - g) / g) * xdn
+        return True, x, xd1, iters, norm, nfact, "converged"
 
-        def fun(x, want_jacobian):
-            xa = xn + af * (x - xn)
-            xda = base_rate + c_rate * x
-            r, vx, vxd = sys_.residual(xa, xda, alpha_in, self.q_ref, want_jacobian)
-            if not want_jacobian:
-                return r, None
-            return r, sys_.csc(af * vx + c_rate * vxd)
+    def _buffers(self, n: int) -> tuple:
+        if getattr(self, "_buf", None) is None or self._buf[0].shape[0] != n:
+            self._buf = tuple(np.empty(n) for _ in range(6))
+        return self._buf
 
-        x_guess = xn + dt * xdn
-        opts = NewtonOptions(tolerance=self.options.tolerance, max_iterations=self.options.max_iterations,
-                             divergence_factor=1e8, line_search=False)
-        key = (dt, sys_.pattern_version, self.options.rho_inf)
-        x1, rep = newton_solve(fun, x_guess, sys_.row_scale, sys_.col_scale, opts,
-                               modified=self.options.modified_newton, cache=self._cache, cache_key=key)
-        xd1 = (x1 - xn) / (g * dt) - ((1.0 - g) / g) * xdn
-        return rep.converged, x1, xd1, rep.iterations, rep.residual_norm, rep.factorizations, rep.reason
+
+@njit(cache=True)
+def _ga_newton(x, xn, base_rate, af, c_rate, rotor_speed, R0, q_ref, P, res, jx, jxd, xe, xde,
+               xa, xda, r, dx, z, rs_buf, row_scale, col_scale, tol, max_iterations,
+               Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c, accept_predicted, rate_prev, one_iteration):
+    """Simplified-Newton iteration of one generalized-alpha step, in place on ``x``.
+
+    Returns ``(status, iterations, scaled residual, measured contraction)``:
+    status 0 converged, 1 the Newton matrix should be refreshed (slow
+    contraction, or ``one_iteration`` for full Newton), 2 failed.  The
+    contraction (residual ratio of the first correction) is > 0 only when it
+    was measured.  With ``accept_predicted`` a correction is accepted when
+    ``rate_prev`` times the current residual is below half the tolerance.
+    """
+    n = x.shape[0]
+    empty = np.zeros(0)
+
+    def resid():
+        for i in range(n):
+            xa[i] = xn[i] + af * (x[i] - xn[i])
+            xda[i] = base_rate[i] + c_rate * x[i]
+        asm.assemble(xa, xda, rotor_speed, 1.0, R0, q_ref, False, P, res, jx, jxd, xe, xde, r, empty, empty)
+        m = 0.0
+        for i in range(n):
+            r[i] /= row_scale[i]
+            v = abs(r[i])
+            if not v <= m:          # catches NaN too
+                m = v
+        return m
+
+    norm = resid()
+    rate = -1.0
+    if norm <= tol:
+        return 0, 0, norm, rate
+    its = 0
+    while True:
+        if its >= max_iterations or not np.isfinite(norm):
+            return 2, its, norm, rate
+        lu_solve(Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c, r, dx, z)
+        for i in range(n):
+            x[i] -= dx[i] * col_scale[i]
+        its += 1
+        if accept_predicted and rate_prev > 0 and rate_prev * norm <= 0.5 * tol:
+            return 0, its, rate_prev * norm, rate
+        new = resid()
+        if its == 1 and norm > 0:
+            rate = max(new / norm, 1e-12)
+        if new <= tol:
+            return 0, its, new, rate
+        if not np.isfinite(new):
+            return 2, its, new, rate
+        if new > 0.25 * norm or one_iteration:
+            return 1, its, new, rate
+        norm = new

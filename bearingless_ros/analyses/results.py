@@ -20,7 +20,7 @@ from ..mechanics.rotations import (
 from ..mechanics.system import Inputs, StructuralSystem
 
 __all__ = ["BeamResult", "JointLoad", "ConnectionLoad", "beam_results", "joint_loads",
-           "clevis_loads", "hub_reactions", "applied_point_loads", "global_balance",
+           "clevis_loads", "hub_reactions", "applied_point_loads", "global_balance", "Probe",
            "quaternion_to_rotation_vector"]
 
 
@@ -300,3 +300,62 @@ def global_balance(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
         total[0:3] += f
         total[3:6] += np.cross(pos, f) + m
     return total, scale
+
+
+class Probe:
+    """Cheap per-step sampling of the key outputs of a time run.
+
+    Reads tip displacements, clevis loads and hub reactions straight from the
+    unknowns (beam ends are exposed points, joint loads are multipliers), in
+    hub frame a, without re-evaluating the residual.
+
+    ``names`` lists the quantities of ``sample``'s flat vector:
+    ``tip/<beam>/{x,y,z}`` (m), ``clevis/<beam>/{fx,..,mz}`` (load the beam
+    transmits to the clevis, N and N m about its clevis point) and
+    ``hub/<beam>/{fx,..,mz}`` (hub reaction on the beam).
+    """
+
+    def __init__(self, system: StructuralSystem) -> None:
+        self.system = system
+        names, self._tips = [], []
+        for lay in system.layouts:
+            n = lay.beam.n_elements
+            self._tips.append(lay.point_cols[n][0:3])
+            names += [f"tip/{lay.beam.name}/{c}" for c in "xyz"]
+        comps = ("fx", "fy", "fz", "mx", "my", "mz")
+        by_name = {j.name: cols for j, cols in zip(system.joints, system.joint_cols)}
+        self._clevis = []
+        for c in system.clevises:
+            xm0 = system.undeformed_position(c.master)
+            mcols = system.point_columns(c.master)
+            members = []
+            for m in c.members:
+                members.append((by_name[f"{c.name}/{m.beam}"], system.point_columns(m),
+                                system.undeformed_position(m) - xm0))
+                names += [f"{c.name}/{m.beam}/{k}" for k in comps]
+            names += [f"{c.name}/{c.master.beam}/{k}" for k in comps]
+            self._clevis.append((mcols, members))
+        self._hub = [(cols, j) for j, cols in zip(system.joints, system.joint_cols) if j.role == "hub"]
+        names += [f"hub/{j.slave.beam}/{k}" for _, j in self._hub for k in comps]
+        self.names = names
+
+    def sample(self, x: np.ndarray) -> np.ndarray:
+        """The quantities of ``names`` at state ``x``, shape (len(names),)."""
+        out = [x[c] for c in self._tips]
+        for mcols, members in self._clevis:
+            um = x[mcols[0:3]]
+            f_m = np.zeros(3)
+            m_m = np.zeros(3)
+            for jcols, scols, d in members:
+                lam = x[jcols]
+                out.append(-lam)
+                sep = d + x[scols[0:3]] - um          # deformed slave - master position
+                f_m += lam[0:3]
+                m_m += lam[3:6] + np.cross(sep, lam[0:3])
+            out.append(np.concatenate([f_m, m_m]))
+        for cols, j in self._hub:
+            lam = x[cols]
+            f = np.asarray(j.axes, dtype=float).T @ lam[:j.n_translation]
+            m = lam[j.n_translation:] if j.rotation else np.zeros(3)
+            out.append(np.concatenate([f, m]))
+        return np.concatenate(out) if out else np.zeros(0)

@@ -26,7 +26,8 @@ from .schema import (
     Choice, ConfigError, Flag, ListOf, Matrix, Number, Record, Text, Vector,
 )
 
-__all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "ConfigError", "yaml_load", "read_yaml"]
+__all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "ConfigError", "yaml_load", "read_yaml",
+           "resolve_point"]
 
 NAME = r"[A-Za-z][A-Za-z0-9_]*"
 
@@ -489,7 +490,7 @@ def _support_joint(beam: Beam, point: int, bc, file: str, path: str) -> Joint | 
                  role="support")
 
 
-def _resolve(beams: dict[str, Beam], spec: dict, file: str, path: str) -> PointRef:
+def resolve_point(beams: dict[str, Beam], spec: dict, file: str, path: str) -> PointRef:
     """A validated point mapping -> PointRef (clear error for unknown beams)."""
     name = spec["beam"]
     if name not in beams:
@@ -562,16 +563,16 @@ def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticO
     clevises = []
     if d["clevis"] is not None:
         c = d["clevis"]
-        master = _resolve(by_name, c["master"], file, "clevis.master")
-        members = tuple(_resolve(by_name, m, file, f"clevis.members[{k}]") for k, m in enumerate(c["members"]))
+        master = resolve_point(by_name, c["master"], file, "clevis.master")
+        members = tuple(resolve_point(by_name, m, file, f"clevis.members[{k}]") for k, m in enumerate(c["members"]))
         for k, m in enumerate(members):
             if m == master or m in members[:k]:
                 raise ConfigError(file, f"clevis.members[{k}]", f"point {m} is listed twice in the clevis")
         clevises.append(Clevis(c["name"], master, members))
     for k, js in enumerate(d["joints"]):
         path = f"joints[{k}]"
-        slave = _resolve(by_name, js["slave"], file, f"{path}.slave")
-        master = None if js["master"] is None else _resolve(by_name, js["master"], file, f"{path}.master")
+        slave = resolve_point(by_name, js["slave"], file, f"{path}.slave")
+        master = None if js["master"] is None else resolve_point(by_name, js["master"], file, f"{path}.master")
         axes = np.array(js["axes"], dtype=float).reshape(-1, 3)
         axes = axes / np.linalg.norm(axes, axis=1, keepdims=True) if len(axes) else axes
         if len(axes) == 0 and not js["rotation"]:
@@ -583,8 +584,8 @@ def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticO
     snubbers = []
     for k, sn in enumerate(d["snubbers"]):
         path = f"snubbers[{k}]"
-        t = _resolve(by_name, sn["torque_tube"], file, f"{path}.torque_tube")
-        f = _resolve(by_name, sn["flexbeam"], file, f"{path}.flexbeam")
+        t = resolve_point(by_name, sn["torque_tube"], file, f"{path}.torque_tube")
+        f = resolve_point(by_name, sn["flexbeam"], file, f"{path}.flexbeam")
         if t.beam == f.beam:
             raise ConfigError(file, path, "torque_tube and flexbeam points must be on different beams")
         ax = np.array(sn["axes"], dtype=float)

@@ -49,9 +49,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .rotations import q_matrix_and_derivatives, rotation_matrix_and_derivatives, skew
+from numba import njit
 
-__all__ = ["PointRef", "Joint", "Snubber", "Clevis"]
+from .linalg3 import cross, mm, mv
+from .rotations import q_matrix_and_derivatives, rotation_matrix_and_derivatives
+
+__all__ = ["PointRef", "Joint", "Snubber", "Clevis", "joint_equations", "snubber_equations",
+           "snubber_relative_motion"]
 
 
 @dataclass(frozen=True)
@@ -102,72 +106,6 @@ class Joint:
     def n_translation(self) -> int:
         return len(self.axes)
 
-    def equations(self, us, ths, um, thm, lam, R0, u_ground, theta_ground):
-        """Constraint residual and joint loads with their derivatives.
-
-        Parameters
-        ----------
-        us, ths : slave displacement (m) and rotation parameters (3,)
-        um, thm : master ones (ignored for ground)
-        lam : (n_rows,) multipliers
-        R0 : (3, 3) chart reference rotation
-        u_ground : (3,) prescribed ground displacement (m), for ground joints
-        theta_ground : (3,) chart parameters of the prescribed ground rotation
-
-        Returns
-        -------
-        c : (n_rows,) constraint residual
-        dc : (n_rows, 12) d c / d (us, ths, um, thm)
-        loads : (12,) loads on slave (f, m) and master (f, m), frame *a*
-        dloads_dlam : (12, n_rows)
-        dloads_dthm : (12, 3) derivative of the loads w.r.t. the master rotation
-        """
-        nt = self.n_translation
-        n = self.n_rows
-        ax = np.asarray(self.axes, dtype=float)
-        c = np.zeros(n)
-        dc = np.zeros((n, 12))
-        if self.master is None:
-            du = us - u_ground
-            rd = np.zeros(3)
-            drd = np.zeros((3, 3))
-        else:
-            R, dR = rotation_matrix_and_derivatives(thm)
-            d = np.asarray(self.offset, dtype=float)
-            rd = R0 @ R @ d                                   # R_m d
-            drd = np.column_stack([R0 @ dR[k] @ d for k in range(3)])
-            du = us - um - (rd - d)
-        c[:nt] = ax @ du
-        dc[:nt, 0:3] = ax
-        if self.master is not None:
-            dc[:nt, 6:9] = -ax
-            dc[:nt, 9:12] = -ax @ drd
-        if self.rotation:
-            other = theta_ground if self.master is None else thm
-            c[nt:] = ths - other
-            dc[nt:, 3:6] = np.eye(3)
-            if self.master is not None:
-                dc[nt:, 9:12] = -np.eye(3)
-        f = ax.T @ lam[:nt]
-        m = lam[nt:] if self.rotation else np.zeros(3)
-        loads = np.zeros(12)
-        dl = np.zeros((12, n))
-        loads[0:3] = f
-        loads[3:6] = m
-        dl[0:3, :nt] = ax.T
-        if self.rotation:
-            dl[3:6, nt:] = np.eye(3)
-        dthm = np.zeros((12, 3))
-        if self.master is not None:
-            loads[6:9] = -f
-            loads[9:12] = -m - np.cross(rd, f)
-            dl[6:9, :nt] = -ax.T
-            dl[9:12, :nt] = -skew(rd) @ ax.T
-            if self.rotation:
-                dl[9:12, nt:] = -np.eye(3)
-            dthm[9:12] = skew(f) @ drd
-        return c, dc, loads, dl, dthm
-
 
 @dataclass(frozen=True)
 class Snubber:
@@ -193,86 +131,6 @@ class Snubber:
         return tuple(e @ np.diag(np.asarray(v, dtype=float)) @ e.T
                      for v in (self.k_u, self.k_theta, self.c_u, self.c_theta))
 
-    def equations(self, qt, qf, qt_dot, qf_dot, offset, R0):
-        """Snubber loads and derivatives.
-
-        ``q = (u, theta)`` (6,) of each point, ``q_dot`` their rates, ``offset``
-        the arm ``d = X_t - X_f`` (3,), ``R0`` the chart reference rotation.
-        Returns ``loads`` (12,) = loads on t (f, m) then on f (f, m), frame a;
-        ``dq`` (12, 12) w.r.t. ``(q_t, q_f)`` and ``dq_dot`` (12, 12) w.r.t.
-        ``(q_t_dot, q_f_dot)``.  Column blocks: 0:3 u_t, 3:6 th_t, 6:9 u_f,
-        9:12 th_f.
-        """
-        Kb, Kt, Cb, Ct = self.matrices()
-        d = np.asarray(offset, dtype=float)
-        thf, thf_dot = qf[3:6], qf_dot[3:6]
-        Rl, dRl = rotation_matrix_and_derivatives(thf)
-        Q, dQ = q_matrix_and_derivatives(thf)
-        R = R0 @ Rl                                      # R_f
-        dR = [R0 @ dRl[k] for k in range(3)]
-        arm = R @ d
-        w = Q @ thf_dot
-        om = R @ w                                       # spatial angular velocity of f
-        du = qt[0:3] - qf[0:3] - (arm - d)
-        dud = qt_dot[0:3] - qf_dot[0:3] - R @ np.cross(w, d)
-        v = dud - np.cross(om, du)                       # objective relative rate
-        Ka, Ca = R @ Kb @ R.T, R @ Cb @ R.T
-        dth = qt[3:6] - qf[3:6]
-        dthd = qt_dot[3:6] - qf_dot[3:6]
-        Ft = -Ka @ du - Ca @ v
-        Mt = -Kt @ dth - Ct @ dthd
-        sep = d + qt[0:3] - qf[0:3]                      # x_t - x_f
-        loads = np.concatenate([Ft, Mt, -Ft, -Mt - np.cross(sep, Ft)])
-
-        # d du: (3, 12)
-        ddu = np.zeros((3, 12))
-        ddu[:, 0:3] = np.eye(3)
-        ddu[:, 6:9] = -np.eye(3)
-        ddu[:, 9:12] = -np.column_stack([dR[k] @ d for k in range(3)])
-        # d v / d q and d v / d q_dot: (3, 12)
-        dv = -skew(om) @ ddu
-        dvd = np.zeros((3, 12))
-        dvd[:, 0:3] = np.eye(3)
-        dvd[:, 6:9] = -np.eye(3)
-        for k in range(3):
-            dwk = dQ[k] @ thf_dot
-            d_dud = -(dR[k] @ np.cross(w, d) + R @ np.cross(dwk, d))
-            d_om = dR[k] @ w + R @ dwk
-            dv[:, 9 + k] += d_dud - np.cross(d_om, du)
-        dvd[:, 9:12] = R @ skew(d) @ Q + skew(du) @ R @ Q
-        # d F_t = -(dKa du + Ka ddu) - (dCa v + Ca dv)
-        dF = -Ka @ ddu - Ca @ dv
-        dFd = -Ca @ dvd
-        for k in range(3):
-            dKa = dR[k] @ Kb @ R.T + R @ Kb @ dR[k].T
-            dCa = dR[k] @ Cb @ R.T + R @ Cb @ dR[k].T
-            dF[:, 9 + k] -= dKa @ du + dCa @ v
-        dq = np.zeros((12, 12))
-        dqd = np.zeros((12, 12))
-        dq[0:3], dqd[0:3] = dF, dFd
-        dq[3:6, 3:6], dq[3:6, 9:12] = -Kt, Kt
-        dqd[3:6, 3:6], dqd[3:6, 9:12] = -Ct, Ct
-        dq[6:9], dqd[6:9] = -dF, -dFd
-        # M_f = -M_t - sep x F_t:  d(-sep x F_t) = F_t~ d(sep) - sep~ d(F_t)
-        ss = skew(sep)
-        dq[9:12] = -dq[3:6] - ss @ dF
-        dq[9:12, 0:3] += skew(Ft)
-        dq[9:12, 6:9] -= skew(Ft)
-        dqd[9:12] = -dqd[3:6] - ss @ dFd
-        return loads, dq, dqd
-
-    def relative_motion(self, qt, qf, qt_dot, qf_dot, offset, R0):
-        """``(du, dth, du_obj, dth_dot, K_a, C_a)`` as the spring and damper
-        see them (for energy and dissipation bookkeeping)."""
-        Kb, _, Cb, _ = self.matrices()
-        d = np.asarray(offset, dtype=float)
-        R = R0 @ rotation_matrix_and_derivatives(qf[3:6])[0]
-        w = q_matrix_and_derivatives(qf[3:6])[0] @ qf_dot[3:6]
-        du = qt[0:3] - qf[0:3] - (R @ d - d)
-        dud = qt_dot[0:3] - qf_dot[0:3] - R @ np.cross(w, d)
-        v = dud - np.cross(R @ w, du)
-        return du, qt[3:6] - qf[3:6], v, qt_dot[3:6] - qf_dot[3:6], R @ Kb @ R.T, R @ Cb @ R.T
-
 
 @dataclass(frozen=True)
 class Clevis:
@@ -293,3 +151,214 @@ class Clevis:
         x0 = positions[self.master]
         return [Joint(f"{self.name}/{m.beam}", m, self.master, offset=positions[m] - x0, role="clevis")
                 for m in self.members]
+
+
+# --------------------------------------------------------------------- kernels
+@njit(cache=True, inline="always")
+def _skew_into(v, out):
+    out[0, 0] = 0.0
+    out[0, 1] = -v[2]
+    out[0, 2] = v[1]
+    out[1, 0] = v[2]
+    out[1, 1] = 0.0
+    out[1, 2] = -v[0]
+    out[2, 0] = -v[1]
+    out[2, 1] = v[0]
+    out[2, 2] = 0.0
+
+
+@njit(cache=True)
+def joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt, rotation, offset,
+                    grounded, c, dc, loads, dl, dthm):
+    """Constraint residual and joint loads (Eqs. 7-9) with their derivatives.
+
+    Inputs: slave/master displacement (m) and chart rotation parameters (3,),
+    multipliers ``lam`` (n_rows,), chart reference ``R0``, ground motion
+    ``u_ground``/``theta_ground`` (used when ``grounded``), ``axes`` (>= nt, 3)
+    of the constrained translations, ``rotation`` flag, arm ``offset`` d.
+    Outputs (overwritten): ``c`` (n_rows,), ``dc`` (n_rows, 12) w.r.t.
+    (us, ths, um, thm); ``loads`` (12,) on slave (f, m) and master (f, m);
+    ``dl`` (12, n_rows) w.r.t. lam; ``dthm`` (12, 3) w.r.t. thm.
+    """
+    n = nt + (3 if rotation else 0)
+    c[:] = 0.0
+    dc[:] = 0.0
+    loads[:] = 0.0
+    dl[:] = 0.0
+    dthm[:] = 0.0
+    du = np.empty(3)
+    rd = np.zeros(3)
+    drd = np.zeros((3, 3))
+    if grounded:
+        for a in range(3):
+            du[a] = us[a] - u_ground[a]
+    else:
+        R, dR = rotation_matrix_and_derivatives(thm)
+        Rt = np.empty((3, 3))
+        mm(R0, R, Rt)
+        mv(Rt, offset, rd)
+        tmp = np.empty((3, 3))
+        col = np.empty(3)
+        for k in range(3):
+            mm(R0, dR[k], tmp)
+            mv(tmp, offset, col)
+            for a in range(3):
+                drd[a, k] = col[a]
+        for a in range(3):
+            du[a] = us[a] - um[a] - (rd[a] - offset[a])
+    for i in range(nt):
+        acc = 0.0
+        for a in range(3):
+            acc += axes[i, a] * du[a]
+            dc[i, a] = axes[i, a]
+            if not grounded:
+                dc[i, 6 + a] = -axes[i, a]
+                t = 0.0
+                for b in range(3):
+                    t += axes[i, b] * drd[b, a]
+                dc[i, 9 + a] = -t
+        c[i] = acc
+    if rotation:
+        for a in range(3):
+            other = theta_ground[a] if grounded else thm[a]
+            c[nt + a] = ths[a] - other
+            dc[nt + a, 3 + a] = 1.0
+            if not grounded:
+                dc[nt + a, 9 + a] = -1.0
+    f = np.zeros(3)
+    m = np.zeros(3)
+    for i in range(nt):
+        for a in range(3):
+            f[a] += axes[i, a] * lam[i]
+            dl[a, i] = axes[i, a]
+    if rotation:
+        for a in range(3):
+            m[a] = lam[nt + a]
+            dl[3 + a, nt + a] = 1.0
+    for a in range(3):
+        loads[a] = f[a]
+        loads[3 + a] = m[a]
+    if not grounded:
+        rxf = np.empty(3)
+        cross(rd, f, rxf)
+        sr = np.empty((3, 3))
+        _skew_into(rd, sr)
+        sf = np.empty((3, 3))
+        _skew_into(f, sf)
+        for a in range(3):
+            loads[6 + a] = -f[a]
+            loads[9 + a] = -m[a] - rxf[a]
+            for i in range(nt):
+                dl[6 + a, i] = -axes[i, a]
+                t = 0.0
+                for b in range(3):
+                    t += sr[a, b] * axes[i, b]
+                dl[9 + a, i] = -t
+            if rotation:
+                dl[9 + a, nt + a] = -1.0
+            for k in range(3):
+                t = 0.0
+                for b in range(3):
+                    t += sf[a, b] * drd[b, k]
+                dthm[9 + a, k] = t
+    return n
+
+
+@njit(cache=True)
+def snubber_relative_motion(qt, qf, qt_dot, qf_dot, offset, R0, Kb, Cb):
+    """``(du, dth, du_obj, dth_dot, K_a, C_a)`` of a snubber as its spring and
+    damper see them (module docstring; energy and dissipation bookkeeping)."""
+    R, _ = rotation_matrix_and_derivatives(qf[3:6])
+    Q, _ = q_matrix_and_derivatives(qf[3:6])
+    Rt = R0 @ R
+    w = Q @ qf_dot[3:6]
+    du = qt[0:3] - qf[0:3] - (Rt @ offset - offset)
+    dud = qt_dot[0:3] - qf_dot[0:3] - Rt @ np.cross(w, offset)
+    v = dud - np.cross(Rt @ w, du)
+    return du, qt[3:6] - qf[3:6], v, qt_dot[3:6] - qf_dot[3:6], Rt @ Kb @ Rt.T, Rt @ Cb @ Rt.T
+
+
+@njit(cache=True)
+def snubber_equations(qt, qf, qt_dot, qf_dot, offset, R0, Kb, Kt, Cb, Ct, loads, dq, dqd):
+    """Snubber loads (Eqs. 13-14, module docstring) and their derivatives.
+
+    ``q = (u, theta)`` (6,) of each point and their rates; ``offset`` the arm
+    d = X_t - X_f; ``Kb, Cb`` translational stiffness/damping in the
+    undeformed axes, ``Kt, Ct`` rotational (3, 3 each).  Outputs
+    (overwritten): ``loads`` (12,) on t (f, m) then on f (f, m), frame a;
+    ``dq``/``dqd`` (12, 12) w.r.t. (u_t, th_t, u_f, th_f) and their rates.
+    """
+    d = offset
+    thf = qf[3:6]
+    thf_dot = qf_dot[3:6]
+    Rl, dRl = rotation_matrix_and_derivatives(thf)
+    Q, dQ = q_matrix_and_derivatives(thf)
+    R = R0 @ Rl
+    dR = np.empty((3, 3, 3))
+    for k in range(3):
+        dR[k] = R0 @ dRl[k]
+    arm = R @ d
+    w = Q @ thf_dot
+    om = R @ w
+    du = qt[0:3] - qf[0:3] - (arm - d)
+    dud = qt_dot[0:3] - qf_dot[0:3] - R @ np.cross(w, d)
+    v = dud - np.cross(om, du)
+    Ka = R @ Kb @ R.T
+    Ca = R @ Cb @ R.T
+    dth = qt[3:6] - qf[3:6]
+    dthd = qt_dot[3:6] - qf_dot[3:6]
+    Ft = -(Ka @ du) - Ca @ v
+    Mt = -(Kt @ dth) - Ct @ dthd
+    sep = d + qt[0:3] - qf[0:3]
+    sxf = np.cross(sep, Ft)
+    for a in range(3):
+        loads[a] = Ft[a]
+        loads[3 + a] = Mt[a]
+        loads[6 + a] = -Ft[a]
+        loads[9 + a] = -Mt[a] - sxf[a]
+    eye = np.eye(3)
+    ddu = np.zeros((3, 12))
+    ddu[:, 0:3] = eye
+    ddu[:, 6:9] = -eye
+    for k in range(3):
+        ddu[:, 9 + k] = -(dR[k] @ d)
+    som = np.empty((3, 3))
+    _skew_into(om, som)
+    dv = -(som @ ddu)
+    dvd = np.zeros((3, 12))
+    dvd[:, 0:3] = eye
+    dvd[:, 6:9] = -eye
+    for k in range(3):
+        dwk = dQ[k] @ thf_dot
+        d_dud = -(dR[k] @ np.cross(w, d) + R @ np.cross(dwk, d))
+        d_om = dR[k] @ w + R @ dwk
+        dv[:, 9 + k] += d_dud - np.cross(d_om, du)
+    sd = np.empty((3, 3))
+    _skew_into(d, sd)
+    sdu = np.empty((3, 3))
+    _skew_into(du, sdu)
+    dvd[:, 9:12] = R @ sd @ Q + sdu @ R @ Q
+    dF = -(Ka @ ddu) - Ca @ dv
+    dFd = -(Ca @ dvd)
+    for k in range(3):
+        dKa = dR[k] @ Kb @ R.T + R @ Kb @ dR[k].T
+        dCa = dR[k] @ Cb @ R.T + R @ Cb @ dR[k].T
+        dF[:, 9 + k] -= dKa @ du + dCa @ v
+    dq[:] = 0.0
+    dqd[:] = 0.0
+    dq[0:3] = dF
+    dqd[0:3] = dFd
+    dq[3:6, 3:6] = -Kt
+    dq[3:6, 9:12] = Kt
+    dqd[3:6, 3:6] = -Ct
+    dqd[3:6, 9:12] = Ct
+    dq[6:9] = -dF
+    dqd[6:9] = -dFd
+    ss = np.empty((3, 3))
+    _skew_into(sep, ss)
+    sF = np.empty((3, 3))
+    _skew_into(Ft, sF)
+    dq[9:12] = -dq[3:6] - ss @ dF
+    dq[9:12, 0:3] += sF
+    dq[9:12, 6:9] -= sF
+    dqd[9:12] = -dqd[3:6] - ss @ dFd

@@ -61,6 +61,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .linalg3 import cross as _cross
+from .linalg3 import mm as _mm
+from .linalg3 import mtv as _mtv
+from .linalg3 import mv as _mv
 from .rotations import q_into, q_inverse_into, rotation_into
 
 __all__ = [
@@ -81,39 +85,6 @@ U, THETA, F, M, P, H = 0, 3, 6, 9, 12, 15
 ROW_FU_S, ROW_FPSI_S, ROW_FF_S, ROW_FM_S = 0, 3, 6, 9
 ROW_FU_E, ROW_FPSI_E, ROW_FF_E, ROW_FM_E = 12, 15, 18, 21
 ROW_FP, ROW_FH = 24, 27
-
-
-@njit(cache=True, inline="always")
-def _mv(A, x, out):
-    for i in range(3):
-        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
-
-
-@njit(cache=True, inline="always")
-def _mtv(A, x, out):
-    for i in range(3):
-        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
-
-
-@njit(cache=True, inline="always")
-def _mm(A, B, out):
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-
-
-@njit(cache=True, inline="always")
-def _cross(a, b, out):
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-
-
-@njit(cache=True, inline="always")
-def _m6v(S, r0, c0, x, out):
-    """out = S[r0:r0+3, c0:c0+3] x."""
-    for i in range(3):
-        out[i] = S[r0 + i, c0] * x[0] + S[r0 + i, c0 + 1] * x[1] + S[r0 + i, c0 + 2] * x[2]
 
 
 @njit(cache=True, inline="always")
@@ -154,7 +125,7 @@ def _momentum_rate_dtheta(dA_k, dRt_k, Rt, omega, w, dw, CX, X, Xdot, out, s1, s
 @njit(cache=True)
 def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                       f_dead, m_dead, f_follower, m_follower, first_mass_moment,
-                      R0, omega, gravity, want_jacobian, res, jac_x, jac_xdot):
+                      R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot):
     """Residuals (n, 30) and, if ``want_jacobian``, ``d res / d x`` and
     ``d res / d xdot`` (n, 30, 18) of ``n`` elements (formulation F1).
 
@@ -171,6 +142,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     R0 : (3, 3) reference rotation of the rotation chart.
     omega : (3,) angular velocity of frame a (rad/s), a components.
     gravity : (3,) gravitational acceleration (m/s^2), a components.
+    load_factor : multiplies the distributed loads and gravity.
     res, jac_x, jac_xdot : outputs, overwritten.
     """
     n = x.shape[0]
@@ -298,9 +270,10 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
         _mv(A, m_follower[i], t2)
         _mv(A, first_mass_moment[i], Axi)
         _cross(Axi, gravity, t3)
+        hl = h * load_factor
         for a in range(3):
-            fl[a] = h * (f_dead[i, a] + mu * gravity[a] + t1[a])
-            ml[a] = h * (m_dead[i, a] + t2[a] + t3[a])
+            fl[a] = hl * (f_dead[i, a] + mu * gravity[a] + t1[a])
+            ml[a] = hl * (m_dead[i, a] + t2[a] + t3[a])
 
         # --- residual ----------------------------------------------------------
         for a in range(3):
@@ -343,7 +316,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             # dG_P/dtheta_k (GP reused as scratch: the residual is written)
             _momentum_rate_dtheta(dA[k], dRt[k], Rt, omega, w, dw, CP, Pv, Pd, GP, t3, t4)
             for a in range(3):
-                dfl = h * t2[a]
+                dfl = hl * t2[a]
                 J[ROW_FU_S + a, col] = t1[a] + dfl - h * GP[a]
                 J[ROW_FU_E + a, col] = -t1[a] + dfl - h * GP[a]
             # moment rows: dA M, dA c, follower, gravity, dG_H
@@ -353,7 +326,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             _mv(dA[k], first_mass_moment[i], t4)
             _cross(t4, gravity, ej)
             for a in range(3):
-                ml[a] = h * (t3[a] + ej[a])   # reuse ml as d mbar
+                ml[a] = hl * (t3[a] + ej[a])   # reuse ml as d mbar
             _momentum_rate_dtheta(dA[k], dRt[k], Rt, omega, w, dw, CH, Hv, Hd, GH, t3, t4)
             _mv(dA[k], VxP, t3)
             for a in range(3):

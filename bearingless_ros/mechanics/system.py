@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from . import assembly as asm
 from . import element as el
 from .beam import Beam, PointLoad
 from .connections import Clevis, Joint, PointRef, Snubber
@@ -48,8 +49,6 @@ from .rotations import (
     quaternion_multiply,
     quaternion_to_matrix,
     quaternion_to_wm,
-    rotation_matrix,
-    rotation_matrix_and_derivatives,
     rotation_vector_to_wm,
     wm_to_quaternion,
 )
@@ -85,10 +84,6 @@ class BeamLayout:
     point_cols: dict[int, np.ndarray]   # exposed point -> (6,) columns (u_hat, theta_hat)
     eq_rows: np.ndarray            # (N+1, 6) equilibrium rows of every point
     elem_slice: slice              # this beam's elements in the stacked element arrays
-
-
-def _skew_rows(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 class StructuralSystem:
@@ -127,14 +122,25 @@ class StructuralSystem:
                 raise ValueError(f"point {r} is the constrained (slave) point of two joints; "
                                  "constrain it once (redundant constraints make the system singular)")
         self.snubbers = list(snubbers)
-        self.gravity = np.asarray(gravity, dtype=float)
+        self._gravity = np.asarray(gravity, dtype=float)
         for ref in self._all_refs():
             self._check_ref(ref)
         self._build_layout()
         self._stack_element_data()
         self._build_scaling()
+        self._pack_connections()
         self.point_loads: list[PointLoad] = []
         self.set_point_loads(point_loads)
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """Gravitational acceleration (3,) in frame a (m/s^2)."""
+        return self._gravity
+
+    @gravity.setter
+    def gravity(self, value) -> None:
+        self._gravity = np.asarray(value, dtype=float)
+        self._packed_key = None          # rebuild the packed model
 
     # ------------------------------------------------------------------ layout
     def _all_refs(self):
@@ -257,6 +263,8 @@ class StructuralSystem:
         self.first_mass_moment = np.ascontiguousarray(
             np.stack([m12[:, 1, 2], m12[:, 2, 0], m12[:, 0, 1]], axis=1))
         self.n_elements = len(self.half_lengths)
+        self._xe = np.zeros((self.n_elements, 18))
+        self._xde = np.zeros((self.n_elements, 18))
         self._res = np.zeros((self.n_elements, 30))
         self._jx = np.zeros((self.n_elements, 30, 18))
         self._jxd = np.zeros((self.n_elements, 30, 18))
@@ -292,24 +300,102 @@ class StructuralSystem:
         self.col_scale = col
         self.row_scale = row
 
+    def _pack_connections(self) -> None:
+        """Joint and snubber data as arrays for the compiled assembly."""
+        nj = len(self.joints)
+        self._j_slave = np.zeros((nj, 6), dtype=np.int64)
+        self._j_master = np.full((nj, 6), -1, dtype=np.int64)
+        self._j_lam = np.full((nj, 6), -1, dtype=np.int64)
+        self._j_rows = np.full((nj, 6), -1, dtype=np.int64)
+        self._j_nt = np.zeros(nj, dtype=np.int64)
+        self._j_rot = np.zeros(nj, dtype=np.bool_)
+        self._j_axes = np.zeros((nj, 3, 3))
+        self._j_offset = np.zeros((nj, 3))
+        self._j_upres = np.zeros((nj, 3))
+        self._j_rotpres = np.zeros((nj, 3))
+        self._j_eq_s = np.zeros((nj, 6), dtype=np.int64)
+        self._j_eq_m = np.full((nj, 6), -1, dtype=np.int64)
+        for i, (j, jc, jr) in enumerate(zip(self.joints, self.joint_cols, self.joint_rows)):
+            self._j_slave[i] = self.point_columns(j.slave)
+            self._j_eq_s[i] = self.layout(j.slave.beam).eq_rows[j.slave.point]
+            if j.master is not None:
+                self._j_master[i] = self.point_columns(j.master)
+                self._j_eq_m[i] = self.layout(j.master.beam).eq_rows[j.master.point]
+            self._j_lam[i, :len(jc)] = jc
+            self._j_rows[i, :len(jr)] = jr
+            self._j_nt[i] = j.n_translation
+            self._j_rot[i] = j.rotation
+            self._j_axes[i, :j.n_translation] = np.asarray(j.axes, dtype=float).reshape(-1, 3)
+            self._j_offset[i] = j.offset
+            self._j_upres[i] = j.prescribed_displacement
+            self._j_rotpres[i] = j.prescribed_rotation
+        ns = len(self.snubbers)
+        self._s_t = np.zeros((ns, 6), dtype=np.int64)
+        self._s_f = np.zeros((ns, 6), dtype=np.int64)
+        self._s_eq_t = np.zeros((ns, 6), dtype=np.int64)
+        self._s_eq_f = np.zeros((ns, 6), dtype=np.int64)
+        self._s_arm = np.zeros((ns, 3))
+        self._s_mats = np.zeros((4, ns, 3, 3))
+        for i, sn in enumerate(self.snubbers):
+            self._s_t[i] = self.point_columns(sn.t)
+            self._s_f[i] = self.point_columns(sn.f)
+            self._s_eq_t[i] = self.layout(sn.t.beam).eq_rows[sn.t.point]
+            self._s_eq_f[i] = self.layout(sn.f.beam).eq_rows[sn.f.point]
+            self._s_arm[i] = self.undeformed_position(sn.t) - self.undeformed_position(sn.f)
+            self._s_mats[:, i] = np.array(sn.matrices())
+
     # ------------------------------------------------------------------ loads
     def set_point_loads(self, loads: list[PointLoad]) -> None:
-        """Replace all point loads (validated against the beams)."""
+        """Replace all point loads (validated against the beams).
+
+        When the targets (beam, point, follower) are those of the current
+        loads, only the values are updated (the per-step path of a time run).
+        """
+        loads = list(loads)
+        targets = tuple((ld.beam, ld.point, bool(ld.follower)) for ld in loads)
+        if targets == getattr(self, "_load_targets", None):
+            fm = np.array([np.concatenate([np.asarray(ld.force, float), np.asarray(ld.moment, float)])
+                           for ld in loads]).reshape(len(loads), 6)
+            dead = np.zeros(self.n)
+            if self._dead_idx.size:
+                np.add.at(dead, self._dead_rows, fm[self._dead_idx])
+            self._dead_point = dead
+            self._fol_fm = fm[self._fol_idx]
+            self.point_loads = loads
+            self.loads_version += 1
+            return
         for ld in loads:
             self._check_ref(PointRef(ld.beam, ld.point))
-        self.point_loads = list(loads)
+        self.point_loads = loads
+        self._load_targets = targets
         dead = np.zeros(self.n)
         follower = []
-        for ld in self.point_loads:
+        dead_idx, dead_rows, fol_idx = [], [], []
+        for i, ld in enumerate(self.point_loads):
             rows = self.layout(ld.beam).eq_rows[ld.point]
             fm = np.concatenate([np.asarray(ld.force, float), np.asarray(ld.moment, float)])
             if ld.follower:
                 follower.append((ld, rows, fm))
+                fol_idx.append(i)
             else:
                 dead[rows] += fm
+                dead_idx.append(i)
+                dead_rows.append(rows)
+        self._dead_idx = np.array(dead_idx, dtype=np.int64)
+        self._dead_rows = np.array(dead_rows, dtype=np.int64).reshape(len(dead_idx), 6)
+        self._fol_idx = np.array(fol_idx, dtype=np.int64)
         self._dead_point = dead
         signature = tuple((ld.beam, ld.point) for ld, _, _ in follower)
         self._follower = follower
+        nf = len(follower)
+        self._fol_rows = np.array([eq for _, eq, _ in follower], dtype=np.int64).reshape(nf, 6)
+        src = [self._follower_source(ld) for ld, _, _ in follower]
+        self._fol_elem = np.array([e for e, _ in src], dtype=np.int64)
+        self._fol_sign = np.array([sg for _, sg in src], dtype=np.int64)
+        self._fol_frames = np.array([self.layout(ld.beam).beam.mesh.point_frames[ld.point]
+                                     for ld, _, _ in follower]).reshape(nf, 3, 3)
+        self._fol_fm = np.array([fm for _, _, fm in follower], dtype=float).reshape(nf, 6)
+        self.loads_version = getattr(self, "loads_version", 0) + 1
         if signature != getattr(self, "_follower_signature", None):
             self._follower_signature = signature
             self._build_pattern()   # new follower targets change the sparsity pattern
@@ -395,115 +481,49 @@ class StructuralSystem:
         return quaternion_to_wm(quaternion_multiply(quaternion_conjugate(q_ref), q))
 
     # ------------------------------------------------------------------ evaluation
+    @property
+    def packed(self) -> tuple:
+        """The model as a tuple of arrays for the compiled ``assembly.assemble``
+        (rebuilt when loads or the pattern change)."""
+        key = (self.loads_version, self.pattern_version)
+        if getattr(self, "_packed_key", None) != key:
+            fd, md, ff, mf = self.dist_loads
+            self._packed = (
+                self.elem_cols, self.elem_rows, self._elem_lr, self._elem_lc, self.frames, self.compliance,
+                self.mass, self.half_lengths, self.centres, fd, md, ff, mf, self.first_mass_moment,
+                self._gravity, self._ident_rows, self._ident_cols, self._ident_vals, self._dead_point,
+                self._fol_rows, self._fol_elem, self._fol_sign, self._fol_frames, self._fol_fm,
+                self._j_slave, self._j_master, self._j_lam, self._j_rows, self._j_nt, self._j_rot,
+                self._j_axes, self._j_offset, self._j_upres, self._j_rotpres, self._j_eq_s, self._j_eq_m,
+                self._s_t, self._s_f, self._s_eq_t, self._s_eq_f, self._s_arm,
+                self._s_mats[0], self._s_mats[1], self._s_mats[2], self._s_mats[3])
+            self._packed_key = key
+        return self._packed
+
+    def work_arrays(self) -> tuple:
+        """Element work arrays (res, jx, jxd, xe, xde) for ``assembly.assemble``."""
+        return self._res, self._jx, self._jxd, self._xe, self._xde
+
     def residual(self, x, xdot, inputs: Inputs, q_ref, want_jacobian: bool = False):
         """Residual (n,) and, if asked, the COO values of ``d/dx`` and ``d/dxdot``.
 
         The value arrays are views into buffers reused by the next call.
         """
-        R0 = self.chart_matrix(q_ref)
-        lf = float(inputs.load_factor)
-        omega = inputs.omega
-        xe = x[self.elem_cols]
-        xde = xdot[self.elem_cols]
-        fd, md, ff, mf = self.dist_loads
-        res, jx, jxd = self._res, self._jx, self._jxd
-        el.element_residuals(xe, xde, self.frames, self.compliance, self.mass,
-                             self.half_lengths, self.centres, lf * fd, lf * md, lf * ff,
-                             lf * mf, self.first_mass_moment, R0, omega,
-                             lf * self.gravity, want_jacobian, res, jx, jxd)
-        r = np.bincount(self.elem_rows.ravel(), weights=res.ravel(), minlength=self.n)
-        r[self._ident_rows] += self._ident_vals * x[self._ident_cols]
-        r += lf * self._dead_point
-        vx, vxd = self._vals_x, self._vals_xd
-        if want_jacobian:
-            ne = self.n_elements * len(self._elem_lr)
-            vx[:ne] = jx[:, self._elem_lr, self._elem_lc].ravel()
-            vxd[:ne] = jxd[:, self._elem_lr, self._elem_lc].ravel()
-            k = ne + len(self._ident_rows)
-            vx[ne:k] = self._ident_vals
-            vxd[ne:k] = 0.0
-        else:
-            k = 0
-        k = self._follower_terms(r, res, jx, R0, lf, want_jacobian, k)
-        k = self._joint_terms(x, r, R0, q_ref, lf, want_jacobian, k)
-        k = self._snubber_terms(x, xdot, r, R0, want_jacobian, k)
-        if want_jacobian and k != len(vx):  # pragma: no cover - pattern bookkeeping
+        q_ref = np.asarray(q_ref, dtype=float)
+        R0 = self._chart_cached(q_ref)
+        r = np.empty(self.n)
+        k = asm.assemble(np.asarray(x, dtype=float), np.asarray(xdot, dtype=float), float(inputs.rotor_speed),
+                         float(inputs.load_factor), R0, q_ref, want_jacobian, self.packed, self._res, self._jx,
+                         self._jxd, self._xe, self._xde, r, self._vals_x, self._vals_xd)
+        if want_jacobian and k != len(self._vals_x):  # pragma: no cover - pattern bookkeeping
             raise RuntimeError("Jacobian pattern bookkeeping error")
-        return r, vx, vxd
+        return r, self._vals_x, self._vals_xd
 
-    def _follower_terms(self, r, res, jx, R0, lf, want_jacobian, k):
-        for ld, eq, fm in self._follower:
-            e, sign = self._follower_source(ld)
-            rows = slice(el.ROW_FM_E, el.ROW_FM_E + 3) if sign < 0 else slice(el.ROW_FM_S, el.ROW_FM_S + 3)
-            theta = sign * res[e, rows]
-            cab = self.layout(ld.beam).beam.mesh.point_frames[ld.point]
-            R, dR = rotation_matrix_and_derivatives(theta)
-            A = R0 @ R @ cab
-            f_a = lf * (A @ fm[0:3])
-            m_a = lf * (A @ fm[3:6])
-            r[eq[0:3]] += f_a
-            r[eq[3:6]] += m_a
-            if want_jacobian:
-                # d(load)/d theta_point (6, 3), then chain to (theta, F, M) of e
-                dl = np.zeros((6, 3))
-                for kk in range(3):
-                    dA = R0 @ dR[kk] @ cab
-                    dl[0:3, kk] = lf * (dA @ fm[0:3])
-                    dl[3:6, kk] = lf * (dA @ fm[3:6])
-                dtheta = sign * jx[e, rows, el.THETA:el.M + 3]   # (3, 9)
-                blk = dl @ dtheta                                 # (6, 9)
-                nn = blk.size
-                self._vals_x[k:k + nn] = blk.ravel()
-                self._vals_xd[k:k + nn] = 0.0
-                k += nn
-        return k
-
-    def _joint_terms(self, x, r, R0, q_ref, lf, want_jacobian, k):
-        for j, jc, jr in zip(self.joints, self.joint_cols, self.joint_rows):
-            qs = x[self.point_columns(j.slave)]
-            qm = x[self.point_columns(j.master)] if j.master is not None else np.zeros(6)
-            if j.master is None:
-                u_g = lf * np.asarray(j.prescribed_displacement, dtype=float)
-                th_g = self.chart_parameters(q_ref, lf * np.asarray(j.prescribed_rotation))
-            else:
-                u_g = th_g = np.zeros(3)
-            c, dc, loads, dl, dthm = j.equations(qs[0:3], qs[3:6], qm[0:3], qm[3:6],
-                                                  x[jc], R0, u_g, th_g)
-            eq = self._joint_eq_rows(j)
-            r[jr] += c
-            nl = len(eq)
-            r[eq] += loads[:nl]
-            if want_jacobian:
-                blk = dc if j.master is not None else dc[:, 0:6]
-                nn = blk.size
-                self._vals_x[k:k + nn] = blk.ravel()
-                self._vals_xd[k:k + nn] = 0.0
-                k += nn
-                blk = dl[:nl]
-                nn = blk.size
-                self._vals_x[k:k + nn] = blk.ravel()
-                self._vals_xd[k:k + nn] = 0.0
-                k += nn
-                if j.master is not None:
-                    nn = dthm.size
-                    self._vals_x[k:k + nn] = dthm.ravel()
-                    self._vals_xd[k:k + nn] = 0.0
-                    k += nn
-        return k
-
-    def _snubber_terms(self, x, xdot, r, R0, want_jacobian, k):
-        for s in self.snubbers:
-            ct, cf = self.point_columns(s.t), self.point_columns(s.f)
-            arm = self.undeformed_position(s.t) - self.undeformed_position(s.f)
-            loads, dq, dqd = s.equations(x[ct], x[cf], xdot[ct], xdot[cf], arm, R0)
-            eq = np.concatenate([self.layout(s.t.beam).eq_rows[s.t.point],
-                                 self.layout(s.f.beam).eq_rows[s.f.point]])
-            r[eq] += loads
-            if want_jacobian:
-                self._vals_x[k:k + 144] = dq.ravel()
-                self._vals_xd[k:k + 144] = dqd.ravel()
-                k += 144
-        return k
+    def _chart_cached(self, q_ref: np.ndarray) -> np.ndarray:
+        key = q_ref.tobytes()
+        if key != getattr(self, "_chart_key", None):
+            self._chart_key, self._chart_R0 = key, self.chart_matrix(q_ref)
+        return self._chart_R0
 
     def csc(self, values: np.ndarray, scaled: bool = True) -> sp.csc_matrix:
         """Sparse matrix (CSC) from COO values on the system pattern."""

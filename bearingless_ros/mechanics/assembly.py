@@ -1,0 +1,222 @@
+"""Compiled assembly of the global residual and Jacobian values (formulation F2).
+
+``StructuralSystem`` fixes the layout and the sparsity pattern; these kernels
+add each contribution into the residual ``r`` and write its Jacobian entries
+into the COO value arrays ``vx`` (d/dx) and ``vxd`` (d/dxdot) *in the order of
+the pattern* built by ``StructuralSystem._build_pattern`` (one block after
+another: elements, point identities, follower loads, joints, snubbers).
+Each returns the next free position in the value arrays.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import element as el
+from .connections import joint_equations, snubber_equations
+from .rotations import (
+    quaternion_conjugate,
+    quaternion_multiply,
+    quaternion_to_wm,
+    rotation_matrix_and_derivatives,
+    rotation_vector_to_wm,
+    wm_to_quaternion,
+)
+
+__all__ = ["assemble", "scatter_elements", "point_identities", "follower_loads", "joints", "snubbers"]
+
+
+@njit(cache=True)
+def scatter_elements(res, jx, jxd, elem_rows, lr, lc, r, vx, vxd, want):
+    """Element rows into ``r``; masked element Jacobian entries into the
+    first ``n_elements * len(lr)`` value slots."""
+    n = res.shape[0]
+    for e in range(n):
+        for a in range(el.N_ELEMENT_ROWS):
+            r[elem_rows[e, a]] += res[e, a]
+    k = 0
+    if want:
+        for e in range(n):
+            for m in range(lr.shape[0]):
+                vx[k] = jx[e, lr[m], lc[m]]
+                vxd[k] = jxd[e, lr[m], lc[m]]
+                k += 1
+    return k
+
+
+@njit(cache=True)
+def point_identities(x, rows, cols, vals, r, vx, vxd, k, want):
+    """The +/- u_hat, theta_hat terms of the point compatibility rows."""
+    for i in range(rows.shape[0]):
+        r[rows[i]] += vals[i] * x[cols[i]]
+        if want:
+            vx[k] = vals[i]
+            vxd[k] = 0.0
+            k += 1
+    return k
+
+
+@njit(cache=True)
+def follower_loads(res, jx, R0, lf, eq_rows, src_elem, src_sign, frames, fm, r, vx, vxd, k, want):
+    """Follower point loads ``F_a = R0 R(theta_j) C^ab_j F_B`` (F2), with the
+    point rotation from its source half-element (``theta_j = -/+ f_M``)."""
+    A = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    for i in range(eq_rows.shape[0]):
+        e = src_elem[i]
+        sg = src_sign[i]
+        row0 = el.ROW_FM_E if sg < 0 else el.ROW_FM_S
+        theta = np.empty(3)
+        for a in range(3):
+            theta[a] = sg * res[e, row0 + a]
+        R, dR = rotation_matrix_and_derivatives(theta)
+        tmp[:] = R0 @ R
+        A[:] = tmp @ frames[i]
+        for a in range(3):
+            fa = 0.0
+            ma = 0.0
+            for b in range(3):
+                fa += A[a, b] * fm[i, b]
+                ma += A[a, b] * fm[i, 3 + b]
+            r[eq_rows[i, a]] += lf * fa
+            r[eq_rows[i, 3 + a]] += lf * ma
+        if want:
+            dl = np.zeros((6, 3))
+            for kk in range(3):
+                dA = (R0 @ dR[kk]) @ frames[i]
+                for a in range(3):
+                    for b in range(3):
+                        dl[a, kk] += lf * dA[a, b] * fm[i, b]
+                        dl[3 + a, kk] += lf * dA[a, b] * fm[i, 3 + b]
+            # chain to (theta, F, M) of the source element: rows of +/- d f_M
+            for a in range(6):
+                for c in range(9):
+                    acc = 0.0
+                    for kk in range(3):
+                        acc += dl[a, kk] * sg * jx[e, row0 + kk, el.THETA + c]
+                    vx[k] = acc
+                    vxd[k] = 0.0
+                    k += 1
+    return k
+
+
+@njit(cache=True)
+def joints(x, R0, q_ref, lf, slave, master, lam_cols, con_rows, nt, rot, axes, offset, u_pres, rot_pres,
+           eq_s, eq_m, r, vx, vxd, k, want):
+    """All joints (Eqs. 7-9): constraint rows and multiplier loads."""
+    nj = slave.shape[0]
+    c = np.empty(6)
+    dc = np.empty((6, 12))
+    loads = np.empty(12)
+    dl = np.empty((12, 6))
+    dthm = np.empty((12, 3))
+    qc = quaternion_conjugate(q_ref)
+    for j in range(nj):
+        grounded = master[j, 0] < 0
+        n = nt[j] + (3 if rot[j] else 0)
+        lam = np.zeros(6)
+        for i in range(n):
+            lam[i] = x[lam_cols[j, i]]
+        us = np.empty(3)
+        ths = np.empty(3)
+        um = np.zeros(3)
+        thm = np.zeros(3)
+        for a in range(3):
+            us[a] = x[slave[j, a]]
+            ths[a] = x[slave[j, 3 + a]]
+            if not grounded:
+                um[a] = x[master[j, a]]
+                thm[a] = x[master[j, 3 + a]]
+        ug = lf * u_pres[j]
+        th_g = quaternion_to_wm(quaternion_multiply(qc, wm_to_quaternion(rotation_vector_to_wm(lf * rot_pres[j]))))
+        joint_equations(us, ths, um, thm, lam, R0, ug, th_g, axes[j], nt[j], rot[j], offset[j], grounded,
+                        c, dc, loads, dl, dthm)
+        neq = 6 if grounded else 12
+        for i in range(n):
+            r[con_rows[j, i]] += c[i]
+        for a in range(6):
+            r[eq_s[j, a]] += loads[a]
+            if not grounded:
+                r[eq_m[j, a]] += loads[6 + a]
+        if want:
+            nkin = 6 if grounded else 12
+            for i in range(n):
+                for q in range(nkin):
+                    vx[k] = dc[i, q]
+                    vxd[k] = 0.0
+                    k += 1
+            for a in range(neq):
+                for i in range(n):
+                    vx[k] = dl[a, i]
+                    vxd[k] = 0.0
+                    k += 1
+            if not grounded:
+                for a in range(12):
+                    for q in range(3):
+                        vx[k] = dthm[a, q]
+                        vxd[k] = 0.0
+                        k += 1
+    return k
+
+
+@njit(cache=True)
+def snubbers(x, xdot, R0, cols_t, cols_f, eq_t, eq_f, arm, Kb, Kt, Cb, Ct, r, vx, vxd, k, want):
+    """All snubbers (Eqs. 13-14) into the equilibrium rows of their points."""
+    loads = np.empty(12)
+    dq = np.empty((12, 12))
+    dqd = np.empty((12, 12))
+    for s in range(cols_t.shape[0]):
+        qt = np.empty(6)
+        qf = np.empty(6)
+        vt = np.empty(6)
+        vf = np.empty(6)
+        for a in range(6):
+            qt[a] = x[cols_t[s, a]]
+            qf[a] = x[cols_f[s, a]]
+            vt[a] = xdot[cols_t[s, a]]
+            vf[a] = xdot[cols_f[s, a]]
+        snubber_equations(qt, qf, vt, vf, arm[s], R0, Kb[s], Kt[s], Cb[s], Ct[s], loads, dq, dqd)
+        for a in range(6):
+            r[eq_t[s, a]] += loads[a]
+            r[eq_f[s, a]] += loads[6 + a]
+        if want:
+            for a in range(12):
+                for q in range(12):
+                    vx[k] = dq[a, q]
+                    vxd[k] = dqd[a, q]
+                    k += 1
+    return k
+
+
+@njit(cache=True)
+def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde, r, vx, vxd):
+    """The whole system residual ``r`` (and Jacobian values) in one call.
+
+    ``P`` is the packed model (``StructuralSystem.packed``); ``res, jx, jxd,
+    xe, xde`` are element work arrays.  Returns the number of value slots
+    written (the pattern length when ``want``).
+    """
+    (elem_cols, elem_rows, lr, lc, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, gravity,
+     id_rows, id_cols, id_vals, dead,
+     fol_rows, fol_elem, fol_sign, fol_frames, fol_fm,
+     j_slave, j_master, j_lam, j_rows, j_nt, j_rot, j_axes, j_offset, j_upres, j_rotpres, j_eq_s, j_eq_m,
+     s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct) = P
+    ne = elem_cols.shape[0]
+    for e in range(ne):
+        for a in range(el.N_ELEMENT_UNKNOWNS):
+            c = elem_cols[e, a]
+            xe[e, a] = x[c]
+            xde[e, a] = xdot[c]
+    omega = np.zeros(3)
+    omega[2] = rotor_speed
+    el.element_residuals(xe, xde, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, R0, omega,
+                         gravity, lf, want, res, jx, jxd)
+    for i in range(r.shape[0]):
+        r[i] = lf * dead[i]
+    k = scatter_elements(res, jx, jxd, elem_rows, lr, lc, r, vx, vxd, want)
+    k = point_identities(x, id_rows, id_cols, id_vals, r, vx, vxd, k, want)
+    k = follower_loads(res, jx, R0, lf, fol_rows, fol_elem, fol_sign, fol_frames, fol_fm, r, vx, vxd, k, want)
+    k = joints(x, R0, q_ref, lf, j_slave, j_master, j_lam, j_rows, j_nt, j_rot, j_axes, j_offset, j_upres,
+               j_rotpres, j_eq_s, j_eq_m, r, vx, vxd, k, want)
+    k = snubbers(x, xdot, R0, s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct, r, vx, vxd, k, want)
+    return k

@@ -1,0 +1,38 @@
+"""Allocation-free 3-vector and 3x3 helpers for the compiled kernels.
+
+Small fixed-size products written out (numba inlines them); calling BLAS for
+3x3 products would cost more than the arithmetic.
+"""
+from numba import njit
+
+__all__ = ["mv", "mtv", "mm", "cross"]
+
+
+@njit(cache=True, inline="always")
+def mv(A, x, out):
+    """out = A x."""
+    for i in range(3):
+        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
+
+
+@njit(cache=True, inline="always")
+def mtv(A, x, out):
+    """out = A^T x."""
+    for i in range(3):
+        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
+
+
+@njit(cache=True, inline="always")
+def mm(A, B, out):
+    """out = A B (3x3)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@njit(cache=True, inline="always")
+def cross(a, b, out):
+    """out = a x b."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
