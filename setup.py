@@ -22,6 +22,7 @@ setup(
         "scipy>=1.10",
         "numba>=0.58",
         "PyYAML>=6.0",
+        "matplotlib>=3.5",
     ],
     extras_require={
         # A real ROS 2 Jazzy install provides these; the PyPI wheels are for

@@ -153,7 +153,7 @@ def _simulate(args) -> int:
     if args.scenario:
         scenario = load_scenario(args.scenario, system)
     else:
-        scenario = default_scenario(system, cfg.data["rotor"]["nominal_speed"])
+        scenario = default_scenario(system, cfg.data["rotor"]["nominal_speed"], cfg.data["rotor"]["spin_up_time"])
     duration = args.duration if args.duration is not None else scenario.duration
     if duration is None:
         print("bearingless-rotor: give --duration (the scenario sets none)", file=sys.stderr)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from .model_config import MODEL_SCHEMA
+from .scenario import SCENARIO_SCHEMA
 from .schema import render_markdown
 
 INTRO = """# Model file reference
@@ -42,6 +43,26 @@ beams:
 """
 
 
+SCENARIO_INTRO = """
+## Scenario files
+
+A scenario file (`bearingless-rotor simulate CONFIG --scenario FILE`) gives the inputs of a time run:
+the rotor speed as a piecewise-linear schedule and point loads with a time profile.  Without one,
+`simulate` spins the rotor up from rest to `rotor.nominal_speed` over `rotor.spin_up_time` (cosine
+ramp) with the model's point loads.
+
+```yaml
+name: gust
+rotor_speed: [[0.0, 44.506]]          # constant 425 RPM
+loads:
+  - {beam: blade, at: end, force: [0.0, 0.0, 200.0], profile: step, start: 0.05}
+  - {beam: blade, at: end, force: [0.0, 0.0, 50.0], profile: sine, frequency: 7.08}
+```
+
+"""
+
+
 def config_reference() -> str:
-    """Markdown of the full model-file reference."""
-    return INTRO + render_markdown(MODEL_SCHEMA)
+    """Markdown of the model-file and scenario-file reference."""
+    return (INTRO + render_markdown(MODEL_SCHEMA) + SCENARIO_INTRO
+            + render_markdown(SCENARIO_SCHEMA, root="scenario"))

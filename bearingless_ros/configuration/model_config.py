@@ -224,6 +224,9 @@ ROTOR = Record(
                               default=0.0, minimum=-1e4, maximum=1e4),
         "nominal_speed": Number(doc="nominal rotor speed (target of the default spin-up of time runs)",
                                 unit="rad/s", default=0.0, minimum=0.0, maximum=1e4),
+        "spin_up_time": Number(doc="duration of the default spin-up from rest to `nominal_speed` "
+                                   "(cosine ramp) of time runs", unit="s", default=5.0, minimum=0.0,
+                               exclusive_minimum=True, maximum=1e4),
         "gravity": Vector(doc="gravitational acceleration in the hub frame", unit="m/s^2",
                           default=[0.0, 0.0, 0.0]),
     },
