@@ -38,6 +38,7 @@ setup(
     entry_points={
         "console_scripts": [
             "bearingless-rotor = bearingless_ros.cli:main",
+            "rotor_node = bearingless_ros.ros.node:main",
         ],
     },
 )

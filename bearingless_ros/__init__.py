@@ -10,10 +10,47 @@ thin adapters around this API::
     sol = br.solve_static(system, inputs, options)
     sol.beams["beam"].points        # (N+1, 3) deformed positions, m
 """
-from .analyses.results import BeamResult, JointLoad
-from .analyses.static import StaticOptions, StaticSolution, solve_static
-from .configuration.model_config import ConfigError, build_system, load_config
-from .mechanics.system import Inputs, StructuralSystem
+import hashlib as _hashlib
+import os as _os
+import sys as _sys
+import tempfile as _tempfile
+from pathlib import Path as _Path
+
+
+def _configure_numba_cache() -> None:
+    """Compiled kernels are cached on disk under a directory keyed by a hash
+    of this package's sources.  numba invalidates a cache entry only when the
+    file defining the function changes, not when a function it calls (in
+    another module) does; keying the whole cache on the sources makes any
+    edit or upgrade start from a consistent cache.  ``NUMBA_CACHE_DIR``, if
+    set, wins."""
+    if "NUMBA_CACHE_DIR" in _os.environ:
+        return
+    root = _Path(__file__).resolve().parent
+    digest = _hashlib.sha1()
+    for f in sorted(root.rglob("*.py")):
+        digest.update(f.relative_to(root).as_posix().encode())
+        digest.update(f.read_bytes())
+    base = _Path(_os.environ.get("XDG_CACHE_HOME") or _Path.home() / ".cache")
+    for parent in (base, _Path(_tempfile.gettempdir())):
+        d = parent / "bearingless_ros" / "numba" / digest.hexdigest()[:16]
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if _os.access(d, _os.W_OK):
+            _os.environ["NUMBA_CACHE_DIR"] = str(d)
+            if "numba" in _sys.modules:     # numba already imported: tell its config directly
+                _sys.modules["numba"].config.CACHE_DIR = str(d)
+            return
+
+
+_configure_numba_cache()
+
+from .analyses.results import BeamResult, JointLoad  # noqa: E402
+from .analyses.static import StaticOptions, StaticSolution, solve_static  # noqa: E402
+from .configuration.model_config import ConfigError, build_system, load_config  # noqa: E402
+from .mechanics.system import Inputs, StructuralSystem  # noqa: E402
 
 __all__ = [
     "BeamResult", "JointLoad", "StaticOptions", "StaticSolution", "solve_static",

@@ -12,9 +12,10 @@ import numpy as np
 
 from ..mechanics import element as el
 from ..mechanics.rotations import (
-    matrix_to_quaternion,
+    principal_rotation_vectors,
     quaternion_multiply,
     quaternion_to_matrix,
+    section_frames,
     wm_to_quaternion,
 )
 from ..mechanics.system import Inputs, StructuralSystem
@@ -101,29 +102,27 @@ def _total_quaternions(q_ref: np.ndarray, params: np.ndarray) -> np.ndarray:
     return np.array([quaternion_multiply(q_ref, wm_to_quaternion(p)) for p in params])
 
 
-def beam_results(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> dict[str, BeamResult]:
-    """Per-beam result arrays of state ``x`` in chart ``q_ref``."""
-    states = system.point_states(x, q_ref)
+def beam_results(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
+                 states: dict | None = None) -> dict[str, BeamResult]:
+    """Per-beam result arrays of state ``x`` in chart ``q_ref`` (``states``:
+    precomputed ``system.point_states``)."""
+    states = system.point_states(x, q_ref) if states is None else states
+    q_ref = np.asarray(q_ref, dtype=float)
     out = {}
-    R0 = quaternion_to_matrix(q_ref)
     for lay in system.layouts:
         b = lay.beam
         u, th = states[b.name]
-        qt = _total_quaternions(q_ref, th)
-        rot = np.array([quaternion_to_rotation_vector(q) for q in qt])
-        orient = np.array([matrix_to_quaternion(quaternion_to_matrix(q) @ cab)
-                           for q, cab in zip(qt, b.mesh.point_frames)])
+        qt, _, orient = section_frames(q_ref, np.ascontiguousarray(th), b.mesh.point_frames)
         xe = x[lay.elem_cols]
         F = xe[:, el.F:el.F + 3]
         M = xe[:, el.M:el.M + 3]
-        A = np.array([R0 @ quaternion_to_matrix(wm_to_quaternion(p)) @ cab
-                      for p, cab in zip(xe[:, el.THETA:el.THETA + 3], b.mesh.frames)])
+        _, A, _ = section_frames(q_ref, np.ascontiguousarray(xe[:, el.THETA:el.THETA + 3]), b.mesh.frames)
         out[b.name] = BeamResult(
             name=b.name,
             s=b.mesh.s_points.copy(),
             points=b.mesh.x_points + u,
             displacements=u,
-            rotations=rot,
+            rotations=principal_rotation_vectors(qt),
             orientations=orient,
             s_elements=b.mesh.s_centres.copy(),
             forces=F.copy(),
@@ -181,7 +180,8 @@ def _point_rotation(system, states, q_ref, ref) -> np.ndarray:
     return quaternion_to_matrix(quaternion_multiply(q_ref, wm_to_quaternion(th[ref.point]))) @ cab
 
 
-def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> dict[str, dict[str, ConnectionLoad]]:
+def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
+                 states: dict | None = None) -> dict[str, dict[str, ConnectionLoad]]:
     """Per clevis, per beam: the load the beam transmits to the clevis.
 
     From the multipliers (paper Eqs. 11-12): member beam k receives
@@ -215,9 +215,10 @@ def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> 
     return out
 
 
-def hub_reactions(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> dict[str, ConnectionLoad]:
+def hub_reactions(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
+                  states: dict | None = None) -> dict[str, ConnectionLoad]:
     """Reaction of the hub on every cantilevered beam root (Eq. 9 multipliers)."""
-    states = system.point_states(x, q_ref)
+    states = system.point_states(x, q_ref) if states is None else states
     out = {}
     for j, cols in zip(system.joints, system.joint_cols):
         if j.role != "hub":

@@ -1,0 +1,366 @@
+"""The ``rotor_node`` executable: a topic-driven bearingless-rotor simulation.
+
+    ros2 run bearingless_ros rotor_node --ros-args --params-file config/rotor_node.yaml
+
+The node is a thin adapter around ``runtime.RotorRuntime``: callbacks turn
+messages into inputs, a timer advances the simulation and publishes its
+state.  Topic names are relative, so several blades run as several nodes in
+their own namespaces.  See docs/ros.md for topics, frames and parameters.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray, WrenchStamped
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Float64
+from visualization_msgs.msg import MarkerArray
+
+from ..analyses.dynamics import TimeOptions
+from ..configuration.model_config import ConfigError, build_system, load_config
+from ..recording import McapRecorder, Qos
+from ..runtime import InputError, RotorRuntime
+from . import messages as conv
+
+__all__ = ["RotorNode", "main", "default_config"]
+
+
+def default_config() -> str:
+    """The shipped BO-105/BMR model, from the package share (or the source tree)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        p = Path(get_package_share_directory("bearingless_ros")) / "config" / "bo105_bmr.yaml"
+        if p.exists():
+            return str(p)
+    except Exception:  # noqa: BLE001 - not installed through ament: use the source tree
+        pass
+    return str(Path(__file__).resolve().parents[2] / "config" / "bo105_bmr.yaml")
+
+
+def _float(desc, lo, hi, read_only=True, step=0.0):
+    return ParameterDescriptor(type=ParameterType.PARAMETER_DOUBLE, description=desc, read_only=read_only,
+                               floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi),
+                                                                        step=float(step))])
+
+
+def _int(desc, lo, hi, read_only=True):
+    return ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER, description=desc, read_only=read_only,
+                               integer_range=[IntegerRange(from_value=int(lo), to_value=int(hi), step=1)])
+
+
+def _str(desc, read_only=True, constraints=""):
+    return ParameterDescriptor(type=ParameterType.PARAMETER_STRING, description=desc, read_only=read_only,
+                               additional_constraints=constraints)
+
+
+def _bool(desc, read_only=True):
+    return ParameterDescriptor(type=ParameterType.PARAMETER_BOOL, description=desc, read_only=read_only)
+
+
+PARAMETERS = {
+    # name: (default, descriptor)
+    "config_file": ("", _str("model YAML (docs/config.md); empty = the shipped config/bo105_bmr.yaml")),
+    "time_step": (3.92e-4, _float("integrator time step (s)", 1e-6, 0.1)),
+    "publish_rate": (100.0, _float("rate of the state topics in simulated time (Hz)", 0.1, 1000.0)),
+    "diagnostics_rate": (2.0, _float("rate of /diagnostics in simulated time (Hz)", 0.1, 100.0)),
+    "pacing": (1.0, _float("simulated seconds per wall second; 0 = as fast as possible "
+                           "(ignored with use_sim_time)", 0.0, 100.0, read_only=False)),
+    "publish_clock": (False, _bool("act as the time source: publish /clock with the simulated time")),
+    "duration": (0.0, _float("stop after this much simulated time (s); 0 = run until shut down", 0.0, 1e7)),
+    "record_path": ("", _str("MCAP file recording everything published and received; empty = off")),
+    "qos_depth": (10, _int("history depth of every publisher and subscription", 1, 10000)),
+    "initial_rotor_speed": (0.0, _float("rotor speed of the initial steady state (rad/s)", 0.0, 1e4)),
+    "rotor_speed_command": (-1.0, _float("initial speed command (rad/s); -1 = the model's nominal speed, "
+                                         "i.e. spin up", -1.0, 1e4)),
+    "rotor_acceleration": (0.0, _float("peak angular acceleration of speed ramps (rad/s^2); 0 = from the "
+                                       "model's nominal speed and spin-up time", 0.0, 1e4)),
+    "max_rotor_speed": (0.0, _float("largest accepted rotor_speed command (rad/s); 0 = 1.5 x nominal "
+                                    "(or 100 rad/s)", 0.0, 1e4)),
+    "max_load_force": (1e5, _float("largest accepted |force| on the load topic (N)", 0.0, 1e9)),
+    "max_load_moment": (1e5, _float("largest accepted |moment| on the load topic (N m)", 0.0, 1e9)),
+    "rho_inf": (0.8, _float("numerical dissipation of the integrator (spectral radius at infinity)", 0.0, 1.0)),
+    "newton_tolerance": (1e-7, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
+    "convergence": ("predicted", _str("'checked' or 'predicted' Newton convergence (docs/performance.md)",
+                                      constraints="one of: checked, predicted")),
+}
+
+
+class RotorNode(Node):
+    """ROS 2 node running a ``RotorRuntime`` (see module docstring)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("rotor_node", **kwargs)
+        for name, (default, desc) in PARAMETERS.items():
+            self.declare_parameter(name, default, desc)
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        if p["convergence"] not in ("checked", "predicted"):
+            raise ValueError(f"parameter convergence must be 'checked' or 'predicted', got {p['convergence']!r}")
+        self.config_path = p["config_file"] or default_config()
+        cfg = load_config(self.config_path)
+        system, _, static_options = build_system(cfg)
+        rotor = cfg.data["rotor"]
+        nominal = rotor["nominal_speed"]
+        accel = p["rotor_acceleration"] or (0.5 * math.pi * nominal / rotor["spin_up_time"] if nominal > 0 else 20.0)
+        max_speed = p["max_rotor_speed"] or (1.5 * nominal if nominal > 0 else 100.0)
+        self.runtime = RotorRuntime(
+            system, p["time_step"], rotor_acceleration=accel, max_rotor_speed=max_speed,
+            max_force=p["max_load_force"], max_moment=p["max_load_moment"], initial_speed=p["initial_rotor_speed"],
+            options=TimeOptions(rho_inf=p["rho_inf"], tolerance=p["newton_tolerance"], convergence=p["convergence"]),
+            static_options=static_options)
+        command = nominal if p["rotor_speed_command"] < 0 else p["rotor_speed_command"]
+        if command != p["initial_rotor_speed"]:
+            self.runtime.command_rotor_speed(command)
+        self.model_name = cfg.name
+        self.p = p
+        self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
+        depth = int(p["qos_depth"])
+        self.qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE)
+        self.recorder = None
+        if p["record_path"]:
+            self.recorder = McapRecorder(p["record_path"], metadata={"model": cfg.name, "config": self.config_path})
+        self._pubs = {}
+        for b in system.beams:
+            self._publisher(f"beams/{b.name}/poses", PoseArray, "geometry_msgs/msg/PoseArray")
+            self._publisher(f"beams/{b.name}/section_loads", PointCloud2, "sensor_msgs/msg/PointCloud2")
+        self._clevis_beams = []
+        for c in system.clevises:
+            for m in (*c.members, c.master):
+                self._clevis_beams.append(m)
+                self._publisher(f"clevis/{m.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+        self._hub_beams = [j.slave for j in system.joints if j.role == "hub"]
+        for ref in self._hub_beams:
+            self._publisher(f"hub/{ref.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+        self._publisher("markers", MarkerArray, "visualization_msgs/msg/MarkerArray")
+        self._publisher("/diagnostics", DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray")
+        if p["publish_clock"]:
+            self._publisher("/clock", Clock, "rosgraph_msgs/msg/Clock")
+        self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
+        self._sub("load", WrenchStamped, "geometry_msgs/msg/WrenchStamped", self._on_load)
+        self.rejected = {"rotor_speed": 0, "load": 0}
+        self.received = {"rotor_speed": 0, "load": 0}
+        self._wall0 = time.monotonic()
+        self._epoch = 0.0 if (p["publish_clock"] or self.use_sim_time) else time.time()
+        self._clock0 = None
+        self._next_pub = 0.0
+        self._next_diag = 0.0
+        self._stepping_wall = 0.0
+        self._last_retry = time.monotonic()
+        self.done = False
+        self._publish_all()
+        self._timer = self.create_timer(min(0.01, 1.0 / p["publish_rate"]), self._on_timer)
+        self.get_logger().info(
+            f"model {cfg.name!r} ({system.n} unknowns) from {self.config_path}; dt {p['time_step']:g} s, "
+            f"speed command {command:g} rad/s; publishing at {p['publish_rate']:g} Hz"
+            + (f"; recording to {p['record_path']}" if self.recorder else ""))
+
+    # ------------------------------------------------------------------ topics
+    def _resolved(self, name: str) -> str:
+        return self.resolve_topic_name(name)
+
+    def _publisher(self, name, msg_type, type_name):
+        pub = self.create_publisher(msg_type, name, self.qos)
+        full = self._resolved(name)
+        self._pubs[name] = (pub, full)
+        if self.recorder:
+            self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos.depth))
+
+    def _sub(self, name, msg_type, type_name, cb):
+        full = self._resolved(name)
+        if self.recorder:
+            self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos.depth))
+        self.create_subscription(msg_type, name, lambda msg: self._received(full, msg, cb), self.qos)
+
+    def _stamp_seconds(self) -> float:
+        return self._epoch + self.runtime.time
+
+    def _publish(self, name, msg):
+        pub, full = self._pubs[name]
+        pub.publish(msg)
+        if self.recorder:
+            self.recorder.write(full, msg, int(round(self._stamp_seconds() * 1e9)))
+
+    def _received(self, full, msg, cb):
+        if self.recorder:
+            self.recorder.write(full, msg, int(round(self._stamp_seconds() * 1e9)))
+        cb(msg)
+
+    # ------------------------------------------------------------------ inputs
+    def _on_rotor_speed(self, msg: Float64) -> None:
+        self.received["rotor_speed"] += 1
+        try:
+            self.runtime.command_rotor_speed(float(msg.data))
+        except InputError as exc:
+            self.rejected["rotor_speed"] += 1
+            self.get_logger().warning(f"rejected rotor_speed: {exc}", throttle_duration_sec=1.0)
+
+    def _on_load(self, msg: WrenchStamped) -> None:
+        self.received["load"] += 1
+        f, m = msg.wrench.force, msg.wrench.torque
+        try:
+            self.runtime.set_load(msg.header.frame_id, (f.x, f.y, f.z), (m.x, m.y, m.z))
+        except InputError as exc:
+            self.rejected["load"] += 1
+            self.get_logger().warning(f"rejected load: {exc}", throttle_duration_sec=1.0)
+
+    # ------------------------------------------------------------------ stepping
+    def _target_time(self) -> float | None:
+        if self.use_sim_time:
+            now = self.get_clock().now().nanoseconds * 1e-9
+            if self._clock0 is None:
+                if now <= 0.0:
+                    return None               # no /clock yet
+                self._clock0 = now
+                self._epoch = now
+            return now - self._clock0
+        pacing = float(self.get_parameter("pacing").value)
+        if pacing <= 0.0:
+            return math.inf
+        return (time.monotonic() - self._wall0) * pacing
+
+    def _on_timer(self) -> None:
+        if self.done:
+            return
+        target = self._target_time()
+        if target is None:
+            return
+        duration = self.p["duration"]
+        if duration > 0:
+            target = min(target, duration)
+        budget_end = time.monotonic() + 0.02           # stay responsive to callbacks
+        retry = time.monotonic() - self._last_retry > 0.5
+        period = 1.0 / self.p["publish_rate"]
+        while self.runtime.time + 0.5 * self.runtime.dt <= target and time.monotonic() < budget_end:
+            t_next = min(target, self._next_pub)
+            w0 = time.monotonic()
+            steps = self.runtime.advance(t_next, max_steps=200, retry=retry)
+            self._stepping_wall += time.monotonic() - w0
+            if retry:
+                self._last_retry = time.monotonic()
+                retry = False
+            if self.runtime.time + 0.5 * self.runtime.dt >= self._next_pub:
+                self._publish_all()
+                self._next_pub = self.runtime.time + period
+            if steps == 0:
+                break                                   # stalled: wait for new inputs or a retry
+        if self.runtime.time + 0.5 * self.runtime.dt >= self._next_diag:
+            self._publish_diagnostics()
+            self._next_diag = self.runtime.time + 1.0 / self.p["diagnostics_rate"]
+        if duration > 0 and self.runtime.time + 0.5 * self.runtime.dt >= duration:
+            self._publish_all()
+            self._publish_diagnostics()
+            self.done = True
+
+    # ------------------------------------------------------------------ outputs
+    def _publish_all(self) -> None:
+        snap = self.runtime.snapshot()
+        t = self._stamp_seconds()
+        for name, b in snap.beams.items():
+            self._publish(f"beams/{name}/poses", conv.pose_array(b, t))
+            self._publish(f"beams/{name}/section_loads", conv.section_loads(b, t))
+        for c, loads in snap.clevis.items():
+            for ref in self._clevis_beams:
+                ld = loads[ref.beam]
+                n = self.runtime.system.layout(ref.beam).beam.n_points
+                self._publish(f"clevis/{ref.beam}/wrench",
+                              conv.wrench(ld.force, ld.moment, t, conv.node_frame(ref.beam, ref.point, n, True)))
+        for ref in self._hub_beams:
+            ld = snap.hub[ref.beam]
+            n = self.runtime.system.layout(ref.beam).beam.n_points
+            self._publish(f"hub/{ref.beam}/wrench",
+                          conv.wrench(ld.force, ld.moment, t, conv.node_frame(ref.beam, ref.point, n, True)))
+        self._publish("markers", conv.markers(snap.beams, t))
+        if self.p["publish_clock"]:
+            self._publish("/clock", conv.clock(t))
+        self.last_snapshot = snap
+
+    def real_time_factor(self) -> float:
+        wall = time.monotonic() - self._wall0
+        return self.runtime.time / wall if wall > 0 else 0.0
+
+    def _publish_diagnostics(self) -> None:
+        st = self.runtime.status
+        rej = sum(self.rejected.values())
+        level = st.level
+        message = st.message
+        if level == "OK" and rej:
+            level, message = "WARN", f"running; {rej} input message(s) rejected"
+        values = {
+            "simulated_time_s": float(self.runtime.time), "rotor_speed_rad_s": float(self.runtime.rotor_speed),
+            "newton_iterations": st.last_iterations, "residual": float(st.last_residual), "steps": st.steps,
+            "substeps_last_step": st.substeps, "solver_failures": st.failures,
+            "real_time_factor": float(self.real_time_factor()),
+            "stepping_real_time_factor": float(self.runtime.time / self._stepping_wall) if self._stepping_wall else 0.0,
+            "rejected_inputs": rej, "rejected_rotor_speed": self.rejected["rotor_speed"],
+            "rejected_load": self.rejected["load"], "received_inputs": sum(self.received.values()),
+            "dropped_inputs": st.superseded_inputs, "last_error": st.last_error,
+        }
+        self._publish("/diagnostics", conv.diagnostics(f"{self.get_name()}: solver", self.model_name, level, message,
+                                                       values, self._stamp_seconds()))
+
+    def summary(self) -> str:
+        snap = getattr(self, "last_snapshot", None) or self.runtime.snapshot()
+        lines = [f"simulated {self.runtime.time:.4g} s of {self.model_name!r} at "
+                 f"{self.runtime.rotor_speed:.5g} rad/s in {time.monotonic() - self._wall0:.2f} s wall "
+                 f"(real-time factor {self.real_time_factor():.2f}; {self.runtime.status.steps} steps, "
+                 f"{self.runtime.status.failures} solver failures, {sum(self.rejected.values())} rejected inputs)"]
+        for name, b in snap.beams.items():
+            u = b.tip_displacement
+            lines.append(f"  {name:14s} tip displacement [{u[0]: .5e}, {u[1]: .5e}, {u[2]: .5e}] m")
+        for loads in snap.clevis.values():
+            for name, ld in loads.items():
+                f, m = ld.force, ld.moment
+                lines.append(f"  clevis/{name:10s} F [{f[0]: .4e}, {f[1]: .4e}, {f[2]: .4e}] N  "
+                             f"M [{m[0]: .4e}, {m[1]: .4e}, {m[2]: .4e}] N m")
+        if self.recorder:
+            lines.append(f"  recorded {self.recorder.messages} messages to {self.recorder.path}")
+        return "\n".join(lines)
+
+    def close(self) -> None:
+        """Finish the recording (summary and footer)."""
+        if self.recorder is not None:
+            self.recorder.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``rotor_node`` (SIGINT and SIGTERM end it cleanly)."""
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = RotorNode()
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        print(f"rotor_node: config error: {exc}", file=sys.stderr)
+        status = 2
+    except Exception as exc:  # parameter and model errors: one line, no traceback
+        if type(exc).__name__ in ("InvalidParameterValueException", "ParameterNotDeclaredException",
+                                  "InvalidParameterTypeException") or isinstance(exc, (ValueError, OSError)):
+            print(f"rotor_node: {exc}", file=sys.stderr)
+            status = 2
+        else:
+            raise
+    finally:
+        if node is not None:
+            node.close()
+            print(node.summary(), flush=True)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
