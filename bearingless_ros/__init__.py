@@ -19,18 +19,20 @@ from pathlib import Path as _Path
 
 def _configure_numba_cache() -> None:
     """Compiled kernels are cached on disk under a directory keyed by a hash
-    of this package's sources.  numba invalidates a cache entry only when the
-    file defining the function changes, not when a function it calls (in
-    another module) does; keying the whole cache on the sources makes any
-    edit or upgrade start from a consistent cache.  ``NUMBA_CACHE_DIR``, if
-    set, wins."""
+    of the package's compiled sources (the modules that define numba
+    functions).  numba invalidates a cache entry only when the file defining
+    the function changes, not when a function it calls (in another module)
+    does; keying the whole cache on those sources makes any edit or upgrade
+    start from a consistent cache.  ``NUMBA_CACHE_DIR``, if set, wins."""
     if "NUMBA_CACHE_DIR" in _os.environ:
         return
     root = _Path(__file__).resolve().parent
     digest = _hashlib.sha1()
     for f in sorted(root.rglob("*.py")):
-        digest.update(f.relative_to(root).as_posix().encode())
-        digest.update(f.read_bytes())
+        text = f.read_bytes()
+        if b"from numba import" in text:
+            digest.update(f.relative_to(root).as_posix().encode())
+            digest.update(text)
     base = _Path(_os.environ.get("XDG_CACHE_HOME") or _Path.home() / ".cache")
     for parent in (base, _Path(_tempfile.gettempdir())):
         d = parent / "bearingless_ros" / "numba" / digest.hexdigest()[:16]

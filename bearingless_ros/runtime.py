@@ -120,6 +120,7 @@ class RotorRuntime:
         self._load_list = list(self._loads.values())
         self.integrator = Integrator.from_steady(system, Inputs(rotor_speed=initial_speed), self._load_list,
                                                  options, static_options)
+        self.integrator.warm_up(self.dt)
         self.ramp = SpeedRamp(initial_speed, initial_speed, 0.0, 0.0)
         self.status = RuntimeStatus()
         self._stalled_since: float | None = None

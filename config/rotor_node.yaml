@@ -7,6 +7,7 @@ rotor_node:
     time_step: 3.92e-4           # s (1 degree of azimuth at 425 RPM)
     publish_rate: 100.0          # Hz of simulated time
     diagnostics_rate: 2.0        # Hz of simulated time
+    markers_rate: 10.0           # Hz of simulated time
     pacing: 1.0                  # simulated s per wall s; 0 = as fast as possible
     publish_clock: false         # true: act as the time source (/clock)
     duration: 0.0                # s of simulated time; 0 = until shut down

@@ -160,6 +160,19 @@ class Integrator:
                                    f"initial steady state did not converge ({sol.report.reason})")
         return cls(system, sol.x, np.zeros(system.n), sol.q_ref, sol.inputs, loads, 0.0, options)
 
+    def warm_up(self, dt: float) -> None:
+        """Take one step of ``dt`` and undo it: compiles the stepping kernels
+        and factors the Newton matrix before a (real-time) run starts, so the
+        first real step is not slow.  The state is left exactly as it was."""
+        saved = (self.t, self.x.copy(), self.xdot.copy(), self.inputs, self.loads, self.steps,
+                 self.last_report, self._rate, self._since_verify)
+        try:
+            self.step(dt)
+        except IntegrationError:
+            self._cache.clear()
+        (self.t, self.x, self.xdot, self.inputs, self.loads, self.steps,
+         self.last_report, self._rate, self._since_verify) = saved
+
     # ------------------------------------------------------------------ stepping
     def step(self, dt: float, inputs: Inputs | None = None, loads=None) -> StepReport:
         """Advance by ``dt`` (s) to the inputs/loads given for the end of the

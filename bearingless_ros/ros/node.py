@@ -18,6 +18,8 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.clock import Clock as RclClock
+from rclpy.clock import ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -73,6 +75,7 @@ PARAMETERS = {
     "time_step": (3.92e-4, _float("integrator time step (s)", 1e-6, 0.1)),
     "publish_rate": (100.0, _float("rate of the state topics in simulated time (Hz)", 0.1, 1000.0)),
     "diagnostics_rate": (2.0, _float("rate of /diagnostics in simulated time (Hz)", 0.1, 100.0)),
+    "markers_rate": (10.0, _float("rate of the markers topic in simulated time (Hz)", 0.1, 1000.0)),
     "pacing": (1.0, _float("simulated seconds per wall second; 0 = as fast as possible "
                            "(ignored with use_sim_time)", 0.0, 100.0, read_only=False)),
     "publish_clock": (False, _bool("act as the time source: publish /clock with the simulated time")),
@@ -148,17 +151,23 @@ class RotorNode(Node):
         self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
         self._sub("load", WrenchStamped, "geometry_msgs/msg/WrenchStamped", self._on_load)
         self.rejected = {"rotor_speed": 0, "load": 0}
+        self._warned: dict[str, float] = {}
         self.received = {"rotor_speed": 0, "load": 0}
         self._wall0 = time.monotonic()
         self._epoch = 0.0 if (p["publish_clock"] or self.use_sim_time) else time.time()
         self._clock0 = None
         self._next_pub = 0.0
         self._next_diag = 0.0
+        self._next_markers = 0.0
         self._stepping_wall = 0.0
         self._last_retry = time.monotonic()
         self.done = False
-        self._publish_all()
-        self._timer = self.create_timer(min(0.01, 1.0 / p["publish_rate"]), self._on_timer)
+        self._publish_all()                      # the initial (steady) state at t = 0
+        self._next_pub = 1.0 / p["publish_rate"]
+        # the stepping timer polls on the steady wall clock; simulated time is
+        # read inside (a ROS-time timer would only fire as /clock advances)
+        self._timer = self.create_timer(min(0.01, 1.0 / p["publish_rate"]), self._on_timer,
+                                        clock=RclClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"model {cfg.name!r} ({system.n} unknowns) from {self.config_path}; dt {p['time_step']:g} s, "
             f"speed command {command:g} rad/s; publishing at {p['publish_rate']:g} Hz"
@@ -202,7 +211,7 @@ class RotorNode(Node):
             self.runtime.command_rotor_speed(float(msg.data))
         except InputError as exc:
             self.rejected["rotor_speed"] += 1
-            self.get_logger().warning(f"rejected rotor_speed: {exc}", throttle_duration_sec=1.0)
+            self._warn(f"rejected rotor_speed: {exc}")
 
     def _on_load(self, msg: WrenchStamped) -> None:
         self.received["load"] += 1
@@ -211,7 +220,15 @@ class RotorNode(Node):
             self.runtime.set_load(msg.header.frame_id, (f.x, f.y, f.z), (m.x, m.y, m.z))
         except InputError as exc:
             self.rejected["load"] += 1
-            self.get_logger().warning(f"rejected load: {exc}", throttle_duration_sec=1.0)
+            self._warn(f"rejected load: {exc}")
+
+    def _warn(self, text: str) -> None:
+        """Warn once per second per distinct message (a flood of one bad input
+        must not hide a different one)."""
+        now = time.monotonic()
+        if now - self._warned.get(text, -1e9) >= 1.0:
+            self._warned[text] = now
+            self.get_logger().warning(text)
 
     # ------------------------------------------------------------------ stepping
     def _target_time(self) -> float | None:
@@ -279,7 +296,9 @@ class RotorNode(Node):
             n = self.runtime.system.layout(ref.beam).beam.n_points
             self._publish(f"hub/{ref.beam}/wrench",
                           conv.wrench(ld.force, ld.moment, t, conv.node_frame(ref.beam, ref.point, n, True)))
-        self._publish("markers", conv.markers(snap.beams, t))
+        if self.runtime.time + 0.5 * self.runtime.dt >= self._next_markers:
+            self._publish("markers", conv.markers(snap.beams, t))
+            self._next_markers = self.runtime.time + 1.0 / self.p["markers_rate"]
         if self.p["publish_clock"]:
             self._publish("/clock", conv.clock(t))
         self.last_snapshot = snap
@@ -347,7 +366,9 @@ def main(args: list[str] | None = None) -> int:
         print(f"rotor_node: config error: {exc}", file=sys.stderr)
         status = 2
     except Exception as exc:  # parameter and model errors: one line, no traceback
-        if type(exc).__name__ in ("InvalidParameterValueException", "ParameterNotDeclaredException",
+        if not rclpy.ok():
+            print(f"rotor_node: shut down while starting ({exc})", file=sys.stderr)
+        elif type(exc).__name__ in ("InvalidParameterValueException", "ParameterNotDeclaredException",
                                   "InvalidParameterTypeException") or isinstance(exc, (ValueError, OSError)):
             print(f"rotor_node: {exc}", file=sys.stderr)
             status = 2

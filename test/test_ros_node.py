@@ -1,0 +1,340 @@
+"""The ROS 2 node (issue 5), with real DDS and real processes.
+
+The node runs as a separate process (``python -m bearingless_ros.ros.node``
+or the colcon-installed executable); this test process is a second rclpy
+participant that publishes inputs and subscribes to the outputs.  Every run
+uses its own ROS_DOMAIN_ID, discovery is limited to localhost, and
+ROS_PYTHON_CHECK_FIELDS=1 is set in both processes.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+rclpy = pytest.importorskip("rclpy", reason="the ROS 2 Python wheels are part of the test venv (make test)")
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from std_msgs.msg import Float64  # noqa: E402
+
+SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
+_DOMAINS = itertools.count(60 + os.getpid() % 50)
+
+
+def _env(domain: int) -> dict:
+    return {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+            "ROS_PYTHON_CHECK_FIELDS": "1", "PYTHONUNBUFFERED": "1"}
+
+
+def start_node(domain: int, *params: str, exe: list[str] | None = None, ns: str = "") -> subprocess.Popen:
+    cmd = (exe or [sys.executable, "-m", "bearingless_ros.ros.node"]) + ["--ros-args"]
+    for p in params:
+        cmd += ["-p", p]
+    if ns:
+        cmd += ["-r", f"__ns:={ns}"]
+    return subprocess.Popen(cmd, env=_env(domain), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+class Peer:
+    """The test's own rclpy participant (its own context and domain)."""
+
+    def __init__(self, domain: int, ns: str = "") -> None:
+        os.environ["ROS_PYTHON_CHECK_FIELDS"] = "1"
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain)
+        self.node = rclpy.create_node("test_peer", context=self.ctx)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.ns = ns
+        self.msgs: dict[str, list] = {}
+        self.pubs = {}
+        self.qos = qos
+
+    def sub(self, topic, msg_type, qos=None):
+        self.msgs[topic] = []
+        self.node.create_subscription(msg_type, topic, self.msgs[topic].append, qos or self.qos)
+
+    def pub(self, topic, msg_type):
+        self.pubs[topic] = self.node.create_publisher(msg_type, topic, self.qos)
+        return self.pubs[topic]
+
+    def spin(self, seconds: float, until=None) -> bool:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.02)
+            if until is not None and until():
+                return True
+        return until is None
+
+    def wait_for_subscribers(self, topic, n=1, timeout=20.0):
+        return self.spin(timeout, lambda: self.pubs[topic].get_subscription_count() >= n)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
+def _clock(t: float) -> Clock:
+    ns = int(round(t * 1e9))
+    return Clock(clock=Time(sec=ns // 10**9, nanosec=ns % 10**9))
+
+
+def _finish(proc: subprocess.Popen, sig=signal.SIGINT, timeout=30.0) -> tuple[int, str, str]:
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+    return proc.returncode, out, err
+
+
+def _mcap_messages(path: Path):
+    """All messages of a recording through rosbags (independent reader)."""
+    from rosbags.highlevel import AnyReader
+    out = {}
+    with AnyReader([Path(path)]) as reader:
+        for conn, t, raw in reader.messages():
+            out.setdefault(conn.topic, []).append((t, reader.deserialize(raw, conn.msgtype)))
+        topics = {c.topic: c.msgtype for c in reader.connections}
+    return out, topics
+
+
+# ----------------------------------------------------------------------- tests
+def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
+    """Driven by /clock from this process, the node applies an injected tip
+    load and a speed command; its published poses and clevis loads equal a
+    batch integration of the same inputs (same dt) to 1e-9 (m, N)."""
+    domain = next(_DOMAINS)
+    rec = tmp_path / "run.mcap"
+    proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+                      "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
+                      f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10")
+    peer = Peer(domain)
+    try:
+        peer.sub("/beams/blade/poses", PoseArray)
+        peer.sub("/clevis/flexbeam_1/wrench", WrenchStamped)
+        clock = peer.pub("/clock", Clock)
+        load = peer.pub("/load", WrenchStamped)
+        speed = peer.pub("/rotor_speed", Float64)
+        assert peer.wait_for_subscribers("/load", timeout=180.0), "node did not come up"
+        assert peer.wait_for_subscribers("/clock")
+        clock.publish(_clock(1.0))                     # sim time 0 = first clock value
+        peer.spin(1.0)
+        w = WrenchStamped()
+        w.header.frame_id = "blade/tip/hub_aligned"
+        w.wrench.force.z = 40.0
+        load.publish(w)
+        speed.publish(Float64(data=22.0))
+        peer.spin(1.0)
+        def seen(topic, t):
+            ns = int(round(t * 1e9))
+            return any(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == ns for m in peer.msgs[topic])
+        for k in range(1, 11):                         # 0.1 s of simulated time in 10 ms ticks
+            clock.publish(_clock(1.0 + 0.01 * k))
+            assert peer.spin(60.0, lambda: seen("/beams/blade/poses", 1.0 + 0.01 * k)), k
+        assert peer.spin(10.0, lambda: seen("/clevis/flexbeam_1/wrench", 1.1))
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    poses = sorted(peer.msgs["/beams/blade/poses"], key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
+    last = poses[-1]
+    assert last.header.frame_id == "rotor_hub"
+    t_last = last.header.stamp.sec + last.header.stamp.nanosec * 1e-9 - 1.0
+    assert t_last == pytest.approx(0.1, abs=1e-6)
+
+    # batch: same model, same inputs applied from t = 0, same step
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    from bearingless_ros.runtime import RotorRuntime
+    from bearingless_ros.analyses.dynamics import TimeOptions
+    system, _, so = build_system(load_config(SMALL))
+    rt = RotorRuntime(system, 0.001, rotor_acceleration=0.5 * np.pi * 20.0, max_rotor_speed=30.0,
+                      initial_speed=20.0, options=TimeOptions(tolerance=1e-10, convergence="checked"),
+                      static_options=so)
+    rt.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
+    rt.command_rotor_speed(22.0)
+    rt.advance(0.1)
+    snap = rt.snapshot()
+    pts = np.array([[p.position.x, p.position.y, p.position.z] for p in last.poses])
+    assert np.abs(pts - snap.beams["blade"].points).max() < 1e-9
+    first = next(m for m in poses if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == 1_010_000_000)
+    assert pts[-1, 2] - first.poses[-1].position.z > 1e-3     # the load did deflect the tip
+    cl = next(m for m in peer.msgs["/clevis/flexbeam_1/wrench"] if m.header.stamp == last.header.stamp)
+    assert cl.header.frame_id == "flexbeam_1/tip/hub_aligned"
+    f = np.array([cl.wrench.force.x, cl.wrench.force.y, cl.wrench.force.z])
+    assert np.abs(f - snap.clevis["clevis"]["flexbeam_1"].force).max() < 1e-9 * max(1.0, np.abs(f).max())
+    # the recording has the inputs and outputs, readable by rosbags
+    msgs, topics = _mcap_messages(rec)
+    assert topics["/load"] == "geometry_msgs/msg/WrenchStamped"
+    assert len(msgs["/load"]) == 1 and len(msgs["/rotor_speed"]) == 1
+    assert len(msgs["/beams/blade/poses"]) >= 11
+
+
+def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
+    """NaN, inf, absurd magnitudes, unknown frames and bad speed commands are
+    rejected with a warning, counted on /diagnostics, and the node keeps
+    publishing; the recording stays readable."""
+    domain = next(_DOMAINS)
+    rec = tmp_path / "bad.mcap"
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "initial_rotor_speed:=20.0",
+                      "rotor_speed_command:=20.0", "time_step:=0.001", f"record_path:={rec}",
+                      "diagnostics_rate:=20.0")
+    peer = Peer(domain)
+    try:
+        peer.sub("/diagnostics", DiagnosticArray)
+        peer.sub("/beams/blade/poses", PoseArray)
+        load = peer.pub("/load", WrenchStamped)
+        speed = peer.pub("/rotor_speed", Float64)
+        assert peer.wait_for_subscribers("/load", timeout=180.0)
+        assert peer.wait_for_subscribers("/rotor_speed")
+        bad_loads = [("blade/tip", (float("nan"), 0, 0)), ("blade/tip", (0, float("inf"), 0)),
+                     ("blade/tip", (0, 0, 1e12)), ("nonsense/tip", (0, 0, 1.0)), ("blade/node_99", (0, 0, 1.0)),
+                     ("", (1, 0, 0))]
+        for frame, f in bad_loads:
+            w = WrenchStamped()
+            w.header.frame_id = frame
+            w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = (float(v) for v in f)
+            load.publish(w)
+        for v in (float("nan"), float("inf"), -5.0, 1e6):
+            speed.publish(Float64(data=v))
+        n_before = len(peer.msgs["/beams/blade/poses"])
+
+        def counted():
+            for d in peer.msgs["/diagnostics"]:
+                vals = {kv.key: kv.value for kv in d.status[0].values}
+                if int(vals["rejected_inputs"]) >= 10:
+                    return True
+            return False
+        assert peer.spin(30.0, counted), [kv for d in peer.msgs["/diagnostics"][-1:] for kv in d.status[0].values]
+        assert peer.spin(10.0, lambda: len(peer.msgs["/beams/blade/poses"]) > n_before + 5)
+        last = peer.msgs["/diagnostics"][-1].status[0]
+        vals = {kv.key: kv.value for kv in last.values}
+        assert int(vals["rejected_load"]) == 6 and int(vals["rejected_rotor_speed"]) == 4
+        assert last.level == b"\x01" or last.level == 1            # WARN
+        assert float(vals["rotor_speed_rad_s"]) == pytest.approx(20.0)
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    assert "unknown load target 'nonsense/tip'" in err and "valid targets" in err
+    msgs, _ = _mcap_messages(rec)
+    assert len(msgs["/load"]) == 6 and len(msgs["/rotor_speed"]) == 4
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_mid_run_leaves_a_finished_recording(tmp_path, sig):
+    """SIGINT or SIGTERM while running: the node exits cleanly and the MCAP
+    file is finished (summary and footer) and readable end to end."""
+    from mcap.reader import make_reader
+    domain = next(_DOMAINS)
+    rec = tmp_path / "sig.mcap"
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", f"record_path:={rec}", "time_step:=0.001")
+    peer = Peer(domain)
+    try:
+        peer.sub("/beams/blade/poses", PoseArray)
+        assert peer.spin(180.0, lambda: len(peer.msgs["/beams/blade/poses"]) >= 20)
+    finally:
+        peer.close()
+    code, out, err = _finish(proc, sig)
+    assert code == 0, err
+    assert "recorded" in out
+    with open(rec, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    assert summary is not None and summary.statistics.message_count > 20
+    msgs, topics = _mcap_messages(rec)
+    assert len(msgs["/beams/blade/poses"]) == summary.statistics.channel_message_counts[
+        next(c.id for c in summary.channels.values() if c.topic == "/beams/blade/poses")]
+
+
+def test_sigkill_leaves_recoverable_chunks(tmp_path):
+    """A node killed with SIGKILL leaves an unfinished file; `recover`
+    rewrites its complete chunks into a file rosbags reads."""
+    from bearingless_ros.recording import recover
+    domain = next(_DOMAINS)
+    rec = tmp_path / "killed.mcap"
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", f"record_path:={rec}", "time_step:=0.001",
+                      "publish_rate:=200.0")
+    try:
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline and (not rec.exists() or rec.stat().st_size < 3_000_000):
+            time.sleep(0.2)
+    finally:
+        proc.kill()
+        proc.communicate()
+    assert rec.stat().st_size > 1_000_000
+    out = tmp_path / "recovered.mcap"
+    info = recover(rec, out)
+    assert info["truncated"] and info["messages"] > 100
+    msgs, _ = _mcap_messages(out)
+    assert sum(len(v) for v in msgs.values()) == info["messages"]
+
+
+def test_parameters_are_range_checked(tmp_path):
+    """Out-of-range parameters: at start the node refuses with a one-line
+    error naming the parameter (exit 2); at run time rcl rejects the change."""
+    domain = next(_DOMAINS)
+    bad = start_node(domain, f"config_file:={SMALL}", "time_step:=5.0")
+    out, err = bad.communicate(timeout=180.0)
+    code = bad.returncode
+    assert code == 2 and "time_step" in err and "Traceback" not in err
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "time_step:=0.001")
+    peer = Peer(domain)
+    try:
+        cli = peer.node.create_client(SetParameters, "/rotor_node/set_parameters")
+        assert cli.wait_for_service(timeout_sec=180.0)
+
+        def set_param(name, value, ptype=ParameterType.PARAMETER_DOUBLE):
+            req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
+                type=ptype, double_value=float(value)))])
+            fut = cli.call_async(req)
+            peer.spin(10.0, fut.done)
+            return fut.result().results[0]
+        r = set_param("pacing", 500.0)
+        assert not r.successful
+        assert set_param("pacing", 2.0).successful
+        r = set_param("time_step", 0.002)
+        assert not r.successful and "read-only" in r.reason.lower()
+    finally:
+        peer.close()
+        code, _, err = _finish(proc)
+    assert code == 0, err
+
+
+def test_namespaced_nodes_and_duration(tmp_path):
+    """Two blades as two nodes in their own namespaces; `duration` ends a
+    run by itself with a summary (the main-job mode)."""
+    domain = next(_DOMAINS)
+    a = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=0.05", "time_step:=0.001", ns="/blade_1")
+    b = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=0.05", "time_step:=0.001", ns="/blade_2")
+    peer = Peer(domain)
+    try:
+        peer.sub("/blade_1/beams/blade/poses", PoseArray)
+        peer.sub("/blade_2/beams/blade/poses", PoseArray)
+        peer.spin(60.0, lambda: a.poll() is not None and b.poll() is not None)
+    finally:
+        peer.close()
+    for proc in (a, b):
+        code, out, err = _finish(proc, timeout=60.0)
+        assert code == 0, err
+        assert "simulated 0.05 s" in out and "tip displacement" in out
