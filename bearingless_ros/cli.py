@@ -191,6 +191,19 @@ def _simulate(args) -> int:
     return status
 
 
+def _log_recover(args) -> int:
+    from .recording import recover
+
+    try:
+        info = recover(args.input, args.output)
+    except OSError as exc:
+        print(f"bearingless-rotor: cannot recover {args.input}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    state = "truncated (unfinished) file" if info["truncated"] else "complete file"
+    print(f"{args.input}: {state}; wrote {info['messages']} messages on {info['channels']} topics to {args.output}")
+    return EXIT_OK
+
+
 def _positive_float(text: str) -> float:
     v = _finite_float(text)
     if v <= 0:
@@ -264,6 +277,13 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--json", metavar="OUT", help="write the time history as JSON")
     sm.add_argument("--csv", metavar="OUT", help="write the time history as CSV")
     sm.set_defaults(func=_simulate)
+    lg = sub.add_parser("log", help="recorded runs (MCAP)")
+    lsub = lg.add_subparsers(dest="log_command", required=True, parser_class=_Parser)
+    rc = lsub.add_parser("recover", help="rewrite the complete chunks of an unfinished recording (e.g. after "
+                                         "SIGKILL) into a finished MCAP file")
+    rc.add_argument("input", help="the unfinished .mcap")
+    rc.add_argument("output", help="the finished .mcap to write")
+    rc.set_defaults(func=_log_recover)
     return p
 
 

@@ -19,6 +19,6 @@ rotor_node:
     max_rotor_speed: 0.0         # rad/s; 0 = 1.5 x nominal
     max_load_force: 1.0e5        # N
     max_load_moment: 1.0e5       # N m
-    rho_inf: 0.8
+    rho_inf: 0.5
     newton_tolerance: 1.0e-7
     convergence: predicted       # checked | predicted

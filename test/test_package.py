@@ -57,3 +57,21 @@ def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
     assert os.access(exe, os.X_OK)
     run = subprocess.run([str(exe), "--help"], capture_output=True, text=True)
     assert run.returncode == 0 and "static" in run.stdout
+    # the node: resolved the way `ros2 run bearingless_ros rotor_node` does, and it starts and runs
+    script = (
+        ". install/setup.sh && python -c \"import os; from ament_index_python.packages import "
+        "get_package_prefix; print(os.path.join(get_package_prefix('bearingless_ros'), 'lib', "
+        "'bearingless_ros', 'rotor_node'))\""
+    )
+    out = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True,
+                         env={**os.environ, "PATH": f"{colcon.parent}:{os.environ['PATH']}"})
+    node = Path(out.stdout.strip().splitlines()[-1])
+    assert node == prefix / "lib" / "bearingless_ros" / "rotor_node" and os.access(node, os.X_OK)
+    env = {**os.environ, "ROS_DOMAIN_ID": str(40 + os.getpid() % 50), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+           "ROS_PYTHON_CHECK_FIELDS": "1"}
+    cfg = prefix / "share" / "bearingless_ros" / "config" / "three_beam.yaml"
+    run = subprocess.run(["bash", "-c", f". install/setup.sh && {node} --ros-args -p config_file:={cfg} "
+                                        "-p duration:=0.01 -p pacing:=0.0 -p time_step:=0.001"],
+                         cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert "simulated 0.01 s of 'three_beam'" in run.stdout

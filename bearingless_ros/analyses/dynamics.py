@@ -145,6 +145,8 @@ class Integrator:
         self._load_key = None
         self._rate = None            # measured residual contraction of the reused matrix
         self._since_verify = 0
+        self._iters_avg = 0.0        # running mean of Newton corrections per step
+        self._since_refresh = 0
         self.steps = 0
         self.last_report: StepReport | None = None
 
@@ -236,6 +238,11 @@ class Integrator:
         cache = self._cache
         if cache.key != key:
             cache.clear()
+        # A refresh costs about as much as 25 corrections (docs/performance.md):
+        # refresh when the reused matrix has needed > 3 corrections per step on
+        # average, and not more often than every 10 steps.
+        if cache.lu is not None and self._iters_avg > 3.0 and self._since_refresh >= 10:
+            cache.clear()
         R0 = sys_.chart_matrix(self.q_ref)
         P = sys_.packed
         work = sys_.work_arrays()
@@ -260,6 +267,8 @@ class Integrator:
                 cache.key = key
                 nfact += 1
                 verify = True
+                self._since_refresh = 0
+                self._iters_avg = 0.0
             status, its, norm, rate = _ga_newton(
                 x, xn, base_rate, af, c_rate, omega_a, R0, self.q_ref, P, *work, *buf, sys_.row_scale,
                 sys_.col_scale, opt.tolerance, opt.max_iterations - iters, *cache.lu.arrays,
@@ -278,6 +287,8 @@ class Integrator:
             cache.clear()
             why = "non-finite residual" if not np.isfinite(norm) else "maximum iterations reached"
             return False, x, None, iters, norm, nfact, why
+        self._since_refresh += 1
+        self._iters_avg += 0.2 * (iters - self._iters_avg)
         xd1 = (x - xn) / (g * dt) - ((1.0 - g) / g) * xdn
         return True, x, xd1, iters, norm, nfact, "converged"
 

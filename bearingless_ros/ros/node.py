@@ -91,7 +91,8 @@ PARAMETERS = {
                                     "(or 100 rad/s)", 0.0, 1e4)),
     "max_load_force": (1e5, _float("largest accepted |force| on the load topic (N)", 0.0, 1e9)),
     "max_load_moment": (1e5, _float("largest accepted |moment| on the load topic (N m)", 0.0, 1e9)),
-    "rho_inf": (0.8, _float("numerical dissipation of the integrator (spectral radius at infinity)", 0.0, 1.0)),
+    "rho_inf": (0.5, _float("numerical dissipation of the integrator (spectral radius at infinity); "
+                            "0.5 damps the high-frequency content that large transients excite", 0.0, 1.0)),
     "newton_tolerance": (1e-7, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
     "convergence": ("predicted", _str("'checked' or 'predicted' Newton convergence (docs/performance.md)",
                                       constraints="one of: checked, predicted")),
