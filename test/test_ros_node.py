@@ -41,14 +41,15 @@ def _env(domain: int) -> dict:
             "ROS_PYTHON_CHECK_FIELDS": "1", "PYTHONUNBUFFERED": "1"}
 
 
-def start_node(domain: int, *params: str, exe: list[str] | None = None, ns: str = "") -> subprocess.Popen:
+def start_node(domain: int, *params: str, exe: list[str] | None = None, ns: str = "",
+               env: dict | None = None) -> subprocess.Popen:
     cmd = (exe or [sys.executable, "-m", "bearingless_ros.ros.node"]) + ["--ros-args"]
     for p in params:
         cmd += ["-p", p]
     if ns:
         cmd += ["-r", f"__ns:={ns}"]
-    return subprocess.Popen(cmd, env=_env(domain), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    return subprocess.Popen(cmd, env={**_env(domain), **(env or {})}, cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
 
 
 class Peer:
@@ -129,7 +130,8 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
     rec = tmp_path / "run.mcap"
     proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
-                      f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10")
+                      f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10",
+                      "rho_inf:=0.6")
     peer = Peer(domain)
     try:
         peer.sub("/beams/blade/poses", PoseArray)
@@ -170,7 +172,7 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
     from bearingless_ros.analyses.dynamics import TimeOptions
     system, _, so = build_system(load_config(SMALL))
     rt = RotorRuntime(system, 0.001, rotor_acceleration=0.5 * np.pi * 20.0, max_rotor_speed=30.0,
-                      initial_speed=20.0, options=TimeOptions(tolerance=1e-10, convergence="checked"),
+                      initial_speed=20.0, options=TimeOptions(tolerance=1e-10, convergence="checked", rho_inf=0.6),
                       static_options=so)
     rt.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
     rt.command_rotor_speed(22.0)

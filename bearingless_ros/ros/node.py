@@ -23,6 +23,7 @@ from rclpy.clock import ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64
@@ -196,9 +197,12 @@ class RotorNode(Node):
 
     def _publish(self, name, msg):
         pub, full = self._pubs[name]
-        pub.publish(msg)
         if self.recorder:
-            self.recorder.write(full, msg, int(round(self._stamp_seconds() * 1e9)))
+            data = serialize_message(msg)        # serialise once: the same CDR bytes go out and to disk
+            pub.publish(data)
+            self.recorder.write(full, data, int(round(self._stamp_seconds() * 1e9)))
+        else:
+            pub.publish(msg)
 
     def _received(self, full, msg, cb):
         if self.recorder:
