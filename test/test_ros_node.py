@@ -340,3 +340,37 @@ def test_namespaced_nodes_and_duration(tmp_path):
         code, out, err = _finish(proc, timeout=60.0)
         assert code == 0, err
         assert "simulated 0.05 s" in out and "tip displacement" in out
+
+
+def test_solver_trouble_never_kills_the_node(tmp_path):
+    """A load the solver cannot follow: /diagnostics reports ERROR (last good
+    state held, node alive); a solvable load again brings it back to OK."""
+    domain = next(_DOMAINS)
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "time_step:=0.001", "max_load_force:=1e9",
+                      "diagnostics_rate:=20.0")
+    peer = Peer(domain)
+    levels = []
+    try:
+        peer.sub("/diagnostics", DiagnosticArray)
+        peer.sub("/beams/blade/poses", PoseArray)
+        load = peer.pub("/load", WrenchStamped)
+        assert peer.wait_for_subscribers("/load", timeout=180.0)
+        assert peer.spin(30.0, lambda: len(peer.msgs["/beams/blade/poses"]) > 5)
+        w = WrenchStamped()
+        w.header.frame_id = "blade/tip/hub_aligned"
+        w.wrench.force.z = 9e8
+        load.publish(w)
+
+        def level(n):
+            return any(d.status[0].level == n for d in peer.msgs["/diagnostics"][-3:])
+        assert peer.spin(60.0, lambda: level(b"\x02") or level(2)), "no ERROR on /diagnostics"
+        err = peer.msgs["/diagnostics"][-1].status[0]
+        assert "diverged" in err.message
+        assert proc.poll() is None                            # still alive
+        w.wrench.force.z = 30.0
+        load.publish(w)
+        assert peer.spin(60.0, lambda: level(b"\x00") or level(0)), "did not recover"
+    finally:
+        peer.close()
+        code, _, stderr = _finish(proc)
+    assert code == 0, stderr

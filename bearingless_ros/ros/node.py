@@ -161,6 +161,7 @@ class RotorNode(Node):
         self._next_pub = 0.0
         self._next_diag = 0.0
         self._next_markers = 0.0
+        self._last_diag_wall = time.monotonic()
         self._stepping_wall = 0.0
         self._last_retry = time.monotonic()
         self.done = False
@@ -275,9 +276,14 @@ class RotorNode(Node):
                 self._next_pub = self.runtime.time + period
             if steps == 0:
                 break                                   # stalled: wait for new inputs or a retry
-        if self.runtime.time + 0.5 * self.runtime.dt >= self._next_diag:
+        # in simulated time, and at least as often in wall time, so that a
+        # stalled (diverged) or slow run still reports
+        period_diag = 1.0 / self.p["diagnostics_rate"]
+        if (self.runtime.time + 0.5 * self.runtime.dt >= self._next_diag
+                or time.monotonic() - self._last_diag_wall >= period_diag):
             self._publish_diagnostics()
-            self._next_diag = self.runtime.time + 1.0 / self.p["diagnostics_rate"]
+            self._next_diag = self.runtime.time + period_diag
+            self._last_diag_wall = time.monotonic()
         if duration > 0 and self.runtime.time + 0.5 * self.runtime.dt >= duration:
             self._publish_all()
             self._publish_diagnostics()
