@@ -47,3 +47,15 @@ def machine() -> str:
     except OSError:
         pass
     return f"{cpu}, Python {platform.python_version()}, 1 core"
+
+
+def print_rows(rows: list[dict]) -> None:
+    """Each row's ``case`` line, then its figures."""
+    for r in rows:
+        print(r["case"])
+        print_values({k: v for k, v in r.items() if k != "case"})
+
+
+def print_values(values: dict) -> None:
+    for k, v in values.items():
+        print(f"  {k:34s} {v:12.3f}" if isinstance(v, float) else f"  {k:34s} {v:12d}")

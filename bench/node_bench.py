@@ -108,8 +108,6 @@ if __name__ == "__main__":
     print(common.machine())
     print(f"dt = {DT * 1e3:.4f} ms; node and this process share the 2 cores")
     print("with ROS_PYTHON_CHECK_FIELDS=1 (as in the tests):")
-    for k, v in end_to_end(97, check_fields=True).items():
-        print(f"  {k:34s} {v:10.3f}" if isinstance(v, float) else f"  {k:34s} {v:10d}")
+    common.print_values(end_to_end(97, check_fields=True))
     print("production setting (field checks off):")
-    for k, v in {**end_to_end(96), **latency()}.items():
-        print(f"  {k:34s} {v:10.3f}" if isinstance(v, float) else f"  {k:34s} {v:10d}")
+    common.print_values({**end_to_end(96), **latency()})

@@ -65,16 +65,10 @@ def run_rotor() -> list[dict]:
     return rows
 
 
-def print_rows(rows: list[dict]) -> None:
-    for r in rows:
-        print(r["case"])
-        for k, v in r.items():
-            if k != "case":
-                print(f"  {k:22s} {v:10.1f}" if isinstance(v, float) else f"  {k:22s} {v:10d}")
 
 
 if __name__ == "__main__":
     common.pin_to_one_core()
     print(common.machine())
-    print_rows(run())
-    print_rows(run_rotor())
+    common.print_rows(run())
+    common.print_rows(run_rotor())

@@ -102,20 +102,13 @@ def run_scaling() -> list[dict]:
     return rows
 
 
-def print_rows(rows):
-    for r in rows:
-        print(r["case"])
-        for k, v in r.items():
-            if k != "case":
-                print(f"  {k:26s} {v:12.2f}" if isinstance(v, float) else f"  {k:26s} {v:12d}")
 
 
 if __name__ == "__main__":
     common.pin_to_one_core()
     print(common.machine())
     print(f"dt = {DT * 1e3:.4f} ms (1 deg azimuth at {OMEGA} rad/s)")
-    print_rows(run_rotor())
+    common.print_rows(run_rotor())
     print("parts of a step (bo105_bmr):")
-    for k, v in run_parts().items():
-        print(f"  {k:26s} {v:12.2f}" if isinstance(v, float) else f"  {k:26s} {v:12d}")
-    print_rows(run_scaling())
+    common.print_values(run_parts())
+    common.print_rows(run_scaling())

@@ -31,6 +31,18 @@ def _copy_package(dst: Path) -> None:
         shutil.copy2(ROOT / f, dst / f)
 
 
+def _resolve(ws: Path, exe: str, path_env: str) -> Path:
+    """``lib/bearingless_ros/<exe>`` found the way ``ros2 run`` finds it:
+    through the ament index after sourcing the workspace."""
+    script = (f". install/setup.sh && python -c \"import os; from ament_index_python.packages import "
+              f"get_package_prefix; print(os.path.join(get_package_prefix('bearingless_ros'), 'lib', "
+              f"'bearingless_ros', '{exe}'))\"")
+    out = subprocess.run(["bash", "-c", script], cwd=ws, capture_output=True, text=True,
+                         env={**os.environ, "PATH": path_env})
+    assert out.returncode == 0, out.stderr
+    return Path(out.stdout.strip().splitlines()[-1])
+
+
 def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
     colcon = Path(sys.executable).parent / "colcon"
     src = tmp_path / "src" / "bearingless_ros"
@@ -44,28 +56,14 @@ def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
     assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / "bearingless_ros").exists()
     assert (prefix / "share" / "bearingless_ros" / "package.xml").exists()
     assert (prefix / "share" / "bearingless_ros" / "config" / "table1_cantilever.yaml").exists()
-    script = (
-        ". install/setup.sh && python -c \"import os; from ament_index_python.packages import "
-        "get_package_prefix; p = get_package_prefix('bearingless_ros'); "
-        "print(os.path.join(p, 'lib', 'bearingless_ros', 'bearingless-rotor'))\""
-    )
-    out = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True,
-                         env={**os.environ, "PATH": f"{colcon.parent}:{os.environ['PATH']}"})
-    assert out.returncode == 0, out.stderr
-    exe = Path(out.stdout.strip().splitlines()[-1])
+    path_env = f"{colcon.parent}:{os.environ['PATH']}"
+    exe = _resolve(tmp_path, "bearingless-rotor", path_env)
     assert exe == prefix / "lib" / "bearingless_ros" / "bearingless-rotor"
     assert os.access(exe, os.X_OK)
     run = subprocess.run([str(exe), "--help"], capture_output=True, text=True)
     assert run.returncode == 0 and "static" in run.stdout
     # the node: resolved the way `ros2 run bearingless_ros rotor_node` does, and it starts and runs
-    script = (
-        ". install/setup.sh && python -c \"import os; from ament_index_python.packages import "
-        "get_package_prefix; print(os.path.join(get_package_prefix('bearingless_ros'), 'lib', "
-        "'bearingless_ros', 'rotor_node'))\""
-    )
-    out = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True,
-                         env={**os.environ, "PATH": f"{colcon.parent}:{os.environ['PATH']}"})
-    node = Path(out.stdout.strip().splitlines()[-1])
+    node = _resolve(tmp_path, "rotor_node", path_env)
     assert node == prefix / "lib" / "bearingless_ros" / "rotor_node" and os.access(node, os.X_OK)
     env = {**os.environ, "ROS_DOMAIN_ID": str(40 + os.getpid() % 50), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
            "ROS_PYTHON_CHECK_FIELDS": "1"}
