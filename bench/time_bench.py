@@ -102,8 +102,6 @@ def run_scaling() -> list[dict]:
     return rows
 
 
-
-
 if __name__ == "__main__":
     common.pin_to_one_core()
     print(common.machine())
