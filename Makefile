@@ -18,12 +18,12 @@ $(STAMP): requirements/lock.txt setup.py setup.cfg
 venv: $(STAMP)
 
 # The rotor node on the BO-105/BMR model with its default inputs (spin-up to the nominal
-# 425 RPM, the model's 100 N tip load): 4 simulated seconds, as fast as the machine allows,
+# 425 RPM in 6 s, the model's 100 N tip load): 8 simulated seconds, as fast as the machine allows,
 # recorded to runs/bo105_bmr.mcap; prints a summary at the end.
 run: $(STAMP)
 	@mkdir -p runs
 	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/python -m bearingless_ros.ros.node --ros-args \
-	    --params-file config/rotor_node.yaml -p duration:=4.0 -p pacing:=0.0 \
+	    --params-file config/rotor_node.yaml -p duration:=8.0 -p pacing:=0.0 \
 	    -p record_path:=runs/bo105_bmr.mcap
 
 test: $(STAMP)

@@ -284,17 +284,45 @@ def build_parser() -> argparse.ArgumentParser:
     rc.add_argument("input", help="the unfinished .mcap")
     rc.add_argument("output", help="the finished .mcap to write")
     rc.set_defaults(func=_log_recover)
+
+    def common(sp, runs=("run",)):
+        for r in runs:
+            sp.add_argument(r, help="a recording (.mcap)")
+        sp.add_argument("--namespace", default=None, help="which node's topics, when the file holds several")
+        sp.add_argument("--progress", action="store_true", help="show a progress bar (default: for files > 50 MB)")
+        return sp
+    from .logs import commands as logcmd
+    li = common(lsub.add_parser("info", help="duration, topics, rates, model and min/max/RMS of key quantities"))
+    li.set_defaults(func=logcmd.log_info)
+    le = common(lsub.add_parser("export", help="tidy tables per quantity (docs/logs.md)"))
+    le.add_argument("--csv", metavar="DIR", help="write CSV tables to DIR")
+    le.add_argument("--parquet", metavar="DIR", help="write Parquet tables to DIR (needs pyarrow)")
+    le.add_argument("--every", type=_positive_int, default=1, help="keep every K-th pose/wrench sample")
+    le.set_defaults(func=logcmd.log_export)
+    lp = common(lsub.add_parser("plot", help="PNG figures: tip, clevis loads, hub reactions, rotor speed, shapes"))
+    lp.add_argument("--out", default="runs/plots", help="output folder")
+    lp.add_argument("--times", help="comma list of times (s) for the deformed shapes (default: start, middle, end)")
+    lp.add_argument("--every", type=_positive_int, default=1, help="keep every K-th pose/wrench sample")
+    lp.set_defaults(func=logcmd.log_plot)
+    lc = common(lsub.add_parser("compare", help="two runs overlaid (e.g. snubber vs no snubber)"), runs=("a", "b"))
+    lc.add_argument("--out", default="runs/compare", help="output folder")
+    lc.add_argument("--every", type=_positive_int, default=1, help="keep every K-th pose/wrench sample")
+    lc.set_defaults(func=logcmd.log_compare)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     from .configuration.schema import ConfigError
+    from .logs.reader import LogError
 
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except ConfigError as exc:
         print(f"bearingless-rotor: config error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except LogError as exc:
+        print(f"bearingless-rotor: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("bearingless-rotor: interrupted", file=sys.stderr)

@@ -15,7 +15,8 @@ description: Representative BO-105/BMR-like bearingless blade (two flexbeams, to
 rotor:
   rotor_speed: 0.0          # rad/s: static solve non-rotating (paper Fig. 8)
   nominal_speed: 44.506     # rad/s = 425 RPM
-  spin_up_time: 3.0         # s, default spin-up of time runs (cosine ramp from rest)
+  spin_up_time: 6.0         # s, default spin-up of time runs (cosine ramp from rest); faster
+                            # spin-ups of this undamped model excite sensitive high-frequency motion
 beams:
   - name: flexbeam_1
     geometry: {keypoints: [[0.25, 0.035, 0.0], [0.90, 0.035, 0.0]], elements: 13}

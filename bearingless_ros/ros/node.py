@@ -133,7 +133,13 @@ class RotorNode(Node):
                               durability=DurabilityPolicy.VOLATILE)
         self.recorder = None
         if p["record_path"]:
-            self.recorder = McapRecorder(p["record_path"], metadata={"model": cfg.name, "config": self.config_path})
+            import yaml
+            from ..configuration.model_config import read_yaml
+            self.recorder = McapRecorder(p["record_path"], metadata={
+                "model": cfg.name, "config": self.config_path,
+                "model_yaml": yaml.safe_dump(read_yaml(Path(self.config_path)), sort_keys=False),
+                "node_parameters": yaml.safe_dump({k: v for k, v in p.items()}, sort_keys=False),
+                "node": self.get_fully_qualified_name()})
         self._pubs = {}
         for b in system.beams:
             self._publisher(f"beams/{b.name}/poses", PoseArray, "geometry_msgs/msg/PoseArray")
@@ -146,6 +152,7 @@ class RotorNode(Node):
         self._hub_beams = [j.slave for j in system.joints if j.role == "hub"]
         for ref in self._hub_beams:
             self._publisher(f"hub/{ref.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+        self._publisher("hub/rotor_speed", Float64, "std_msgs/msg/Float64")
         self._publisher("markers", MarkerArray, "visualization_msgs/msg/MarkerArray")
         self._publisher("/diagnostics", DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray")
         if p["publish_clock"]:
@@ -307,6 +314,7 @@ class RotorNode(Node):
             n = self.runtime.system.layout(ref.beam).beam.n_points
             self._publish(f"hub/{ref.beam}/wrench",
                           conv.wrench(ld.force, ld.moment, t, conv.node_frame(ref.beam, ref.point, n, True)))
+        self._publish("hub/rotor_speed", Float64(data=float(self.runtime.rotor_speed)))
         if self.runtime.time + 0.5 * self.runtime.dt >= self._next_markers:
             self._publish("markers", conv.markers(snap.beams, t))
             self._next_markers = self.runtime.time + 1.0 / self.p["markers_rate"]
@@ -335,7 +343,8 @@ class RotorNode(Node):
             "rejected_load": self.rejected["load"], "received_inputs": sum(self.received.values()),
             "dropped_inputs": st.superseded_inputs, "last_error": st.last_error,
         }
-        self._publish("/diagnostics", conv.diagnostics(f"{self.get_name()}: solver", self.model_name, level, message,
+        self._publish("/diagnostics", conv.diagnostics(f"{self.get_fully_qualified_name()}: solver", self.model_name,
+                                                       level, message,
                                                        values, self._stamp_seconds()))
 
     def summary(self) -> str:

@@ -1,0 +1,159 @@
+"""The ``bearingless-rotor log`` sub-commands (info, export, plot, compare)."""
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .reader import LogError, RunData, RunLog, progress_printer, tables
+
+__all__ = ["log_info", "log_export", "log_plot", "log_compare", "open_run"]
+
+
+def _stats(v: np.ndarray) -> tuple[float, float, float]:
+    return float(np.min(v)), float(np.max(v)), float(np.sqrt(np.mean(v * v)))
+
+
+def open_run(path: str, namespace: str | None, progress: bool, every: int = 1, nodes: bool = True):
+    """(RunLog, RunData) of a file; a truncated file is read with a warning."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        log = RunLog(path, namespace)
+        bar = progress_printer(f"reading {Path(path).name}") if progress else None
+        data = log.load(every=every, nodes=nodes, progress=bar)
+    for w in caught:
+        print(f"bearingless-rotor: warning: {w.message}", file=sys.stderr)
+    if not log.finished:
+        print(f"bearingless-rotor: warning: {path} has no summary/footer (the recording did not finish); "
+              "read up to its last complete chunk", file=sys.stderr)
+    return log, data
+
+
+def _wants_progress(args, path: str) -> bool:
+    return args.progress or (Path(path).stat().st_size > 50e6 and sys.stderr.isatty())
+
+
+def summary_lines(log: RunLog, d: RunData) -> list[str]:
+    lines = [f"{log.path}: {'finished' if log.finished else 'UNFINISHED'} MCAP ({log.size / 1e6:.2f} MB, "
+             f"profile {log.profile}, written by {log.library})",
+             f"duration {log.duration:.4g} s, {sum(t.count for t in log.topics.values())} messages on "
+             f"{len(log.topics)} topics" + (f", node namespace {log.namespace!r}" if log.namespace else "")]
+    cfg = log.model_config()
+    if cfg:
+        rotor = cfg.get("rotor", {}) or {}
+        beams = ", ".join(f"{b['name']} ({b.get('geometry', {}).get('elements', '?')} el.)" for b in cfg.get("beams", []))
+        lines.append(f"model {log.metadata.get('model', cfg.get('name', '?'))!r}: {beams}; nominal speed "
+                     f"{rotor.get('nominal_speed', 0.0):g} rad/s")
+    elif "model" in log.metadata:
+        lines.append(f"model {log.metadata['model']!r} (no model text recorded)")
+    lines.append("topics:")
+    dur = max(log.duration, 1e-12)
+    for t in sorted(log.topics.values(), key=lambda t: t.name):
+        lines.append(f"  {t.name:40s} {t.type:36s} {t.count:8d} msgs {t.count / dur:9.2f} Hz")
+    lines.append("key quantities (min / max / RMS):")
+    for b, s in d.tip_displacement.items():
+        for k, c in enumerate("xyz"):
+            mn, mx, rms = _stats(s.values[:, k])
+            lines.append(f"  tip displacement {b}/{c} (m) {mn: .5e} {mx: .5e} {rms: .5e}")
+    for kind in ("clevis", "hub"):
+        for b, s in getattr(d, kind).items():
+            for k, c in enumerate(("fx (N)", "fy (N)", "fz (N)", "mx (N m)", "my (N m)", "mz (N m)")):
+                mn, mx, rms = _stats(s.values[:, k])
+                lines.append(f"  {kind} {b} {c:8s} {mn: .5e} {mx: .5e} {rms: .5e}")
+    if d.rotor_speed is not None:
+        mn, mx, rms = _stats(d.rotor_speed.values)
+        lines.append(f"  rotor speed (rad/s)  {mn: .5e} {mx: .5e} {rms: .5e}")
+    lines.append(f"inputs: {len(d.loads)} load messages, "
+                 f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands")
+    if d.diagnostics is not None and len(d.diagnostic_levels):
+        worst = int(d.diagnostic_levels.max())
+        lines.append(f"diagnostics: {len(d.diagnostic_levels)} messages, worst level "
+                     f"{('OK', 'WARN', 'ERROR')[min(worst, 2)]}; last: {d.diagnostic_messages[-1]}")
+    return lines
+
+
+def log_info(args) -> int:
+    log, d = open_run(args.run, args.namespace, _wants_progress(args, args.run), nodes=False)
+    print("\n".join(summary_lines(log, d)))
+    return 0
+
+
+def log_export(args) -> int:
+    if not args.csv and not args.parquet:
+        raise LogError("give --csv DIR and/or --parquet DIR")
+    log, d = open_run(args.run, args.namespace, _wants_progress(args, args.run), every=args.every)
+    tabs = tables(d)
+    stem = Path(args.run).stem
+    written = []
+    if args.csv:
+        out = Path(args.csv)
+        out.mkdir(parents=True, exist_ok=True)
+        for name, cols in tabs.items():
+            p = out / f"{stem}_{name}.csv"
+            _write_csv(p, cols)
+            written.append(p)
+    if args.parquet:
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError:
+            raise LogError("--parquet needs pyarrow (pip install pyarrow)") from None
+        out = Path(args.parquet)
+        out.mkdir(parents=True, exist_ok=True)
+        for name, cols in tabs.items():
+            p = out / f"{stem}_{name}.parquet"
+            pq.write_table(pa.table({k: (list(v) if v.dtype == object else v) for k, v in cols.items()}), p)
+            written.append(p)
+    print(f"wrote {len(written)} tables ({', '.join(tabs)}) to " + ", ".join(sorted({str(p.parent) for p in written})))
+    return 0
+
+
+def _write_csv(path: Path, cols: dict) -> None:
+    import csv
+    names = list(cols)
+    n = len(cols[names[0]]) if names else 0
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(names)
+        columns = [cols[c] for c in names]
+        for i in range(n):
+            w.writerow([repr(float(c[i])) if isinstance(c[i], (float, np.floating)) else c[i] for c in columns])
+
+
+def log_plot(args) -> int:
+    from ..plots.logs import plot_run
+    log, d = open_run(args.run, args.namespace, _wants_progress(args, args.run), every=args.every)
+    times = None
+    if args.times:
+        try:
+            times = [float(v) for v in args.times.split(",")]
+        except ValueError:
+            raise LogError(f"--times must be a comma list of seconds, got {args.times!r}") from None
+    paths = plot_run(d, args.out, Path(args.run).stem, times)
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def log_compare(args) -> int:
+    from ..plots.logs import plot_compare
+    _, a = open_run(args.a, args.namespace, _wants_progress(args, args.a), every=args.every)
+    _, b = open_run(args.b, args.namespace, _wants_progress(args, args.b), every=args.every)
+    na, nb = Path(args.a).stem, Path(args.b).stem
+    if na == nb:
+        na, nb = na + "_A", nb + "_B"
+    print(f"{'quantity':46s} {na:>16s} {nb:>16s} {'B - A':>12s}")
+    for beam in sorted(set(a.tip_displacement) & set(b.tip_displacement)):
+        for k, c in enumerate("xyz"):
+            va = np.sqrt(np.mean(a.tip_displacement[beam].values[:, k] ** 2))
+            vb = np.sqrt(np.mean(b.tip_displacement[beam].values[:, k] ** 2))
+            print(f"{'RMS tip displacement ' + beam + '/' + c + ' (m)':46s} {va:16.6e} {vb:16.6e} {vb - va:12.4e}")
+    for beam in sorted(set(a.clevis) & set(b.clevis)):
+        for k, c in enumerate(("fx (N)", "fy (N)", "fz (N)", "mx (N m)", "my (N m)", "mz (N m)")):
+            va = np.abs(a.clevis[beam].values[:, k]).max()
+            vb = np.abs(b.clevis[beam].values[:, k]).max()
+            print(f"{'peak |clevis ' + beam + ' ' + c + '|':46s} {va:16.6e} {vb:16.6e} {vb - va:12.4e}")
+    paths = plot_compare(a, b, args.out, (na, nb))
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0

@@ -1,0 +1,418 @@
+"""Reading recorded rotor runs (MCAP, rosbag2 layout) into time series.
+
+``RunLog(path)`` opens a recording written by the rotor node, or any ROS 2
+MCAP file with the node's topics; ``RunLog.load()`` streams through it once
+and returns a ``RunData`` of numpy arrays (``to_frame`` gives pandas
+DataFrames).  Every message is decoded through the schema stored in the file
+(mcap-ros2's dynamic CDR decoder), not through assumptions about the writer.
+
+Topics recognised (under an optional namespace ``<ns>``)::
+
+    <ns>/beams/<beam>/poses     geometry_msgs/msg/PoseArray      node positions
+    <ns>/clevis/<beam>/wrench   geometry_msgs/msg/WrenchStamped  load the beam transmits to the clevis
+    <ns>/hub/<beam>/wrench      geometry_msgs/msg/WrenchStamped  hub reaction on the beam
+    <ns>/hub/rotor_speed        std_msgs/msg/Float64             actual rotor speed
+    <ns>/rotor_speed            std_msgs/msg/Float64             speed commands (inputs)
+    <ns>/load                   geometry_msgs/msg/WrenchStamped  load inputs
+    /diagnostics                diagnostic_msgs/msg/DiagnosticArray
+
+Times are seconds since the first message of the run (header stamps where
+messages have them, else the log time).
+"""
+from __future__ import annotations
+
+import math
+import re
+import sys
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["LogError", "RunLog", "RunData", "Series"]
+
+MAGIC = b"\x89MCAP0\r\n"
+_POSES = re.compile(r"^(?P<ns>.*?)/beams/(?P<beam>[^/]+)/poses$")
+_CLEVIS = re.compile(r"^(?P<ns>.*?)/clevis/(?P<beam>[^/]+)/wrench$")
+_HUB = re.compile(r"^(?P<ns>.*?)/hub/(?P<beam>[^/]+)/wrench$")
+_WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
+
+
+class LogError(ValueError):
+    """A recording that cannot be analysed; the message says which and why."""
+
+
+@dataclass
+class Series:
+    """A sampled quantity: ``time`` (k,) s since the start of the run and
+    ``values`` (k, ...) in SI units; ``columns`` names the last axis."""
+
+    time: np.ndarray
+    values: np.ndarray
+    columns: tuple[str, ...] = ()
+    unit: str = ""
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+
+@dataclass
+class TopicInfo:
+    name: str
+    type: str
+    count: int
+    first: float
+    last: float
+
+
+@dataclass
+class RunData:
+    """Time series of one run (see module docstring for the topics).
+
+    nodes[beam] : Series (k, n_nodes, 3) positions, m (rotor_hub)
+    tip[beam] : Series (k, 3) tip position, m
+    tip_displacement[beam] : Series (k, 3), m, relative to the undeformed
+        tip when the model is in the file's metadata, else to the first sample
+    clevis[beam], hub[beam] : Series (k, 6) fx, fy, fz (N), mx, my, mz (N m)
+    rotor_speed : Series (k,) actual speed, rad/s (hub/rotor_speed, or the
+        diagnostics when absent)
+    rotor_speed_command : Series (k,) commands received, rad/s
+    loads : list of (time, frame_id, force (3,), moment (3,)) inputs received
+    diagnostics : Series (k, m) numeric diagnostic values, ``columns`` their keys;
+        ``diagnostic_levels`` (k,) 0 OK, 1 WARN, 2 ERROR, ``diagnostic_messages``
+    """
+
+    start: float
+    nodes: dict = field(default_factory=dict)
+    tip: dict = field(default_factory=dict)
+    tip_displacement: dict = field(default_factory=dict)
+    clevis: dict = field(default_factory=dict)
+    hub: dict = field(default_factory=dict)
+    rotor_speed: Series | None = None
+    rotor_speed_command: Series | None = None
+    loads: list = field(default_factory=list)
+    diagnostics: Series | None = None
+    diagnostic_levels: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    diagnostic_messages: list = field(default_factory=list)
+    messages: int = 0
+    truncated: bool = False
+
+    @property
+    def beams(self) -> list[str]:
+        return list(self.nodes)
+
+    def to_frame(self, quantity: str):
+        """A tidy pandas DataFrame of one quantity (columns in docs/logs.md):
+        ``tip``, ``nodes``, ``clevis``, ``hub``, ``rotor_speed``, ``loads`` or
+        ``diagnostics``."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - pandas is in the test venv
+            raise LogError("pandas is needed for DataFrames (pip install pandas)") from exc
+        return pd.DataFrame(tables(self)[quantity])
+
+
+def _stamp_ns(msg) -> int | None:
+    h = getattr(msg, "header", None)
+    if h is None:
+        return None
+    return int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec)
+
+
+class RunLog:
+    """An MCAP recording opened for analysis.
+
+    Parameters
+    ----------
+    path : the .mcap file
+    namespace : which node's topics when the file holds several (``/blade_1``);
+        default: the only one, or an error listing them
+    """
+
+    def __init__(self, path: str | Path, namespace: str | None = None) -> None:
+        from mcap.exceptions import McapError
+        from mcap.reader import make_reader
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise LogError(f"{self.path}: no such file")
+        with open(self.path, "rb") as fh:
+            head = fh.read(len(MAGIC))
+        if head != MAGIC:
+            raise LogError(f"{self.path}: not an MCAP file (bad magic bytes)")
+        self.size = self.path.stat().st_size
+        self._fh = open(self.path, "rb")
+        try:
+            reader = make_reader(self._fh)
+            header = reader.get_header()
+        except (McapError, Exception) as exc:  # noqa: BLE001 - report any header decoding failure
+            raise LogError(f"{self.path}: unreadable MCAP header ({exc})") from None
+        self.profile = header.profile
+        if self.profile != "ros2":
+            raise LogError(f"{self.path}: MCAP profile {self.profile!r}, expected 'ros2' (a ROS 2 recording)")
+        self.library = header.library
+        try:
+            summary = reader.get_summary()
+        except Exception:  # noqa: BLE001 - a damaged summary: treat as unfinished
+            summary = None
+        self.finished = summary is not None
+        self.metadata = {}
+        self.topics: dict[str, TopicInfo] = {}
+        if summary is not None:
+            try:
+                for m in reader.iter_metadata():
+                    self.metadata.update(m.metadata)
+            except Exception:  # noqa: BLE001 - metadata is optional
+                pass
+            counts = summary.statistics.channel_message_counts if summary.statistics else {}
+            for cid, ch in summary.channels.items():
+                typ = summary.schemas[ch.schema_id].name if ch.schema_id in summary.schemas else "?"
+                self.topics[ch.topic] = TopicInfo(ch.topic, typ, counts.get(cid, 0), math.nan, math.nan)
+            st = summary.statistics
+            self.start_ns = st.message_start_time if st else 0
+            self.end_ns = st.message_end_time if st else 0
+        else:
+            self._scan_unfinished()
+        self.namespace = self._pick_namespace(namespace)
+
+    def _scan_unfinished(self) -> None:
+        """Topics and metadata of a file without summary, by a streaming scan."""
+        from mcap.records import Channel, Message, Metadata, Schema
+        from mcap.stream_reader import StreamReader
+
+        schemas, chans, counts = {}, {}, {}
+        t0, t1 = None, None
+        with open(self.path, "rb") as fh:
+            try:
+                for rec in StreamReader(fh, skip_magic=False, emit_chunks=False).records:
+                    if isinstance(rec, Schema):
+                        schemas[rec.id] = rec.name
+                    elif isinstance(rec, Channel):
+                        chans[rec.id] = rec
+                    elif isinstance(rec, Metadata):
+                        self.metadata.update(rec.metadata)
+                    elif isinstance(rec, Message):
+                        counts[rec.channel_id] = counts.get(rec.channel_id, 0) + 1
+                        t0 = rec.log_time if t0 is None else min(t0, rec.log_time)
+                        t1 = rec.log_time if t1 is None else max(t1, rec.log_time)
+            except Exception:  # noqa: BLE001 - the truncated tail
+                pass
+        for cid, ch in chans.items():
+            self.topics[ch.topic] = TopicInfo(ch.topic, schemas.get(ch.schema_id, "?"), counts.get(cid, 0),
+                                              math.nan, math.nan)
+        self.start_ns, self.end_ns = t0 or 0, t1 or 0
+
+    def _pick_namespace(self, namespace: str | None) -> str:
+        found = sorted({m.group("ns") for t in self.topics for m in [_POSES.match(t) or _CLEVIS.match(t)] if m})
+        if not found:
+            listed = ", ".join(sorted(self.topics)) or "none"
+            raise LogError(f"{self.path}: no rotor topics (<ns>/beams/<beam>/poses, <ns>/clevis/<beam>/wrench); "
+                           f"topics found: {listed}")
+        if namespace is not None:
+            ns = namespace.rstrip("/")
+            if ns not in found:
+                raise LogError(f"{self.path}: no rotor topics under namespace {namespace!r} "
+                               f"(namespaces: {', '.join(repr(n or '/') for n in found)})")
+            return ns
+        if len(found) > 1:
+            raise LogError(f"{self.path}: several rotor nodes recorded; choose one with --namespace "
+                           f"({', '.join(repr(n or '/') for n in found)})")
+        return found[0]
+
+    @property
+    def duration(self) -> float:
+        return (self.end_ns - self.start_ns) * 1e-9
+
+    def model_config(self) -> dict | None:
+        """The model file recorded in the metadata (``model_yaml``), parsed."""
+        text = self.metadata.get("model_yaml")
+        if not text:
+            return None
+        import yaml
+        try:
+            return yaml.safe_load(text)
+        except yaml.YAMLError:
+            return None
+
+    def _undeformed_tips(self) -> dict:
+        """Undeformed tip positions from the recorded model, if any."""
+        cfg = self.model_config()
+        if cfg is None:
+            return {}
+        try:
+            from ..configuration.model_config import MODEL_SCHEMA, build_beam
+            data = MODEL_SCHEMA.validate(cfg, str(self.path) + "#model_yaml", "")
+            return {b["name"]: build_beam(b, "model_yaml", "").mesh.x_points for b in data["beams"]}
+        except Exception:  # noqa: BLE001 - a model we cannot rebuild: fall back to the first sample
+            return {}
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> "RunLog":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ streaming
+    def messages(self, topics=None, progress=None):
+        """Decoded messages ``(topic, log_time_ns, msg)`` in log-time order,
+        streamed (one chunk at a time).  ``progress(fraction)`` is called as
+        the file is read.  An unfinished file is read up to its last complete
+        chunk, with a warning."""
+        from mcap.reader import make_reader
+        from mcap_ros2.decoder import DecoderFactory
+
+        fh = open(self.path, "rb")
+        try:
+            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            it = reader.iter_decoded_messages(topics=list(topics) if topics is not None else None,
+                                              log_time_order=self.finished)
+            last = -1.0
+            n = 0
+            while True:
+                try:
+                    schema, channel, message, decoded = next(it)
+                except StopIteration:
+                    break
+                except Exception as exc:  # noqa: BLE001 - the truncated tail of an unfinished file
+                    if self.finished:
+                        raise LogError(f"{self.path}: damaged record after {n} messages ({exc})") from None
+                    warnings.warn(f"{self.path}: unfinished recording, read {n} messages up to the last "
+                                  "complete chunk", stacklevel=2)
+                    self.truncated_at = n
+                    break
+                n += 1
+                if progress is not None and n % 2000 == 0:
+                    frac = fh.tell() / self.size
+                    if frac - last >= 0.01:
+                        progress(frac)
+                        last = frac
+                yield channel.topic, message.log_time, decoded
+            if progress is not None:
+                progress(1.0)
+        finally:
+            fh.close()
+
+    def load(self, start: float | None = None, end: float | None = None, every: int = 1,
+             nodes: bool = True, progress=None) -> RunData:
+        """Stream the run once into ``RunData`` (``start``/``end`` in s since the
+        start of the run; ``every`` keeps every k-th pose/wrench sample)."""
+        ns = self.namespace
+        want = {}
+        for t in self.topics:
+            for kind, rx in (("poses", _POSES), ("clevis", _CLEVIS), ("hub", _HUB)):
+                m = rx.match(t)
+                if m and m.group("ns") == ns:
+                    want[t] = (kind, m.group("beam"))
+        for name, kind in ((f"{ns}/hub/rotor_speed", "speed"), (f"{ns}/rotor_speed", "command"),
+                           (f"{ns}/load", "load"), ("/diagnostics", "diag")):
+            if name in self.topics:
+                want[name] = (kind, None)
+        t0 = None
+        acc: dict = {}
+        seen: dict = {}
+        data = RunData(start=0.0)
+        self.truncated_at = None
+        for topic, log_ns, msg in self.messages(want, progress):
+            kind, beam = want[topic]
+            stamp = _stamp_ns(msg)
+            t_ns = stamp if stamp is not None else int(log_ns)
+            if t0 is None:
+                t0 = t_ns
+            tr = (t_ns - t0) * 1e-9            # integer ns first: no loss at epoch-size stamps
+            if (start is not None and tr < start) or (end is not None and tr > end):
+                continue
+            data.messages += 1
+            if kind in ("poses", "clevis", "hub"):
+                k = seen.get(topic, 0)
+                seen[topic] = k + 1
+                if k % every:
+                    continue
+            if kind == "poses":
+                pts = np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses], dtype=float)
+                rec = acc.setdefault(("poses", beam), ([], []))
+                rec[0].append(tr)
+                rec[1].append(pts if nodes else pts[-1:])
+            elif kind in ("clevis", "hub"):
+                w = msg.wrench
+                rec = acc.setdefault((kind, beam), ([], []))
+                rec[0].append(tr)
+                rec[1].append((w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z))
+            elif kind in ("speed", "command"):
+                rec = acc.setdefault((kind, None), ([], []))
+                rec[0].append(tr)
+                rec[1].append(float(msg.data))
+            elif kind == "load":
+                w = msg.wrench
+                data.loads.append((tr, msg.header.frame_id, np.array([w.force.x, w.force.y, w.force.z]),
+                                   np.array([w.torque.x, w.torque.y, w.torque.z])))
+            elif kind == "diag":
+                for st in msg.status:
+                    if "solver" not in st.name or (ns and not st.name.startswith(ns + "/")):
+                        continue
+                    vals = {}
+                    for kv in st.values:
+                        try:
+                            vals[kv.key] = float(kv.value)
+                        except ValueError:
+                            continue
+                    rec = acc.setdefault(("diag", None), ([], [], [], []))
+                    rec[0].append(tr)
+                    rec[1].append(vals)
+                    lvl = st.level
+                    rec[2].append(lvl[0] if isinstance(lvl, (bytes, bytearray)) else int(lvl))
+                    rec[3].append(st.message)
+        data.start = 0.0 if t0 is None else t0 * 1e-9
+        data.truncated = self.truncated_at is not None
+        undeformed = self._undeformed_tips()
+        for (kind, beam), rec in acc.items():
+            t = np.array(rec[0])
+            if kind == "poses":
+                arr = np.array(rec[1])
+                if nodes:
+                    data.nodes[beam] = Series(t, arr, ("x", "y", "z"), "m")
+                tip = arr[:, -1, :]
+                data.tip[beam] = Series(t, tip, ("x", "y", "z"), "m")
+                ref = undeformed.get(beam)
+                ref_tip = ref[-1] if ref is not None and len(ref) == arr.shape[1] else tip[0]
+                data.tip_displacement[beam] = Series(t, tip - ref_tip, ("x", "y", "z"), "m")
+            elif kind in ("clevis", "hub"):
+                getattr(data, kind)[beam] = Series(t, np.array(rec[1]), _WRENCH, "N, N m")
+            elif kind == "speed":
+                data.rotor_speed = Series(t, np.array(rec[1]), (), "rad/s")
+            elif kind == "command":
+                data.rotor_speed_command = Series(t, np.array(rec[1]), (), "rad/s")
+            elif kind == "diag":
+                keys = sorted({k for d in rec[1] for k in d})
+                vals = np.array([[d.get(k, np.nan) for k in keys] for d in rec[1]])
+                data.diagnostics = Series(t, vals, tuple(keys), "")
+                data.diagnostic_levels = np.array(rec[2], dtype=int)
+                data.diagnostic_messages = rec[3]
+        if data.rotor_speed is None and data.diagnostics is not None and "rotor_speed_rad_s" in data.diagnostics.columns:
+            k = data.diagnostics.columns.index("rotor_speed_rad_s")
+            data.rotor_speed = Series(data.diagnostics.time, data.diagnostics.values[:, k], (), "rad/s")
+        if not (data.nodes or data.tip or data.clevis):
+            raise LogError(f"{self.path}: the rotor topics hold no messages"
+                           + (" in the requested time range" if start is not None or end is not None else ""))
+        return data
+
+
+def tables(data: RunData) -> dict[str, dict]:
+    """Tidy column dicts of every quantity (the CSV/Parquet/DataFrame layout,
+    documented in docs/logs.md)."""
+    from .tables import build_tables
+    return build_tables(data)
+
+
+def progress_printer(label: str, stream=sys.stderr):
+    """A ``progress(fraction)`` callback printing a one-line progress bar."""
+    def show(frac: float) -> None:
+        n = int(30 * frac)
+        stream.write(f"\r{label} [{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%")
+        if frac >= 1.0:
+            stream.write("\n")
+        stream.flush()
+    return show

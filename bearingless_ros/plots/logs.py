@@ -1,0 +1,140 @@
+"""Figures of recorded runs (matplotlib, non-interactive Agg backend)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["plot_run", "plot_compare"]
+
+_XYZ = ("x", "y", "z")
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path)
+    _plt().close(fig)
+    return path
+
+
+def _tip_figure(runs, title):
+    plt = _plt()
+    beams = sorted({b for _, d in runs for b in d.tip_displacement})
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True, dpi=110)
+    for k, ax in enumerate(axes):
+        for label, d in runs:
+            for b in beams:
+                if b in d.tip_displacement:
+                    s = d.tip_displacement[b]
+                    ax.plot(s.time, s.values[:, k], lw=1.0, label=f"{b} ({label})" if label else b)
+        ax.set_ylabel(f"tip {_XYZ[k]} displacement (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title)
+    return fig
+
+
+def _wrench_figure(runs, kind, title):
+    plt = _plt()
+    beams = sorted({b for _, d in runs for b in getattr(d, kind)})
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True, dpi=110)
+    names = ("F_x (N)", "F_y (N)", "F_z (N)", "M_x (N m)", "M_y (N m)", "M_z (N m)")
+    for k, ax in enumerate(axes.ravel()):
+        for label, d in runs:
+            for b in beams:
+                if b in getattr(d, kind):
+                    s = getattr(d, kind)[b]
+                    ax.plot(s.time, s.values[:, k], lw=0.9, label=f"{b} ({label})" if label else b)
+        ax.set_ylabel(names[k])
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(title)
+    return fig
+
+
+def _speed_figure(runs, title):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 3.5), dpi=110)
+    for label, d in runs:
+        if d.rotor_speed is not None:
+            ax.plot(d.rotor_speed.time, d.rotor_speed.values * 60 / (2 * np.pi), lw=1.2,
+                    label=f"actual ({label})" if label else "actual")
+        if d.rotor_speed_command is not None and len(d.rotor_speed_command):
+            ax.plot(d.rotor_speed_command.time, d.rotor_speed_command.values * 60 / (2 * np.pi), "o", ms=4,
+                    label=f"command ({label})" if label else "command")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("rotor speed (RPM)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    return fig
+
+
+def _shape_figure(d, times, title):
+    plt = _plt()
+    fig, (side, top) = plt.subplots(2, 1, figsize=(9, 7), dpi=110)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for j, t in enumerate(times):
+        for b, s in d.nodes.items():
+            k = int(np.argmin(np.abs(s.time - t)))
+            p = s.values[k]
+            c = colours[j % len(colours)]
+            side.plot(p[:, 0], p[:, 2], "-o", ms=2, lw=1.2, color=c, label=f"t = {s.time[k]:.3g} s" if b == d.beams[0] else None)
+            top.plot(p[:, 0], p[:, 1], "-o", ms=2, lw=1.2, color=c)
+    side.set_xlabel("x (m)")
+    side.set_ylabel("z (m)  [side view]")
+    top.set_xlabel("x (m)")
+    top.set_ylabel("y (m)  [top view]")
+    for ax in (side, top):
+        ax.grid(alpha=0.3)
+    side.legend(fontsize=8)
+    side.set_title(title)
+    return fig
+
+
+def plot_run(d, out: str | Path, name: str, times=None) -> list[Path]:
+    """Tip displacement, clevis loads, hub reactions, rotor speed against time
+    and the deformed shape of every beam at ``times`` (default: start, middle,
+    end).  Returns the PNG paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [("", d)]
+    paths = [_save(_tip_figure(runs, f"{name}: tip displacement"), out / f"{name}_tip.png")]
+    if d.clevis:
+        paths.append(_save(_wrench_figure(runs, "clevis", f"{name}: loads transmitted to the clevis"),
+                           out / f"{name}_clevis.png"))
+    if d.hub:
+        paths.append(_save(_wrench_figure(runs, "hub", f"{name}: hub reactions"), out / f"{name}_hub.png"))
+    if d.rotor_speed is not None:
+        paths.append(_save(_speed_figure(runs, f"{name}: rotor speed"), out / f"{name}_rotor_speed.png"))
+    if d.nodes:
+        s = next(iter(d.nodes.values()))
+        if times is None:
+            times = [s.time[0], s.time[len(s.time) // 2], s.time[-1]]
+        paths.append(_save(_shape_figure(d, times, f"{name}: deformed shape"), out / f"{name}_shape.png"))
+    return paths
+
+
+def plot_compare(a, b, out: str | Path, names=("A", "B")) -> list[Path]:
+    """The same quantities of two runs overlaid."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [(names[0], a), (names[1], b)]
+    stem = f"{names[0]}_vs_{names[1]}"
+    paths = [_save(_tip_figure(runs, f"{names[0]} vs {names[1]}: tip displacement"), out / f"{stem}_tip.png")]
+    if a.clevis or b.clevis:
+        paths.append(_save(_wrench_figure(runs, "clevis", f"{names[0]} vs {names[1]}: clevis loads"),
+                           out / f"{stem}_clevis.png"))
+    if a.rotor_speed is not None or b.rotor_speed is not None:
+        paths.append(_save(_speed_figure(runs, f"{names[0]} vs {names[1]}: rotor speed"), out / f"{stem}_rotor_speed.png"))
+    return paths
