@@ -33,7 +33,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
-_DOMAINS = itertools.count(60 + os.getpid() % 50)
+_DOMAINS = itertools.count(10 + os.getpid() % 40)   # ROS 2 on Linux: keep domain ids <= 101
 
 
 def _env(domain: int) -> dict:
@@ -88,6 +88,23 @@ class Peer:
     def wait_for_subscribers(self, topic, n=1, timeout=20.0):
         return self.spin(timeout, lambda: self.pubs[topic].get_subscription_count() >= n)
 
+    def wait_for_node(self, proc, topic, timeout=180.0):
+        """Wait until the node subscribes to ``topic``; on failure report
+        what the node process said (and whether it died)."""
+        if self.spin(timeout, lambda: self.pubs[topic].get_subscription_count() >= 1 or proc.poll() is not None) \
+                and proc.poll() is None:
+            return
+        alive = proc.poll() is None
+        if alive:
+            proc.send_signal(signal.SIGINT)
+        try:
+            out, err = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, err = proc.communicate()
+        raise AssertionError(f"node not discovered on {topic} (alive: {alive}, exit {proc.returncode})\n"
+                             f"stdout: {out[-2000:]}\nstderr: {err[-3000:]}")
+
     def close(self):
         self.executor.shutdown()
         self.node.destroy_node()
@@ -139,7 +156,7 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
         clock = peer.pub("/clock", Clock)
         load = peer.pub("/load", WrenchStamped)
         speed = peer.pub("/rotor_speed", Float64)
-        assert peer.wait_for_subscribers("/load", timeout=180.0), "node did not come up"
+        peer.wait_for_node(proc, "/load")
         assert peer.wait_for_subscribers("/clock")
         clock.publish(_clock(1.0))                     # sim time 0 = first clock value
         peer.spin(1.0)
@@ -208,7 +225,7 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
         peer.sub("/beams/blade/poses", PoseArray)
         load = peer.pub("/load", WrenchStamped)
         speed = peer.pub("/rotor_speed", Float64)
-        assert peer.wait_for_subscribers("/load", timeout=180.0)
+        peer.wait_for_node(proc, "/load")
         assert peer.wait_for_subscribers("/rotor_speed")
         bad_loads = [("blade/tip", (float("nan"), 0, 0)), ("blade/tip", (0, float("inf"), 0)),
                      ("blade/tip", (0, 0, 1e12)), ("nonsense/tip", (0, 0, 1.0)), ("blade/node_99", (0, 0, 1.0)),
@@ -354,7 +371,7 @@ def test_solver_trouble_never_kills_the_node(tmp_path):
         peer.sub("/diagnostics", DiagnosticArray)
         peer.sub("/beams/blade/poses", PoseArray)
         load = peer.pub("/load", WrenchStamped)
-        assert peer.wait_for_subscribers("/load", timeout=180.0)
+        peer.wait_for_node(proc, "/load")
         assert peer.spin(30.0, lambda: len(peer.msgs["/beams/blade/poses"]) > 5)
         w = WrenchStamped()
         w.header.frame_id = "blade/tip/hub_aligned"

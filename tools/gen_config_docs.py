@@ -1,12 +1,13 @@
-"""Regenerate docs/config.md from the configuration schema (``make docs``)."""
+"""Regenerate docs/config.md and docs/logs.md from the schemas and table definitions."""
 from pathlib import Path
 import sys
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bearingless_ros.configuration.docs import config_reference  # noqa: E402
+from bearingless_ros.configuration.docs import config_reference, logs_reference  # noqa: E402
 
 if __name__ == "__main__":
     (ROOT / "docs" / "config.md").write_text(config_reference())
-    print("wrote docs/config.md")
+    (ROOT / "docs" / "logs.md").write_text(logs_reference())
+    print("wrote docs/config.md and docs/logs.md")

@@ -66,3 +66,51 @@ def config_reference() -> str:
     """Markdown of the model-file and scenario-file reference."""
     return (INTRO + render_markdown(MODEL_SCHEMA) + SCENARIO_INTRO
             + render_markdown(SCENARIO_SCHEMA, root="scenario"))
+
+
+LOGS_INTRO = """# Analysing recorded runs
+
+Recordings of the rotor node (`record_path`, docs/ros.md) are MCAP files in the rosbag2 layout; any
+ROS 2 MCAP file with the node's topics works too (the reader decodes every message through the
+schema stored in the file).
+
+```sh
+.venv/bin/python -m bearingless_ros log info runs/bo105_bmr.mcap          # duration, topics, rates, model, min/max/RMS
+.venv/bin/python -m bearingless_ros log export runs/bo105_bmr.mcap --csv runs/csv [--parquet runs/pq]
+.venv/bin/python -m bearingless_ros log plot runs/bo105_bmr.mcap --out runs/plots [--times 0,3,6]
+.venv/bin/python -m bearingless_ros log compare runs/plain.mcap runs/snubber.mcap --out runs/cmp
+.venv/bin/python -m bearingless_ros log recover runs/killed.mcap runs/recovered.mcap
+```
+
+```python
+from bearingless_ros.logs import RunLog
+with RunLog("runs/bo105_bmr.mcap") as log:       # namespace= when a file holds several nodes
+    run = log.load()                             # one streaming pass; start=, end= (s), every=k
+run.tip_displacement["blade"].values             # (k, 3) m;  .time (k,) s since the start
+run.clevis["flexbeam_1"].values                  # (k, 6) fx, fy, fz (N), mx, my, mz (N m)
+run.to_frame("clevis")                           # tidy pandas DataFrame (tables below)
+```
+
+Reading streams: one chunk at a time, so a multi-GB file never sits in memory; only the extracted
+series do (`nodes=False` skips the node positions, `every=k` decimates).  Long files show a progress
+bar (always with `--progress`, by default for files over 50 MB on a terminal).
+
+Bad input gives a one-line error and exit code 2: not an MCAP file, a profile other than `ros2`, no
+rotor topics (the message lists the topics found), several node namespaces without `--namespace`.  A
+file without summary and footer (a killed run) is read up to its last complete chunk, with a warning.
+
+Times are seconds since the first message of the run, from header stamps (the log time for
+`hub/rotor_speed`, which has none).  Tip displacements are measured from the undeformed tip of the
+model recorded in the file's metadata (`model_yaml`), or from the first sample when the file has none.
+
+## Tables (`log export`, `RunData.to_frame`)
+
+Files are named `<run>_<table>.csv` (or `.parquet`); one row per sample and per beam / node / target.
+
+"""
+
+
+def logs_reference() -> str:
+    """Markdown of docs/logs.md."""
+    from ..logs.tables import render_markdown as tables_markdown
+    return LOGS_INTRO + tables_markdown()

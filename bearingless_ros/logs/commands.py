@@ -32,7 +32,8 @@ def open_run(path: str, namespace: str | None, progress: bool, every: int = 1, n
 
 
 def _wants_progress(args, path: str) -> bool:
-    return args.progress or (Path(path).stat().st_size > 50e6 and sys.stderr.isatty())
+    p = Path(path)
+    return args.progress or (p.is_file() and p.stat().st_size > 50e6 and sys.stderr.isatty())
 
 
 def summary_lines(log: RunLog, d: RunData) -> list[str]:

@@ -84,6 +84,7 @@ class RunData:
     """
 
     start: float
+    start_ns: int = 0                 # exact first stamp (ns); ``start`` is the same in s
     nodes: dict = field(default_factory=dict)
     tip: dict = field(default_factory=dict)
     tip_displacement: dict = field(default_factory=dict)
@@ -152,10 +153,15 @@ class RunLog:
         if self.profile != "ros2":
             raise LogError(f"{self.path}: MCAP profile {self.profile!r}, expected 'ros2' (a ROS 2 recording)")
         self.library = header.library
-        try:
-            summary = reader.get_summary()
-        except Exception:  # noqa: BLE001 - a damaged summary: treat as unfinished
-            summary = None
+        with open(self.path, "rb") as fh:
+            fh.seek(max(0, self.size - len(MAGIC)))
+            ends_with_magic = fh.read() == MAGIC
+        summary = None
+        if ends_with_magic and self.size > 2 * len(MAGIC):   # a finished file ends with the magic
+            try:
+                summary = reader.get_summary()
+            except Exception:  # noqa: BLE001 - a damaged summary: treat as unfinished
+                summary = None
         self.finished = summary is not None
         self.metadata = {}
         self.topics: dict[str, TopicInfo] = {}
@@ -262,12 +268,15 @@ class RunLog:
         streamed (one chunk at a time).  ``progress(fraction)`` is called as
         the file is read.  An unfinished file is read up to its last complete
         chunk, with a warning."""
-        from mcap.reader import make_reader
+        from mcap.reader import NonSeekingReader, make_reader
         from mcap_ros2.decoder import DecoderFactory
 
         fh = open(self.path, "rb")
         try:
-            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            if self.finished:
+                reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            else:                                # no summary to seek with: read in file order
+                reader = NonSeekingReader(fh, decoder_factories=[DecoderFactory()])
             it = reader.iter_decoded_messages(topics=list(topics) if topics is not None else None,
                                               log_time_order=self.finished)
             last = -1.0
@@ -365,7 +374,8 @@ class RunLog:
                     lvl = st.level
                     rec[2].append(lvl[0] if isinstance(lvl, (bytes, bytearray)) else int(lvl))
                     rec[3].append(st.message)
-        data.start = 0.0 if t0 is None else t0 * 1e-9
+        data.start_ns = 0 if t0 is None else int(t0)
+        data.start = data.start_ns * 1e-9
         data.truncated = self.truncated_at is not None
         undeformed = self._undeformed_tips()
         for (kind, beam), rec in acc.items():

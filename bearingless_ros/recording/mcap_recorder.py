@@ -175,7 +175,7 @@ class McapRecorder:
         self.close()
 
 
-def recover(src: str | Path, dst: str | Path) -> dict:
+def recover(src: str | Path, dst: str | Path, chunk_size: int = 1 << 20) -> dict:
     """Rewrite the readable records of a possibly truncated MCAP file (e.g.
     a run killed with SIGKILL) into a finished file.
 
@@ -191,7 +191,7 @@ def recover(src: str | Path, dst: str | Path) -> dict:
     channels: dict[int, Channel] = {}
     count, truncated = 0, False
     with open(src, "rb") as fin, open(dst, "wb") as fout:
-        w = Writer(fout, compression=CompressionType.LZ4)
+        w = Writer(fout, chunk_size=chunk_size, compression=CompressionType.LZ4)
         w.start(profile="ros2", library="bearingless_ros recover (mcap-python)")
         sid, cid = {}, {}
         try:
