@@ -86,9 +86,11 @@ def test_round_trip_is_bit_for_bit(node_run):
     assert np.allclose(d.tip["blade"].values - d.tip_displacement["blade"].values, [2.0, 0.0, 0.0], atol=1e-12)
 
 
-def test_reads_a_file_written_by_rosbags(tmp_path):
+@pytest.mark.parametrize("shuffled", [False, True], ids=["in_order", "out_of_order"])
+def test_reads_a_file_written_by_rosbags(tmp_path, shuffled):
     """A rosbag2 MCAP written by rosbags' own writer (schemas from its type
-    store) is read through its schemas with the same values."""
+    store) is read through its schemas with the same values; messages written
+    out of time order come back in time order."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
@@ -100,13 +102,13 @@ def test_reads_a_file_written_by_rosbags(tmp_path):
     F64 = ts.types["std_msgs/msg/Float64"]
     bag = tmp_path / "rb"
     rng = np.random.default_rng(3)
-    truth = {"blade": [], "clevis": [], "speed": []}
+    truth = {"blade": [None] * 50, "clevis": [None] * 50}
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
         c_p = w.add_connection("/beams/blade/poses", PoseArrayT.__msgtype__, typestore=ts)
         c_w = w.add_connection("/clevis/blade/wrench", WStT.__msgtype__, typestore=ts)
         c_s = w.add_connection("/hub/rotor_speed", F64.__msgtype__, typestore=ts)
-        for k in range(50):
-            t_ns = 5_000_000_000 + k * 10_000_000
+        for k in (rng.permutation(50) if shuffled else range(50)):
+            t_ns = 5_000_000_000 + int(k) * 10_000_000
             hdr = HeaderT(stamp=TimeT(sec=t_ns // 10**9, nanosec=t_ns % 10**9), frame_id="rotor_hub")
             pts = rng.normal(size=(5, 3))
             msg = PoseArrayT(header=hdr, poses=[PoseT(position=PointT(x=p[0], y=p[1], z=p[2]),
@@ -116,8 +118,8 @@ def test_reads_a_file_written_by_rosbags(tmp_path):
             wm = WStT(header=hdr, wrench=WrenchT(force=Vec(x=fm[0], y=fm[1], z=fm[2]), torque=Vec(x=fm[3], y=fm[4], z=fm[5])))
             w.write(c_w, t_ns, ts.serialize_cdr(wm, WStT.__msgtype__))
             w.write(c_s, t_ns, ts.serialize_cdr(F64(data=float(k)), F64.__msgtype__))
-            truth["blade"].append(pts)
-            truth["clevis"].append(fm)
+            truth["blade"][k] = pts
+            truth["clevis"][k] = fm
     mcap = next(bag.glob("*.mcap"))
     with RunLog(mcap) as log:
         d = log.load()

@@ -95,6 +95,14 @@ Reading streams: one chunk at a time, so a multi-GB file never sits in memory; o
 series do (`nodes=False` skips the node positions, `every=k` decimates).  Long files show a progress
 bar (always with `--progress`, by default for files over 50 MB on a terminal).
 
+Each channel's decoder is compiled from the `ros2msg` definition stored with it
+(`bearingless_ros/logs/cdr.py`, plain CDR, either byte order); definitions it does not handle
+(`wstring`) fall back to mcap-ros2's generic decoder.  `RunLog.messages()` yields any topic's decoded
+messages: objects with the fields as attributes, with arrays of primitives as numpy arrays and arrays
+of flat messages (all fields primitives of one size, e.g. `Pose`) as numpy structured arrays
+(`msg.poses["position"]["x"]`; `cdr.to_rows` gives a plain (n, k) array).  Read throughput is in
+docs/performance.md.
+
 Bad input gives a one-line error and exit code 2: not an MCAP file, a profile other than `ros2`, no
 rotor topics (the message lists the topics found), several node namespaces without `--namespace`.  A
 file without summary and footer (a killed run) is read up to its last complete chunk, with a warning.

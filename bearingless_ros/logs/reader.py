@@ -3,8 +3,10 @@
 ``RunLog(path)`` opens a recording written by the rotor node, or any ROS 2
 MCAP file with the node's topics; ``RunLog.load()`` streams through it once
 and returns a ``RunData`` of numpy arrays (``to_frame`` gives pandas
-DataFrames).  Every message is decoded through the schema stored in the file
-(mcap-ros2's dynamic CDR decoder), not through assumptions about the writer.
+DataFrames).  Every message is decoded through the schema stored in the file (a decoder
+compiled from the ``ros2msg`` definition, ``cdr.py``; mcap-ros2's generic
+decoder for definitions that one does not handle), not through assumptions
+about the writer.
 
 Topics recognised (under an optional namespace ``<ns>``)::
 
@@ -29,6 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .cdr import Unsupported, compile_schema, to_rows
 
 __all__ = ["LogError", "RunLog", "RunData", "Series"]
 
@@ -112,6 +116,32 @@ class RunData:
         except ImportError as exc:  # pragma: no cover - pandas is in the test venv
             raise LogError("pandas is needed for DataFrames (pip install pandas)") from exc
         return pd.DataFrame(tables(self)[quantity])
+
+
+def _decoder(path, schema, channel):
+    """The decoder of a channel, compiled from its schema (``cdr.py``); the
+    generic mcap-ros2 decoder for schemas that one does not handle."""
+    if channel.message_encoding != "cdr" or schema is None or schema.encoding != "ros2msg":
+        raise LogError(f"{path}: {channel.topic} is not ROS 2 CDR with a ros2msg schema "
+                       f"(message encoding {channel.message_encoding!r}, "
+                       f"schema {getattr(schema, 'encoding', None)!r})")
+    try:
+        return compile_schema(schema.name, schema.data.decode("utf-8"))
+    except (Unsupported, UnicodeDecodeError):
+        from mcap_ros2.decoder import DecoderFactory
+
+        generic = DecoderFactory().decoder_for("cdr", schema)
+        if generic is None:
+            raise LogError(f"{path}: cannot decode {channel.topic} ({schema.name})") from None
+        return generic
+
+
+def _positions(poses) -> np.ndarray:
+    """(n, 3) node positions of a PoseArray's ``poses`` (a structured array
+    from the compiled decoder, or a list of Pose objects)."""
+    if isinstance(poses, np.ndarray):
+        return np.array(to_rows(poses["position"]), dtype=float)
+    return np.array([[p.position.x, p.position.y, p.position.z] for p in poses], dtype=float).reshape(-1, 3)
 
 
 def _stamp_ns(msg) -> int | None:
@@ -263,27 +293,28 @@ class RunLog:
         self.close()
 
     # ------------------------------------------------------------------ streaming
-    def messages(self, topics=None, progress=None):
-        """Decoded messages ``(topic, log_time_ns, msg)`` in log-time order,
-        streamed (one chunk at a time).  ``progress(fraction)`` is called as
-        the file is read.  An unfinished file is read up to its last complete
-        chunk, with a warning."""
+    def messages(self, topics=None, progress=None, ordered: bool = True):
+        """Decoded messages ``(topic, log_time_ns, msg)``, streamed (one chunk
+        at a time), in log-time order (``ordered=False``: in file order, which
+        is faster; an unfinished file is always read in file order).
+        ``progress(fraction)`` is called as the file is read.  An unfinished
+        file is read up to its last complete chunk, with a warning."""
         from mcap.reader import NonSeekingReader, make_reader
-        from mcap_ros2.decoder import DecoderFactory
 
         fh = open(self.path, "rb")
+        decoders: dict = {}
         try:
             if self.finished:
-                reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+                reader = make_reader(fh)
             else:                                # no summary to seek with: read in file order
-                reader = NonSeekingReader(fh, decoder_factories=[DecoderFactory()])
-            it = reader.iter_decoded_messages(topics=list(topics) if topics is not None else None,
-                                              log_time_order=self.finished)
+                reader = NonSeekingReader(fh)
+            it = reader.iter_messages(topics=list(topics) if topics is not None else None,
+                                      log_time_order=ordered and self.finished)
             last = -1.0
             n = 0
             while True:
                 try:
-                    schema, channel, message, decoded = next(it)
+                    schema, channel, message = next(it)
                 except StopIteration:
                     break
                 except Exception as exc:  # noqa: BLE001 - the truncated tail of an unfinished file
@@ -293,6 +324,14 @@ class RunLog:
                                   "complete chunk", stacklevel=2)
                     self.truncated_at = n
                     break
+                decode = decoders.get(channel.id)
+                if decode is None:
+                    decode = decoders[channel.id] = _decoder(self.path, schema, channel)
+                try:
+                    decoded = decode(message.data)
+                except Exception as exc:  # noqa: BLE001 - CdrError, Unsupported, or the generic decoder's
+                    raise LogError(f"{self.path}: message {n} on {channel.topic} does not match its schema "
+                                   f"{schema.name if schema else '?'} ({exc})") from None
                 n += 1
                 if progress is not None and n % 2000 == 0:
                     frac = fh.tell() / self.size
@@ -304,6 +343,21 @@ class RunLog:
                 progress(1.0)
         finally:
             fh.close()
+
+    def _first_stamp(self, want) -> int:
+        """Time origin of the run, ns: the stamp (else log time) of the first
+        wanted message in log-time order."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")       # an unfinished file warns in the main pass
+            gen = self.messages(want)
+            try:
+                _, log_ns, msg = next(gen)
+            except StopIteration:
+                return 0
+            finally:
+                gen.close()
+        stamp = _stamp_ns(msg)
+        return stamp if stamp is not None else int(log_ns)
 
     def load(self, start: float | None = None, end: float | None = None, every: int = 1,
              nodes: bool = True, progress=None) -> RunData:
@@ -320,17 +374,15 @@ class RunLog:
                            (f"{ns}/load", "load"), ("/diagnostics", "diag")):
             if name in self.topics:
                 want[name] = (kind, None)
-        t0 = None
+        t0 = self._first_stamp(want)
         acc: dict = {}
         seen: dict = {}
         data = RunData(start=0.0)
         self.truncated_at = None
-        for topic, log_ns, msg in self.messages(want, progress):
+        for topic, log_ns, msg in self.messages(want, progress, ordered=False):
             kind, beam = want[topic]
             stamp = _stamp_ns(msg)
             t_ns = stamp if stamp is not None else int(log_ns)
-            if t0 is None:
-                t0 = t_ns
             tr = (t_ns - t0) * 1e-9            # integer ns first: no loss at epoch-size stamps
             if (start is not None and tr < start) or (end is not None and tr > end):
                 continue
@@ -341,7 +393,7 @@ class RunLog:
                 if k % every:
                     continue
             if kind == "poses":
-                pts = np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses], dtype=float)
+                pts = _positions(msg.poses)
                 rec = acc.setdefault(("poses", beam), ([], []))
                 rec[0].append(tr)
                 rec[1].append(pts if nodes else pts[-1:])
@@ -374,12 +426,17 @@ class RunLog:
                     lvl = st.level
                     rec[2].append(lvl[0] if isinstance(lvl, (bytes, bytearray)) else int(lvl))
                     rec[3].append(st.message)
-        data.start_ns = 0 if t0 is None else int(t0)
+        data.start_ns = int(t0)
         data.start = data.start_ns * 1e-9
         data.truncated = self.truncated_at is not None
+        data.loads.sort(key=lambda ld: ld[0])
         undeformed = self._undeformed_tips()
         for (kind, beam), rec in acc.items():
             t = np.array(rec[0])
+            if np.any(np.diff(t) < 0):         # read in file order: put the samples in time order
+                order = np.argsort(t, kind="stable")
+                t = t[order]
+                rec = [t] + [[part[i] for i in order] for part in rec[1:]]
             if kind == "poses":
                 arr = np.array(rec[1])
                 if nodes:
