@@ -5,7 +5,8 @@ the node's rates for config/bo105_bmr.yaml: poses, section loads, clevis and
 hub wrenches and hub/rotor_speed at 100 Hz, markers at 10 Hz, diagnostics at
 2 Hz, for 600 s of simulated time (the node states are a vibrating steady
 state, so chunks do not compress unrealistically).  Then ``RunLog.load``
-reads it: messages/s and MB/s, with and without the node positions.
+reads it: messages/s and MB/s, with and without the node positions, and
+the mcap library's bare record iteration over the same topics for scale.
 """
 from __future__ import annotations
 
@@ -83,6 +84,17 @@ def run() -> dict:
         out[f"read {label}: s"] = dt
         out[f"read {label}: messages/s"] = d.messages / dt
         out[f"read {label}: MB/s of file"] = size / dt
+    # the floor: the mcap library's own record iteration over the same topics, no decoding
+    from mcap.reader import make_reader
+
+    with RunLog(path) as log:
+        want = [t for t in log.topics if not t.endswith(("section_loads", "markers"))]
+    t0 = time.perf_counter()
+    with open(path, "rb") as fh:
+        n = sum(1 for _ in make_reader(fh).iter_messages(topics=want, log_time_order=False))
+    dt = time.perf_counter() - t0
+    out["mcap iteration alone (no decoding): messages"] = n
+    out["mcap iteration alone: messages/s"] = n / dt
     return out
 
 
