@@ -129,6 +129,8 @@ def test_flat_sequences_are_structured_arrays():
     hdr = TS.types["std_msgs/msg/Header"](stamp=TS.types["builtin_interfaces/msg/Time"](sec=3, nanosec=7),
                                           frame_id="rotor_hub")
     msg = decode(bytes(TS.serialize_cdr(TS.types[name](header=hdr, poses=poses), name)))
+    big = decode(bytes(TS.serialize_cdr(TS.types[name](header=hdr, poses=poses), name, little_endian=False)))
+    assert big.header == msg.header and type(big) is type(msg)     # one message class for both byte orders
     assert msg.header.frame_id == "rotor_hub" and (msg.header.stamp.sec, msg.header.stamp.nanosec) == (3, 7)
     xyz = to_rows(msg.poses["position"])
     np.testing.assert_array_equal(xyz, [[i, 2.0 * i, -1.5] for i in range(5)])

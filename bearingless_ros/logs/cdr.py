@@ -196,16 +196,29 @@ def to_rows(arr: np.ndarray) -> np.ndarray:
     return np.stack(list(_leaves(arr)), axis=-1)
 
 
+def _message_classes(types: dict[str, list], constants: dict[str, dict]) -> dict[str, type]:
+    """One light class per message type (fields as slots, constants as class
+    attributes), shared by the decoders of both byte orders."""
+    classes = {}
+    for tname, tfields in types.items():
+        fields = tuple(f for f, _, _ in tfields)
+        ns: dict = {"__slots__": fields, "_fields": fields, "_type": tname, **constants[tname]}
+        body = "".join(f"    self.{f} = {f}\n" for f in fields)
+        src = f"def __init__(self, {', '.join(fields)}):\n{body}"
+        exec(compile(src, f"<msg {tname}>", "exec"), ns)   # noqa: S102 - generated from parsed field names
+        classes[tname] = type(tname.split("/")[-1], (_Message,), ns)
+    return classes
+
+
 class _Compiler:
-    def __init__(self, types: dict[str, list], constants: dict[str, dict], order: str) -> None:
+    def __init__(self, types: dict[str, list], classes: dict[str, type], order: str) -> None:
         self.types = types
-        self.constants = constants
+        self.classes = classes
         self.order = order
         self.flat: dict[str, tuple | None] = {}
         self.lines: list[str] = []
         self.env: dict = {"_frombuffer": np.frombuffer, "_CdrError": CdrError}
         self.done: set[str] = set()
-        self.classes: dict[str, type] = {}
 
     # ---- type properties
     def flat_layout(self, tname: str):
@@ -240,18 +253,6 @@ class _Compiler:
         self.flat[tname] = result
         return result
 
-    def cls(self, tname: str) -> type:
-        if tname not in self.classes:
-            fields = tuple(f for f, _, _ in self.types[tname])
-            name = tname.split("/")[-1]
-            ns: dict = {"__slots__": fields, "_fields": fields, "_type": tname, **self.constants[tname]}
-            args = ", ".join(fields)
-            body = "".join(f"    self.{f} = {f}\n" for f in fields) or "    pass\n"
-            src = f"def __init__(self, {args}):\n{body}" if fields else f"def __init__(self):\n{body}"
-            exec(compile(src, f"<msg {tname}>", "exec"), ns)   # noqa: S102 - generated from parsed field names
-            self.classes[tname] = type(name, (_Message,), ns)
-        return self.classes[tname]
-
     @staticmethod
     def fn(tname: str) -> str:
         return "_dec_" + re.sub(r"\W", "_", tname)
@@ -262,7 +263,7 @@ class _Compiler:
             return
         self.done.add(tname)
         cname = f"_cls_{self.fn(tname)}"
-        self.env[cname] = self.cls(tname)
+        self.env[cname] = self.classes[tname]
         flat = self.flat_layout(tname)
         out = [f"def {self.fn(tname)}(b, p):"]
         if flat is not None:
@@ -306,7 +307,7 @@ class _Compiler:
             else:
                 parts.append(items[0])
         cname = f"_cls_{self.fn(tname)}"
-        self.env[cname] = self.cls(tname)
+        self.env[cname] = self.classes[tname]
         return f"{cname}({', '.join(parts)})", i
 
     def field_code(self, var: str, base: str, array) -> list[str]:
@@ -330,20 +331,17 @@ class _Compiler:
                           f"    raise _CdrError('sequence of {{}} elements exceeds its bound {array[1]}'.format(n))"]
         else:
             lines.append(f"n = {array[1]}")
-        if base in _PRIMITIVES:
+        if base in _PRIMITIVES:                    # numpy array of primitives
             _, k, dt = _PRIMITIVES[base]
-            dname = f"_dt_{base}"
-            self.env[dname] = np.dtype(o + dt)
-            lines += [f"if n:", f"    p += (4 - p) % {k}",
-                      f"if p + {k} * n > len(b):", "    raise _CdrError('array runs past the end of the payload')",
-                      f"{var} = _frombuffer(b, {dname}, n, p)", f"p += {k} * n"]
-            return lines
-        flat = self.flat_layout(base) if base in self.types else None
-        if flat is not None:
-            k, _, dtype = flat
+            dname, dtype = f"_dt_{base}", np.dtype(o + dt)
+        elif base in self.types and self.flat_layout(base) is not None:   # structured array
+            k, _, dtype = self.flat_layout(base)
             dname = f"_dt_{self.fn(base)}"
+        else:
+            dtype = None
+        if dtype is not None:
             self.env[dname] = dtype
-            lines += [f"if n:", f"    p += (4 - p) % {k}",
+            lines += ["if n:", f"    p += (4 - p) % {k}",
                       f"if p + {dtype.itemsize} * n > len(b):",
                       "    raise _CdrError('array runs past the end of the payload')",
                       f"{var} = _frombuffer(b, {dname}, n, p)", f"p += {dtype.itemsize} * n"]
@@ -371,9 +369,10 @@ def compile_schema(name: str, text: str):
     ``CdrError`` for a payload that does not fit the schema and
     ``Unsupported`` for an encapsulation other than plain CDR."""
     main, types, constants = parse_schema(name, text)
+    classes = _message_classes(types, constants)
     decoders = {}
     for order, ident in (("<", 1), (">", 0)):
-        c = _Compiler(types, constants, order)
+        c = _Compiler(types, classes, order)
         c.emit(main)
         src = "\n".join(c.lines) + "\n"
         exec(compile(src, f"<cdr {main} {order}>", "exec"), c.env)   # noqa: S102 - generated from the parsed schema

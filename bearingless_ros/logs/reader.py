@@ -118,29 +118,33 @@ class RunData:
         return pd.DataFrame(tables(self)[quantity])
 
 
-def _decoder(path, schema, channel):
-    """The decoder of a channel, compiled from its schema (``cdr.py``); the
-    generic mcap-ros2 decoder for schemas that one does not handle."""
+def _decoder(path, schema, channel, compiled: dict):
+    """The decoder of a channel, compiled from its schema (``cdr.py``; once
+    per schema, kept in ``compiled``); the generic mcap-ros2 decoder for
+    schemas that one does not handle."""
     if channel.message_encoding != "cdr" or schema is None or schema.encoding != "ros2msg":
         raise LogError(f"{path}: {channel.topic} is not ROS 2 CDR with a ros2msg schema "
                        f"(message encoding {channel.message_encoding!r}, "
                        f"schema {getattr(schema, 'encoding', None)!r})")
+    if schema.id in compiled:
+        return compiled[schema.id]
     try:
-        return compile_schema(schema.name, schema.data.decode("utf-8"))
+        decode = compile_schema(schema.name, schema.data.decode("utf-8"))
     except (Unsupported, UnicodeDecodeError):
         from mcap_ros2.decoder import DecoderFactory
 
-        generic = DecoderFactory().decoder_for("cdr", schema)
-        if generic is None:
+        decode = DecoderFactory().decoder_for("cdr", schema)
+        if decode is None:
             raise LogError(f"{path}: cannot decode {channel.topic} ({schema.name})") from None
-        return generic
+    compiled[schema.id] = decode
+    return decode
 
 
 def _positions(poses) -> np.ndarray:
     """(n, 3) node positions of a PoseArray's ``poses`` (a structured array
     from the compiled decoder, or a list of Pose objects)."""
     if isinstance(poses, np.ndarray):
-        return np.array(to_rows(poses["position"]), dtype=float)
+        return to_rows(poses["position"]).astype(float, copy=False)   # to_rows makes a new array
     return np.array([[p.position.x, p.position.y, p.position.z] for p in poses], dtype=float).reshape(-1, 3)
 
 
@@ -173,6 +177,7 @@ class RunLog:
         if head != MAGIC:
             raise LogError(f"{self.path}: not an MCAP file (bad magic bytes)")
         self.size = self.path.stat().st_size
+        self._compiled: dict = {}              # schema id -> decoder, for every pass over the file
         self._fh = open(self.path, "rb")
         try:
             reader = make_reader(self._fh)
@@ -326,7 +331,7 @@ class RunLog:
                     break
                 decode = decoders.get(channel.id)
                 if decode is None:
-                    decode = decoders[channel.id] = _decoder(self.path, schema, channel)
+                    decode = decoders[channel.id] = _decoder(self.path, schema, channel, self._compiled)
                 try:
                     decoded = decode(message.data)
                 except Exception as exc:  # noqa: BLE001 - CdrError, Unsupported, or the generic decoder's
