@@ -24,15 +24,12 @@ from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
+from .wire import COLOURS, HUB_FRAME, SECTION_FIELDS, diagnostic_value, section_table, split_stamp, stamp_ns
+
 __all__ = [
-    "HUB_FRAME", "node_frame", "stamp", "pose_array", "wrench", "section_loads", "markers",
+    "HUB_FRAME", "node_frame", "stamp", "pose_array", "wrench", "section_loads", "section_cloud", "markers",
     "diagnostics", "clock", "SECTION_FIELDS",
 ]
-
-HUB_FRAME = "rotor_hub"
-SECTION_FIELDS = ("x", "y", "z", "s", "fx", "fy", "fz", "mx", "my", "mz")
-_COLOURS = [(0.12, 0.47, 0.71), (0.84, 0.15, 0.16), (0.17, 0.63, 0.17), (1.0, 0.5, 0.05),
-            (0.58, 0.4, 0.74), (0.55, 0.34, 0.29)]
 
 
 def node_frame(beam: str, point: int, n_points: int, hub_aligned: bool = False) -> str:
@@ -43,8 +40,8 @@ def node_frame(beam: str, point: int, n_points: int, hub_aligned: bool = False) 
 
 def stamp(t: float) -> Time:
     """``builtin_interfaces/Time`` of ``t`` seconds (t >= 0)."""
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    sec, nanosec = split_stamp(stamp_ns(t))
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def _header(t: float, frame: str) -> Header:
@@ -77,19 +74,18 @@ def section_loads(beam, t: float) -> PointCloud2:
     """One point per node: position ``x, y, z`` (m, rotor_hub), arc length
     ``s`` (m) and the internal force ``fx..fz`` (N) and moment ``mx..mz``
     (N m) there, hub-frame components (mean of the two adjacent elements;
-    the end nodes take their element's value).  float64 fields."""
-    n = len(beam.s)
-    fh, mh = beam.forces_hub, beam.moments_hub
-    node_f = np.empty((n, 3))
-    node_m = np.empty((n, 3))
-    node_f[0], node_m[0] = fh[0], mh[0]
-    node_f[-1], node_m[-1] = fh[-1], mh[-1]
-    node_f[1:-1] = 0.5 * (fh[:-1] + fh[1:])
-    node_m[1:-1] = 0.5 * (mh[:-1] + mh[1:])
-    data = np.column_stack([beam.points, beam.s, node_f, node_m]).astype("<f8")
+    the end nodes take their element's value: ``wire.section_table``).
+    float64 fields."""
+    return section_cloud(section_table(beam), t)
+
+
+def section_cloud(table, t: float, frame: str = HUB_FRAME) -> PointCloud2:
+    """``PointCloud2`` of a (n, 10) section-load table (``SECTION_FIELDS``)."""
+    data = np.asarray(table, dtype="<f8").reshape(-1, len(SECTION_FIELDS))
+    n = len(data)
     fields = [PointField(name=name, offset=8 * i, datatype=PointField.FLOAT64, count=1)
               for i, name in enumerate(SECTION_FIELDS)]
-    return PointCloud2(header=_header(t, HUB_FRAME), height=1, width=n, fields=fields, is_bigendian=False,
+    return PointCloud2(header=_header(t, frame), height=1, width=n, fields=fields, is_bigendian=False,
                        point_step=8 * len(SECTION_FIELDS), row_step=8 * len(SECTION_FIELDS) * n,
                        data=data.tobytes(), is_dense=True)
 
@@ -99,7 +95,7 @@ def markers(beams: dict, t: float, line_width: float = 0.02) -> MarkerArray:
     (SPHERE_LIST), for RViz/Foxglove."""
     out = []
     for k, (name, beam) in enumerate(beams.items()):
-        r, g, b = _COLOURS[k % len(_COLOURS)]
+        r, g, b = COLOURS[k % len(COLOURS)]
         pts = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in beam.points]
         for mid, (kind, scale) in enumerate(((Marker.LINE_STRIP, line_width), (Marker.SPHERE_LIST, 2.0 * line_width))):
             m = Marker(header=_header(t, HUB_FRAME), ns=name, id=mid, type=kind, action=Marker.ADD)
@@ -116,7 +112,7 @@ _LEVEL = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": Dia
 
 def diagnostics(name: str, hardware_id: str, level: str, message: str, values: dict, t: float) -> DiagnosticArray:
     """One ``DiagnosticStatus`` with ``values`` as key/value strings."""
-    kv = [KeyValue(key=str(k), value=(f"{v:.6g}" if isinstance(v, float) else str(v))) for k, v in values.items()]
+    kv = [KeyValue(key=str(k), value=diagnostic_value(v)) for k, v in values.items()]
     st = DiagnosticStatus(level=_LEVEL[level], name=name, message=message, hardware_id=hardware_id, values=kv)
     return DiagnosticArray(header=_header(t, ""), status=[st])
 

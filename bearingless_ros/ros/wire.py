@@ -1,0 +1,318 @@
+"""CDR bytes of every message the rotor node publishes, written from numpy arrays.
+
+The mirror of the schema-compiled decoders in ``logs/cdr.py``: instead of
+building an rclpy message object per pose, point field or marker point and
+serialising it with ``rclpy.serialization.serialize_message``, each function
+here returns the serialised message directly as ``bytes``, ready for
+``publisher.publish(data)`` and for the recording.  The content is that of the
+same-named conversion in ``messages.py`` (the tests check every function byte
+for byte against ``serialize_message`` of it); no rclpy import is needed.
+
+Encoding, as rmw_fastrtps (Fast-CDR 2, ``DDS_CDR``) writes it for ROS 2 Jazzy:
+the 4-byte encapsulation header ``00 01 00 00`` (plain CDR, little endian),
+then XCDR1 plain CDR — every primitive aligned to its own size (float64 to 8)
+relative to the first byte after the header; a string is a uint32 length
+counting the terminating NUL, the UTF-8 bytes and the NUL; a sequence is a
+uint32 count and its elements, and an empty sequence adds no alignment
+padding.  Padding bytes are written as zeros (Fast-CDR leaves them as
+whatever the buffer held; readers ignore them).
+
+Times: the node's stamps are integer nanoseconds, ``stamp_ns(t)`` of the
+simulated time in seconds — the one rounding rule ``messages.stamp`` uses too.
+"""
+from __future__ import annotations
+
+import operator
+import struct
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = [
+    "HUB_FRAME", "SECTION_FIELDS", "COLOURS", "ENCAPSULATION", "stamp_ns", "split_stamp", "section_table",
+    "diagnostic_value", "pose_array", "wrench_stamped", "section_loads", "float64", "clock", "marker_array",
+    "diagnostics",
+]
+
+HUB_FRAME = "rotor_hub"
+#: fields of the section-load point cloud, all float64, in this order (8 bytes apart)
+SECTION_FIELDS = ("x", "y", "z", "s", "fx", "fy", "fz", "mx", "my", "mz")
+#: RGB line colours of the beams' markers, cycled in beam order
+COLOURS = ((0.12, 0.47, 0.71), (0.84, 0.15, 0.16), (0.17, 0.63, 0.17), (1.0, 0.5, 0.05),
+           (0.58, 0.4, 0.74), (0.55, 0.34, 0.29))
+#: CDR encapsulation header: representation id CDR_LE (0x0001), options 0
+ENCAPSULATION = b"\x00\x01\x00\x00"
+
+_NS = 1_000_000_000
+_INT32 = (-(1 << 31), (1 << 31) - 1)
+_ZEROS = bytes(8)
+_U8 = struct.Struct("<B")
+_U32 = struct.Struct("<I")
+_I32 = struct.Struct("<i")
+_TIME = struct.Struct("<iI")                  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+_F64 = struct.Struct("<d")
+_F64X3 = struct.Struct("<3d")
+_F64X6 = struct.Struct("<6d")
+_U32X2 = struct.Struct("<2I")
+_F32X4 = struct.Struct("<4f")
+_FLOAT64_DATATYPE = 8                         # sensor_msgs/PointField.FLOAT64
+_LEVELS = {"OK": 0, "WARN": 1, "ERROR": 2}    # diagnostic_msgs/DiagnosticStatus levels (byte)
+_LINE_STRIP, _SPHERE_LIST, _ADD = 4, 7, 0     # visualization_msgs/Marker type and action constants
+
+
+# ---------------------------------------------------------------- primitives
+def stamp_ns(t: float) -> int:
+    """Integer nanoseconds of ``t`` seconds (rounded to the nearest ns): the
+    stamp of every message published at simulated (or epoch) time ``t``."""
+    return int(round(t * 1e9))
+
+
+def split_stamp(ns: int) -> tuple[int, int]:
+    """``(sec, nanosec)`` of a stamp in ns, as ``builtin_interfaces/Time``
+    holds it (``0 <= nanosec < 1e9``; ``sec`` must fit an int32)."""
+    sec, nsec = divmod(operator.index(ns), _NS)
+    if not _INT32[0] <= sec <= _INT32[1]:
+        raise ValueError(f"stamp {ns} ns does not fit builtin_interfaces/Time (int32 seconds)")
+    return sec, nsec
+
+
+def _align(b: bytearray, k: int) -> None:
+    """Pad ``b`` with zeros to a multiple of ``k`` bytes after the encapsulation header."""
+    r = (len(b) - 4) % k
+    if r:
+        b += _ZEROS[:k - r]
+
+
+def _string_uncached(s: str) -> bytes:
+    """CDR string (length incl. NUL, UTF-8 bytes, NUL) without its alignment
+    (a uint32: 4)."""
+    if not isinstance(s, str):
+        raise TypeError(f"expected a str, got {type(s).__name__} {s!r}")
+    raw = s.encode("utf-8")
+    if b"\0" in raw:
+        raise ValueError(f"string {s!r} contains a NUL character")
+    return _U32.pack(len(raw) + 1) + raw + b"\0"
+
+
+#: frame ids, names and keys repeat every cycle
+_string = lru_cache(maxsize=4096)(_string_uncached)
+
+
+def _put_string(b: bytearray, s: str, string=_string) -> None:
+    _align(b, 4)
+    b += string(s)
+
+
+def _header(stamp: int, frame_id: str) -> bytearray:
+    """Encapsulation header and ``std_msgs/Header`` (stamp, frame id)."""
+    b = bytearray(ENCAPSULATION)
+    b += _TIME.pack(*split_stamp(stamp))
+    b += _string(frame_id)                    # at offset 8: already aligned
+    return b
+
+
+def _rows(a, width: int, name: str) -> np.ndarray:
+    """``a`` as a C-contiguous little-endian float64 (n, width) array."""
+    arr = np.asarray(a, dtype="<f8")
+    if arr.size == 0:
+        arr = arr.reshape(0, width)
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f"{name} must have shape (n, {width}), got {np.shape(a)}")
+    return np.ascontiguousarray(arr)
+
+
+def _vector3(v, name: str) -> tuple[float, float, float]:
+    try:
+        x, y, z = v
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must have 3 components, got {v!r}") from None
+    return float(x), float(y), float(z)
+
+
+# ---------------------------------------------------------------- shared content
+def section_table(beam) -> np.ndarray:
+    """(n_points, 10) rows ``x, y, z`` (m, rotor_hub), ``s`` (m), ``fx, fy,
+    fz`` (N), ``mx, my, mz`` (N m) of a ``BeamResult``: the internal force
+    and moment at each node in hub-frame components, the mean of the two
+    adjacent elements (the end nodes take their element's value).  The
+    content of the ``section_loads`` point cloud (``SECTION_FIELDS``)."""
+    n = len(beam.s)
+    fh, mh = beam.forces_hub, beam.moments_hub
+    node_f = np.empty((n, 3))
+    node_m = np.empty((n, 3))
+    node_f[0], node_m[0] = fh[0], mh[0]
+    node_f[-1], node_m[-1] = fh[-1], mh[-1]
+    node_f[1:-1] = 0.5 * (fh[:-1] + fh[1:])
+    node_m[1:-1] = 0.5 * (mh[:-1] + mh[1:])
+    return np.column_stack([beam.points, beam.s, node_f, node_m]).astype("<f8")
+
+
+def diagnostic_value(v) -> str:
+    """The string of one diagnostic key/value: floats with 6 significant digits."""
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+# ---------------------------------------------------------------- messages
+def pose_array(stamp: int, frame_id: str, points, quat_wxyz) -> bytes:
+    """``geometry_msgs/PoseArray``: one pose per row of ``points`` (n, 3) (m)
+    and ``quat_wxyz`` (n, 4) (unit quaternions, scalar first as the solver
+    stores them; the message's order is x, y, z, w)."""
+    p = _rows(points, 3, "points")
+    q = _rows(quat_wxyz, 4, "quat_wxyz")
+    n = len(p)
+    if len(q) != n:
+        raise ValueError(f"points has {n} rows but quat_wxyz has {len(q)}")
+    b = _header(stamp, frame_id)
+    _align(b, 4)
+    b += _U32.pack(n)
+    if n:
+        poses = np.empty((n, 7), dtype="<f8")  # geometry_msgs/Pose: position x y z, orientation x y z w
+        poses[:, :3] = p
+        poses[:, 3:6] = q[:, 1:]
+        poses[:, 6] = q[:, 0]
+        _align(b, 8)
+        b += poses.tobytes()
+    return bytes(b)
+
+
+def wrench_stamped(stamp: int, frame_id: str, force, moment) -> bytes:
+    """``geometry_msgs/WrenchStamped``: ``force`` (3,) (N) and ``moment``
+    (3,) (N m) in ``frame_id``."""
+    f = _vector3(force, "force")
+    m = _vector3(moment, "moment")
+    b = _header(stamp, frame_id)
+    _align(b, 8)
+    b += _F64X6.pack(*f, *m)
+    return bytes(b)
+
+
+def _section_fields_block() -> bytes:
+    """The constant run of a section-load cloud from its ``fields`` sequence
+    through ``point_step``: it starts 4-aligned and holds nothing wider than
+    4 bytes, so its bytes do not depend on what precedes it."""
+    b = bytearray(ENCAPSULATION)
+    b += _U32.pack(len(SECTION_FIELDS))
+    for i, name in enumerate(SECTION_FIELDS):
+        _put_string(b, name)
+        _align(b, 4)
+        b += _U32.pack(8 * i)                  # offset
+        b += _U8.pack(_FLOAT64_DATATYPE)       # datatype
+        _align(b, 4)
+        b += _U32.pack(1)                      # count
+    b += _U8.pack(0)                           # is_bigendian
+    _align(b, 4)
+    b += _U32.pack(8 * len(SECTION_FIELDS))    # point_step
+    return bytes(b[4:])
+
+
+_SECTION_BLOCK = _section_fields_block()
+_POINT_STEP = 8 * len(SECTION_FIELDS)
+
+
+def section_loads(stamp: int, frame_id: str, table) -> bytes:
+    """``sensor_msgs/PointCloud2`` of a section-load ``table`` (n, 10)
+    (``section_table``): height 1, width n, one float64 field per
+    ``SECTION_FIELDS`` entry, little endian, dense."""
+    data = _rows(table, len(SECTION_FIELDS), "table").tobytes()
+    n = len(data) // _POINT_STEP
+    b = _header(stamp, frame_id)
+    _align(b, 4)
+    b += _U32X2.pack(1, n)                     # height, width
+    b += _SECTION_BLOCK
+    b += _U32X2.pack(_POINT_STEP * n, len(data))   # row_step, data count
+    b += data
+    b += b"\x01"                               # is_dense
+    return bytes(b)
+
+
+def float64(value: float) -> bytes:
+    """``std_msgs/Float64``."""
+    return ENCAPSULATION + _F64.pack(float(value))
+
+
+def clock(stamp: int) -> bytes:
+    """``rosgraph_msgs/Clock`` at ``stamp`` (ns)."""
+    return ENCAPSULATION + _TIME.pack(*split_stamp(stamp))
+
+
+# A marker's fields after its points — colors, texture_resource, texture,
+# uv_coordinates, text, mesh_resource, mesh_file, mesh_use_embedded_materials —
+# are all empty and at most 4-aligned, and they start 4-aligned (after the
+# points' count, or after n 24-byte points at an 8-aligned offset).
+def _marker_tail() -> bytes:
+    b = bytearray(ENCAPSULATION)
+    b += _U32.pack(0)                          # colors
+    _put_string(b, "")                         # texture_resource
+    _align(b, 4)
+    b += _TIME.pack(0, 0)                      # texture.header.stamp
+    _put_string(b, "")                         # texture.header.frame_id
+    _put_string(b, "")                         # texture.format
+    _align(b, 4)
+    b += _U32.pack(0)                          # texture.data
+    b += _U32.pack(0)                          # uv_coordinates
+    _put_string(b, "")                         # text
+    _put_string(b, "")                         # mesh_resource
+    _put_string(b, "")                         # mesh_file.filename
+    _align(b, 4)
+    b += _U32.pack(0)                          # mesh_file.data
+    b += b"\x00"                               # mesh_use_embedded_materials
+    return bytes(b[4:])
+
+
+_MARKER_TAIL = _marker_tail()
+_IDENTITY_POSE = struct.pack("<7d", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def marker_array(stamp: int, beams: dict, line_width: float = 0.02) -> bytes:
+    """``visualization_msgs/MarkerArray``: the deformed reference line of
+    every beam (LINE_STRIP, width ``line_width`` m) and its nodes
+    (SPHERE_LIST, diameter 2 ``line_width``) in ``rotor_hub``; ``beams``
+    maps names to objects with ``points`` (n, 3) (m)."""
+    head = _TIME.pack(*split_stamp(stamp)) + _string(HUB_FRAME)
+    b = bytearray(ENCAPSULATION)
+    b += _U32.pack(2 * len(beams))
+    width = float(line_width)
+    for k, (name, beam) in enumerate(beams.items()):
+        r, g, bl = COLOURS[k % len(COLOURS)]
+        pts = _rows(beam.points, 3, f"beams[{name!r}].points")
+        raw = pts.tobytes()                    # geometry_msgs/Point[]: x y z float64
+        for mid, (kind, scale) in enumerate(((_LINE_STRIP, width), (_SPHERE_LIST, 2.0 * width))):
+            _align(b, 4)
+            b += head
+            _put_string(b, name)               # ns
+            _align(b, 4)
+            b += struct.pack("<3i", mid, kind, _ADD)
+            _align(b, 8)
+            b += _IDENTITY_POSE
+            b += _F64X3.pack(scale, scale, scale)
+            b += _F32X4.pack(r, g, bl, 1.0)    # color (float32 at an 8-aligned offset)
+            b += _TIME.pack(0, 0)              # lifetime
+            b += b"\x00"                       # frame_locked
+            _align(b, 4)
+            b += _U32.pack(len(pts))
+            if len(pts):
+                _align(b, 8)
+                b += raw
+            b += _MARKER_TAIL
+    return bytes(b)
+
+
+def diagnostics(name: str, hardware_id: str, level: str, message: str, values: dict, stamp: int) -> bytes:
+    """``diagnostic_msgs/DiagnosticArray`` with one status (``level`` one of
+    OK, WARN, ERROR) whose key/values are ``values`` as strings
+    (``diagnostic_value``); header frame id empty."""
+    if level not in _LEVELS:
+        raise ValueError(f"diagnostic level must be one of {', '.join(_LEVELS)}, got {level!r}")
+    b = _header(stamp, "")
+    _align(b, 4)
+    b += _U32.pack(1)                          # status
+    b += _U8.pack(_LEVELS[level])
+    _put_string(b, name)
+    _put_string(b, message)
+    _put_string(b, hardware_id)
+    _align(b, 4)
+    b += _U32.pack(len(values))
+    for k, v in values.items():
+        _put_string(b, str(k))
+        _put_string(b, diagnostic_value(v), _string_uncached)
+    return bytes(b)

@@ -1,0 +1,234 @@
+"""Direct CDR writers (bearingless_ros/ros/wire.py).
+
+Reference: rclpy's own serialisation, ``rclpy.serialization.serialize_message``
+of the message that the same-named conversion in ``messages.py`` builds from
+the same inputs (with ``ROS_PYTHON_CHECK_FIELDS=1``).  Tolerance: exact bytes.
+Fast-CDR leaves alignment padding unwritten (stale heap bytes), so the
+reference runs in a subprocess whose allocations are zero-filled
+(test/rclpy_reference.py explains and checks this); the writers write zero
+padding.  Round trip: the writer's bytes deserialised by
+``rclpy.serialization.deserialize_message`` and serialised again give the
+same bytes, and (without NaNs) a message equal to the reference one.
+
+Inputs are randomised: sizes 0, 1, 2, 3, 7 and 31 rows, frame ids of 0 to 8
+bytes (the header string then ends at every offset modulo 8) and multi-byte
+UTF-8, stamps on and next to second boundaries and at epoch times, and
+floats that are negative, zero of either sign, NaN, infinite, huge and
+subnormal.
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from bearingless_ros.ros import wire
+
+ROOT = Path(__file__).resolve().parents[1]
+SIZES = (0, 1, 2, 3, 7, 31)
+FRAMES = ["", "a", "ab", "abc", "abcd", "blade/t", "rotor_hu", "rotor_hub", "blade/tip/hub_aligned", "é/∂x"]
+TIMES = (0.0, 1.0, 2.0 - 4e-10, 1.9999999994, 3.0000000004, 123.456789012, 1.7e9 + 0.25, 1_712_345_678.123456)
+SPECIAL = np.array([0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 1.7976931348623157e308, -1e300, 5e-324, -2.5e-310])
+
+
+def _floats(rng, shape, special=True):
+    """Random floats over many magnitudes, both signs; with ``special``,
+    about one in five entries is a special value."""
+    x = rng.normal(size=shape) * 10.0 ** rng.integers(-6, 7, size=shape)
+    if special:
+        mask = rng.random(shape) < 0.2
+        x[mask] = rng.choice(SPECIAL, size=int(mask.sum()))
+    return x
+
+
+def _has_nan(*arrays) -> bool:
+    return any(np.isnan(np.asarray(a, dtype=float)).any() for a in arrays)
+
+
+def reference(cases):
+    """Run ``cases`` ``(builder, kwargs, data, frame)`` through
+    test/rclpy_reference.py; returns its results."""
+    env = dict(os.environ)
+    tun = "glibc.malloc.tcache_count=0:glibc.malloc.perturb=255"
+    env["GLIBC_TUNABLES"] = f"{env['GLIBC_TUNABLES']}:{tun}" if env.get("GLIBC_TUNABLES") else tun
+    env["ROS_PYTHON_CHECK_FIELDS"] = "1"
+    proc = subprocess.run([sys.executable, str(ROOT / "test" / "rclpy_reference.py")], input=pickle.dumps(cases),
+                          capture_output=True, env=env, cwd=ROOT, timeout=300)
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    return pickle.loads(proc.stdout)
+
+
+def check(cases, skip_equality):
+    """Every case's writer bytes equal the reference and survive the round
+    trip; unless ``skip_equality`` (NaNs never compare equal) the
+    deserialised message also equals the reference message."""
+    results = reference(cases)
+    assert len(results) == len(cases)
+    for (builder, kwargs, data, frame), res, skip in zip(cases, results, skip_equality):
+        where = f"{builder} case {kwargs!r:.300} frame {frame!r}"
+        assert res[0] != "error", f"{where}: {res[1]}"
+        ref, again, equal = res
+        assert type(data) is bytes
+        if data != ref:
+            first = next((i for i, (a, b) in enumerate(zip(data, ref)) if a != b), min(len(data), len(ref)))
+            pytest.fail(f"{where}: {len(data)} bytes vs reference {len(ref)}, first difference at byte {first}:\n"
+                        f"  wire {data[max(0, first - 8):first + 16].hex()}\n  rclpy {ref[max(0, first - 8):first + 16].hex()}")
+        assert again == data, f"{where}: deserialise + serialise changed the bytes"
+        if not skip:
+            assert equal, f"{where}: deserialised message differs from the reference message"
+
+
+def _beam(rng, n, special=True):
+    """A BeamResult-like object with n points (n - 1 elements)."""
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    if special and n:
+        q[rng.integers(0, n)] = SPECIAL[rng.integers(0, len(SPECIAL), size=4)]
+    m = max(n - 1, 0)
+    return SimpleNamespace(points=_floats(rng, (n, 3), special), orientations=q,
+                           s=np.sort(np.abs(_floats(rng, (n,), False))), forces_hub=_floats(rng, (m, 3), special),
+                           moments_hub=_floats(rng, (m, 3), special))
+
+
+def test_stamp_rounding_is_shared():
+    """messages.stamp and the writers' stamp_ns give the same (sec, nanosec)."""
+    from bearingless_ros.ros import messages
+    for t in TIMES:
+        ts = messages.stamp(t)
+        assert (ts.sec, ts.nanosec) == wire.split_stamp(wire.stamp_ns(t)), t
+    assert wire.split_stamp(wire.stamp_ns(2.0 - 4e-10)) == (2, 0)
+    assert wire.split_stamp(wire.stamp_ns(1.9999999994)) == (1, 999_999_999)
+
+
+def test_pose_array(rng):
+    cases, nan = [], []
+    for i, n in enumerate(SIZES * 3):
+        beam = _beam(rng, n, special=i % 3 != 0)
+        frame = FRAMES[i % len(FRAMES)]
+        t = TIMES[i % len(TIMES)]
+        data = wire.pose_array(wire.stamp_ns(t), frame, beam.points, beam.orientations)
+        cases.append(("pose_array", {"beam": beam, "t": t}, data, frame))
+        nan.append(_has_nan(beam.points, beam.orientations))
+    check(cases, nan)
+
+
+def test_wrench_stamped(rng):
+    cases, nan = [], []
+    for i in range(40):
+        f, m = _floats(rng, 3, special=i % 2 == 1), _floats(rng, 3, special=i % 2 == 1)
+        frame, t = FRAMES[i % len(FRAMES)], TIMES[i % len(TIMES)]
+        args = (f, m) if i % 4 else (list(f), tuple(m))        # plain sequences too
+        data = wire.wrench_stamped(wire.stamp_ns(t), frame, *args)
+        cases.append(("wrench", {"force": f, "moment": m, "t": t, "frame": frame}, data, None))
+        nan.append(_has_nan(f, m))
+    check(cases, nan)
+
+
+def test_section_loads_of_beam_results(rng):
+    """The table of a BeamResult-like object (wire.section_table) in a cloud
+    equals messages.section_loads of the same object."""
+    cases = []
+    for i, n in enumerate((2, 3, 7, 31) * 3):
+        beam = _beam(rng, n, special=i % 2 == 1)
+        frame, t = FRAMES[i % len(FRAMES)], TIMES[i % len(TIMES)]
+        data = wire.section_loads(wire.stamp_ns(t), frame, wire.section_table(beam))
+        cases.append(("section_loads", {"beam": beam, "t": t}, data, frame))
+    check(cases, [False] * len(cases))    # the floats travel as uint8 data: equal even with NaNs
+
+
+def test_section_loads_any_table(rng):
+    cases = []
+    for i, n in enumerate(SIZES * 2):
+        table = _floats(rng, (n, 10), special=i % 2 == 1)
+        frame, t = FRAMES[i % len(FRAMES)], TIMES[i % len(TIMES)]
+        data = wire.section_loads(wire.stamp_ns(t), frame, table)
+        cases.append(("section_cloud", {"table": table, "t": t, "frame": frame}, data, None))
+    check(cases, [False] * len(cases))
+
+
+def test_float64_and_clock(rng):
+    values = list(SPECIAL) + list(_floats(rng, 20, special=False)) + [3, np.float64(2.5)]
+    cases = [("float64", {"value": v}, wire.float64(v), None) for v in values]
+    nan = [bool(np.isnan(v)) for v in values]
+    for t in TIMES:
+        cases.append(("clock", {"t": t}, wire.clock(wire.stamp_ns(t)), None))
+        nan.append(False)
+    check(cases, nan)
+
+
+def test_marker_array(rng):
+    cases, nan = [], []
+    names = ["blade", "flexbeam_1", "tt", "x", "torque_tube", "abcdefg", "é"]
+    for i in range(16):
+        k = i % 8                                   # up to 7 beams: the 6 colours cycle
+        beams = {names[(i + j) % len(names)]: _beam(rng, SIZES[(i + j) % 6], special=i % 2 == 1) for j in range(k)}
+        t = TIMES[i % len(TIMES)]
+        width = float(abs(_floats(rng, (), special=False))) if i % 3 else 0.02
+        data = wire.marker_array(wire.stamp_ns(t), beams, width) if i % 3 else wire.marker_array(wire.stamp_ns(t), beams)
+        cases.append(("markers", {"beams": beams, "t": t, "line_width": width}, data, None))
+        _check_markers(data, beams, t, width)
+    # messages.markers keeps the colours as Python floats in float32 fields, so
+    # the deserialised message (float32-rounded colours) never compares equal
+    # to it; _check_markers compares the content instead
+    check(cases, [True] * len(cases))
+
+
+def _check_markers(data, beams, t, width):
+    """Round trip: the deserialised markers hold the inputs."""
+    from rclpy.serialization import deserialize_message
+    from visualization_msgs.msg import Marker, MarkerArray
+    msg = deserialize_message(data, MarkerArray)
+    assert len(msg.markers) == 2 * len(beams)
+    sec, nanosec = wire.split_stamp(wire.stamp_ns(t))
+    for k, (name, beam) in enumerate(beams.items()):
+        for mid, (kind, scale) in enumerate(((Marker.LINE_STRIP, width), (Marker.SPHERE_LIST, 2 * width))):
+            m = msg.markers[2 * k + mid]
+            assert (m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id) == (sec, nanosec, wire.HUB_FRAME)
+            assert (m.ns, m.id, m.type, m.action) == (name, mid, kind, Marker.ADD)
+            assert (m.scale.x, m.scale.y, m.scale.z) == (scale, scale, scale)
+            colour = np.float32(wire.COLOURS[k % len(wire.COLOURS)] + (1.0,))
+            assert np.array_equal(np.float32([m.color.r, m.color.g, m.color.b, m.color.a]), colour)
+            pts = np.array([[p.x, p.y, p.z] for p in m.points]).reshape(-1, 3)
+            assert np.array_equal(pts, beam.points, equal_nan=True)
+            assert m.pose.orientation.w == 1.0 and not m.colors and not m.text and not m.uv_coordinates
+
+
+def test_diagnostics(rng):
+    cases = []
+    for i in range(24):
+        values = {f"key_{j}" * (j % 3): v for j, v in enumerate(
+            [float(x) for x in _floats(rng, i % 5, special=True)] + [i, -7, "text é", True, np.float64(1.5)][: i % 6])}
+        level = ("OK", "WARN", "ERROR")[i % 3]
+        name, hw, message = FRAMES[i % len(FRAMES)] + ": solver", FRAMES[(i + 3) % len(FRAMES)], "x" * (i % 9)
+        t = TIMES[i % len(TIMES)]
+        data = wire.diagnostics(name, hw, level, message, values, wire.stamp_ns(t))
+        cases.append(("diagnostics", {"name": name, "hardware_id": hw, "level": level, "message": message,
+                                      "values": values, "t": t}, data, None))
+    check(cases, [False] * len(cases))   # values are strings: NaN compares as "nan"
+
+
+def test_bad_input_is_named():
+    with pytest.raises(ValueError, match="points must have shape"):
+        wire.pose_array(0, "f", np.zeros((3, 2)), np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="2 rows but quat_wxyz has 3"):
+        wire.pose_array(0, "f", np.zeros((2, 3)), np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="moment must have 3 components"):
+        wire.wrench_stamped(0, "f", (1, 2, 3), (1, 2))
+    with pytest.raises(ValueError, match="table must have shape"):
+        wire.section_loads(0, "f", np.zeros((4, 9)))
+    with pytest.raises(ValueError, match="level must be one of"):
+        wire.diagnostics("n", "h", "FINE", "m", {}, 0)
+    with pytest.raises(ValueError, match="NUL"):
+        wire.wrench_stamped(0, "a\0b", (1, 2, 3), (1, 2, 3))
+    with pytest.raises(ValueError, match="int32 seconds"):
+        wire.clock(2**31 * 1_000_000_000)
+    with pytest.raises(TypeError):
+        wire.clock(1.5)
+    with pytest.raises(TypeError, match="expected a str"):
+        wire.wrench_stamped(0, 7, (1, 2, 3), (1, 2, 3))
