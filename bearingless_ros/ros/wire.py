@@ -144,7 +144,7 @@ def section_table(beam) -> np.ndarray:
     node_f[-1], node_m[-1] = fh[-1], mh[-1]
     node_f[1:-1] = 0.5 * (fh[:-1] + fh[1:])
     node_m[1:-1] = 0.5 * (mh[:-1] + mh[1:])
-    return np.column_stack([beam.points, beam.s, node_f, node_m]).astype("<f8")
+    return np.column_stack([beam.points, beam.s, node_f, node_m]).astype("<f8", copy=False)
 
 
 def diagnostic_value(v) -> str:
@@ -178,11 +178,15 @@ def pose_array(stamp: int, frame_id: str, points, quat_wxyz) -> bytes:
 def wrench_stamped(stamp: int, frame_id: str, force, moment) -> bytes:
     """``geometry_msgs/WrenchStamped``: ``force`` (3,) (N) and ``moment``
     (3,) (N m) in ``frame_id``."""
-    f = _vector3(force, "force")
-    m = _vector3(moment, "moment")
+    try:
+        if len(force) != 3 or len(moment) != 3:
+            raise ValueError
+        values = _F64X6.pack(*force, *moment)
+    except (TypeError, ValueError, struct.error):   # the slow path names what is wrong
+        values = _F64X6.pack(*_vector3(force, "force"), *_vector3(moment, "moment"))
     b = _header(stamp, frame_id)
     _align(b, 8)
-    b += _F64X6.pack(*f, *m)
+    b += values
     return bytes(b)
 
 
