@@ -78,7 +78,8 @@ def check(cases, skip_equality):
         if data != ref:
             first = next((i for i, (a, b) in enumerate(zip(data, ref)) if a != b), min(len(data), len(ref)))
             pytest.fail(f"{where}: {len(data)} bytes vs reference {len(ref)}, first difference at byte {first}:\n"
-                        f"  wire {data[max(0, first - 8):first + 16].hex()}\n  rclpy {ref[max(0, first - 8):first + 16].hex()}")
+                        f"  wire  {data[max(0, first - 8):first + 16].hex()}\n"
+                        f"  rclpy {ref[max(0, first - 8):first + 16].hex()}")
         assert again == data, f"{where}: deserialise + serialise changed the bytes"
         if not skip:
             assert equal, f"{where}: deserialised message differs from the reference message"
@@ -170,7 +171,8 @@ def test_marker_array(rng):
         beams = {names[(i + j) % len(names)]: _beam(rng, SIZES[(i + j) % 6], special=i % 2 == 1) for j in range(k)}
         t = TIMES[i % len(TIMES)]
         width = float(abs(_floats(rng, (), special=False))) if i % 3 else 0.02
-        data = wire.marker_array(wire.stamp_ns(t), beams, width) if i % 3 else wire.marker_array(wire.stamp_ns(t), beams)
+        ns = wire.stamp_ns(t)
+        data = wire.marker_array(ns, beams, width) if i % 3 else wire.marker_array(ns, beams)   # default width
         cases.append(("markers", {"beams": beams, "t": t, "line_width": width}, data, None))
         _check_markers(data, beams, t, width)
     # messages.markers keeps the colours as Python floats in float32 fields, so
@@ -232,3 +234,11 @@ def test_bad_input_is_named():
         wire.clock(1.5)
     with pytest.raises(TypeError, match="expected a str"):
         wire.wrench_stamped(0, 7, (1, 2, 3), (1, 2, 3))
+    from bearingless_ros.ros import messages
+    with pytest.raises(ValueError, match="section-load table must have shape"):
+        messages.section_cloud(np.zeros((10, 9)), 0.0)
+
+
+def test_empty_sequences_as_lists():
+    assert wire.pose_array(5, "f", [], []) == wire.pose_array(5, "f", np.zeros((0, 3)), np.zeros((0, 4)))
+    assert wire.section_loads(5, "f", []) == wire.section_loads(5, "f", np.zeros((0, 10)))

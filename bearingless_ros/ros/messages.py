@@ -81,7 +81,11 @@ def section_loads(beam, t: float) -> PointCloud2:
 
 def section_cloud(table, t: float, frame: str = HUB_FRAME) -> PointCloud2:
     """``PointCloud2`` of a (n, 10) section-load table (``SECTION_FIELDS``)."""
-    data = np.asarray(table, dtype="<f8").reshape(-1, len(SECTION_FIELDS))
+    data = np.asarray(table, dtype="<f8")
+    if data.size == 0:
+        data = data.reshape(0, len(SECTION_FIELDS))
+    if data.ndim != 2 or data.shape[1] != len(SECTION_FIELDS):
+        raise ValueError(f"section-load table must have shape (n, {len(SECTION_FIELDS)}), got {np.shape(table)}")
     n = len(data)
     fields = [PointField(name=name, offset=8 * i, datatype=PointField.FLOAT64, count=1)
               for i, name in enumerate(SECTION_FIELDS)]

@@ -114,7 +114,7 @@ def _header(stamp: int, frame_id: str) -> bytearray:
 def _rows(a, width: int, name: str) -> np.ndarray:
     """``a`` as a C-contiguous little-endian float64 (n, width) array."""
     arr = np.asarray(a, dtype="<f8")
-    if arr.size == 0:
+    if arr.shape == (0,):                      # an empty list
         arr = arr.reshape(0, width)
     if arr.ndim != 2 or arr.shape[1] != width:
         raise ValueError(f"{name} must have shape (n, {width}), got {np.shape(a)}")
