@@ -1,5 +1,6 @@
 """Run every benchmark and print its figures (``make bench``)."""
 import common
+import publish_bench
 import static_bench
 import time_bench
 
@@ -13,3 +14,7 @@ if __name__ == "__main__":
     common.print_rows(time_bench.run_rotor())
     common.print_values(time_bench.run_parts())
     common.print_rows(time_bench.run_scaling())
+    print("\n== publish cycle (serialisation) ==")
+    for label, values in publish_bench.run().items():
+        print(label)
+        common.print_values(values)
