@@ -20,8 +20,9 @@ high-frequency content of the algebraic variables (forces, moments,
 multipliers).  The Newton matrix is ``a_f J_x + a_m / (gamma dt) J_xdot`` from
 the same exact Jacobians as every other analysis.
 
-``Integrator`` is a steppable object (``step(dt, ...)``), as a ROS timer
-needs; ``simulate`` is a thin loop over it.  A step whose Newton iteration
+``Integrator`` is a steppable object (``step(dt, ...)``, ``run(dt, n, ...)``
+for many steps in one compiled loop), as a ROS timer needs; ``simulate`` is a
+thin loop over it.  A step whose Newton iteration
 fails is retried as two half steps (recursively); if it still fails an
 ``IntegrationError`` says when and why and the integrator keeps its last
 good state.
@@ -38,7 +39,7 @@ from numba import njit
 
 from ..mechanics import assembly as asm
 from .newton import FactorCache
-from .sparse_lu import SparseLU, lu_solve
+from .sparse_lu import SparseLU, coo_to_permuted, lu_solve, refactor
 from .static import StaticOptions, solve_static
 
 __all__ = ["TimeOptions", "StepReport", "IntegrationError", "Integrator", "generalized_alpha"]
@@ -73,6 +74,13 @@ class TimeOptions:
         matrix is refreshed.  ``predicted`` saves one residual evaluation
         per step (real-time runs); ``checked`` is the default.
     verify_every : steps between verifications in ``predicted`` mode
+    refresh_cost : what a refresh of the Newton matrix (exact Jacobian and
+        sparse LU) costs, in simplified-Newton corrections (residual + solve);
+        the matrix is refreshed when the corrections beyond the first of each
+        step since the last refresh add up to it (docs/performance.md)
+    predictor : ``extrapolated`` (default: constant rates plus the
+        extrapolated corrections of the last two steps) or ``constant``
+        (constant rates only), the starting point of each step's iteration
     """
 
     rho_inf: float = 0.8
@@ -82,21 +90,27 @@ class TimeOptions:
     modified_newton: bool = True
     convergence: str = "checked"
     verify_every: int = 8
+    refresh_cost: float = 6.0
+    predictor: str = "extrapolated"
 
     def __post_init__(self) -> None:
+        if self.predictor not in ("extrapolated", "constant"):
+            raise ValueError(f"predictor must be 'extrapolated' or 'constant', not {self.predictor!r}")
         if self.convergence not in ("checked", "predicted"):
             raise ValueError(f"convergence must be 'checked' or 'predicted', not {self.convergence!r}")
 
 
 @dataclass
 class StepReport:
-    """Outcome of one ``Integrator.step``."""
+    """Outcome of one ``Integrator.step`` or ``run`` (iterations = Newton
+    corrections, substeps = steps taken including cut-back halves)."""
 
     time: float
     iterations: int
     residual_norm: float
     substeps: int
     factorizations: int
+    cutbacks: int = 0                 # steps that had to be halved
 
 
 class IntegrationError(RuntimeError):
@@ -112,9 +126,16 @@ def _load_list(loads) -> list[PointLoad]:
     return list(loads) if loads is not None else []
 
 
-def _scaled(loads: list[PointLoad], w: float) -> list[PointLoad]:
-    return [PointLoad(ld.beam, ld.point, w * np.asarray(ld.force, float), w * np.asarray(ld.moment, float),
-                      ld.follower) for ld in loads]
+def _target(ld: PointLoad) -> tuple[str, int, bool]:
+    return (ld.beam, int(ld.point), bool(ld.follower))
+
+
+def _values(ld: PointLoad) -> np.ndarray:
+    return np.concatenate([np.asarray(ld.force, float).reshape(3), np.asarray(ld.moment, float).reshape(3)])
+
+
+# Status codes of the compiled runner ``_ga_run``
+_DONE, _REFRESH, _FAILED, _ADVISE = 0, 1, 2, 3
 
 
 class Integrator:
@@ -127,6 +148,17 @@ class Integrator:
     q_ref : rotation chart of the state (kept fixed during the run)
     inputs : operating inputs at ``t0`` (rotor speed, rad/s)
     loads : point loads acting at ``t0``
+
+    Stepping runs in one compiled loop (``_ga_run``) over as many steps as
+    the caller gives (``run``); ``step`` is one of them.  Each step starts
+    from an extrapolating predictor: the constant-rate guess
+    ``x_n + dt xdot_n`` plus the extrapolated Newton corrections of the two
+    previous steps (``2 d_n - d_{n-1}``, ``d_n = x_n - (x_{n-1} + dt
+    xdot_{n-1})``), which leaves a scaled residual about 100 times smaller
+    than the constant-rate guess on the BO-105 (docs/performance.md), so that
+    one simplified-Newton correction on the reused matrix usually meets the
+    tolerance.  The predictor changes the starting point of the iteration
+    only, never the equations it solves.
     """
 
     def __init__(self, system: StructuralSystem, x0: np.ndarray, xdot0: np.ndarray, q_ref: np.ndarray,
@@ -142,11 +174,19 @@ class Integrator:
         self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
         self.loads = _load_list(loads)
         self._cache = FactorCache()
-        self._load_key = None
-        self._rate = None            # measured residual contraction of the reused matrix
-        self._since_verify = 0
-        self._iters_avg = 0.0        # running mean of Newton corrections per step
+        n = system.n
+        self._d1 = np.zeros(n)          # Newton correction of the last step (predictor history)
+        self._d2 = np.zeros(n)          # ... and of the one before
+        self._hist = 0                  # valid history entries (0..2), for steps of ``_hist_dt``
+        self._hist_dt = 0.0
+        self._xp = np.zeros(n)          # the iterate of the step in progress
+        self._buf = tuple(np.empty(n) for _ in range(7))
+        # rate, steps since verification, excess corrections, steps since refresh, refreshes
+        self._state = np.array([-1.0, 0.0, 0.0, 0.0, 0.0])
         self._since_refresh = 0
+        self._targets: tuple = ()
+        self._P = None
+        self._P_key = None
         self.steps = 0
         self.last_report: StepReport | None = None
 
@@ -162,192 +202,388 @@ class Integrator:
                                    f"initial steady state did not converge ({sol.report.reason})")
         return cls(system, sol.x, np.zeros(system.n), sol.q_ref, sol.inputs, loads, 0.0, options)
 
+    def _saved(self) -> tuple:
+        return (self.t, self.x.copy(), self.xdot.copy(), self.inputs, list(self.loads), self.steps,
+                self.last_report, self._d1.copy(), self._d2.copy(), self._hist, self._hist_dt,
+                self._state.copy(), self._since_refresh)
+
+    def _restore(self, saved: tuple) -> None:
+        (self.t, self.x, self.xdot, self.inputs, self.loads, self.steps, self.last_report, self._d1,
+         self._d2, self._hist, self._hist_dt, self._state, self._since_refresh) = saved
+
     def warm_up(self, dt: float) -> None:
-        """Take one step of ``dt`` and undo it: compiles the stepping kernels
+        """Take two steps of ``dt`` and undo them: compiles the stepping kernels
         and factors the Newton matrix before a (real-time) run starts, so the
         first real step is not slow.  The state is left exactly as it was."""
-        saved = (self.t, self.x.copy(), self.xdot.copy(), self.inputs, self.loads, self.steps,
-                 self.last_report, self._rate, self._since_verify)
+        saved = self._saved()
         try:
-            self.step(dt)
+            self.run(dt, 2)
         except IntegrationError:
             self._cache.clear()
-        (self.t, self.x, self.xdot, self.inputs, self.loads, self.steps,
-         self.last_report, self._rate, self._since_verify) = saved
+        self._restore(saved)
 
     # ------------------------------------------------------------------ stepping
     def step(self, dt: float, inputs: Inputs | None = None, loads=None) -> StepReport:
         """Advance by ``dt`` (s) to the inputs/loads given for the end of the
         step (default: unchanged); both vary linearly over the step."""
+        speeds = None if inputs is None else np.array([float(inputs.rotor_speed)])
+        return self.run(dt, 1, speeds, loads)
+
+    def run(self, dt: float, n_steps: int, rotor_speeds=None, loads=None, load_values=None) -> StepReport:
+        """Take ``n_steps`` steps of ``dt`` (s) in one compiled loop.
+
+        rotor_speeds : (n_steps,) rotor speed (rad/s) at the end of each step;
+            default: the current speed, held
+        loads : point loads reached at the end of the first step and held
+            (default: the current loads); within a step they vary linearly
+        load_values : (n_steps, len(loads), 6) force (N) and moment (N m) of
+            each load of ``loads`` (or of the current loads) at the end of
+            each step, for loads that change every step
+        Returns the report of the whole run (iterations and substeps summed,
+        the last residual).  A step that fails is halved and retried (up to
+        ``max_cutbacks`` times); if it still fails ``IntegrationError`` is
+        raised and the integrator keeps the state of the last good step.
+        """
         if not (dt > 0.0 and np.isfinite(dt)):
             raise ValueError(f"time step must be positive and finite, got {dt}")
-        target_in = self.inputs if inputs is None else Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
-        target_loads = self.loads if loads is None else _load_list(loads)
-        rep = self._advance(dt, target_in, target_loads, depth=0)
-        self.steps += 1
+        n_steps = int(n_steps)
+        if n_steps < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        speeds = np.empty(n_steps + 1)
+        speeds[0] = self.inputs.rotor_speed
+        speeds[1:] = speeds[0] if rotor_speeds is None else np.asarray(rotor_speeds, dtype=float).reshape(n_steps)
+        new_loads = self.loads if loads is None else _load_list(loads)
+        targets = self._merged_targets(new_loads)
+        index = {tg: i for i, tg in enumerate(targets)}
+        fm = np.zeros((n_steps + 1, len(targets), 6))
+        for ld in self.loads:
+            fm[0, index[_target(ld)]] += _values(ld)
+        if load_values is not None:
+            vals = np.asarray(load_values, dtype=float).reshape(n_steps, len(new_loads), 6)
+            for i, ld in enumerate(new_loads):
+                fm[1:, index[_target(ld)]] += vals[:, i]
+        else:
+            for ld in new_loads:
+                fm[1:, index[_target(ld)]] += _values(ld)
+        rep = self._segment(dt, speeds, fm, 0)
+        last = fm[-1]
+        self.loads = [PointLoad(ld.beam, ld.point, last[index[_target(ld)], :3].copy(),
+                                last[index[_target(ld)], 3:].copy(), ld.follower) for ld in new_loads]
+        self.system.set_point_loads([PointLoad(b, p, last[i, :3].copy(), last[i, 3:].copy(), f)
+                                     for i, (b, p, f) in enumerate(targets)])
+        self.steps += n_steps
         self.last_report = rep
         return rep
 
-    def _advance(self, dt, target_in, target_loads, depth) -> StepReport:
-        ok, x1, xd1, iters, res, nfact, why = self._try(dt, target_in, target_loads)
-        if ok:
-            self.t += dt
-            self.x, self.xdot = x1, xd1
-            self.inputs, self.loads = target_in, target_loads
-            return StepReport(self.t, iters, res, 1, nfact)
-        if depth >= self.options.max_cutbacks:
-            raise IntegrationError(self.t, res, why)
-        self._cache.clear()
-        mid_in = Inputs(rotor_speed=0.5 * (self.inputs.rotor_speed + target_in.rotor_speed), load_factor=1.0)
-        mid_loads = _scaled(self.loads, 0.5) + _scaled(target_loads, 0.5)
-        t_start, x_save, xd_save, in_save, ld_save = self.t, self.x, self.xdot, self.inputs, self.loads
-        try:
-            r1 = self._advance(0.5 * dt, mid_in, mid_loads, depth + 1)
-            r2 = self._advance(0.5 * dt, target_in, target_loads, depth + 1)
-        except IntegrationError:
-            self.t, self.x, self.xdot, self.inputs, self.loads = t_start, x_save, xd_save, in_save, ld_save
-            raise
-        self.loads = target_loads
-        return StepReport(self.t, r1.iterations + r2.iterations, r2.residual_norm,
-                          r1.substeps + r2.substeps, r1.factorizations + r2.factorizations)
+    def _merged_targets(self, new_loads) -> tuple:
+        """Load targets of a run: those of the current loads and of the new
+        ones (a target that disappears goes to zero over the first step).
+        Kept across runs (targets are only added) so that the system's load
+        arrays and the Jacobian pattern are not rebuilt."""
+        want = {_target(ld) for ld in self.loads} | {_target(ld) for ld in new_loads}
+        if not want <= set(self._targets):
+            self._targets = tuple(sorted(want | set(self._targets)))
+        return self._targets
 
-    def _set_alpha_loads(self, target_loads) -> None:
-        """Loads at t_{n+af}: (1 - af) L_n + af L_{n+1}, rebuilt only when
-        either list changed (loads hold until replaced)."""
-        key = (id(self.loads), id(target_loads), self.system.loads_version)
-        if key == self._load_key:
-            return
-        self.system.set_point_loads(_scaled(self.loads, 1.0 - self.af) + _scaled(target_loads, self.af))
-        self._load_key = (id(self.loads), id(target_loads), self.system.loads_version)
+    def _packed(self) -> tuple:
+        """The system's packed model with the integrator's own point-load
+        arrays (dead-load vector and follower values), written per step by
+        the compiled runner."""
+        sys_ = self.system
+        key = (self._targets, sys_.pattern_version)
+        if self._P_key != key or getattr(sys_, "_load_targets", None) != self._targets:
+            sys_.set_point_loads([PointLoad(b, p, np.zeros(3), np.zeros(3), f) for b, p, f in self._targets])
+            P = sys_.packed
+            self._dead_w = np.zeros(sys_.n)
+            self._fol_w = np.zeros((len(sys_._fol_idx), 6))
+            self._P = P[:18] + (self._dead_w,) + P[19:23] + (self._fol_w,) + P[24:]
+            self._dead_idx, self._dead_rows = sys_._dead_idx, sys_._dead_rows
+            self._fol_idx = sys_._fol_idx
+            self._P_key = (self._targets, sys_.pattern_version)
+        return self._P
 
-    def _try(self, dt, target_in, target_loads):
-        """One generalized-alpha step by (simplified) Newton on x_{n+1}.
+    def _segment(self, dt, speeds, fm, depth) -> StepReport:
+        """Steps of ``dt`` between the boundary values ``speeds`` (m+1,) and
+        ``fm`` (m+1, n_targets, 6); a failing step is halved recursively."""
+        m = len(speeds) - 1
+        k0 = 0
+        iters = subs = nfact = cuts = 0
+        norm = 0.0
+        while k0 < m:
+            done, status, its, norm, nf = self._compiled(dt, speeds[k0:], fm[k0:])
+            k0 += done
+            iters += its
+            nfact += nf
+            subs += done
+            if status == _DONE:
+                continue
+            # step k0 failed: two half steps (the step's own end values)
+            if depth >= self.options.max_cutbacks:
+                raise IntegrationError(self.t, norm, self._why)
+            self._cache.clear()
+            w0, w1 = speeds[k0], speeds[k0 + 1]
+            sp = np.array([w0, 0.5 * (w0 + w1), w1])
+            f2 = np.stack([fm[k0], 0.5 * (fm[k0] + fm[k0 + 1]), fm[k0 + 1]])
+            saved = self._saved()
+            try:
+                rep = self._segment(0.5 * dt, sp, f2, depth + 1)
+            except IntegrationError:
+                self._restore(saved)
+                raise
+            iters += rep.iterations
+            subs += rep.substeps
+            nfact += rep.factorizations
+            cuts += 1 + rep.cutbacks
+            norm = rep.residual_norm
+            self._cache.clear()            # back to the full step: its own matrix
+            k0 += 1
+        return StepReport(self.t, iters, norm, subs, nfact, cuts)
 
-        The iteration runs in compiled code (``_ga_newton``) with the factors
-        of the last Newton matrix; it returns to Python only to refresh that
-        matrix (no factors yet, slow contraction, or full Newton)."""
-        sys_, am, af, g, opt = self.system, self.am, self.af, self.gamma, self.options
-        xn, xdn = self.x, self.xdot
-        omega_a = self.inputs.rotor_speed + af * (target_in.rotor_speed - self.inputs.rotor_speed)
-        self._set_alpha_loads(target_loads)
-        # xdot_{n+1} = (x - x_n) / (g dt) - (1 - g) / g xdot_n, hence
-        # xdot_{n+am} = xdot_n (1 - am / g) - c x_n + c x with c = am / (g dt)
-        c_rate = am / (g * dt)
-        base_rate = xdn * (1.0 - am / g) - c_rate * xn
+    def _compiled(self, dt, speeds, fm):
+        """Run ``_ga_run`` over the boundary values, refreshing the Newton
+        matrix when it asks; returns (steps done, status, iterations,
+        residual, factorisations).  Leaves ``why`` in ``self._why``."""
+        sys_, opt = self.system, self.options
+        am, af, g = self.am, self.af, self.gamma
+        P = self._packed()
         key = (dt, sys_.pattern_version, opt.rho_inf)
         cache = self._cache
         if cache.key != key:
             cache.clear()
-        # A refresh costs about as much as 25 corrections (docs/performance.md):
-        # refresh when the reused matrix has needed > 3 corrections per step on
-        # average, and not more often than every 10 steps.
-        if cache.lu is not None and self._iters_avg > 3.0 and self._since_refresh >= 10:
-            cache.clear()
+        if self._hist_dt != dt:
+            self._hist, self._hist_dt = 0, dt
         R0 = sys_.chart_matrix(self.q_ref)
-        P = sys_.packed
-        work = sys_.work_arrays()
-        n = sys_.n
-        buf = self._buffers(n)
-        x = xn + dt * xdn                      # predictor: constant rates
-        verify = (opt.convergence == "checked" or self._rate is None
-                  or self._since_verify >= opt.verify_every)
-        iters = nfact = 0
-        norm = np.inf
+        res, jx, jxd, xe, xde = sys_.work_arrays()
+        xa, xda, r, dx, z, base, xd_new = self._buf
+        m = len(speeds) - 1
+        done = iters = nfact = 0
+        resume = False
+        norm = 0.0
+        predicted = opt.convergence == "predicted"
         while True:
             if cache.lu is None:
                 if nfact >= 3:
-                    return False, x, None, iters, norm, nfact, "Newton matrix refreshed 3 times without convergence"
-                xa = xn + af * (x - xn)
-                _, vx, vxd = sys_.residual(xa, base_rate + c_rate * x, Inputs(omega_a, 1.0), self.q_ref, True)
+                    self._why = "Newton matrix refreshed 3 times without convergence"
+                    return done, _FAILED, iters, norm, nfact
                 try:
-                    cache.lu = SparseLU(sys_.csc(af * vx + c_rate * vxd))
+                    self._refresh(dt, speeds[done], speeds[done + 1], fm[done], fm[done + 1],
+                                  self._xp if resume else None, R0, P)
                 except RuntimeError as exc:
                     cache.clear()
-                    return False, x, None, iters, norm, nfact, f"singular Newton matrix ({exc})"
+                    self._why = f"singular Newton matrix ({exc})"
+                    return done, _FAILED, iters, norm, nfact
                 cache.key = key
                 nfact += 1
-                verify = True
+                self._state[1] = opt.verify_every      # verify the next step
+                self._state[2] = 0.0
+                self._state[3] = 0.0
                 self._since_refresh = 0
-                self._iters_avg = 0.0
-            status, its, norm, rate = _ga_newton(
-                x, xn, base_rate, af, c_rate, omega_a, R0, self.q_ref, P, *work, *buf, sys_.row_scale,
-                sys_.col_scale, opt.tolerance, opt.max_iterations - iters, *cache.lu.arrays,
-                opt.convergence == "predicted" and not verify, -1.0 if self._rate is None else self._rate,
-                not opt.modified_newton)
+            k, status, its, norm, hist = _ga_run(
+                self.x, self.xdot, self._d1, self._d2, self._xp, self._hist, resume, dt, am, af, g,
+                speeds[done:], fm[done:], self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w,
+                self._fol_w, R0, self.q_ref, P, res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
+                sys_.row_scale, sys_.col_scale, opt.tolerance, opt.max_iterations, *cache.lu.arrays,
+                sys_._vals_x, sys_._vals_xd, sys_._coo_to_csc, sys_._entry_scale, cache.lu.b_from_a,
+                self._csc_work(), *cache.lu.b_pattern, cache.lu.b_data, cache.lu.work,
+                predicted, opt.verify_every, not opt.modified_newton, float(opt.refresh_cost),
+                2 if opt.predictor == "extrapolated" else 0, self._state)
+            self._hist = hist
+            nfact += int(self._state[4])
+            self._state[4] = 0.0
+            self.t += k * dt
+            done += k
             iters += its
-            if rate > 0:
-                self._rate, self._since_verify = rate, 0
-            elif its:
-                self._since_verify += 1
-            if status == 0:
-                break
-            if status == 1:                    # refresh the Newton matrix and go on
+            self._since_refresh += k
+            if k:
+                self.inputs = Inputs(rotor_speed=float(speeds[done]), load_factor=1.0)
+            if status == _DONE:
+                return done, _DONE, iters, norm, nfact
+            if status == _ADVISE:              # factor anew (pivoting) at the start of the next step
                 cache.clear()
+                resume = False
+                continue
+            if status == _REFRESH:             # factor anew at the current iterate, go on with the step
+                cache.clear()
+                resume = True
                 continue
             cache.clear()
-            why = "non-finite residual" if not np.isfinite(norm) else "maximum iterations reached"
-            return False, x, None, iters, norm, nfact, why
-        self._since_refresh += 1
-        self._iters_avg += 0.2 * (iters - self._iters_avg)
-        xd1 = (x - xn) / (g * dt) - ((1.0 - g) / g) * xdn
-        return True, x, xd1, iters, norm, nfact, "converged"
+            self._hist = 0
+            self._why = "non-finite residual" if not np.isfinite(norm) else "maximum iterations reached"
+            return done, _FAILED, iters, norm, nfact
 
-    def _buffers(self, n: int) -> tuple:
-        if getattr(self, "_buf", None) is None or self._buf[0].shape[0] != n:
-            self._buf = tuple(np.empty(n) for _ in range(6))
-        return self._buf
+    def _csc_work(self) -> np.ndarray:
+        if getattr(self, "_cw", None) is None or self._cw.shape[0] != self.system.nnz:
+            self._cw = np.zeros(self.system.nnz)
+        return self._cw
+
+    def _refresh(self, dt, w0, w1, f0, f1, xp, R0, P) -> None:
+        """Factor the Newton matrix ``a_f J_x + a_m/(gamma dt) J_xdot`` of the
+        step from ``(w0, f0)`` to ``(w1, f1)`` at the iterate ``xp`` (default:
+        the start of the step)."""
+        sys_, am, af, g = self.system, self.am, self.af, self.gamma
+        c = am / (g * dt)
+        xn, xdn = self.x, self.xdot
+        x1 = xn + dt * xdn if xp is None else xp
+        xa = xn + af * (x1 - xn)
+        xda = xdn * (1.0 - am / g) - c * xn + c * x1
+        _set_alpha_loads(f0, f1, af, self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w, self._fol_w)
+        res, jx, jxd, xe, xde = sys_.work_arrays()
+        r = np.empty(sys_.n)
+        asm.assemble(xa, xda, w0 + af * (w1 - w0), 1.0, R0, self.q_ref, True, P, res, jx, jxd, xe, xde, r,
+                     sys_._vals_x, sys_._vals_xd)
+        self._cache.lu = SparseLU(sys_.csc(af * sys_._vals_x + c * sys_._vals_xd))
 
 
-@njit(cache=True)
-def _ga_newton(x, xn, base_rate, af, c_rate, rotor_speed, R0, q_ref, P, res, jx, jxd, xe, xde,
-               xa, xda, r, dx, z, rs_buf, row_scale, col_scale, tol, max_iterations,
-               Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c, accept_predicted, rate_prev, one_iteration):
-    """Simplified-Newton iteration of one generalized-alpha step, in place on ``x``.
+@njit(cache=True, nogil=True)
+def _set_alpha_loads(f0, f1, af, dead_idx, dead_rows, fol_idx, dead_w, fol_w):
+    """Point loads at t_{n+af}: (1 - af) L_n + af L_{n+1} into the dead-load
+    vector and the follower values (F2 point loads)."""
+    for j in range(dead_idx.shape[0]):
+        for a in range(6):
+            dead_w[dead_rows[j, a]] = 0.0
+    for j in range(dead_idx.shape[0]):
+        i = dead_idx[j]
+        for a in range(6):
+            dead_w[dead_rows[j, a]] += (1.0 - af) * f0[i, a] + af * f1[i, a]
+    for j in range(fol_idx.shape[0]):
+        i = fol_idx[j]
+        for a in range(6):
+            fol_w[j, a] = (1.0 - af) * f0[i, a] + af * f1[i, a]
 
-    Returns ``(status, iterations, scaled residual, measured contraction)``:
-    status 0 converged, 1 the Newton matrix should be refreshed (slow
-    contraction, or ``one_iteration`` for full Newton), 2 failed.  The
-    contraction (residual ratio of the first correction) is > 0 only when it
-    was measured.  With ``accept_predicted`` a correction is accepted when
-    ``rate_prev`` times the current residual is below half the tolerance.
+
+@njit(cache=True, nogil=True)
+def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_idx, dead_rows, fol_idx,
+            dead_w, fol_w, R0, q_ref, P, res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
+            row_scale, col_scale, tol, max_iterations, Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c,
+            vx, vxd, coo_to_csc, entry_scale, b_from_a, csc_work, Bp, Bi, Bx, lu_work,
+            predicted, verify_every, full_newton, refresh_cost, max_hist, state):
+    """Generalized-alpha steps by simplified Newton on the factored matrix.
+
+    Steps ``k = 0..m-1`` go from the boundary values ``speeds[k], fm[k]`` to
+    ``speeds[k+1], fm[k+1]``; ``x, xdot`` (the state), ``d1, d2`` (the
+    predictor history) are updated in place after each accepted step.
+    ``state = [contraction rate (-1 unknown), steps since verification,
+    excess corrections since the last refresh, steps since the last
+    refresh, refreshes done]`` persists across calls.
+
+    In ``predicted`` mode a correction is accepted without evaluating the
+    residual it leaves when the measured contraction times the current
+    residual is below half the tolerance; every ``verify_every`` steps the
+    residual is evaluated to re-measure the contraction.  The Newton matrix
+    is refreshed here, in place (exact Jacobian, ``sparse_lu.refactor`` on
+    the kept structure and pivot order), when a correction contracts by
+    less than 4, and before a step when the corrections beyond the first
+    since the last refresh have cost about ``refresh_cost`` corrections
+    (cost/benefit rule).
+
+    Returns ``(steps done, status, corrections, scaled residual, history)``
+    with status 0 all done; 1 the in-place refactorisation failed (pivot too
+    small): factor anew at the current iterate ``xp`` and resume the step;
+    2 the step failed; 3 as 1 but at the start of the next step.
     """
     n = x.shape[0]
+    m = speeds.shape[0] - 1
     empty = np.zeros(0)
+    c = am / (g * dt)
+    total = 0
+    norm = 0.0
+    k = 0
 
-    def resid():
+    def residual_at(omega_a):
         for i in range(n):
-            xa[i] = xn[i] + af * (x[i] - xn[i])
-            xda[i] = base_rate[i] + c_rate * x[i]
-        asm.assemble(xa, xda, rotor_speed, 1.0, R0, q_ref, False, P, res, jx, jxd, xe, xde, r, empty, empty)
-        m = 0.0
+            xa[i] = x[i] + af * (xp[i] - x[i])
+            xda[i] = base[i] + c * xp[i]
+        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, False, P, res, jx, jxd, xe, xde, r, empty, empty)
+        nrm = 0.0
         for i in range(n):
             r[i] /= row_scale[i]
             v = abs(r[i])
-            if not v <= m:          # catches NaN too
-                m = v
-        return m
+            if not v <= nrm:
+                nrm = v
+        return nrm
 
-    norm = resid()
-    rate = -1.0
-    if norm <= tol:
-        return 0, 0, norm, rate
-    its = 0
-    while True:
-        if its >= max_iterations or not np.isfinite(norm):
-            return 2, its, norm, rate
-        lu_solve(Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c, r, dx, z)
+    def refresh(omega_a):
         for i in range(n):
-            x[i] -= dx[i] * col_scale[i]
-        its += 1
-        if accept_predicted and rate_prev > 0 and rate_prev * norm <= 0.5 * tol:
-            return 0, its, rate_prev * norm, rate
-        new = resid()
-        if its == 1 and norm > 0:
-            rate = max(new / norm, 1e-12)
-        if new <= tol:
-            return 0, its, new, rate
-        if not np.isfinite(new):
-            return 2, its, new, rate
-        if new > 0.25 * norm or one_iteration:
-            return 1, its, new, rate
-        norm = new
+            xa[i] = x[i] + af * (xp[i] - x[i])
+            xda[i] = base[i] + c * xp[i]
+        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, True, P, res, jx, jxd, xe, xde, r, vx, vxd)
+        coo_to_permuted(vx, vxd, af, c, coo_to_csc, entry_scale, b_from_a, csc_work, Bx)
+        ok = refactor(Bp, Bi, Bx, Lp, Li, Lx, Up, Ui, Ux, Udiag, lu_work, 1e-12)
+        if ok:
+            state[1] = verify_every
+            state[2] = 0.0
+            state[3] = 0.0
+            state[4] += 1.0
+        return ok
+
+    while k < m:
+        omega_a = speeds[k] + af * (speeds[k + 1] - speeds[k])
+        _set_alpha_loads(fm[k], fm[k + 1], af, dead_idx, dead_rows, fol_idx, dead_w, fol_w)
+        for i in range(n):
+            base[i] = xdot[i] * (1.0 - am / g) - c * x[i]
+        if not resume:
+            for i in range(n):
+                p = x[i] + dt * xdot[i]
+                if hist >= 2:
+                    p += 2.0 * d1[i] - d2[i]
+                elif hist == 1:
+                    p += d1[i]
+                xp[i] = p
+            if state[2] >= refresh_cost and state[3] >= 10.0:
+                if not refresh(omega_a):
+                    return k, 3, total, norm, hist
+        resume = False
+        verify = (not predicted) or state[0] <= 0.0 or state[1] >= verify_every
+        its = 0
+        status = -1
+        refreshed = 0
+        norm = residual_at(omega_a)
+        while True:
+            if norm <= tol:
+                status = 0
+                break
+            if its >= max_iterations or not np.isfinite(norm):
+                status = 2
+                break
+            lu_solve(Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c, r, dx, z)
+            for i in range(n):
+                xp[i] -= dx[i] * col_scale[i]
+            its += 1
+            if not verify and state[0] * norm <= 0.5 * tol:
+                norm = state[0] * norm
+                status = 0
+                break
+            new = residual_at(omega_a)
+            if its == 1 and norm > 0.0 and np.isfinite(new):
+                state[0] = max(new / norm, 1e-12)
+                state[1] = 0.0
+            if new > tol and np.isfinite(new) and (new > 0.25 * norm or full_newton):
+                if refreshed >= 3:
+                    norm = new
+                    status = 2
+                    break
+                if not refresh(omega_a):
+                    total += its
+                    return k, 1, total, new, hist
+                refreshed += 1
+                new = residual_at(omega_a)       # r at xp again (the refresh overwrote it)
+            norm = new
+        total += its
+        if status == 2:
+            return k, status, total, norm, hist
+        # accept: rates at t_{n+1}, predictor history, state
+        for i in range(n):
+            xd_new[i] = (xp[i] - x[i]) / (g * dt) - ((1.0 - g) / g) * xdot[i]
+            d2[i] = d1[i]
+            d1[i] = xp[i] - (x[i] + dt * xdot[i])
+            x[i] = xp[i]
+            xdot[i] = xd_new[i]
+        if hist < max_hist:
+            hist += 1
+        if not verify:
+            state[1] += 1.0
+        if its > 1:
+            state[2] += its - 1
+        state[3] += 1.0
+        k += 1
+    return k, 0, total, norm, hist

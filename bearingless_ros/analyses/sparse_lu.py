@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-__all__ = ["SparseLU", "lu_solve"]
+__all__ = ["SparseLU", "lu_solve", "refactor", "coo_to_permuted"]
 
 
 @njit(cache=True)
@@ -40,23 +41,185 @@ def lu_solve(Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c, b, out, z):
 
 
 class SparseLU:
-    """LU factors of a sparse matrix as plain arrays (``.arrays``)."""
+    """LU factors of a sparse matrix as plain arrays (``.arrays``).
+
+    ``Pr A Pc = L U`` from SuperLU (COLAMD, partial pivoting).  The factors
+    can be recomputed in place for new values on the same pattern
+    (``refactor``, compiled): ``b_pattern`` (CSC indptr, indices of
+    ``Pr A Pc``) and ``b_from_a`` (for each of its entries, the index of the
+    entry of ``A``'s CSC data it comes from) are kept for that.
+    """
 
     def __init__(self, matrix) -> None:
-        lu = splu(matrix.tocsc(), permc_spec="COLAMD")
-        L, U = lu.L.tocsc(), lu.U.tocsc()
-        L.sort_indices()
-        U.sort_indices()
-        udiag = U.diagonal()
-        if np.any(udiag == 0.0):
+        A = matrix.tocsc()
+        A.sort_indices()
+        lu = splu(A, permc_spec="COLAMD")
+        n = self.n = matrix.shape[0]
+        perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
+        marker = sp.csc_matrix((np.arange(1, A.nnz + 1, dtype=float), A.indices, A.indptr), shape=A.shape)
+        Pr = sp.csc_matrix((np.ones(n), (perm_r, np.arange(n))), shape=(n, n))
+        Pc = sp.csc_matrix((np.ones(n), (np.arange(n), perm_c)), shape=(n, n))
+        B = (Pr @ marker @ Pc).tocsc()
+        B.sort_indices()
+        self.b_pattern = (B.indptr.astype(np.int64), B.indices.astype(np.int64))
+        self.b_from_a = np.rint(B.data).astype(np.int64) - 1
+        self.b_data = np.ascontiguousarray(A.data[self.b_from_a])
+        self.work = np.zeros(n)
+        # the structure of the factors for this pivot sequence (complete, so
+        # that new values on the same pattern can be factored in place), and
+        # the values by the compiled column LU
+        cap = 2 * (lu.L.nnz + lu.U.nnz) + n
+        while True:
+            Lp, Li, Up, Ui, ok = _symbolic(*self.b_pattern, cap)
+            if ok:
+                break
+            cap *= 2
+        Lx, Ux, udiag = np.zeros(len(Li)), np.zeros(len(Ui)), np.zeros(n)
+        if not refactor(*self.b_pattern, self.b_data, Lp, Li, Lx, Up, Ui, Ux, udiag, self.work, 1e-14):
             raise RuntimeError("singular factor")
-        self.arrays = (L.indptr.astype(np.int64), L.indices.astype(np.int64), L.data,
-                       U.indptr.astype(np.int64), U.indices.astype(np.int64), U.data, udiag,
-                       lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64))
-        self.n = matrix.shape[0]
-        self.nnz = L.nnz + U.nnz
+        self.arrays = (Lp, Li, Lx, Up, Ui, Ux, udiag, perm_r, perm_c)
+        self.nnz = len(Li) + len(Ui)
+
+    def refactor(self, b_data: np.ndarray, pivot_tol: float = 1e-12) -> bool:
+        """New values (CSC data of ``Pr A Pc``) on the same pattern, factored
+        in place with the same pivot sequence; False if a pivot is too small
+        (then the factors are unusable and a new ``SparseLU`` is needed)."""
+        Lp, Li, Lx, Up, Ui, Ux, udiag, _, _ = self.arrays
+        return refactor(*self.b_pattern, b_data, Lp, Li, Lx, Up, Ui, Ux, udiag, self.work, pivot_tol)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         out = np.empty(self.n)
         lu_solve(*self.arrays, np.ascontiguousarray(b, dtype=float), out, np.empty(self.n))
         return out
+
+
+@njit(cache=True, nogil=True)
+def coo_to_permuted(vx, vxd, a, b, coo_to_csc, entry_scale, b_from_a, csc_work, out):
+    """Values of the scaled Newton matrix ``a J_x + b J_xdot`` (COO values on
+    the system pattern) in the row/column order of the factors: ``out`` holds
+    the CSC data of ``Pr A Pc`` (``b_from_a`` from ``SparseLU``)."""
+    for i in range(csc_work.shape[0]):
+        csc_work[i] = 0.0
+    for k in range(vx.shape[0]):
+        csc_work[coo_to_csc[k]] += a * vx[k] + b * vxd[k]
+    for i in range(out.shape[0]):
+        j = b_from_a[i]
+        out[i] = csc_work[j] * entry_scale[j]
+
+
+@njit(cache=True)
+def _symbolic(Bp, Bi, cap):
+    """Structure of the LU factors of ``B`` without pivoting (L strictly
+    below, U on and above the diagonal, rows ascending in each column).
+    Returns ``(Lp, Li, Up, Ui, ok)``; ``ok`` False when ``cap`` entries were
+    not enough."""
+    n = Bp.shape[0] - 1
+    Lp = np.zeros(n + 1, np.int64)
+    Up = np.zeros(n + 1, np.int64)
+    Li = np.empty(cap, np.int64)
+    Ui = np.empty(cap, np.int64)
+    mark = np.zeros(n, np.bool_)
+    nl = 0
+    nu = 0
+    for j in range(n):
+        lo = n
+        hi = -1
+        for p in range(Bp[j], Bp[j + 1]):
+            i = Bi[p]
+            mark[i] = True
+            if i < lo:
+                lo = i
+            if i > hi:
+                hi = i
+        mark[j] = True
+        if j > hi:
+            hi = j
+        if j < lo:
+            lo = j
+        for k in range(lo, j):
+            if mark[k]:
+                mark[k] = False
+                if nu >= cap:
+                    return Lp, Li, Up, Ui, False
+                Ui[nu] = k
+                nu += 1
+                for q in range(Lp[k], Lp[k + 1]):
+                    i = Li[q]
+                    mark[i] = True
+                    if i > hi:
+                        hi = i
+        mark[j] = False
+        if nu >= cap:
+            return Lp, Li, Up, Ui, False
+        Ui[nu] = j
+        nu += 1
+        Up[j + 1] = nu
+        for i in range(j + 1, hi + 1):
+            if mark[i]:
+                mark[i] = False
+                if nl >= cap:
+                    return Lp, Li, Up, Ui, False
+                Li[nl] = i
+                nl += 1
+        Lp[j + 1] = nl
+    return Lp, Li[:nl].copy(), Up, Ui[:nu].copy(), True
+
+
+@njit(cache=True, nogil=True)
+def refactor(Bp, Bi, Bx, Lp, Li, Lx, Up, Ui, Ux, Udiag, w, pivot_tol):
+    """Numeric LU of ``B = Pr A Pc`` (CSC ``Bp, Bi, Bx``) in place on the
+    factors' arrays, with the row order and the sparsity structure of an
+    earlier SuperLU factorisation (static pivoting: the same pivot sequence).
+
+    Left-looking column LU on the known structure (Gilbert & Peierls 1988,
+    with the symbolic part reused as in KLU's refactorisation): column j is
+    ``w = B[:, j]``, then for each ``k`` of ``U[:, j]`` in ascending order
+    ``U[k, j] = w[k]`` and ``w -= L[:, k] U[k, j]``; the pivot is ``w[j]``,
+    ``L[:, j] = w / w[j]`` below it.  Returns False (factors unusable) when a
+    pivot is smaller than ``pivot_tol`` times the largest entry of its
+    column: the caller then factors anew with pivoting.  ``w`` (n,) must be
+    zero on entry and is left zero.
+    """
+    n = Bp.shape[0] - 1
+    for j in range(n):
+        big = 0.0
+        for p in range(Bp[j], Bp[j + 1]):
+            w[Bi[p]] = Bx[p]
+            v = abs(Bx[p])
+            if v > big:
+                big = v
+        dpos = -1
+        for p in range(Up[j], Up[j + 1]):
+            k = Ui[p]
+            if k >= j:
+                if k == j:
+                    dpos = p
+                continue
+            ukj = w[k]
+            Ux[p] = ukj
+            w[k] = 0.0
+            if ukj != 0.0:
+                for q in range(Lp[k], Lp[k + 1]):
+                    i = Li[q]
+                    if i > k:
+                        w[i] -= Lx[q] * ukj
+        piv = w[j]
+        w[j] = 0.0
+        if not abs(piv) > pivot_tol * big:
+            for q in range(Lp[j], Lp[j + 1]):
+                w[Li[q]] = 0.0
+            for jj in range(j + 1, n):      # leave w zero
+                for p in range(Bp[jj], Bp[jj + 1]):
+                    w[Bi[p]] = 0.0
+            return False
+        Udiag[j] = piv
+        if dpos >= 0:
+            Ux[dpos] = piv
+        for q in range(Lp[j], Lp[j + 1]):
+            i = Li[q]
+            if i > j:
+                Lx[q] = w[i] / piv
+                w[i] = 0.0
+            elif i == j:
+                Lx[q] = 1.0
+    return True
