@@ -85,7 +85,9 @@ class RuntimeStatus:
     steps: int = 0
     failures: int = 0
     rejected_inputs: int = 0
-    superseded_inputs: int = 0        # replaced by a newer input before a step used them
+    superseded_inputs: int = 0        # replaced by a newer input on the same target before a step used them
+    applied_inputs: int = 0           # load inputs that a step has used
+    cutbacks: int = 0                 # steps halved to converge (all time)
     last_error: str = ""
     substeps: int = 0
 
@@ -126,6 +128,7 @@ class RotorRuntime:
         self._stalled_since: float | None = None
         self._inputs_changed = False
         self._pending: set = set()
+        self._targets: dict[str, tuple[str, int, bool]] = {}     # parsed load frame ids
         self.probe = Probe(system)
 
     # ------------------------------------------------------------------ inputs
@@ -153,10 +156,15 @@ class RotorRuntime:
     def set_load(self, target: str, force, moment) -> tuple[str, int, bool]:
         """Apply (replace) the point load on a target frame id; returns
         ``(beam, point, follower)``.  Force in N, moment in N m."""
-        try:
-            beam, point, follower = parse_target(self.system, target)
-        except InputError as exc:
-            self._reject(str(exc))
+        parsed = self._targets.get(target)
+        if parsed is None:
+            try:
+                parsed = parse_target(self.system, target)
+            except InputError as exc:
+                self._reject(str(exc))
+            if len(self._targets) < 10000:
+                self._targets[target] = parsed
+        beam, point, follower = parsed
         f = np.asarray(force, dtype=float).reshape(3)
         m = np.asarray(moment, dtype=float).reshape(3)
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(m))):
@@ -184,41 +192,56 @@ class RotorRuntime:
     # ------------------------------------------------------------------ stepping
     def advance(self, t_end: float, max_steps: int | None = None, retry: bool = False) -> int:
         """Step until the simulated time reaches ``t_end`` (s); returns the
-        number of steps taken.  Never raises for solver trouble: after a
-        failed step the runtime is *stalled* and tries again only when the
-        inputs change or ``retry`` is given."""
-        steps = 0
-        while self.time + 0.5 * self.dt <= t_end and (max_steps is None or steps < max_steps):
-            if self._stalled_since is not None and not (self._inputs_changed or retry):
-                break
-            retry = False
-            t1 = self.time + self.dt
-            try:
-                rep = self.integrator.step(self.dt, Inputs(rotor_speed=self.ramp(t1)), self._load_list)
-            except IntegrationError as exc:
-                self.status.level = "ERROR"
-                self.status.message = "solver diverged; holding the last good state"
-                self.status.last_error = str(exc)
-                self.status.failures += 1
-                self.status.last_residual = exc.residual
-                if self._stalled_since is None:
-                    self._stalled_since = self.time
-                self._inputs_changed = False
-                break
+        number of steps taken.  The steps run as one compiled batch
+        (``Integrator.run``): inputs set before the call are reached at the
+        end of the first step and held, the rotor speed follows its ramp step
+        by step.  Never raises for solver trouble: after a failed step the
+        runtime is *stalled* and tries again only when the inputs change or
+        ``retry`` is given."""
+        n = int(math.floor((t_end - self.time) / self.dt + 0.5))
+        if max_steps is not None:
+            n = min(n, int(max_steps))
+        if n <= 0:
+            return 0
+        if self._stalled_since is not None and not (self._inputs_changed or retry):
+            return 0
+        t0 = self.time
+        speeds = np.array([self.ramp(t0 + (k + 1) * self.dt) for k in range(n)])
+        try:
+            rep = self.integrator.run(self.dt, n, speeds, self._load_list)
+        except IntegrationError as exc:
+            done = int(round((self.time - t0) / self.dt))
+            self._count_applied(done)
+            self.status.steps += done
+            self.status.level = "ERROR"
+            self.status.message = "solver diverged; holding the last good state"
+            self.status.last_error = str(exc)
+            self.status.failures += 1
+            self.status.last_residual = exc.residual
+            if self._stalled_since is None:
+                self._stalled_since = self.time
             self._inputs_changed = False
+            return done
+        self._count_applied(n)
+        self._inputs_changed = False
+        self._stalled_since = None
+        self.status.steps += n
+        self.status.last_iterations = rep.iterations
+        self.status.last_residual = rep.residual_norm
+        self.status.substeps = rep.substeps
+        self.status.cutbacks += rep.cutbacks
+        if rep.cutbacks:
+            self.status.level = "WARN"
+            self.status.message = f"{rep.cutbacks} step(s) cut back (halved) to converge"
+        else:
+            self.status.level, self.status.message = "OK", "running"
+        return n
+
+    def _count_applied(self, steps: int) -> None:
+        """Pending load inputs count as applied once a step has used them."""
+        if steps > 0 and self._pending:
+            self.status.applied_inputs += len(self._pending)
             self._pending.clear()
-            self._stalled_since = None
-            self.status.steps += 1
-            self.status.last_iterations = rep.iterations
-            self.status.last_residual = rep.residual_norm
-            self.status.substeps = rep.substeps
-            if self.status.level == "ERROR":
-                self.status.message = "recovered"
-            self.status.level = "WARN" if rep.substeps > 1 else "OK"
-            if self.status.level == "OK":
-                self.status.message = "running"
-            steps += 1
-        return steps
 
     @property
     def stalled(self) -> bool:

@@ -158,8 +158,9 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
         speed = peer.pub("/rotor_speed", Float64)
         peer.wait_for_node(proc, "/load")
         assert peer.wait_for_subscribers("/clock")
-        clock.publish(_clock(1.0))                     # sim time 0 = first clock value
-        peer.spin(1.0)
+        for _ in range(10):                            # sim time 0 = first clock value the node sees;
+            clock.publish(_clock(1.0))                 # /clock is best effort in rclpy's TimeSource, so a
+            peer.spin(0.1)                             # sample sent before the node matched us can be lost
         w = WrenchStamped()
         w.header.frame_id = "blade/tip/hub_aligned"
         w.wrench.force.z = 40.0

@@ -265,13 +265,18 @@ class Integrator:
         else:
             for ld in new_loads:
                 fm[1:, index[_target(ld)]] += _values(ld)
-        rep = self._segment(dt, speeds, fm, 0)
-        last = fm[-1]
-        self.loads = [PointLoad(ld.beam, ld.point, last[index[_target(ld)], :3].copy(),
-                                last[index[_target(ld)], 3:].copy(), ld.follower) for ld in new_loads]
-        self.system.set_point_loads([PointLoad(b, p, last[i, :3].copy(), last[i, 3:].copy(), f)
-                                     for i, (b, p, f) in enumerate(targets)])
-        self.steps += n_steps
+        t0 = self.t
+        try:
+            rep = self._segment(dt, speeds, fm, 0)
+        finally:                               # also after a failure: the steps taken stand
+            done = int(round((self.t - t0) / dt))
+            if done:
+                last = fm[done]
+                self.loads = [PointLoad(ld.beam, ld.point, last[index[_target(ld)], :3].copy(),
+                                        last[index[_target(ld)], 3:].copy(), ld.follower) for ld in new_loads]
+                self.system.set_point_loads([PointLoad(b, p, last[i, :3].copy(), last[i, 3:].copy(), f)
+                                             for i, (b, p, f) in enumerate(targets)])
+                self.steps += done
         self.last_report = rep
         return rep
 
@@ -484,6 +489,10 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
     n = x.shape[0]
     m = speeds.shape[0] - 1
     empty = np.zeros(0)
+    # runtime bools, not literals: a literal True/False is its own numba type
+    # and would compile ``assemble`` (and the element kernel) once more
+    no_jacobian = empty.size > 0
+    jacobian = vx.size > 0
     c = am / (g * dt)
     total = 0
     norm = 0.0
@@ -493,7 +502,7 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
         for i in range(n):
             xa[i] = x[i] + af * (xp[i] - x[i])
             xda[i] = base[i] + c * xp[i]
-        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, False, P, res, jx, jxd, xe, xde, r, empty, empty)
+        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, no_jacobian, P, res, jx, jxd, xe, xde, r, empty, empty)
         nrm = 0.0
         for i in range(n):
             r[i] /= row_scale[i]
@@ -506,7 +515,7 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
         for i in range(n):
             xa[i] = x[i] + af * (xp[i] - x[i])
             xda[i] = base[i] + c * xp[i]
-        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, True, P, res, jx, jxd, xe, xde, r, vx, vxd)
+        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, jacobian, P, res, jx, jxd, xe, xde, r, vx, vxd)
         coo_to_permuted(vx, vxd, af, c, coo_to_csc, entry_scale, b_from_a, csc_work, Bx)
         ok = refactor(Bp, Bi, Bx, Lp, Li, Lx, Up, Ui, Ux, Udiag, lu_work, 1e-12)
         if ok:

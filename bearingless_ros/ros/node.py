@@ -23,7 +23,6 @@ from rclpy.clock import ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64
@@ -34,6 +33,7 @@ from ..configuration.model_config import ConfigError, build_system, load_config
 from ..recording import McapRecorder, Qos
 from ..runtime import InputError, RotorRuntime
 from . import messages as conv
+from . import wire
 
 __all__ = ["RotorNode", "main", "default_config"]
 
@@ -82,7 +82,10 @@ PARAMETERS = {
     "publish_clock": (False, _bool("act as the time source: publish /clock with the simulated time")),
     "duration": (0.0, _float("stop after this much simulated time (s); 0 = run until shut down", 0.0, 1e7)),
     "record_path": ("", _str("MCAP file recording everything published and received; empty = off")),
-    "qos_depth": (10, _int("history depth of every publisher and subscription", 1, 10000)),
+    "qos_depth": (10, _int("history depth of every publisher", 1, 10000)),
+    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed): what "
+                                     "arrives while the node steps waits here, and every message is applied",
+                                     1, 100000)),
     "initial_rotor_speed": (0.0, _float("rotor speed of the initial steady state (rad/s)", 0.0, 1e4)),
     "rotor_speed_command": (-1.0, _float("initial speed command (rad/s); -1 = the model's nominal speed, "
                                          "i.e. spin up", -1.0, 1e4)),
@@ -150,6 +153,11 @@ class RotorNode(Node):
                 self._clevis_beams.append(m)
                 self._publisher(f"clevis/{m.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
         self._hub_beams = [j.slave for j in system.joints if j.role == "hub"]
+        self._clevis_frames = [(ref, conv.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True))
+                               for ref in self._clevis_beams]
+        self._hub_frames = [(ref, conv.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True))
+                            for ref in self._hub_beams]
+        self._stamp_ns = 0
         for ref in self._hub_beams:
             self._publisher(f"hub/{ref.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
         self._publisher("hub/rotor_speed", Float64, "std_msgs/msg/Float64")
@@ -157,11 +165,17 @@ class RotorNode(Node):
         self._publisher("/diagnostics", DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray")
         if p["publish_clock"]:
             self._publisher("/clock", Clock, "rosgraph_msgs/msg/Clock")
+        self.qos_in = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(p["input_queue_depth"]),
+                                 reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        self._inputs = []
         self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
         self._sub("load", WrenchStamped, "geometry_msgs/msg/WrenchStamped", self._on_load)
         self.rejected = {"rotor_speed": 0, "load": 0}
         self._warned: dict[str, float] = {}
         self.received = {"rotor_speed": 0, "load": 0}
+        self._lag = 0.0
+        self._max_lag = 0.0
+        self._late_cycles = 0
         self._wall0 = time.monotonic()
         self._epoch = 0.0 if (p["publish_clock"] or self.use_sim_time) else time.time()
         self._clock0 = None
@@ -194,44 +208,62 @@ class RotorNode(Node):
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos.depth))
 
-    def _sub(self, name, msg_type, type_name, cb):
+    def _sub(self, name, msg_type, type_name, handler):
+        """A raw (CDR bytes) input subscription: the bytes are recorded as
+        they arrived and decoded by ``wire``.  ``_drain`` takes everything
+        that is waiting before each batch of steps; the executor's callback
+        is the same handler, for what arrives while the node idles."""
         full = self._resolved(name)
         if self.recorder:
-            self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos.depth))
-        self.create_subscription(msg_type, name, lambda msg: self._received(full, msg, cb), self.qos)
+            self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos_in.depth))
+
+        def on_bytes(data, full=full):
+            if self.recorder:
+                self.recorder.write(full, data, wire.stamp_ns(self._stamp_seconds()))
+            handler(data)
+
+        sub = self.create_subscription(msg_type, name, on_bytes, self.qos_in, raw=True)
+        self._inputs.append((sub, on_bytes))
 
     def _stamp_seconds(self) -> float:
         return self._epoch + self.runtime.time
 
-    def _publish(self, name, msg):
+    def _publish(self, name, data: bytes):
+        """Publish CDR bytes (``wire``) and record the same bytes."""
         pub, full = self._pubs[name]
+        pub.publish(data)
         if self.recorder:
-            data = serialize_message(msg)        # serialise once: the same CDR bytes go out and to disk
-            pub.publish(data)
-            self.recorder.write(full, data, int(round(self._stamp_seconds() * 1e9)))
-        else:
-            pub.publish(msg)
+            self.recorder.write(full, data, self._stamp_ns)
 
-    def _received(self, full, msg, cb):
-        if self.recorder:
-            self.recorder.write(full, msg, int(round(self._stamp_seconds() * 1e9)))
-        cb(msg)
+    def _drain(self) -> int:
+        """Take every input message waiting in the subscriptions' queues
+        (they fill while the node steps); returns how many."""
+        n = 0
+        for sub, on_bytes in self._inputs:
+            with sub.handle:
+                while True:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    on_bytes(taken[0])
+                    n += 1
+        return n
 
     # ------------------------------------------------------------------ inputs
-    def _on_rotor_speed(self, msg: Float64) -> None:
+    def _on_rotor_speed(self, data: bytes) -> None:
         self.received["rotor_speed"] += 1
         try:
-            self.runtime.command_rotor_speed(float(msg.data))
-        except InputError as exc:
+            self.runtime.command_rotor_speed(wire.read_float64(data))
+        except (InputError, wire.WireError) as exc:
             self.rejected["rotor_speed"] += 1
             self._warn(f"rejected rotor_speed: {exc}")
 
-    def _on_load(self, msg: WrenchStamped) -> None:
+    def _on_load(self, data: bytes) -> None:
         self.received["load"] += 1
-        f, m = msg.wrench.force, msg.wrench.torque
         try:
-            self.runtime.set_load(msg.header.frame_id, (f.x, f.y, f.z), (m.x, m.y, m.z))
-        except InputError as exc:
+            _, frame, f, m = wire.read_wrench_stamped(data)
+            self.runtime.set_load(frame, f, m)
+        except (InputError, wire.WireError) as exc:
             self.rejected["load"] += 1
             self._warn(f"rejected load: {exc}")
 
@@ -270,7 +302,9 @@ class RotorNode(Node):
         budget_end = time.monotonic() + 0.02           # stay responsive to callbacks
         retry = time.monotonic() - self._last_retry > 0.5
         period = 1.0 / self.p["publish_rate"]
+        self._drain()
         while self.runtime.time + 0.5 * self.runtime.dt <= target and time.monotonic() < budget_end:
+            self._drain()                               # every input that arrived is used by the next step
             t_next = min(target, self._next_pub)
             w0 = time.monotonic()
             steps = self.runtime.advance(t_next, max_steps=200, retry=retry)
@@ -280,9 +314,14 @@ class RotorNode(Node):
                 retry = False
             if self.runtime.time + 0.5 * self.runtime.dt >= self._next_pub:
                 self._publish_all()
+                if math.isfinite(target) and self._target_time() - self.runtime.time > period:
+                    self._late_cycles += 1              # published more than a period after its time
                 self._next_pub = self.runtime.time + period
             if steps == 0:
                 break                                   # stalled: wait for new inputs or a retry
+        if math.isfinite(target):
+            self._lag = max(0.0, target - self.runtime.time)
+            self._max_lag = max(self._max_lag, self._lag)
         # in simulated time, and at least as often in wall time, so that a
         # stalled (diverged) or slow run still reports
         period_diag = 1.0 / self.p["diagnostics_rate"]
@@ -300,26 +339,24 @@ class RotorNode(Node):
     def _publish_all(self) -> None:
         snap = self.runtime.snapshot()
         t = self._stamp_seconds()
+        ns = self._stamp_ns = wire.stamp_ns(t)
+        hub = wire.HUB_FRAME
         for name, b in snap.beams.items():
-            self._publish(f"beams/{name}/poses", conv.pose_array(b, t))
-            self._publish(f"beams/{name}/section_loads", conv.section_loads(b, t))
+            self._publish(f"beams/{name}/poses", wire.pose_array(ns, hub, b.points, b.orientations))
+            self._publish(f"beams/{name}/section_loads", wire.section_loads(ns, hub, wire.section_table(b)))
         for c, loads in snap.clevis.items():
-            for ref in self._clevis_beams:
+            for ref, frame in self._clevis_frames:
                 ld = loads[ref.beam]
-                n = self.runtime.system.layout(ref.beam).beam.n_points
-                self._publish(f"clevis/{ref.beam}/wrench",
-                              conv.wrench(ld.force, ld.moment, t, conv.node_frame(ref.beam, ref.point, n, True)))
-        for ref in self._hub_beams:
+                self._publish(f"clevis/{ref.beam}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
+        for ref, frame in self._hub_frames:
             ld = snap.hub[ref.beam]
-            n = self.runtime.system.layout(ref.beam).beam.n_points
-            self._publish(f"hub/{ref.beam}/wrench",
-                          conv.wrench(ld.force, ld.moment, t, conv.node_frame(ref.beam, ref.point, n, True)))
-        self._publish("hub/rotor_speed", Float64(data=float(self.runtime.rotor_speed)))
+            self._publish(f"hub/{ref.beam}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
+        self._publish("hub/rotor_speed", wire.float64(float(self.runtime.rotor_speed)))
         if self.runtime.time + 0.5 * self.runtime.dt >= self._next_markers:
-            self._publish("markers", conv.markers(snap.beams, t))
+            self._publish("markers", wire.marker_array(ns, snap.beams))
             self._next_markers = self.runtime.time + 1.0 / self.p["markers_rate"]
         if self.p["publish_clock"]:
-            self._publish("/clock", conv.clock(t))
+            self._publish("/clock", wire.clock(ns))
         self.last_snapshot = snap
 
     def real_time_factor(self) -> float:
@@ -331,21 +368,30 @@ class RotorNode(Node):
         rej = sum(self.rejected.values())
         level = st.level
         message = st.message
-        if level == "OK" and rej:
+        period = 1.0 / self.p["publish_rate"]
+        if level == "OK" and self._lag > period:
+            level, message = "WARN", (f"lagging {self._lag:.3g} s behind the pacing target (more than one "
+                                      f"publish period): the node cannot keep up")
+        elif level == "OK" and rej:
             level, message = "WARN", f"running; {rej} input message(s) rejected"
+        received = sum(self.received.values())
+        pending = len(getattr(self.runtime, "_pending", ()))
         values = {
             "simulated_time_s": float(self.runtime.time), "rotor_speed_rad_s": float(self.runtime.rotor_speed),
             "newton_iterations": st.last_iterations, "residual": float(st.last_residual), "steps": st.steps,
-            "substeps_last_step": st.substeps, "solver_failures": st.failures,
+            "substeps_last_step": st.substeps, "cutback_steps": st.cutbacks, "solver_failures": st.failures,
             "real_time_factor": float(self.real_time_factor()),
             "stepping_real_time_factor": float(self.runtime.time / self._stepping_wall) if self._stepping_wall else 0.0,
+            "lag_s": float(self._lag), "max_lag_s": float(self._max_lag), "late_publish_cycles": self._late_cycles,
+            "received_inputs": received, "received_load": self.received["load"],
+            "received_rotor_speed": self.received["rotor_speed"],
+            "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
             "rejected_inputs": rej, "rejected_rotor_speed": self.rejected["rotor_speed"],
-            "rejected_load": self.rejected["load"], "received_inputs": sum(self.received.values()),
-            "dropped_inputs": st.superseded_inputs, "last_error": st.last_error,
+            "rejected_load": self.rejected["load"], "last_error": st.last_error,
         }
-        self._publish("/diagnostics", conv.diagnostics(f"{self.get_fully_qualified_name()}: solver", self.model_name,
-                                                       level, message,
-                                                       values, self._stamp_seconds()))
+        self._stamp_ns = wire.stamp_ns(self._stamp_seconds())
+        self._publish("/diagnostics", wire.diagnostics(f"{self.get_fully_qualified_name()}: solver", self.model_name,
+                                                       level, message, values, self._stamp_ns))
 
     def summary(self) -> str:
         snap = getattr(self, "last_snapshot", None) or self.runtime.snapshot()

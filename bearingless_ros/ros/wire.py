@@ -31,7 +31,7 @@ import numpy as np
 __all__ = [
     "HUB_FRAME", "SECTION_FIELDS", "COLOURS", "ENCAPSULATION", "stamp_ns", "split_stamp", "section_table",
     "diagnostic_value", "pose_array", "wrench_stamped", "section_loads", "float64", "clock", "marker_array",
-    "diagnostics",
+    "diagnostics", "WireError", "read_wrench_stamped", "read_float64",
 ]
 
 HUB_FRAME = "rotor_hub"
@@ -320,3 +320,45 @@ def diagnostics(name: str, hardware_id: str, level: str, message: str, values: d
         _put_string(b, str(k))
         _put_string(b, diagnostic_value(v), _string_uncached)
     return bytes(b)
+
+
+# ---------------------------------------------------------------------- inputs
+class WireError(ValueError):
+    """Bytes that are not a well-formed message of the expected type."""
+
+
+_BYTE_ORDER = {b"\x00\x01": "<", b"\x00\x00": ">"}      # CDR_LE, CDR_BE encapsulation ids
+
+
+def _order(data: bytes, what: str) -> str:
+    order = _BYTE_ORDER.get(bytes(data[:2]))
+    if order is None or len(data) < 4:
+        raise WireError(f"{what}: not plain-CDR bytes (encapsulation {bytes(data[:4]).hex() or 'missing'})")
+    return order
+
+
+def read_wrench_stamped(data: bytes) -> tuple[int, str, tuple, tuple]:
+    """``(stamp ns, frame_id, force (3,) N, torque (3,) N m)`` of the CDR bytes
+    of a ``geometry_msgs/WrenchStamped`` (either byte order); ``WireError``
+    for truncated or malformed bytes."""
+    o = _order(data, "WrenchStamped")
+    try:
+        sec, nsec, n = struct.unpack_from(o + "iII", data, 4)
+        end = 16 + n
+        if n < 1 or end > len(data) or data[end - 1] != 0:
+            raise WireError("WrenchStamped: bad frame_id string")
+        frame = bytes(data[16:end - 1]).decode("utf-8")
+        off = 4 + ((end - 4 + 7) & ~7)
+        v = struct.unpack_from(o + "6d", data, off)
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise WireError(f"WrenchStamped: malformed bytes ({exc})") from None
+    return sec * _NS + nsec, frame, v[0:3], v[3:6]
+
+
+def read_float64(data: bytes) -> float:
+    """The value of the CDR bytes of a ``std_msgs/Float64``."""
+    o = _order(data, "Float64")
+    try:
+        return struct.unpack_from(o + "d", data, 4)[0]
+    except struct.error as exc:
+        raise WireError(f"Float64: malformed bytes ({exc})") from None
