@@ -13,6 +13,8 @@ $(STAMP): requirements/lock.txt setup.py setup.cfg
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements/top.txt -c requirements/lock.txt
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	@# the numba kernels, compiled now rather than silently on the first run (about a minute cold)
+	$(BIN)/python -m bearingless_ros compile
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -1,9 +1,79 @@
-"""ament_python package bearingless_ros (also installable with pip)."""
+"""ament_python package bearingless_ros (also installable with pip).
+
+Installing (``colcon build``, ``setup.py install``/``develop``) ends by
+compiling the numba kernels of the installed copy into the user's cache
+(``python -m bearingless_ros compile``, about a minute on 2 cores when the
+cache is cold), so that the first ``ros2 run`` starts warm.  Staged installs
+(``--root``, e.g. building a wheel or a distribution package) skip it, and so
+does any install with ``BEARINGLESS_ROS_NO_PRECOMPILE=1``.
+"""
+import os
+import subprocess
+import sys
+import time
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Command, find_packages, setup
+from setuptools.command.develop import develop
+from setuptools.command.install import install
 
 PACKAGE = "bearingless_ros"
+
+
+def _precompile(import_dir: str) -> None:
+    """Run the compile command on the copy of the package in ``import_dir``.
+    A failure does not fail the install (the first run compiles instead)."""
+    if os.environ.get("BEARINGLESS_ROS_NO_PRECOMPILE"):
+        print(f"{PACKAGE}: BEARINGLESS_ROS_NO_PRECOMPILE is set: numba kernels not precompiled", file=sys.stderr)
+        return
+    # stderr, so that colcon shows it with its default event handlers
+    print(f"{PACKAGE}: compiling numba kernels of {import_dir} (about a minute on 2 cores when the cache is "
+          "cold, a few seconds when warm) ...", file=sys.stderr, flush=True)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (import_dir, env.get("PYTHONPATH")) if p)
+    t0 = time.perf_counter()
+    # cwd = import_dir: `-m` puts it first on sys.path, so the copy just installed is the one compiled
+    run = subprocess.run([sys.executable, "-m", PACKAGE, "compile"], cwd=import_dir, env=env)
+    if run.returncode == 0:
+        print(f"{PACKAGE}: numba kernels ready ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+    else:
+        print(f"{PACKAGE}: precompiling the numba kernels failed (exit {run.returncode}); the first run will "
+              "compile them", file=sys.stderr, flush=True)
+
+
+class precompile_kernels(Command):
+    """Last sub-command of ``install``: compile the installed copy's kernels."""
+
+    description = "compile the numba kernels of the installed package into the user's cache"
+    user_options = []
+
+    def initialize_options(self):
+        pass
+
+    def finalize_options(self):
+        pass
+
+    def run(self):
+        inst = self.get_finalized_command("install")
+        if inst.root:
+            print(f"{PACKAGE}: staged install (--root): numba kernels not precompiled", file=sys.stderr)
+            return
+        _precompile(os.path.abspath(inst.install_lib))
+
+
+class install_and_precompile(install):
+    """``install`` (colcon's ament_python build), ending with ``precompile_kernels``."""
+
+    sub_commands = [*install.sub_commands, ("precompile_kernels", None)]
+
+
+class develop_and_precompile(develop):
+    """``develop`` (``colcon build --symlink-install``), then compile."""
+
+    def run(self):
+        super().run()
+        if not self.uninstall:
+            _precompile(os.path.dirname(os.path.abspath(__file__)))
 
 setup(
     name=PACKAGE,
@@ -35,6 +105,8 @@ setup(
         "test": ["pytest>=7", "pytest-timeout"],
     },
     zip_safe=False,
+    cmdclass={"install": install_and_precompile, "precompile_kernels": precompile_kernels,
+              "develop": develop_and_precompile},
     entry_points={
         "console_scripts": [
             "bearingless-rotor = bearingless_ros.cli:main",

@@ -191,6 +191,17 @@ def _simulate(args) -> int:
     return status
 
 
+def _compile(args) -> int:
+    from .precompile import precompile
+
+    try:
+        precompile(out=lambda line: print(line, flush=True))
+    except RuntimeError as exc:
+        print(f"bearingless-rotor: {exc}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
+
+
 def _log_recover(args) -> int:
     from .recording import recover
 
@@ -277,6 +288,10 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--json", metavar="OUT", help="write the time history as JSON")
     sm.add_argument("--csv", metavar="OUT", help="write the time history as CSV")
     sm.set_defaults(func=_simulate)
+    cp = sub.add_parser("compile", help="compile (or load from the cache) every numba kernel ahead of the first "
+                                        "run, by running the analyses on a tiny model; make venv and the "
+                                        "package install run it")
+    cp.set_defaults(func=_compile)
     lg = sub.add_parser("log", help="recorded runs (MCAP)")
     lsub = lg.add_subparsers(dest="log_command", required=True, parser_class=_Parser)
     rc = lsub.add_parser("recover", help="rewrite the complete chunks of an unfinished recording (e.g. after "

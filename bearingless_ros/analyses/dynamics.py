@@ -313,12 +313,15 @@ def _ga_newton(x, xn, base_rate, af, c_rate, rotor_speed, R0, q_ref, P, res, jx,
     """
     n = x.shape[0]
     empty = np.zeros(0)
+    # False, but typed as a plain bool: a literal False would compile a second
+    # variant of assemble and of every kernel under it (~1/2 of a cold compile)
+    want = empty.size > 0
 
     def resid():
         for i in range(n):
             xa[i] = xn[i] + af * (x[i] - xn[i])
             xda[i] = base_rate[i] + c_rate * x[i]
-        asm.assemble(xa, xda, rotor_speed, 1.0, R0, q_ref, False, P, res, jx, jxd, xe, xde, r, empty, empty)
+        asm.assemble(xa, xda, rotor_speed, 1.0, R0, q_ref, want, P, res, jx, jxd, xe, xde, r, empty, empty)
         m = 0.0
         for i in range(n):
             r[i] /= row_scale[i]
