@@ -60,6 +60,12 @@ class precompile_kernels(Command):
             return
         _precompile(os.path.abspath(inst.install_lib))
 
+    def get_outputs(self):
+        return []        # the cache lives in the user's cache directory, not in the install record
+
+    def get_inputs(self):
+        return []
+
 
 class install_and_precompile(install):
     """``install`` (colcon's ament_python build), ending with ``precompile_kernels``."""

@@ -1,7 +1,8 @@
 """ROS 2 packaging: package.xml is valid for catkin_pkg (else colcon silently
 builds a plain Python package), and a colcon build installs the executables
 under lib/bearingless_ros where `ros2 run` looks, resolvable through the
-ament index (get_package_prefix)."""
+ament index (get_package_prefix).  The build compiles the installed copy's
+numba kernels, so that the installed node starts warm."""
 import os
 import shutil
 import subprocess
@@ -48,10 +49,16 @@ def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
     src = tmp_path / "src" / "bearingless_ros"
     src.mkdir(parents=True)
     _copy_package(src)
-    proc = subprocess.run([str(colcon), "build", "--event-handlers", "console_direct-"], cwd=tmp_path,
+    # an empty kernel cache: whatever the installed node finds there, the build put there
+    cache = tmp_path / "numba_cache"
+    proc = subprocess.run([str(colcon), "build", "--event-handlers", "console_direct+"], cwd=tmp_path,
                           capture_output=True, text=True,
-                          env={**os.environ, "PATH": f"{colcon.parent}:{os.environ['PATH']}"})
+                          env={**os.environ, "PATH": f"{colcon.parent}:{os.environ['PATH']}",
+                               "NUMBA_CACHE_DIR": str(cache)})
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    said = proc.stdout + proc.stderr                     # the install step says what it compiles
+    assert "compiling numba kernels of" in said and "numba kernels ready" in said, said[-3000:]
+    assert list(cache.rglob("*.nbi")), "the build wrote no compiled kernels"
     prefix = tmp_path / "install" / "bearingless_ros"
     assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / "bearingless_ros").exists()
     assert (prefix / "share" / "bearingless_ros" / "package.xml").exists()
@@ -66,10 +73,14 @@ def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
     node = _resolve(tmp_path, "rotor_node", path_env)
     assert node == prefix / "lib" / "bearingless_ros" / "rotor_node" and os.access(node, os.X_OK)
     env = {**os.environ, "ROS_DOMAIN_ID": str(40 + os.getpid() % 50), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "ROS_PYTHON_CHECK_FIELDS": "1"}
+           "ROS_PYTHON_CHECK_FIELDS": "1", "NUMBA_CACHE_DIR": str(cache)}
+    n_cached = len(list(cache.rglob("*.nbc")))
     cfg = prefix / "share" / "bearingless_ros" / "config" / "three_beam.yaml"
     run = subprocess.run(["bash", "-c", f". install/setup.sh && {node} --ros-args -p config_file:={cfg} "
                                         "-p duration:=0.01 -p pacing:=0.0 -p time_step:=0.001"],
                          cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600)
     assert run.returncode == 0, run.stderr
     assert "simulated 0.01 s of 'three_beam'" in run.stdout
+    # warm: the installed node compiled nothing (no cold-cache notice, no new cache entries)
+    assert "compiling numba kernels" not in run.stderr, run.stderr
+    assert len(list(cache.rglob("*.nbc"))) == n_cached
