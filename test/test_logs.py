@@ -30,7 +30,7 @@ def node_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("run")
     rec = tmp / "small.mcap"
     domain = next(_DOMAINS)
-    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.5", "time_step:=0.001", "duration:=0.6",
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.5", "time_step:=0.001", "duration:=2.0",
                       f"record_path:={rec}", "initial_rotor_speed:=20.0", "rotor_speed_command:=25.0")
     peer = Peer(domain)
     try:
