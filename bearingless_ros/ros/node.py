@@ -407,6 +407,16 @@ class RotorNode(Node):
                 f, m = ld.force, ld.moment
                 lines.append(f"  clevis/{name:10s} F [{f[0]: .4e}, {f[1]: .4e}, {f[2]: .4e}] N  "
                              f"M [{m[0]: .4e}, {m[1]: .4e}, {m[2]: .4e}] N m")
+        st = self.runtime.status
+        lines.append(f"  inputs: {sum(self.received.values())} received ({self.received['load']} load, "
+                     f"{self.received['rotor_speed']} rotor_speed), {st.applied_inputs} loads applied, "
+                     f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
+                     f"{len(self.runtime._pending)} pending, {sum(self.rejected.values())} rejected")
+        for (beam, point, follower), ld in sorted(self.runtime._loads.items()):
+            n = self.runtime.system.layout(beam).beam.n_points
+            f, m = ld.force, ld.moment
+            lines.append(f"  load {conv.node_frame(beam, point, n, not follower)} F {[float(v) for v in f]!r} N  "
+                         f"M {[float(v) for v in m]!r} N m")
         if self.recorder:
             lines.append(f"  recorded {self.recorder.messages} messages to {self.recorder.path}")
         return "\n".join(lines)

@@ -1,0 +1,92 @@
+"""No input lost (issue 9): the node applies every load message a stack sends.
+
+A stack sends one ``load`` per target per frame, many targets on one topic,
+from another process.  Reference: what this test process sent — the count
+of messages, and per target the last message — against what the node says
+it received and holds at the end (its exit summary prints every load in
+effect with full float precision) and what its recording holds.  Tolerance:
+exact (counts, and floats as sent).
+"""
+from __future__ import annotations
+
+import re
+
+import pytest
+from mcap.reader import make_reader
+
+from test_ros_node import SMALL, Peer, _DOMAINS, _finish, start_node
+
+rclpy = pytest.importorskip("rclpy")
+
+from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
+# 20 targets: every node of the blade and the flexbeam tips, dead and follower loads
+TARGETS = ([f"blade/node_{k}/hub_aligned" for k in range(1, 7)] + [f"blade/node_{k}" for k in range(0, 6)]
+           + ["flexbeam_1/tip", "flexbeam_2/tip", "flexbeam_1/tip/hub_aligned", "flexbeam_2/tip/hub_aligned",
+              "torque_tube/node_1", "torque_tube/node_1/hub_aligned", "flexbeam_1/node_1", "flexbeam_2/node_2"])
+ALIASES = {"blade/node_6/hub_aligned": "blade/tip/hub_aligned", "blade/node_0": "blade/root"}
+
+
+def _value(i: int, j: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Force (N) and moment (N m) of message j on target i: small, distinct."""
+    return (0.1 * i + 1e-3 * j, -0.05 * j / 7.0, 0.3 + i / 3.0 + j / 11.0), (1e-3 * j, 0.0, -1e-4 * i * j)
+
+
+def _loads_in_effect(out: str) -> dict:
+    got = {}
+    for m in re.finditer(r"^  load (\S+) F (\[.*?\]) N  M (\[.*?\]) N m$", out, re.M):
+        got[m.group(1)] = (tuple(eval(m.group(2))), tuple(eval(m.group(3))))  # noqa: S307 - our own repr
+    return got
+
+
+def test_every_load_message_is_applied(tmp_path):
+    """20 targets x 200 messages sent as fast as this process can into a node
+    paced at real time and publishing at 100 Hz: received = sent, nothing is
+    rejected, applied + superseded = received, the recording holds every
+    message, and the load in effect on each target at the end is the last
+    one sent to it (different targets never evict each other)."""
+    domain = next(_DOMAINS)
+    rec = tmp_path / "inputs.mcap"
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "duration:=8.0", "time_step:=0.001",
+                      "publish_rate:=100.0", "initial_rotor_speed:=20.0", "rotor_speed_command:=20.0",
+                      f"record_path:={rec}")
+    peer = Peer(domain)
+    n_msgs = 200
+    sent = 0
+    try:
+        load = peer.node.create_publisher(WrenchStamped, "/load",
+                                          QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                                                     reliability=ReliabilityPolicy.RELIABLE))
+        peer.pubs["/load"] = load
+        peer.wait_for_node(proc, "/load")
+        peer.spin(0.5)
+        for j in range(n_msgs):
+            for i, target in enumerate(TARGETS):
+                w = WrenchStamped()
+                w.header.frame_id = target
+                (w.wrench.force.x, w.wrench.force.y, w.wrench.force.z), \
+                    (w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z) = _value(i, j)
+                load.publish(w)
+                sent += 1
+        assert peer.spin(60.0, lambda: proc.poll() is not None), "node did not end by its duration"
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    assert sent == len(TARGETS) * n_msgs
+    m = re.search(r"inputs: (\d+) received \((\d+) load, (\d+) rotor_speed\), (\d+) loads applied, (\d+) superseded"
+                  r".*?, (\d+) pending, (\d+) rejected", out)
+    assert m, out
+    received, received_load, _, applied, superseded, pending, rejected = map(int, m.groups())
+    assert received_load == sent, out
+    assert rejected == 0 and pending == 0, out
+    assert applied + superseded == received_load, out
+    assert applied >= len(TARGETS)
+    got = _loads_in_effect(out)
+    for i, target in enumerate(TARGETS):
+        f, mo = _value(i, n_msgs - 1)
+        assert got[ALIASES.get(target, target)] == (f, mo), target
+    with open(rec, "rb") as fh:
+        n_rec = sum(1 for _, ch, _ in make_reader(fh).iter_messages() if ch.topic == "/load")
+    assert n_rec == sent
