@@ -58,4 +58,7 @@ def print_rows(rows: list[dict]) -> None:
 
 def print_values(values: dict) -> None:
     for k, v in values.items():
-        print(f"  {k:34s} {v:12.3f}" if isinstance(v, float) else f"  {k:34s} {v:12d}")
+        if isinstance(v, float):
+            print(f"  {k:34s} {v:12.3e}" if v != 0.0 and abs(v) < 1e-2 else f"  {k:34s} {v:12.3f}")
+        else:
+            print(f"  {k:34s} {v:12d}")

@@ -1,4 +1,4 @@
-"""Time-stepping benchmark (issue 4).
+"""Time-stepping benchmark (issues 4 and 9).
 
 BO-105/BMR model (config/bo105_bmr.yaml) at 425 RPM, azimuth step 1 degree
 (dt = 2 pi / Omega / 360 = 0.392 ms), starting from the steady state, with a
@@ -6,8 +6,13 @@ tip force varying at 1/rev and 2/rev (Fz = 100 + 60 sin psi + 30 sin 2 psi N),
 the kind of azimuthal loading a rotor sees.  One revolution of warm-up, then
 five timed.  Reports steps/s and the real-time factor on one core for the
 default (checked, tolerance 1e-8) and the real-time setting (predicted,
-tolerance 1e-7), the cost of the parts of a step, and how the cost per step
-grows with the number of elements (a rotating BO-105-like blade, 10 -> 160).
+tolerance 1e-7), each through ``Integrator.step`` (one Python call per step,
+loads as PointLoad lists) and through ``Integrator.run`` in batches of 25
+steps (the node's batch: one 100 Hz publish period; the tip force given per
+step as ``load_values``); the cost of the parts of a step; the accuracy of
+each setting against a dt/8, tolerance 1e-12 reference over one revolution;
+and how the cost per step grows with the number of elements (a rotating
+BO-105-like blade, 10 -> 160).
 """
 from __future__ import annotations
 
@@ -32,7 +37,17 @@ def tip_load(beam: str, point: int, t: float) -> list[PointLoad]:
     return [PointLoad(beam, point, np.array([0.0, 0.0, 100.0 + 60.0 * np.sin(psi) + 30.0 * np.sin(2 * psi)]))]
 
 
-def _run(system, beam, point, options, static_options=None, revs=5, repeats=3):
+def tip_values(t0: float, n: int, dt: float = DT) -> np.ndarray:
+    """The tip force of ``tip_load`` at the end of each of n steps, (n, 1, 6)."""
+    psi = OMEGA * (t0 + dt * np.arange(1, n + 1))
+    v = np.zeros((n, 1, 6))
+    v[:, 0, 2] = 100.0 + 60.0 * np.sin(psi) + 30.0 * np.sin(2 * psi)
+    return v
+
+
+def _run(system, beam, point, options, static_options=None, revs=5, repeats=3, batch=0):
+    """Best of ``repeats``; ``batch`` > 0 steps through ``Integrator.run`` in
+    batches of that many steps, 0 through ``Integrator.step``."""
     kw = {} if static_options is None else {"static_options": static_options}
     base = Integrator.from_steady(system, Inputs(OMEGA), loads=tip_load(beam, point, 0.0), **kw)
     best = None
@@ -43,10 +58,16 @@ def _run(system, beam, point, options, static_options=None, revs=5, repeats=3):
         n = 360 * revs
         its = fac = 0
         t0 = time.perf_counter()
-        for k in range(n):
-            rep = integ.step(DT, loads=tip_load(beam, point, integ.t + DT))
-            its += rep.iterations
-            fac += rep.factorizations
+        if batch:
+            for _ in range(n // batch):
+                rep = integ.run(DT, batch, load_values=tip_values(integ.t, batch))
+                its += rep.iterations
+                fac += rep.factorizations
+        else:
+            for k in range(n):
+                rep = integ.step(DT, loads=tip_load(beam, point, integ.t + DT))
+                its += rep.iterations
+                fac += rep.factorizations
         wall = time.perf_counter() - t0
         row = {"us_per_step": wall / n * 1e6, "steps_per_s": n / wall, "real_time_factor": n * DT / wall,
                "iterations_per_step": its / n, "factorizations": fac}
@@ -59,9 +80,47 @@ def run_rotor() -> list[dict]:
     system, _, static_options = build_system(load_config(common.ROOT / "config" / "bo105_bmr.yaml"))
     rows = []
     for name, opts in (("checked, tol 1e-8 (default)", TimeOptions(tolerance=1e-8)),
-                       ("predicted, tol 1e-7 (real time)", TimeOptions(tolerance=1e-7, convergence="predicted"))):
-        r = _run(system, "blade", 20, opts, static_options)
-        rows.append({"case": f"bo105_bmr, {system.n} unknowns, {name}", **r})
+                       ("predicted, tol 1e-7 (real time)", TimeOptions(tolerance=1e-7, convergence="predicted")),
+                       ("predicted, tol 1e-7, constant-rate predictor",
+                        TimeOptions(tolerance=1e-7, convergence="predicted", predictor="constant"))):
+        for batch in (0, 25):
+            r = _run(system, "blade", 20, opts, static_options, batch=batch)
+            how = f"run() x {batch}" if batch else "step()"
+            rows.append({"case": f"bo105_bmr, {system.n} unknowns, {name}, {how}", **r})
+    return rows
+
+
+def run_accuracy() -> list[dict]:
+    """Tip displacement (m) and clevis force errors (relative) after one
+    revolution against a dt/8, tolerance 1e-12 reference (time-step plus
+    Newton error) and against tolerance 1e-12 at the same dt (Newton error
+    alone)."""
+    from bearingless_ros.analyses.results import beam_results, clevis_loads
+    system, _, static_options = build_system(load_config(common.ROOT / "config" / "bo105_bmr.yaml"))
+    base = Integrator.from_steady(system, Inputs(OMEGA), loads=tip_load("blade", 20, 0.0),
+                                  static_options=static_options)
+
+    def final(options, dt):
+        integ = Integrator(system, base.x, base.xdot, base.q_ref, base.inputs, loads=base.loads, options=options)
+        n = int(round(360 * DT / dt))
+        for _ in range(n // 40):
+            integ.run(dt, 40, load_values=tip_values(integ.t, 40, dt))
+        st = system.point_states(integ.x, integ.q_ref)
+        tip = beam_results(system, integ.x, integ.q_ref, st)["blade"].points[-1]
+        cl = {k: v.force for c in clevis_loads(system, integ.x, integ.q_ref, st).values() for k, v in c.items()}
+        return tip, cl
+
+    fine, same = final(TimeOptions(tolerance=1e-12), DT / 8), final(TimeOptions(tolerance=1e-12), DT)
+    rows = []
+    for name, opts in (("checked, tol 1e-8", TimeOptions(tolerance=1e-8)),
+                       ("predicted, tol 1e-7", TimeOptions(tolerance=1e-7, convergence="predicted"))):
+        tip, cl = final(opts, DT)
+        row = {"case": name}
+        for ref_name, (rt, rc) in (("vs dt/8", fine), ("Newton only", same)):
+            row[f"tip_error_m ({ref_name})"] = float(np.linalg.norm(tip - rt))
+            for k in ("flexbeam_1", "torque_tube", "blade"):
+                row[f"clevis_{k}_rel ({ref_name})"] = float(np.linalg.norm(cl[k] - rc[k]) / np.linalg.norm(rc[k]))
+        rows.append(row)
     return rows
 
 
@@ -80,11 +139,20 @@ def run_parts() -> dict:
     M = system.csc(0.55 * vx + 2800.0 * vxd)
     t_fac = common.timeit(lambda: SparseLU(M), repeat=30)
     lu, slu = SparseLU(M), splu(M, permc_spec="COLAMD")
+    from bearingless_ros.analyses.sparse_lu import coo_to_permuted
+    work = np.zeros(system.nnz)
+
+    def refresh():
+        system.residual(x, xd, inp, q, True)
+        coo_to_permuted(vx, vxd, 0.55, 2800.0, system._coo_to_csc, system._entry_scale, lu.b_from_a, work, lu.b_data)
+        lu.refactor(lu.b_data)
+    t_ref = common.timeit(refresh, repeat=100)
     b = np.random.default_rng(0).normal(size=system.n)
     t_sol = common.timeit(lambda: lu.solve(b), repeat=1000)
     t_slu = common.timeit(lambda: slu.solve(b), repeat=1000)
     return {"residual_us": t_res["median"] * 1e6, "residual_and_jacobian_us": t_jac["median"] * 1e6,
-            "factorize_ms": t_fac["median"] * 1e3, "solve_compiled_us": t_sol["median"] * 1e6,
+            "factorize_ms (SuperLU + structure)": t_fac["median"] * 1e3,
+            "refresh_us (Jacobian + in-place refactorisation)": t_ref["median"] * 1e6, "solve_compiled_us": t_sol["median"] * 1e6,
             "solve_superlu_us": t_slu["median"] * 1e6, "nnz_LU": lu.nnz, "nnz_matrix": M.nnz}
 
 
@@ -107,6 +175,8 @@ if __name__ == "__main__":
     print(common.machine())
     print(f"dt = {DT * 1e3:.4f} ms (1 deg azimuth at {OMEGA} rad/s)")
     common.print_rows(run_rotor())
+    print("accuracy after one revolution (bo105_bmr):")
+    common.print_rows(run_accuracy())
     print("parts of a step (bo105_bmr):")
     common.print_values(run_parts())
     common.print_rows(run_scaling())

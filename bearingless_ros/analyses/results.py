@@ -180,6 +180,24 @@ def _point_rotation(system, states, q_ref, ref) -> np.ndarray:
     return quaternion_to_matrix(quaternion_multiply(q_ref, wm_to_quaternion(th[ref.point]))) @ cab
 
 
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (np.cross costs ~20x more for one pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _clevis_joints(system: StructuralSystem) -> list:
+    """Per clevis, its member joints and their multiplier columns (cached on
+    the system: the expansion of a clevis into joints is fixed)."""
+    cached = getattr(system, "_clevis_joint_cache", None)
+    if cached is None:
+        by_name = {j.name: (j, cols) for j, cols in zip(system.joints, system.joint_cols)}
+        cached = [(c, [by_name[j.name] for j in c.joints({r: system.undeformed_position(r)
+                                                          for r in (c.master, *c.members)})])
+                  for c in system.clevises]
+        system._clevis_joint_cache = cached
+    return cached
+
+
 def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
                  states: dict | None = None) -> dict[str, dict[str, ConnectionLoad]]:
     """Per clevis, per beam: the load the beam transmits to the clevis.
@@ -189,18 +207,16 @@ def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
     master (blade root) receives ``-f_k`` and ``-m_k - (R d_k) x f_k`` from
     every member joint, so it transmits the negative of their sum.
     """
-    states = system.point_states(x, q_ref)
-    by_name = {j.name: (j, cols) for j, cols in zip(system.joints, system.joint_cols)}
+    states = system.point_states(x, q_ref) if states is None else states
     out = {}
-    for c in system.clevises:
+    for c, members in _clevis_joints(system):
         frame = _point_rotation(system, states, q_ref, c.master)
         u_m = states[c.master.beam][0][c.master.point]
         x_m = system.undeformed_position(c.master) + u_m
         loads = {}
         f_master = np.zeros(3)
         m_master = np.zeros(3)
-        for j in c.joints({r: system.undeformed_position(r) for r in (c.master, *c.members)}):
-            joint, cols = by_name[j.name]
+        for j, cols in members:
             lam = x[cols]
             f, m = lam[0:3], lam[3:6]
             u_s = states[j.slave.beam][0][j.slave.point]
@@ -208,7 +224,7 @@ def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
             loads[j.slave.beam] = ConnectionLoad(j.slave.beam, j.slave.point, x_s, -f, -m,
                                                  frame.T @ -f, frame.T @ -m)
             f_master += f
-            m_master += m + np.cross(x_s - x_m, f)
+            m_master += m + _cross3(x_s - x_m, f)
         loads[c.master.beam] = ConnectionLoad(c.master.beam, c.master.point, x_m, f_master, m_master,
                                               frame.T @ f_master, frame.T @ m_master)
         out[c.name] = loads
