@@ -190,7 +190,7 @@ class RotorNode(Node):
         self._next_pub = 1.0 / p["publish_rate"]
         # the stepping timer polls on the steady wall clock; simulated time is
         # read inside (a ROS-time timer would only fire as /clock advances)
-        self._timer = self.create_timer(min(0.01, 1.0 / p["publish_rate"]), self._on_timer,
+        self._timer = self.create_timer(min(0.002, 1.0 / p["publish_rate"]), self._on_timer,
                                         clock=RclClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"model {cfg.name!r} ({system.n} unknowns) from {self.config_path}; dt {p['time_step']:g} s, "
@@ -290,6 +290,14 @@ class RotorNode(Node):
             return math.inf
         return (time.monotonic() - self._wall0) * pacing
 
+    def _refresh_target(self, target: float, duration: float) -> float:
+        """The pacing target now (it moves on while the node steps), so that
+        the node does not trail wall time by a timer period."""
+        if not math.isfinite(target) or self.use_sim_time:
+            return target
+        now = self._target_time()
+        return min(now, duration) if duration > 0 else now
+
     def _on_timer(self) -> None:
         if self.done:
             return
@@ -305,6 +313,7 @@ class RotorNode(Node):
         self._drain()
         while self.runtime.time + 0.5 * self.runtime.dt <= target and time.monotonic() < budget_end:
             self._drain()                               # every input that arrived is used by the next step
+            target = self._refresh_target(target, duration)
             t_next = min(target, self._next_pub)
             w0 = time.monotonic()
             steps = self.runtime.advance(t_next, max_steps=200, retry=retry)

@@ -1,0 +1,157 @@
+"""Real-time benchmark of the whole rotor (issue 9), the way a stack runs it.
+
+The rotor node (its own process, real DDS on localhost) on
+config/bo105_rotor.yaml (4 BO-105/BMR blades) at 425 RPM from the steady
+state, ``pacing`` 1.0, all state topics at 100 Hz, recording on.  This
+process is the stack: it subscribes to every blade's pose and clevis
+topics and sends 20 load targets per blade at 100 Hz (one ``load`` message
+per target per 10 ms frame on each ``blade_<k>/load``; a slowly varying
+force on every blade node and the flexbeam tips).  To load the machine the
+way a compiled stack would, not the way Python message building would, it
+publishes pre-serialised CDR bytes and counts the state messages as raw
+bytes.
+
+Reported: the node's lag behind real time at the end and its maximum
+(from /diagnostics and its exit summary), late publish cycles, state
+messages received per topic per second here, load messages sent against
+received / applied / superseded by the node, and the CPU left idle on the
+machine's cores over the run (/proc/stat).  Goal (issue 9): lag within one
+publish period throughout, >= 99 % of 100 Hz per topic, no load lost,
+>= 30 % CPU left.
+
+    python bench/realtime_bench.py [--duration 60] [--blades-config config/bo105_rotor.yaml]
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import common
+import numpy as np
+
+sys.path.insert(0, str(common.ROOT / "test"))
+from test_ros_node import Peer, _finish, start_node  # noqa: E402
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+
+OMEGA = 44.506
+DT = 2 * np.pi / OMEGA / 360
+
+
+def _cpu() -> tuple[float, float]:
+    """(idle, total) jiffies of all cores."""
+    f = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    v = [float(x) for x in f]
+    return v[3] + v[4], sum(v[:8])
+
+
+def _targets() -> list[str]:
+    """20 load targets of one blade: blade nodes 1..16 (hub-aligned), flexbeam tips, torque-tube tip."""
+    return ([f"blade/node_{k}/hub_aligned" for k in range(5, 21)]
+            + ["flexbeam_1/tip/hub_aligned", "flexbeam_2/tip/hub_aligned", "torque_tube/tip/hub_aligned",
+               "blade/node_4/hub_aligned"])
+
+
+def run(config: Path, duration: float, domain: int = 93) -> dict:
+    from bearingless_ros.configuration.model_config import load_config
+    cfg = load_config(config)
+    n_blades = int(cfg.data["rotor"].get("blades", 1))
+    beams = [b["name"] for b in cfg.data["beams"]]
+    rec = Path(tempfile.mkdtemp()) / "realtime.mcap"
+    proc = start_node(domain, f"config_file:={config}", f"initial_rotor_speed:={OMEGA}",
+                      f"rotor_speed_command:={OMEGA}", "pacing:=1.0", f"duration:={duration}",
+                      "publish_rate:=100.0", f"record_path:={rec}", f"time_step:={DT}",
+                      env={"ROS_PYTHON_CHECK_FIELDS": "0"})
+    peer = Peer(domain)
+    counts: dict[str, int] = {}
+    first: dict[str, float] = {}
+    prefix = [("" if n_blades == 1 else f"/blade_{k}") for k in range(n_blades)]
+    topics = [f"{p}/beams/{b}/poses" for p in prefix for b in beams]
+    topics += [f"{p}/clevis/{b}/wrench" for p in prefix for b in beams]
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    for tp in topics:
+        counts[tp] = 0
+        mtype = PoseArray if tp.endswith("poses") else WrenchStamped
+
+        def cb(data, tp=tp):
+            if counts[tp] == 0:
+                first[tp] = time.monotonic()
+            counts[tp] += 1
+        peer.node.create_subscription(mtype, tp, cb, qos, raw=True)
+    peer.sub("/diagnostics", DiagnosticArray)
+    send_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    pubs = [peer.node.create_publisher(WrenchStamped, f"{p}/load", send_qos) for p in prefix]
+    targets = _targets()
+    sent = 0
+    try:
+        peer.pubs["load"] = pubs[0]
+        peer.wait_for_node(proc, "load", timeout=300.0)
+        peer.spin(60.0, lambda: all(counts[tp] > 0 for tp in topics))
+        peer.spin(30.0, lambda: bool(peer.msgs["/diagnostics"]))
+        sim0 = float({kv.key: kv.value for kv in peer.msgs["/diagnostics"][-1].status[0].values}["simulated_time_s"])
+        c0 = dict(counts)
+        idle0, tot0 = _cpu()
+        t_start = time.monotonic()
+        frame = 0
+        w = WrenchStamped()
+        while proc.poll() is None and time.monotonic() - t_start < duration + 30.0:
+            t_frame = t_start + 0.01 * frame
+            for k, pub in enumerate(pubs):
+                for i, tgt in enumerate(targets):
+                    w.header.frame_id = tgt
+                    w.wrench.force.z = float(5.0 * np.sin(0.5 * frame * 0.01 + i + k))
+                    pub.publish(serialize_message(w))
+                    sent += 1
+            frame += 1
+            while True:
+                peer.executor.spin_once(timeout_sec=max(0.0, t_frame + 0.01 - time.monotonic()))
+                if time.monotonic() >= t_frame + 0.01:
+                    break
+            if sim0 + time.monotonic() - t_start >= duration - 1.0:
+                break                                   # stop sending a second before the node's end
+        t_send_end = time.monotonic()
+        c1 = dict(counts)
+        idle1, tot1 = _cpu()
+        peer.spin(duration + 60.0, lambda: proc.poll() is not None)
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    m = re.search(r"inputs: (\d+) received \((\d+) load, (\d+) rotor_speed\), (\d+) loads applied, "
+                  r"(\d+) superseded.*?, (\d+) pending, (\d+) rejected", out)
+    diag = {kv.key: kv.value for kv in peer.msgs["/diagnostics"][-1].status[0].values} if peer.msgs["/diagnostics"] else {}
+    span = t_send_end - t_start
+    rates = {tp: (c1[tp] - c0[tp]) / span for tp in topics}       # while the stack was sending
+    row = {
+        "blades": n_blades, "topics_subscribed": len(topics), "load_targets_per_blade": len(targets),
+        "node_exit_code": code,
+        "loads_sent": sent, "loads_received_by_node": int(m.group(2)) if m else -1,
+        "loads_applied": int(m.group(4)) if m else -1, "loads_superseded": int(m.group(5)) if m else -1,
+        "loads_rejected": int(m.group(7)) if m else -1,
+        "lag_end_s": float(diag.get("lag_s", "nan")), "max_lag_s": float(diag.get("max_lag_s", "nan")),
+        "late_publish_cycles": int(diag.get("late_publish_cycles", -1)),
+        "real_time_factor": float(diag.get("real_time_factor", "nan")),
+        "stepping_real_time_factor": float(diag.get("stepping_real_time_factor", "nan")),
+        "min_rate_per_topic_hz": float(min(rates.values())), "median_rate_per_topic_hz": float(np.median(list(rates.values()))),
+        "cpu_idle_fraction": float((idle1 - idle0) / (tot1 - tot0)) if tot1 > tot0 else float("nan"),
+        "send_span_s": float(span),
+    }
+    if code != 0:
+        print(err[-3000:], file=sys.stderr)
+    return row
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=60.0, help="simulated (= wall) seconds")
+    ap.add_argument("--config", type=Path, default=common.ROOT / "config" / "bo105_rotor.yaml")
+    a = ap.parse_args()
+    print(common.machine().replace(", 1 core", ", 2 cores (node and stack share them)"))
+    r = run(a.config, a.duration)
+    common.print_values({k: v for k, v in r.items()})
