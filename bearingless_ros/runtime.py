@@ -1,36 +1,56 @@
 """A running rotor simulation: the solver API a ROS node (or a script) drives.
 
-``RotorRuntime`` owns the structural system and its time integrator and keeps
-the inputs of a live run: the commanded rotor speed (approached along a
-smooth ramp), and point loads on named targets that hold until replaced.
-``advance(t)`` steps the simulation up to time ``t``; a step that fails after
-the integrator's cut-backs does not stop the run: the last good state is
-kept, the failure is reported in ``status``, and stepping is retried once the
-inputs change (or when the caller asks for a retry).
+``RotorRuntime`` owns the blades of a rotor, each a structural system with
+its own time integrator, loads and status, and keeps the inputs of a live
+run: the commanded rotor speed (one for the whole rotor, approached along a
+smooth ramp), and point loads on named targets of a blade that hold until
+replaced.  ``advance(t)`` steps every blade up to time ``t``; a step that
+fails after the integrator's cut-backs does not stop the run: the last good
+state is kept, the failure is reported in ``status``, and stepping is
+retried once the inputs change (or when the caller asks for a retry).
+
+Blades (``rotor.blades`` = N in the model file, docs/config.md): N identical
+blades at azimuths ``psi_k = 2 pi k / N`` about hub z in the same rotating
+hub frame (``blades.py``).  Each is solved in its own blade-aligned frame,
+the model file's frame; ``snapshot(k)`` turns blade k's results into hub
+frame components (the only place where that rotation is applied).  The
+blades step in lock-step: after ``advance`` every blade is at the same time;
+when one fails, the others are set back to the last time all of them
+reached.  With N > 1 they step in parallel on a thread pool (the compiled
+Newton kernel releases the GIL; measurements in docs/performance.md).
 
 Targets are beam points named ``<beam>/node_<k>`` (k = 0..N), with the
 aliases ``<beam>/root`` (k = 0) and ``<beam>/tip`` (k = N).  A load given in
 the target's own frame is a follower load (it turns with the section); in
-``<target>/hub_aligned`` it is a dead load with hub-frame components.  Both
-act at the point.
+``<target>/hub_aligned`` it is a dead load with hub-frame (``rotor_hub``)
+components.  Both act at the point.
+
+Not thread-safe: call the input methods between ``advance`` calls, from the
+thread that calls ``advance``.
 """
 from __future__ import annotations
 
 import math
+import os
 import re
-from dataclasses import dataclass, field
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
+from typing import Sequence
 
 import numpy as np
 
 from .analyses.dynamics import IntegrationError, Integrator, TimeOptions
-from .analyses.results import Probe, beam_results, clevis_loads, hub_reactions
+from .analyses.results import BeamResult, ConnectionLoad, Probe, beam_results, clevis_loads, hub_reactions
 from .analyses.static import StaticOptions
+from .blades import azimuth_matrix, blade_azimuth, blade_prefix, rotate_quaternions
 from .mechanics.beam import PointLoad
 from .mechanics.system import Inputs, StructuralSystem
 
-__all__ = ["RotorRuntime", "SpeedRamp", "RuntimeStatus", "InputError", "parse_target"]
+__all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "RuntimeStatus", "InputError", "parse_target",
+           "blade_prefix"]
 
 _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(?P<k>\d+))(?P<hub>/hub_aligned)?$")
+_RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
 
 
 class InputError(ValueError):
@@ -76,7 +96,7 @@ class SpeedRamp:
 
 @dataclass
 class RuntimeStatus:
-    """Solver state for diagnostics."""
+    """Solver state for diagnostics (of one blade, or of the rotor)."""
 
     level: str = "OK"                 # OK, WARN, ERROR
     message: str = "running"
@@ -92,57 +112,201 @@ class RuntimeStatus:
     substeps: int = 0
 
 
+class Blade:
+    """One blade of the rotor: its structural system, integrator, loads,
+    pending inputs and status, all in the blade's own frame.
+
+    ``index`` k, ``azimuth`` psi_k (rad); ``loads`` are the point loads the
+    integrator applies (blade-frame components for dead loads).
+    """
+
+    def __init__(self, index: int, azimuth: float, system: StructuralSystem) -> None:
+        self.index = index
+        self.azimuth = float(azimuth)
+        self.system = system
+        self.integrator: Integrator | None = None        # set by the runtime (steady start)
+        self.status = RuntimeStatus()
+        self._loads: dict[tuple[str, int, bool], PointLoad] = {
+            (ld.beam, ld.point, bool(ld.follower)): ld for ld in system.point_loads}
+        self._load_list = list(self._loads.values())
+        self._pending: set = set()
+        self._stalled_since: float | None = None
+        self._inputs_changed = False
+
+    @property
+    def loads(self) -> list[PointLoad]:
+        return list(self._load_list)
+
+    @property
+    def stalled(self) -> bool:
+        return self._stalled_since is not None
+
+    def _set_load(self, key: tuple[str, int, bool], load: PointLoad) -> None:
+        if key in self._pending:
+            self.status.superseded_inputs += 1
+        self._pending.add(key)
+        self._loads[key] = load
+        self._load_list = list(self._loads.values())
+        self._inputs_changed = True
+
+    def _run(self, t_end: float, max_steps: int | None, dt: float, ramp: SpeedRamp) -> int:
+        """Step this blade until ``t_end`` (at most ``max_steps``), stopping
+        at a failed step; returns the steps taken.  Runs on a pool thread."""
+        integ, st = self.integrator, self.status
+        steps = 0
+        while integ.t + 0.5 * dt <= t_end and (max_steps is None or steps < max_steps):
+            t1 = integ.t + dt
+            try:
+                rep = integ.step(dt, Inputs(rotor_speed=ramp(t1)), self._load_list)
+            except IntegrationError as exc:
+                st.level = "ERROR"
+                st.message = "solver diverged; holding the last good state"
+                st.last_error = str(exc)
+                st.failures += 1
+                st.last_residual = exc.residual
+                if self._stalled_since is None:
+                    self._stalled_since = integ.t
+                self._inputs_changed = False
+                break
+            self._inputs_changed = False
+            self._pending.clear()
+            self._stalled_since = None
+            st.steps += 1
+            st.last_iterations = rep.iterations
+            st.last_residual = rep.residual_norm
+            st.substeps = rep.substeps
+            if st.level == "ERROR":
+                st.message = "recovered"
+            st.level = "WARN" if rep.substeps > 1 else "OK"
+            if st.level == "OK":
+                st.message = "running"
+            steps += 1
+        return steps
+
+    def _save(self) -> tuple:
+        """What ``_restore`` needs to set the blade back to now."""
+        i = self.integrator
+        return ((i.t, i.x.copy(), i.xdot.copy(), i.inputs, i.loads, i.steps, i.last_report),
+                replace(self.status), set(self._pending), self._stalled_since, self._inputs_changed)
+
+    def _restore(self, saved: tuple) -> None:
+        i = self.integrator
+        (i.t, x, xdot, i.inputs, i.loads, i.steps, i.last_report), status, pending, stalled, changed = saved
+        i.x, i.xdot = x.copy(), xdot.copy()
+        self.status, self._pending, self._stalled_since, self._inputs_changed = replace(status), set(pending), \
+            stalled, changed
+
+
 class RotorRuntime:
-    """Live simulation of a rotor model.
+    """Live simulation of a rotor of one or more identical blades.
 
     Parameters
     ----------
-    system : the structural model (its point loads are the initial loads)
+    system : the structural model of a blade (its point loads are the
+        initial loads), or a sequence of N independent instances of the same
+        model, one per blade (blade k = ``system[k]``); ``from_config``
+        builds them from a model file's ``rotor.blades``
     dt : integrator time step (s)
     rotor_acceleration : peak angular acceleration of speed changes (rad/s^2)
     max_rotor_speed : largest accepted speed command (rad/s)
     max_force, max_moment : largest accepted load magnitudes (N, N m)
     initial_speed : rotor speed of the initial steady state (rad/s)
+    workers : threads stepping the blades (default: one per core, at most
+        one per blade; 1 steps them one after the other in the caller)
     """
 
-    def __init__(self, system: StructuralSystem, dt: float, rotor_acceleration: float = 20.0,
-                 max_rotor_speed: float = 100.0, max_force: float = 1e5, max_moment: float = 1e5,
-                 initial_speed: float = 0.0, options: TimeOptions = TimeOptions(),
-                 static_options: StaticOptions = StaticOptions()) -> None:
+    def __init__(self, system: StructuralSystem | Sequence[StructuralSystem], dt: float,
+                 rotor_acceleration: float = 20.0, max_rotor_speed: float = 100.0, max_force: float = 1e5,
+                 max_moment: float = 1e5, initial_speed: float = 0.0, options: TimeOptions = TimeOptions(),
+                 static_options: StaticOptions = StaticOptions(), workers: int | None = None) -> None:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be positive, got {dt}")
-        self.system = system
+        systems = [system] if isinstance(system, StructuralSystem) else list(system)
+        if not systems:
+            raise ValueError("a rotor needs at least one blade system")
+        for k, s in enumerate(systems):
+            if any(s is o for o in systems[:k]):
+                raise ValueError(f"blade {k} shares its StructuralSystem with another blade; "
+                                 "give one instance per blade (RotorRuntime.from_config builds them)")
+            if s.n != systems[0].n or list(s.beam_index) != list(systems[0].beam_index):
+                raise ValueError(f"blade {k}'s model differs from blade 0's (the blades must be identical)")
         self.dt = float(dt)
         self.rotor_acceleration = float(rotor_acceleration)
         self.max_rotor_speed = float(max_rotor_speed)
         self.max_force, self.max_moment = float(max_force), float(max_moment)
-        self._loads: dict[tuple[str, int, bool], PointLoad] = {}
-        for ld in system.point_loads:
-            self._loads[(ld.beam, ld.point, bool(ld.follower))] = ld
-        self._load_list = list(self._loads.values())
-        self.integrator = Integrator.from_steady(system, Inputs(rotor_speed=initial_speed), self._load_list,
-                                                 options, static_options)
-        self.integrator.warm_up(self.dt)
+        n = len(systems)
+        self._blades: list[Blade] = []
+        for k, s in enumerate(systems):
+            b = Blade(k, blade_azimuth(k, n), s)
+            b.integrator = Integrator.from_steady(s, Inputs(rotor_speed=initial_speed), b._load_list, options,
+                                                  static_options)
+            b.integrator.warm_up(self.dt)
+            self._blades.append(b)
+        self.blades: tuple[Blade, ...] = tuple(self._blades)
         self.ramp = SpeedRamp(initial_speed, initial_speed, 0.0, 0.0)
-        self.status = RuntimeStatus()
-        self._stalled_since: float | None = None
-        self._inputs_changed = False
-        self._pending: set = set()
-        self._targets: dict[str, tuple[str, int, bool]] = {}     # parsed load frame ids
-        self.probe = Probe(system)
+        self._rejected = 0                # rotor-level rejections (speed commands, blade indices)
+        self.workers = max(1, min(n, os.cpu_count() or 1) if workers is None else min(int(workers), n))
+        self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="blade") if self.workers > 1 else None
+        # blade 0, as the single-blade API had them
+        self.system = systems[0]
+        self.integrator = self._blades[0].integrator
+        self.probe = Probe(self.system)
+
+    @classmethod
+    def from_config(cls, config, dt: float, **kwargs) -> "RotorRuntime":
+        """The rotor of a validated model file (``load_config``): N =
+        ``rotor.blades`` blades, each built from the file; ``static_options``
+        default to the file's solver settings."""
+        from .configuration.model_config import build_system
+
+        systems = []
+        for _ in range(config.n_blades):
+            system, _, static_options = build_system(config)
+            systems.append(system)
+        kwargs.setdefault("static_options", static_options)
+        return cls(systems, dt, **kwargs)
+
+    def close(self) -> None:
+        """Stop the stepping threads (a later ``advance`` steps in the caller)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+            self.workers = 1
+
+    def __enter__(self) -> "RotorRuntime":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ blades
+    @property
+    def n_blades(self) -> int:
+        return len(self._blades)
+
+    def blade_prefix(self, k: int) -> str:
+        """Topic prefix of blade k (``blades.blade_prefix``): ``""`` for a
+        single blade, else ``"blade_<k>/"``."""
+        return blade_prefix(k, self.n_blades)
+
+    def _blade(self, k) -> Blade:
+        """Blade k, or ``InputError`` naming the valid indices."""
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= int(k) < self.n_blades:
+            raise InputError(f"blade {k!r} does not exist; the rotor has blades 0..{self.n_blades - 1}")
+        return self._blades[int(k)]
 
     # ------------------------------------------------------------------ inputs
     @property
     def time(self) -> float:
-        return self.integrator.t
+        return self._blades[0].integrator.t
 
     @property
     def rotor_speed(self) -> float:
         """Current hub speed (rad/s)."""
-        return self.integrator.inputs.rotor_speed
+        return self._blades[0].integrator.inputs.rotor_speed
 
     def command_rotor_speed(self, value: float) -> None:
-        """Ramp the hub speed to ``value`` (rad/s) from now."""
+        """Ramp the hub speed to ``value`` (rad/s) from now (all blades)."""
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             self._reject(f"rotor speed command {value!r} is not a finite number")
         if value < 0.0 or value > self.max_rotor_speed:
@@ -151,118 +315,154 @@ class RotorRuntime:
         current = self.ramp(now)
         duration = 0.5 * math.pi * abs(value - current) / self.rotor_acceleration
         self.ramp = SpeedRamp(current, float(value), now, duration)
-        self._inputs_changed = True
+        for b in self._blades:
+            b._inputs_changed = True
 
-    def set_load(self, target: str, force, moment) -> tuple[str, int, bool]:
-        """Apply (replace) the point load on a target frame id; returns
-        ``(beam, point, follower)``.  Force in N, moment in N m."""
-        parsed = self._targets.get(target)
-        if parsed is None:
-            try:
-                parsed = parse_target(self.system, target)
-            except InputError as exc:
-                self._reject(str(exc))
-            if len(self._targets) < 10000:
-                self._targets[target] = parsed
-        beam, point, follower = parsed
+    def set_load(self, target: str, force, moment, blade: int = 0) -> tuple[str, int, bool]:
+        """Apply (replace) the point load on a target frame id of ``blade``;
+        returns ``(beam, point, follower)``.  Force in N, moment in N m; a
+        ``/hub_aligned`` load in ``rotor_hub`` components (turned into the
+        blade's frame here), a follower load in the section frame."""
+        try:
+            b = self._blade(blade)
+        except InputError as exc:
+            self._reject(str(exc))
+        try:
+            beam, point, follower = parse_target(b.system, target)
+        except InputError as exc:
+            self._reject(str(exc), b)
         f = np.asarray(force, dtype=float).reshape(3)
         m = np.asarray(moment, dtype=float).reshape(3)
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(m))):
-            self._reject(f"load on {target!r} has non-finite components")
+            self._reject(f"load on {target!r} has non-finite components", b)
         if np.linalg.norm(f) > self.max_force or np.linalg.norm(m) > self.max_moment:
             self._reject(f"load on {target!r} exceeds the limits |F| <= {self.max_force:g} N, "
-                         f"|M| <= {self.max_moment:g} N m")
-        key = (beam, point, follower)
-        if key in self._pending:
-            self.status.superseded_inputs += 1
-        self._pending.add(key)
-        self._loads[key] = PointLoad(beam, point, f, m, follower)
-        self._load_list = list(self._loads.values())
-        self._inputs_changed = True
+                         f"|M| <= {self.max_moment:g} N m", b)
+        if not follower and b.azimuth != 0.0:
+            to_blade = azimuth_matrix(b.azimuth).T           # hub -> blade frame: Rz(-psi_k)
+            f, m = to_blade @ f, to_blade @ m
+        b._set_load((beam, point, follower), PointLoad(beam, point, f, m, follower))
         return beam, point, follower
 
-    def _reject(self, why: str):
-        self.status.rejected_inputs += 1
+    def _reject(self, why: str, blade: Blade | None = None):
+        if blade is None:
+            self._rejected += 1
+        else:
+            blade.status.rejected_inputs += 1
         raise InputError(why)
 
     @property
     def loads(self) -> list[PointLoad]:
-        return list(self._load_list)
+        """Blade 0's point loads (``blades[k].loads`` for blade k)."""
+        return self._blades[0].loads
 
     # ------------------------------------------------------------------ stepping
     def advance(self, t_end: float, max_steps: int | None = None, retry: bool = False) -> int:
-        """Step until the simulated time reaches ``t_end`` (s); returns the
-        number of steps taken.  The steps run as one compiled batch
-        (``Integrator.run``): inputs set before the call are reached at the
-        end of the first step and held, the rotor speed follows its ramp step
-        by step.  Never raises for solver trouble: after a failed step the
-        runtime is *stalled* and tries again only when the inputs change or
-        ``retry`` is given."""
-        n = int(math.floor((t_end - self.time) / self.dt + 0.5))
-        if max_steps is not None:
-            n = min(n, int(max_steps))
-        if n <= 0:
+        """Step every blade until the simulated time reaches ``t_end`` (s);
+        returns the number of steps taken.  Never raises for solver trouble:
+        after a failed step the rotor is *stalled* (every blade holds the
+        state of the last time all reached) and tries again only when the
+        inputs of a stalled blade change or ``retry`` is given."""
+        stalled = [b for b in self._blades if b.stalled]
+        if stalled and not (retry or any(b._inputs_changed for b in stalled)):
             return 0
-        if self._stalled_since is not None and not (self._inputs_changed or retry):
-            return 0
-        t0 = self.time
-        speeds = np.array([self.ramp(t0 + (k + 1) * self.dt) for k in range(n)])
-        try:
-            rep = self.integrator.run(self.dt, n, speeds, self._load_list)
-        except IntegrationError as exc:
-            done = int(round((self.time - t0) / self.dt))
-            self._count_applied(done)
-            self.status.steps += done
-            self.status.level = "ERROR"
-            self.status.message = "solver diverged; holding the last good state"
-            self.status.last_error = str(exc)
-            self.status.failures += 1
-            self.status.last_residual = exc.residual
-            if self._stalled_since is None:
-                self._stalled_since = self.time
-            self._inputs_changed = False
-            return done
-        self._count_applied(n)
-        self._inputs_changed = False
-        self._stalled_since = None
-        self.status.steps += n
-        self.status.last_iterations = rep.iterations
-        self.status.last_residual = rep.residual_norm
-        self.status.substeps = rep.substeps
-        self.status.cutbacks += rep.cutbacks
-        if rep.cutbacks:
-            self.status.level = "WARN"
-            self.status.message = f"{rep.cutbacks} step(s) cut back (halved) to converge"
-        else:
-            self.status.level, self.status.message = "OK", "running"
-        return n
+        args = (t_end, max_steps, self.dt, self.ramp)
+        if len(self._blades) == 1:
+            return self._blades[0]._run(*args)
+        saved = [b._save() for b in self._blades]
+        counts = self._map(lambda b: b._run(*args), self._blades)
+        while True:                       # lock-step: set blades that got further back
+            m = min(counts)
+            ahead = [k for k, c in enumerate(counts) if c > m]
+            if not ahead:
+                return m
+            for k in ahead:
+                b = self._blades[k]
+                b._restore(saved[k])
+                counts[k] = b._run(t_end, m, self.dt, self.ramp)
 
-    def _count_applied(self, steps: int) -> None:
-        """Pending load inputs count as applied once a step has used them."""
-        if steps > 0 and self._pending:
-            self.status.applied_inputs += len(self._pending)
-            self._pending.clear()
+    def _map(self, fn, blades) -> list:
+        if self._pool is None:
+            return [fn(b) for b in blades]
+        return list(self._pool.map(fn, blades))
 
     @property
     def stalled(self) -> bool:
-        return self._stalled_since is not None
+        return any(b.stalled for b in self._blades)
+
+    @property
+    def status(self) -> RuntimeStatus:
+        """The rotor's status: the worst level of the blades (its message and
+        error named by blade when N > 1), the largest iteration count and
+        residual, summed failures and input counts (``blades[k].status``:
+        one blade's)."""
+        blades = self._blades
+        if len(blades) == 1:
+            st = replace(blades[0].status)
+            st.rejected_inputs += self._rejected
+            return st
+        worst = max(blades, key=lambda b: (_RANK[b.status.level], -b.index))
+        w = worst.status
+        tag = self.blade_prefix(worst.index).rstrip("/")
+        errors = [b for b in blades if b.status.last_error]
+        err = worst if w.last_error else (errors[0] if errors else None)
+        return RuntimeStatus(
+            level=w.level, message=w.message if w.level == "OK" else f"{tag}: {w.message}",
+            last_iterations=max(b.status.last_iterations for b in blades),
+            last_residual=max(b.status.last_residual for b in blades),
+            steps=min(b.status.steps for b in blades),
+            failures=sum(b.status.failures for b in blades),
+            rejected_inputs=self._rejected + sum(b.status.rejected_inputs for b in blades),
+            superseded_inputs=sum(b.status.superseded_inputs for b in blades),
+            last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
+            substeps=max(b.status.substeps for b in blades))
 
     # ------------------------------------------------------------------ outputs
-    def snapshot(self) -> "Snapshot":
-        """Per-beam arrays, clevis loads and hub reactions of the current state."""
-        integ = self.integrator
-        states = self.system.point_states(integ.x, integ.q_ref)
-        return Snapshot(self.time, self.rotor_speed, beam_results(self.system, integ.x, integ.q_ref, states),
-                        clevis_loads(self.system, integ.x, integ.q_ref, states),
-                        hub_reactions(self.system, integ.x, integ.q_ref, states))
+    def snapshot(self, blade: int = 0) -> "Snapshot":
+        """Blade ``blade``'s per-beam arrays, clevis loads and hub reactions of
+        the current state, in the hub frame ``rotor_hub``."""
+        b = self._blade(blade)
+        integ = b.integrator
+        states = b.system.point_states(integ.x, integ.q_ref)
+        snap = Snapshot(integ.t, integ.inputs.rotor_speed,
+                        beam_results(b.system, integ.x, integ.q_ref, states),
+                        clevis_loads(b.system, integ.x, integ.q_ref, states),
+                        hub_reactions(b.system, integ.x, integ.q_ref, states), b.index, b.azimuth)
+        return _to_hub_frame(snap) if b.azimuth != 0.0 else snap
 
 
 @dataclass
 class Snapshot:
-    """State of a running rotor at one time (hub frame a, SI units)."""
+    """State of one blade of a running rotor at one time (hub frame
+    ``rotor_hub``, SI units); ``blade`` k at ``azimuth`` psi_k (rad)."""
 
     time: float
     rotor_speed: float
     beams: dict = field(default_factory=dict)
     clevis: dict = field(default_factory=dict)
     hub: dict = field(default_factory=dict)
+    blade: int = 0
+    azimuth: float = 0.0
+
+
+def _to_hub_frame(snap: Snapshot) -> Snapshot:
+    """A blade-frame snapshot seen from the hub frame: every hub-frame vector
+    rotated by Rz(psi), every orientation left-multiplied by qz(psi); values
+    in section or connection frames turn with the blade and stay as they are.
+    The one place where a blade's results are rotated."""
+    R = azimuth_matrix(snap.azimuth)
+
+    def vec(v):
+        return np.asarray(v) @ R.T
+
+    def conn(c: ConnectionLoad) -> ConnectionLoad:
+        return replace(c, position=vec(c.position), force=vec(c.force), moment=vec(c.moment))
+
+    beams = {name: BeamResult(name=b.name, s=b.s, points=vec(b.points), displacements=vec(b.displacements),
+                              rotations=vec(b.rotations), orientations=rotate_quaternions(snap.azimuth, b.orientations),
+                              s_elements=b.s_elements, forces=b.forces, moments=b.moments,
+                              forces_hub=vec(b.forces_hub), moments_hub=vec(b.moments_hub))
+             for name, b in snap.beams.items()}
+    clevis = {c: {beam: conn(ld) for beam, ld in loads.items()} for c, loads in snap.clevis.items()}
+    hub = {beam: conn(ld) for beam, ld in snap.hub.items()}
+    return replace(snap, beams=beams, clevis=clevis, hub=hub)

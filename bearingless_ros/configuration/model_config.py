@@ -27,9 +27,10 @@ from .schema import (
 )
 
 __all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "ConfigError", "yaml_load", "read_yaml",
-           "resolve_point"]
+           "resolve_point", "MAX_BLADES"]
 
 NAME = r"[A-Za-z][A-Za-z0-9_]*"
+MAX_BLADES = 16                  # largest accepted rotor.blades (real rotors have up to 8)
 
 # --------------------------------------------------------------------- specs
 def _pos(doc, unit, default=None, **kw):
@@ -229,6 +230,11 @@ ROTOR = Record(
                                exclusive_minimum=True, maximum=1e4),
         "gravity": Vector(doc="gravitational acceleration in the hub frame", unit="m/s^2",
                           default=[0.0, 0.0, 0.0]),
+        "blades": Number(doc="number N of identical blades, blade k at azimuth 2 pi k / N about hub z "
+                             "(each the model's beams, supports and loads in its own blade-aligned frame); "
+                             "the node and `RotorRuntime` run all of them, `static`, `modes` and "
+                             "`simulate` analyse one (the blades are independent)",
+                         integer=True, minimum=1, maximum=MAX_BLADES, default=1),
     },
 )
 
@@ -369,6 +375,11 @@ class ModelConfig:
     @property
     def name(self) -> str:
         return self.data["name"]
+
+    @property
+    def n_blades(self) -> int:
+        """``rotor.blades``: the number of identical blades of the rotor."""
+        return int(self.data["rotor"]["blades"])
 
 
 def _merge(base: dict, over: dict) -> dict:
