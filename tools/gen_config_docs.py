@@ -5,7 +5,8 @@ import sys
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bearingless_ros.configuration.docs import config_reference, logs_reference  # noqa: E402
+from bearingless_ros.configuration.docs import config_reference  # noqa: E402
+from bearingless_ros.logs.docs import logs_reference  # noqa: E402
 
 if __name__ == "__main__":
     (ROOT / "docs" / "config.md").write_text(config_reference())

@@ -83,7 +83,8 @@ class Number(Spec):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             if isinstance(value, str) and self.allow_infinite and value.strip().lower() in ("inf", ".inf", "rigid"):
                 return math.inf
-            raise ConfigError(file, path, f"must be a {self.type_name()}, got {_describe(value)}")
+            article = "an" if self.integer else "a"
+            raise ConfigError(file, path, f"must be {article} {self.type_name()}, got {_describe(value)}")
         if self.integer and not float(value).is_integer():
             raise ConfigError(file, path, f"must be an integer, got {_describe(value)}")
         v = int(value) if self.integer else float(value)

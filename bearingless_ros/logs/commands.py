@@ -49,6 +49,10 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
                      f"{rotor.get('nominal_speed', 0.0):g} rad/s")
     elif "model" in log.metadata:
         lines.append(f"model {log.metadata['model']!r} (no model text recorded)")
+    if d.n_blades > 1:
+        az = ", ".join(f"{np.degrees(psi):g}" for psi in d.blades.values())
+        lines.append(f"blades: {d.n_blades} ({', '.join(f'blade_{k}' for k in d.blades)}) at azimuths {az} deg; "
+                     "per-blade topics and quantities under blade_<k>/")
     lines.append("topics:")
     dur = max(log.duration, 1e-12)
     for t in sorted(log.topics.values(), key=lambda t: t.name):

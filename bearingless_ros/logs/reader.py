@@ -8,15 +8,19 @@ compiled from the ``ros2msg`` definition, ``cdr.py``; mcap-ros2's generic
 decoder for definitions that one does not handle), not through assumptions
 about the writer.
 
-Topics recognised (under an optional namespace ``<ns>``)::
+Topics recognised (under an optional namespace ``<ns>``, and for a rotor of
+N > 1 blades with the blade prefix ``<b>`` = ``/blade_<k>``, ``blades.py``)::
 
-    <ns>/beams/<beam>/poses     geometry_msgs/msg/PoseArray      node positions
-    <ns>/clevis/<beam>/wrench   geometry_msgs/msg/WrenchStamped  load the beam transmits to the clevis
-    <ns>/hub/<beam>/wrench      geometry_msgs/msg/WrenchStamped  hub reaction on the beam
-    <ns>/hub/rotor_speed        std_msgs/msg/Float64             actual rotor speed
-    <ns>/rotor_speed            std_msgs/msg/Float64             speed commands (inputs)
-    <ns>/load                   geometry_msgs/msg/WrenchStamped  load inputs
-    /diagnostics                diagnostic_msgs/msg/DiagnosticArray
+    <ns><b>/beams/<beam>/poses     geometry_msgs/msg/PoseArray      node positions
+    <ns><b>/clevis/<beam>/wrench   geometry_msgs/msg/WrenchStamped  load the beam transmits to the clevis
+    <ns><b>/hub/<beam>/wrench      geometry_msgs/msg/WrenchStamped  hub reaction on the beam
+    <ns><b>/load                   geometry_msgs/msg/WrenchStamped  load inputs
+    <ns>/hub/rotor_speed           std_msgs/msg/Float64             actual rotor speed
+    <ns>/rotor_speed               std_msgs/msg/Float64             speed commands (inputs)
+    /diagnostics                   diagnostic_msgs/msg/DiagnosticArray
+
+Per-blade series are keyed by the topic-relative name of the beam: ``blade``
+for a single blade, ``blade_<k>/blade`` for blade k of N > 1.
 
 Times are seconds since the first message of the run (header stamps where
 messages have them, else the log time).
@@ -30,16 +34,21 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from typing import NamedTuple
+
 import numpy as np
 
+from ..blades import azimuth_matrix, blade_azimuth, blade_prefix, split_blade
 from .cdr import Unsupported, compile_schema, to_rows
 
-__all__ = ["LogError", "RunLog", "RunData", "Series"]
+__all__ = ["LogError", "RunLog", "RunData", "Series", "LoadInput"]
 
 MAGIC = b"\x89MCAP0\r\n"
-_POSES = re.compile(r"^(?P<ns>.*?)/beams/(?P<beam>[^/]+)/poses$")
-_CLEVIS = re.compile(r"^(?P<ns>.*?)/clevis/(?P<beam>[^/]+)/wrench$")
-_HUB = re.compile(r"^(?P<ns>.*?)/hub/(?P<beam>[^/]+)/wrench$")
+_BLADE = r"(?:/blade_(?P<blade>0|[1-9][0-9]*))?"
+_POSES = re.compile(rf"^(?P<ns>.*?){_BLADE}/beams/(?P<beam>[^/]+)/poses$")
+_CLEVIS = re.compile(rf"^(?P<ns>.*?){_BLADE}/clevis/(?P<beam>[^/]+)/wrench$")
+_HUB = re.compile(rf"^(?P<ns>.*?){_BLADE}/hub/(?P<beam>[^/]+)/wrench$")
+_LOAD = re.compile(rf"^(?P<ns>.*?){_BLADE}/load$")
 _WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
 
 
@@ -61,6 +70,18 @@ class Series:
         return len(self.time)
 
 
+class LoadInput(NamedTuple):
+    """One load input received: ``time`` (s since the start), the target
+    ``frame_id``, ``force`` (3,) N and ``moment`` (3,) N m as sent, and the
+    ``blade`` it was sent to (0 for a single-blade rotor)."""
+
+    time: float
+    frame_id: str
+    force: np.ndarray
+    moment: np.ndarray
+    blade: int = 0
+
+
 @dataclass
 class TopicInfo:
     name: str
@@ -74,15 +95,22 @@ class TopicInfo:
 class RunData:
     """Time series of one run (see module docstring for the topics).
 
-    nodes[beam] : Series (k, n_nodes, 3) positions, m (rotor_hub)
-    tip[beam] : Series (k, 3) tip position, m
-    tip_displacement[beam] : Series (k, 3), m, relative to the undeformed
-        tip when the model is in the file's metadata, else to the first sample
-    clevis[beam], hub[beam] : Series (k, 6) fx, fy, fz (N), mx, my, mz (N m)
+    Per-blade series are keyed by ``<prefix><beam>``: the bare beam name for
+    a single blade, ``blade_<k>/<beam>`` for blade k of N > 1
+    (``blades.split_blade`` splits a key).
+
+    nodes[key] : Series (k, n_nodes, 3) positions, m (rotor_hub)
+    tip[key] : Series (k, 3) tip position, m
+    tip_displacement[key] : Series (k, 3), m, relative to the undeformed
+        tip (blade k's: turned by psi_k) when the model is in the file's
+        metadata, else to the first sample
+    clevis[key], hub[key] : Series (k, 6) fx, fy, fz (N), mx, my, mz (N m)
     rotor_speed : Series (k,) actual speed, rad/s (hub/rotor_speed, or the
         diagnostics when absent)
     rotor_speed_command : Series (k,) commands received, rad/s
-    loads : list of (time, frame_id, force (3,), moment (3,)) inputs received
+    loads : list of ``LoadInput`` (time, frame_id, force (3,), moment (3,),
+        blade) inputs received
+    blades : {k: psi_k} azimuth (rad) of every blade, ``{0: 0.0}`` for one
     diagnostics : Series (k, m) numeric diagnostic values, ``columns`` their keys;
         ``diagnostic_levels`` (k,) 0 OK, 1 WARN, 2 ERROR, ``diagnostic_messages``
     """
@@ -102,10 +130,16 @@ class RunData:
     diagnostic_messages: list = field(default_factory=list)
     messages: int = 0
     truncated: bool = False
+    blades: dict = field(default_factory=lambda: {0: 0.0})
 
     @property
     def beams(self) -> list[str]:
+        """Keys of the pose series (``blade_<k>/<beam>`` with N > 1 blades)."""
         return list(self.nodes)
+
+    @property
+    def n_blades(self) -> int:
+        return len(self.blades)
 
     def to_frame(self, quantity: str):
         """A tidy pandas DataFrame of one quantity (columns in docs/logs.md):
@@ -262,6 +296,19 @@ class RunLog:
         return found[0]
 
     @property
+    def n_blades(self) -> int:
+        """Blades of the recorded rotor: ``rotor.blades`` of the recorded
+        model when it has blade topics, else one more than the largest
+        ``blade_<k>`` prefix of the rotor topics (1 without prefixes)."""
+        ks = [int(m.group("blade")) for t in self.topics for m in [_POSES.match(t) or _CLEVIS.match(t)]
+              if m and m.group("ns") == self.namespace and m.group("blade") is not None]
+        if not ks:
+            return 1
+        cfg = self.model_config() or {}
+        n = (cfg.get("rotor") or {}).get("blades") if isinstance(cfg, dict) else None
+        return n if isinstance(n, int) and n > max(ks) else max(ks) + 1
+
+    @property
     def duration(self) -> float:
         return (self.end_ns - self.start_ns) * 1e-9
 
@@ -369,23 +416,27 @@ class RunLog:
         """Stream the run once into ``RunData`` (``start``/``end`` in s since the
         start of the run; ``every`` keeps every k-th pose/wrench sample)."""
         ns = self.namespace
+        n_blades = self.n_blades
         want = {}
         for t in self.topics:
-            for kind, rx in (("poses", _POSES), ("clevis", _CLEVIS), ("hub", _HUB)):
+            for kind, rx in (("poses", _POSES), ("clevis", _CLEVIS), ("hub", _HUB), ("load", _LOAD)):
                 m = rx.match(t)
                 if m and m.group("ns") == ns:
-                    want[t] = (kind, m.group("beam"))
+                    k = m.group("blade")
+                    prefix = "" if k is None else blade_prefix(int(k), n_blades)
+                    want[t] = (kind, None if kind == "load" else prefix + m.group("beam"),
+                               0 if k is None else int(k))
         for name, kind in ((f"{ns}/hub/rotor_speed", "speed"), (f"{ns}/rotor_speed", "command"),
-                           (f"{ns}/load", "load"), ("/diagnostics", "diag")):
+                           ("/diagnostics", "diag")):
             if name in self.topics:
-                want[name] = (kind, None)
+                want[name] = (kind, None, 0)
         t0 = self._first_stamp(want)
         acc: dict = {}
         seen: dict = {}
-        data = RunData(start=0.0)
+        data = RunData(start=0.0, blades={k: blade_azimuth(k, n_blades) for k in range(n_blades)})
         self.truncated_at = None
         for topic, log_ns, msg in self.messages(want, progress, ordered=False):
-            kind, beam = want[topic]
+            kind, beam, blade = want[topic]
             stamp = _stamp_ns(msg)
             t_ns = stamp if stamp is not None else int(log_ns)
             tr = (t_ns - t0) * 1e-9            # integer ns first: no loss at epoch-size stamps
@@ -413,8 +464,8 @@ class RunLog:
                 rec[1].append(float(msg.data))
             elif kind == "load":
                 w = msg.wrench
-                data.loads.append((tr, msg.header.frame_id, np.array([w.force.x, w.force.y, w.force.z]),
-                                   np.array([w.torque.x, w.torque.y, w.torque.z])))
+                data.loads.append(LoadInput(tr, msg.header.frame_id, np.array([w.force.x, w.force.y, w.force.z]),
+                                            np.array([w.torque.x, w.torque.y, w.torque.z]), blade))
             elif kind == "diag":
                 for st in msg.status:
                     if "solver" not in st.name or (ns and not st.name.startswith(ns + "/")):
@@ -434,7 +485,7 @@ class RunLog:
         data.start_ns = int(t0)
         data.start = data.start_ns * 1e-9
         data.truncated = self.truncated_at is not None
-        data.loads.sort(key=lambda ld: ld[0])
+        data.loads.sort(key=lambda ld: (ld.time, ld.blade))
         undeformed = self._undeformed_tips()
         for (kind, beam), rec in acc.items():
             t = np.array(rec[0])
@@ -448,8 +499,12 @@ class RunLog:
                     data.nodes[beam] = Series(t, arr, ("x", "y", "z"), "m")
                 tip = arr[:, -1, :]
                 data.tip[beam] = Series(t, tip, ("x", "y", "z"), "m")
-                ref = undeformed.get(beam)
-                ref_tip = ref[-1] if ref is not None and len(ref) == arr.shape[1] else tip[0]
+                k, name = split_blade(beam)
+                ref = undeformed.get(name)
+                if ref is None or len(ref) != arr.shape[1]:
+                    ref_tip = tip[0]
+                else:                          # blade k's undeformed tip: the model's, turned by psi_k
+                    ref_tip = ref[-1] if k is None else azimuth_matrix(data.blades[k]) @ ref[-1]
                 data.tip_displacement[beam] = Series(t, tip - ref_tip, ("x", "y", "z"), "m")
             elif kind in ("clevis", "hub"):
                 getattr(data, kind)[beam] = Series(t, np.array(rec[1]), _WRENCH, "N, N m")

@@ -1,38 +1,45 @@
 """Tidy tables of a run (CSV, Parquet and DataFrame layout).
 
-One table per quantity, one row per sample (and per beam / node / target),
-columns with their unit in the name.  ``COLUMNS`` documents every column and
-renders the reference in docs/logs.md.
+One table per quantity, one row per sample (and per blade / beam / node /
+target), columns with their unit in the name.  Per-blade tables have a
+``blade`` column (the blade index k, 0 for a single-blade rotor) next to the
+bare ``beam`` name, so one layout serves any number of blades.  ``COLUMNS``
+documents every column and renders the reference in docs/logs.md.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ..blades import split_blade
+
 __all__ = ["COLUMNS", "build_tables", "render_markdown"]
 
+_T = ("time_s", "time since the start of the run, s")
+_B = ("blade", "blade index k (azimuth 2 pi k / N); 0 for a single-blade rotor")
 _W = [("fx_N", "force x, N"), ("fy_N", "force y, N"), ("fz_N", "force z, N"),
       ("mx_Nm", "moment x, N m"), ("my_Nm", "moment y, N m"), ("mz_Nm", "moment z, N m")]
 
 COLUMNS: dict[str, tuple[str, list[tuple[str, str]]]] = {
-    "tip": ("tip of every beam, from `beams/<beam>/poses` (hub frame `rotor_hub`)", [
-        ("time_s", "time since the start of the run, s"), ("beam", "beam name"),
+    "tip": ("tip of every beam of every blade, from `[blade_<k>/]beams/<beam>/poses` (hub frame `rotor_hub`)", [
+        _T, _B, ("beam", "beam name"),
         ("x_m", "tip position x, m"), ("y_m", "tip position y, m"), ("z_m", "tip position z, m"),
-        ("dx_m", "tip displacement x, m (from the undeformed tip of the recorded model, else from the first sample)"),
+        ("dx_m", "tip displacement x, m (from the undeformed tip of the recorded model, turned to the blade's "
+                 "azimuth, else from the first sample)"),
         ("dy_m", "tip displacement y, m"), ("dz_m", "tip displacement z, m")]),
-    "nodes": ("every node of every beam, from `beams/<beam>/poses`", [
-        ("time_s", "time since the start of the run, s"), ("beam", "beam name"), ("node", "node index 0..N"),
+    "nodes": ("every node of every beam of every blade, from `[blade_<k>/]beams/<beam>/poses`", [
+        _T, _B, ("beam", "beam name"), ("node", "node index 0..N"),
         ("x_m", "position x, m"), ("y_m", "position y, m"), ("z_m", "position z, m")]),
-    "clevis": ("load each beam transmits to the clevis, from `clevis/<beam>/wrench` (hub-frame axes, at "
-               "the beam's clevis node)", [("time_s", "time since the start of the run, s"),
-                                          ("beam", "beam name")] + _W),
-    "hub": ("hub reaction on each cantilevered beam root, from `hub/<beam>/wrench` (hub-frame axes)", [
-        ("time_s", "time since the start of the run, s"), ("beam", "beam name")] + _W),
+    "clevis": ("load each beam transmits to the clevis, from `[blade_<k>/]clevis/<beam>/wrench` (hub-frame "
+               "axes, at the beam's clevis node)", [_T, _B, ("beam", "beam name")] + _W),
+    "hub": ("hub reaction on each cantilevered beam root, from `[blade_<k>/]hub/<beam>/wrench` (hub-frame axes)",
+            [_T, _B, ("beam", "beam name")] + _W),
     "rotor_speed": ("rotor speed: the hub's actual speed (`hub/rotor_speed`, or the diagnostics) and the "
                     "commands received (`rotor_speed`)", [
         ("time_s", "time since the start of the run, s"), ("source", "`actual` or `command`"),
         ("rotor_speed_rad_s", "rotor speed, rad/s")]),
-    "loads": ("load inputs received on `load`", [
-        ("time_s", "time since the start of the run, s"),
+    "loads": ("load inputs received on `[blade_<k>/]load`, as sent (a `hub_aligned` load in `rotor_hub` "
+              "components)", [
+        _T, _B,
         ("frame_id", "target frame (`<beam>/<node>` follower, `.../hub_aligned` dead)")] + _W),
     "diagnostics": ("solver diagnostics from `/diagnostics` (numeric values; one column per key, "
                     "e.g. `newton_iterations`, `residual`, `real_time_factor`, `rejected_inputs`)", [
@@ -50,24 +57,28 @@ def build_tables(data) -> dict[str, dict]:
             return {n: np.zeros(0) for n in names}
         return {n: np.concatenate([p[i] for p in parts]) for i, n in enumerate(names)}
 
+    def keys(k, key):                  # blade and beam columns of a series key
+        blade, beam = split_blade(key)
+        return [np.full(k, blade or 0, dtype=np.int64), np.full(k, beam, dtype=object)]
+
     parts = []
-    for beam, s in data.tip.items():
-        d = data.tip_displacement[beam].values
+    for key, s in data.tip.items():
+        d = data.tip_displacement[key].values
         k = len(s.time)
-        parts.append([s.time, np.full(k, beam, dtype=object), s.values[:, 0], s.values[:, 1], s.values[:, 2],
+        parts.append([s.time, *keys(k, key), s.values[:, 0], s.values[:, 1], s.values[:, 2],
                       d[:, 0], d[:, 1], d[:, 2]])
     out["tip"] = stack(parts, [c for c, _ in COLUMNS["tip"][1]])
     parts = []
-    for beam, s in data.nodes.items():
+    for key, s in data.nodes.items():
         k, n = s.values.shape[:2]
-        parts.append([np.repeat(s.time, n), np.full(k * n, beam, dtype=object), np.tile(np.arange(n), k),
+        parts.append([np.repeat(s.time, n), *keys(k * n, key), np.tile(np.arange(n), k),
                       s.values[:, :, 0].ravel(), s.values[:, :, 1].ravel(), s.values[:, :, 2].ravel()])
     out["nodes"] = stack(parts, [c for c, _ in COLUMNS["nodes"][1]])
     for name in ("clevis", "hub"):
         parts = []
-        for beam, s in getattr(data, name).items():
+        for key, s in getattr(data, name).items():
             k = len(s.time)
-            parts.append([s.time, np.full(k, beam, dtype=object)] + [s.values[:, i] for i in range(6)])
+            parts.append([s.time, *keys(k, key)] + [s.values[:, i] for i in range(6)])
         out[name] = stack(parts, [c for c, _ in COLUMNS[name][1]])
     parts = []
     for src, s in (("actual", data.rotor_speed), ("command", data.rotor_speed_command)):
@@ -75,7 +86,9 @@ def build_tables(data) -> dict[str, dict]:
             parts.append([s.time, np.full(len(s.time), src, dtype=object), s.values])
     out["rotor_speed"] = stack(parts, [c for c, _ in COLUMNS["rotor_speed"][1]])
     out["loads"] = {
-        "time_s": np.array([ld[0] for ld in data.loads]), "frame_id": np.array([ld[1] for ld in data.loads], dtype=object),
+        "time_s": np.array([ld[0] for ld in data.loads]),
+        "blade": np.array([ld.blade for ld in data.loads], dtype=np.int64),
+        "frame_id": np.array([ld[1] for ld in data.loads], dtype=object),
         **{c: np.array([np.concatenate([ld[2], ld[3]])[i] for ld in data.loads]) for i, (c, _) in enumerate(_W)}}
     diag = {"time_s": np.zeros(0), "level": np.zeros(0, dtype=int), "message": np.zeros(0, dtype=object)}
     if data.diagnostics is not None:

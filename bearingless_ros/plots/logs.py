@@ -36,7 +36,7 @@ def _tip_figure(runs, title):
                     ax.plot(s.time, s.values[:, k], lw=1.0, label=f"{b} ({label})" if label else b)
         ax.set_ylabel(f"tip {_XYZ[k]} displacement (m)")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7, ncol=2)
+    axes[0].legend(fontsize=6 if len(beams) > 8 else 7, ncol=4 if len(beams) > 8 else 2)
     axes[-1].set_xlabel("time (s)")
     axes[0].set_title(title)
     return fig
@@ -81,6 +81,9 @@ def _speed_figure(runs, title):
 
 
 def _shape_figure(d, times, title):
+    """Side view (blade k in its own frame, i.e. turned back by psi_k, so the
+    blades lie on top of each other) and top view (hub frame)."""
+    from ..blades import split_blade
     plt = _plt()
     fig, (side, top) = plt.subplots(2, 1, figsize=(9, 7), dpi=110)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -89,9 +92,12 @@ def _shape_figure(d, times, title):
             k = int(np.argmin(np.abs(s.time - t)))
             p = s.values[k]
             c = colours[j % len(colours)]
-            side.plot(p[:, 0], p[:, 2], "-o", ms=2, lw=1.2, color=c, label=f"t = {s.time[k]:.3g} s" if b == d.beams[0] else None)
+            blade, _ = split_blade(b)
+            psi = d.blades.get(blade or 0, 0.0)
+            radial = p[:, 0] * np.cos(psi) + p[:, 1] * np.sin(psi) if blade is not None else p[:, 0]
+            side.plot(radial, p[:, 2], "-o", ms=2, lw=1.2, color=c, label=f"t = {s.time[k]:.3g} s" if b == d.beams[0] else None)
             top.plot(p[:, 0], p[:, 1], "-o", ms=2, lw=1.2, color=c)
-    side.set_xlabel("x (m)")
+    side.set_xlabel("x (m)" if d.n_blades == 1 else "x of each blade's own frame (m)")
     side.set_ylabel("z (m)  [side view]")
     top.set_xlabel("x (m)")
     top.set_ylabel("y (m)  [top view]")

@@ -1,0 +1,88 @@
+"""The text of ``docs/logs.md`` (the log reader's reference), with the table
+reference rendered from ``tables.COLUMNS`` (single source)."""
+from __future__ import annotations
+
+from .tables import render_markdown as tables_markdown
+
+__all__ = ["logs_reference"]
+
+LOGS_INTRO = """# Analysing recorded runs
+
+Recordings of the rotor node (`record_path`, docs/ros.md) are MCAP files in the rosbag2 layout; any
+ROS 2 MCAP file with the node's topics works too (the reader decodes every message through the
+schema stored in the file).
+
+```sh
+.venv/bin/python -m bearingless_ros log info runs/bo105_bmr.mcap          # duration, topics, rates, model, min/max/RMS
+.venv/bin/python -m bearingless_ros log export runs/bo105_bmr.mcap --csv runs/csv [--parquet runs/pq]
+.venv/bin/python -m bearingless_ros log plot runs/bo105_bmr.mcap --out runs/plots [--times 0,3,6]
+.venv/bin/python -m bearingless_ros log compare runs/plain.mcap runs/snubber.mcap --out runs/cmp
+.venv/bin/python -m bearingless_ros log recover runs/killed.mcap runs/recovered.mcap
+```
+
+```python
+from bearingless_ros.logs import RunLog
+with RunLog("runs/bo105_bmr.mcap") as log:       # namespace= when a file holds several nodes
+    run = log.load()                             # one streaming pass; start=, end= (s), every=k
+run.tip_displacement["blade"].values             # (k, 3) m;  .time (k,) s since the start
+run.clevis["flexbeam_1"].values                  # (k, 6) fx, fy, fz (N), mx, my, mz (N m)
+run.to_frame("clevis")                           # tidy pandas DataFrame (tables below)
+```
+
+## Rotors of several blades
+
+A recording of a rotor with `rotor.blades: N > 1` has every per-blade topic under the blade prefix
+`blade_<k>/` (`blade_2/clevis/flexbeam_1/wrench`, `blade_1/load`); `rotor_speed` and
+`hub/rotor_speed` are rotor-level, without prefix.  The reader keys every per-blade series by the
+topic-relative beam name, so a single blade reads exactly as before:
+
+```python
+run.n_blades, run.blades                         # 4, {0: 0.0, 1: 1.5708, 2: 3.1416, 3: 4.7124} (azimuth psi_k, rad)
+run.tip_displacement["blade_2/blade"].values     # (k, 3) m, blade 2's tip (single blade: ["blade"])
+run.clevis["blade_0/flexbeam_1"].values          # (k, 6)
+df = run.to_frame("tip")                         # columns time_s, blade, beam, ...: one row per blade and beam
+df[df.blade == 2]                                #   so df.groupby(["blade", "beam"]) compares blades
+run.loads[0].blade, run.loads[0].frame_id        # every load input with the blade it was sent to
+```
+
+Positions, displacements and wrenches are in `rotor_hub` for every blade, as published: blade k's
+solution (computed in its own blade-aligned frame) turned by psi_k = 2 pi k / N about hub z.  Blade
+k's tip displacement is measured from the model's undeformed tip turned by psi_k.  To compare blades
+in their own frames turn the vectors back: `v @ bearingless_ros.blades.azimuth_matrix(psi_k)`
+(row vectors; that is Rz(-psi_k) v).  `log info` lists the blades and their azimuths and every
+quantity per blade; `log plot` draws the side view of the deformed shape in each blade's own frame
+(the blades lie on top of each other) and the top view in `rotor_hub`.  A namespace segment
+`blade_<k>` directly before `beams/`, `clevis/`, `hub/` or `load` is always read as a blade prefix.
+
+Reading streams: one chunk at a time, so a multi-GB file never sits in memory; only the extracted
+series do (`nodes=False` skips the node positions, `every=k` decimates).  Long files show a progress
+bar (always with `--progress`, by default for files over 50 MB on a terminal).
+
+Each channel's decoder is compiled from the `ros2msg` definition stored with it
+(`bearingless_ros/logs/cdr.py`, plain CDR, either byte order); definitions it does not handle
+(`wstring`) fall back to mcap-ros2's generic decoder.  `RunLog.messages()` yields any topic's decoded
+messages: objects with the fields as attributes, with arrays of primitives as numpy arrays and arrays
+of flat messages (all fields primitives of one size, e.g. `Pose`) as numpy structured arrays
+(`msg.poses["position"]["x"]`; `cdr.to_rows` gives a plain (n, k) array).  Read throughput is in
+docs/performance.md.
+
+Bad input gives a one-line error and exit code 2: not an MCAP file, a profile other than `ros2`, no
+rotor topics (the message lists the topics found), several node namespaces without `--namespace`.  A
+file without summary and footer (a killed run) is read up to its last complete chunk, with a warning.
+
+Times are seconds since the first message of the run, from header stamps (the log time for
+`hub/rotor_speed`, which has none).  Tip displacements are measured from the undeformed tip of the
+model recorded in the file's metadata (`model_yaml`), or from the first sample when the file has none.
+
+## Tables (`log export`, `RunData.to_frame`)
+
+Files are named `<run>_<table>.csv` (or `.parquet`); one row per sample and per blade / beam / node /
+target.  Per-blade tables carry the blade index in `blade` (0 for a single-blade rotor) and the bare
+beam name in `beam`.
+
+"""
+
+
+def logs_reference() -> str:
+    """Markdown of docs/logs.md."""
+    return LOGS_INTRO + tables_markdown()
