@@ -29,12 +29,20 @@ def _vec(v, fmt=".4e") -> str:
     return "[" + ", ".join(f"{c: {fmt}}" for c in v) + "]"
 
 
+def _one_blade_note(cfg) -> None:
+    """The batch analyses solve one blade; say so for a rotor of several."""
+    if cfg.n_blades > 1:
+        print(f"note: {cfg.path} has rotor.blades = {cfg.n_blades}; analysing one blade (the blades are "
+              "identical and independent; the node and RotorRuntime run all of them)", file=sys.stderr)
+
+
 def _static(args) -> int:
     from .analyses.static import solve_static
     from .configuration.model_config import build_system, load_config
     from .mechanics.system import Inputs
 
     cfg = load_config(args.config)
+    _one_blade_note(cfg)
     system, inputs, options = build_system(cfg)
     if args.rotor_speed is not None:
         inputs = Inputs(rotor_speed=args.rotor_speed, load_factor=inputs.load_factor)
@@ -110,6 +118,7 @@ def _modes(args) -> int:
     from .plots.fan import fan_table, plot_fan, write_fan_csv, write_fan_json
 
     cfg = load_config(args.config)
+    _one_blade_note(cfg)
     system, _, options = build_system(cfg)
     if args.unloaded:
         system.set_point_loads([])
@@ -149,6 +158,7 @@ def _simulate(args) -> int:
     from .configuration.scenario import default_scenario, load_scenario
 
     cfg = load_config(args.config)
+    _one_blade_note(cfg)
     system, _, options = build_system(cfg)
     if args.scenario:
         scenario = load_scenario(args.scenario, system)
