@@ -15,7 +15,7 @@ Modes:
                over pipes (advance, send back the state); not in the product,
                measured to choose (docs/performance.md)
 
-    python bench/rotor_bench.py [--revs 1] [--repeats 3] [--modes sequential,threads,processes]
+    python bench/rotor_bench.py [--trials 10] [--modes sequential,threads,processes]
 """
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ import argparse
 import math
 import multiprocessing as mp
 import os
+import statistics
 import time
 
 import common
@@ -44,44 +45,30 @@ def tip_force(t: float, psi_k: float) -> tuple[float, float, float]:
     return (0.0, 0.0, 100.0 + 60.0 * math.sin(psi) + 30.0 * math.sin(2.0 * psi))
 
 
-def _drive(advance, steps: int) -> float:
-    """Wall time (s) of ``steps`` steps in chunks, loads updated per chunk."""
-    t0 = time.perf_counter()
-    done = 0
-    while done < steps:
-        n = min(CHUNK, steps - done)
-        advance(n)
-        done += n
-    return time.perf_counter() - t0
+class Runtime:
+    """The product: RotorRuntime with ``workers`` threads (1 = sequential)."""
 
-
-def run_runtime(workers: int, revs: int, repeats: int) -> dict:
-    cfg = load_config(CONFIG)
-    best = None
-    for _ in range(repeats):
+    def __init__(self, workers: int) -> None:
         t0 = time.perf_counter()
-        rt = RotorRuntime.from_config(cfg, DT, initial_speed=OMEGA, options=OPTIONS, workers=workers)
-        start = time.perf_counter() - t0
+        self.rt = RotorRuntime.from_config(load_config(CONFIG), DT, initial_speed=OMEGA, options=OPTIONS,
+                                           workers=workers)
+        self.start_s = time.perf_counter() - t0
 
-        def advance(n):
-            for b in rt.blades:
-                rt.set_load("blade/tip/hub_aligned", tip_force(rt.time, b.azimuth), (0.0, 0.0, 0.0), blade=b.index)
-            rt.advance(rt.time + n * DT)
+    def advance(self, n: int) -> None:
+        rt = self.rt
+        for b in rt.blades:
+            rt.set_load("blade/tip/hub_aligned", tip_force(rt.time, b.azimuth), (0.0, 0.0, 0.0), blade=b.index)
+        rt.advance(rt.time + n * DT)
 
-        _drive(advance, 360)
-        wall = _drive(advance, 360 * revs)
-        assert rt.status.level == "OK", rt.status
-        rt.close()
-        row = {"us_per_rotor_step": wall / (360 * revs) * 1e6, "real_time_factor": 360 * revs * DT / wall,
-               "start_s": start}
-        if best is None or row["us_per_rotor_step"] < best["us_per_rotor_step"]:
-            best = row
-    return best
+    def check(self) -> None:
+        assert self.rt.status.level == "OK", self.rt.status
+
+    def close(self) -> None:
+        self.rt.close()
 
 
 def _worker(conn, azimuths):
     """Worker process: single-blade runtimes for the given azimuths."""
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     cfg = load_config(CONFIG)
     rts = []
     for _ in azimuths:
@@ -95,67 +82,80 @@ def _worker(conn, azimuths):
         for rt, psi in zip(rts, azimuths):
             rt.set_load("blade/tip/hub_aligned", tip_force(rt.time, psi), (0.0, 0.0, 0.0))   # z: same in any blade frame
             rt.advance(rt.time + n * DT)
-        conn.send([(rt.time, rt.integrator.x) for rt in rts])
+        conn.send([(rt.time, rt.status.level, rt.integrator.x) for rt in rts])
 
 
-def run_processes(revs: int, repeats: int, workers: int = 2) -> dict:
-    ctx = mp.get_context("forkserver")        # no fork of a process that may run DDS threads
-    best = None
-    az = [2 * math.pi * k / 4 for k in range(4)]
-    for _ in range(repeats):
+class Processes:
+    """Two worker processes with two single-blade runtimes each, driven over
+    pipes; every advance sends the chunk and gets the blades' states back
+    (what a snapshot in the main process would need)."""
+
+    def __init__(self, workers: int = 2) -> None:
+        ctx = mp.get_context("forkserver")    # no fork of a process that may run DDS threads
+        az = [2 * math.pi * k / 4 for k in range(4)]
         t0 = time.perf_counter()
-        pipes, procs = [], []
+        self.pipes, self.procs = [], []
         for w in range(workers):
             a, b = ctx.Pipe()
             p = ctx.Process(target=_worker, args=(b, az[w::workers]), daemon=True)
             p.start()
-            pipes.append(a)
-            procs.append(p)
-        for a in pipes:
+            self.pipes.append(a)
+            self.procs.append(p)
+        for a in self.pipes:
             a.recv()
-        start = time.perf_counter() - t0
+        self.start_s = time.perf_counter() - t0
+        self.levels = []
 
-        def advance(n):
-            for a in pipes:
-                a.send(n)
-            for a in pipes:
-                a.recv()
+    def advance(self, n: int) -> None:
+        for a in self.pipes:
+            a.send(n)
+        self.levels = [lvl for a in self.pipes for _, lvl, _ in a.recv()]
 
-        _drive(advance, 360)
-        wall = _drive(advance, 360 * revs)
-        for a in pipes:
+    def check(self) -> None:
+        assert set(self.levels) == {"OK"}, self.levels
+
+    def close(self) -> None:
+        for a in self.pipes:
             a.send(None)
-        for p in procs:
+        for p in self.procs:
             p.join()
-        row = {"us_per_rotor_step": wall / (360 * revs) * 1e6, "real_time_factor": 360 * revs * DT / wall,
-               "start_s": start}
-        if best is None or row["us_per_rotor_step"] < best["us_per_rotor_step"]:
-            best = row
-    return best
+
+
+def revolution(mode) -> float:
+    """Wall time (s) of one revolution (360 steps) in chunks of CHUNK."""
+    t0 = time.perf_counter()
+    for _ in range(360 // CHUNK):
+        mode.advance(CHUNK)
+    mode.advance(360 % CHUNK)
+    return time.perf_counter() - t0
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--revs", type=int, default=1)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--modes", default="sequential,threads,processes")
     args = ap.parse_args()
     print(common.machine().replace(", 1 core", f", {os.cpu_count()} cores"))
-    print(f"bo105_rotor.yaml, 4 blades, dt = {DT * 1e3:.3f} ms, {args.revs} revolution(s) timed, "
-          f"best of {args.repeats}; load average {os.getloadavg()[0]:.2f} at start")
+    load0 = os.getloadavg()[0]
+    makers = {"sequential": lambda: Runtime(1), "threads": lambda: Runtime(2), "processes": Processes}
+    modes = {name: makers[name]() for name in args.modes.split(",")}
+    for m in modes.values():
+        revolution(m)                         # warm-up revolution
+    times = {name: [] for name in modes}
+    for _ in range(args.trials):
+        for name, m in modes.items():
+            times[name].append(revolution(m))
+    for m in modes.values():
+        m.check()
+        m.close()
+    print(f"bo105_rotor.yaml, 4 blades, dt = {DT * 1e3:.3f} ms, {args.trials} revolutions per mode taking "
+          f"turns; load average {load0:.2f} at start, {os.getloadavg()[0]:.2f} at the end")
     rows = []
-    for mode in args.modes.split(","):
-        if mode == "sequential":
-            r = run_runtime(1, args.revs, args.repeats)
-        elif mode == "threads":
-            r = run_runtime(2, args.revs, args.repeats)
-        elif mode == "processes":
-            r = run_processes(args.revs, args.repeats)
-        else:
-            raise SystemExit(f"unknown mode {mode!r}")
-        rows.append({"case": mode, **r})
+    for name, ts in times.items():
+        rows.append({"case": name, "us_per_rotor_step_min": min(ts) / 360 * 1e6,
+                     "us_per_rotor_step_median": statistics.median(ts) / 360 * 1e6,
+                     "real_time_factor_best": 360 * DT / min(ts), "start_s": modes[name].start_s})
     common.print_rows(rows)
-    print(f"load average {os.getloadavg()[0]:.2f} at the end")
 
 
 if __name__ == "__main__":
