@@ -98,9 +98,9 @@ class SpeedRamp:
 class RuntimeStatus:
     """Solver state for diagnostics (of one blade, or of the rotor)."""
 
-    level: str = "OK"                 # OK, WARN, ERROR
+    level: str = "OK"                 # OK, WARN, ERROR (WARN: a step of the last advance was cut back)
     message: str = "running"
-    last_iterations: int = 0
+    last_iterations: int = 0          # Newton corrections per step in the last advance (mean, rounded)
     last_residual: float = 0.0
     steps: int = 0
     failures: int = 0
@@ -109,7 +109,7 @@ class RuntimeStatus:
     applied_inputs: int = 0           # load inputs that a step has used
     cutbacks: int = 0                 # steps halved to converge (all time)
     last_error: str = ""
-    substeps: int = 0
+    substeps: int = 0                 # 1 + cut-back halves of the last advance
 
 
 class Blade:
@@ -150,51 +150,60 @@ class Blade:
         self._inputs_changed = True
 
     def _run(self, t_end: float, max_steps: int | None, dt: float, ramp: SpeedRamp) -> int:
-        """Step this blade until ``t_end`` (at most ``max_steps``), stopping
-        at a failed step; returns the steps taken.  Runs on a pool thread."""
+        """Step this blade until ``t_end`` (at most ``max_steps``) in one
+        compiled run (``Integrator.run``: the GIL is released throughout),
+        stopping at a failed step; returns the steps taken.  Runs on a pool
+        thread when the rotor has several blades."""
         integ, st = self.integrator, self.status
-        steps = 0
-        while integ.t + 0.5 * dt <= t_end and (max_steps is None or steps < max_steps):
-            t1 = integ.t + dt
-            try:
-                rep = integ.step(dt, Inputs(rotor_speed=ramp(t1)), self._load_list)
-            except IntegrationError as exc:
-                st.level = "ERROR"
-                st.message = "solver diverged; holding the last good state"
-                st.last_error = str(exc)
-                st.failures += 1
-                st.last_residual = exc.residual
-                if self._stalled_since is None:
-                    self._stalled_since = integ.t
-                self._inputs_changed = False
-                break
+        n = math.floor((t_end - integ.t) / dt + 0.5)          # steps while t + dt/2 <= t_end
+        if max_steps is not None:
+            n = min(n, int(max_steps))
+        if n <= 0:
+            return 0
+        t0 = integ.t
+        speeds = [ramp(t0 + (i + 1) * dt) for i in range(n)]
+        try:
+            rep = integ.run(dt, n, speeds, self._load_list)
+        except IntegrationError as exc:
+            st.level = "ERROR"
+            st.message = "solver diverged; holding the last good state"
+            st.last_error = str(exc)
+            st.failures += 1
+            st.last_residual = exc.residual
+            done = int(round((integ.t - t0) / dt))          # the good steps before the failing one
+            st.steps += done
+            if done:
+                self._pending.clear()
+            if self._stalled_since is None or done:
+                self._stalled_since = integ.t
             self._inputs_changed = False
-            self._pending.clear()
-            self._stalled_since = None
-            st.steps += 1
-            st.last_iterations = rep.iterations
-            st.last_residual = rep.residual_norm
-            st.substeps = rep.substeps
-            if st.level == "ERROR":
-                st.message = "recovered"
-            st.level = "WARN" if rep.substeps > 1 else "OK"
-            if st.level == "OK":
-                st.message = "running"
-            steps += 1
-        return steps
+            return done
+        self._inputs_changed = False
+        self._pending.clear()
+        self._stalled_since = None
+        st.steps += n
+        st.last_iterations = int(round(rep.iterations / n))
+        st.last_residual = rep.residual_norm
+        st.substeps = rep.substeps - n + 1
+        if st.level == "ERROR":
+            st.message = "recovered"
+        st.level = "WARN" if rep.cutbacks > 0 else "OK"
+        if st.level == "OK":
+            st.message = "running"
+        return n
 
     def _save(self) -> tuple:
-        """What ``_restore`` needs to set the blade back to now."""
-        i = self.integrator
-        return ((i.t, i.x.copy(), i.xdot.copy(), i.inputs, i.loads, i.steps, i.last_report),
-                replace(self.status), set(self._pending), self._stalled_since, self._inputs_changed)
+        """What ``_restore`` needs to set the blade back to now (the
+        integrator's own state copy, and the blade's bookkeeping)."""
+        return (self.integrator._saved(), replace(self.status), set(self._pending), self._stalled_since,
+                self._inputs_changed)
 
     def _restore(self, saved: tuple) -> None:
-        i = self.integrator
-        (i.t, x, xdot, i.inputs, i.loads, i.steps, i.last_report), status, pending, stalled, changed = saved
-        i.x, i.xdot = x.copy(), xdot.copy()
-        self.status, self._pending, self._stalled_since, self._inputs_changed = replace(status), set(pending), \
-            stalled, changed
+        """Back to ``saved``; ``saved`` must not be used again (the
+        integrator takes over its arrays)."""
+        integ, status, pending, stalled, changed = saved
+        self.integrator._restore(integ)
+        self.status, self._pending, self._stalled_since, self._inputs_changed = status, pending, stalled, changed
 
 
 class RotorRuntime:
@@ -379,6 +388,7 @@ class RotorRuntime:
             for k in ahead:
                 b = self._blades[k]
                 b._restore(saved[k])
+                saved[k] = b._save()      # a fresh copy in case this blade must go back once more
                 counts[k] = b._run(t_end, m, self.dt, self.ramp)
 
     def _map(self, fn, blades) -> list:

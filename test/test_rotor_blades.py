@@ -126,8 +126,9 @@ def test_blade_naming_rule():
 
 # ---------------------------------------------------------------------- runtime
 def test_single_blade_is_unchanged(tmp_path):
-    """N = 1 (the model's default) is today's runtime: it steps exactly as a
-    bare Integrator driven the same way (bit for bit), results unrotated."""
+    """N = 1 (the model's default) is today's runtime: its states are those
+    of a bare Integrator stepped one step at a time with the same inputs
+    (bit for bit), results unrotated."""
     system, _, so = build_system(load_config(SMALL))
     rt = RotorRuntime(system, DT, initial_speed=20.0, static_options=so)
     assert rt.n_blades == 1 and rt.workers == 1 and rt.blade_prefix(0) == "" and rt.integrator is rt.blades[0].integrator
@@ -141,7 +142,8 @@ def test_single_blade_is_unchanged(tmp_path):
     assert rt.advance(0.03) == 30
     for _ in range(30):
         ref.step(DT, Inputs(rotor_speed=ramp(ref.t + DT)), loads)
-    assert np.array_equal(rt.integrator.x, ref.x) and rt.time == ref.t
+    # one compiled run of 30 steps in the runtime: t = 30 dt in one sum, the loop's t by 30 additions
+    assert np.array_equal(rt.integrator.x, ref.x) and rt.time == pytest.approx(ref.t, rel=1e-14)
     snap = rt.snapshot()
     assert snap.blade == 0 and snap.azimuth == 0.0
     assert np.array_equal(snap.beams["blade"].points, ref_sys.layout("blade").beam.mesh.x_points
