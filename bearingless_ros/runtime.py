@@ -460,13 +460,14 @@ def _to_hub_frame(snap: Snapshot) -> Snapshot:
     rotated by Rz(psi), every orientation left-multiplied by qz(psi); values
     in section or connection frames turn with the blade and stay as they are.
     The one place where a blade's results are rotated."""
-    R = azimuth_matrix(snap.azimuth)
+    RT = azimuth_matrix(snap.azimuth).T
 
-    def vec(v):
-        return np.asarray(v) @ R.T
+    def vec(v):                           # row vectors (..., 3): v Rz^T = (Rz v^T)^T
+        return v @ RT
 
     def conn(c: ConnectionLoad) -> ConnectionLoad:
-        return replace(c, position=vec(c.position), force=vec(c.force), moment=vec(c.moment))
+        return ConnectionLoad(c.beam, c.point, vec(c.position), vec(c.force), vec(c.moment), c.force_local,
+                              c.moment_local)
 
     beams = {name: BeamResult(name=b.name, s=b.s, points=vec(b.points), displacements=vec(b.displacements),
                               rotations=vec(b.rotations), orientations=rotate_quaternions(snap.azimuth, b.orientations),

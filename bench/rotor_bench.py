@@ -121,13 +121,14 @@ class Processes:
             p.join()
 
 
-def revolution(mode) -> float:
-    """Wall time (s) of one revolution (360 steps) in chunks of CHUNK."""
-    t0 = time.perf_counter()
+def revolution(mode) -> tuple[float, float]:
+    """Wall time and this process's CPU time (s, all threads) of one
+    revolution (360 steps) in chunks of CHUNK."""
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(360 // CHUNK):
         mode.advance(CHUNK)
     mode.advance(360 % CHUNK)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def main() -> None:
@@ -151,10 +152,14 @@ def main() -> None:
     print(f"bo105_rotor.yaml, 4 blades, dt = {DT * 1e3:.3f} ms, {args.trials} revolutions per mode taking "
           f"turns; load average {load0:.2f} at start, {os.getloadavg()[0]:.2f} at the end")
     rows = []
-    for name, ts in times.items():
-        rows.append({"case": name, "us_per_rotor_step_min": min(ts) / 360 * 1e6,
-                     "us_per_rotor_step_median": statistics.median(ts) / 360 * 1e6,
-                     "real_time_factor_best": 360 * DT / min(ts), "start_s": modes[name].start_s})
+    for name, tc in times.items():
+        ts = [w for w, _ in tc]
+        row = {"case": name, "us_per_rotor_step_min": min(ts) / 360 * 1e6,
+               "us_per_rotor_step_median": statistics.median(ts) / 360 * 1e6,
+               "real_time_factor_best": 360 * DT / min(ts), "start_s": modes[name].start_s}
+        if name != "processes":           # the workers' CPU time is not this process's
+            row["cores_used_median"] = statistics.median(c / w for w, c in tc)
+        rows.append(row)
     common.print_rows(rows)
 
 
