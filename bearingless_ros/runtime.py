@@ -53,6 +53,14 @@ _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
 
 
+def _cores() -> int:
+    """CPU cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 class InputError(ValueError):
     """An input (speed command, load) that cannot be applied; the message says why."""
 
@@ -254,7 +262,7 @@ class RotorRuntime:
         self.blades: tuple[Blade, ...] = tuple(self._blades)
         self.ramp = SpeedRamp(initial_speed, initial_speed, 0.0, 0.0)
         self._rejected = 0                # rotor-level rejections (speed commands, blade indices)
-        self.workers = max(1, min(n, os.cpu_count() or 1) if workers is None else min(int(workers), n))
+        self.workers = max(1, min(n, _cores()) if workers is None else min(int(workers), n))
         self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="blade") if self.workers > 1 else None
         # blade 0, as the single-blade API had them
         self.system = systems[0]
