@@ -467,8 +467,8 @@ class RunLog:
                 data.loads.append(LoadInput(tr, msg.header.frame_id, np.array([w.force.x, w.force.y, w.force.z]),
                                             np.array([w.torque.x, w.torque.y, w.torque.z]), blade))
             elif kind == "diag":
-                for st in msg.status:
-                    if "solver" not in st.name or (ns and not st.name.startswith(ns + "/")):
+                for st in msg.status:      # the rotor-level status `<node>: solver` only
+                    if not st.name.endswith("solver") or (ns and not st.name.startswith(ns + "/")):
                         continue
                     vals = {}
                     for kv in st.values:

@@ -41,7 +41,8 @@ COLUMNS: dict[str, tuple[str, list[tuple[str, str]]]] = {
               "components)", [
         _T, _B,
         ("frame_id", "target frame (`<beam>/<node>` follower, `.../hub_aligned` dead)")] + _W),
-    "diagnostics": ("solver diagnostics from `/diagnostics` (numeric values; one column per key, "
+    "diagnostics": ("solver diagnostics from `/diagnostics`, the node's rotor-level status (name ending in "
+                    "`solver`; numeric values; one column per key, "
                     "e.g. `newton_iterations`, `residual`, `real_time_factor`, `rejected_inputs`)", [
         ("time_s", "time since the start of the run, s"), ("level", "0 OK, 1 WARN, 2 ERROR"),
         ("message", "status message"), ("<key>", "every numeric diagnostic value, unit as its key says")]),
