@@ -108,7 +108,7 @@ class RuntimeStatus:
 
     level: str = "OK"                 # OK, WARN, ERROR (WARN: a step of the last advance was cut back)
     message: str = "running"
-    last_iterations: int = 0          # Newton corrections per step in the last advance (mean, rounded)
+    last_iterations: int = 0          # Newton corrections of the last advance
     last_residual: float = 0.0
     steps: int = 0
     failures: int = 0
@@ -117,7 +117,7 @@ class RuntimeStatus:
     applied_inputs: int = 0           # load inputs that a step has used
     cutbacks: int = 0                 # steps halved to converge (all time)
     last_error: str = ""
-    substeps: int = 0                 # 1 + cut-back halves of the last advance
+    substeps: int = 0                 # steps of the last advance, cut-back halves counted
 
 
 class Blade:
@@ -140,6 +140,7 @@ class Blade:
         self._pending: set = set()
         self._stalled_since: float | None = None
         self._inputs_changed = False
+        self._targets: dict[str, tuple[str, int, bool]] = {}     # parsed load frame ids
 
     @property
     def loads(self) -> list[PointLoad]:
@@ -179,26 +180,32 @@ class Blade:
             st.failures += 1
             st.last_residual = exc.residual
             done = int(round((integ.t - t0) / dt))          # the good steps before the failing one
+            self._count_applied(done)
             st.steps += done
-            if done:
-                self._pending.clear()
             if self._stalled_since is None or done:
                 self._stalled_since = integ.t
             self._inputs_changed = False
             return done
+        self._count_applied(n)
         self._inputs_changed = False
-        self._pending.clear()
         self._stalled_since = None
         st.steps += n
-        st.last_iterations = int(round(rep.iterations / n))
+        st.last_iterations = rep.iterations
         st.last_residual = rep.residual_norm
-        st.substeps = rep.substeps - n + 1
-        if st.level == "ERROR":
-            st.message = "recovered"
-        st.level = "WARN" if rep.cutbacks > 0 else "OK"
-        if st.level == "OK":
-            st.message = "running"
+        st.substeps = rep.substeps
+        st.cutbacks += rep.cutbacks
+        if rep.cutbacks:
+            st.level = "WARN"
+            st.message = f"{rep.cutbacks} step(s) cut back (halved) to converge"
+        else:
+            st.level, st.message = "OK", "running"
         return n
+
+    def _count_applied(self, steps: int) -> None:
+        """Pending load inputs count as applied once a step has used them."""
+        if steps > 0 and self._pending:
+            self.status.applied_inputs += len(self._pending)
+            self._pending.clear()
 
     def _save(self) -> tuple:
         """What ``_restore`` needs to set the blade back to now (the
@@ -344,10 +351,15 @@ class RotorRuntime:
             b = self._blade(blade)
         except InputError as exc:
             self._reject(str(exc))
-        try:
-            beam, point, follower = parse_target(b.system, target)
-        except InputError as exc:
-            self._reject(str(exc), b)
+        parsed = b._targets.get(target)
+        if parsed is None:
+            try:
+                parsed = parse_target(b.system, target)
+            except InputError as exc:
+                self._reject(str(exc), b)
+            if len(b._targets) < 10000:
+                b._targets[target] = parsed
+        beam, point, follower = parsed
         f = np.asarray(force, dtype=float).reshape(3)
         m = np.asarray(moment, dtype=float).reshape(3)
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(m))):
@@ -376,7 +388,10 @@ class RotorRuntime:
     # ------------------------------------------------------------------ stepping
     def advance(self, t_end: float, max_steps: int | None = None, retry: bool = False) -> int:
         """Step every blade until the simulated time reaches ``t_end`` (s);
-        returns the number of steps taken.  Never raises for solver trouble:
+        returns the number of steps taken.  Each blade's steps run as one
+        compiled batch (``Integrator.run``): inputs set before the call are
+        reached at the end of the first step and held, the rotor speed
+        follows its ramp step by step.  Never raises for solver trouble:
         after a failed step the rotor is *stalled* (every blade holds the
         state of the last time all reached) and tries again only when the
         inputs of a stalled blade change or ``retry`` is given."""
@@ -432,8 +447,28 @@ class RotorRuntime:
             failures=sum(b.status.failures for b in blades),
             rejected_inputs=self._rejected + sum(b.status.rejected_inputs for b in blades),
             superseded_inputs=sum(b.status.superseded_inputs for b in blades),
+            applied_inputs=sum(b.status.applied_inputs for b in blades),
+            cutbacks=sum(b.status.cutbacks for b in blades),
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
             substeps=max(b.status.substeps for b in blades))
+
+    @property
+    def pending_inputs(self) -> int:
+        """Load inputs set since the last step of their blade (not yet applied)."""
+        return sum(len(b._pending) for b in self._blades)
+
+    @property
+    def _loads(self) -> dict:
+        """Blade 0's loads in effect by target ``(beam, point, follower)``
+        (kept for callers of the single-blade runtime's attribute;
+        ``blades[k].loads`` for blade k)."""
+        return self._blades[0]._loads
+
+    @property
+    def _pending(self) -> list:
+        """Pending load targets of all blades (what ``pending_inputs`` counts;
+        kept for callers of the single-blade runtime's attribute)."""
+        return [key for b in self._blades for key in b._pending]
 
     # ------------------------------------------------------------------ outputs
     def snapshot(self, blade: int = 0) -> "Snapshot":
