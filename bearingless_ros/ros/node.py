@@ -29,7 +29,7 @@ from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
 from ..analyses.dynamics import TimeOptions
-from ..configuration.model_config import ConfigError, build_system, load_config
+from ..configuration.model_config import ConfigError, load_config
 from ..recording import McapRecorder, Qos
 from ..runtime import InputError, RotorRuntime
 from . import messages as conv
@@ -115,16 +115,16 @@ class RotorNode(Node):
             raise ValueError(f"parameter convergence must be 'checked' or 'predicted', got {p['convergence']!r}")
         self.config_path = p["config_file"] or default_config()
         cfg = load_config(self.config_path)
-        system, _, static_options = build_system(cfg)
         rotor = cfg.data["rotor"]
         nominal = rotor["nominal_speed"]
         accel = p["rotor_acceleration"] or (0.5 * math.pi * nominal / rotor["spin_up_time"] if nominal > 0 else 20.0)
         max_speed = p["max_rotor_speed"] or (1.5 * nominal if nominal > 0 else 100.0)
-        self.runtime = RotorRuntime(
-            system, p["time_step"], rotor_acceleration=accel, max_rotor_speed=max_speed,
+        self.runtime = RotorRuntime.from_config(
+            cfg, p["time_step"], rotor_acceleration=accel, max_rotor_speed=max_speed,
             max_force=p["max_load_force"], max_moment=p["max_load_moment"], initial_speed=p["initial_rotor_speed"],
-            options=TimeOptions(rho_inf=p["rho_inf"], tolerance=p["newton_tolerance"], convergence=p["convergence"]),
-            static_options=static_options)
+            options=TimeOptions(rho_inf=p["rho_inf"], tolerance=p["newton_tolerance"], convergence=p["convergence"]))
+        system = self.runtime.system
+        self.n_blades = self.runtime.n_blades
         command = nominal if p["rotor_speed_command"] < 0 else p["rotor_speed_command"]
         if command != p["initial_rotor_speed"]:
             self.runtime.command_rotor_speed(command)
@@ -144,22 +144,23 @@ class RotorNode(Node):
                 "node_parameters": yaml.safe_dump({k: v for k, v in p.items()}, sort_keys=False),
                 "node": self.get_fully_qualified_name()})
         self._pubs = {}
-        for b in system.beams:
-            self._publisher(f"beams/{b.name}/poses", PoseArray, "geometry_msgs/msg/PoseArray")
-            self._publisher(f"beams/{b.name}/section_loads", PointCloud2, "sensor_msgs/msg/PointCloud2")
-        self._clevis_beams = []
-        for c in system.clevises:
-            for m in (*c.members, c.master):
-                self._clevis_beams.append(m)
-                self._publisher(f"clevis/{m.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+        # per-blade topics: blade_<k>/... when the rotor has more than one blade
+        self._prefixes = [self.runtime.blade_prefix(k) for k in range(self.n_blades)]
+        self._clevis_beams = [m for c in system.clevises for m in (*c.members, c.master)]
         self._hub_beams = [j.slave for j in system.joints if j.role == "hub"]
         self._clevis_frames = [(ref, conv.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True))
                                for ref in self._clevis_beams]
         self._hub_frames = [(ref, conv.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True))
                             for ref in self._hub_beams]
         self._stamp_ns = 0
-        for ref in self._hub_beams:
-            self._publisher(f"hub/{ref.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+        for pre in self._prefixes:
+            for b in system.beams:
+                self._publisher(f"{pre}beams/{b.name}/poses", PoseArray, "geometry_msgs/msg/PoseArray")
+                self._publisher(f"{pre}beams/{b.name}/section_loads", PointCloud2, "sensor_msgs/msg/PointCloud2")
+            for m in self._clevis_beams:
+                self._publisher(f"{pre}clevis/{m.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+            for ref in self._hub_beams:
+                self._publisher(f"{pre}hub/{ref.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
         self._publisher("hub/rotor_speed", Float64, "std_msgs/msg/Float64")
         self._publisher("markers", MarkerArray, "visualization_msgs/msg/MarkerArray")
         self._publisher("/diagnostics", DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray")
@@ -169,7 +170,9 @@ class RotorNode(Node):
                                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self._inputs = []
         self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
-        self._sub("load", WrenchStamped, "geometry_msgs/msg/WrenchStamped", self._on_load)
+        for k, pre in enumerate(self._prefixes):
+            self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
+                      lambda data, k=k: self._on_load(data, k))
         self.rejected = {"rotor_speed": 0, "load": 0}
         self._warned: dict[str, float] = {}
         self.received = {"rotor_speed": 0, "load": 0}
@@ -193,7 +196,7 @@ class RotorNode(Node):
         self._timer = self.create_timer(min(0.002, 1.0 / p["publish_rate"]), self._on_timer,
                                         clock=RclClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
-            f"model {cfg.name!r} ({system.n} unknowns) from {self.config_path}; dt {p['time_step']:g} s, "
+            f"model {cfg.name!r} ({self.n_blades} blade(s) of {system.n} unknowns) from {self.config_path}; dt {p['time_step']:g} s, "
             f"speed command {command:g} rad/s; publishing at {p['publish_rate']:g} Hz"
             + (f"; recording to {p['record_path']}" if self.recorder else ""))
 
@@ -258,11 +261,11 @@ class RotorNode(Node):
             self.rejected["rotor_speed"] += 1
             self._warn(f"rejected rotor_speed: {exc}")
 
-    def _on_load(self, data: bytes) -> None:
+    def _on_load(self, data: bytes, blade: int = 0) -> None:
         self.received["load"] += 1
         try:
             _, frame, f, m = wire.read_wrench_stamped(data)
-            self.runtime.set_load(frame, f, m)
+            self.runtime.set_load(frame, f, m, blade=blade)
         except (InputError, wire.WireError) as exc:
             self.rejected["load"] += 1
             self._warn(f"rejected load: {exc}")
@@ -346,27 +349,31 @@ class RotorNode(Node):
 
     # ------------------------------------------------------------------ outputs
     def _publish_all(self) -> None:
-        snap = self.runtime.snapshot()
         t = self._stamp_seconds()
         ns = self._stamp_ns = wire.stamp_ns(t)
         hub = wire.HUB_FRAME
-        for name, b in snap.beams.items():
-            self._publish(f"beams/{name}/poses", wire.pose_array(ns, hub, b.points, b.orientations))
-            self._publish(f"beams/{name}/section_loads", wire.section_loads(ns, hub, wire.section_table(b)))
-        for c, loads in snap.clevis.items():
-            for ref, frame in self._clevis_frames:
-                ld = loads[ref.beam]
-                self._publish(f"clevis/{ref.beam}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
-        for ref, frame in self._hub_frames:
-            ld = snap.hub[ref.beam]
-            self._publish(f"hub/{ref.beam}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
+        all_beams = {}
+        for k, pre in enumerate(self._prefixes):
+            snap = self.runtime.snapshot(k)
+            for name, b in snap.beams.items():
+                self._publish(f"{pre}beams/{name}/poses", wire.pose_array(ns, hub, b.points, b.orientations))
+                self._publish(f"{pre}beams/{name}/section_loads", wire.section_loads(ns, hub, wire.section_table(b)))
+                all_beams[f"{pre}{name}"] = b
+            for loads in snap.clevis.values():
+                for ref, frame in self._clevis_frames:
+                    ld = loads[ref.beam]
+                    self._publish(f"{pre}clevis/{ref.beam}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
+            for ref, frame in self._hub_frames:
+                ld = snap.hub[ref.beam]
+                self._publish(f"{pre}hub/{ref.beam}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
+            if k == 0:
+                self.last_snapshot = snap
         self._publish("hub/rotor_speed", wire.float64(float(self.runtime.rotor_speed)))
         if self.runtime.time + 0.5 * self.runtime.dt >= self._next_markers:
-            self._publish("markers", wire.marker_array(ns, snap.beams))
+            self._publish("markers", wire.marker_array(ns, all_beams))
             self._next_markers = self.runtime.time + 1.0 / self.p["markers_rate"]
         if self.p["publish_clock"]:
             self._publish("/clock", wire.clock(ns))
-        self.last_snapshot = snap
 
     def real_time_factor(self) -> float:
         wall = time.monotonic() - self._wall0
@@ -384,7 +391,7 @@ class RotorNode(Node):
         elif level == "OK" and rej:
             level, message = "WARN", f"running; {rej} input message(s) rejected"
         received = sum(self.received.values())
-        pending = len(getattr(self.runtime, "_pending", ()))
+        pending = self.runtime.pending_inputs
         values = {
             "simulated_time_s": float(self.runtime.time), "rotor_speed_rad_s": float(self.runtime.rotor_speed),
             "newton_iterations": st.last_iterations, "residual": float(st.last_residual), "steps": st.steps,
@@ -420,20 +427,24 @@ class RotorNode(Node):
         lines.append(f"  inputs: {sum(self.received.values())} received ({self.received['load']} load, "
                      f"{self.received['rotor_speed']} rotor_speed), {st.applied_inputs} loads applied, "
                      f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
-                     f"{len(self.runtime._pending)} pending, {sum(self.rejected.values())} rejected")
-        for (beam, point, follower), ld in sorted(self.runtime._loads.items()):
-            n = self.runtime.system.layout(beam).beam.n_points
-            f, m = ld.force, ld.moment
-            lines.append(f"  load {conv.node_frame(beam, point, n, not follower)} F {[float(v) for v in f]!r} N  "
-                         f"M {[float(v) for v in m]!r} N m")
+                     f"{self.runtime.pending_inputs} pending, {sum(self.rejected.values())} rejected")
+        for k, pre in enumerate(self._prefixes):
+            blade = self.runtime.blades[k]
+            for (beam, point, follower), ld in sorted(blade._loads.items()):
+                n = self.runtime.system.layout(beam).beam.n_points
+                f, m = ld.force, ld.moment
+                lines.append(f"  load {pre}{conv.node_frame(beam, point, n, not follower)} F "
+                             f"{[float(v) for v in f]!r} N  M {[float(v) for v in m]!r} N m"
+                             + (" (blade frame)" if blade.azimuth != 0.0 and not follower else ""))
         if self.recorder:
             lines.append(f"  recorded {self.recorder.messages} messages to {self.recorder.path}")
         return "\n".join(lines)
 
     def close(self) -> None:
-        """Finish the recording (summary and footer)."""
+        """Finish the recording (summary and footer) and stop the stepping threads."""
         if self.recorder is not None:
             self.recorder.close()
+        self.runtime.close()
 
 
 def main(args: list[str] | None = None) -> int:
