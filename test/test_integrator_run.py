@@ -1,0 +1,150 @@
+"""The compiled stepping path (issue 9): ``Integrator.run``, the extrapolating
+predictor, the in-place LU refactorisation.
+
+References: ``step()`` one call per step (the same equations, so run() must
+reproduce it exactly); a tolerance-1e-12 solution of the same steps (Newton
+error of the real-time settings bounded by their tolerance); SuperLU's own
+factorisation of the same matrix (refactorised factors solve to round-off).
+"""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from bearingless_ros.analyses.dynamics import IntegrationError, Integrator, TimeOptions
+from bearingless_ros.analyses.sparse_lu import SparseLU, coo_to_permuted
+from bearingless_ros.configuration.model_config import build_system, load_config
+from bearingless_ros.mechanics.beam import PointLoad
+from bearingless_ros.mechanics.system import Inputs
+
+from conftest import ROOT
+
+SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
+OMEGA, DT = 20.0, 1e-3
+
+
+@pytest.fixture(scope="module")
+def model():
+    system, _, so = build_system(load_config(SMALL))
+    base = Integrator.from_steady(system, Inputs(OMEGA), loads=[], static_options=so)
+    return system, base
+
+
+def _fresh(model, **opt):
+    system, base = model
+    return Integrator(system, base.x, base.xdot, base.q_ref, base.inputs, loads=[], options=TimeOptions(**opt))
+
+
+def _tip(t):
+    return 20.0 + 10.0 * np.sin(OMEGA * t) + 5.0 * np.sin(2 * OMEGA * t)
+
+
+def test_run_equals_step_by_step(model):
+    """60 steps with a 1P/2P tip force and a speed ramp: run() in batches of
+    7 with per-step load values and speeds equals 60 step() calls with the
+    same loads and speeds, bit for bit (one code path, one predictor
+    history, one refresh rule)."""
+    a = _fresh(model, tolerance=1e-9, convergence="predicted")
+    b = _fresh(model, tolerance=1e-9, convergence="predicted")
+    speeds = OMEGA + 0.02 * np.arange(1, 61)
+    for k in range(60):
+        t1 = (k + 1) * DT
+        a.step(DT, Inputs(speeds[k]), [PointLoad("blade", 6, np.array([0.0, 0.0, _tip(t1)]))])
+    k = 0
+    loads = [PointLoad("blade", 6, np.zeros(3))]
+    while k < 60:
+        m = min(7, 60 - k)
+        vals = np.zeros((m, 1, 6))
+        vals[:, 0, 2] = _tip(DT * np.arange(k + 1, k + m + 1))
+        b.run(DT, m, speeds[k:k + m], loads, load_values=vals)
+        k += m
+    assert a.t == pytest.approx(b.t, abs=1e-15)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.xdot, b.xdot)
+    assert b.loads[0].force[2] == _tip(60 * DT)
+    assert a.inputs.rotor_speed == b.inputs.rotor_speed == speeds[-1]
+
+
+@pytest.mark.parametrize("opts, tol", [({"tolerance": 1e-8}, 1e-6),
+                                        ({"tolerance": 1e-7, "convergence": "predicted"}, 1e-5),
+                                        ({"tolerance": 1e-7, "convergence": "predicted", "predictor": "constant"},
+                                         1e-5)])
+def test_real_time_settings_converge_to_the_tight_solution(model, opts, tol):
+    """After 200 steps of a 1P/2P tip force, the state of each setting equals
+    the tolerance-1e-12 solution of the same steps within ``tol`` (scaled
+    state, relative to its largest entry): the predictor and the reused
+    matrix change how a step's iteration starts, not what it converges to."""
+    system, _ = model
+    ref = _fresh(model, tolerance=1e-12)
+    it = _fresh(model, **opts)
+    loads = [PointLoad("blade", 6, np.zeros(3))]
+    vals = np.zeros((200, 1, 6))
+    vals[:, 0, 2] = _tip(DT * np.arange(1, 201))
+    ref.run(DT, 200, None, loads, load_values=vals)
+    rep = it.run(DT, 200, None, loads, load_values=vals)
+    xs, rs = it.x / system.col_scale, ref.x / system.col_scale
+    assert np.abs(xs - rs).max() < tol * np.abs(rs).max()
+    assert rep.substeps == 200 and rep.cutbacks == 0
+
+
+def test_extrapolated_predictor_needs_fewer_corrections():
+    """BO-105/BMR at 425 RPM, 1 deg steps, the 1P/2P tip force of
+    bench/time_bench.py, real-time setting.  Reference: the constant-rate
+    predictor on the same steps.  The extrapolated corrections leave a
+    residual about 100x smaller, so fewer corrections are needed (measured
+    1.06 against 1.40 per step over five revolutions, docs/performance.md;
+    asserted: at least 15 % fewer over one revolution)."""
+    omega = 44.506
+    dt = 2 * np.pi / omega / 360
+    system, _, so = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    base = Integrator.from_steady(system, Inputs(omega), loads=[PointLoad("blade", 20, np.array([0, 0, 100.0]))],
+                                  static_options=so)
+    psi = omega * dt * np.arange(1, 721)
+    vals = np.zeros((720, 1, 6))
+    vals[:, 0, 2] = 100.0 + 60.0 * np.sin(psi) + 30.0 * np.sin(2 * psi)
+    counts = {}
+    for pred in ("extrapolated", "constant"):
+        it = Integrator(system, base.x, base.xdot, base.q_ref, base.inputs, loads=base.loads,
+                        options=TimeOptions(tolerance=1e-7, convergence="predicted", predictor=pred))
+        it.run(dt, 360, None, base.loads, load_values=vals[:360])            # settle the matrix policy
+        counts[pred] = it.run(dt, 360, None, base.loads, load_values=vals[360:]).iterations
+    assert counts["extrapolated"] < 0.85 * counts["constant"], counts
+
+
+def test_refactorisation_solves_like_superlu(model):
+    """The Newton matrix at a perturbed state and speed, factored in place on
+    the structure and pivot order of the first factorisation, solves
+    A x = b to the same round-off as SuperLU's own factorisation of it."""
+    system, base = model
+    rng = np.random.default_rng(7)
+    _, vx, vxd = system.residual(base.x, base.xdot, Inputs(OMEGA), base.q_ref, True)
+    lu = SparseLU(system.csc(0.6 * vx + 2000.0 * vxd))
+    x2 = base.x + 1e-3 * rng.normal(size=system.n) * system.col_scale
+    _, vx, vxd = system.residual(x2, base.xdot, Inputs(1.1 * OMEGA), base.q_ref, True)
+    vx, vxd = vx.copy(), vxd.copy()
+    A = system.csc(0.6 * vx + 2000.0 * vxd)
+    coo_to_permuted(vx, vxd, 0.6, 2000.0, system._coo_to_csc, system._entry_scale, lu.b_from_a,
+                    np.zeros(system.nnz), lu.b_data)
+    assert lu.refactor(lu.b_data)
+    b = rng.normal(size=system.n)
+    mine = np.abs(A @ lu.solve(b) - b).max()
+    theirs = np.abs(A @ splu(A).solve(b) - b).max()
+    assert mine < 100 * max(theirs, 1e-14) and mine < 1e-8
+    # a factor that no longer has a usable pivot is reported, not used
+    zero = np.zeros_like(lu.b_data)
+    assert not lu.refactor(zero)
+
+
+def test_failure_in_a_batch_keeps_the_good_steps(model):
+    """A run whose 5th step cannot converge (a non-finite load target would be
+    rejected upstream; here an absurd follower moment) raises IntegrationError
+    at that step's start time and keeps the four good steps and their loads."""
+    it = _fresh(model, tolerance=1e-9, max_cutbacks=1, max_iterations=4)
+    vals = np.zeros((8, 1, 6))
+    vals[:, 0, 2] = 10.0
+    vals[4:, 0, 5] = 1e9                       # a tip moment far beyond anything the model can carry
+    with pytest.raises(IntegrationError) as exc:
+        it.run(DT, 8, None, [PointLoad("blade", 6, np.zeros(3), np.zeros(3), True)], load_values=vals)
+    assert exc.value.time == pytest.approx(4 * DT, abs=1e-12)
+    assert it.t == pytest.approx(4 * DT, abs=1e-12)
+    assert np.all(np.isfinite(it.x))
+    assert it.loads[0].force[2] == 10.0 and it.loads[0].moment[2] == 0.0
