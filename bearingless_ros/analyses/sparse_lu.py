@@ -1,9 +1,12 @@
 """Sparse LU factors usable from compiled code.
 
-SuperLU (COLAMD ordering, partial pivoting) factors the Newton matrix; its
-triangular factors are copied out so that compiled loops (the time
-integrator's Newton iteration) can solve with them without returning to
-Python.  The solve itself runs at SuperLU's own speed (bench/time_bench.py).
+SuperLU (COLAMD ordering, partial pivoting) chooses the row and column
+orders of the Newton matrix; the structure of the factors for that pivot
+sequence is computed here (``_symbolic``) and the values by a compiled
+left-looking column LU (``refactor``), so that compiled loops (the time
+integrator's Newton iteration) solve with them without returning to Python
+and refactor new values on the same pattern in place, about six times
+faster than a new SuperLU factorisation (bench/time_bench.py).
 """
 from __future__ import annotations
 
@@ -15,9 +18,11 @@ from scipy.sparse.linalg import splu
 __all__ = ["SparseLU", "lu_solve", "refactor", "coo_to_permuted"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def lu_solve(Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c, b, out, z):
-    """``out = Pc U^-1 L^-1 Pr b`` for ``Pr A Pc = L U`` (L unit lower, CSC)."""
+    """``out = Pc U^-1 L^-1 Pr b`` for ``Pr A Pc = L U`` with the factors of
+    ``SparseLU``: L strictly lower (unit diagonal implied), U with its
+    diagonal as the last entry of each column (rows ascending), CSC."""
     n = b.shape[0]
     for i in range(n):
         z[perm_r[i]] = b[i]
@@ -25,17 +30,13 @@ def lu_solve(Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c, b, out, z):
         zj = z[j]
         if zj != 0.0:
             for p in range(Lp[j], Lp[j + 1]):
-                i = Li[p]
-                if i > j:
-                    z[i] -= Lx[p] * zj
+                z[Li[p]] -= Lx[p] * zj
     for j in range(n - 1, -1, -1):
         yj = z[j] / Udiag[j]
         z[j] = yj
         if yj != 0.0:
-            for p in range(Up[j], Up[j + 1]):
-                i = Ui[p]
-                if i < j:
-                    z[i] -= Ux[p] * yj
+            for p in range(Up[j], Up[j + 1] - 1):
+                z[Ui[p]] -= Ux[p] * yj
     for i in range(n):
         out[i] = z[perm_c[i]]
 
