@@ -360,11 +360,17 @@ class RotorRuntime:
             if len(b._targets) < 10000:
                 b._targets[target] = parsed
         beam, point, follower = parsed
-        f = np.asarray(force, dtype=float).reshape(3)
-        m = np.asarray(moment, dtype=float).reshape(3)
-        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(m))):
+        # plain floats: this runs once per input message (thousands per second from a stack)
+        try:
+            fx, fy, fz = (float(v) for v in force)
+            mx, my, mz = (float(v) for v in moment)
+        except (TypeError, ValueError):
+            self._reject(f"load on {target!r}: force and moment must be three numbers each", b)
+        if not all(map(math.isfinite, (fx, fy, fz, mx, my, mz))):
             self._reject(f"load on {target!r} has non-finite components", b)
-        if np.linalg.norm(f) > self.max_force or np.linalg.norm(m) > self.max_moment:
+        f, m = np.array((fx, fy, fz)), np.array((mx, my, mz))
+        if math.sqrt(fx * fx + fy * fy + fz * fz) > self.max_force or \
+                math.sqrt(mx * mx + my * my + mz * mz) > self.max_moment:
             self._reject(f"load on {target!r} exceeds the limits |F| <= {self.max_force:g} N, "
                          f"|M| <= {self.max_moment:g} N m", b)
         if not follower and b.azimuth != 0.0:

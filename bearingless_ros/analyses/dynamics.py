@@ -187,6 +187,8 @@ class Integrator:
         self._targets: tuple = ()
         self._P = None
         self._P_key = None
+        self._index, self._index_key = {}, None
+        self._fm_last = None              # (targets, loads, values) at the end of the last run
         self.steps = 0
         self.last_report: StepReport | None = None
 
@@ -254,17 +256,20 @@ class Integrator:
         speeds[1:] = speeds[0] if rotor_speeds is None else np.asarray(rotor_speeds, dtype=float).reshape(n_steps)
         new_loads = self.loads if loads is None else _load_list(loads)
         targets = self._merged_targets(new_loads)
-        index = {tg: i for i, tg in enumerate(targets)}
+        index = self._index if self._index_key is targets else self._make_index(targets)
         fm = np.zeros((n_steps + 1, len(targets), 6))
-        for ld in self.loads:
-            fm[0, index[_target(ld)]] += _values(ld)
+        if self._fm_last is not None and self._fm_last[0] is targets and self._fm_last[1] is self.loads:
+            fm[0] = self._fm_last[2]           # the end values of the last run: no rebuild
+        else:
+            for ld in self.loads:
+                fm[0, index[_target(ld)]] += _values(ld)
+        rows = np.array([index[_target(ld)] for ld in new_loads], dtype=np.int64)
         if load_values is not None:
             vals = np.asarray(load_values, dtype=float).reshape(n_steps, len(new_loads), 6)
-            for i, ld in enumerate(new_loads):
-                fm[1:, index[_target(ld)]] += vals[:, i]
-        else:
-            for ld in new_loads:
-                fm[1:, index[_target(ld)]] += _values(ld)
+            np.add.at(fm, (slice(1, None), rows), vals)
+        elif new_loads:
+            vals = np.array([[*ld.force, *ld.moment] for ld in new_loads], dtype=float).reshape(len(new_loads), 6)
+            np.add.at(fm, (slice(1, None), rows), vals[None, :, :])
         t0 = self.t
         try:
             rep = self._segment(dt, speeds, fm, 0)
@@ -272,10 +277,10 @@ class Integrator:
             done = int(round((self.t - t0) / dt))
             if done:
                 last = fm[done]
-                self.loads = [PointLoad(ld.beam, ld.point, last[index[_target(ld)], :3].copy(),
-                                        last[index[_target(ld)], 3:].copy(), ld.follower) for ld in new_loads]
-                self.system.set_point_loads([PointLoad(b, p, last[i, :3].copy(), last[i, 3:].copy(), f)
-                                             for i, (b, p, f) in enumerate(targets)])
+                self.loads = [PointLoad(ld.beam, ld.point, last[r, :3].copy(), last[r, 3:].copy(), ld.follower)
+                              for ld, r in zip(new_loads, rows)]
+                self.system.set_point_load_values(targets, last)
+                self._fm_last = (targets, self.loads, last.copy())
                 self.steps += done
         self.last_report = rep
         return rep
@@ -289,6 +294,10 @@ class Integrator:
         if not want <= set(self._targets):
             self._targets = tuple(sorted(want | set(self._targets)))
         return self._targets
+
+    def _make_index(self, targets: tuple) -> dict:
+        self._index, self._index_key = {tg: i for i, tg in enumerate(targets)}, targets
+        return self._index
 
     def _packed(self) -> tuple:
         """The system's packed model with the integrator's own point-load

@@ -400,6 +400,40 @@ class StructuralSystem:
             self._follower_signature = signature
             self._build_pattern()   # new follower targets change the sparsity pattern
 
+    def set_point_load_values(self, targets, values: np.ndarray) -> None:
+        """New values (n, 6) (force N, moment N m) for loads on ``targets``
+        ``(beam, point, follower)``; the per-step path of a time run.  When
+        the targets are those of the current loads only the values are
+        written, else ``set_point_loads`` rebuilds."""
+        values = np.asarray(values, dtype=float).reshape(len(targets), 6)
+        if tuple(targets) != getattr(self, "_load_targets", None):
+            self.set_point_loads([PointLoad(b, p, v[:3].copy(), v[3:].copy(), f)
+                                  for (b, p, f), v in zip(targets, values)])
+            return
+        dead = np.zeros(self.n)
+        if self._dead_idx.size:
+            np.add.at(dead, self._dead_rows, values[self._dead_idx])
+        self._dead_point = dead
+        self._fol_fm = values[self._fol_idx]
+        self._point_values = values.copy()
+        self._point_loads_stale = True
+        self.loads_version += 1
+
+    @property
+    def point_loads(self) -> list[PointLoad]:
+        """The point loads (validated against the beams)."""
+        if getattr(self, "_point_loads_stale", False):
+            v = self._point_values
+            self._point_loads = [PointLoad(b, p, v[i, :3].copy(), v[i, 3:].copy(), f)
+                                 for i, (b, p, f) in enumerate(self._load_targets)]
+            self._point_loads_stale = False
+        return self._point_loads
+
+    @point_loads.setter
+    def point_loads(self, loads) -> None:
+        self._point_loads = list(loads)
+        self._point_loads_stale = False
+
     def _follower_source(self, ld: PointLoad) -> tuple[int, int]:
         """(global element index, sign) whose half-element gives the point's
         rotation: theta_j = -f_M^e of element j-1, or +f_M^s of element 0."""
