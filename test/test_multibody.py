@@ -22,7 +22,7 @@ from bearingless_ros.configuration.model_config import ConfigError, build_system
 from bearingless_ros.mechanics.beam import PointLoad
 from bearingless_ros.mechanics.connections import Clevis, Joint, PointRef
 from bearingless_ros.mechanics.rotations import quaternion_multiply, quaternion_to_matrix, wm_to_quaternion
-from bearingless_ros.mechanics.system import StructuralSystem
+from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
 from conftest import ROOT, straight_beam
 
@@ -81,24 +81,120 @@ def test_clevis_points_move_as_one_rigid_body(solutions, name):
 @pytest.mark.parametrize("name", CONFIGS)
 def test_global_equilibrium(solutions, name):
     """Sum of hub reactions + applied loads = 0, forces and moments about the
-    hub, to 1e-9 relative (non-rotating static solutions)."""
+    hub, to 1e-9 relative (non-rotating static solutions), by the package's
+    own bookkeeping (`global_balance`)."""
     sol = solutions[name]
     total, scale = global_balance(sol.system, sol.x, sol.q_ref, sol.inputs)
     assert np.abs(total).max() < 1e-9 * scale, (total, scale)
 
 
+def _section_values(beam_cfg, key, s):
+    """A section property (config units) at arc lengths ``s``: the single
+    section, or linear between stations, constant beyond them."""
+    if "section" in beam_cfg:
+        return np.full(len(s), float(beam_cfg["section"].get(key, 0.0)))
+    st = beam_cfg["sections"]
+    return np.interp(s, [x["s"] for x in st], [float(x.get(key, 0.0)) for x in st])
+
+
+@pytest.mark.parametrize("path,omega", [("test/data/small_rotor.yaml", 20.0),
+                                        ("config/bo105_bmr_snubber.yaml", 44.506)],
+                         ids=["small_rotor", "bo105_bmr_snubber"])
+def test_rotating_global_balance_from_the_inputs(path, omega):
+    """Steady rotation at Omega about hub z: the hub reactions balance the
+    applied point loads (from the model file) and the inertial loads of the
+    deformed shape, all computed here from the inputs, forces and moments
+    about the hub origin.  Per element (one-point rule, length 2h, centre x_c
+    = mean of its deformed end points): centrifugal force
+    mu Omega^2 (x_c, y_c, 0) 2h (the discrete integral of mu Omega^2 r dr)
+    and the rotary-inertia moment -w x (A diag(i11, i22, i33) A^T w) 2h with
+    w = Omega e_z and A the section frame (mean of the end orientations).
+    To 1e-8 of the largest term (the element-centre frame is an
+    approximation of order (h kappa)^2 in a term ~1e-3 of the total)."""
+    cfg = read_yaml(ROOT / path)
+    system, _, options = build_system(load_config(ROOT / path))
+    sol = solve_static(system, Inputs(rotor_speed=omega), options)
+    assert sol.report.converged, sol.report.summary()
+    beams = sol.beams
+    w = np.array([0.0, 0.0, omega])
+    F, M, terms = np.zeros(3), np.zeros(3), []
+    F_cf = np.zeros(3)
+    for bc in cfg["beams"]:
+        b = beams[bc["name"]]
+        s_c = 0.5 * (b.s[1:] + b.s[:-1])
+        length = np.diff(b.s)
+        mu = _section_values(bc, "mass_per_length", s_c)
+        inertia = np.column_stack([_section_values(bc, k, s_c) for k in ("i11", "i22", "i33")])
+        x_c = 0.5 * (b.points[1:] + b.points[:-1])
+        f = (mu * length)[:, None] * omega**2 * np.column_stack([x_c[:, 0], x_c[:, 1], np.zeros(len(s_c))])
+        q = b.orientations[1:] + np.sign(np.sum(b.orientations[1:] * b.orientations[:-1], axis=1))[:, None] \
+            * b.orientations[:-1]
+        m = np.zeros_like(f)
+        for e in range(len(s_c)):
+            A = quaternion_to_matrix(q[e] / np.linalg.norm(q[e]))
+            m[e] = -np.cross(w, A @ (inertia[e] * (A.T @ w))) * length[e]
+        F += f.sum(axis=0)
+        F_cf += f.sum(axis=0)
+        M += (np.cross(x_c, f) + m).sum(axis=0)
+        terms += [np.abs(f).max(), np.abs(np.cross(x_c, f)).max()]
+        for ld in bc.get("point_loads", []):
+            at = {"start": 0, "end": len(b.s) - 1}.get(ld["at"], ld["at"])
+            assert not ld.get("follower", False)
+            fp, mp = np.array(ld.get("force", [0.0] * 3)), np.array(ld.get("moment", [0.0] * 3))
+            F += fp
+            M += np.cross(b.points[at], fp) + mp
+            terms += [np.abs(fp).max(), np.abs(np.cross(b.points[at], fp)).max()]
+    for name, r in sol.hub_reactions.items():
+        assert np.array_equal(r.position, beams[name].points[0])
+        F += r.force
+        M += np.cross(r.position, r.force) + r.moment
+    scale = max(terms)
+    assert np.linalg.norm(F_cf) > 10.0 * max(abs(ld) for bc in cfg["beams"] for p in bc.get("point_loads", [])
+                                             for ld in p.get("force", [0.0]))   # centrifugal load dominates
+    assert np.abs(F).max() < 1e-8 * scale and np.abs(M).max() < 1e-8 * scale, (F, M, scale)
+
+
+def _end_loads(beam, end):
+    """Internal force (N) and moment (N m, hub frame a) at an end point of a
+    beam, from its own end element alone: with no distributed load the
+    element force is constant and M(x) = M_c - (x - x_c) x F, with x_c the
+    deformed element centre (the mean of its end points, as the one-point
+    rule's two half-element relations make it)."""
+    k, p = (0, 0) if end == "start" else (-1, -1)
+    F, Mc = beam.forces_hub[k], beam.moments_hub[k]
+    xc = 0.5 * (beam.points[k] + beam.points[k - 1 if end == "end" else 1])
+    return F, Mc - np.cross(beam.points[p] - xc, F), beam.points[p]
+
+
 @pytest.mark.parametrize("name", CONFIGS)
 def test_clevis_is_in_equilibrium(solutions, name):
-    """The massless rigid clevis: the loads all beams transmit to it sum to
-    zero (moments about the blade root point), 1e-9 relative."""
+    """The massless rigid clevis is in equilibrium under the loads of the
+    beams it joins, each taken from that beam's own end element (not from
+    the multipliers): the blade root section load (outboard on inboard)
+    minus the member tip section loads sums to zero, moments about the blade
+    root point; 1e-9 relative to the largest force x arm or moment.  (No
+    distributed loads: these are non-rotating static solutions.)"""
     sol = solutions[name]
+    beams = sol.beams
+    assert not sol.inputs.rotor_speed
     for c in sol.system.clevises:
-        loads = sol.clevis_loads[c.name]
-        root = loads[c.master.beam].position
-        F = sum(ld.force for ld in loads.values())
-        M = sum(ld.moment + np.cross(ld.position - root, ld.force) for ld in loads.values())
-        scale = max(np.abs(ld.force).max() for ld in loads.values())
-        assert np.abs(F).max() < 1e-9 * scale and np.abs(M).max() < 1e-9 * scale
+        F_root, M_root, x_root = _end_loads(beams[c.master.beam], "start")
+        assert c.master.point == 0
+        F, M = F_root.copy(), M_root.copy()
+        scale = np.abs(M_root).max()
+        for m in c.members:
+            assert m.point == beams[m.beam].points.shape[0] - 1
+            F_tip, M_tip, x_tip = _end_loads(beams[m.beam], "end")
+            F -= F_tip
+            M -= M_tip + np.cross(x_tip - x_root, F_tip)
+            scale = max(scale, np.abs(M_tip).max(), np.abs(np.cross(x_tip - x_root, F_tip)).max())
+        assert np.abs(F).max() < 1e-9 * np.abs(F_root).max() and np.abs(M).max() < 1e-9 * scale, (F, M)
+        # and the multiplier-based member loads are those same section loads
+        for m in c.members:
+            F_tip, M_tip, _ = _end_loads(beams[m.beam], "end")
+            ld = sol.clevis_loads[c.name][m.beam]
+            assert np.abs(ld.force + F_tip).max() < 1e-9 * np.abs(F_root).max()
+            assert np.abs(ld.moment + M_tip).max() < 1e-9 * scale
 
 
 def _split_vs_single(lam):
@@ -194,30 +290,58 @@ def _three_beam_matrix_solution(load):
     return q[6:9], q[9:12]
 
 
-def test_three_beam_linear_matches_matrix_structural_solution(tmp_path):
-    """Small tip loads (force y, z and torque x) on the 3-beam model: tip
-    displacement and rotation within 0.5 % of the stiffness-method solution;
-    z-load alone also against the hand formula
-    w = w_c + theta_c b + P b^3 / 3EI with the clevis carried by two
-    cantilevers (shear P/2 and moment P b / 2 each)."""
-    load = np.array([0.0, 0.02, 0.01, 0.004, 0.0, 0.0])
+def _three_beam_with_tip_load(tmp_path, load):
     d = read_yaml(ROOT / "config" / "three_beam.yaml")
-    d["beams"][2]["point_loads"] = [{"at": "end", "force": load[:3].tolist(), "moment": load[3:].tolist()}]
+    d["beams"][2]["point_loads"] = [{"at": "end", "force": list(map(float, load[:3])),
+                                     "moment": list(map(float, load[3:]))}]
     p = tmp_path / "three_linear.yaml"
     p.write_text(yaml.safe_dump({k: v for k, v in d.items() if k != "extends"}))
     system, inputs, options = build_system(load_config(p))
     sol = solve_static(system, inputs, options)
-    tip = sol.beams["outer"]
+    assert sol.report.converged, sol.report.summary()
+    return sol.beams["outer"]
+
+
+def test_three_beam_linear_matches_matrix_structural_solution(tmp_path):
+    """Small tip loads (force y, z and torque x) on the 3-beam model: every
+    nonzero component of the tip displacement and rotation within 0.2 % of
+    the stiffness-method solution, each relative to itself (observed
+    <= 7e-4: the 20/10-element meshes' second-order error); the axial
+    displacement, zero in the linear reference, below 1e-3 of |u| (it is the
+    second-order shortening, ~6e-5 of |u| here)."""
+    load = np.array([0.0, 0.02, 0.01, 0.004, 0.0, 0.0])
+    tip = _three_beam_with_tip_load(tmp_path, load)
     u_ref, r_ref = _three_beam_matrix_solution(load)
-    assert np.allclose(tip.tip_displacement, u_ref, rtol=5e-3, atol=5e-3 * np.abs(u_ref).max())
-    assert np.allclose(tip.rotations[-1], r_ref, rtol=5e-3, atol=5e-3 * np.abs(r_ref).max())
-    # hand formula for the z-load alone
+    u, r = tip.tip_displacement, tip.rotations[-1]
+    assert np.all(np.abs(u_ref[1:]) > 1e-6) and np.all(np.abs(r_ref) > 1e-6)   # all checked relatively
+    for k in (1, 2):
+        assert u[k] == pytest.approx(u_ref[k], rel=2e-3), (k, u, u_ref)
+    for k in range(3):
+        assert r[k] == pytest.approx(r_ref[k], rel=2e-3), (k, r, r_ref)
+    assert abs(u[0]) < 1e-3 * np.linalg.norm(u)
+
+
+def test_three_beam_tip_force_matches_hand_formula(tmp_path):
+    """z tip force P alone, solved by the solver: the clevis is carried by
+    two cantilevers of length a (shear P/2 and moment P b / 2 each), so
+    w_c = (P/2) a^3/3EI + (P b/2) a^2/2EI, theta_c = (P/2) a^2/2EI + (P b/2) a/EI,
+    w_tip = w_c + theta_c b + P b^3/3EI and theta_tip = theta_c + P b^2/2EI
+    (Euler-Bernoulli, Table 1 EI_flap = 50 N m^2).  Within 0.1 % on w
+    (observed 3.6e-4, mesh error) and 1e-6 on the rotation (the midpoint
+    rule integrates the linear moment exactly); the in-plane and torsional
+    components stay zero."""
     P, a, b, EI = 0.01, 0.5, 1.0, 50.0
     w_c = (P / 2) * a**3 / (3 * EI) + (P * b / 2) * a**2 / (2 * EI)
     th_c = (P / 2) * a**2 / (2 * EI) + (P * b / 2) * a / EI
     w_hand = w_c + th_c * b + P * b**3 / (3 * EI)
+    th_hand = th_c + P * b**2 / (2 * EI)
+    tip = _three_beam_with_tip_load(tmp_path, np.array([0, 0, P, 0, 0, 0.0]))
+    assert tip.tip_displacement[2] == pytest.approx(w_hand, rel=1e-3)
+    assert -tip.rotations[-1][1] == pytest.approx(th_hand, rel=1e-6)   # flap: about -y for +z
+    assert abs(tip.tip_displacement[1]) < 1e-12 and np.abs(tip.rotations[-1][[0, 2]]).max() < 1e-12
+    # the reference of the previous test agrees with the same formula
     u_z, _ = _three_beam_matrix_solution(np.array([0, 0, P, 0, 0, 0.0]))
-    assert u_z[2] == pytest.approx(w_hand, rel=1e-3)
+    assert u_z[2] == pytest.approx(w_hand, rel=1e-12)
 
 
 # ----------------------------------------------------------------- snubber (Sec. 3.3)
@@ -240,17 +364,52 @@ def test_floating_torque_tube_carries_no_load_without_snubber(solutions):
     assert np.abs(load.force).max() < 1e-9 * peak
 
 
-def test_snubber_loads_torque_tube_and_changes_flexbeam_deflection(solutions):
-    """With the snubber the torque tube is loaded at both ends (clevis and
-    snubber) and the flexbeam deflection changes (paper Figs. 11-12)."""
+def test_snubber_spring_law_and_torque_tube_balance(solutions):
+    """With the snubber (config/bo105_bmr_snubber.yaml: torque-tube root to
+    flexbeam_1 point 1, r = 0.30 m, default hub axes) the snubber load is
+    recomputed here from the solved point motions by the spring law in the
+    snubber axes, which turn with the flexbeam section R_f: relative motion
+    du = u_t - u_f - (R_f - I) d with the arm d = X_t - X_f, force on the
+    torque tube F_t = -R_f diag(k_u) R_f^T du, moment M_t = -diag(k_th)
+    (th_t - th_f) on the rotation parameters (Eq. 13).  The torque tube is
+    held only by the clevis and the snubber (no distributed load in this
+    non-rotating static case), so the load it transmits to the clevis must be
+    that snubber load moved to its clevis point, to 1e-9 relative."""
+    from bearingless_ros.mechanics.rotations import quaternion_to_wm
+    snub = solutions["bo105_bmr_snubber"]
+    cfg = read_yaml(ROOT / "config" / "bo105_bmr_snubber.yaml")["snubbers"][0]
+    k_u, k_th = np.array(cfg["stiffness_translation"]), np.array(cfg["stiffness_rotation"])
+    beams = snub.beams
+    tt, fb = beams["torque_tube"], beams["flexbeam_1"]
+    assert fb.s[1] == pytest.approx(0.05)                       # the snubber's flexbeam point
+    x_t0 = tt.points[0] - tt.displacements[0]
+    x_f0 = fb.points[1] - fb.displacements[1]
+    d = x_t0 - x_f0
+    assert np.allclose(d, [0.0, -0.035, 0.0], atol=1e-12)
+    # both beams are straight along hub x with no twist there: section frame = point rotation
+    R_f = quaternion_to_matrix(fb.orientations[1])
+    du = tt.displacements[0] - fb.displacements[1] - (R_f - np.eye(3)) @ d
+    F_t = -R_f @ (k_u * (R_f.T @ du))                           # k . Delta in the snubber axes
+    th_t = quaternion_to_wm(tt.orientations[0])
+    th_f = quaternion_to_wm(fb.orientations[1])
+    M_t = -k_th * (th_t - th_f)
+    assert np.linalg.norm(F_t) > 10.0 and np.linalg.norm(M_t) > 0.01   # N, N m: the snubber works
+    clevis = snub.clevis_loads["clevis"]["torque_tube"]         # what the tube transmits to the clevis
+    moved = M_t + np.cross(tt.points[0] - clevis.position, F_t)
+    assert np.allclose(clevis.position, tt.points[-1], atol=1e-15)
+    assert np.abs(clevis.force - F_t).max() < 1e-9 * np.abs(F_t).max()
+    assert np.abs(clevis.moment - moved).max() < 1e-9 * np.abs(moved).max()
+    # and the tube's own section loads carry it: root element force = -F_t
+    # (the snubber pushes the root, the outboard part holds it)
+    assert np.abs(tt.forces_hub[0] + F_t).max() < 1e-9 * np.abs(F_t).max()
+
+
+def test_snubber_changes_flexbeam_deflection(solutions):
+    """The snubber stiffens the flexbeam: its tip deflection changes by more
+    than 10 % (paper Figs. 11-12), and the torque tube, unloaded without the
+    snubber, bends along its length with it."""
     plain, snub = solutions["bo105_bmr"], solutions["bo105_bmr_snubber"]
-    tt = snub.clevis_loads["clevis"]["torque_tube"]
-    assert np.linalg.norm(tt.force) > 1.0                      # N, loaded at the clevis end
-    assert np.abs(snub.beams["torque_tube"].moments).max() > 1.0   # and bending along it
-    # the snubber force at the inboard end (from the spring law)
-    k = np.array([2.0e5, 1.0e6, 1.0e6])
-    du = snub.beams["torque_tube"].displacements[0] - snub.beams["flexbeam_1"].displacements[1]
-    assert np.linalg.norm(k * du) > 1.0
+    assert np.abs(snub.beams["torque_tube"].moments).max() > 1.0
     w0 = plain.beams["flexbeam_1"].tip_displacement[2]
     w1 = snub.beams["flexbeam_1"].tip_displacement[2]
     assert abs(w1 - w0) > 0.1 * abs(w0)
