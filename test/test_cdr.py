@@ -94,7 +94,13 @@ def _equal(mine, ref, name, path):
             assert len(a) == len(b), where
             if sub_kind == 1 and sub[0] != "string":    # primitive arrays are numpy arrays
                 assert isinstance(a, np.ndarray), where
-                assert a.tobytes() == np.asarray(b).astype(a.dtype).tobytes(), where
+                # the dtype itself (an int16 read as uint16, a bool as uint8, would
+                # give the same bytes), then the values in that native dtype
+                want = np.dtype("u1" if sub[0] == "byte" else _NP[sub[0]])
+                assert a.dtype.newbyteorder("=") == want.newbyteorder("="), (where, a.dtype, want)
+                ref_values = np.asarray(b).astype(np.int64) % 256 if sub[0] == "byte" else np.asarray(b)
+                assert a.astype(want).tobytes() == np.asarray(ref_values, dtype=want).tobytes(), where
+                assert np.array_equal(a, ref_values), where
             else:
                 for i, (x, y) in enumerate(zip(a, b)):
                     if sub_kind == 1:

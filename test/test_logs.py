@@ -16,6 +16,7 @@ from conftest import ROOT
 
 rclpy = pytest.importorskip("rclpy", reason="the ROS 2 Python wheels are part of the test venv (make test)")
 from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402
+from std_msgs.msg import Float64  # noqa: E402
 
 from test_ros_node import SMALL, Peer, _DOMAINS, _finish, start_node  # noqa: E402
 
@@ -24,9 +25,14 @@ def _cli(*args):
     return subprocess.run([sys.executable, "-m", "bearingless_ros", *args], capture_output=True, text=True, cwd=ROOT)
 
 
+BEAMS = ("flexbeam_1", "flexbeam_2", "torque_tube", "blade")
+HUB_BEAMS = ("flexbeam_1", "flexbeam_2")
+
+
 @pytest.fixture(scope="module")
 def node_run(tmp_path_factory):
-    """A short recorded node run with a load step, and what a subscriber got."""
+    """A short recorded node run with a load step, and what a subscriber got
+    on every pose, clevis, hub and speed topic."""
     tmp = tmp_path_factory.mktemp("run")
     rec = tmp / "small.mcap"
     domain = next(_DOMAINS)
@@ -34,8 +40,12 @@ def node_run(tmp_path_factory):
                       f"record_path:={rec}", "initial_rotor_speed:=20.0", "rotor_speed_command:=25.0")
     peer = Peer(domain)
     try:
-        peer.sub("/beams/blade/poses", PoseArray)
-        peer.sub("/clevis/flexbeam_1/wrench", WrenchStamped)
+        for b in BEAMS:
+            peer.sub(f"/beams/{b}/poses", PoseArray)
+            peer.sub(f"/clevis/{b}/wrench", WrenchStamped)
+        for b in HUB_BEAMS:
+            peer.sub(f"/hub/{b}/wrench", WrenchStamped)
+        peer.sub("/hub/rotor_speed", Float64)
         load = peer.pub("/load", WrenchStamped)
         peer.wait_for_node(proc, "/load")
         w = WrenchStamped()
@@ -56,34 +66,199 @@ def _ns(m):
 
 def test_round_trip_is_bit_for_bit(node_run):
     """Everything a subscriber received equals what the log reader returns,
-    bit for bit on the floats (matched by header stamp)."""
+    bit for bit on the floats, matched by header stamp: the node positions
+    of every beam, all six components of every clevis and hub wrench; every
+    received message is found (the log may hold a few more, published
+    before the subscriber was discovered; a stamp repeats only for the final
+    state, with the same values)."""
     rec, msgs = node_run
     with RunLog(rec) as log:
         d = log.load()
     start_ns = d.start_ns
-    nodes = d.nodes["blade"]
-    by_t = {int(round(t * 1e9)) + start_ns: k for k, t in enumerate(nodes.time)}
-    poses = msgs["/beams/blade/poses"]
-    assert len(poses) > 20
-    matched = 0
-    for m in poses:
-        k = by_t.get(_ns(m))
-        assert k is not None, _ns(m)
-        sent = np.array([[p.position.x, p.position.y, p.position.z] for p in m.poses])
-        assert np.array_equal(sent, nodes.values[k])
-        matched += 1
-    assert matched == len(poses)
-    cl = d.clevis["flexbeam_1"]
-    for m in msgs["/clevis/flexbeam_1/wrench"]:
-        k = int(np.argmin(np.abs(cl.time - (_ns(m) - start_ns) * 1e-9)))
-        f = m.wrench.force
-        assert np.array_equal(cl.values[k, :3], [f.x, f.y, f.z])
+
+    def index(series):
+        idx = {}
+        for k, t in enumerate(series.time):
+            ns = int(round(t * 1e9)) + start_ns
+            if ns in idx:        # the final state is published twice when `duration` ends the run
+                assert np.array_equal(series.values[idx[ns]], series.values[k]), ns
+            idx[ns] = k
+        assert len(idx) >= len(series.time) - 1
+        return idx
+    for b in BEAMS:
+        nodes = d.nodes[b]
+        by_t = index(nodes)
+        poses = msgs[f"/beams/{b}/poses"]
+        assert len(poses) > 10 and len(nodes.time) >= len(poses), b
+        for m in poses:
+            k = by_t.get(_ns(m))
+            assert k is not None, (b, _ns(m))
+            sent = np.array([[p.position.x, p.position.y, p.position.z] for p in m.poses])
+            assert np.array_equal(sent, nodes.values[k])
+    for kind, beams in (("clevis", BEAMS), ("hub", HUB_BEAMS)):
+        assert set(getattr(d, kind)) == set(beams), kind
+        for b in beams:
+            series = getattr(d, kind)[b]
+            by_t = index(series)
+            got = msgs[f"/{kind}/{b}/wrench"]
+            assert len(got) > 10 and len(series.time) >= len(got), (kind, b)
+            for m in got:
+                k = by_t.get(_ns(m))
+                assert k is not None, (kind, b, _ns(m))
+                f, t = m.wrench.force, m.wrench.torque
+                assert np.array_equal(series.values[k], [f.x, f.y, f.z, t.x, t.y, t.z]), (kind, b)
+    # the speed (no header: log time) in the order published
+    speeds = [m.data for m in msgs["/hub/rotor_speed"]]
+    assert len(speeds) > 10 and speeds == list(d.rotor_speed.values[-len(speeds):])
     # inputs and speeds are there too
     assert len(d.loads) == 1 and d.loads[0][1] == "blade/tip/hub_aligned" and d.loads[0][2][2] == 60.0
     assert d.rotor_speed is not None and d.rotor_speed.values[-1] > 20.0
     assert log.model_config()["name"] == "small_rotor"
     # tip displacement is measured from the undeformed tip of the recorded model
     assert np.allclose(d.tip["blade"].values - d.tip_displacement["blade"].values, [2.0, 0.0, 0.0], atol=1e-12)
+
+
+def _copy_under_namespaces(src: Path, dst: Path, namespaces) -> None:
+    """Rewrite a recording with every node topic (all but /diagnostics) once
+    under each namespace, as several namespaced nodes recorded together."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+    with open(src, "rb") as fin, open(dst, "wb") as fout:
+        reader = make_reader(fin)
+        w = Writer(fout)
+        w.start(profile="ros2", library="test")
+        schema_ids, chan_ids = {}, {}
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            if schema.id not in schema_ids:
+                schema_ids[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
+            for ns in namespaces if channel.topic != "/diagnostics" else ("",):
+                key = (channel.id, ns)
+                if key not in chan_ids:
+                    chan_ids[key] = w.register_channel(ns + channel.topic, channel.message_encoding,
+                                                       schema_ids[schema.id], channel.metadata)
+                w.add_message(chan_ids[key], message.log_time, message.data, message.publish_time)
+        w.finish()
+
+
+def test_namespaced_topics(node_run, tmp_path):
+    """A file with two rotor nodes' topics under /blade_1 and /blade_2: without
+    a namespace the reader refuses, naming both; with one it reads that
+    node's topics, equal to the original recording's; an unknown namespace
+    is a clear error; the command line takes --namespace."""
+    rec, _ = node_run
+    both = tmp_path / "both.mcap"
+    _copy_under_namespaces(rec, both, ("/blade_1", "/blade_2"))
+    with pytest.raises(LogError, match=r"several rotor nodes.*'/blade_1', '/blade_2'"):
+        RunLog(both)
+    with pytest.raises(LogError, match=r"no rotor topics under namespace '/blade_3'"):
+        RunLog(both, namespace="/blade_3")
+    with RunLog(rec) as log:
+        ref = log.load()
+    for ns in ("/blade_1", "/blade_2"):
+        with RunLog(both, namespace=ns) as log:
+            assert log.namespace == ns
+            d = log.load()
+        for b in BEAMS:
+            assert np.array_equal(d.nodes[b].values, ref.nodes[b].values)
+            assert np.array_equal(d.nodes[b].time, ref.nodes[b].time)
+            assert np.array_equal(d.clevis[b].values, ref.clevis[b].values)
+        for b in HUB_BEAMS:
+            assert np.array_equal(d.hub[b].values, ref.hub[b].values)
+        assert np.array_equal(d.rotor_speed.values, ref.rotor_speed.values)
+        assert [(t, f) for t, f, *_ in d.loads] == [(t, f) for t, f, *_ in ref.loads]
+    proc = _cli("log", "info", str(both), "--namespace", "/blade_2")
+    assert proc.returncode == 0, proc.stderr
+    assert "node namespace '/blade_2'" in proc.stdout and "/blade_2/beams/blade/poses" in proc.stdout
+    proc = _cli("log", "info", str(both))
+    assert proc.returncode == 2 and "several rotor nodes" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_schema_the_compiled_decoder_rejects_is_read_by_the_fallback(tmp_path):
+    """A PoseArray schema with a wstring constant (legal ROS 2, which cdr.py
+    does not compile) is decoded by the generic mcap-ros2 decoder; a plain
+    WrenchStamped beside it by the compiled one; both give the values written
+    (serialised by rosbags, an independent CDR writer)."""
+    from mcap.writer import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from bearingless_ros.logs.cdr import Unsupported, compile_schema
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    pa, ws = "geometry_msgs/msg/PoseArray", "geometry_msgs/msg/WrenchStamped"
+    pa_text = 'wstring GREETING="hello"\n' + ts.generate_msgdef(pa, ros_version=2)[0]
+    with pytest.raises(Unsupported):
+        compile_schema(pa, pa_text)                    # the case the fallback is for
+    T = ts.types
+    rng = np.random.default_rng(11)
+    truth_p, truth_w = [], []
+    p = tmp_path / "fallback.mcap"
+    with open(p, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="ros2", library="test")
+        c_p = w.register_channel("/beams/blade/poses", "cdr", w.register_schema(pa, "ros2msg", pa_text.encode()))
+        c_w = w.register_channel("/clevis/blade/wrench", "cdr", w.register_schema(
+            ws, "ros2msg", ts.generate_msgdef(ws, ros_version=2)[0].encode()))
+        for k in range(20):
+            t_ns = 3_000_000_000 + k * 10_000_000
+            hdr = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9,
+                                                                                  nanosec=t_ns % 10**9),
+                                           frame_id="rotor_hub")
+            pts = rng.normal(size=(4, 3))
+            msg = T[pa](header=hdr, poses=[T["geometry_msgs/msg/Pose"](
+                position=T["geometry_msgs/msg/Point"](x=x, y=y, z=z),
+                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)) for x, y, z in pts])
+            w.add_message(c_p, t_ns, bytes(ts.serialize_cdr(msg, pa)), t_ns)
+            fm = rng.normal(size=6)
+            V = T["geometry_msgs/msg/Vector3"]
+            wm = T[ws](header=hdr, wrench=T["geometry_msgs/msg/Wrench"](force=V(x=fm[0], y=fm[1], z=fm[2]),
+                                                                       torque=V(x=fm[3], y=fm[4], z=fm[5])))
+            w.add_message(c_w, t_ns, bytes(ts.serialize_cdr(wm, ws)), t_ns)
+            truth_p.append(pts)
+            truth_w.append(fm)
+        w.finish()
+    with RunLog(p) as log:
+        d = log.load()
+    assert np.array_equal(d.nodes["blade"].values, np.array(truth_p))
+    assert np.array_equal(d.clevis["blade"].values, np.array(truth_w))
+    assert np.allclose(d.nodes["blade"].time, np.arange(20) * 0.01, atol=1e-12)
+
+
+def test_log_recover_command_line(node_run, tmp_path):
+    """`log recover` on a cut file writes a finished file with the messages
+    of its complete chunks, which RunLog reads as finished; a missing input
+    is a one-line error with exit 2."""
+    from bearingless_ros.recording import recover
+    rec, _ = node_run
+    chunked = tmp_path / "chunked.mcap"
+    recover(rec, chunked, chunk_size=16_384)
+    raw = chunked.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(raw[: int(len(raw) * 0.6)])
+    out = tmp_path / "recovered.mcap"
+    proc = _cli("log", "recover", str(cut), str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert "truncated (unfinished) file" in proc.stdout and str(out) in proc.stdout
+    n_written = int(proc.stdout.split("wrote ")[1].split()[0])
+    with RunLog(out) as log:
+        assert log.finished
+        d = log.load()
+    with RunLog(chunked) as log:
+        full = log.load()
+    n = len(d.nodes["blade"].time)
+    assert 0 < n < len(full.nodes["blade"].time) and d.messages == n_written - _inputs_and_other(out)
+    assert np.array_equal(d.nodes["blade"].values, full.nodes["blade"].values[:n])
+    proc = _cli("log", "recover", str(tmp_path / "nope.mcap"), str(tmp_path / "x.mcap"))
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and "nope.mcap" in lines[0] and "Traceback" not in proc.stderr
+
+
+def _inputs_and_other(path) -> int:
+    """Messages of a file on topics RunLog does not read (section loads, markers)."""
+    from mcap.reader import make_reader
+    with open(path, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    skip = ("section_loads", "markers")
+    return sum(summary.statistics.channel_message_counts.get(c.id, 0) for c in summary.channels.values()
+               if c.topic.endswith(skip))
 
 
 @pytest.mark.parametrize("shuffled", [False, True], ids=["in_order", "out_of_order"])

@@ -30,7 +30,9 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa:
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import PointCloud2, PointField  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 _DOMAINS = itertools.count(10 + os.getpid() % 40)   # ROS 2 on Linux: keep domain ids <= 101
@@ -138,77 +140,224 @@ def _mcap_messages(path: Path):
     return out, topics
 
 
+def _ns(stamp) -> int:
+    return stamp.sec * 10**9 + stamp.nanosec
+
+
+def decode_cloud(msg) -> np.ndarray:
+    """A PointCloud2 as a numpy structured array built from its own field
+    table (names, offsets, datatypes), independent of the node's encoder."""
+    types = {PointField.FLOAT32: "f4", PointField.FLOAT64: "f8", PointField.INT32: "i4", PointField.UINT32: "u4"}
+    order = ">" if msg.is_bigendian else "<"
+    dt = np.dtype({"names": [f.name for f in msg.fields],
+                   "formats": [order + types[f.datatype] for f in msg.fields],
+                   "offsets": [f.offset for f in msg.fields], "itemsize": msg.point_step})
+    assert all(f.count == 1 for f in msg.fields) and msg.height == 1
+    assert msg.row_step == msg.point_step * msg.width and len(msg.data) == msg.row_step
+    return np.frombuffer(bytes(msg.data), dtype=dt, count=msg.width)
+
+
+def _vec(v) -> np.ndarray:
+    return np.array([v.x, v.y, v.z])
+
+
+def _same_rotation(q, q_ref) -> float:
+    """Distance between unit quaternions up to sign (q and -q are one rotation)."""
+    return min(np.abs(q - q_ref).max(), np.abs(q + q_ref).max())
+
+
+def check_outputs_against_snapshot(msgs, snap, stamp_ns, tol=1e-9, markers=None):
+    """Every state topic of one publication (header stamp ``stamp_ns``)
+    equals the runtime snapshot ``snap``: poses (positions, orientations),
+    section_loads (decoded; position, arc length, internal force and moment
+    = mean of the adjacent elements' solver values, hub frame), clevis and
+    hub wrenches (force and moment, frame names), and, when given, the
+    markers (reference line and nodes of every beam).  ``msgs`` maps topic
+    -> list of received messages.  Absolute tolerance ``tol`` (m, N, N m)
+    times max(1, magnitude)."""
+    def one(topic):
+        found = [m for m in msgs[topic] if _ns(m.header.stamp) == stamp_ns]
+        assert len(found) == 1, (topic, stamp_ns, len(found))
+        return found[0]
+
+    def close(a, b):
+        return np.abs(np.asarray(a) - np.asarray(b)).max() <= tol * max(1.0, np.abs(b).max())
+    for name, b in snap.beams.items():
+        pa = one(f"/beams/{name}/poses")
+        assert pa.header.frame_id == "rotor_hub" and len(pa.poses) == len(b.points)
+        pos = np.array([[p.position.x, p.position.y, p.position.z] for p in pa.poses])
+        quat = np.array([[p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z] for p in pa.poses])
+        assert close(pos, b.points), (name, np.abs(pos - b.points).max())
+        assert max(_same_rotation(q, r) for q, r in zip(quat, b.orientations)) <= tol, name
+        cloud = one(f"/beams/{name}/section_loads")
+        assert cloud.header.frame_id == "rotor_hub"
+        assert [f.name for f in cloud.fields] == ["x", "y", "z", "s", "fx", "fy", "fz", "mx", "my", "mz"]
+        assert all(f.datatype == PointField.FLOAT64 for f in cloud.fields)
+        rows = decode_cloud(cloud)
+        assert len(rows) == len(b.points)
+        xyz = np.column_stack([rows["x"], rows["y"], rows["z"]])
+        f = np.column_stack([rows["fx"], rows["fy"], rows["fz"]])
+        m = np.column_stack([rows["mx"], rows["my"], rows["mz"]])
+        # docs/ros.md: per node, the mean of the two adjacent elements; ends take their element's value
+        fe, me = b.forces_hub, b.moments_hub
+        f_ref = np.vstack([fe[:1], 0.5 * (fe[:-1] + fe[1:]), fe[-1:]])
+        m_ref = np.vstack([me[:1], 0.5 * (me[:-1] + me[1:]), me[-1:]])
+        assert close(xyz, b.points) and close(rows["s"], b.s), name
+        assert close(f, f_ref) and close(m, m_ref), (name, np.abs(f - f_ref).max(), np.abs(m - m_ref).max())
+        if markers is not None:
+            mk = [k for k in markers.markers if k.ns == name]
+            assert sorted(k.type for k in mk) == sorted([Marker.LINE_STRIP, Marker.SPHERE_LIST]), name
+            for k in mk:
+                assert k.header.frame_id == "rotor_hub" and _ns(k.header.stamp) == stamp_ns
+                assert close(np.array([[p.x, p.y, p.z] for p in k.points]), b.points), name
+    n_clevis = 0
+    for loads in snap.clevis.values():
+        for beam, ld in loads.items():
+            w = one(f"/clevis/{beam}/wrench")
+            end = "root" if ld.point == 0 else "tip"
+            assert w.header.frame_id == f"{beam}/{end}/hub_aligned", w.header.frame_id
+            assert close(_vec(w.wrench.force), ld.force) and close(_vec(w.wrench.torque), ld.moment), beam
+            n_clevis += 1
+    for beam, ld in snap.hub.items():
+        w = one(f"/hub/{beam}/wrench")
+        assert w.header.frame_id == f"{beam}/root/hub_aligned"
+        assert close(_vec(w.wrench.force), ld.force) and close(_vec(w.wrench.torque), ld.moment), beam
+    return n_clevis
+
+
+def _diag_values(peer, stamp_ns=None) -> dict | None:
+    """Key/values of the last /diagnostics message (with header stamp
+    ``stamp_ns`` when given) the peer received, or None."""
+    for d in reversed(peer.msgs.get("/diagnostics", [])):
+        if stamp_ns is None or _ns(d.header.stamp) == stamp_ns:
+            return {kv.key: kv.value for kv in d.status[0].values}
+    return None
+
+
+def _small_runtime(initial_speed=0.0, command=None, **options):
+    """The batch twin of a node on SMALL with the node's defaults (docs/ros.md)."""
+    from bearingless_ros.analyses.dynamics import TimeOptions
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    from bearingless_ros.runtime import RotorRuntime
+    system, _, so = build_system(load_config(SMALL))
+    opts = {"rho_inf": 0.5, "tolerance": 1e-7, "convergence": "predicted", **options}
+    rt = RotorRuntime(system, 0.001, rotor_acceleration=0.5 * np.pi * 20.0 / 1.0, max_rotor_speed=30.0,
+                      initial_speed=initial_speed, options=TimeOptions(**opts), static_options=so)
+    if command is not None and command != initial_speed:
+        rt.command_rotor_speed(command)
+    return rt
+
+
 # ----------------------------------------------------------------------- tests
+STATE_TOPICS = ([f"/beams/{b}/{k}" for b in ("flexbeam_1", "flexbeam_2", "torque_tube", "blade")
+                 for k in ("poses", "section_loads")]
+                + [f"/clevis/{b}/wrench" for b in ("flexbeam_1", "flexbeam_2", "torque_tube", "blade")]
+                + [f"/hub/{b}/wrench" for b in ("flexbeam_1", "flexbeam_2")])
+
+
 def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
-    """Driven by /clock from this process, the node applies an injected tip
-    load and a speed command; its published poses and clevis loads equal a
-    batch integration of the same inputs (same dt) to 1e-9 (m, N)."""
+    """Driven by /clock from this process, the node applies an injected dead
+    tip load, a follower load (force and moment in the section frame of
+    blade/node_3, turning with it) and a speed command.  Every publication
+    (10 ms ticks over 0.1 s) of every state topic -- poses with
+    orientations, section_loads decoded, all clevis and hub wrenches with
+    moments, markers, hub/rotor_speed -- equals a batch integration of the
+    same inputs (same dt, same solver settings) to 1e-9 (m, N, N m), one
+    message per topic per tick."""
     domain = next(_DOMAINS)
     rec = tmp_path / "run.mcap"
     proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
                       f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10",
-                      "rho_inf:=0.6")
+                      "rho_inf:=0.6", "markers_rate:=100.0",
+                      "diagnostics_rate:=20.0")
     peer = Peer(domain)
+    follower_f, follower_m = (0.0, 4.0, 15.0), (2.0, 0.0, 0.0)
     try:
-        peer.sub("/beams/blade/poses", PoseArray)
-        peer.sub("/clevis/flexbeam_1/wrench", WrenchStamped)
+        for topic in STATE_TOPICS:
+            peer.sub(topic, PointCloud2 if topic.endswith("section_loads") else
+                     PoseArray if topic.endswith("poses") else WrenchStamped)
+        peer.sub("/markers", MarkerArray)
+        peer.sub("/hub/rotor_speed", Float64)
+        peer.sub("/diagnostics", DiagnosticArray)
         clock = peer.pub("/clock", Clock)
         load = peer.pub("/load", WrenchStamped)
         speed = peer.pub("/rotor_speed", Float64)
         peer.wait_for_node(proc, "/load")
         assert peer.wait_for_subscribers("/clock")
-        for _ in range(10):                            # sim time 0 = first clock value the node sees;
-            clock.publish(_clock(1.0))                 # /clock is best effort in rclpy's TimeSource, so a
-            peer.spin(0.1)                             # sample sent before the node matched us can be lost
+        # sim time 0 = the first clock value the node sees: repeat it until the
+        # node reports (diagnostics are published in wall time while waiting)
+        # at that stamp, so that a clock message lost to discovery cannot shift it
+        assert peer.spin(60.0, lambda: clock.publish(_clock(1.0)) or _diag_values(peer, 1_000_000_000) is not None)
         w = WrenchStamped()
         w.header.frame_id = "blade/tip/hub_aligned"
         w.wrench.force.z = 40.0
         load.publish(w)
+        w = WrenchStamped()
+        w.header.frame_id = "blade/node_3"             # follower: section-frame components
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = follower_f
+        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = follower_m
+        load.publish(w)
         speed.publish(Float64(data=22.0))
-        peer.spin(1.0)
-        def seen(topic, t):
+        assert peer.spin(30.0, lambda: (_diag_values(peer) or {}).get("received_inputs") == "3"), \
+            _diag_values(peer)
+
+        def seen(t):
             ns = int(round(t * 1e9))
-            return any(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == ns for m in peer.msgs[topic])
+            return all(any(_ns(m.header.stamp) == ns for m in peer.msgs[topic]) for topic in STATE_TOPICS)
         for k in range(1, 11):                         # 0.1 s of simulated time in 10 ms ticks
             clock.publish(_clock(1.0 + 0.01 * k))
-            assert peer.spin(60.0, lambda: seen("/beams/blade/poses", 1.0 + 0.01 * k)), k
-        assert peer.spin(10.0, lambda: seen("/clevis/flexbeam_1/wrench", 1.1))
-    finally:
+            assert peer.spin(60.0, lambda: seen(1.0 + 0.01 * k)), (k, {t: [_ns(m.header.stamp) for m in v][-3:] for t, v in peer.msgs.items() if v and hasattr(v[0], "header")})
+        assert peer.spin(10.0, lambda: len(peer.msgs["/hub/rotor_speed"]) >= 10
+                         and any(_ns(m.markers[0].header.stamp) == 1_100_000_000 for m in peer.msgs["/markers"]))
+    except AssertionError as exc:
         peer.close()
         code, out, err = _finish(proc)
+        raise AssertionError(f"{exc}\nnode exit {code}\nstdout: {out[-3000:]}\nstderr: {err[-3000:]}") from None
+    peer.close()
+    code, out, err = _finish(proc)
     assert code == 0, err
-    poses = sorted(peer.msgs["/beams/blade/poses"], key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
-    last = poses[-1]
-    assert last.header.frame_id == "rotor_hub"
-    t_last = last.header.stamp.sec + last.header.stamp.nanosec * 1e-9 - 1.0
-    assert t_last == pytest.approx(0.1, abs=1e-6)
+    ticks = [1_000_000_000 + 10_000_000 * k for k in range(1, 11)]
+    for topic in STATE_TOPICS:
+        stamps = sorted(_ns(m.header.stamp) for m in peer.msgs[topic])
+        # one message per tick; at most one more: the initial state, stamped before the first /clock
+        assert stamps[-10:] == ticks and len(stamps) <= 11 and all(s < ticks[0] for s in stamps[:-10]), topic
 
-    # batch: same model, same inputs applied from t = 0, same step
-    from bearingless_ros.configuration.model_config import build_system, load_config
-    from bearingless_ros.runtime import RotorRuntime
-    from bearingless_ros.analyses.dynamics import TimeOptions
-    system, _, so = build_system(load_config(SMALL))
-    rt = RotorRuntime(system, 0.001, rotor_acceleration=0.5 * np.pi * 20.0, max_rotor_speed=30.0,
-                      initial_speed=20.0, options=TimeOptions(tolerance=1e-10, convergence="checked", rho_inf=0.6),
-                      static_options=so)
+    # batch: same model, same inputs applied from t = 0, same step and solver settings
+    rt = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
     rt.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
+    rt.set_load("blade/node_3", follower_f, follower_m)
     rt.command_rotor_speed(22.0)
-    rt.advance(0.1)
-    snap = rt.snapshot()
+    markers = {_ns(m.markers[0].header.stamp): m for m in peer.msgs["/markers"]}
+    assert set(ticks) <= set(markers)                       # markers_rate 100 Hz: every tick
+    speeds = []
+    for k, ns in enumerate(ticks, start=1):
+        rt.advance(0.01 * k)
+        snap = rt.snapshot()
+        assert snap.time == pytest.approx(0.01 * k, abs=1e-12)
+        n_clevis = check_outputs_against_snapshot(peer.msgs, snap, ns, markers=markers[ns])
+        speeds.append(rt.rotor_speed)
+    assert n_clevis == 4
+    # hub/rotor_speed has no header: the last ten values, in order (reliable, one publisher)
+    got = [m.data for m in peer.msgs["/hub/rotor_speed"][-10:]]
+    assert np.allclose(got, speeds, rtol=0, atol=1e-12) and speeds[-1] > 20.0
+    # the loads did act: the follower moment twists the tip, the dead load lifts it
+    blade = next(m for m in peer.msgs["/beams/blade/poses"] if _ns(m.header.stamp) == ticks[0])
+    last = next(m for m in peer.msgs["/beams/blade/poses"] if _ns(m.header.stamp) == ticks[-1])
+    assert last.poses[-1].position.z - blade.poses[-1].position.z > 1e-3
+    # a follower load is not the same as the dead load of the same components
+    other = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
+    other.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
+    other.set_load("blade/node_3/hub_aligned", follower_f, follower_m)
+    other.command_rotor_speed(22.0)
+    other.advance(0.1)
     pts = np.array([[p.position.x, p.position.y, p.position.z] for p in last.poses])
-    assert np.abs(pts - snap.beams["blade"].points).max() < 1e-9
-    first = next(m for m in poses if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == 1_010_000_000)
-    assert pts[-1, 2] - first.poses[-1].position.z > 1e-3     # the load did deflect the tip
-    cl = next(m for m in peer.msgs["/clevis/flexbeam_1/wrench"] if m.header.stamp == last.header.stamp)
-    assert cl.header.frame_id == "flexbeam_1/tip/hub_aligned"
-    f = np.array([cl.wrench.force.x, cl.wrench.force.y, cl.wrench.force.z])
-    assert np.abs(f - snap.clevis["clevis"]["flexbeam_1"].force).max() < 1e-9 * max(1.0, np.abs(f).max())
+    assert np.abs(pts - other.snapshot().beams["blade"].points).max() > 1e-6
     # the recording has the inputs and outputs, readable by rosbags
     msgs, topics = _mcap_messages(rec)
     assert topics["/load"] == "geometry_msgs/msg/WrenchStamped"
-    assert len(msgs["/load"]) == 1 and len(msgs["/rotor_speed"]) == 1
-    assert len(msgs["/beams/blade/poses"]) >= 11
+    assert len(msgs["/load"]) == 2 and len(msgs["/rotor_speed"]) == 1
+    assert len(msgs["/beams/blade/poses"]) == 11        # the initial state and ten ticks
 
 
 def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):

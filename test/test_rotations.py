@@ -62,9 +62,21 @@ def test_q_is_body_angular_velocity_and_inverse(rng):
 
 
 def test_small_rotation_limit():
-    p = np.array([1e-7, -2e-7, 3e-7])
-    assert np.allclose(rot.rotation_matrix(p), np.eye(3) + rot.skew(p), atol=1e-13)
-    assert np.allclose(rot.q_matrix(p), np.eye(3), atol=1e-6)
+    """First-order expansions at |p| ~ 4e-5: C = I + p~, Q = I - p~/2 (body
+    angular velocity of a small rotation vector, p ~ phi), Q^-1 = I + p~/2.
+    The neglected terms are O(|p|^2) ~ 1e-9 (tolerance 1e-8), the first-order
+    terms ~2e-5, so a wrong sign or factor there fails; at p = 0 all are I."""
+    for scale in (1e-5, 1e-6):
+        p = scale * np.array([1.0, -2.0, 3.0])
+        S = rot.skew(p)
+        tol = 10.0 * float(p @ p)
+        assert np.allclose(rot.rotation_matrix(p), np.eye(3) + S, rtol=0, atol=tol)
+        assert np.allclose(rot.q_matrix(p), np.eye(3) - 0.5 * S, rtol=0, atol=tol)
+        assert np.allclose(rot.q_inverse(p), np.eye(3) + 0.5 * S, rtol=0, atol=tol)
+        assert np.abs(S).max() > 100.0 * tol                   # the first-order term is resolved
+    zero = np.zeros(3)
+    for f in (rot.rotation_matrix, rot.q_matrix, rot.q_inverse):
+        assert np.array_equal(f(zero), np.eye(3))
 
 
 def test_quaternion_round_trip_and_composition(rng):

@@ -32,9 +32,12 @@ def test_targets_and_frames():
 def test_speed_ramp_is_smooth_and_reaches_the_target():
     r = SpeedRamp(0.0, 20.0, 1.0, 2.0)
     assert r(0.5) == 0.0 and r(3.5) == 20.0 and r(2.0) == pytest.approx(10.0)
-    # zero slope at both ends, peak pi/2 * 20 / 2
+    # zero slope at both ends (one-sided differences: the slope there is
+    # O(eps) = pi^2/2 * 20/4 * eps ~ 2.5e-5 rad/s^2), peak pi/2 * 20 / 2
     eps = 1e-6
-    assert (r(1.0 + eps) - r(1.0)) / eps < 1e-3
+    assert abs(r(1.0 + eps) - r(1.0)) / eps < 1e-3
+    assert abs(r(3.0) - r(3.0 - eps)) / eps < 1e-3
+    assert r(3.0) == 20.0 and r(1.0) == 0.0
     assert (r(2.0 + eps) - r(2.0 - eps)) / (2 * eps) == pytest.approx(math.pi / 2 * 10.0, rel=1e-6)
 
 

@@ -197,14 +197,17 @@ def test_follower_tip_force_is_self_consistent():
 
 def test_follower_distributed_load_equals_pressure():
     """A follower distributed load along e3 on a beam under a follower tip
-    moment: checks the distributed follower path against its dead
-    equivalent element by element (fixed point, 1e-8)."""
+    moment (torque and flap, turning with the tip section): the solution equals the
+    one under the dead equivalents evaluated at it -- A_i q_B on each element
+    and A_tip M_B at the tip -- (fixed point, 1e-8 m), and the follower
+    moment changes the shape clearly against the same dead moment M_B."""
     q_B = np.array([0.0, 0.0, 1.5])
+    M_B = np.array([0.3, -0.8, 0.0])
     beam = straight_beam(elements=10)
     beam.distributed_loads.append(DistributedLoad(force=q_B, follower=True))
-    sol = solve_static(cantilever(beam))
+    sol = solve_static(cantilever(beam, tip_moment=M_B, follower=True))
     assert sol.report.converged
-    # rebuild with dead loads equal to A_i q_B per element
+    # rebuild with dead loads equal to A_i q_B per element and A_tip M_B at the tip
     x = sol.x
     elem = sol.system.layouts[0].elem_cols
     from bearingless_ros.mechanics.rotations import rotation_matrix
@@ -214,8 +217,13 @@ def test_follower_distributed_load_equals_pressure():
         A = rotation_matrix(x[elem[i, 3:6]]) @ frames[i]
         s0, s1 = dead_beam.mesh.s_points[i], dead_beam.mesh.s_points[i + 1]
         dead_beam.distributed_loads.append(DistributedLoad(force=A @ q_B, s_start=s0 + 1e-9, s_end=s1 - 1e-9))
-    dsol = solve_static(cantilever(dead_beam))
+    A_tip = quaternion_to_matrix(sol.beams["beam"].orientations[-1])
+    dsol = solve_static(cantilever(dead_beam, tip_moment=A_tip @ M_B))
     assert np.allclose(dsol.beams["beam"].points, sol.beams["beam"].points, atol=1e-8)
+    plain = straight_beam(elements=10)
+    plain.distributed_loads.append(DistributedLoad(force=q_B, follower=True))
+    dead_moment = solve_static(cantilever(plain, tip_moment=M_B))
+    assert np.abs(dead_moment.beams["beam"].points - sol.beams["beam"].points).max() > 1e-3
 
 
 def test_pretwisted_beam_linear_reference():
