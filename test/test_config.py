@@ -143,7 +143,13 @@ def test_cli_static_writes_json(tmp_path):
     assert np.array(b["moments"]).shape == (n, 3)
     assert b["converged"] is True and b["iterations"] >= 1
     assert d["converged"] is True
-    assert np.allclose(np.array(b["points"])[-1], [1 - 0.05635, 0, 0.3016], atol=2e-4)
+    # Mattiasson (1981), P L^2 / EI = 1 (the file's 50 N on EI_flap = 50 N m^2, L = 1 m):
+    # -u/L = 0.05643, w/L = 0.30172, tip rotation 0.46135 rad; the 20-element
+    # mesh within 0.5 % of each (observed -0.15 %, -0.05 %, +0.01 %)
+    tip = np.array(b["points"])[-1]
+    assert 1.0 - tip[0] == pytest.approx(0.05643, rel=5e-3)
+    assert tip[2] == pytest.approx(0.30172, rel=5e-3) and abs(tip[1]) < 1e-12
+    assert -np.array(b["rotations"])[-1][1] == pytest.approx(0.46135, rel=5e-3)
     assert "hub/beam" in d["joints"]
 
 

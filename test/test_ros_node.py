@@ -361,14 +361,15 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
 
 
 def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
-    """NaN, inf, absurd magnitudes, unknown frames and bad speed commands are
-    rejected with a warning, counted on /diagnostics, and the node keeps
-    publishing; the recording stays readable."""
+    """NaN, inf, absurd magnitudes (forces, and moments above
+    `max_load_moment`), unknown frames and bad speed commands are rejected
+    with a warning, counted on /diagnostics, and the node keeps publishing; a
+    moment at the limit is accepted; the recording stays readable."""
     domain = next(_DOMAINS)
     rec = tmp_path / "bad.mcap"
     proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", f"record_path:={rec}",
-                      "diagnostics_rate:=20.0")
+                      "diagnostics_rate:=20.0", "max_load_moment:=50.0")
     peer = Peer(domain)
     try:
         peer.sub("/diagnostics", DiagnosticArray)
@@ -377,13 +378,18 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
         speed = peer.pub("/rotor_speed", Float64)
         peer.wait_for_node(proc, "/load")
         assert peer.wait_for_subscribers("/rotor_speed")
-        bad_loads = [("blade/tip", (float("nan"), 0, 0)), ("blade/tip", (0, float("inf"), 0)),
-                     ("blade/tip", (0, 0, 1e12)), ("nonsense/tip", (0, 0, 1.0)), ("blade/node_99", (0, 0, 1.0)),
-                     ("", (1, 0, 0))]
-        for frame, f in bad_loads:
+        nan, inf = float("nan"), float("inf")
+        bad_loads = [("blade/tip", (nan, 0, 0), (0, 0, 0)), ("blade/tip", (0, inf, 0), (0, 0, 0)),
+                     ("blade/tip", (0, 0, 1e12), (0, 0, 0)), ("nonsense/tip", (0, 0, 1.0), (0, 0, 0)),
+                     ("blade/node_99", (0, 0, 1.0), (0, 0, 0)), ("", (1, 0, 0), (0, 0, 0)),
+                     ("blade/tip", (0, 0, 1.0), (0, nan, 0)), ("blade/tip", (0, 0, -inf), (0, 0, 0)),
+                     ("blade/tip/hub_aligned", (0, 0, 1.0), (0, 0, 60.0))]     # |M| > max_load_moment 50
+        accepted = ("blade/tip/hub_aligned", (0, 0, 1.0), (30.0, 0, 40.0))    # |M| = 50 N m: at the limit
+        for frame, f, m in (*bad_loads, accepted):
             w = WrenchStamped()
             w.header.frame_id = frame
             w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = (float(v) for v in f)
+            w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = (float(v) for v in m)
             load.publish(w)
         for v in (float("nan"), float("inf"), -5.0, 1e6):
             speed.publish(Float64(data=v))
@@ -392,14 +398,15 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
         def counted():
             for d in peer.msgs["/diagnostics"]:
                 vals = {kv.key: kv.value for kv in d.status[0].values}
-                if int(vals["rejected_inputs"]) >= 10:
+                if int(vals["rejected_inputs"]) >= 13 and int(vals["received_inputs"]) >= 14:
                     return True
             return False
         assert peer.spin(30.0, counted), [kv for d in peer.msgs["/diagnostics"][-1:] for kv in d.status[0].values]
         assert peer.spin(10.0, lambda: len(peer.msgs["/beams/blade/poses"]) > n_before + 5)
         last = peer.msgs["/diagnostics"][-1].status[0]
         vals = {kv.key: kv.value for kv in last.values}
-        assert int(vals["rejected_load"]) == 6 and int(vals["rejected_rotor_speed"]) == 4
+        assert int(vals["rejected_load"]) == 9 and int(vals["rejected_rotor_speed"]) == 4
+        assert int(vals["received_inputs"]) == 14 and int(vals["solver_failures"]) == 0
         assert last.level == b"\x01" or last.level == 1            # WARN
         assert float(vals["rotor_speed_rad_s"]) == pytest.approx(20.0)
     finally:
@@ -407,14 +414,16 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
         code, out, err = _finish(proc)
     assert code == 0, err
     assert "unknown load target 'nonsense/tip'" in err and "valid targets" in err
+    assert "non-finite" in err and "|M| <= 50 N m" in err
     msgs, _ = _mcap_messages(rec)
-    assert len(msgs["/load"]) == 6 and len(msgs["/rotor_speed"]) == 4
+    assert len(msgs["/load"]) == 10 and len(msgs["/rotor_speed"]) == 4
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_mid_run_leaves_a_finished_recording(tmp_path, sig):
     """SIGINT or SIGTERM while running: the node exits cleanly and the MCAP
-    file is finished (summary and footer) and readable end to end."""
+    file is finished (summary and footer) and readable end to end, by
+    rosbags and by RunLog (the same poses)."""
     from mcap.reader import make_reader
     domain = next(_DOMAINS)
     rec = tmp_path / "sig.mcap"
@@ -432,8 +441,17 @@ def test_signal_mid_run_leaves_a_finished_recording(tmp_path, sig):
         summary = make_reader(fh).get_summary()
     assert summary is not None and summary.statistics.message_count > 20
     msgs, topics = _mcap_messages(rec)
-    assert len(msgs["/beams/blade/poses"]) == summary.statistics.channel_message_counts[
+    n_poses = summary.statistics.channel_message_counts[
         next(c.id for c in summary.channels.values() if c.topic == "/beams/blade/poses")]
+    assert len(msgs["/beams/blade/poses"]) == n_poses
+    # and the package's own log reader reads it as a finished run, the same messages
+    from bearingless_ros.logs import RunLog
+    with RunLog(rec) as log:
+        assert log.finished
+        d = log.load()
+    assert len(d.nodes["blade"].time) == n_poses
+    sent = np.array([[[p.position.x, p.position.y, p.position.z] for p in m.poses] for _, m in msgs["/beams/blade/poses"]])
+    assert np.array_equal(d.nodes["blade"].values, sent)
 
 
 def test_sigkill_leaves_recoverable_chunks(tmp_path):
@@ -491,22 +509,149 @@ def test_parameters_are_range_checked(tmp_path):
 
 
 def test_namespaced_nodes_and_duration(tmp_path):
-    """Two blades as two nodes in their own namespaces; `duration` ends a
-    run by itself with a summary (the main-job mode)."""
+    """Two blades as two nodes in their own namespaces, with different speed
+    programmes (spin-up from rest; 20 -> 15 rad/s): each ends its run by
+    itself at `duration` (exit 0 without a signal, summary printed); each
+    namespace's final poses and clevis loads equal its own batch run (1e-9),
+    and its recording, with namespaced topics, reads back in RunLog (the
+    namespace found by itself) with that final state."""
+    from bearingless_ros.logs import RunLog
     domain = next(_DOMAINS)
-    a = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=0.05", "time_step:=0.001", ns="/blade_1")
-    b = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=0.05", "time_step:=0.001", ns="/blade_2")
+    rec = {ns: tmp_path / f"{ns}.mcap" for ns in ("blade_1", "blade_2")}
+    common = (f"config_file:={SMALL}", "pacing:=0.025", "duration:=0.1", "time_step:=0.001",
+              "newton_tolerance:=1e-10", "convergence:=checked")
+    procs = {"blade_1": start_node(domain, *common, f"record_path:={rec['blade_1']}", ns="/blade_1"),
+             "blade_2": start_node(domain, *common, f"record_path:={rec['blade_2']}", "initial_rotor_speed:=20.0",
+                                   "rotor_speed_command:=15.0", ns="/blade_2")}
     peer = Peer(domain)
     try:
-        peer.sub("/blade_1/beams/blade/poses", PoseArray)
-        peer.sub("/blade_2/beams/blade/poses", PoseArray)
-        peer.spin(60.0, lambda: a.poll() is not None and b.poll() is not None)
+        for ns in procs:
+            peer.sub(f"/{ns}/beams/blade/poses", PoseArray)
+            peer.sub(f"/{ns}/clevis/flexbeam_1/wrench", WrenchStamped)
+        peer.spin(120.0, lambda: all(p.poll() is not None for p in procs.values()))
     finally:
         peer.close()
-    for proc in (a, b):
-        code, out, err = _finish(proc, timeout=60.0)
-        assert code == 0, err
-        assert "simulated 0.05 s" in out and "tip displacement" in out
+    results = {}
+    for ns, proc in procs.items():
+        try:
+            out, err = proc.communicate(timeout=60.0)    # no signal: `duration` must end it
+        except subprocess.TimeoutExpired:
+            code, out, err = _finish(proc)
+            raise AssertionError(f"{ns} did not end by itself at duration (exit after SIGINT {code})\n{err[-2000:]}")
+        assert proc.returncode == 0, err
+        assert "simulated 0.1 s" in out and "tip displacement" in out, out
+        results[ns] = out
+    runtimes = {"blade_1": _small_runtime(0.0, 20.0, tolerance=1e-10, convergence="checked"),
+                "blade_2": _small_runtime(20.0, 15.0, tolerance=1e-10, convergence="checked")}
+    finals = {}
+    for ns, rt in runtimes.items():
+        rt.advance(0.1)
+        snap = finals[ns] = rt.snapshot()
+        poses = peer.msgs[f"/{ns}/beams/blade/poses"]
+        assert len(poses) >= 2, ns                       # 4 s of wall time: discovery leaves most
+        assert all(m.header.frame_id == "rotor_hub" for m in poses)
+        last = poses[-1]                                 # reliable, one publisher: in order; the final state
+        pts = np.array([[p.position.x, p.position.y, p.position.z] for p in last.poses])
+        assert np.abs(pts - snap.beams["blade"].points).max() < 1e-9, ns
+        w = peer.msgs[f"/{ns}/clevis/flexbeam_1/wrench"][-1]
+        assert w.header.stamp == last.header.stamp
+        f = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+        assert np.abs(f - snap.clevis["clevis"]["flexbeam_1"].force).max() < 1e-9 * np.abs(f).max()
+        with RunLog(rec[ns]) as log:
+            assert log.namespace == f"/{ns}" and f"/{ns}/beams/blade/poses" in log.topics
+            d = log.load()
+        # stamps are wall epoch + simulated time in float seconds (resolution ~2.4e-7 s at 1.8e9 s)
+        assert d.nodes["blade"].time[-1] == pytest.approx(0.1, abs=1e-6)
+        assert np.abs(d.nodes["blade"].values[-1] - snap.beams["blade"].points).max() < 1e-9
+        assert d.rotor_speed.values[-1] == pytest.approx(rt.rotor_speed, abs=1e-12)
+    # the two programmes differ, so each namespace got its own node's state
+    assert np.abs(finals["blade_1"].beams["blade"].points - finals["blade_2"].beams["blade"].points).max() > 1e-4
+
+
+def test_publish_clock_makes_the_node_the_time_source(tmp_path):
+    """With `publish_clock` the node publishes /clock with the simulated time
+    from 0 at every state publication, and stamps its messages with it."""
+    domain = next(_DOMAINS)
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.025", "duration:=0.1", "time_step:=0.001",
+                      "publish_clock:=true", "publish_rate:=100.0")
+    peer = Peer(domain)
+    try:
+        peer.sub("/clock", Clock)
+        peer.sub("/beams/blade/poses", PoseArray)
+        peer.spin(120.0, lambda: proc.poll() is not None)
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    clocks = [_ns(c.clock) for c in peer.msgs["/clock"]]
+    assert len(clocks) >= 3 and clocks == sorted(clocks)
+    assert clocks[-1] == 100_000_000                       # 0.1 s of simulated time, from 0
+    assert all(c % 10_000_000 == 0 for c in clocks)          # at the 10 ms publications
+    stamps = {_ns(m.header.stamp) for m in peer.msgs["/beams/blade/poses"]}
+    assert stamps and stamps <= set(clocks) | {0}
+
+
+def test_bad_config_file_and_parameters_exit_2(tmp_path):
+    """A missing model file, a model file with a bad field, and an
+    out-of-range `rho_inf` (range [0, 1]): the node refuses with a one-line
+    error naming what was wrong, exit 2, no traceback."""
+    domain = next(_DOMAINS)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(SMALL.read_text().replace("EA: 5.0e7", "EA: -5.0e7"))
+    cases = {"missing": ((f"config_file:={tmp_path / 'nope.yaml'}",), ["nope.yaml", "cannot read file"]),
+             "bad field": ((f"config_file:={bad}",), [str(bad), "beams[3].section.EA"]),
+             "rho_inf": ((f"config_file:={SMALL}", "rho_inf:=1.5"), ["rho_inf"])}
+    procs = {k: start_node(domain, *params) for k, (params, _) in cases.items()}
+    for k, proc in procs.items():
+        out, err = proc.communicate(timeout=180.0)
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert proc.returncode == 2, (k, proc.returncode, err[-2000:])
+        assert "Traceback" not in err and len(lines) == 1, (k, err[-2000:])
+        assert all(text in lines[0] for text in cases[k][1]), (k, lines[0])
+
+
+def test_halved_step_is_a_warning_and_the_run_goes_on(tmp_path):
+    """A sudden 50 kN tip load with a 10 ms step: that step's Newton
+    iteration fails and the integrator halves it, and the halves converge.
+    /diagnostics (one per step, stepped by /clock) reports WARN with
+    substeps_last_step > 1 and no solver failure for that step, OK with one
+    substep before and after it."""
+    domain = next(_DOMAINS)
+    proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+                      "rotor_speed_command:=20.0", "time_step:=0.01", "publish_rate:=100.0",
+                      "diagnostics_rate:=100.0")
+    peer = Peer(domain)
+    try:
+        peer.sub("/diagnostics", DiagnosticArray)
+        clock = peer.pub("/clock", Clock)
+        load = peer.pub("/load", WrenchStamped)
+        peer.wait_for_node(proc, "/load")
+        assert peer.spin(60.0, lambda: clock.publish(_clock(1.0)) or _diag_values(peer, 1_000_000_000) is not None)
+
+        def at(k):
+            return _diag_values(peer, 1_000_000_000 + 10_000_000 * k)
+        clock.publish(_clock(1.01))
+        assert peer.spin(30.0, lambda: at(1) is not None)
+        w = WrenchStamped()
+        w.header.frame_id = "blade/tip/hub_aligned"
+        w.wrench.force.z = 5.0e4
+        load.publish(w)
+        assert peer.spin(30.0, lambda: (_diag_values(peer) or {}).get("received_inputs") == "1")
+        for k in (2, 3):
+            clock.publish(_clock(1.0 + 0.01 * k))
+            assert peer.spin(60.0, lambda: at(k) is not None), k
+        level = {k: next(d.status[0].level for d in reversed(peer.msgs["/diagnostics"])
+                         if _ns(d.header.stamp) == 1_000_000_000 + 10_000_000 * k) for k in (1, 2, 3)}
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    as_int = {k: v[0] if isinstance(v, (bytes, bytearray)) else int(v) for k, v in level.items()}
+    assert as_int == {1: 0, 2: 1, 3: 0}, (as_int, at(2))
+    assert int(at(1)["substeps_last_step"]) == 1 and int(at(3)["substeps_last_step"]) == 1
+    assert int(at(2)["substeps_last_step"]) > 1, at(2)
+    assert all(int(at(k)["solver_failures"]) == 0 for k in (1, 2, 3))
+    assert int(at(3)["steps"]) == 3 and float(at(3)["simulated_time_s"]) == pytest.approx(0.03)
 
 
 def test_solver_trouble_never_kills_the_node(tmp_path):
