@@ -74,3 +74,22 @@ def test_divergence_is_contained_and_the_run_recovers():
     rt.set_load("blade/tip/hub_aligned", (0, 0, 30.0), (0, 0, 0))
     assert rt.advance(0.03) > 0
     assert rt.status.level == "OK" and not rt.stalled and rt.time == pytest.approx(0.03)
+
+
+def test_halved_step_is_reported_and_the_run_goes_on():
+    """A sudden 50 kN tip load with a 10 ms step: the step's Newton iteration
+    fails at full length, the integrator halves it and the halves converge.
+    The step counts once, with ``substeps > 1`` and level WARN, no failure;
+    the next full step is OK again with one substep."""
+    rt = RotorRuntime(build_system(load_config(SMALL))[0], 0.01, max_force=1e6, initial_speed=20.0,
+                      max_rotor_speed=30.0, static_options=build_system(load_config(SMALL))[2],
+                      options=TimeOptions(rho_inf=0.5, tolerance=1e-7, convergence="predicted"))
+    rt.advance(0.01)
+    assert (rt.status.level, rt.status.substeps) == ("OK", 1)
+    rt.set_load("blade/tip/hub_aligned", (0, 0, 5.0e4), (0, 0, 0))
+    assert rt.advance(0.02) == 1
+    assert rt.status.level == "WARN" and rt.status.substeps > 1 and rt.status.failures == 0
+    assert not rt.stalled and rt.time == pytest.approx(0.02)
+    assert rt.advance(0.03) == 1
+    assert (rt.status.level, rt.status.substeps, rt.status.failures) == ("OK", 1, 0)
+    assert rt.status.steps == 3
