@@ -257,3 +257,16 @@ def test_failed_step_raises_with_time_and_keeps_state():
     assert f"t = {t_good:.6g} s" in str(exc.value) and "residual" in str(exc.value)
     assert integ.t == t_good and np.array_equal(integ.x, x_good)
     integ.step(1e-3)            # and it carries on from there
+
+
+@pytest.mark.parametrize("rho_inf", [-0.1, 1.5, float("nan")])
+def test_rho_inf_outside_unit_interval_is_rejected(rho_inf):
+    """The generalized-alpha spectral radius at infinity must be in [0, 1]
+    (second order and unconditionally stable only there): an integrator
+    with any other value refuses to start, naming rho_inf; 0 and 1 work."""
+    system = _cantilever(N=4, mass=1.0)
+    with pytest.raises(ValueError, match="rho_inf"):
+        Integrator.from_steady(system, Inputs(), options=TimeOptions(rho_inf=rho_inf))
+    for ok in (0.0, 1.0):
+        integ = Integrator.from_steady(system, Inputs(), options=TimeOptions(rho_inf=ok))
+        integ.step(1e-3)

@@ -600,10 +600,15 @@ def test_bad_config_file_and_parameters_exit_2(tmp_path):
     bad.write_text(SMALL.read_text().replace("EA: 5.0e7", "EA: -5.0e7"))
     cases = {"missing": ((f"config_file:={tmp_path / 'nope.yaml'}",), ["nope.yaml", "cannot read file"]),
              "bad field": ((f"config_file:={bad}",), [str(bad), "beams[3].section.EA"]),
-             "rho_inf": ((f"config_file:={SMALL}", "rho_inf:=1.5"), ["rho_inf"])}
+             # with `duration`, a node that wrongly accepted it would end by itself, exit 0
+             "rho_inf": ((f"config_file:={SMALL}", "rho_inf:=1.5", "duration:=0.01", "pacing:=0.0"), ["rho_inf"])}
     procs = {k: start_node(domain, *params) for k, (params, _) in cases.items()}
     for k, proc in procs.items():
-        out, err = proc.communicate(timeout=180.0)
+        try:
+            out, err = proc.communicate(timeout=180.0)
+        except subprocess.TimeoutExpired:
+            code, out, err = _finish(proc)
+            raise AssertionError(f"{k}: the node did not refuse to start\n{err[-2000:]}") from None
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert proc.returncode == 2, (k, proc.returncode, err[-2000:])
         assert "Traceback" not in err and len(lines) == 1, (k, err[-2000:])

@@ -83,6 +83,15 @@ def test_simulate_cli_with_scenario_writes_csv_and_json(tmp_path):
     assert len(d["time"]) == len(rows) and d["series"]["tip/blade/z"][-1] == pytest.approx(z[-1])
 
 
+@pytest.mark.parametrize("value", ["1.5", "-0.2", "nan"])
+def test_simulate_rejects_rho_inf_outside_unit_interval(value):
+    """`--rho-inf` must be in [0, 1]: exit 2 naming the option, no traceback."""
+    proc = _cli("simulate", str(ROOT / "config" / "three_beam.yaml"), "--duration", "0.01", "--dt", "1e-3",
+                "--rho-inf", value)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "--rho-inf" in proc.stderr and value in proc.stderr, proc.stderr
+
+
 def test_simulate_default_spin_up_runs(tmp_path):
     proc = _cli("simulate", str(ROOT / "config" / "three_beam.yaml"), "--duration", "0.01", "--dt", "1e-3")
     assert proc.returncode == 0, proc.stderr
