@@ -141,20 +141,20 @@ def _copy_under_namespaces(src: Path, dst: Path, namespaces) -> None:
 
 
 def test_namespaced_topics(node_run, tmp_path):
-    """A file with two rotor nodes' topics under /blade_1 and /blade_2: without
+    """A file with two rotor nodes' topics under /rotor_1 and /rotor_2: without
     a namespace the reader refuses, naming both; with one it reads that
     node's topics, equal to the original recording's; an unknown namespace
     is a clear error; the command line takes --namespace."""
     rec, _ = node_run
     both = tmp_path / "both.mcap"
-    _copy_under_namespaces(rec, both, ("/blade_1", "/blade_2"))
-    with pytest.raises(LogError, match=r"several rotor nodes.*'/blade_1', '/blade_2'"):
+    _copy_under_namespaces(rec, both, ("/rotor_1", "/rotor_2"))
+    with pytest.raises(LogError, match=r"several rotor nodes.*'/rotor_1', '/rotor_2'"):
         RunLog(both)
-    with pytest.raises(LogError, match=r"no rotor topics under namespace '/blade_3'"):
-        RunLog(both, namespace="/blade_3")
+    with pytest.raises(LogError, match=r"no rotor topics under namespace '/rotor_3'"):
+        RunLog(both, namespace="/rotor_3")
     with RunLog(rec) as log:
         ref = log.load()
-    for ns in ("/blade_1", "/blade_2"):
+    for ns in ("/rotor_1", "/rotor_2"):
         with RunLog(both, namespace=ns) as log:
             assert log.namespace == ns
             d = log.load()
@@ -166,9 +166,9 @@ def test_namespaced_topics(node_run, tmp_path):
             assert np.array_equal(d.hub[b].values, ref.hub[b].values)
         assert np.array_equal(d.rotor_speed.values, ref.rotor_speed.values)
         assert [(t, f) for t, f, *_ in d.loads] == [(t, f) for t, f, *_ in ref.loads]
-    proc = _cli("log", "info", str(both), "--namespace", "/blade_2")
+    proc = _cli("log", "info", str(both), "--namespace", "/rotor_2")
     assert proc.returncode == 0, proc.stderr
-    assert "node namespace '/blade_2'" in proc.stdout and "/blade_2/beams/blade/poses" in proc.stdout
+    assert "node namespace '/rotor_2'" in proc.stdout and "/rotor_2/beams/blade/poses" in proc.stdout
     proc = _cli("log", "info", str(both))
     assert proc.returncode == 2 and "several rotor nodes" in proc.stderr and "Traceback" not in proc.stderr
 

@@ -509,20 +509,22 @@ def test_parameters_are_range_checked(tmp_path):
 
 
 def test_namespaced_nodes_and_duration(tmp_path):
-    """Two blades as two nodes in their own namespaces, with different speed
-    programmes (spin-up from rest; 20 -> 15 rad/s): each ends its run by
+    """Two single-blade rotors as two nodes in their own namespaces (not
+    `blade_<k>`: the log reader takes that segment as the blade prefix of an
+    N-bladed rotor, docs/logs.md), with different speed programmes (spin-up
+    from rest; 20 -> 15 rad/s): each ends its run by
     itself at `duration` (exit 0 without a signal, summary printed); each
     namespace's final poses and clevis loads equal its own batch run (1e-9),
     and its recording, with namespaced topics, reads back in RunLog (the
     namespace found by itself) with that final state."""
     from bearingless_ros.logs import RunLog
     domain = next(_DOMAINS)
-    rec = {ns: tmp_path / f"{ns}.mcap" for ns in ("blade_1", "blade_2")}
+    rec = {ns: tmp_path / f"{ns}.mcap" for ns in ("rotor_1", "rotor_2")}
     common = (f"config_file:={SMALL}", "pacing:=0.025", "duration:=0.1", "time_step:=0.001",
               "newton_tolerance:=1e-10", "convergence:=checked")
-    procs = {"blade_1": start_node(domain, *common, f"record_path:={rec['blade_1']}", ns="/blade_1"),
-             "blade_2": start_node(domain, *common, f"record_path:={rec['blade_2']}", "initial_rotor_speed:=20.0",
-                                   "rotor_speed_command:=15.0", ns="/blade_2")}
+    procs = {"rotor_1": start_node(domain, *common, f"record_path:={rec['rotor_1']}", ns="/rotor_1"),
+             "rotor_2": start_node(domain, *common, f"record_path:={rec['rotor_2']}", "initial_rotor_speed:=20.0",
+                                   "rotor_speed_command:=15.0", ns="/rotor_2")}
     peer = Peer(domain)
     try:
         for ns in procs:
@@ -541,8 +543,8 @@ def test_namespaced_nodes_and_duration(tmp_path):
         assert proc.returncode == 0, err
         assert "simulated 0.1 s" in out and "tip displacement" in out, out
         results[ns] = out
-    runtimes = {"blade_1": _small_runtime(0.0, 20.0, tolerance=1e-10, convergence="checked"),
-                "blade_2": _small_runtime(20.0, 15.0, tolerance=1e-10, convergence="checked")}
+    runtimes = {"rotor_1": _small_runtime(0.0, 20.0, tolerance=1e-10, convergence="checked"),
+                "rotor_2": _small_runtime(20.0, 15.0, tolerance=1e-10, convergence="checked")}
     finals = {}
     for ns, rt in runtimes.items():
         rt.advance(0.1)
@@ -565,7 +567,7 @@ def test_namespaced_nodes_and_duration(tmp_path):
         assert np.abs(d.nodes["blade"].values[-1] - snap.beams["blade"].points).max() < 1e-9
         assert d.rotor_speed.values[-1] == pytest.approx(rt.rotor_speed, abs=1e-12)
     # the two programmes differ, so each namespace got its own node's state
-    assert np.abs(finals["blade_1"].beams["blade"].points - finals["blade_2"].beams["blade"].points).max() > 1e-4
+    assert np.abs(finals["rotor_1"].beams["blade"].points - finals["rotor_2"].beams["blade"].points).max() > 1e-4
 
 
 def test_publish_clock_makes_the_node_the_time_source(tmp_path):

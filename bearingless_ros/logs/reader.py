@@ -195,7 +195,7 @@ class RunLog:
     Parameters
     ----------
     path : the .mcap file
-    namespace : which node's topics when the file holds several (``/blade_1``);
+    namespace : which node's topics when the file holds several (``/rotor_1``);
         default: the only one, or an error listing them
     """
 
