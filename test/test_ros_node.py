@@ -264,6 +264,17 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
     moments, markers, hub/rotor_speed -- equals a batch integration of the
     same inputs (same dt, same solver settings) to 1e-9 (m, N, N m), one
     message per topic per tick."""
+    follower_f, follower_m = (0.0, 4.0, 15.0), (2.0, 0.0, 0.0)
+    # batch first: same model, same inputs applied from t = 0, same step and solver settings
+    rt = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
+    rt.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
+    rt.set_load("blade/node_3", follower_f, follower_m)
+    rt.command_rotor_speed(22.0)
+    snaps = []
+    for k in range(1, 11):
+        rt.advance(0.01 * k)
+        snaps.append(rt.snapshot())
+        assert snaps[-1].time == pytest.approx(0.01 * k, abs=1e-12)
     domain = next(_DOMAINS)
     rec = tmp_path / "run.mcap"
     proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
@@ -272,7 +283,6 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
                       "rho_inf:=0.6", "markers_rate:=100.0",
                       "diagnostics_rate:=20.0")
     peer = Peer(domain)
-    follower_f, follower_m = (0.0, 4.0, 15.0), (2.0, 0.0, 0.0)
     try:
         for topic in STATE_TOPICS:
             peer.sub(topic, PointCloud2 if topic.endswith("section_loads") else
@@ -308,8 +318,11 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
         for k in range(1, 11):                         # 0.1 s of simulated time in 10 ms ticks
             clock.publish(_clock(1.0 + 0.01 * k))
             assert peer.spin(60.0, lambda: seen(1.0 + 0.01 * k)), (k, {t: [_ns(m.header.stamp) for m in v][-3:] for t, v in peer.msgs.items() if v and hasattr(v[0], "header")})
+        # hub/rotor_speed has no header: wait for the final value (the other topics have arrived)
         assert peer.spin(10.0, lambda: len(peer.msgs["/hub/rotor_speed"]) >= 10
-                         and any(_ns(m.markers[0].header.stamp) == 1_100_000_000 for m in peer.msgs["/markers"]))
+                         and abs(peer.msgs["/hub/rotor_speed"][-1].data - snaps[-1].rotor_speed) < 1e-12
+                         and any(_ns(m.markers[0].header.stamp) == 1_100_000_000 for m in peer.msgs["/markers"])), \
+            ([m.data for m in peer.msgs["/hub/rotor_speed"]], snaps[-1].rotor_speed)
     except AssertionError as exc:
         peer.close()
         code, out, err = _finish(proc)
@@ -323,22 +336,13 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
         # one message per tick; at most one more: the initial state, stamped before the first /clock
         assert stamps[-10:] == ticks and len(stamps) <= 11 and all(s < ticks[0] for s in stamps[:-10]), topic
 
-    # batch: same model, same inputs applied from t = 0, same step and solver settings
-    rt = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
-    rt.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
-    rt.set_load("blade/node_3", follower_f, follower_m)
-    rt.command_rotor_speed(22.0)
     markers = {_ns(m.markers[0].header.stamp): m for m in peer.msgs["/markers"]}
     assert set(ticks) <= set(markers)                       # markers_rate 100 Hz: every tick
-    speeds = []
-    for k, ns in enumerate(ticks, start=1):
-        rt.advance(0.01 * k)
-        snap = rt.snapshot()
-        assert snap.time == pytest.approx(0.01 * k, abs=1e-12)
+    for snap, ns in zip(snaps, ticks):
         n_clevis = check_outputs_against_snapshot(peer.msgs, snap, ns, markers=markers[ns])
-        speeds.append(rt.rotor_speed)
     assert n_clevis == 4
-    # hub/rotor_speed has no header: the last ten values, in order (reliable, one publisher)
+    # hub/rotor_speed: the last ten values, in order (reliable, one publisher)
+    speeds = [snap.rotor_speed for snap in snaps]
     got = [m.data for m in peer.msgs["/hub/rotor_speed"][-10:]]
     assert np.allclose(got, speeds, rtol=0, atol=1e-12) and speeds[-1] > 20.0
     # the loads did act: the follower moment twists the tip, the dead load lifts it
