@@ -30,7 +30,9 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa:
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import PointCloud2, PointField  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 _DOMAINS = itertools.count(10 + os.getpid() % 40)   # ROS 2 on Linux: keep domain ids <= 101
@@ -138,88 +140,240 @@ def _mcap_messages(path: Path):
     return out, topics
 
 
+def _ns(stamp) -> int:
+    return stamp.sec * 10**9 + stamp.nanosec
+
+
+def decode_cloud(msg) -> np.ndarray:
+    """A PointCloud2 as a numpy structured array built from its own field
+    table (names, offsets, datatypes), independent of the node's encoder."""
+    types = {PointField.FLOAT32: "f4", PointField.FLOAT64: "f8", PointField.INT32: "i4", PointField.UINT32: "u4"}
+    order = ">" if msg.is_bigendian else "<"
+    dt = np.dtype({"names": [f.name for f in msg.fields],
+                   "formats": [order + types[f.datatype] for f in msg.fields],
+                   "offsets": [f.offset for f in msg.fields], "itemsize": msg.point_step})
+    assert all(f.count == 1 for f in msg.fields) and msg.height == 1
+    assert msg.row_step == msg.point_step * msg.width and len(msg.data) == msg.row_step
+    return np.frombuffer(bytes(msg.data), dtype=dt, count=msg.width)
+
+
+def _vec(v) -> np.ndarray:
+    return np.array([v.x, v.y, v.z])
+
+
+def _same_rotation(q, q_ref) -> float:
+    """Distance between unit quaternions up to sign (q and -q are one rotation)."""
+    return min(np.abs(q - q_ref).max(), np.abs(q + q_ref).max())
+
+
+def check_outputs_against_snapshot(msgs, snap, stamp_ns, tol=1e-9, markers=None):
+    """Every state topic of one publication (header stamp ``stamp_ns``)
+    equals the runtime snapshot ``snap``: poses (positions, orientations),
+    section_loads (decoded; position, arc length, internal force and moment
+    = mean of the adjacent elements' solver values, hub frame), clevis and
+    hub wrenches (force and moment, frame names), and, when given, the
+    markers (reference line and nodes of every beam).  ``msgs`` maps topic
+    -> list of received messages.  Absolute tolerance ``tol`` (m, N, N m)
+    times max(1, magnitude)."""
+    def one(topic):
+        found = [m for m in msgs[topic] if _ns(m.header.stamp) == stamp_ns]
+        assert len(found) == 1, (topic, stamp_ns, len(found))
+        return found[0]
+
+    def close(a, b):
+        return np.abs(np.asarray(a) - np.asarray(b)).max() <= tol * max(1.0, np.abs(b).max())
+    for name, b in snap.beams.items():
+        pa = one(f"/beams/{name}/poses")
+        assert pa.header.frame_id == "rotor_hub" and len(pa.poses) == len(b.points)
+        pos = np.array([[p.position.x, p.position.y, p.position.z] for p in pa.poses])
+        quat = np.array([[p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z] for p in pa.poses])
+        assert close(pos, b.points), (name, np.abs(pos - b.points).max())
+        assert max(_same_rotation(q, r) for q, r in zip(quat, b.orientations)) <= tol, name
+        cloud = one(f"/beams/{name}/section_loads")
+        assert cloud.header.frame_id == "rotor_hub"
+        assert [f.name for f in cloud.fields] == ["x", "y", "z", "s", "fx", "fy", "fz", "mx", "my", "mz"]
+        assert all(f.datatype == PointField.FLOAT64 for f in cloud.fields)
+        rows = decode_cloud(cloud)
+        assert len(rows) == len(b.points)
+        xyz = np.column_stack([rows["x"], rows["y"], rows["z"]])
+        f = np.column_stack([rows["fx"], rows["fy"], rows["fz"]])
+        m = np.column_stack([rows["mx"], rows["my"], rows["mz"]])
+        # docs/ros.md: per node, the mean of the two adjacent elements; ends take their element's value
+        fe, me = b.forces_hub, b.moments_hub
+        f_ref = np.vstack([fe[:1], 0.5 * (fe[:-1] + fe[1:]), fe[-1:]])
+        m_ref = np.vstack([me[:1], 0.5 * (me[:-1] + me[1:]), me[-1:]])
+        assert close(xyz, b.points) and close(rows["s"], b.s), name
+        assert close(f, f_ref) and close(m, m_ref), (name, np.abs(f - f_ref).max(), np.abs(m - m_ref).max())
+        if markers is not None:
+            mk = [k for k in markers.markers if k.ns == name]
+            assert sorted(k.type for k in mk) == sorted([Marker.LINE_STRIP, Marker.SPHERE_LIST]), name
+            for k in mk:
+                assert k.header.frame_id == "rotor_hub" and _ns(k.header.stamp) == stamp_ns
+                assert close(np.array([[p.x, p.y, p.z] for p in k.points]), b.points), name
+    n_clevis = 0
+    for loads in snap.clevis.values():
+        for beam, ld in loads.items():
+            w = one(f"/clevis/{beam}/wrench")
+            end = "root" if ld.point == 0 else "tip"
+            assert w.header.frame_id == f"{beam}/{end}/hub_aligned", w.header.frame_id
+            assert close(_vec(w.wrench.force), ld.force) and close(_vec(w.wrench.torque), ld.moment), beam
+            n_clevis += 1
+    for beam, ld in snap.hub.items():
+        w = one(f"/hub/{beam}/wrench")
+        assert w.header.frame_id == f"{beam}/root/hub_aligned"
+        assert close(_vec(w.wrench.force), ld.force) and close(_vec(w.wrench.torque), ld.moment), beam
+    return n_clevis
+
+
+def _diag_values(peer, stamp_ns=None) -> dict | None:
+    """Key/values of the last /diagnostics message (with header stamp
+    ``stamp_ns`` when given) the peer received, or None."""
+    for d in reversed(peer.msgs.get("/diagnostics", [])):
+        if stamp_ns is None or _ns(d.header.stamp) == stamp_ns:
+            return {kv.key: kv.value for kv in d.status[0].values}
+    return None
+
+
+def _small_runtime(initial_speed=0.0, command=None, **options):
+    """The batch twin of a node on SMALL with the node's defaults (docs/ros.md)."""
+    from bearingless_ros.analyses.dynamics import TimeOptions
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    from bearingless_ros.runtime import RotorRuntime
+    system, _, so = build_system(load_config(SMALL))
+    opts = {"rho_inf": 0.5, "tolerance": 1e-7, "convergence": "predicted", **options}
+    rt = RotorRuntime(system, 0.001, rotor_acceleration=0.5 * np.pi * 20.0 / 1.0, max_rotor_speed=30.0,
+                      initial_speed=initial_speed, options=TimeOptions(**opts), static_options=so)
+    if command is not None and command != initial_speed:
+        rt.command_rotor_speed(command)
+    return rt
+
+
 # ----------------------------------------------------------------------- tests
+STATE_TOPICS = ([f"/beams/{b}/{k}" for b in ("flexbeam_1", "flexbeam_2", "torque_tube", "blade")
+                 for k in ("poses", "section_loads")]
+                + [f"/clevis/{b}/wrench" for b in ("flexbeam_1", "flexbeam_2", "torque_tube", "blade")]
+                + [f"/hub/{b}/wrench" for b in ("flexbeam_1", "flexbeam_2")])
+
+
 def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
-    """Driven by /clock from this process, the node applies an injected tip
-    load and a speed command; its published poses and clevis loads equal a
-    batch integration of the same inputs (same dt) to 1e-9 (m, N)."""
+    """Driven by /clock from this process, the node applies an injected dead
+    tip load, a follower load (force and moment in the section frame of
+    blade/node_3, turning with it) and a speed command.  Every publication
+    (10 ms ticks over 0.1 s) of every state topic -- poses with
+    orientations, section_loads decoded, all clevis and hub wrenches with
+    moments, markers, hub/rotor_speed -- equals a batch integration of the
+    same inputs (same dt, same solver settings) to 1e-9 (m, N, N m), one
+    message per topic per tick."""
+    follower_f, follower_m = (0.0, 4.0, 15.0), (2.0, 0.0, 0.0)
+    # batch first: same model, same inputs applied from t = 0, same step and solver settings
+    rt = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
+    rt.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
+    rt.set_load("blade/node_3", follower_f, follower_m)
+    rt.command_rotor_speed(22.0)
+    snaps = []
+    for k in range(1, 11):
+        rt.advance(0.01 * k)
+        snaps.append(rt.snapshot())
+        assert snaps[-1].time == pytest.approx(0.01 * k, abs=1e-12)
     domain = next(_DOMAINS)
     rec = tmp_path / "run.mcap"
     proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
                       f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10",
-                      "rho_inf:=0.6")
+                      "rho_inf:=0.6", "markers_rate:=100.0",
+                      "diagnostics_rate:=20.0")
     peer = Peer(domain)
     try:
-        peer.sub("/beams/blade/poses", PoseArray)
-        peer.sub("/clevis/flexbeam_1/wrench", WrenchStamped)
+        for topic in STATE_TOPICS:
+            peer.sub(topic, PointCloud2 if topic.endswith("section_loads") else
+                     PoseArray if topic.endswith("poses") else WrenchStamped)
+        peer.sub("/markers", MarkerArray)
+        peer.sub("/hub/rotor_speed", Float64)
+        peer.sub("/diagnostics", DiagnosticArray)
         clock = peer.pub("/clock", Clock)
         load = peer.pub("/load", WrenchStamped)
         speed = peer.pub("/rotor_speed", Float64)
         peer.wait_for_node(proc, "/load")
         assert peer.wait_for_subscribers("/clock")
-        for _ in range(10):                            # sim time 0 = first clock value the node sees;
-            clock.publish(_clock(1.0))                 # /clock is best effort in rclpy's TimeSource, so a
-            peer.spin(0.1)                             # sample sent before the node matched us can be lost
+        # sim time 0 = the first clock value the node sees: repeat it until the
+        # node reports (diagnostics are published in wall time while waiting)
+        # at that stamp, so that a clock message lost to discovery cannot shift it
+        assert peer.spin(60.0, lambda: clock.publish(_clock(1.0)) or _diag_values(peer, 1_000_000_000) is not None)
         w = WrenchStamped()
         w.header.frame_id = "blade/tip/hub_aligned"
         w.wrench.force.z = 40.0
         load.publish(w)
+        w = WrenchStamped()
+        w.header.frame_id = "blade/node_3"             # follower: section-frame components
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = follower_f
+        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = follower_m
+        load.publish(w)
         speed.publish(Float64(data=22.0))
-        peer.spin(1.0)
-        def seen(topic, t):
+        assert peer.spin(30.0, lambda: (_diag_values(peer) or {}).get("received_inputs") == "3"), \
+            _diag_values(peer)
+
+        def seen(t):
             ns = int(round(t * 1e9))
-            return any(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == ns for m in peer.msgs[topic])
+            return all(any(_ns(m.header.stamp) == ns for m in peer.msgs[topic]) for topic in STATE_TOPICS)
         for k in range(1, 11):                         # 0.1 s of simulated time in 10 ms ticks
             clock.publish(_clock(1.0 + 0.01 * k))
-            assert peer.spin(60.0, lambda: seen("/beams/blade/poses", 1.0 + 0.01 * k)), k
-        assert peer.spin(10.0, lambda: seen("/clevis/flexbeam_1/wrench", 1.1))
-    finally:
+            assert peer.spin(60.0, lambda: seen(1.0 + 0.01 * k)), (k, {t: [_ns(m.header.stamp) for m in v][-3:] for t, v in peer.msgs.items() if v and hasattr(v[0], "header")})
+        # hub/rotor_speed has no header: wait for the final value (the other topics have arrived)
+        assert peer.spin(10.0, lambda: len(peer.msgs["/hub/rotor_speed"]) >= 10
+                         and abs(peer.msgs["/hub/rotor_speed"][-1].data - snaps[-1].rotor_speed) < 1e-12
+                         and any(_ns(m.markers[0].header.stamp) == 1_100_000_000 for m in peer.msgs["/markers"])), \
+            ([m.data for m in peer.msgs["/hub/rotor_speed"]], snaps[-1].rotor_speed)
+    except AssertionError as exc:
         peer.close()
         code, out, err = _finish(proc)
+        raise AssertionError(f"{exc}\nnode exit {code}\nstdout: {out[-3000:]}\nstderr: {err[-3000:]}") from None
+    peer.close()
+    code, out, err = _finish(proc)
     assert code == 0, err
-    poses = sorted(peer.msgs["/beams/blade/poses"], key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
-    last = poses[-1]
-    assert last.header.frame_id == "rotor_hub"
-    t_last = last.header.stamp.sec + last.header.stamp.nanosec * 1e-9 - 1.0
-    assert t_last == pytest.approx(0.1, abs=1e-6)
+    ticks = [1_000_000_000 + 10_000_000 * k for k in range(1, 11)]
+    for topic in STATE_TOPICS:
+        stamps = sorted(_ns(m.header.stamp) for m in peer.msgs[topic])
+        # one message per tick; at most one more: the initial state, stamped before the first /clock
+        assert stamps[-10:] == ticks and len(stamps) <= 11 and all(s < ticks[0] for s in stamps[:-10]), topic
 
-    # batch: same model, same inputs applied from t = 0, same step
-    from bearingless_ros.configuration.model_config import build_system, load_config
-    from bearingless_ros.runtime import RotorRuntime
-    from bearingless_ros.analyses.dynamics import TimeOptions
-    system, _, so = build_system(load_config(SMALL))
-    rt = RotorRuntime(system, 0.001, rotor_acceleration=0.5 * np.pi * 20.0, max_rotor_speed=30.0,
-                      initial_speed=20.0, options=TimeOptions(tolerance=1e-10, convergence="checked", rho_inf=0.6),
-                      static_options=so)
-    rt.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
-    rt.command_rotor_speed(22.0)
-    rt.advance(0.1)
-    snap = rt.snapshot()
+    markers = {_ns(m.markers[0].header.stamp): m for m in peer.msgs["/markers"]}
+    assert set(ticks) <= set(markers)                       # markers_rate 100 Hz: every tick
+    for snap, ns in zip(snaps, ticks):
+        n_clevis = check_outputs_against_snapshot(peer.msgs, snap, ns, markers=markers[ns])
+    assert n_clevis == 4
+    # hub/rotor_speed: the last ten values, in order (reliable, one publisher)
+    speeds = [snap.rotor_speed for snap in snaps]
+    got = [m.data for m in peer.msgs["/hub/rotor_speed"][-10:]]
+    assert np.allclose(got, speeds, rtol=0, atol=1e-12) and speeds[-1] > 20.0
+    # the loads did act: the follower moment twists the tip, the dead load lifts it
+    blade = next(m for m in peer.msgs["/beams/blade/poses"] if _ns(m.header.stamp) == ticks[0])
+    last = next(m for m in peer.msgs["/beams/blade/poses"] if _ns(m.header.stamp) == ticks[-1])
+    assert last.poses[-1].position.z - blade.poses[-1].position.z > 1e-3
+    # a follower load is not the same as the dead load of the same components
+    other = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
+    other.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
+    other.set_load("blade/node_3/hub_aligned", follower_f, follower_m)
+    other.command_rotor_speed(22.0)
+    other.advance(0.1)
     pts = np.array([[p.position.x, p.position.y, p.position.z] for p in last.poses])
-    assert np.abs(pts - snap.beams["blade"].points).max() < 1e-9
-    first = next(m for m in poses if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == 1_010_000_000)
-    assert pts[-1, 2] - first.poses[-1].position.z > 1e-3     # the load did deflect the tip
-    cl = next(m for m in peer.msgs["/clevis/flexbeam_1/wrench"] if m.header.stamp == last.header.stamp)
-    assert cl.header.frame_id == "flexbeam_1/tip/hub_aligned"
-    f = np.array([cl.wrench.force.x, cl.wrench.force.y, cl.wrench.force.z])
-    assert np.abs(f - snap.clevis["clevis"]["flexbeam_1"].force).max() < 1e-9 * max(1.0, np.abs(f).max())
+    assert np.abs(pts - other.snapshot().beams["blade"].points).max() > 1e-6
     # the recording has the inputs and outputs, readable by rosbags
     msgs, topics = _mcap_messages(rec)
     assert topics["/load"] == "geometry_msgs/msg/WrenchStamped"
-    assert len(msgs["/load"]) == 1 and len(msgs["/rotor_speed"]) == 1
-    assert len(msgs["/beams/blade/poses"]) >= 11
+    assert len(msgs["/load"]) == 2 and len(msgs["/rotor_speed"]) == 1
+    assert len(msgs["/beams/blade/poses"]) == 11        # the initial state and ten ticks
 
 
 def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
-    """NaN, inf, absurd magnitudes, unknown frames and bad speed commands are
-    rejected with a warning, counted on /diagnostics, and the node keeps
-    publishing; the recording stays readable."""
+    """NaN, inf, absurd magnitudes (forces, and moments above
+    `max_load_moment`), unknown frames and bad speed commands are rejected
+    with a warning, counted on /diagnostics, and the node keeps publishing; a
+    moment at the limit is accepted; the recording stays readable."""
     domain = next(_DOMAINS)
     rec = tmp_path / "bad.mcap"
     proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", f"record_path:={rec}",
-                      "diagnostics_rate:=20.0")
+                      "diagnostics_rate:=20.0", "max_load_moment:=50.0")
     peer = Peer(domain)
     try:
         peer.sub("/diagnostics", DiagnosticArray)
@@ -228,13 +382,18 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
         speed = peer.pub("/rotor_speed", Float64)
         peer.wait_for_node(proc, "/load")
         assert peer.wait_for_subscribers("/rotor_speed")
-        bad_loads = [("blade/tip", (float("nan"), 0, 0)), ("blade/tip", (0, float("inf"), 0)),
-                     ("blade/tip", (0, 0, 1e12)), ("nonsense/tip", (0, 0, 1.0)), ("blade/node_99", (0, 0, 1.0)),
-                     ("", (1, 0, 0))]
-        for frame, f in bad_loads:
+        nan, inf = float("nan"), float("inf")
+        bad_loads = [("blade/tip", (nan, 0, 0), (0, 0, 0)), ("blade/tip", (0, inf, 0), (0, 0, 0)),
+                     ("blade/tip", (0, 0, 1e12), (0, 0, 0)), ("nonsense/tip", (0, 0, 1.0), (0, 0, 0)),
+                     ("blade/node_99", (0, 0, 1.0), (0, 0, 0)), ("", (1, 0, 0), (0, 0, 0)),
+                     ("blade/tip", (0, 0, 1.0), (0, nan, 0)), ("blade/tip", (0, 0, -inf), (0, 0, 0)),
+                     ("blade/tip/hub_aligned", (0, 0, 1.0), (0, 0, 60.0))]     # |M| > max_load_moment 50
+        accepted = ("blade/tip/hub_aligned", (0, 0, 1.0), (30.0, 0, 40.0))    # |M| = 50 N m: at the limit
+        for frame, f, m in (*bad_loads, accepted):
             w = WrenchStamped()
             w.header.frame_id = frame
             w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = (float(v) for v in f)
+            w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = (float(v) for v in m)
             load.publish(w)
         for v in (float("nan"), float("inf"), -5.0, 1e6):
             speed.publish(Float64(data=v))
@@ -243,14 +402,15 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
         def counted():
             for d in peer.msgs["/diagnostics"]:
                 vals = {kv.key: kv.value for kv in d.status[0].values}
-                if int(vals["rejected_inputs"]) >= 10:
+                if int(vals["rejected_inputs"]) >= 13 and int(vals["received_inputs"]) >= 14:
                     return True
             return False
         assert peer.spin(30.0, counted), [kv for d in peer.msgs["/diagnostics"][-1:] for kv in d.status[0].values]
         assert peer.spin(10.0, lambda: len(peer.msgs["/beams/blade/poses"]) > n_before + 5)
         last = peer.msgs["/diagnostics"][-1].status[0]
         vals = {kv.key: kv.value for kv in last.values}
-        assert int(vals["rejected_load"]) == 6 and int(vals["rejected_rotor_speed"]) == 4
+        assert int(vals["rejected_load"]) == 9 and int(vals["rejected_rotor_speed"]) == 4
+        assert int(vals["received_inputs"]) == 14 and int(vals["solver_failures"]) == 0
         assert last.level == b"\x01" or last.level == 1            # WARN
         assert float(vals["rotor_speed_rad_s"]) == pytest.approx(20.0)
     finally:
@@ -258,14 +418,16 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
         code, out, err = _finish(proc)
     assert code == 0, err
     assert "unknown load target 'nonsense/tip'" in err and "valid targets" in err
+    assert "non-finite" in err and "|M| <= 50 N m" in err
     msgs, _ = _mcap_messages(rec)
-    assert len(msgs["/load"]) == 6 and len(msgs["/rotor_speed"]) == 4
+    assert len(msgs["/load"]) == 10 and len(msgs["/rotor_speed"]) == 4
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_mid_run_leaves_a_finished_recording(tmp_path, sig):
     """SIGINT or SIGTERM while running: the node exits cleanly and the MCAP
-    file is finished (summary and footer) and readable end to end."""
+    file is finished (summary and footer) and readable end to end, by
+    rosbags and by RunLog (the same poses)."""
     from mcap.reader import make_reader
     domain = next(_DOMAINS)
     rec = tmp_path / "sig.mcap"
@@ -283,8 +445,17 @@ def test_signal_mid_run_leaves_a_finished_recording(tmp_path, sig):
         summary = make_reader(fh).get_summary()
     assert summary is not None and summary.statistics.message_count > 20
     msgs, topics = _mcap_messages(rec)
-    assert len(msgs["/beams/blade/poses"]) == summary.statistics.channel_message_counts[
+    n_poses = summary.statistics.channel_message_counts[
         next(c.id for c in summary.channels.values() if c.topic == "/beams/blade/poses")]
+    assert len(msgs["/beams/blade/poses"]) == n_poses
+    # and the package's own log reader reads it as a finished run, the same messages
+    from bearingless_ros.logs import RunLog
+    with RunLog(rec) as log:
+        assert log.finished
+        d = log.load()
+    assert len(d.nodes["blade"].time) == n_poses
+    sent = np.array([[[p.position.x, p.position.y, p.position.z] for p in m.poses] for _, m in msgs["/beams/blade/poses"]])
+    assert np.array_equal(d.nodes["blade"].values, sent)
 
 
 def test_sigkill_leaves_recoverable_chunks(tmp_path):
@@ -342,22 +513,156 @@ def test_parameters_are_range_checked(tmp_path):
 
 
 def test_namespaced_nodes_and_duration(tmp_path):
-    """Two blades as two nodes in their own namespaces; `duration` ends a
-    run by itself with a summary (the main-job mode)."""
+    """Two single-blade rotors as two nodes in their own namespaces (not
+    `blade_<k>`: the log reader takes that segment as the blade prefix of an
+    N-bladed rotor, docs/logs.md), with different speed programmes (spin-up
+    from rest; 20 -> 15 rad/s): each ends its run by
+    itself at `duration` (exit 0 without a signal, summary printed); each
+    namespace's final poses and clevis loads equal its own batch run (1e-9),
+    and its recording, with namespaced topics, reads back in RunLog (the
+    namespace found by itself) with that final state."""
+    from bearingless_ros.logs import RunLog
     domain = next(_DOMAINS)
-    a = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=0.05", "time_step:=0.001", ns="/blade_1")
-    b = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=0.05", "time_step:=0.001", ns="/blade_2")
+    rec = {ns: tmp_path / f"{ns}.mcap" for ns in ("rotor_1", "rotor_2")}
+    common = (f"config_file:={SMALL}", "pacing:=0.025", "duration:=0.1", "time_step:=0.001",
+              "newton_tolerance:=1e-10", "convergence:=checked")
+    procs = {"rotor_1": start_node(domain, *common, f"record_path:={rec['rotor_1']}", ns="/rotor_1"),
+             "rotor_2": start_node(domain, *common, f"record_path:={rec['rotor_2']}", "initial_rotor_speed:=20.0",
+                                   "rotor_speed_command:=15.0", ns="/rotor_2")}
     peer = Peer(domain)
     try:
-        peer.sub("/blade_1/beams/blade/poses", PoseArray)
-        peer.sub("/blade_2/beams/blade/poses", PoseArray)
-        peer.spin(60.0, lambda: a.poll() is not None and b.poll() is not None)
+        for ns in procs:
+            peer.sub(f"/{ns}/beams/blade/poses", PoseArray)
+            peer.sub(f"/{ns}/clevis/flexbeam_1/wrench", WrenchStamped)
+        peer.spin(120.0, lambda: all(p.poll() is not None for p in procs.values()))
     finally:
         peer.close()
-    for proc in (a, b):
-        code, out, err = _finish(proc, timeout=60.0)
-        assert code == 0, err
-        assert "simulated 0.05 s" in out and "tip displacement" in out
+    results = {}
+    for ns, proc in procs.items():
+        try:
+            out, err = proc.communicate(timeout=60.0)    # no signal: `duration` must end it
+        except subprocess.TimeoutExpired:
+            code, out, err = _finish(proc)
+            raise AssertionError(f"{ns} did not end by itself at duration (exit after SIGINT {code})\n{err[-2000:]}")
+        assert proc.returncode == 0, err
+        assert "simulated 0.1 s" in out and "tip displacement" in out, out
+        results[ns] = out
+    runtimes = {"rotor_1": _small_runtime(0.0, 20.0, tolerance=1e-10, convergence="checked"),
+                "rotor_2": _small_runtime(20.0, 15.0, tolerance=1e-10, convergence="checked")}
+    finals = {}
+    for ns, rt in runtimes.items():
+        rt.advance(0.1)
+        snap = finals[ns] = rt.snapshot()
+        poses = peer.msgs[f"/{ns}/beams/blade/poses"]
+        assert len(poses) >= 2, ns                       # 4 s of wall time: discovery leaves most
+        assert all(m.header.frame_id == "rotor_hub" for m in poses)
+        last = poses[-1]                                 # reliable, one publisher: in order; the final state
+        pts = np.array([[p.position.x, p.position.y, p.position.z] for p in last.poses])
+        assert np.abs(pts - snap.beams["blade"].points).max() < 1e-9, ns
+        w = peer.msgs[f"/{ns}/clevis/flexbeam_1/wrench"][-1]
+        assert w.header.stamp == last.header.stamp
+        f = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+        assert np.abs(f - snap.clevis["clevis"]["flexbeam_1"].force).max() < 1e-9 * np.abs(f).max()
+        with RunLog(rec[ns]) as log:
+            assert log.namespace == f"/{ns}" and f"/{ns}/beams/blade/poses" in log.topics
+            d = log.load()
+        # stamps are wall epoch + simulated time in float seconds (resolution ~2.4e-7 s at 1.8e9 s)
+        assert d.nodes["blade"].time[-1] == pytest.approx(0.1, abs=1e-6)
+        assert np.abs(d.nodes["blade"].values[-1] - snap.beams["blade"].points).max() < 1e-9
+        assert d.rotor_speed.values[-1] == pytest.approx(rt.rotor_speed, abs=1e-12)
+    # the two programmes differ, so each namespace got its own node's state
+    assert np.abs(finals["rotor_1"].beams["blade"].points - finals["rotor_2"].beams["blade"].points).max() > 1e-4
+
+
+def test_publish_clock_makes_the_node_the_time_source(tmp_path):
+    """With `publish_clock` the node publishes /clock with the simulated time
+    from 0 at every state publication, and stamps its messages with it."""
+    domain = next(_DOMAINS)
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.025", "duration:=0.1", "time_step:=0.001",
+                      "publish_clock:=true", "publish_rate:=100.0")
+    peer = Peer(domain)
+    try:
+        peer.sub("/clock", Clock)
+        peer.sub("/beams/blade/poses", PoseArray)
+        peer.spin(120.0, lambda: proc.poll() is not None)
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    clocks = [_ns(c.clock) for c in peer.msgs["/clock"]]
+    assert len(clocks) >= 3 and clocks == sorted(clocks)
+    assert clocks[-1] == 100_000_000                       # 0.1 s of simulated time, from 0
+    assert all(c % 10_000_000 == 0 for c in clocks)          # at the 10 ms publications
+    stamps = {_ns(m.header.stamp) for m in peer.msgs["/beams/blade/poses"]}
+    assert stamps and stamps <= set(clocks) | {0}
+
+
+def test_bad_config_file_and_parameters_exit_2(tmp_path):
+    """A missing model file, a model file with a bad field, and an
+    out-of-range `rho_inf` (range [0, 1]): the node refuses with a one-line
+    error naming what was wrong, exit 2, no traceback."""
+    domain = next(_DOMAINS)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(SMALL.read_text().replace("EA: 5.0e7", "EA: -5.0e7"))
+    cases = {"missing": ((f"config_file:={tmp_path / 'nope.yaml'}",), ["nope.yaml", "cannot read file"]),
+             "bad field": ((f"config_file:={bad}",), [str(bad), "beams[3].section.EA"]),
+             # with `duration`, a node that wrongly accepted it would end by itself, exit 0
+             "rho_inf": ((f"config_file:={SMALL}", "rho_inf:=1.5", "duration:=0.01", "pacing:=0.0"), ["rho_inf"])}
+    procs = {k: start_node(domain, *params) for k, (params, _) in cases.items()}
+    for k, proc in procs.items():
+        try:
+            out, err = proc.communicate(timeout=180.0)
+        except subprocess.TimeoutExpired:
+            code, out, err = _finish(proc)
+            raise AssertionError(f"{k}: the node did not refuse to start\n{err[-2000:]}") from None
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert proc.returncode == 2, (k, proc.returncode, err[-2000:])
+        assert "Traceback" not in err and len(lines) == 1, (k, err[-2000:])
+        assert all(text in lines[0] for text in cases[k][1]), (k, lines[0])
+
+
+def test_halved_step_is_a_warning_and_the_run_goes_on(tmp_path):
+    """A sudden 50 kN tip load with a 10 ms step: that step's Newton
+    iteration fails and the integrator halves it, and the halves converge.
+    /diagnostics (one per step, stepped by /clock) reports WARN with
+    substeps_last_step > 1 and no solver failure for that step, OK with one
+    substep before and after it."""
+    domain = next(_DOMAINS)
+    proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+                      "rotor_speed_command:=20.0", "time_step:=0.01", "publish_rate:=100.0",
+                      "diagnostics_rate:=100.0")
+    peer = Peer(domain)
+    try:
+        peer.sub("/diagnostics", DiagnosticArray)
+        clock = peer.pub("/clock", Clock)
+        load = peer.pub("/load", WrenchStamped)
+        peer.wait_for_node(proc, "/load")
+        assert peer.spin(60.0, lambda: clock.publish(_clock(1.0)) or _diag_values(peer, 1_000_000_000) is not None)
+
+        def at(k):
+            return _diag_values(peer, 1_000_000_000 + 10_000_000 * k)
+        clock.publish(_clock(1.01))
+        assert peer.spin(30.0, lambda: at(1) is not None)
+        w = WrenchStamped()
+        w.header.frame_id = "blade/tip/hub_aligned"
+        w.wrench.force.z = 5.0e4
+        load.publish(w)
+        assert peer.spin(30.0, lambda: (_diag_values(peer) or {}).get("received_inputs") == "1")
+        for k in (2, 3):
+            clock.publish(_clock(1.0 + 0.01 * k))
+            assert peer.spin(60.0, lambda: at(k) is not None), k
+        level = {k: next(d.status[0].level for d in reversed(peer.msgs["/diagnostics"])
+                         if _ns(d.header.stamp) == 1_000_000_000 + 10_000_000 * k) for k in (1, 2, 3)}
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    as_int = {k: v[0] if isinstance(v, (bytes, bytearray)) else int(v) for k, v in level.items()}
+    assert as_int == {1: 0, 2: 1, 3: 0}, (as_int, at(2))
+    assert int(at(1)["substeps_last_step"]) == 1 and int(at(3)["substeps_last_step"]) == 1
+    assert int(at(2)["substeps_last_step"]) > 1, at(2)
+    assert all(int(at(k)["solver_failures"]) == 0 for k in (1, 2, 3))
+    assert int(at(3)["steps"]) == 3 and float(at(3)["simulated_time_s"]) == pytest.approx(0.03)
 
 
 def test_solver_trouble_never_kills_the_node(tmp_path):

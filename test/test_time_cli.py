@@ -83,6 +83,15 @@ def test_simulate_cli_with_scenario_writes_csv_and_json(tmp_path):
     assert len(d["time"]) == len(rows) and d["series"]["tip/blade/z"][-1] == pytest.approx(z[-1])
 
 
+@pytest.mark.parametrize("value", ["1.5", "-0.2", "nan"])
+def test_simulate_rejects_rho_inf_outside_unit_interval(value):
+    """`--rho-inf` must be in [0, 1]: exit 2 naming the option, no traceback."""
+    proc = _cli("simulate", str(ROOT / "config" / "three_beam.yaml"), "--duration", "0.01", "--dt", "1e-3",
+                "--rho-inf", value)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "--rho-inf" in proc.stderr and value in proc.stderr, proc.stderr
+
+
 def test_simulate_default_spin_up_runs(tmp_path):
     proc = _cli("simulate", str(ROOT / "config" / "three_beam.yaml"), "--duration", "0.01", "--dt", "1e-3")
     assert proc.returncode == 0, proc.stderr
@@ -108,8 +117,12 @@ def test_bad_scenario_is_a_clear_error(tmp_path, bad, field):
 
 
 def test_predicted_convergence_matches_checked():
-    """`predicted` (rate-based acceptance) stays within 10 tolerances of the
-    `checked` run over one revolution at 1 deg steps (scaled quantities)."""
+    """`predicted` (rate-based acceptance) stays within 100 tolerances
+    (1e-6 at tolerance 1e-8) of the `checked` run over one revolution at
+    1 deg steps, every unknown in its scaled units (observed 8.3e-7 with the
+    batch-stepping integrator, 1.05e-7 with the one before it: both runs
+    stop each step somewhere below the tolerance and the differences
+    accumulate over the 360 steps)."""
     system, _, static_options = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
     Om = 44.506
     dt = 2 * np.pi / Om / 360
@@ -129,6 +142,6 @@ def test_predicted_convergence_matches_checked():
             hist.append(integ.x.copy())
         out[mode] = np.array(hist)
     diff = np.abs(out["checked"] - out["predicted"]) / system.col_scale
-    assert diff.max() < 1e-6
+    assert diff.max() < 100 * 1e-8, diff.max()
     tip = system.layout("blade").point_cols[20][2]
     assert np.ptp(out["checked"][:, tip]) > 1e-3          # the blade did move
