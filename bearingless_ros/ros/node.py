@@ -2,10 +2,13 @@
 
     ros2 run bearingless_ros rotor_node --ros-args --params-file config/rotor_node.yaml
 
-The node is a thin adapter around ``runtime.RotorRuntime``: callbacks turn
-messages into inputs, a timer advances the simulation and publishes its
-state.  Topic names are relative, so several blades run as several nodes in
-their own namespaces.  See docs/ros.md for topics, frames and parameters.
+The node is a thin adapter around ``runtime.RotorRuntime``: input messages
+are taken as CDR bytes (every one waiting, before each batch of steps) and
+turned into inputs, a timer advances the simulation in batches of at most a
+publish period and publishes its state as CDR bytes written by ``wire``.  A
+model with ``rotor.blades: N > 1`` is one node with per-blade topics under
+``blade_<k>/``.  Topic names are relative (a node can run in a namespace).
+See docs/ros.md for topics, frames and parameters.
 """
 from __future__ import annotations
 
