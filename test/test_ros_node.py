@@ -8,6 +8,7 @@ ROS_PYTHON_CHECK_FIELDS=1 is set in both processes.
 """
 from __future__ import annotations
 
+import atexit
 import itertools
 import os
 import signal
@@ -43,6 +44,18 @@ def _env(domain: int) -> dict:
             "ROS_PYTHON_CHECK_FIELDS": "1", "PYTHONUNBUFFERED": "1"}
 
 
+_STARTED: list[subprocess.Popen] = []
+
+
+@atexit.register
+def _stop_leftovers() -> None:
+    """A node a failed test left running would publish into later runs that
+    draw the same domain id: end every node this test process started."""
+    for proc in _STARTED:
+        if proc.poll() is None:
+            proc.kill()
+
+
 def start_node(domain: int, *params: str, exe: list[str] | None = None, ns: str = "",
                env: dict | None = None) -> subprocess.Popen:
     cmd = (exe or [sys.executable, "-m", "bearingless_ros.ros.node"]) + ["--ros-args"]
@@ -50,8 +63,10 @@ def start_node(domain: int, *params: str, exe: list[str] | None = None, ns: str 
         cmd += ["-p", p]
     if ns:
         cmd += ["-r", f"__ns:={ns}"]
-    return subprocess.Popen(cmd, env={**_env(domain), **(env or {})}, cwd=ROOT, stdout=subprocess.PIPE,
+    proc = subprocess.Popen(cmd, env={**_env(domain), **(env or {})}, cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
+    _STARTED.append(proc)
+    return proc
 
 
 class Peer:
@@ -538,15 +553,21 @@ def test_namespaced_nodes_and_duration(tmp_path):
     finally:
         peer.close()
     results = {}
-    for ns, proc in procs.items():
-        try:
-            out, err = proc.communicate(timeout=60.0)    # no signal: `duration` must end it
-        except subprocess.TimeoutExpired:
-            code, out, err = _finish(proc)
-            raise AssertionError(f"{ns} did not end by itself at duration (exit after SIGINT {code})\n{err[-2000:]}")
-        assert proc.returncode == 0, err
-        assert "simulated 0.1 s" in out and "tip displacement" in out, out
-        results[ns] = out
+    try:
+        for ns, proc in procs.items():
+            try:
+                out, err = proc.communicate(timeout=60.0)    # no signal: `duration` must end it
+            except subprocess.TimeoutExpired:
+                code, out, err = _finish(proc)
+                raise AssertionError(f"{ns} did not end by itself at duration (exit after SIGINT {code})\n"
+                                     f"{err[-2000:]}")
+            assert proc.returncode == 0, err
+            assert "simulated 0.1 s" in out and "tip displacement" in out, out
+            results[ns] = out
+    finally:                                             # never leave a node running (it would publish into
+        for proc in procs.values():                      # later tests that reuse the domain id)
+            if proc.poll() is None:
+                _finish(proc)
     runtimes = {"rotor_1": _small_runtime(0.0, 20.0, tolerance=1e-10, convergence="checked"),
                 "rotor_2": _small_runtime(20.0, 15.0, tolerance=1e-10, convergence="checked")}
     finals = {}

@@ -156,6 +156,7 @@ class RotorNode(Node):
         self._hub_frames = [(ref, conv.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True))
                             for ref in self._hub_beams]
         self._stamp_ns = 0
+        self._published_at = None
         for pre in self._prefixes:
             for b in system.beams:
                 self._publisher(f"{pre}beams/{b.name}/poses", PoseArray, "geometry_msgs/msg/PoseArray")
@@ -346,12 +347,14 @@ class RotorNode(Node):
             self._next_diag = self.runtime.time + period_diag
             self._last_diag_wall = time.monotonic()
         if duration > 0 and self.runtime.time + 0.5 * self.runtime.dt >= duration:
-            self._publish_all()
+            if self._published_at != self.runtime.time:      # the final state, once
+                self._publish_all()
             self._publish_diagnostics()
             self.done = True
 
     # ------------------------------------------------------------------ outputs
     def _publish_all(self) -> None:
+        self._published_at = self.runtime.time
         t = self._stamp_seconds()
         ns = self._stamp_ns = wire.stamp_ns(t)
         hub = wire.HUB_FRAME
