@@ -135,6 +135,7 @@ def run(config: Path, duration: float, domain: int = 93) -> dict:
         "loads_applied": int(m.group(4)) if m else -1, "loads_superseded": int(m.group(5)) if m else -1,
         "loads_rejected": int(m.group(7)) if m else -1,
         "lag_end_s": float(diag.get("lag_s", "nan")), "max_lag_s": float(diag.get("max_lag_s", "nan")),
+        "max_lag_at_simulated_s": float(diag.get("max_lag_at_simulated_s", "nan")),
         "late_publish_cycles": int(diag.get("late_publish_cycles", -1)),
         "real_time_factor": float(diag.get("real_time_factor", "nan")),
         "stepping_real_time_factor": float(diag.get("stepping_real_time_factor", "nan")),

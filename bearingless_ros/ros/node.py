@@ -12,6 +12,7 @@ See docs/ros.md for topics, frames and parameters.
 """
 from __future__ import annotations
 
+import gc
 import math
 import sys
 import time
@@ -182,8 +183,10 @@ class RotorNode(Node):
         self.received = {"rotor_speed": 0, "load": 0}
         self._lag = 0.0
         self._max_lag = 0.0
+        self._max_lag_at = 0.0
         self._late_cycles = 0
         self._wall0 = time.monotonic()
+        self._spinning = False
         self._epoch = 0.0 if (p["publish_clock"] or self.use_sim_time) else time.time()
         self._clock0 = None
         self._next_pub = 0.0
@@ -297,6 +300,17 @@ class RotorNode(Node):
             return math.inf
         return (time.monotonic() - self._wall0) * pacing
 
+    def _next_slot(self, slot: float, period: float) -> float:
+        """The next publication time on the fixed schedule k * period (s):
+        publications land on the step nearest to each slot, so the rate is
+        the parameter's on average even when the period is not a whole number
+        of steps (0.01 s = 25.5 steps of 0.392 ms); after falling behind by
+        more than a period the schedule restarts from now (no burst)."""
+        slot += period
+        if slot <= self.runtime.time + 0.5 * self.runtime.dt:
+            slot = self.runtime.time + period
+        return slot
+
     def _refresh_target(self, target: float, duration: float) -> float:
         """The pacing target now (it moves on while the node steps), so that
         the node does not trail wall time by a timer period."""
@@ -308,6 +322,9 @@ class RotorNode(Node):
     def _on_timer(self) -> None:
         if self.done:
             return
+        if not self._spinning:               # pacing starts with the first tick, not at construction
+            self._spinning = True
+            self._wall0 = time.monotonic()
         target = self._target_time()
         if target is None:
             return
@@ -330,21 +347,26 @@ class RotorNode(Node):
                 retry = False
             if self.runtime.time + 0.5 * self.runtime.dt >= self._next_pub:
                 self._publish_all()
-                if math.isfinite(target) and self._target_time() - self.runtime.time > period:
-                    self._late_cycles += 1              # published more than a period after its time
-                self._next_pub = self.runtime.time + period
+                if math.isfinite(target):
+                    behind = self._target_time() - self.runtime.time
+                    if behind > period:
+                        self._late_cycles += 1          # published more than a period after its time
+                    if behind > self._max_lag:
+                        self._max_lag, self._max_lag_at = behind, self.runtime.time
+                self._next_pub = self._next_slot(self._next_pub, period)
             if steps == 0:
                 break                                   # stalled: wait for new inputs or a retry
         if math.isfinite(target):
             self._lag = max(0.0, target - self.runtime.time)
-            self._max_lag = max(self._max_lag, self._lag)
+            if self._lag > self._max_lag:
+                self._max_lag, self._max_lag_at = self._lag, self.runtime.time
         # in simulated time, and at least as often in wall time, so that a
         # stalled (diverged) or slow run still reports
         period_diag = 1.0 / self.p["diagnostics_rate"]
         if (self.runtime.time + 0.5 * self.runtime.dt >= self._next_diag
                 or time.monotonic() - self._last_diag_wall >= period_diag):
             self._publish_diagnostics()
-            self._next_diag = self.runtime.time + period_diag
+            self._next_diag = self._next_slot(self._next_diag, period_diag)
             self._last_diag_wall = time.monotonic()
         if duration > 0 and self.runtime.time + 0.5 * self.runtime.dt >= duration:
             if self._published_at != self.runtime.time:      # the final state, once
@@ -377,7 +399,7 @@ class RotorNode(Node):
         self._publish("hub/rotor_speed", wire.float64(float(self.runtime.rotor_speed)))
         if self.runtime.time + 0.5 * self.runtime.dt >= self._next_markers:
             self._publish("markers", wire.marker_array(ns, all_beams))
-            self._next_markers = self.runtime.time + 1.0 / self.p["markers_rate"]
+            self._next_markers = self._next_slot(self._next_markers, 1.0 / self.p["markers_rate"])
         if self.p["publish_clock"]:
             self._publish("/clock", wire.clock(ns))
 
@@ -404,7 +426,8 @@ class RotorNode(Node):
             "substeps_last_step": st.substeps, "cutback_steps": st.cutbacks, "solver_failures": st.failures,
             "real_time_factor": float(self.real_time_factor()),
             "stepping_real_time_factor": float(self.runtime.time / self._stepping_wall) if self._stepping_wall else 0.0,
-            "lag_s": float(self._lag), "max_lag_s": float(self._max_lag), "late_publish_cycles": self._late_cycles,
+            "lag_s": float(self._lag), "max_lag_s": float(self._max_lag),
+            "max_lag_at_simulated_s": float(self._max_lag_at), "late_publish_cycles": self._late_cycles,
             "received_inputs": received, "received_load": self.received["load"],
             "received_rotor_speed": self.received["rotor_speed"],
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
@@ -460,6 +483,10 @@ def main(args: list[str] | None = None) -> int:
     status = 0
     try:
         node = RotorNode()
+        # the model, kernels and buffers live as long as the node: keep them out
+        # of the cyclic collector's full passes (tens of ms each, a lag spike)
+        gc.collect()
+        gc.freeze()
         while rclpy.ok() and not node.done:
             rclpy.spin_once(node, timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
