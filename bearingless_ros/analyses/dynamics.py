@@ -266,10 +266,13 @@ class Integrator:
         rows = np.array([index[_target(ld)] for ld in new_loads], dtype=np.int64)
         if load_values is not None:
             vals = np.asarray(load_values, dtype=float).reshape(n_steps, len(new_loads), 6)
-            np.add.at(fm, (slice(1, None), rows), vals)
         elif new_loads:
-            vals = np.array([[*ld.force, *ld.moment] for ld in new_loads], dtype=float).reshape(len(new_loads), 6)
-            np.add.at(fm, (slice(1, None), rows), vals[None, :, :])
+            vals = np.array([[*ld.force, *ld.moment] for ld in new_loads], dtype=float).reshape(1, len(new_loads), 6)
+        if new_loads:
+            if len(set(rows.tolist())) == len(rows):
+                fm[1:, rows] = vals             # one load per target (the usual case): no ufunc.at
+            else:
+                np.add.at(fm, (slice(1, None), rows), np.broadcast_to(vals, (n_steps, len(rows), 6)))
         t0 = self.t
         try:
             rep = self._segment(dt, speeds, fm, 0)
