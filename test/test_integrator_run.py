@@ -129,6 +129,12 @@ def test_refactorisation_solves_like_superlu(model):
     mine = np.abs(A @ lu.solve(b) - b).max()
     theirs = np.abs(A @ splu(A).solve(b) - b).max()
     assert mine < 100 * max(theirs, 1e-14) and mine < 1e-8
+    # the structure: too little room is reported (SparseLU then doubles it), enough gives the same
+    from bearingless_ros.analyses.sparse_lu import _symbolic
+    assert not _symbolic(*lu.b_pattern, 10)[4]
+    big = _symbolic(*lu.b_pattern, 10 * lu.nnz + system.n)
+    assert big[4] and all(np.array_equal(a, b) for a, b in zip(big[:4], (lu.arrays[0], lu.arrays[1],
+                                                                          lu.arrays[3], lu.arrays[4])))
     # a factor that no longer has a usable pivot is reported, not used
     zero = np.zeros_like(lu.b_data)
     assert not lu.refactor(zero)

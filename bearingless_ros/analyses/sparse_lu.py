@@ -123,6 +123,8 @@ def _symbolic(Bp, Bi, cap):
     nl = 0
     nu = 0
     for j in range(n):
+        if nu + j + 1 > cap or nl + n - j > cap:     # column j adds at most j + 1 to U, n - j - 1 to L
+            return Lp, Li, Up, Ui, False
         lo = n
         hi = -1
         for p in range(Bp[j], Bp[j + 1]):
@@ -140,8 +142,6 @@ def _symbolic(Bp, Bi, cap):
         for k in range(lo, j):
             if mark[k]:
                 mark[k] = False
-                if nu >= cap:
-                    return Lp, Li, Up, Ui, False
                 Ui[nu] = k
                 nu += 1
                 for q in range(Lp[k], Lp[k + 1]):
@@ -150,16 +150,12 @@ def _symbolic(Bp, Bi, cap):
                     if i > hi:
                         hi = i
         mark[j] = False
-        if nu >= cap:
-            return Lp, Li, Up, Ui, False
         Ui[nu] = j
         nu += 1
         Up[j + 1] = nu
         for i in range(j + 1, hi + 1):
             if mark[i]:
                 mark[i] = False
-                if nl >= cap:
-                    return Lp, Li, Up, Ui, False
                 Li[nl] = i
                 nl += 1
         Lp[j + 1] = nl
