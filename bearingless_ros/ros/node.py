@@ -139,6 +139,7 @@ class RotorNode(Node):
         self.qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.VOLATILE)
         self.recorder = None
+        self._record_error = ""
         if p["record_path"]:
             import yaml
             from ..configuration.model_config import read_yaml
@@ -229,7 +230,7 @@ class RotorNode(Node):
 
         def on_bytes(data, full=full):
             if self.recorder:
-                self.recorder.write(full, data, wire.stamp_ns(self._stamp_seconds()))
+                self._record(full, data, wire.stamp_ns(self._stamp_seconds()))
             handler(data)
 
         sub = self.create_subscription(msg_type, name, on_bytes, self.qos_in, raw=True)
@@ -243,7 +244,28 @@ class RotorNode(Node):
         pub, full = self._pubs[name]
         pub.publish(data)
         if self.recorder:
-            self.recorder.write(full, data, self._stamp_ns)
+            self._record(full, data, self._stamp_ns)
+
+    def _record(self, full: str, data: bytes, stamp_ns: int) -> None:
+        try:
+            self.recorder.write(full, data, stamp_ns)
+        except Exception as exc:  # noqa: BLE001 - disk full, file gone, ...: the run goes on
+            self._recording_failed(exc)
+
+    def _recording_failed(self, exc: Exception) -> None:
+        """A recorder fault (disk full, file removed or unwritable, ...) stops
+        the recording, never the simulation: the file is finished as far as
+        it can be (its complete chunks stay readable; ``log recover`` rebuilds
+        the rest), the fault is logged and reported as ERROR on /diagnostics."""
+        rec, self.recorder = self.recorder, None
+        self._record_error = (f"recording to {rec.path} stopped at t = {self.runtime.time:.6g} s after "
+                              f"{rec.messages} messages: {type(exc).__name__}: {exc}")
+        try:
+            rec.close()
+        except Exception as close_exc:  # noqa: BLE001
+            self._record_error += (f"; the file could not be finished ({close_exc}); "
+                                   f"`bearingless-rotor log recover {rec.path}` restores its complete chunks")
+        self.get_logger().error(self._record_error + "; the simulation and publishing go on")
 
     def _drain(self) -> int:
         """Take every input message waiting in the subscriptions' queues
@@ -418,6 +440,9 @@ class RotorNode(Node):
                                       f"publish period): the node cannot keep up")
         elif level == "OK" and rej:
             level, message = "WARN", f"running; {rej} input message(s) rejected"
+        if self._record_error:                  # the run goes on, but what it promised to keep is not kept
+            level = "ERROR"
+            message = self._record_error if st.level != "ERROR" else f"{message}; {self._record_error}"
         received = sum(self.received.values())
         pending = self.runtime.pending_inputs
         values = {
@@ -433,6 +458,7 @@ class RotorNode(Node):
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
             "rejected_inputs": rej, "rejected_rotor_speed": self.rejected["rotor_speed"],
             "rejected_load": self.rejected["load"], "last_error": st.last_error,
+            "recording": bool(self.recorder is not None), "record_error": self._record_error,
         }
         self._stamp_ns = wire.stamp_ns(self._stamp_seconds())
         self._publish("/diagnostics", wire.diagnostics(f"{self.get_fully_qualified_name()}: solver", self.model_name,
@@ -467,12 +493,17 @@ class RotorNode(Node):
                              + (" (blade frame)" if blade.azimuth != 0.0 and not follower else ""))
         if self.recorder:
             lines.append(f"  recorded {self.recorder.messages} messages to {self.recorder.path}")
+        if self._record_error:
+            lines.append(f"  {self._record_error}")
         return "\n".join(lines)
 
     def close(self) -> None:
         """Finish the recording (summary and footer) and stop the stepping threads."""
         if self.recorder is not None:
-            self.recorder.close()
+            try:
+                self.recorder.close()
+            except Exception as exc:  # noqa: BLE001 - finishing failed (disk full): say so, exit cleanly
+                self._recording_failed(exc)
         self.runtime.close()
 
 
