@@ -60,7 +60,7 @@ def _targets() -> list[str]:
                "blade/node_4/hub_aligned"])
 
 
-def run(config: Path, duration: float, domain: int = 93) -> dict:
+def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20) -> dict:
     from bearingless_ros.configuration.model_config import load_config
     cfg = load_config(config)
     n_blades = int(cfg.data["rotor"].get("blades", 1))
@@ -89,7 +89,7 @@ def run(config: Path, duration: float, domain: int = 93) -> dict:
     peer.sub("/diagnostics", DiagnosticArray)
     send_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     pubs = [peer.node.create_publisher(WrenchStamped, f"{p}/load", send_qos) for p in prefix]
-    targets = _targets()
+    targets = _targets()[:n_targets]
     sent = 0
     try:
         peer.pubs["load"] = pubs[0]
@@ -153,7 +153,8 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=60.0, help="simulated (= wall) seconds")
     ap.add_argument("--config", type=Path, default=common.ROOT / "config" / "bo105_rotor.yaml")
+    ap.add_argument("--targets", type=int, default=20, help="load targets per blade (1..20)")
     a = ap.parse_args()
     print(common.machine().replace(", 1 core", ", 2 cores (node and stack share them)"))
-    r = run(a.config, a.duration)
+    r = run(a.config, a.duration, n_targets=max(1, min(20, a.targets)))
     common.print_values({k: v for k, v in r.items()})
