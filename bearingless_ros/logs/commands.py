@@ -40,7 +40,8 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
     lines = [f"{log.path}: {'finished' if log.finished else 'UNFINISHED'} MCAP ({log.size / 1e6:.2f} MB, "
              f"profile {log.profile}, written by {log.library})",
              f"duration {log.duration:.4g} s, {sum(t.count for t in log.topics.values())} messages on "
-             f"{len(log.topics)} topics" + (f", node namespace {log.namespace!r}" if log.namespace else "")]
+             f"{len(log.topics)} topics" + (f", node namespace {log.namespace!r}" if log.namespace else ""),
+             log.bag_summary]
     cfg = log.model_config()
     if cfg:
         rotor = cfg.get("rotor", {}) or {}

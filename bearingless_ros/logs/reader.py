@@ -233,11 +233,12 @@ class RunLog:
                 summary = None
         self.finished = summary is not None
         self.metadata = {}
+        self.bag_metadata = None               # rosbag2 BagMetadata (serialized_metadata), when recorded
         self.topics: dict[str, TopicInfo] = {}
         if summary is not None:
             try:
                 for m in reader.iter_metadata():
-                    self.metadata.update(m.metadata)
+                    self._take_metadata(m.name, m.metadata)
             except Exception:  # noqa: BLE001 - metadata is optional
                 pass
             counts = summary.statistics.channel_message_counts if summary.statistics else {}
@@ -250,6 +251,36 @@ class RunLog:
         else:
             self._scan_unfinished()
         self.namespace = self._pick_namespace(namespace)
+
+    def _take_metadata(self, name: str, data: dict) -> None:
+        """Our keys into ``metadata``, rosbag2's ``serialized_metadata`` into
+        ``bag_metadata``.  Our keys are in the ``bearingless_ros`` record;
+        files of older recorders kept them in the ``rosbag2`` record."""
+        data = dict(data)
+        if name == "rosbag2" and "serialized_metadata" in data:
+            import yaml
+            try:
+                doc = yaml.safe_load(data.pop("serialized_metadata"))
+            except yaml.YAMLError:
+                doc = None
+            if isinstance(doc, dict):
+                self.bag_metadata = doc
+                for k, v in (doc.get("custom_data") or {}).items():
+                    self.metadata.setdefault(str(k), v)
+        self.metadata.update(data)
+
+    @property
+    def bag_summary(self) -> str:
+        """One line on the rosbag2 metadata record (version, counts, distro)."""
+        b = self.bag_metadata
+        if not b:
+            distro = self.metadata.get("ROS_DISTRO")
+            return ("rosbag2 metadata: none (no serialized_metadata; rosbag2 reads this file as version 8"
+                    + (f", ROS_DISTRO {distro}" if distro else "") + ")")
+        return (f"rosbag2 metadata: version {b.get('version', '?')}, storage {b.get('storage_identifier', '?')}, "
+                f"{b.get('message_count', '?')} messages on {len(b.get('topics_with_message_count') or [])} topics, "
+                f"duration {(b.get('duration') or {}).get('nanoseconds', 0) * 1e-9:.4g} s, "
+                f"distro {b.get('ros_distro', '?')}")
 
     def _scan_unfinished(self) -> None:
         """Topics and metadata of a file without summary, by a streaming scan."""
@@ -266,7 +297,7 @@ class RunLog:
                     elif isinstance(rec, Channel):
                         chans[rec.id] = rec
                     elif isinstance(rec, Metadata):
-                        self.metadata.update(rec.metadata)
+                        self._take_metadata(rec.name, rec.metadata)
                     elif isinstance(rec, Message):
                         counts[rec.channel_id] = counts.get(rec.channel_id, 0) + 1
                         t0 = rec.log_time if t0 is None else min(t0, rec.log_time)

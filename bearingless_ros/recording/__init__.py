@@ -1,4 +1,6 @@
 """MCAP recording in the rosbag2 layout (no ROS graph needed to write)."""
-from .mcap_recorder import McapRecorder, Qos, message_definition, qos_metadata, recover
+from .mcap_recorder import (OWN_METADATA, McapRecorder, Qos, bag_metadata, message_definition, qos_metadata,
+                            recover, type_hash)
 
-__all__ = ["McapRecorder", "Qos", "message_definition", "qos_metadata", "recover"]
+__all__ = ["OWN_METADATA", "McapRecorder", "Qos", "bag_metadata", "message_definition", "qos_metadata", "recover",
+           "type_hash"]

@@ -4,9 +4,20 @@ rosbag2-compatible means (MCAP ``ros2`` profile): header profile ``ros2``;
 one schema per message type named ``pkg/msg/Type`` with encoding
 ``ros2msg`` and the full ``.msg`` text including its dependencies (each after
 a line of 80 ``=`` and ``MSG: pkg/Type``); channels with message encoding
-``cdr`` and metadata ``offered_qos_profiles`` (YAML); messages serialised
-with ``rclpy.serialization`` exactly as the middleware sends them; chunked
-and indexed with a summary and footer when the file is closed.
+``cdr`` and metadata ``offered_qos_profiles`` (YAML, metadata-v9 string form)
+and ``topic_type_hash`` (RIHS01, from the installed type description);
+messages serialised with ``rclpy.serialization`` exactly as the middleware
+sends them; chunked and indexed with a summary and footer when the file is
+closed.
+
+Metadata records: ``bearingless_ros`` (our keys: model, model text, node
+parameters), written when the file is opened so that a killed run keeps it;
+``rosbag2``, written once when the file is finished, holds only what Jazzy's
+``rosbag2_storage_mcap`` writes and reads (``MCAPStorage::update_metadata`` /
+``read_metadata``): ``serialized_metadata`` — the YAML of ``BagMetadata``
+version 9 with the final counts — and ``ROS_DISTRO``.  Without
+``serialized_metadata`` rosbag2 assumes version 8 and decodes the QoS
+policies as integers, which fails on the v9 strings.
 
 Memory stays bounded: chunks are compressed and written as they fill
 (``chunk_size``, default 1 MiB).  A process killed before ``close`` leaves a
@@ -22,7 +33,13 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["McapRecorder", "message_definition", "qos_metadata", "recover"]
+__all__ = ["McapRecorder", "OWN_METADATA", "bag_metadata", "message_definition", "qos_metadata", "recover",
+           "type_hash"]
+
+OWN_METADATA = "bearingless_ros"     # name of our metadata record
+ROSBAG2_METADATA = "rosbag2"         # the record rosbag2 reads
+BAG_METADATA_VERSION = 9             # rosbag2_storage BagMetadata version of Jazzy
+_CUSTOM_KEYS = ("recorder", "model", "config", "node")   # short keys also put in custom_data
 
 _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
                "uint32", "int64", "uint64", "string", "wstring"}
@@ -85,6 +102,75 @@ def message_definition(type_name: str) -> str:
     return "".join(parts)
 
 
+def type_hash(type_name: str) -> str | None:
+    """RIHS01 type-description hash of ``pkg/msg/Type`` as the installed
+    rosidl generated it (``share/<pkg>/msg/<Type>.json``, written by
+    ``rosidl_generator_type_description``; the hash rclcpp reports and
+    rosbag2 stores as ``topic_type_hash``), or None when not installed.
+    The rclpy message classes of this environment expose no hash attribute."""
+    import json
+
+    pkg, _, name = type_name.partition("/msg/")
+    for d in _share_dirs():
+        f = d / pkg / "msg" / f"{name}.json"
+        if f.is_file():
+            try:
+                hashes = json.loads(f.read_text()).get("type_hashes", [])
+            except (OSError, ValueError):
+                return None
+            for h in hashes:
+                if h.get("type_name") == type_name and str(h.get("hash_string", "")).startswith("RIHS01_"):
+                    return h["hash_string"]
+            return None
+    return None
+
+
+def bag_metadata(file_name: str, topics: list[dict], start_ns: int | None, end_ns: int | None,
+                 custom_data: dict | None = None, ros_distro: str | None = None) -> dict:
+    """The ``rosbag2`` metadata record's key-value map: ``serialized_metadata``
+    (YAML of rosbag2_storage ``BagMetadata`` version 9, the layout of
+    ``YAML::convert<BagMetadata>::encode`` in rosbag2_storage/yaml.hpp, not
+    wrapped in ``rosbag2_bagfile_information:`` — that wrapper belongs to the
+    separate metadata.yaml file) and ``ROS_DISTRO``.
+
+    ``topics``: dicts with ``name``, ``type``, ``offered_qos_profiles`` (the
+    channel's string), ``type_description_hash`` and ``message_count``;
+    ``start_ns``/``end_ns``: log times (ns since the epoch) of the first and
+    last message, None when there are none.
+    """
+    import yaml
+
+    distro = ros_distro or os.environ.get("ROS_DISTRO") or "jazzy"
+    count = sum(int(t["message_count"]) for t in topics)
+    start = int(start_ns) if start_ns is not None else 0
+    duration = int(end_ns) - start if start_ns is not None and end_ns is not None else 0
+    doc = {
+        "version": BAG_METADATA_VERSION,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": count,
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": t["name"], "type": t["type"], "serialization_format": "cdr",
+                                "offered_qos_profiles": t.get("offered_qos_profiles", ""),
+                                "type_description_hash": t.get("type_description_hash") or ""},
+             "message_count": int(t["message_count"])} for t in topics],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [file_name],
+        "files": [{"path": file_name, "starting_time": {"nanoseconds_since_epoch": start},
+                   "duration": {"nanoseconds": duration}, "message_count": count}],
+        "custom_data": {str(k): str(v) for k, v in (custom_data or {}).items()},
+        "ros_distro": distro,
+    }
+    return {"serialized_metadata": yaml.safe_dump(doc, sort_keys=False, default_flow_style=False),
+            "ROS_DISTRO": distro}
+
+
+def _custom_data(own: dict) -> dict:
+    return {k: str(own[k]) for k in _CUSTOM_KEYS if k in own}
+
+
 @dataclass(frozen=True)
 class Qos:
     """The QoS a topic was offered with (rosbag2 ``offered_qos_profiles``)."""
@@ -124,11 +210,15 @@ class McapRecorder:
         self._fh = open(self.path, "wb")
         self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.LZ4)
         self._writer.start(profile="ros2", library="bearingless_ros recorder (mcap-python)")
-        self._writer.add_metadata("rosbag2", {"ROS_DISTRO": os.environ.get("ROS_DISTRO", "jazzy"),
-                                              "recorder": "bearingless_ros", **(metadata or {})})
+        self._own = {"recorder": "bearingless_ros", **{str(k): str(v) for k, v in (metadata or {}).items()}}
+        self._writer.add_metadata(OWN_METADATA, self._own)
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._types: dict[str, str] = {}
+        self._channel_meta: dict[str, dict] = {}
+        self._counts: dict[str, int] = {}
+        self._t0: int | None = None
+        self._t1: int | None = None
         self.messages = 0
         self.closed = False
 
@@ -139,10 +229,15 @@ class McapRecorder:
         if type_name not in self._schemas:
             self._schemas[type_name] = self._writer.register_schema(
                 name=type_name, encoding="ros2msg", data=message_definition(type_name).encode())
+        meta = {"offered_qos_profiles": qos_metadata(qos)}
+        digest = type_hash(type_name)
+        if digest:
+            meta["topic_type_hash"] = digest
         self._channels[name] = self._writer.register_channel(
-            topic=name, message_encoding="cdr", schema_id=self._schemas[type_name],
-            metadata={"offered_qos_profiles": qos_metadata(qos)})
+            topic=name, message_encoding="cdr", schema_id=self._schemas[type_name], metadata=meta)
         self._types[name] = type_name
+        self._channel_meta[name] = meta
+        self._counts[name] = 0
 
     def write(self, name: str, msg, stamp_ns: int, publish_ns: int | None = None) -> None:
         """Append one message on a registered topic at log time ``stamp_ns``."""
@@ -157,6 +252,16 @@ class McapRecorder:
                                  publish_time=int(stamp_ns if publish_ns is None else publish_ns),
                                  sequence=self.messages)
         self.messages += 1
+        self._counts[name] += 1
+        t = int(stamp_ns)
+        self._t0 = t if self._t0 is None else min(self._t0, t)
+        self._t1 = t if self._t1 is None else max(self._t1, t)
+
+    def _topics(self) -> list[dict]:
+        return [{"name": n, "type": self._types[n],
+                 "offered_qos_profiles": self._channel_meta[n]["offered_qos_profiles"],
+                 "type_description_hash": self._channel_meta[n].get("topic_type_hash", ""),
+                 "message_count": self._counts[n]} for n in self._channels]
 
     def close(self) -> None:
         """Write summary and footer (the file is complete and indexed)."""
@@ -164,6 +269,8 @@ class McapRecorder:
             return
         self.closed = True
         try:
+            self._writer.add_metadata(ROSBAG2_METADATA, bag_metadata(
+                self.path.name, self._topics(), self._t0, self._t1, _custom_data(self._own)))
             self._writer.finish()
         finally:
             self._fh.close()
@@ -180,23 +287,34 @@ def recover(src: str | Path, dst: str | Path, chunk_size: int = 1 << 20) -> dict
     a run killed with SIGKILL) into a finished file.
 
     Reads records in order up to the first incomplete one; every complete
-    chunk's messages, with their schemas and channels, are kept.  Returns
-    counts ``{"messages", "channels", "truncated"}``.
+    chunk's messages, with their schemas and channels, are kept, and our
+    ``bearingless_ros`` metadata record (or, from a file of an older
+    recorder, our keys of its ``rosbag2`` record).  A ``rosbag2`` record with
+    the recovered counts is written at the end, as ``McapRecorder.close``
+    does.  Returns counts ``{"messages", "channels", "truncated"}``.
     """
-    from mcap.records import Channel, Message, Schema
+    from mcap.records import Channel, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
     from mcap.writer import CompressionType, Writer
 
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     count, truncated = 0, False
+    own: dict[str, str] = {}
+    counts: dict[int, int] = {}
+    t0 = t1 = None
     with open(src, "rb") as fin, open(dst, "wb") as fout:
         w = Writer(fout, chunk_size=chunk_size, compression=CompressionType.LZ4)
         w.start(profile="ros2", library="bearingless_ros recover (mcap-python)")
         sid, cid = {}, {}
         try:
             for rec in StreamReader(fin, skip_magic=False, emit_chunks=False).records:
-                if isinstance(rec, Schema):
+                if isinstance(rec, Metadata):
+                    if rec.name == OWN_METADATA:
+                        own.update(rec.metadata)
+                    elif rec.name == ROSBAG2_METADATA and "serialized_metadata" not in rec.metadata:
+                        own.update({k: v for k, v in rec.metadata.items() if k != "ROS_DISTRO"})
+                elif isinstance(rec, Schema):
                     schemas[rec.id] = rec
                 elif isinstance(rec, Channel):
                     channels[rec.id] = rec
@@ -208,11 +326,29 @@ def recover(src: str | Path, dst: str | Path, chunk_size: int = 1 << 20) -> dict
                         s = schemas[ch.schema_id]
                         sid[ch.schema_id] = w.register_schema(s.name, s.encoding, s.data)
                     if ch.id not in cid:
-                        cid[ch.id] = w.register_channel(ch.topic, ch.message_encoding, sid[ch.schema_id],
-                                                        dict(ch.metadata))
+                        meta = dict(ch.metadata)
+                        digest = type_hash(schemas[ch.schema_id].name)
+                        if digest and "topic_type_hash" not in meta:
+                            meta["topic_type_hash"] = digest
+                        cid[ch.id] = w.register_channel(ch.topic, ch.message_encoding, sid[ch.schema_id], meta)
+                        counts[ch.id] = 0
                     w.add_message(cid[ch.id], rec.log_time, rec.data, rec.publish_time, rec.sequence)
                     count += 1
+                    counts[ch.id] += 1
+                    t0 = rec.log_time if t0 is None else min(t0, rec.log_time)
+                    t1 = rec.log_time if t1 is None else max(t1, rec.log_time)
         except Exception:  # noqa: BLE001 - any decoding error marks the truncated tail
             truncated = True
+        if own:
+            w.add_metadata(OWN_METADATA, own)
+        topics = []
+        for old_id in cid:
+            ch = channels[old_id]
+            digest = type_hash(schemas[ch.schema_id].name)
+            topics.append({"name": ch.topic, "type": schemas[ch.schema_id].name,
+                           "offered_qos_profiles": ch.metadata.get("offered_qos_profiles", ""),
+                           "type_description_hash": ch.metadata.get("topic_type_hash") or digest or "",
+                           "message_count": counts[old_id]})
+        w.add_metadata(ROSBAG2_METADATA, bag_metadata(Path(dst).name, topics, t0, t1, _custom_data(own)))
         w.finish()
     return {"messages": count, "channels": len(cid), "truncated": truncated}
