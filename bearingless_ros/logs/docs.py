@@ -72,7 +72,10 @@ file without summary and footer (a killed run) is read up to its last complete c
 
 Times are seconds since the first message of the run, from header stamps (the log time for
 `hub/rotor_speed`, which has none).  Tip displacements are measured from the undeformed tip of the
-model recorded in the file's metadata (`model_yaml`), or from the first sample when the file has none.
+model recorded in the file's metadata (`model_yaml`, in the `bearingless_ros` metadata record; files of
+older recorders kept it in the `rosbag2` record, which is read too), or from the first sample when the
+file has none.  `log info` also shows rosbag2's bag metadata (`serialized_metadata`: version, counts,
+distro) when the file has it (`RunLog.bag_metadata`).
 
 ## Tables (`log export`, `RunData.to_frame`)
 
