@@ -387,3 +387,33 @@ def test_sigkilled_node_recording_recovered_opens_in_rosbag2(tmp_path, node_help
     r = check_rosbag2_opens(out)
     assert r["message_count"] == info["messages"]
     assert r["bag"]["custom_data"]["model"]
+
+
+# ----------------------------------------------------------------- schema text
+
+# Expected layout, derived by hand from rosbag2_cpp's LocalMessageDefinitionSource::get_full_text
+# (rosbag2_cpp/src/rosbag2_cpp/message_definitions/local_message_definition_source.cpp): the root
+# .msg text unchanged, then depth first each dependency once, the dependencies of one file in
+# sorted (std::set) order, each as "\n" + 80 "=" + "\nMSG: pkg/Type\n" + its .msg text.
+_SCHEMA_ORDER = {
+    "geometry_msgs/msg/PoseArray": ["geometry_msgs/Pose", "geometry_msgs/Point", "geometry_msgs/Quaternion",
+                                    "std_msgs/Header", "builtin_interfaces/Time"],
+    "sensor_msgs/msg/PointCloud2": ["sensor_msgs/PointField", "std_msgs/Header", "builtin_interfaces/Time"],
+    "diagnostic_msgs/msg/DiagnosticArray": ["diagnostic_msgs/DiagnosticStatus", "diagnostic_msgs/KeyValue",
+                                            "std_msgs/Header", "builtin_interfaces/Time"],
+}
+
+
+@pytest.mark.parametrize("type_name", sorted(_SCHEMA_ORDER))
+def test_schema_text_is_rosbag2s_layout(type_name):
+    """Schema text byte-identical to rosbag2's message-definition cache."""
+    from bearingless_ros.recording import message_definition
+    from bearingless_ros.recording.mcap_recorder import _share_dirs
+
+    def msg(t):
+        pkg, name = t.split("/")[0], t.split("/")[-1]
+        return next((d / pkg / "msg" / f"{name}.msg").read_text() for d in _share_dirs()
+                    if (d / pkg / "msg" / f"{name}.msg").is_file())
+
+    want = msg(type_name) + "".join("\n" + "=" * 80 + f"\nMSG: {t}\n" + msg(t) for t in _SCHEMA_ORDER[type_name])
+    assert message_definition(type_name) == want

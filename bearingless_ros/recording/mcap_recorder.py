@@ -2,8 +2,9 @@
 
 rosbag2-compatible means (MCAP ``ros2`` profile): header profile ``ros2``;
 one schema per message type named ``pkg/msg/Type`` with encoding
-``ros2msg`` and the full ``.msg`` text including its dependencies (each after
-a line of 80 ``=`` and ``MSG: pkg/Type``); channels with message encoding
+``ros2msg`` and the full ``.msg`` text including its dependencies, in the
+layout of rosbag2's message-definition cache (each after a newline, a line
+of 80 ``=`` and ``MSG: pkg/Type``); channels with message encoding
 ``cdr`` and metadata ``offered_qos_profiles`` (YAML, metadata-v9 string form)
 and ``topic_type_hash`` (RIHS01, from the installed type description);
 messages serialised with ``rclpy.serialization`` exactly as the middleware
@@ -41,8 +42,12 @@ ROSBAG2_METADATA = "rosbag2"         # the record rosbag2 reads
 BAG_METADATA_VERSION = 9             # rosbag2_storage BagMetadata version of Jazzy
 _CUSTOM_KEYS = ("recorder", "model", "config", "node")   # short keys also put in custom_data
 
+# rosbag2_cpp LocalMessageDefinitionSource (message_definitions/local_message_definition_source.cpp):
+# the first token of every line is a field type; these are the primitives it skips
 _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
-               "uint32", "int64", "uint64", "string", "wstring"}
+               "uint32", "int64", "uint64", "string"}
+_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+_DELIMITER = "=" * 80 + "\n"
 
 
 def _share_dirs() -> list[Path]:
@@ -51,55 +56,54 @@ def _share_dirs() -> list[Path]:
     return dirs
 
 
-def _msg_file(pkg: str, name: str) -> Path:
+def _msg_file(type_name: str) -> Path:
+    """The .msg file of ``pkg/Type`` or ``pkg/msg/Type``."""
+    parts = type_name.split("/")
+    if len(parts) not in (2, 3):
+        raise ValueError(f"expected pkg/msg/Type or pkg/Type, got {type_name!r}")
+    pkg, ns, name = (parts[0], "msg", parts[1]) if len(parts) == 2 else parts
     for d in _share_dirs():
-        f = d / pkg / "msg" / f"{name}.msg"
+        f = d / pkg / ns / f"{name}.msg"
         if f.is_file():
             return f
-    raise FileNotFoundError(f"no definition of {pkg}/msg/{name} under AMENT_PREFIX_PATH or {sys.prefix}/share")
+    raise FileNotFoundError(f"no definition of {pkg}/{ns}/{name} under AMENT_PREFIX_PATH or {sys.prefix}/share")
 
 
-def _dependencies(pkg: str, text: str) -> list[tuple[str, str]]:
-    """(pkg, Type) of the non-primitive field types of a .msg text, in order."""
-    out = []
-    for line in text.splitlines():
-        line = line.split("#", 1)[0].strip()
-        if not line:
+def _dependencies(pkg: str, text: str) -> list[str]:
+    """Non-primitive field types of a .msg text as rosbag2 finds them
+    (``parse_msg_dependencies``): ``pkg/Type`` names, sorted (a std::set)."""
+    deps = set()
+    for m in _FIELD_TYPE.finditer(text):
+        t = m.group(1)
+        if t in _PRIMITIVES:
             continue
-        ftype = line.split()[0]
-        if "=" in line.split(None, 1)[-1] and ftype in _PRIMITIVES | {"string", "wstring"}:
-            continue                                  # a constant
-        base = re.sub(r"\[.*\]$", "", ftype)
-        base = re.sub(r"<=\d+$", "", base)
-        if base in _PRIMITIVES:
-            continue
-        if "/" in base:
-            parts = base.split("/")
-            out.append((parts[0], parts[-1]))
-        else:
-            out.append((pkg, base))
-    return out
+        deps.add(t if "/" in t else f"{pkg}/{t}")
+    return sorted(deps)
 
 
 def message_definition(type_name: str) -> str:
-    """Full ``ros2msg`` text of ``pkg/msg/Type`` with its dependencies."""
+    """Full ``ros2msg`` text of ``pkg/msg/Type`` with its dependencies, byte
+    for byte as rosbag2's message-definition cache builds it
+    (``LocalMessageDefinitionSource::get_full_text``): the .msg file as it
+    is, then depth first, each dependency once, in sorted order per level:
+    a newline, 80 ``=``, ``MSG: pkg/Type`` and that file's text."""
     pkg, _, name = type_name.partition("/msg/")
     if not name:
         raise ValueError(f"expected pkg/msg/Type, got {type_name!r}")
-    main = _msg_file(pkg, name).read_text()
-    seen: dict[tuple[str, str], str] = {}
+    seen: set[str] = set()
 
-    def walk(p: str, text: str) -> None:
-        for dep in _dependencies(p, text):
+    def full(t: str, depth: int) -> str:
+        if depth <= 0:
+            raise ValueError(f"message definitions nested too deeply resolving {type_name}")
+        text = _msg_file(t).read_text()
+        out = text
+        for dep in _dependencies(t.split("/")[0], text):
             if dep not in seen:
-                seen[dep] = _msg_file(*dep).read_text()
-                walk(dep[0], seen[dep])
+                seen.add(dep)
+                out += "\n" + _DELIMITER + f"MSG: {dep}\n" + full(dep, depth - 1)
+        return out
 
-    walk(pkg, main)
-    parts = [main.rstrip("\n") + "\n"]
-    for (p, n), text in seen.items():
-        parts.append("=" * 80 + f"\nMSG: {p}/{n}\n" + text.rstrip("\n") + "\n")
-    return "".join(parts)
+    return full(type_name, 50)
 
 
 def type_hash(type_name: str) -> str | None:
