@@ -35,8 +35,8 @@ def _stamp(m) -> int:
 
 
 def test_three_blades_publish_rotated_states_and_loads_stay_on_their_blade(tmp_path):
-    """Blades 0 and 1 carry the same follower tip load (blade frame); blade 2
-    a different one.  At every common stamp blade 1's node positions equal
+    """Blades 0 and 1 carry the same (the model's) tip load in their blade
+    frames; blade 2 gets a different one over its own topic.  At every common stamp blade 1's node positions equal
     blade 0's turned by 120 deg (1e-9 m) and its quaternions the turned ones;
     blade 2 differs (its load reached it, and only it)."""
     domain = next(_DOMAINS)
@@ -53,11 +53,13 @@ def test_three_blades_publish_rotated_states_and_loads_stay_on_their_blade(tmp_p
         peer.wait_for_node(proc, "/blade_2/load")
         for k in range(3):
             assert peer.wait_for_subscribers(f"/blade_{k}/load")
-        for k, fz in ((0, 30.0), (1, 30.0), (2, -45.0)):
-            w = WrenchStamped()
-            w.header.frame_id = "blade/tip"               # follower: blade-frame components
-            w.wrench.force.z = fz
-            peer.pubs[f"/blade_{k}/load"].publish(w)
+        # blades 0 and 1 keep the model's own tip load (each in its blade frame); only blade 2 gets a
+        # new one (two topics' messages can reach the node in different batches, so sending the same
+        # load to blades 0 and 1 would not make them step with the same inputs)
+        w = WrenchStamped()
+        w.header.frame_id = "blade/tip"                   # follower: blade-frame components
+        w.wrench.force.z = -45.0
+        peer.pubs["/blade_2/load"].publish(w)
         assert peer.spin(60.0, lambda: proc.poll() is not None)
     finally:
         peer.close()
@@ -88,7 +90,7 @@ def test_three_blades_publish_rotated_states_and_loads_stay_on_their_blade(tmp_p
         moved += np.abs(p2 - p0 @ _rz(4 * math.pi / 3).T).max() > 1e-4
     assert moved > len(common) // 2          # blade 2's own load made it differ
     assert "load blade_2/blade/tip F [0.0, 0.0, -45.0]" in out
-    assert "load blade_0/blade/tip F [0.0, 0.0, 30.0]" in out
+    assert "load blade_1/blade/tip F" not in out              # nothing was sent to blade 1
     info = subprocess.run([sys.executable, "-m", "bearingless_ros", "log", "info", str(rec)], cwd=ROOT,
                           capture_output=True, text=True, timeout=300)
     assert info.returncode == 0, info.stderr
