@@ -158,19 +158,16 @@ class Blade:
         self._load_list = list(self._loads.values())
         self._inputs_changed = True
 
-    def _run(self, t_end: float, max_steps: int | None, dt: float, ramp: SpeedRamp) -> int:
-        """Step this blade until ``t_end`` (at most ``max_steps``) in one
-        compiled run (``Integrator.run``: the GIL is released throughout),
-        stopping at a failed step; returns the steps taken.  Runs on a pool
-        thread when the rotor has several blades."""
+    def _run(self, n: int, speeds: np.ndarray, dt: float) -> int:
+        """Take ``n`` steps of ``dt`` (s; rotor speed ``speeds[k]`` at the end of step k)
+        in one compiled run (``Integrator.run``: the GIL is released
+        throughout), stopping at a failed step; returns the steps taken.
+        Runs on a pool thread when the rotor has several blades."""
         integ, st = self.integrator, self.status
-        n = math.floor((t_end - integ.t) / dt + 0.5)          # steps while t + dt/2 <= t_end
-        if max_steps is not None:
-            n = min(n, int(max_steps))
         if n <= 0:
             return 0
         t0 = integ.t
-        speeds = [ramp(t0 + (i + 1) * dt) for i in range(n)]
+        speeds = speeds[:n]
         try:
             rep = integ.run(dt, n, speeds, self._load_list)
         except IntegrationError as exc:
@@ -404,11 +401,18 @@ class RotorRuntime:
         stalled = [b for b in self._blades if b.stalled]
         if stalled and not (retry or any(b._inputs_changed for b in stalled)):
             return 0
-        args = (t_end, max_steps, self.dt, self.ramp)
+        # all blades are at the same time (lock-step): one step count and speed programme for all
+        t0 = self.time
+        n = math.floor((t_end - t0) / self.dt + 0.5)           # steps while t + dt/2 <= t_end
+        if max_steps is not None:
+            n = min(n, int(max_steps))
+        if n <= 0:
+            return 0
+        speeds = np.array([self.ramp(t0 + (i + 1) * self.dt) for i in range(n)])
         if len(self._blades) == 1:
-            return self._blades[0]._run(*args)
+            return self._blades[0]._run(n, speeds, self.dt)
         saved = [b._save() for b in self._blades]
-        counts = self._map(lambda b: b._run(*args), self._blades)
+        counts = self._map(lambda b: b._run(n, speeds, self.dt), self._blades)
         while True:                       # lock-step: set blades that got further back
             m = min(counts)
             ahead = [k for k, c in enumerate(counts) if c > m]
@@ -418,7 +422,7 @@ class RotorRuntime:
                 b = self._blades[k]
                 b._restore(saved[k])
                 saved[k] = b._save()      # a fresh copy in case this blade must go back once more
-                counts[k] = b._run(t_end, m, self.dt, self.ramp)
+                counts[k] = b._run(m, speeds, self.dt)
 
     def _map(self, fn, blades) -> list:
         if self._pool is None:

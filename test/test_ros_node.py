@@ -56,6 +56,19 @@ def _stop_leftovers() -> None:
             proc.kill()
 
 
+def kill_once_recorded(proc: subprocess.Popen, rec: Path, min_bytes: int, timeout: float = 180.0,
+                       poll: float = 0.2) -> None:
+    """SIGKILL the node once its recording ``rec`` holds ``min_bytes`` (or
+    after ``timeout`` s), leaving an unfinished file."""
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and (not rec.exists() or rec.stat().st_size < min_bytes):
+            time.sleep(poll)
+    finally:
+        proc.kill()
+        proc.communicate()
+
+
 def start_node(domain: int, *params: str, exe: list[str] | None = None, ns: str = "",
                env: dict | None = None) -> subprocess.Popen:
     cmd = (exe or [sys.executable, "-m", "bearingless_ros.ros.node"]) + ["--ros-args"]
@@ -481,13 +494,7 @@ def test_sigkill_leaves_recoverable_chunks(tmp_path):
     rec = tmp_path / "killed.mcap"
     proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", f"record_path:={rec}", "time_step:=0.001",
                       "publish_rate:=200.0")
-    try:
-        deadline = time.monotonic() + 180
-        while time.monotonic() < deadline and (not rec.exists() or rec.stat().st_size < 3_000_000):
-            time.sleep(0.2)
-    finally:
-        proc.kill()
-        proc.communicate()
+    kill_once_recorded(proc, rec, 3_000_000)
     assert rec.stat().st_size > 1_000_000
     out = tmp_path / "recovered.mcap"
     info = recover(rec, out)

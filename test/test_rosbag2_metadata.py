@@ -26,7 +26,6 @@ Tolerance: all comparisons are exact (integers and strings).
 from __future__ import annotations
 
 import signal
-import time
 from pathlib import Path
 
 import pytest
@@ -374,13 +373,7 @@ def test_sigkilled_node_recording_recovered_opens_in_rosbag2(tmp_path, node_help
     rec = tmp_path / "killed.mcap"
     proc = h.start_node(domain, f"config_file:={h.SMALL}", "pacing:=0.0", f"record_path:={rec}",
                         "time_step:=0.001", "publish_rate:=200.0")
-    try:
-        deadline = time.monotonic() + 180
-        while time.monotonic() < deadline and (not rec.exists() or rec.stat().st_size < 1_500_000):
-            time.sleep(0.1)
-    finally:
-        proc.kill()
-        proc.communicate()
+    h.kill_once_recorded(proc, rec, 1_500_000, poll=0.1)
     out = tmp_path / "recovered.mcap"
     info = recover(rec, out)
     assert info["truncated"] and info["messages"] > 0

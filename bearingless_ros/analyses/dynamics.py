@@ -131,7 +131,11 @@ def _target(ld: PointLoad) -> tuple[str, int, bool]:
 
 
 def _values(ld: PointLoad) -> np.ndarray:
-    return np.concatenate([np.asarray(ld.force, float).reshape(3), np.asarray(ld.moment, float).reshape(3)])
+    """(6,) force (N) and moment (N m) of a point load."""
+    v = np.array([*ld.force, *ld.moment], dtype=float)
+    if v.shape != (6,):
+        raise ValueError(f"point load on {ld.beam}/{ld.point}: force and moment must have 3 components each")
+    return v
 
 
 # Status codes of the compiled runner ``_ga_run``
@@ -183,7 +187,6 @@ class Integrator:
         self._buf = tuple(np.empty(n) for _ in range(7))
         # rate, steps since verification, excess corrections, steps since refresh, refreshes
         self._state = np.array([-1.0, 0.0, 0.0, 0.0, 0.0])
-        self._since_refresh = 0
         self._targets: tuple = ()
         self._P = None
         self._P_key = None
@@ -207,11 +210,11 @@ class Integrator:
     def _saved(self) -> tuple:
         return (self.t, self.x.copy(), self.xdot.copy(), self.inputs, list(self.loads), self.steps,
                 self.last_report, self._d1.copy(), self._d2.copy(), self._hist, self._hist_dt,
-                self._state.copy(), self._since_refresh)
+                self._state.copy())
 
     def _restore(self, saved: tuple) -> None:
         (self.t, self.x, self.xdot, self.inputs, self.loads, self.steps, self.last_report, self._d1,
-         self._d2, self._hist, self._hist_dt, self._state, self._since_refresh) = saved
+         self._d2, self._hist, self._hist_dt, self._state) = saved
 
     def warm_up(self, dt: float) -> None:
         """Take two steps of ``dt`` and undo them: compiles the stepping kernels
@@ -267,7 +270,7 @@ class Integrator:
         if load_values is not None:
             vals = np.asarray(load_values, dtype=float).reshape(n_steps, len(new_loads), 6)
         elif new_loads:
-            vals = np.array([[*ld.force, *ld.moment] for ld in new_loads], dtype=float).reshape(1, len(new_loads), 6)
+            vals = np.array([_values(ld) for ld in new_loads]).reshape(1, len(new_loads), 6)
         if new_loads:
             if len(set(rows.tolist())) == len(rows):
                 fm[1:, rows] = vals             # one load per target (the usual case): no ufunc.at
@@ -394,7 +397,6 @@ class Integrator:
                 self._state[1] = opt.verify_every      # verify the next step
                 self._state[2] = 0.0
                 self._state[3] = 0.0
-                self._since_refresh = 0
             k, status, its, norm, hist = _ga_run(
                 self.x, self.xdot, self._d1, self._d2, self._xp, self._hist, resume, dt, am, af, g,
                 speeds[done:], fm[done:], self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w,
@@ -410,7 +412,6 @@ class Integrator:
             self.t += k * dt
             done += k
             iters += its
-            self._since_refresh += k
             if k:
                 self.inputs = Inputs(rotor_speed=float(speeds[done]), load_factor=1.0)
             if status == _DONE:

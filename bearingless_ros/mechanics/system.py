@@ -354,15 +354,10 @@ class StructuralSystem:
         loads = list(loads)
         targets = tuple((ld.beam, ld.point, bool(ld.follower)) for ld in loads)
         if targets == getattr(self, "_load_targets", None):
-            fm = np.array([np.concatenate([np.asarray(ld.force, float), np.asarray(ld.moment, float)])
-                           for ld in loads]).reshape(len(loads), 6)
-            dead = np.zeros(self.n)
-            if self._dead_idx.size:
-                np.add.at(dead, self._dead_rows, fm[self._dead_idx])
-            self._dead_point = dead
-            self._fol_fm = fm[self._fol_idx]
+            self._write_point_values(np.array([np.concatenate([np.asarray(ld.force, float),
+                                                               np.asarray(ld.moment, float)])
+                                               for ld in loads]).reshape(len(loads), 6))
             self.point_loads = loads
-            self.loads_version += 1
             return
         for ld in loads:
             self._check_ref(PointRef(ld.beam, ld.point))
@@ -410,13 +405,18 @@ class StructuralSystem:
             self.set_point_loads([PointLoad(b, p, v[:3].copy(), v[3:].copy(), f)
                                   for (b, p, f), v in zip(targets, values)])
             return
-        dead = np.zeros(self.n)
-        if self._dead_idx.size:
-            np.add.at(dead, self._dead_rows, values[self._dead_idx])
-        self._dead_point = dead
-        self._fol_fm = values[self._fol_idx]
+        self._write_point_values(values)
         self._point_values = values.copy()
         self._point_loads_stale = True
+
+    def _write_point_values(self, fm: np.ndarray) -> None:
+        """Values (n_loads, 6) of the current load targets into the dead-load
+        vector and the follower values (the loads' order, targets unchanged)."""
+        dead = np.zeros(self.n)
+        if self._dead_idx.size:
+            np.add.at(dead, self._dead_rows, fm[self._dead_idx])
+        self._dead_point = dead
+        self._fol_fm = fm[self._fol_idx]
         self.loads_version += 1
 
     @property

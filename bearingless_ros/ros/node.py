@@ -153,10 +153,10 @@ class RotorNode(Node):
         self._prefixes = [self.runtime.blade_prefix(k) for k in range(self.n_blades)]
         self._clevis_beams = [m for c in system.clevises for m in (*c.members, c.master)]
         self._hub_beams = [j.slave for j in system.joints if j.role == "hub"]
-        self._clevis_frames = [(ref, conv.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True))
-                               for ref in self._clevis_beams]
-        self._hub_frames = [(ref, conv.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True))
-                            for ref in self._hub_beams]
+        # each connection's wrench is in its node's hub-aligned frame
+        frames = [(ref, conv.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True))
+                  for ref in (*self._clevis_beams, *self._hub_beams)]
+        self._clevis_frames, self._hub_frames = frames[:len(self._clevis_beams)], frames[len(self._clevis_beams):]
         self._stamp_ns = 0
         self._published_at = None
         for pre in self._prefixes:
@@ -333,6 +333,14 @@ class RotorNode(Node):
             slot = self.runtime.time + period
         return slot
 
+    def _note_lag(self, target: float) -> float:
+        """How far (s) simulated time is behind the pacing target ``target``;
+        keeps the worst and when it was."""
+        behind = target - self.runtime.time
+        if behind > self._max_lag:
+            self._max_lag, self._max_lag_at = behind, self.runtime.time
+        return behind
+
     def _refresh_target(self, target: float, duration: float) -> float:
         """The pacing target now (it moves on while the node steps), so that
         the node does not trail wall time by a timer period."""
@@ -370,18 +378,14 @@ class RotorNode(Node):
             if self.runtime.time + 0.5 * self.runtime.dt >= self._next_pub:
                 self._publish_all()
                 if math.isfinite(target):
-                    behind = self._target_time() - self.runtime.time
+                    behind = self._note_lag(self._target_time())
                     if behind > period:
                         self._late_cycles += 1          # published more than a period after its time
-                    if behind > self._max_lag:
-                        self._max_lag, self._max_lag_at = behind, self.runtime.time
                 self._next_pub = self._next_slot(self._next_pub, period)
             if steps == 0:
                 break                                   # stalled: wait for new inputs or a retry
         if math.isfinite(target):
-            self._lag = max(0.0, target - self.runtime.time)
-            if self._lag > self._max_lag:
-                self._max_lag, self._max_lag_at = self._lag, self.runtime.time
+            self._lag = max(0.0, self._note_lag(target))
         # in simulated time, and at least as often in wall time, so that a
         # stalled (diverged) or slow run still reports
         period_diag = 1.0 / self.p["diagnostics_rate"]
