@@ -134,28 +134,45 @@ class Blade:
         self.system = system
         self.integrator: Integrator | None = None        # set by the runtime (steady start)
         self.status = RuntimeStatus()
-        self._loads: dict[tuple[str, int, bool], PointLoad] = {
-            (ld.beam, ld.point, bool(ld.follower)): ld for ld in system.point_loads}
-        self._load_list = list(self._loads.values())
+        # the loads in effect, by target (beam, point, follower): six floats
+        # each (force N, moment N m; dead loads in blade-frame components);
+        # set per input message, turned into one array per batch
+        self._values: dict[tuple[str, int, bool], tuple] = {
+            (ld.beam, int(ld.point), bool(ld.follower)): (*map(float, ld.force), *map(float, ld.moment))
+            for ld in system.point_loads}
+        self._keys: tuple = tuple(self._values)
         self._pending: set = set()
         self._stalled_since: float | None = None
         self._inputs_changed = False
         self._targets: dict[str, tuple[str, int, bool]] = {}     # parsed load frame ids
+        self._to_blade = (math.cos(self.azimuth), math.sin(self.azimuth))   # hub -> blade: Rz(-psi_k)
+
+    @property
+    def _loads(self) -> dict[tuple[str, int, bool], PointLoad]:
+        return {key: PointLoad(key[0], key[1], np.array(v[:3]), np.array(v[3:]), key[2])
+                for key, v in self._values.items()}
+
+    @property
+    def _load_list(self) -> list[PointLoad]:
+        return list(self._loads.values())
 
     @property
     def loads(self) -> list[PointLoad]:
-        return list(self._load_list)
+        return self._load_list
 
     @property
     def stalled(self) -> bool:
         return self._stalled_since is not None
 
-    def _set_load(self, key: tuple[str, int, bool], load: PointLoad) -> None:
+    def _set_values(self, key: tuple[str, int, bool], values: tuple) -> None:
+        """Replace the load on ``key`` (six floats: force N, moment N m)."""
         if key in self._pending:
             self.status.superseded_inputs += 1
         self._pending.add(key)
-        self._loads[key] = load
-        self._load_list = list(self._loads.values())
+        new = key not in self._values
+        self._values[key] = values
+        if new:
+            self._keys = tuple(self._values)
         self._inputs_changed = True
 
     def _run(self, n: int, speeds: np.ndarray, dt: float) -> int:
@@ -168,8 +185,9 @@ class Blade:
             return 0
         t0 = integ.t
         speeds = speeds[:n]
+        loads = (self._keys, np.array(list(self._values.values()), dtype=float).reshape(len(self._keys), 6))
         try:
-            rep = integ.run(dt, n, speeds, self._load_list)
+            rep = integ.run(dt, n, speeds, loads)
         except IntegrationError as exc:
             st.level = "ERROR"
             st.message = "solver diverged; holding the last good state"
@@ -259,7 +277,7 @@ class RotorRuntime:
         self._blades: list[Blade] = []
         for k, s in enumerate(systems):
             b = Blade(k, blade_azimuth(k, n), s)
-            b.integrator = Integrator.from_steady(s, Inputs(rotor_speed=initial_speed), b._load_list, options,
+            b.integrator = Integrator.from_steady(s, Inputs(rotor_speed=initial_speed), b.loads, options,
                                                   static_options)
             b.integrator.warm_up(self.dt)
             self._blades.append(b)
@@ -365,15 +383,15 @@ class RotorRuntime:
             self._reject(f"load on {target!r}: force and moment must be three numbers each", b)
         if not all(map(math.isfinite, (fx, fy, fz, mx, my, mz))):
             self._reject(f"load on {target!r} has non-finite components", b)
-        f, m = np.array((fx, fy, fz)), np.array((mx, my, mz))
         if math.sqrt(fx * fx + fy * fy + fz * fz) > self.max_force or \
                 math.sqrt(mx * mx + my * my + mz * mz) > self.max_moment:
             self._reject(f"load on {target!r} exceeds the limits |F| <= {self.max_force:g} N, "
                          f"|M| <= {self.max_moment:g} N m", b)
         if not follower and b.azimuth != 0.0:
-            to_blade = azimuth_matrix(b.azimuth).T           # hub -> blade frame: Rz(-psi_k)
-            f, m = to_blade @ f, to_blade @ m
-        b._set_load((beam, point, follower), PointLoad(beam, point, f, m, follower))
+            c, s = b._to_blade                               # hub -> blade frame: Rz(-psi_k)
+            fx, fy = c * fx + s * fy, c * fy - s * fx
+            mx, my = c * mx + s * my, c * my - s * mx
+        b._set_values(parsed, (fx, fy, fz, mx, my, mz))
         return beam, point, follower
 
     def _reject(self, why: str, blade: Blade | None = None):

@@ -25,6 +25,7 @@ publish period throughout, >= 99 % of 100 Hz per topic, no load lost,
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 import tempfile
@@ -53,6 +54,15 @@ def _cpu() -> tuple[float, float]:
     return v[3] + v[4], sum(v[:8])
 
 
+def _proc_cpu(pid: int) -> float:
+    """CPU seconds (user + system) a process has used so far (/proc/<pid>/stat)."""
+    try:
+        f = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return float("nan")
+    return (float(f[11]) + float(f[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _targets() -> list[str]:
     """20 load targets of one blade: blade nodes 1..16 (hub-aligned), flexbeam tips, torque-tube tip."""
     return ([f"blade/node_{k}/hub_aligned" for k in range(5, 21)]
@@ -77,6 +87,7 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20) ->
     topics = [f"{p}/beams/{b}/poses" for p in prefix for b in beams]
     topics += [f"{p}/clevis/{b}/wrench" for p in prefix for b in beams]
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    subs = []
     for tp in topics:
         counts[tp] = 0
         mtype = PoseArray if tp.endswith("poses") else WrenchStamped
@@ -85,7 +96,7 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20) ->
             if counts[tp] == 0:
                 first[tp] = time.monotonic()
             counts[tp] += 1
-        peer.node.create_subscription(mtype, tp, cb, qos, raw=True)
+        subs.append((tp, peer.node.create_subscription(mtype, tp, cb, qos, raw=True)))
     peer.sub("/diagnostics", DiagnosticArray)
     send_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     pubs = [peer.node.create_publisher(WrenchStamped, f"{p}/load", send_qos) for p in prefix]
@@ -99,6 +110,7 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20) ->
         sim0 = float({kv.key: kv.value for kv in peer.msgs["/diagnostics"][-1].status[0].values}["simulated_time_s"])
         c0 = dict(counts)
         idle0, tot0 = _cpu()
+        node_cpu0, stack_cpu0 = _proc_cpu(proc.pid), _proc_cpu(os.getpid())
         t_start = time.monotonic()
         frame = 0
         zero = (0.0, 0.0, 0.0)
@@ -112,14 +124,22 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20) ->
                     sent += 1
             frame += 1
             while True:
-                peer.executor.spin_once(timeout_sec=max(0.0, t_frame + 0.01 - time.monotonic()))
-                if time.monotonic() >= t_frame + 0.01:
+                # the stack reads its topics the way a compiled stack would: take
+                # what is waiting (raw bytes, no executor and wait set per message)
+                for tp, sub in subs:
+                    with sub.handle:
+                        while sub.handle.take_message(sub.msg_type, True) is not None:
+                            counts[tp] += 1
+                now = time.monotonic()
+                if now >= t_frame + 0.01:
                     break
+                time.sleep(min(0.002, t_frame + 0.01 - now))
             if sim0 + time.monotonic() - t_start >= duration - 1.0:
                 break                                   # stop sending a second before the node's end
         t_send_end = time.monotonic()
         c1 = dict(counts)
         idle1, tot1 = _cpu()
+        node_cpu1, stack_cpu1 = _proc_cpu(proc.pid), _proc_cpu(os.getpid())
         peer.spin(duration + 60.0, lambda: proc.poll() is not None)
     finally:
         peer.close()
@@ -142,6 +162,8 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20) ->
         "stepping_real_time_factor": float(diag.get("stepping_real_time_factor", "nan")),
         "min_rate_per_topic_hz": float(min(rates.values())), "median_rate_per_topic_hz": float(np.median(list(rates.values()))),
         "cpu_idle_fraction": float((idle1 - idle0) / (tot1 - tot0)) if tot1 > tot0 else float("nan"),
+        "node_cpu_cores": float((node_cpu1 - node_cpu0) / span),
+        "stack_cpu_cores": float((stack_cpu1 - stack_cpu0) / span),
         "send_span_s": float(span),
     }
     if code != 0:

@@ -2,7 +2,7 @@
 
 config/bo105_rotor.yaml (four bo105_bmr blades) at 425 RPM, dt = 3.92e-4 s
 (1 deg of azimuth), the node's real-time settings (rho_inf 0.5, tolerance
-1e-7, predicted convergence), a tip force that blade k sees at its own
+1e-6, predicted convergence), a tip force that blade k sees at its own
 azimuth (Fz = 100 + 60 sin(psi + psi_k) + 30 sin 2(psi + psi_k) N, set every
 25 steps = at 100 Hz, as the node receives inputs).  One revolution (360
 steps) of warm-up, then ``REVS`` timed; the best of ``REPEATS``.
@@ -37,7 +37,7 @@ CONFIG = common.ROOT / "config" / "bo105_rotor.yaml"
 OMEGA = 44.506
 DT = 3.92e-4
 CHUNK = 25                               # steps per advance: 100 Hz of simulated time
-OPTIONS = TimeOptions(rho_inf=0.5, tolerance=1e-7, convergence="predicted")
+OPTIONS = TimeOptions(rho_inf=0.5, tolerance=1e-6, convergence="predicted")   # the node's settings
 
 
 def tip_force(t: float, psi_k: float) -> tuple[float, float, float]:

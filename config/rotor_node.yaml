@@ -21,5 +21,5 @@ rotor_node:
     max_load_force: 1.0e5        # N
     max_load_moment: 1.0e5       # N m
     rho_inf: 0.5
-    newton_tolerance: 1.0e-7
+    newton_tolerance: 1.0e-6
     convergence: predicted       # checked | predicted

@@ -41,7 +41,9 @@ def test_three_blades_publish_rotated_states_and_loads_stay_on_their_blade(tmp_p
     blade 2 differs (its load reached it, and only it)."""
     domain = next(_DOMAINS)
     rec = tmp_path / "three.mcap"
-    proc = start_node(domain, f"config_file:={THREE}", "pacing:=1.0", "duration:=3.0", "time_step:=0.001",
+    # 5 s: DDS discovery of the peer's pose subscriptions can take ~2 s on a loaded machine (what is
+    # published before they match is not delivered), and > 100 common stamps are asked for below
+    proc = start_node(domain, f"config_file:={THREE}", "pacing:=1.0", "duration:=5.0", "time_step:=0.001",
                       "initial_rotor_speed:=20.0", "rotor_speed_command:=20.0", f"record_path:={rec}")
     peer = Peer(domain)
     try:

@@ -130,6 +130,13 @@ def _target(ld: PointLoad) -> tuple[str, int, bool]:
     return (ld.beam, int(ld.point), bool(ld.follower))
 
 
+def _values_of(loads: list[PointLoad]) -> np.ndarray:
+    """(len(loads), 6) force (N) and moment (N m) of point loads."""
+    if not loads:
+        return np.zeros((0, 6))
+    return np.array([_values(ld) for ld in loads])
+
+
 def _values(ld: PointLoad) -> np.ndarray:
     """(6,) force (N) and moment (N m) of a point load."""
     v = np.array([*ld.force, *ld.moment], dtype=float)
@@ -176,8 +183,9 @@ class Integrator:
         self.xdot = np.array(xdot0, dtype=float)
         self.q_ref = np.array(q_ref, dtype=float)
         self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
-        self.loads = _load_list(loads)
         self._cache = FactorCache()
+        self._targets: tuple = ()
+        self.loads = _load_list(loads)
         n = system.n
         self._d1 = np.zeros(n)          # Newton correction of the last step (predictor history)
         self._d2 = np.zeros(n)          # ... and of the one before
@@ -187,13 +195,29 @@ class Integrator:
         self._buf = tuple(np.empty(n) for _ in range(7))
         # rate, steps since verification, excess corrections, steps since refresh, refreshes
         self._state = np.array([-1.0, 0.0, 0.0, 0.0, 0.0])
-        self._targets: tuple = ()
         self._P = None
         self._P_key = None
         self._index, self._index_key = {}, None
-        self._fm_last = None              # (targets, loads, values) at the end of the last run
+        self._rows_cache = (None, None, None)   # (load targets of a run, their rows, all targets)
+        self._known_new = self._known_now = None
         self.steps = 0
         self.last_report: StepReport | None = None
+
+    @property
+    def loads(self) -> list[PointLoad]:
+        """The point loads acting now (force N, moment N m; dead loads in
+        hub-frame components, follower loads in the section frame)."""
+        if self._loads_list is None:
+            tg, v = self._loads_now
+            self._loads_list = [PointLoad(b, p, v[i, :3].copy(), v[i, 3:].copy(), f) for i, (b, p, f) in enumerate(tg)]
+        return self._loads_list
+
+    @loads.setter
+    def loads(self, loads) -> None:
+        lst = _load_list(loads)
+        self._loads_now = (tuple(_target(ld) for ld in lst), _values_of(lst))
+        self._loads_list = lst
+        self._fm_end = None               # (targets, values) of every target at the end of the last run
 
     @classmethod
     def from_steady(cls, system: StructuralSystem, inputs: Inputs = Inputs(), loads=None,
@@ -208,13 +232,15 @@ class Integrator:
         return cls(system, sol.x, np.zeros(system.n), sol.q_ref, sol.inputs, loads, 0.0, options)
 
     def _saved(self) -> tuple:
-        return (self.t, self.x.copy(), self.xdot.copy(), self.inputs, list(self.loads), self.steps,
+        return (self.t, self.x.copy(), self.xdot.copy(), self.inputs, self._loads_now, self.steps,
                 self.last_report, self._d1.copy(), self._d2.copy(), self._hist, self._hist_dt,
                 self._state.copy())
 
     def _restore(self, saved: tuple) -> None:
-        (self.t, self.x, self.xdot, self.inputs, self.loads, self.steps, self.last_report, self._d1,
+        (self.t, self.x, self.xdot, self.inputs, self._loads_now, self.steps, self.last_report, self._d1,
          self._d2, self._hist, self._hist_dt, self._state) = saved
+        self._loads_list = None
+        self._fm_end = None
 
     def warm_up(self, dt: float) -> None:
         """Take two steps of ``dt`` and undo them: compiles the stepping kernels
@@ -240,7 +266,11 @@ class Integrator:
         rotor_speeds : (n_steps,) rotor speed (rad/s) at the end of each step;
             default: the current speed, held
         loads : point loads reached at the end of the first step and held
-            (default: the current loads); within a step they vary linearly
+            (default: the current loads); within a step they vary linearly.
+            Either ``PointLoad``s or the pair ``(targets, values)``: a tuple
+            of ``(beam, point, follower)`` and their (len(targets), 6) force
+            and moment (the form for callers that set many loads per batch:
+            pass the same targets tuple again and nothing is rebuilt)
         load_values : (n_steps, len(loads), 6) force (N) and moment (N m) of
             each load of ``loads`` (or of the current loads) at the end of
             each step, for loads that change every step
@@ -257,22 +287,33 @@ class Integrator:
         speeds = np.empty(n_steps + 1)
         speeds[0] = self.inputs.rotor_speed
         speeds[1:] = speeds[0] if rotor_speeds is None else np.asarray(rotor_speeds, dtype=float).reshape(n_steps)
-        new_loads = self.loads if loads is None else _load_list(loads)
-        targets = self._merged_targets(new_loads)
-        index = self._index if self._index_key is targets else self._make_index(targets)
-        fm = np.zeros((n_steps + 1, len(targets), 6))
-        if self._fm_last is not None and self._fm_last[0] is targets and self._fm_last[1] is self.loads:
-            fm[0] = self._fm_last[2]           # the end values of the last run: no rebuild
+        if loads is None:
+            new_targets, vals = self._loads_now
+        elif isinstance(loads, tuple) and len(loads) == 2 and isinstance(loads[0], tuple):
+            new_targets, vals = loads                  # the fast form: (targets, values (n, 6))
+            vals = np.asarray(vals, dtype=float).reshape(len(new_targets), 6)
         else:
-            for ld in self.loads:
-                fm[0, index[_target(ld)]] += _values(ld)
-        rows = np.array([index[_target(ld)] for ld in new_loads], dtype=np.int64)
+            lst = _load_list(loads)
+            new_targets, vals = tuple(_target(ld) for ld in lst), _values_of(lst)
+        targets = self._merged_targets(new_targets)
+        if self._rows_cache[0] is new_targets and self._rows_cache[2] is targets:
+            rows = self._rows_cache[1]
+        else:
+            index = self._index if self._index_key is targets else self._make_index(targets)
+            rows = np.array([index[t] for t in new_targets], dtype=np.int64)
+            self._rows_cache = (new_targets, rows, targets)
+        fm = np.zeros((n_steps + 1, len(targets), 6))
+        if self._fm_end is not None and self._fm_end[0] is targets:
+            fm[0] = self._fm_end[1]            # the end values of the last run: no rebuild
+        else:
+            index = self._index if self._index_key is targets else self._make_index(targets)
+            tg_now, v_now = self._loads_now
+            for i, t in enumerate(tg_now):
+                fm[0, index[t]] += v_now[i]
         if load_values is not None:
-            vals = np.asarray(load_values, dtype=float).reshape(n_steps, len(new_loads), 6)
-        elif new_loads:
-            vals = np.array([_values(ld) for ld in new_loads]).reshape(1, len(new_loads), 6)
-        if new_loads:
-            if len(set(rows.tolist())) == len(rows):
+            vals = np.asarray(load_values, dtype=float).reshape(n_steps, len(new_targets), 6)
+        if len(new_targets):
+            if len(set(new_targets)) == len(new_targets):
                 fm[1:, rows] = vals             # one load per target (the usual case): no ufunc.at
             else:
                 np.add.at(fm, (slice(1, None), rows), np.broadcast_to(vals, (n_steps, len(rows), 6)))
@@ -283,22 +324,25 @@ class Integrator:
             done = int(round((self.t - t0) / dt))
             if done:
                 last = fm[done]
-                self.loads = [PointLoad(ld.beam, ld.point, last[r, :3].copy(), last[r, 3:].copy(), ld.follower)
-                              for ld, r in zip(new_loads, rows)]
+                self._loads_now = (new_targets, last[rows])
+                self._loads_list = None
                 self.system.set_point_load_values(targets, last)
-                self._fm_last = (targets, self.loads, last.copy())
+                self._fm_end = (targets, last.copy())
                 self.steps += done
         self.last_report = rep
         return rep
 
-    def _merged_targets(self, new_loads) -> tuple:
+    def _merged_targets(self, new_targets: tuple) -> tuple:
         """Load targets of a run: those of the current loads and of the new
         ones (a target that disappears goes to zero over the first step).
         Kept across runs (targets are only added) so that the system's load
         arrays and the Jacobian pattern are not rebuilt."""
-        want = {_target(ld) for ld in self.loads} | {_target(ld) for ld in new_loads}
+        if new_targets is self._known_new and self._loads_now[0] is self._known_now:
+            return self._targets
+        want = set(self._loads_now[0]) | set(new_targets)
         if not want <= set(self._targets):
             self._targets = tuple(sorted(want | set(self._targets)))
+        self._known_new, self._known_now = new_targets, self._loads_now[0]
         return self._targets
 
     def _make_index(self, targets: tuple) -> dict:
@@ -372,7 +416,7 @@ class Integrator:
             cache.clear()
         if self._hist_dt != dt:
             self._hist, self._hist_dt = 0, dt
-        R0 = sys_.chart_matrix(self.q_ref)
+        R0 = sys_._chart_cached(self.q_ref)
         res, jx, jxd, xe, xde = sys_.work_arrays()
         xa, xda, r, dx, z, base, xd_new = self._buf
         m = len(speeds) - 1

@@ -101,7 +101,7 @@ PARAMETERS = {
     "max_load_moment": (1e5, _float("largest accepted |moment| on the load topic (N m)", 0.0, 1e9)),
     "rho_inf": (0.5, _float("numerical dissipation of the integrator (spectral radius at infinity); "
                             "0.5 damps the high-frequency content that large transients excite", 0.0, 1.0)),
-    "newton_tolerance": (1e-7, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
+    "newton_tolerance": (1e-6, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
     "convergence": ("predicted", _str("'checked' or 'predicted' Newton convergence (docs/performance.md)",
                                       constraints="one of: checked, predicted")),
 }
@@ -364,24 +364,38 @@ class RotorNode(Node):
         budget_end = time.monotonic() + 0.02           # stay responsive to callbacks
         retry = time.monotonic() - self._last_retry > 0.5
         period = 1.0 / self.p["publish_rate"]
-        self._drain()
-        while self.runtime.time + 0.5 * self.runtime.dt <= target and time.monotonic() < budget_end:
+        # Paced by the wall clock, the node steps a whole publish period ahead
+        # (a co-simulation macro step: the inputs received by the
+        # communication point t_k act over (t_k, t_k+1]) and releases the
+        # state of t_k+1 when the clock reaches it; one compiled batch per
+        # period instead of one per timer tick.  Driven by /clock (or as fast
+        # as possible) it steps up to the clock.
+        ahead = math.isfinite(target) and not self.use_sim_time
+        half = 0.5 * self.runtime.dt
+        while time.monotonic() < budget_end:
             self._drain()                               # every input that arrived is used by the next step
             target = self._refresh_target(target, duration)
-            t_next = min(target, self._next_pub)
-            w0 = time.monotonic()
-            steps = self.runtime.advance(t_next, max_steps=200, retry=retry)
-            self._stepping_wall += time.monotonic() - w0
-            if retry:
-                self._last_retry = time.monotonic()
-                retry = False
-            if self.runtime.time + 0.5 * self.runtime.dt >= self._next_pub:
+            if self.runtime.time + half >= self._next_pub:          # the state of the next slot is there
+                if ahead and target + half < self._next_pub:
+                    break                                # hold it until its time
                 self._publish_all()
                 if math.isfinite(target):
                     behind = self._note_lag(self._target_time())
                     if behind > period:
                         self._late_cycles += 1          # published more than a period after its time
                 self._next_pub = self._next_slot(self._next_pub, period)
+                continue
+            t_next = self._next_pub if ahead else min(target, self._next_pub)
+            if duration > 0:
+                t_next = min(t_next, duration)
+            if self.runtime.time + half > t_next:
+                break                                   # up to the clock (or at the end)
+            w0 = time.monotonic()
+            steps = self.runtime.advance(t_next, max_steps=200, retry=retry)
+            self._stepping_wall += time.monotonic() - w0
+            if retry:
+                self._last_retry = time.monotonic()
+                retry = False
             if steps == 0:
                 break                                   # stalled: wait for new inputs or a retry
         if math.isfinite(target):
@@ -394,7 +408,7 @@ class RotorNode(Node):
             self._publish_diagnostics()
             self._next_diag = self._next_slot(self._next_diag, period_diag)
             self._last_diag_wall = time.monotonic()
-        if duration > 0 and self.runtime.time + 0.5 * self.runtime.dt >= duration:
+        if duration > 0 and self.runtime.time + half >= duration and (not ahead or target + half >= duration):
             if self._published_at != self.runtime.time:      # the final state, once
                 self._publish_all()
             self._publish_diagnostics()
