@@ -488,12 +488,17 @@ class Integrator:
         x1 = xn + dt * xdn if xp is None else xp
         xa = xn + af * (x1 - xn)
         xda = xdn * (1.0 - am / g) - c * xn + c * x1
+        keep = sys_.jacobian_support()           # (uses the system's work arrays: before the assembly)
         _set_alpha_loads(f0, f1, af, self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w, self._fol_w)
         res, jx, jxd, xe, xde = sys_.work_arrays()
         r = np.empty(sys_.n)
         asm.assemble(xa, xda, w0 + af * (w1 - w0), 1.0, R0, self.q_ref, True, P, res, jx, jxd, xe, xde, r,
                      sys_._vals_x, sys_._vals_xd)
-        self._cache.lu = SparseLU(sys_.csc(af * sys_._vals_x + c * sys_._vals_xd))
+        # the momenta first (their rows are the identity in them), then the rest in SuperLU's
+        # order, and without the model's identically zero entries: a third fewer entries in the
+        # factors than ordering the whole pattern (docs/performance.md)
+        self._cache.lu = SparseLU(sys_.csc(af * sys_._vals_x + c * sys_._vals_xd), first=sys_.momentum_pairs,
+                                  permc_spec="MMD_AT_PLUS_A", keep=keep)
 
 
 @njit(cache=True, nogil=True)

@@ -49,15 +49,38 @@ class SparseLU:
     (``refactor``, compiled): ``b_pattern`` (CSC indptr, indices of
     ``Pr A Pc``) and ``b_from_a`` (for each of its entries, the index of the
     entry of ``A``'s CSC data it comes from) are kept for that.
+
+    ``first`` (rows, columns), paired: unknowns eliminated before all others
+    in that order (their block must be nonsingular, e.g. the momenta,
+    ``StructuralSystem.momentum_pairs``); SuperLU then orders and pivots the
+    Schur complement only (``permc_spec``).  ``keep`` (bool per stored entry
+    of ``A``, in its sorted CSC order): entries known to be identically zero
+    (False) are left out of the factors' structure; their values are ignored
+    on refactorisation (``StructuralSystem.jacobian_support``).
     """
 
-    def __init__(self, matrix) -> None:
+    def __init__(self, matrix, first: tuple[np.ndarray, np.ndarray] | None = None,
+                 permc_spec: str = "COLAMD", keep: np.ndarray | None = None) -> None:
         A = matrix.tocsc()
+        if keep is not None and not A.has_sorted_indices:
+            raise ValueError("keep refers to a CSC matrix with sorted indices")
         A.sort_indices()
-        lu = splu(A, permc_spec="COLAMD")
+        if keep is None:
+            keep = np.ones(A.nnz, dtype=bool)
+        elif len(keep) != A.nnz:
+            raise ValueError(f"keep has {len(keep)} entries for a matrix of {A.nnz} stored entries")
         n = self.n = matrix.shape[0]
-        perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
-        marker = sp.csc_matrix((np.arange(1, A.nnz + 1, dtype=float), A.indices, A.indptr), shape=A.shape)
+        orders = _first_then_superlu(A, first, permc_spec) if first is not None else None
+        if orders is None:
+            lu = splu(A, permc_spec=permc_spec)
+            perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
+            cap = 2 * (lu.L.nnz + lu.U.nnz) + n
+        else:
+            perm_r, perm_c, cap = orders
+        # entries of A's pattern that are identically zero (``keep`` False) stay out of B and the factors
+        marker = sp.csc_matrix((np.where(keep, np.arange(1, A.nnz + 1, dtype=float), 0.0), A.indices.copy(),
+                                A.indptr.copy()), shape=A.shape)      # copies: eliminate_zeros works in place
+        marker.eliminate_zeros()
         Pr = sp.csc_matrix((np.ones(n), (perm_r, np.arange(n))), shape=(n, n))
         Pc = sp.csc_matrix((np.ones(n), (np.arange(n), perm_c)), shape=(n, n))
         B = (Pr @ marker @ Pc).tocsc()
@@ -69,7 +92,6 @@ class SparseLU:
         # the structure of the factors for this pivot sequence (complete, so
         # that new values on the same pattern can be factored in place), and
         # the values by the compiled column LU
-        cap = 2 * (lu.L.nnz + lu.U.nnz) + n
         while True:
             Lp, Li, Up, Ui, ok = _symbolic(*self.b_pattern, cap)
             if ok:
@@ -92,6 +114,45 @@ class SparseLU:
         out = np.empty(self.n)
         lu_solve(*self.arrays, np.ascontiguousarray(b, dtype=float), out, np.empty(self.n))
         return out
+
+
+def _first_then_superlu(A, first, permc_spec):
+    """Row and column orders (original index -> position) that eliminate
+    the paired rows/columns ``first`` before everything else, the rest in
+    SuperLU's order for the Schur complement ``S = A_RC - A_RE D^-1 A_EC``
+    (``D = A[first rows, first cols]``): factoring ``A`` in that order is
+    exactly factoring ``D`` and then ``S``, whose factors are much sparser
+    than those of ``A`` when ``D`` is (block) diagonal.  ``None`` when ``D``
+    is singular (the caller then orders ``A`` as a whole).  Also returns a
+    capacity hint for the factors' structure."""
+    rE, cE = (np.asarray(v, dtype=np.int64) for v in first)
+    n = A.shape[0]
+    nE = len(rE)
+    R = np.setdiff1d(np.arange(n), rE)
+    C = np.setdiff1d(np.arange(n), cE)
+    if len(R) != len(C) or nE == 0:
+        return None
+    Ar = A.tocsr()
+    D = Ar[rE][:, cE].tocsc()
+    try:
+        DiAEC = splu(D, permc_spec="NATURAL", diag_pivot_thresh=1.0).solve(Ar[rE][:, C].toarray())
+    except RuntimeError:                       # singular D
+        return None
+    if not np.all(np.isfinite(DiAEC)):
+        return None
+    S = (Ar[R][:, C] - Ar[R][:, cE] @ sp.csr_matrix(DiAEC)).tocsc()
+    S.sort_indices()
+    try:
+        lus = splu(S, permc_spec=permc_spec)
+    except RuntimeError:
+        return None
+    perm_r = np.empty(n, np.int64)
+    perm_c = np.empty(n, np.int64)
+    perm_r[rE] = np.arange(nE)
+    perm_c[cE] = np.arange(nE)
+    perm_r[R] = nE + lus.perm_r
+    perm_c[C] = nE + lus.perm_c
+    return perm_r, perm_c, 2 * (lus.L.nnz + lus.U.nnz + 2 * A.nnz) + n
 
 
 @njit(cache=True, nogil=True)

@@ -237,6 +237,19 @@ class StructuralSystem:
     def layout(self, beam: str) -> BeamLayout:
         return self.layouts[self.beam_index[beam]]
 
+    @property
+    def momentum_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rows of the sectional mass law ``f_P, f_H`` and the columns of the
+        momenta ``P, H`` of every element, paired (F1: ``f_P = P - M11 V -
+        M12 Omega``, ``f_H = H - M21 V - M22 Omega``): the block of these
+        rows and columns in any Newton matrix is a multiple of the identity,
+        so the momenta can be eliminated first, without pivoting, and what
+        is left to factor is the smaller Schur complement in u, theta, F, M
+        (``sparse_lu.SparseLU(first=...)``)."""
+        rows = self.elem_rows[:, el.ROW_FP:el.ROW_FH + 3].ravel()
+        cols = self.elem_cols[:, el.P:el.H + 3].ravel()
+        return rows, cols
+
     def point_columns(self, ref: PointRef) -> np.ndarray:
         """Columns (6,) of an exposed point's (u_hat, theta_hat)."""
         return self.layout(ref.beam).point_cols[ref.point]
@@ -558,6 +571,40 @@ class StructuralSystem:
         if key != getattr(self, "_chart_key", None):
             self._chart_key, self._chart_R0 = key, self.chart_matrix(q_ref)
         return self._chart_R0
+
+    def jacobian_support(self) -> np.ndarray:
+        """Boolean per stored entry of the CSC pattern (``csc``): False where
+        the Newton matrix ``a J_x + b J_xdot`` of *this* model is zero for
+        every state.  The assembly pattern is that of any model; a given one
+        leaves many entries identically zero (sections without couplings,
+        no mass offsets, no gravity, no distributed loads: about a quarter
+        on the BO-105), and the sparse factorisation can leave them out.
+        Found from the exact Jacobian at three random states, rates, rotor
+        speeds, load factors, charts and follower point-load values: every
+        entry is an analytic function of those, so one that vanishes at all
+        three random points is identically zero (with probability one).
+        Cached until the pattern changes."""
+        if getattr(self, "_support_key", None) == self.pattern_version:
+            return self._support
+        rng = np.random.default_rng(20261213)
+        P = self.packed
+        keep = np.zeros(self.nnz, dtype=bool)
+        r = np.empty(self.n)
+        for _ in range(3):
+            x = rng.normal(scale=0.3, size=self.n)
+            xd = rng.normal(scale=3.0, size=self.n)
+            q = rng.normal(size=4)
+            q /= np.linalg.norm(q)
+            Pr = P[:23] + (rng.normal(size=P[23].shape),) + P[24:]
+            asm.assemble(x, xd, float(rng.uniform(10.0, 60.0)), float(rng.uniform(0.5, 1.0)), self.chart_matrix(q),
+                         q, True, Pr, self._res, self._jx, self._jxd, self._xe, self._xde, r,
+                         self._vals_x, self._vals_xd)
+            for a, b in ((1.0, 0.0), (0.0, 1.0)):
+                data = np.bincount(self._coo_to_csc, weights=a * self._vals_x + b * self._vals_xd,
+                                   minlength=self.nnz)
+                keep |= data != 0.0
+        self._support, self._support_key = keep, self.pattern_version
+        return keep
 
     def csc(self, values: np.ndarray, scaled: bool = True) -> sp.csc_matrix:
         """Sparse matrix (CSC) from COO values on the system pattern."""

@@ -175,6 +175,7 @@ class RotorNode(Node):
         self.qos_in = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(p["input_queue_depth"]),
                                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self._inputs = []
+        self._taken_inputs: set[int] = set()
         self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
         for k, pre in enumerate(self._prefixes):
             self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
@@ -199,14 +200,39 @@ class RotorNode(Node):
         self.done = False
         self._publish_all()                      # the initial (steady) state at t = 0
         self._next_pub = 1.0 / p["publish_rate"]
-        # the stepping timer polls on the steady wall clock; simulated time is
+        # the stepping timer runs on the steady wall clock; simulated time is
         # read inside (a ROS-time timer would only fire as /clock advances)
-        self._timer = self.create_timer(min(0.002, 1.0 / p["publish_rate"]), self._on_timer,
-                                        clock=RclClock(clock_type=ClockType.STEADY_TIME))
+        self._timer = None
+        self._start_timer()
         self.get_logger().info(
             f"model {cfg.name!r} ({self.n_blades} blade(s) of {system.n} unknowns) from {self.config_path}; dt {p['time_step']:g} s, "
             f"speed command {command:g} rad/s; publishing at {p['publish_rate']:g} Hz"
             + (f"; recording to {p['record_path']}" if self.recorder else ""))
+
+    def _tick_period(self, pacing: float) -> float:
+        """Wall seconds between timer ticks: paced by the wall clock, one tick
+        per publish slot (the node steps a slot ahead and publishes on the
+        tick); as fast as possible or driven by /clock, every 2 ms."""
+        rate = self.p["publish_rate"]
+        if self.use_sim_time or pacing <= 0.0:
+            return min(0.002, 1.0 / rate)
+        return 1.0 / (rate * pacing)
+
+    def _start_timer(self) -> None:
+        pacing = float(self.get_parameter("pacing").value)
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._timer_pacing = pacing
+        self._timer = self.create_timer(self._tick_period(pacing), self._on_timer,
+                                        clock=RclClock(clock_type=ClockType.STEADY_TIME))
+
+    @property
+    def subscriptions(self):
+        """The subscriptions the executor waits on: all but the inputs, which
+        the stepping loop takes itself before every batch (``_drain``), so
+        that a stack's flood of inputs costs a take per message, not an
+        executor round trip (wait set, handler, task) per message."""
+        return (sub for sub in self._subscriptions if id(sub) not in self._taken_inputs)
 
     # ------------------------------------------------------------------ topics
     def _resolved(self, name: str) -> str:
@@ -222,8 +248,8 @@ class RotorNode(Node):
     def _sub(self, name, msg_type, type_name, handler):
         """A raw (CDR bytes) input subscription: the bytes are recorded as
         they arrived and decoded by ``wire``.  ``_drain`` takes everything
-        that is waiting before each batch of steps; the executor's callback
-        is the same handler, for what arrives while the node idles."""
+        that is waiting before each batch of steps (on every timer tick);
+        the executor does not wait on it (``subscriptions``)."""
         full = self._resolved(name)
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos_in.depth))
@@ -235,6 +261,7 @@ class RotorNode(Node):
 
         sub = self.create_subscription(msg_type, name, on_bytes, self.qos_in, raw=True)
         self._inputs.append((sub, on_bytes))
+        self._taken_inputs.add(id(sub))
 
     def _stamp_seconds(self) -> float:
         return self._epoch + self.runtime.time
@@ -352,6 +379,8 @@ class RotorNode(Node):
     def _on_timer(self) -> None:
         if self.done:
             return
+        if float(self.get_parameter("pacing").value) != self._timer_pacing:
+            self._start_timer()                 # pacing changed: ticks at the new slot period
         if not self._spinning:               # pacing starts with the first tick, not at construction
             self._spinning = True
             self._wall0 = time.monotonic()
