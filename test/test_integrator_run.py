@@ -154,3 +154,51 @@ def test_failure_in_a_batch_keeps_the_good_steps(model):
     assert it.t == pytest.approx(4 * DT, abs=1e-12)
     assert np.all(np.isfinite(it.x))
     assert it.loads[0].force[2] == 10.0 and it.loads[0].moment[2] == 0.0
+
+
+@pytest.mark.parametrize("config", [SMALL, ROOT / "config" / "bo105_bmr.yaml"])
+def test_momenta_first_and_zero_free_factors_solve_exactly(config):
+    """The integrator's factorisation (the sparsest of momenta eliminated
+    first or not, COLAMD or minimum degree, the model's identically zero
+    entries left out) solves the Newton matrix of another,
+    perturbed state after in-place refactorisation to SuperLU's round-off,
+    with fewer factor entries than ordering the whole pattern.  The support
+    holds every entry that is nonzero at a fourth random state (reference:
+    the assembled exact Jacobian there; outside it at most round-off, 1e-12
+    of the largest scaled entry)."""
+    system, _, so = build_system(load_config(config))
+    base = Integrator.from_steady(system, Inputs(OMEGA), loads=[], static_options=so)
+    rng = np.random.default_rng(11)
+    keep = system.jacobian_support()
+    assert 0 < keep.sum() < len(keep)
+    # every entry nonzero somewhere else lies in the support (an entry outside it would be lost)
+    x4 = rng.normal(scale=0.2, size=system.n)
+    _, vx, vxd = system.residual(x4, rng.normal(size=system.n), Inputs(33.0), base.q_ref, True)
+    for v in (vx, vxd):
+        data = np.abs(np.bincount(system._coo_to_csc, weights=v, minlength=system.nnz) * system._entry_scale)
+        assert data[~keep].max() <= 1e-12 * data.max()       # round-off of cancelling terms at most
+    _, vx, vxd = system.residual(base.x, base.xdot, Inputs(OMEGA), base.q_ref, True)
+    A0 = system.csc(0.6 * vx + 2000.0 * vxd)
+    whole = SparseLU(A0)
+    lu = SparseLU.sparsest(A0, first=system.momentum_pairs, keep=keep)
+    assert lu.nnz < whole.nnz
+    first = SparseLU(A0, first=system.momentum_pairs, keep=keep)
+    rows, cols = system.momentum_pairs
+    assert np.array_equal(first.arrays[7][rows], np.arange(len(rows)))     # pivots in the first positions
+    assert np.array_equal(first.arrays[8][cols], np.arange(len(cols)))
+    for f in (first, lu):
+        x = f.solve(b0 := rng.normal(size=system.n))
+        assert np.abs(A0 @ x - b0).max() < 1e-8
+    x2 = base.x + 1e-3 * rng.normal(size=system.n) * system.col_scale
+    _, vx, vxd = system.residual(x2, base.xdot + 0.1, Inputs(1.1 * OMEGA), base.q_ref, True)
+    vx, vxd = vx.copy(), vxd.copy()
+    A = system.csc(0.6 * vx + 2000.0 * vxd)
+    coo_to_permuted(vx, vxd, 0.6, 2000.0, system._coo_to_csc, system._entry_scale, lu.b_from_a,
+                    np.zeros(system.nnz), lu.b_data)
+    assert lu.refactor(lu.b_data)
+    b = rng.normal(size=system.n)
+    mine = np.abs(A @ lu.solve(b) - b).max()
+    theirs = np.abs(A @ splu(A).solve(b) - b).max()
+    assert mine < 100 * max(theirs, 1e-14) and mine < 1e-8
+    with pytest.raises(ValueError):
+        SparseLU(A0, keep=keep[:-1])

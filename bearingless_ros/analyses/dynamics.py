@@ -199,6 +199,7 @@ class Integrator:
         self._P_key = None
         self._index, self._index_key = {}, None
         self._rows_cache = (None, None, None)   # (load targets of a run, their rows, all targets)
+        self._ordering = (None, None)     # (pattern version, SparseLU ordering chosen for it)
         self._known_new = self._known_now = None
         self.steps = 0
         self.last_report: StepReport | None = None
@@ -494,11 +495,14 @@ class Integrator:
         r = np.empty(sys_.n)
         asm.assemble(xa, xda, w0 + af * (w1 - w0), 1.0, R0, self.q_ref, True, P, res, jx, jxd, xe, xde, r,
                      sys_._vals_x, sys_._vals_xd)
-        # the momenta first (their rows are the identity in them), then the rest in SuperLU's
-        # order, and without the model's identically zero entries: a third fewer entries in the
-        # factors than ordering the whole pattern (docs/performance.md)
-        self._cache.lu = SparseLU(sys_.csc(af * sys_._vals_x + c * sys_._vals_xd), first=sys_.momentum_pairs,
-                                  permc_spec="MMD_AT_PLUS_A", keep=keep)
+        # without the model's identically zero entries, in the ordering (momenta first or not,
+        # COLAMD or minimum degree) that gives the sparsest factors, chosen once per pattern:
+        # a third fewer entries than COLAMD on the whole pattern for the BO-105 (docs/performance.md)
+        ordering = self._ordering[1] if self._ordering[0] == sys_.pattern_version else None
+        lu = SparseLU.sparsest(sys_.csc(af * sys_._vals_x + c * sys_._vals_xd), first=sys_.momentum_pairs,
+                               keep=keep, ordering=ordering)
+        self._ordering = (sys_.pattern_version, lu.ordering)
+        self._cache.lu = lu
 
 
 @njit(cache=True, nogil=True)

@@ -103,6 +103,32 @@ class SparseLU:
         self.arrays = (Lp, Li, Lx, Up, Ui, Ux, udiag, perm_r, perm_c)
         self.nnz = len(Li) + len(Ui)
 
+    @classmethod
+    def sparsest(cls, matrix, first: tuple[np.ndarray, np.ndarray] | None = None,
+                 keep: np.ndarray | None = None, ordering: tuple | None = None) -> "SparseLU":
+        """The factors with the fewest entries among the orderings
+        (momenta-first or not) x (COLAMD, minimum degree on A + A^T): which
+        one wins depends on the model (the BO-105 wants the momenta first,
+        a small rotor or the three-beam frame do not; docs/performance.md).
+        ``ordering`` (``.ordering`` of an earlier result) skips the search."""
+        candidates = [ordering] if ordering is not None else [
+            (f, spec) for f in ((False, True) if first is not None else (False,))
+            for spec in ("COLAMD", "MMD_AT_PLUS_A")]
+        best = None
+        error = None
+        for use_first, spec in candidates:
+            try:
+                lu = cls(matrix, first=first if use_first else None, permc_spec=spec, keep=keep)
+            except RuntimeError as exc:          # a singular candidate: the others may do
+                error = exc
+                continue
+            lu.ordering = (use_first, spec)
+            if best is None or lu.nnz < best.nnz:
+                best = lu
+        if best is None:
+            raise error
+        return best
+
     def refactor(self, b_data: np.ndarray, pivot_tol: float = 1e-12) -> bool:
         """New values (CSC data of ``Pr A Pc``) on the same pattern, factored
         in place with the same pivot sequence; False if a pivot is too small

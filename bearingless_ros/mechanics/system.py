@@ -582,7 +582,9 @@ class StructuralSystem:
         Found from the exact Jacobian at three random states, rates, rotor
         speeds, load factors, charts and follower point-load values: every
         entry is an analytic function of those, so one that vanishes at all
-        three random points is identically zero (with probability one).
+        three random points is identically zero (with probability one);
+        "vanishes" is below 1e-14 of the largest scaled entry (terms that
+        cancel exactly leave round-off).
         Cached until the pattern changes."""
         if getattr(self, "_support_key", None) == self.pattern_version:
             return self._support
@@ -599,10 +601,9 @@ class StructuralSystem:
             asm.assemble(x, xd, float(rng.uniform(10.0, 60.0)), float(rng.uniform(0.5, 1.0)), self.chart_matrix(q),
                          q, True, Pr, self._res, self._jx, self._jxd, self._xe, self._xde, r,
                          self._vals_x, self._vals_xd)
-            for a, b in ((1.0, 0.0), (0.0, 1.0)):
-                data = np.bincount(self._coo_to_csc, weights=a * self._vals_x + b * self._vals_xd,
-                                   minlength=self.nnz)
-                keep |= data != 0.0
+            for v in (self._vals_x, self._vals_xd):
+                data = np.abs(np.bincount(self._coo_to_csc, weights=v, minlength=self.nnz) * self._entry_scale)
+                keep |= data > 1e-14 * data.max()       # not round-off of terms that cancel
         self._support, self._support_key = keep, self.pattern_version
         return keep
 
