@@ -90,3 +90,43 @@ def test_every_load_message_is_applied(tmp_path):
     with open(rec, "rb") as fh:
         n_rec = sum(1 for _, ch, _ in make_reader(fh).iter_messages() if ch.topic == "/load")
     assert n_rec == sent
+
+
+def test_paced_node_releases_each_state_at_its_time():
+    """Paced at real time, the node steps a publish slot ahead and holds the
+    state until the wall clock reaches it: the poses arrive one per 10 ms
+    slot, at a fixed offset from their stamps (stamp = start epoch +
+    simulated time), neither running ahead of the clock nor falling behind.
+    Reference: the subscriber's wall clock.  Tolerances: arrival time
+    against stamp a straight line of slope 1 within 1 %, the 5-95 % spread
+    of arrival - stamp under 8 ms (one publish period is 10 ms), every slot
+    received once."""
+    import time
+
+    import numpy as np
+    from geometry_msgs.msg import PoseArray
+
+    domain = next(_DOMAINS)
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "duration:=6.0", "time_step:=0.001",
+                      "publish_rate:=100.0", "initial_rotor_speed:=20.0", "rotor_speed_command:=20.0")
+    peer = Peer(domain)
+    got = []
+    try:
+        peer.node.create_subscription(PoseArray, "/beams/blade/poses",
+                                      lambda m: got.append((time.time(), m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)),
+                                      peer.qos)
+        assert peer.spin(60.0, lambda: proc.poll() is not None)
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    assert len(got) > 400, f"{len(got)} poses in a 6 s run at 100 Hz"
+    a = np.array(got)
+    a = a[a[:, 1] >= a[0, 1] + 1.0]             # after discovery and the first second
+    assert len(a) > 300
+    stamps = np.round((a[:, 1] - a[0, 1]) / 0.01)
+    assert len(set(stamps.tolist())) == len(stamps) and np.all(np.diff(stamps) == 1)   # every slot, once
+    slope = np.polyfit(a[:, 1] - a[0, 1], a[:, 0] - a[0, 0], 1)[0]
+    assert abs(slope - 1.0) < 0.01, slope
+    lat = a[:, 0] - a[:, 1]
+    assert np.percentile(lat, 95) - np.percentile(lat, 5) < 0.008, np.percentile(lat, [5, 50, 95])
