@@ -60,5 +60,7 @@ def print_values(values: dict) -> None:
     for k, v in values.items():
         if isinstance(v, float):
             print(f"  {k:34s} {v:12.3e}" if v != 0.0 and abs(v) < 1e-2 else f"  {k:34s} {v:12.3f}")
-        else:
+        elif isinstance(v, int):
             print(f"  {k:34s} {v:12d}")
+        else:
+            print(f"  {k:34s} {v!s:>12}")

@@ -29,6 +29,7 @@ from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 from conftest import straight_beam
 
 OMEGA = 44.506                          # rad/s (425 RPM)
+NODE = TimeOptions(rho_inf=0.5, tolerance=1e-6, convergence="predicted")    # the node's defaults
 DT = 2 * np.pi / OMEGA / 360            # 1 degree of azimuth
 
 
@@ -57,7 +58,7 @@ def _run(system, beam, point, options, static_options=None, revs=5, repeats=3, b
             integ.step(DT, loads=tip_load(beam, point, (k + 1) * DT))
         n = 360 * revs
         its = fac = 0
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         if batch:
             for _ in range(n // batch):
                 rep = integ.run(DT, batch, load_values=tip_values(integ.t, batch))
@@ -68,8 +69,9 @@ def _run(system, beam, point, options, static_options=None, revs=5, repeats=3, b
                 rep = integ.step(DT, loads=tip_load(beam, point, integ.t + DT))
                 its += rep.iterations
                 fac += rep.factorizations
-        wall = time.perf_counter() - t0
-        row = {"us_per_step": wall / n * 1e6, "steps_per_s": n / wall, "real_time_factor": n * DT / wall,
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+        row = {"us_per_step": wall / n * 1e6, "cpu_us_per_step": cpu / n * 1e6, "steps_per_s": n / wall,
+               "real_time_factor": n * DT / wall,
                "iterations_per_step": its / n, "factorizations": fac}
         if best is None or row["us_per_step"] < best["us_per_step"]:
             best = row
@@ -80,7 +82,8 @@ def run_rotor() -> list[dict]:
     system, _, static_options = build_system(load_config(common.ROOT / "config" / "bo105_bmr.yaml"))
     rows = []
     for name, opts in (("checked, tol 1e-8 (default)", TimeOptions(tolerance=1e-8)),
-                       ("predicted, tol 1e-7 (real time)", TimeOptions(tolerance=1e-7, convergence="predicted")),
+                       ("predicted, tol 1e-7", TimeOptions(tolerance=1e-7, convergence="predicted")),
+                       ("the node's: rho_inf 0.5, predicted, tol 1e-6 (real time)", NODE),
                        ("predicted, tol 1e-7, constant-rate predictor",
                         TimeOptions(tolerance=1e-7, convergence="predicted", predictor="constant"))):
         for batch in (0, 25):
@@ -110,10 +113,15 @@ def run_accuracy() -> list[dict]:
         cl = {k: v.force for c in clevis_loads(system, integ.x, integ.q_ref, st).values() for k, v in c.items()}
         return tip, cl
 
-    fine, same = final(TimeOptions(tolerance=1e-12), DT / 8), final(TimeOptions(tolerance=1e-12), DT)
+    refs = {}
     rows = []
     for name, opts in (("checked, tol 1e-8", TimeOptions(tolerance=1e-8)),
-                       ("predicted, tol 1e-7", TimeOptions(tolerance=1e-7, convergence="predicted"))):
+                       ("predicted, tol 1e-7", TimeOptions(tolerance=1e-7, convergence="predicted")),
+                       ("the node's: rho_inf 0.5, predicted, tol 1e-6", NODE)):
+        if opts.rho_inf not in refs:             # references with the same numerical dissipation
+            refs[opts.rho_inf] = (final(TimeOptions(rho_inf=opts.rho_inf, tolerance=1e-12), DT / 8),
+                                  final(TimeOptions(rho_inf=opts.rho_inf, tolerance=1e-12), DT))
+        fine, same = refs[opts.rho_inf]
         tip, cl = final(opts, DT)
         row = {"case": name}
         for ref_name, (rt, rc) in (("vs dt/8", fine), ("Newton only", same)):
@@ -121,6 +129,50 @@ def run_accuracy() -> list[dict]:
             for k in ("flexbeam_1", "torque_tube", "blade"):
                 row[f"clevis_{k}_rel ({ref_name})"] = float(np.linalg.norm(cl[k] - rc[k]) / np.linalg.norm(rc[k]))
         rows.append(row)
+    return rows
+
+
+def run_ringing() -> list[dict]:
+    """A stack takes over the loads: from the steady state with the model's
+    100 N tip load the tip load drops to 5 N at once and the undamped blade
+    rings (what the realtime bench's stack does).  One revolution at the
+    node's rho_inf 0.5: cost per step, corrections, refreshes, and the
+    errors against a dt/8, tolerance 1e-12 reference and against tolerance
+    1e-12 at the same dt (Newton error alone)."""
+    from bearingless_ros.analyses.results import beam_results, clevis_loads
+    system, _, static_options = build_system(load_config(common.ROOT / "config" / "bo105_bmr.yaml"))
+    tip = system.beams[system.beam_index["blade"]].n_elements
+    start = [PointLoad("blade", tip, np.array([0.0, 0.0, 100.0]))]
+    base = Integrator.from_steady(system, Inputs(OMEGA), loads=start, static_options=static_options)
+
+    def final(options, dt):
+        integ = Integrator(system, base.x, base.xdot, base.q_ref, base.inputs, loads=start, options=options)
+        n = int(round(360 * DT / dt))
+        chunk = 25 * max(1, int(round(DT / dt)))
+        its = fac = 0
+        c0 = time.thread_time()
+        for _ in range(n // chunk):
+            rep = integ.run(dt, chunk, loads=[PointLoad("blade", tip, np.array([0.0, 0.0, 5.0]))])
+            its += rep.iterations
+            fac += rep.factorizations
+        cpu = time.thread_time() - c0
+        st = system.point_states(integ.x, integ.q_ref)
+        tp = beam_results(system, integ.x, integ.q_ref, st)["blade"].points[-1]
+        cl = {k: v.force for c in clevis_loads(system, integ.x, integ.q_ref, st).values()
+              for k, v in c.items()}["torque_tube"]
+        return tp, cl, its / n, fac, cpu / n * 1e6
+
+    fine = final(TimeOptions(rho_inf=0.5, tolerance=1e-12), DT / 8)
+    same = final(TimeOptions(rho_inf=0.5, tolerance=1e-12), DT)
+    rows = []
+    for tol in (1e-7, 1e-6):
+        tp, cl, its, fac, us = final(TimeOptions(rho_inf=0.5, tolerance=tol, convergence="predicted"), DT)
+        rows.append({"case": f"ringing blade, rho_inf 0.5, predicted, tol {tol:g}", "cpu_us_per_step": us,
+                     "iterations_per_step": its, "factorizations": fac,
+                     "tip_error_m (vs dt/8)": float(np.linalg.norm(tp - fine[0])),
+                     "tip_error_m (Newton only)": float(np.linalg.norm(tp - same[0])),
+                     "clevis_torque_tube_rel (vs dt/8)": float(np.linalg.norm(cl - fine[1]) / np.linalg.norm(fine[1])),
+                     "clevis_torque_tube_rel (Newton only)": float(np.linalg.norm(cl - same[1]) / np.linalg.norm(same[1]))})
     return rows
 
 
@@ -137,8 +189,15 @@ def run_parts() -> dict:
     t_jac = common.timeit(lambda: system.residual(x, xd, inp, q, True), repeat=200)
     _, vx, vxd = system.residual(x, xd, inp, q, True)
     M = system.csc(0.55 * vx + 2800.0 * vxd)
-    t_fac = common.timeit(lambda: SparseLU(M), repeat=30)
-    lu, slu = SparseLU(M), splu(M, permc_spec="COLAMD")
+    keep = system.jacobian_support()
+
+    def factor():                                 # as the integrator factors (its chosen ordering)
+        return SparseLU(M, first=system.momentum_pairs if ordering[0] else None, permc_spec=ordering[1], keep=keep)
+    best = SparseLU.sparsest(M, first=system.momentum_pairs, keep=keep)
+    ordering = best.ordering
+    t_fac = common.timeit(factor, repeat=30)
+    lu, slu = factor(), splu(M, permc_spec="COLAMD")
+    whole = SparseLU(M)
     from bearingless_ros.analyses.sparse_lu import coo_to_permuted
     work = np.zeros(system.nnz)
 
@@ -153,7 +212,10 @@ def run_parts() -> dict:
     return {"residual_us": t_res["median"] * 1e6, "residual_and_jacobian_us": t_jac["median"] * 1e6,
             "factorize_ms (SuperLU + structure)": t_fac["median"] * 1e3,
             "refresh_us (Jacobian + in-place refactorisation)": t_ref["median"] * 1e6, "solve_compiled_us": t_sol["median"] * 1e6,
-            "solve_superlu_us": t_slu["median"] * 1e6, "nnz_LU": lu.nnz, "nnz_matrix": M.nnz}
+            "solve_superlu_us": t_slu["median"] * 1e6, "nnz_LU": lu.nnz,
+            "nnz_LU (COLAMD on the whole pattern, as before)": whole.nnz,
+            "ordering (momenta first, permc_spec)": str(ordering), "nnz_matrix": M.nnz,
+            "nnz_matrix_identically_nonzero": int(keep.sum())}
 
 
 def run_scaling() -> list[dict]:
@@ -177,6 +239,8 @@ if __name__ == "__main__":
     common.print_rows(run_rotor())
     print("accuracy after one revolution (bo105_bmr):")
     common.print_rows(run_accuracy())
+    print("a ringing blade (the stack replaced the model's tip load):")
+    common.print_rows(run_ringing())
     print("parts of a step (bo105_bmr):")
     common.print_values(run_parts())
     common.print_rows(run_scaling())

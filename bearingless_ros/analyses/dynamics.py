@@ -29,6 +29,8 @@ good state.
 """
 from __future__ import annotations
 
+import weakref
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -145,6 +147,10 @@ def _values(ld: PointLoad) -> np.ndarray:
     return v
 
 
+# The factor ordering chosen for a system's pattern (``SparseLU.sparsest``), shared by all
+# its integrators: system -> (pattern version, ordering)
+_ORDERINGS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
 # Status codes of the compiled runner ``_ga_run``
 _DONE, _REFRESH, _FAILED, _ADVISE = 0, 1, 2, 3
 
@@ -199,7 +205,6 @@ class Integrator:
         self._P_key = None
         self._index, self._index_key = {}, None
         self._rows_cache = (None, None, None)   # (load targets of a run, their rows, all targets)
-        self._ordering = (None, None)     # (pattern version, SparseLU ordering chosen for it)
         self._known_new = self._known_now = None
         self.steps = 0
         self.last_report: StepReport | None = None
@@ -498,10 +503,11 @@ class Integrator:
         # without the model's identically zero entries, in the ordering (momenta first or not,
         # COLAMD or minimum degree) that gives the sparsest factors, chosen once per pattern:
         # a third fewer entries than COLAMD on the whole pattern for the BO-105 (docs/performance.md)
-        ordering = self._ordering[1] if self._ordering[0] == sys_.pattern_version else None
+        known = _ORDERINGS.get(sys_)
+        ordering = known[1] if known is not None and known[0] == sys_.pattern_version else None
         lu = SparseLU.sparsest(sys_.csc(af * sys_._vals_x + c * sys_._vals_xd), first=sys_.momentum_pairs,
                                keep=keep, ordering=ordering)
-        self._ordering = (sys_.pattern_version, lu.ordering)
+        _ORDERINGS[sys_] = (sys_.pattern_version, lu.ordering)
         self._cache.lu = lu
 
 
