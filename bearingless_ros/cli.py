@@ -70,21 +70,7 @@ def _static(args) -> int:
     for name, j in others.items():
         print(f"  {name}: F {_vec(j.force)} N  M {_vec(j.moment)} N m (on {j.slave})")
     if args.json:
-        out = {
-            "model": cfg.name,
-            "config": str(cfg.path),
-            "converged": rep.converged,
-            "iterations": rep.iterations,
-            "report": dict(rep.__dict__),
-            "rotor_speed": sol.inputs.rotor_speed,
-            "load_factor": sol.inputs.load_factor,
-            "units": {"length": "m", "angle": "rad", "force": "N", "moment": "N m"},
-            "beams": {name: {**b.to_dict(), "converged": rep.converged, "iterations": rep.iterations}
-                      for name, b in beams.items()},
-            "clevis": {c: {b: ld.to_dict() for b, ld in loads.items()} for c, loads in clevis.items()},
-            "hub": {b: ld.to_dict() for b, ld in hub.items()},
-            "joints": {name: j.to_dict() for name, j in sol.joints.items()},
-        }
+        out = {"model": cfg.name, "config": str(cfg.path), **sol.to_dict()}
         path = Path(args.json)
         try:
             path.write_text(json.dumps(out, indent=1, default=_jsonable))
@@ -333,14 +319,55 @@ def build_parser() -> argparse.ArgumentParser:
     lc.add_argument("--out", default="runs/compare", help="output folder")
     lc.add_argument("--every", type=_positive_int, default=1, help="keep every K-th pose/wrench sample")
     lc.set_defaults(func=logcmd.log_compare)
+    sw = sub.add_parser("sweep", help="design sweeps on a Dask cluster: `sweep SWEEP.yaml --out DIR` runs the cases "
+                                      "(= `sweep run`), `sweep report DIR` tabulates and plots them (docs/sweeps.md)")
+    ssub = sw.add_subparsers(dest="sweep_command", required=True, parser_class=_Parser)
+    sr = ssub.add_parser("run", help="run the cases of a sweep file (resumable: finished cases are skipped)")
+    sr.add_argument("sweep", help="sweep YAML file (docs/sweeps.md)")
+    sr.add_argument("--out", required=True, help="output directory (cases.parquet, per-case results, sweep.json)")
+    where = sr.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786 "
+                                                             "(default: a local cluster)")
+    where.add_argument("--workers", type=_positive_int, default=None,
+                       help="worker processes of the local cluster (single-threaded; default one per core)")
+    sr.add_argument("--quiet", action="store_true", help="no progress line")
+    sr.set_defaults(func=_sweep_run)
+    rp = ssub.add_parser("report", help="a table and PNG figures of the results against the varied parameters")
+    rp.add_argument("dir", help="a sweep output directory")
+    rp.add_argument("--out", default=None, help="report folder (default DIR/report)")
+    rp.add_argument("--x", metavar="PATH", default=None,
+                    help="the varied parameter on the x axis (an override path; default: each varied one)")
+    rp.add_argument("--y", metavar="COLUMN", action="append", default=None,
+                    help="result column(s) to plot, shell patterns allowed (e.g. 'mode_*_hz', "
+                         "'clevis_blade_fz_N_*p'); repeatable; default: per analysis (docs/sweeps.md)")
+    rp.set_defaults(func=_sweep_report)
     return p
+
+
+def _sweep_run(args) -> int:
+    from .sweeps.commands import sweep_run
+    return sweep_run(args)
+
+
+def _sweep_report(args) -> int:
+    from .sweeps.commands import sweep_report
+    return sweep_report(args)
+
+
+def _sweep_argv(argv: list[str]) -> list[str]:
+    """``sweep SWEEP.yaml ...`` is ``sweep run SWEEP.yaml ...``."""
+    if len(argv) >= 2 and argv[0] == "sweep" and argv[1] not in ("run", "report", "-h", "--help"):
+        return ["sweep", "run", *argv[1:]]
+    return argv
 
 
 def main(argv: list[str] | None = None) -> int:
     from .configuration.schema import ConfigError
     from .logs.reader import LogError
 
+    argv = _sweep_argv(list(sys.argv[1:] if argv is None else argv))
     args = build_parser().parse_args(argv)
+    args.argv = argv
     try:
         return args.func(args)
     except ConfigError as exc:

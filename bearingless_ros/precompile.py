@@ -19,7 +19,7 @@ from functools import partial
 
 from . import compile_cache
 
-__all__ = ["TINY_MODEL", "PhaseReport", "precompile", "kernel_stats"]
+__all__ = ["TINY_MODEL", "PhaseReport", "precompile", "kernel_stats", "warm"]
 
 TINY_MODEL = """
 name: precompile_tiny
@@ -174,6 +174,21 @@ PHASES = (
     ("node runtime: steady start, warm-up, steps, snapshots", partial(_runtime_phase, 5e-4)),
     ("time simulation", partial(_simulate_phase, 5e-4)),
 )
+
+
+# the batch analyses' phases by name (what a sweep worker warms up before its first case)
+BATCH_PHASES = {"static": _static_phase, "modes": _modes_phase, "simulate": partial(_simulate_phase, 5e-4)}
+
+
+def warm(analyses=("static", "modes", "simulate")) -> tuple[int, float]:
+    """Load (or compile) the kernels of the named batch analyses by running
+    them on the tiny model, without output; returns ``(kernels compiled,
+    seconds spent compiling)`` (both 0 with a warm cache)."""
+    n0 = len(compile_cache.compile_events())
+    for name in analyses:
+        BATCH_PHASES[name]()
+    new = compile_cache.compile_events()[n0:]
+    return len(new), sum(s for _, s in new)
 
 
 def precompile(out=print) -> list[PhaseReport]:

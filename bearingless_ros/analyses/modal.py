@@ -125,7 +125,11 @@ def modal_analysis(system: StructuralSystem, steady: StaticSolution, n_modes: in
     else:
         lu = spla.splu(M, permc_spec="COLAMD")
         op = spla.LinearOperator((n, n), matvec=lambda y: lu.solve(B @ y), dtype=float)
-        nu, vecs = spla.eigs(op, k=k, which="LM", tol=1e-10, maxiter=5000)
+        # a fixed start vector: ARPACK's own is drawn from a generator that
+        # carries over between calls, so without it the modes of one model
+        # would differ (~1e-12) with what else the process solved before
+        v0 = np.random.default_rng(20240531).standard_normal(n)
+        nu, vecs = spla.eigs(op, k=k, which="LM", tol=1e-10, maxiter=5000, v0=v0)
         keep = np.abs(nu) > 1e-300
         s_all, vecs = sigma - 1.0 / nu[keep], vecs[:, keep]
     # one of each conjugate pair: oscillatory modes with Im s > 0

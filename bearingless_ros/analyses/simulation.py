@@ -78,10 +78,12 @@ def _csv_name(name: str) -> str:
 
 def simulate(system: StructuralSystem, scenario: Scenario, duration: float, dt: float,
              options: TimeOptions = TimeOptions(), static_options: StaticOptions = StaticOptions(),
-             every: int = 1, progress=None) -> TimeHistory:
+             every: int = 1, progress=None, observe=None) -> TimeHistory:
     """Run ``scenario`` for ``duration`` s with steps of ``dt`` s.
 
-    ``progress(t, report)`` is called after every step if given.  Raises
+    ``progress(t, report)`` is called after every step if given;
+    ``observe(integrator)`` at the initial state and after every step (to
+    read the whole state, e.g. to record it; it must not change it).  Raises
     ``IntegrationError`` if a step fails after cut-backs (the history up to
     there is attached to the exception as ``history``).
     """
@@ -93,6 +95,8 @@ def simulate(system: StructuralSystem, scenario: Scenario, duration: float, dt: 
     probe = Probe(system)
     times, speeds, iters, vals = [0.0], [integ.inputs.rotor_speed], [0], [probe.sample(integ.x)]
     wall = 0.0
+    if observe is not None:
+        observe(integ)
     try:
         for k in range(1, n_steps + 1):
             t1 = k * dt
@@ -106,6 +110,8 @@ def simulate(system: StructuralSystem, scenario: Scenario, duration: float, dt: 
                 vals.append(probe.sample(integ.x))
             if progress is not None:
                 progress(integ.t, rep)
+            if observe is not None:
+                observe(integ)
     except Exception as exc:
         exc.history = _history(probe, times, speeds, iters, vals, wall, integ.steps, scenario, dt)
         raise

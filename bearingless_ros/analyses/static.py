@@ -122,6 +122,25 @@ class StaticSolution:
         """Per cantilevered beam: reaction of the hub on the beam root."""
         return hub_reactions(self.system, self.x, self.q_ref)
 
+    def to_dict(self) -> dict:
+        """The solution as plain JSON-ready data (``static --json``): the
+        report, operating point, units, per-beam arrays, clevis loads, hub
+        reactions and every joint's load (arrays as lists)."""
+        rep = self.report
+        return {
+            "converged": rep.converged,
+            "iterations": rep.iterations,
+            "report": dict(rep.__dict__),
+            "rotor_speed": self.inputs.rotor_speed,
+            "load_factor": self.inputs.load_factor,
+            "units": {"length": "m", "angle": "rad", "force": "N", "moment": "N m"},
+            "beams": {name: {**b.to_dict(), "converged": rep.converged, "iterations": rep.iterations}
+                      for name, b in self.beams.items()},
+            "clevis": {c: {b: ld.to_dict() for b, ld in loads.items()} for c, loads in self.clevis_loads.items()},
+            "hub": {b: ld.to_dict() for b, ld in self.hub_reactions.items()},
+            "joints": {name: j.to_dict() for name, j in self.joints.items()},
+        }
+
 
 def _quaternions(p: np.ndarray) -> np.ndarray:
     """Quaternions (k, 4) of WM parameters (k, 3) (vectorised wm_to_quaternion)."""

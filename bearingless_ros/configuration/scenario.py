@@ -20,7 +20,7 @@ from ..mechanics.system import Inputs, StructuralSystem
 from .model_config import NAME, POINT_REF, ConfigError, read_yaml, resolve_point
 from .schema import Flag, ListOf, Number, Record, Text, Vector
 
-__all__ = ["SCENARIO_SCHEMA", "Scenario", "LoadHistory", "load_scenario", "default_scenario"]
+__all__ = ["SCENARIO_SCHEMA", "Scenario", "LoadHistory", "load_scenario", "scenario_from_data", "default_scenario"]
 
 LOAD = Record(
     title="load history",
@@ -138,8 +138,16 @@ def default_scenario(system: StructuralSystem, nominal_speed: float, spin_up_tim
 def load_scenario(path: str | Path, system: StructuralSystem) -> Scenario:
     """Read and validate a scenario file against ``system`` (beam names and
     points are checked; errors name the file and field)."""
-    p = str(path)
-    raw = read_yaml(Path(path))
+    return scenario_from_data(read_yaml(Path(path)), system, str(path))
+
+
+def scenario_from_data(raw: dict, system: StructuralSystem, file: str = "<scenario>") -> Scenario:
+    """A scenario from an already parsed mapping (e.g. a sweep case's merged
+    scenario text), validated against ``system`` like ``load_scenario``;
+    errors name ``file`` and the field."""
+    p = file
+    if not isinstance(raw, dict):
+        raise ConfigError(p, "", "must be a mapping of fields")
     d = SCENARIO_SCHEMA.validate(raw, p, "")
     beams = {b.name: b for b in system.beams}
     hist = [LoadHistory(ld) for ld in system.point_loads] if d["include_model_loads"] else []

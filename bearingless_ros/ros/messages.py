@@ -24,18 +24,13 @@ from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .wire import COLOURS, HUB_FRAME, SECTION_FIELDS, diagnostic_value, section_table, split_stamp, stamp_ns
+from .wire import (COLOURS, HUB_FRAME, SECTION_FIELDS, diagnostic_value, node_frame, section_table, split_stamp,
+                   stamp_ns)
 
 __all__ = [
     "HUB_FRAME", "node_frame", "stamp", "pose_array", "wrench", "section_loads", "section_cloud", "markers",
     "diagnostics", "clock", "SECTION_FIELDS",
 ]
-
-
-def node_frame(beam: str, point: int, n_points: int, hub_aligned: bool = False) -> str:
-    """Frame id of a beam node (``root``/``tip`` for the ends)."""
-    name = "root" if point == 0 else "tip" if point == n_points - 1 else f"node_{point}"
-    return f"{beam}/{name}" + ("/hub_aligned" if hub_aligned else "")
 
 
 def stamp(t: float) -> Time:

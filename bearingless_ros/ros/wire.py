@@ -31,7 +31,7 @@ import numpy as np
 __all__ = [
     "HUB_FRAME", "SECTION_FIELDS", "COLOURS", "ENCAPSULATION", "stamp_ns", "split_stamp", "section_table",
     "diagnostic_value", "pose_array", "wrench_stamped", "section_loads", "float64", "clock", "marker_array",
-    "diagnostics", "WireError", "read_wrench_stamped", "read_float64",
+    "diagnostics", "WireError", "read_wrench_stamped", "read_float64", "node_frame",
 ]
 
 HUB_FRAME = "rotor_hub"
@@ -130,6 +130,12 @@ def _vector3(v, name: str) -> tuple[float, float, float]:
 
 
 # ---------------------------------------------------------------- shared content
+def node_frame(beam: str, point: int, n_points: int, hub_aligned: bool = False) -> str:
+    """Frame id of a beam node (``root``/``tip`` for the ends)."""
+    name = "root" if point == 0 else "tip" if point == n_points - 1 else f"node_{point}"
+    return f"{beam}/{name}" + ("/hub_aligned" if hub_aligned else "")
+
+
 def section_table(beam) -> np.ndarray:
     """(n_points, 10) rows ``x, y, z`` (m, rotor_hub), ``s`` (m), ``fx, fy,
     fz`` (N), ``mx, my, mz`` (N m) of a ``BeamResult``: the internal force

@@ -1,0 +1,412 @@
+"""One sweep case, run where a worker runs it: from the task's texts to results.
+
+``run_case(task)`` parses the case's merged model YAML (and scenario) text,
+builds the structural system and runs the analysis through the package's
+API (``solve_static``, ``modal_analysis``, ``simulate``).  It returns plain
+data: the status (``ok`` or ``failed`` with the error; it never raises),
+the scalar results of the case's row in ``cases.parquet`` and its full
+results as file contents (``result.json`` for static and modes, the run's
+MCAP recording in the node's topic layout for simulate), so that the worker
+needs no disk shared with the driver.  Nothing here knows about Dask.
+
+Scalar results (SI units, hub frame, named ``<quantity>_<unit>``):
+
+- steady state (``static`` and ``modes``): tip displacement of every beam
+  ``tip_<beam>_u{x,y,z}_m``, tip rotation vector ``tip_<beam>_theta{x,y,z}_rad``,
+  loads every beam transmits to the clevis ``<clevis>_<beam>_{fx,fy,fz}_N`` /
+  ``_{mx,my,mz}_Nm``, hub reactions ``hub_<beam>_...``; Newton iterations and
+  the final scaled residual;
+- ``modes``: ``mode_<k>_hz`` (damped frequency, rotating frame),
+  ``mode_<k>_damping`` (ratio), ``mode_<k>_kind`` (flap, lag, axial, torsion);
+- ``simulate``: per recorded quantity (tip displacements, clevis loads, hub
+  reactions, the names above) ``_min``, ``_max``, ``_mean``, ``_rms`` and
+  the harmonics ``_1p`` ... ``_<N>p`` of the rotor speed over the window
+  from ``statistics_from`` to the end (``series_statistics``).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import socket
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from .. import compile_cache
+
+__all__ = ["run_case", "prepare_worker", "series_statistics", "harmonic_amplitudes", "steady_scalars",
+           "mode_scalars", "quantity_name", "COLUMNS", "STATISTICS"]
+
+STATISTICS = ("min", "max", "mean", "rms")
+
+#: the result columns of cases.parquet: (pattern, unit, analyses, meaning) -- rendered into docs/sweeps.md
+COLUMNS = (
+    ("tip_<beam>_ux_m, _uy_m, _uz_m", "m", "static, modes", "tip displacement of each beam (steady state)"),
+    ("tip_<beam>_thetax_rad, ...", "rad", "static, modes", "tip rotation vector of each beam, b to B"),
+    ("<clevis>_<beam>_fx_N ... _fz_N", "N", "static, modes",
+     "force each beam transmits to the clevis (the blade root: the clevis to the blade)"),
+    ("<clevis>_<beam>_mx_Nm ... _mz_Nm", "N m", "static, modes", "moment about the beam's clevis point"),
+    ("hub_<beam>_fx_N ... _mz_Nm", "N, N m", "static, modes", "hub reaction on each cantilevered beam root"),
+    ("newton_iterations", "", "all", "Newton iterations of the steady solve (simulate: mean per step)"),
+    ("residual", "", "static, modes", "final scaled residual of the steady solve"),
+    ("rotor_speed_rad_s", "rad/s", "static, modes", "rotor speed of the steady state"),
+    ("mode_<k>_hz", "Hz", "modes", "damped frequency of mode k (k = 1 lowest), rotating frame"),
+    ("mode_<k>_damping", "", "modes", "damping ratio of mode k"),
+    ("mode_<k>_kind", "", "modes", "dominant motion of mode k: flap, lag, axial or torsion"),
+    ("<quantity>_min, _max, _mean, _rms", "as the quantity", "simulate",
+     "statistics over the window of every steady-state quantity above (RMS about zero, as `log info`)"),
+    ("<quantity>_<n>p", "as the quantity", "simulate",
+     "amplitude of the n-th harmonic of the rotor speed (n = 1..`harmonics`), least-squares fit over the window"),
+    ("simulated_time_s, steps, real_time_factor", "s, -, -", "simulate", "how far the run got and how fast"),
+    ("rotor_speed_mean_rad_s", "rad/s", "simulate", "mean rotor speed over the window"),
+)
+
+_AXES = ("x", "y", "z")
+_WRENCH = ("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")
+
+
+def quantity_name(probe_name: str) -> str:
+    """Column stem of a ``Probe`` quantity: ``tip/blade/z`` -> ``tip_blade_uz_m``,
+    ``clevis/blade/fz`` -> ``clevis_blade_fz_N``, ``hub/flexbeam_1/my`` -> ``hub_flexbeam_1_my_Nm``."""
+    group, beam, comp = probe_name.split("/")
+    if group == "tip":
+        return f"tip_{beam}_u{comp}_m"
+    return f"{group}_{beam}_{comp}_{'N' if comp.startswith('f') else 'Nm'}"
+
+
+def steady_scalars(sol) -> dict:
+    """The row of a steady (static) solution: tips, clevis loads, hub reactions."""
+    rep = sol.report
+    out: dict = {"rotor_speed_rad_s": float(sol.inputs.rotor_speed), "newton_iterations": int(rep.iterations),
+                 "residual": float(rep.residual_norm)}
+    for name, b in sol.beams.items():
+        for k, c in enumerate(_AXES):
+            out[f"tip_{name}_u{c}_m"] = float(b.displacements[-1, k])
+        for k, c in enumerate(_AXES):
+            out[f"tip_{name}_theta{c}_rad"] = float(b.rotations[-1, k])
+    for cname, loads in sol.clevis_loads.items():
+        for beam, ld in loads.items():
+            for k, c in enumerate(_WRENCH):
+                out[f"{cname}_{beam}_{c}"] = float((ld.force if k < 3 else ld.moment)[k % 3])
+    for beam, ld in sol.hub_reactions.items():
+        for k, c in enumerate(_WRENCH):
+            out[f"hub_{beam}_{c}"] = float((ld.force if k < 3 else ld.moment)[k % 3])
+    return out
+
+
+def mode_scalars(result) -> dict:
+    out: dict = {}
+    for k, m in enumerate(result.modes, start=1):
+        out[f"mode_{k}_hz"] = float(m.frequency_hz)
+        out[f"mode_{k}_damping"] = float(m.damping_ratio)
+        out[f"mode_{k}_kind"] = m.kind
+    return out
+
+
+def harmonic_amplitudes(azimuth: np.ndarray, values: np.ndarray, n_harmonics: int) -> np.ndarray:
+    """Amplitudes ``A_n`` (n = 1..N) of ``values(psi) ~ a_0 + sum_n a_n cos(n psi)
+    + b_n sin(n psi)``, ``A_n = sqrt(a_n^2 + b_n^2)``, fitted by least squares
+    over the samples (``azimuth`` psi in rad, ``values`` (k,) or (k, m)); exact
+    for a signal that is such a sum.  NaN when the samples cover less than one
+    revolution or too few points."""
+    v = np.asarray(values, dtype=float)
+    shape = v.shape[1:]
+    if n_harmonics <= 0:
+        return np.zeros((0, *shape))
+    psi = np.asarray(azimuth, dtype=float)
+    if len(psi) < 2 * n_harmonics + 2 or not np.isfinite(psi).all() or abs(psi[-1] - psi[0]) < 2 * np.pi * (1 - 1e-9):
+        return np.full((n_harmonics, *shape), np.nan)
+    n = np.arange(1, n_harmonics + 1)
+    basis = np.column_stack([np.ones_like(psi), np.cos(np.outer(psi, n)), np.sin(np.outer(psi, n))])
+    coef, *_ = np.linalg.lstsq(basis, v.reshape(len(psi), -1), rcond=None)
+    a, b = coef[1:1 + n_harmonics], coef[1 + n_harmonics:]
+    return np.hypot(a, b).reshape((n_harmonics, *shape))
+
+
+def series_statistics(hist, start: float, n_harmonics: int) -> dict:
+    """The simulate row: min/max/mean/RMS and 1P..NP harmonics of every
+    recorded quantity of a ``TimeHistory`` over ``t >= start``; the rotor
+    azimuth is the integral of the recorded rotor speed (trapezoidal)."""
+    t = np.asarray(hist.time, dtype=float)
+    speed = np.asarray(hist.rotor_speed, dtype=float)
+    vals = np.asarray(hist.values, dtype=float).reshape(len(t), -1)
+    psi = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))]) if len(t) else t
+    sel = t >= start - 1e-12
+    out: dict = {"simulated_time_s": float(t[-1]) if len(t) else 0.0, "steps": int(hist.steps),
+                 "real_time_factor": float(hist.real_time_factor),
+                 "newton_iterations": float(np.mean(hist.iterations[1:])) if len(hist.iterations) > 1 else 0.0,
+                 "rotor_speed_mean_rad_s": float(np.mean(speed[sel])) if sel.any() else math.nan}
+    w = vals[sel]
+    amps = harmonic_amplitudes(psi[sel], w, n_harmonics) if sel.any() else np.full((n_harmonics, vals.shape[1]), np.nan)
+    for j, name in enumerate(hist.names):
+        stem = quantity_name(name)
+        col = w[:, j]
+        if col.size:
+            stats = (col.min(), col.max(), col.mean(), np.sqrt(np.mean(col * col)))
+        else:
+            stats = (math.nan,) * 4
+        for s, v in zip(STATISTICS, stats):
+            out[f"{stem}_{s}"] = float(v)
+        for k in range(n_harmonics):
+            out[f"{stem}_{k + 1}p"] = float(amps[k, j])
+    return out
+
+
+# --------------------------------------------------------------------- recording
+class _NodeLayoutRecorder:
+    """Records a batch time run as the rotor node records a live one: the
+    node's topics (root namespace, one blade), header stamps in simulated
+    time, ``record_rate`` samples per simulated second on the node's fixed
+    slot schedule, markers at 10 Hz and diagnostics at 2 Hz; metadata with
+    the model text, so that ``log info/plot`` read it like a node run."""
+
+    def __init__(self, path: Path, system, rate: float, metadata: dict) -> None:
+        from ..recording import McapRecorder, Qos
+        from ..ros import wire
+
+        self.wire, self.system, self.period = wire, system, 1.0 / rate
+        self.rec = McapRecorder(path, metadata=metadata)
+        self.clevis_refs = [m for c in system.clevises for m in (*c.members, c.master)]
+        self.hub_refs = [j.slave for j in system.joints if j.role == "hub"]
+        frame = lambda ref: wire.node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True)  # noqa: E731
+        self.clevis_frames = [(ref, frame(ref)) for ref in self.clevis_refs]
+        self.hub_frames = [(ref, frame(ref)) for ref in self.hub_refs]
+        qos = Qos(reliable=True, depth=10)
+        for b in system.beams:
+            self.rec.topic(f"/beams/{b.name}/poses", "geometry_msgs/msg/PoseArray", qos)
+            self.rec.topic(f"/beams/{b.name}/section_loads", "sensor_msgs/msg/PointCloud2", qos)
+        for ref in self.clevis_refs:
+            self.rec.topic(f"/clevis/{ref.beam}/wrench", "geometry_msgs/msg/WrenchStamped", qos)
+        for ref in self.hub_refs:
+            self.rec.topic(f"/hub/{ref.beam}/wrench", "geometry_msgs/msg/WrenchStamped", qos)
+        self.rec.topic("/hub/rotor_speed", "std_msgs/msg/Float64", qos)
+        self.rec.topic("/markers", "visualization_msgs/msg/MarkerArray", qos)
+        self.rec.topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", qos)
+        self.next_pub = self.next_markers = self.next_diag = 0.0
+        self.dt = 0.0
+        self.last = None
+        self.model = metadata.get("model", "")
+
+    def _slot(self, slot: float, period: float, t: float) -> float:
+        slot += period
+        return t + period if slot <= t + 0.5 * self.dt else slot
+
+    def observe(self, integ) -> None:
+        t = integ.t
+        if integ.steps == 1 and self.dt == 0.0:
+            self.dt = t
+        if t + 0.5 * self.dt < self.next_pub and integ.steps:
+            return
+        self.sample(integ)
+        self.next_pub = self._slot(self.next_pub, self.period, t)
+
+    def sample(self, integ, level: str = "OK", message: str = "running") -> None:
+        from ..analyses.results import beam_results, clevis_loads, hub_reactions
+
+        w, system = self.wire, self.system
+        t = integ.t
+        ns = w.stamp_ns(t)
+        states = system.point_states(integ.x, integ.q_ref)
+        beams = beam_results(system, integ.x, integ.q_ref, states)
+        clevis = clevis_loads(system, integ.x, integ.q_ref, states)
+        hub = hub_reactions(system, integ.x, integ.q_ref, states)
+        for name, b in beams.items():
+            self.rec.write(f"/beams/{name}/poses", w.pose_array(ns, w.HUB_FRAME, b.points, b.orientations), ns)
+            self.rec.write(f"/beams/{name}/section_loads", w.section_loads(ns, w.HUB_FRAME, w.section_table(b)), ns)
+        for loads in clevis.values():
+            for ref, frame in self.clevis_frames:
+                ld = loads[ref.beam]
+                self.rec.write(f"/clevis/{ref.beam}/wrench", w.wrench_stamped(ns, frame, ld.force, ld.moment), ns)
+        for ref, frame in self.hub_frames:
+            ld = hub[ref.beam]
+            self.rec.write(f"/hub/{ref.beam}/wrench", w.wrench_stamped(ns, frame, ld.force, ld.moment), ns)
+        self.rec.write("/hub/rotor_speed", w.float64(float(integ.inputs.rotor_speed)), ns)
+        if t + 0.5 * self.dt >= self.next_markers:
+            self.rec.write("/markers", w.marker_array(ns, beams), ns)
+            self.next_markers = self._slot(self.next_markers, 0.1, t)
+        if t + 0.5 * self.dt >= self.next_diag or level != "OK":
+            self.diagnostics(integ, ns, level, message)
+            self.next_diag = self._slot(self.next_diag, 0.5, t)
+        self.last = t
+
+    def diagnostics(self, integ, ns: int, level: str, message: str) -> None:
+        values = {"simulated_time_s": float(integ.t), "rotor_speed_rad_s": float(integ.inputs.rotor_speed),
+                  "steps": int(integ.steps)}
+        self.rec.write("/diagnostics", self.wire.diagnostics("/bearingless_rotor_sweep: solver", self.model, level,
+                                                             message, values, ns), ns)
+
+    def finish(self, integ=None, error: str = "") -> None:
+        if integ is not None and (error or self.last != integ.t):
+            self.sample(integ, "ERROR" if error else "OK", error or "finished")
+        self.rec.close()
+
+
+# --------------------------------------------------------------------- running
+def _where() -> str:
+    try:
+        from distributed import get_worker
+        return get_worker().address
+    except Exception:  # noqa: BLE001 - not on a Dask worker (a plain loop)
+        return f"local:{os.getpid()}"
+
+
+def _model(task: dict):
+    from ..configuration.model_config import MODEL_SCHEMA, ModelConfig, build_system, yaml_load
+
+    label = task.get("label", task["case"])
+    cfg = ModelConfig(label, MODEL_SCHEMA.validate(yaml_load(task["model_yaml"]), label, ""))
+    return (cfg, *build_system(cfg))
+
+
+def _static(task: dict, files: dict) -> tuple[dict, str]:
+    from ..analyses.static import solve_static
+
+    cfg, system, inputs, options = _model(task)
+    sol = solve_static(system, inputs, options)
+    row = {"converged": bool(sol.report.converged), **steady_scalars(sol)}
+    files["result.json"] = _json({"case": task["case"], "model": cfg.name, "analysis": task["analysis"],
+                                  "overrides": task["overrides"], **sol.to_dict()})
+    error = "" if sol.report.converged else f"static solve did not converge: {sol.report.summary()}"
+    return row, error
+
+
+def _modes(task: dict, files: dict) -> tuple[dict, str]:
+    from ..analyses.modal import modal_analysis
+    from ..analyses.static import solve_static
+
+    a = task["analysis"]
+    cfg, system, inputs, options = _model(task)
+    if a["unloaded"]:
+        system.set_point_loads([])
+    sol = solve_static(system, inputs, options)
+    row = {"converged": bool(sol.report.converged), **steady_scalars(sol)}
+    if not sol.report.converged:
+        return row, f"steady solve did not converge: {sol.report.summary()}"
+    res = modal_analysis(system, sol, n_modes=a["modes"])
+    row.update(mode_scalars(res))
+    modes = [{"mode": k, "frequency_hz": m.frequency_hz, "natural_frequency_hz": m.natural_frequency_hz,
+              "damping_ratio": m.damping_ratio, "kind": m.kind,
+              "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
+              "shapes": {b: {"real": v.real.tolist(), "imag": v.imag.tolist()} for b, v in m.shapes.items()}}
+             for k, m in enumerate(res.modes, start=1)]
+    files["result.json"] = _json({"case": task["case"], "model": cfg.name, "analysis": a,
+                                  "overrides": task["overrides"],
+                                  "units": {"frequency": "Hz", "eigenvalue": "1/s", "shapes": "m, rad (unit "
+                                            "largest displacement), hub frame; columns ux uy uz thx thy thz"},
+                                  "steady": sol.to_dict(), "modes": modes})
+    return row, ""
+
+
+def _simulate(task: dict, files: dict) -> tuple[dict, str]:
+    import yaml
+
+    from ..analyses.dynamics import IntegrationError, TimeOptions
+    from ..analyses.simulation import simulate
+    from ..configuration.model_config import yaml_load
+    from ..configuration.scenario import default_scenario, scenario_from_data
+
+    a = task["analysis"]
+    cfg, system, _, options = _model(task)
+    label = task.get("label", task["case"])
+    if task["scenario_yaml"] is not None:
+        scenario = scenario_from_data(yaml_load(task["scenario_yaml"]), system, f"{label} scenario")
+    else:
+        rotor = cfg.data["rotor"]
+        scenario = default_scenario(system, rotor["nominal_speed"], rotor["spin_up_time"])
+    duration = a["duration"] if a["duration"] is not None else scenario.duration
+    recorder, tmp = None, None
+    if a["record_rate"] > 0:
+        fd, tmp = tempfile.mkstemp(suffix=".mcap", prefix="sweep_case_")
+        os.close(fd)
+        recorder = _NodeLayoutRecorder(Path(tmp), system, a["record_rate"], {
+            "model": cfg.name, "config": label, "model_yaml": task["model_yaml"],
+            "node_parameters": yaml.safe_dump({"time_step": a["dt"], "duration": duration, "rho_inf": a["rho_inf"],
+                                               "record_rate": a["record_rate"]}, sort_keys=False),
+            "node": "bearingless-rotor sweep", "scenario": scenario.name,
+            "sweep_case": json.dumps({"sweep": task["sweep"], "case": task["case"], "key": task["key"],
+                                      "overrides": task["overrides"]})})
+    last = {}
+
+    def observe(integ):
+        last["integ"] = integ
+        if recorder is not None:
+            recorder.observe(integ)
+
+    error = ""
+    try:
+        try:
+            hist = simulate(system, scenario, duration, a["dt"], TimeOptions(rho_inf=a["rho_inf"]), options,
+                            observe=observe)
+        except IntegrationError as exc:
+            hist, error = exc.history, str(exc)
+        if recorder is not None:
+            recorder.finish(last.get("integ"), error)
+            files["run.mcap"] = Path(tmp).read_bytes()
+    finally:
+        if recorder is not None and not recorder.rec.closed:
+            recorder.rec.close()
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+    row = series_statistics(hist, a["statistics_from"], a["harmonics"])
+    return row, error
+
+
+_RUN = {"static": _static, "modes": _modes, "simulate": _simulate}
+_PROGRESS = ("converged", "newton_iterations", "residual", "simulated_time_s", "steps")
+
+
+def _json(data) -> bytes:
+    def plain(v):
+        if isinstance(v, np.ndarray):
+            return v.tolist()
+        if isinstance(v, (np.floating, np.integer, np.bool_)):
+            return v.item()
+        raise TypeError(f"not JSON serialisable: {type(v).__name__}")
+    return json.dumps(data, indent=1, default=plain).encode()
+
+
+def run_case(task: dict) -> dict:
+    """Run one case (a task from ``Case.task``); never raises: a failure
+    (solver divergence, any error) is returned as ``status: failed`` with
+    a one-line ``error`` and the traceback."""
+    t0 = time.perf_counter()
+    n0 = len(compile_cache.compile_events())
+    files: dict[str, bytes] = {}
+    row: dict = {}
+    out = {"case": task["case"], "key": task["key"], "worker": _where(), "host": socket.gethostname(),
+           "pid": os.getpid(), "started": time.time()}
+    try:
+        row, error = _RUN[task["analysis"]["type"]](task, files)
+        tb = ""
+    except Exception as exc:  # noqa: BLE001 - a failing case is a result, not a crash of the sweep
+        error = f"{type(exc).__name__}: {exc}".splitlines()[0] if str(exc) else type(exc).__name__
+        tb = traceback.format_exc(limit=20)
+    if error:       # the last converged state of a failed case is no result of it: keep what tells how far it got
+        row = {k: v for k, v in row.items() if k in _PROGRESS}
+    new = compile_cache.compile_events()[n0:]
+    out.update({"status": "failed" if error else "ok", "error": error, "traceback": tb, "results": row,
+                "files": files, "wall_time_s": time.perf_counter() - t0, "kernel_compiles": len(new),
+                "kernel_compile_s": sum(s for _, s in new)})
+    return out
+
+
+def prepare_worker(analyses=("static", "modes", "simulate")) -> dict:
+    """Run on every worker before the first case: load (or, with a cold
+    cache, compile) the kernels the analyses need from the package's shared
+    numba cache (``compile_cache``), and say where it is and what it cost."""
+    import platform
+
+    import bearingless_ros
+    from ..precompile import warm
+
+    t0 = time.perf_counter()
+    compiled, compile_s = warm(tuple(analyses))
+    where = compile_cache.cache_dir()
+    return {"version": bearingless_ros.__version__, "source_digest": compile_cache.source_digest(),
+            "cache_dir": str(where) if where else None, "host": socket.gethostname(), "pid": os.getpid(),
+            "python": platform.python_version(), "kernels_compiled": compiled, "compile_s": compile_s,
+            "warm_s": time.perf_counter() - t0}

@@ -1,0 +1,382 @@
+"""Running a sweep on Dask distributed: one task per case, resumable, interruptible.
+
+``run_sweep(sweep, out)`` skips the cases whose record in ``out`` says
+``ok`` (same key: same merged model text, scenario text and analysis
+settings), and submits every other case (new, failed before, or
+interrupted) as one Dask task running ``case.run_case`` on the case's
+texts.  The default cluster is a ``LocalCluster`` of one single-threaded
+worker process per core (``workers``), on 127.0.0.1; ``scheduler`` connects
+to an existing one instead (``dask scheduler`` / ``dask worker``, the
+package installed on every worker machine).  Before the first case every
+worker loads the kernels from its numba cache (``compile_cache``: the
+package's shared cache, so nothing compiles per case; a cold cache compiles
+once per machine).
+
+A task's result comes back to the driver, which writes the case's files and
+record (``store``) as each finishes, so that workers need no shared disk.  A
+case that fails (solver divergence, an error, a worker lost even after
+Dask's retries) is recorded with its error; the others go on.  Ctrl-C (or
+SIGTERM) stops cleanly: pending tasks are cancelled, the local cluster is
+shut down, ``cases.parquet`` and ``sweep.json`` are written with everything
+finished so far, and a rerun of the same command continues.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import platform
+import signal
+import socket
+import sys
+import time
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .spec import Sweep
+from .store import SweepStore
+
+__all__ = ["run_sweep", "SweepRun", "ClusterError", "local_cores"]
+
+
+class ClusterError(RuntimeError):
+    """The Dask cluster cannot be started or reached, or its workers cannot
+    run the package; one line."""
+
+
+def local_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+@dataclass
+class SweepRun:
+    """What one invocation did (``counts``: ok, failed, pending over the
+    whole sweep; ``computed``/``skipped`` this run)."""
+
+    out: Path
+    run_id: str
+    total: int
+    skipped: int = 0
+    computed: int = 0
+    failed_now: int = 0
+    interrupted: bool = False
+    counts: dict = field(default_factory=dict)
+    case_phase_s: float = 0.0
+    wall_s: float = 0.0
+    workers: list = field(default_factory=list)
+
+
+class _Progress:
+    """The progress line on stderr: cases done (ok + failed of the whole
+    sweep), failed, running, ETA; redrawn in place on a terminal, one line
+    per finished case otherwise."""
+
+    def __init__(self, total: int, already: int, to_run: int, stream=None, enabled: bool = True) -> None:
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.enabled = enabled
+        self.total, self.already, self.to_run = total, already, to_run
+        self.done = self.failed = 0
+        self.t0 = time.monotonic()
+        self._last = 0.0
+
+    def line(self, running: int) -> str:
+        n = self.already + self.done
+        el = time.monotonic() - self.t0
+        if self.done and self.to_run > self.done:
+            eta = f"ETA {_hms(el / self.done * (self.to_run - self.done))}"
+        elif self.done >= self.to_run:
+            eta = "done"
+        else:
+            eta = "ETA --"
+        width = 24
+        fill = int(round(width * n / max(self.total, 1)))
+        return (f"[{'#' * fill}{'.' * (width - fill)}] {n}/{self.total} cases done, {self.failed} failed, "
+                f"{running} running, {_hms(el)} elapsed, {eta}")
+
+    def update(self, running: int, force: bool = False) -> None:
+        if not self.enabled or not self.tty:
+            return
+        now = time.monotonic()
+        if force or now - self._last > 0.25:
+            self._last = now
+            self.stream.write("\r" + self.line(running).ljust(100)[:160])
+            self.stream.flush()
+
+    def finished(self, rec: dict, running: int) -> None:
+        self.done += 1
+        self.failed += rec["status"] != "ok"
+        if not self.enabled:
+            return
+        if self.tty:
+            if rec["status"] != "ok":
+                self.stream.write("\r" + " " * 100 + "\r")
+                self.stream.write(f"case {rec['case']} failed: {rec['error']}\n")
+            self.update(running, force=True)
+        else:
+            err = f": {rec['error']}" if rec["status"] != "ok" else ""
+            self.stream.write(f"{self.line(running)} | {rec['case']} {rec['status']} "
+                              f"({rec.get('wall_time_s') or 0:.2f} s){err}\n")
+            self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled and self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _hms(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+@contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while worker processes are started: they inherit it,
+    so a Ctrl-C at the terminal (sent to the whole process group) reaches
+    only the driver, which then shuts them down in order."""
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:               # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def _quiet_dask() -> None:
+    for name in ("distributed", "tornado", "asyncio", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...], say):
+    """(client, cluster or None, worker infos)."""
+    try:
+        import dask
+        from distributed import Client, LocalCluster
+    except ImportError as exc:
+        raise ClusterError(f"the sweep runner needs dask and distributed ({exc}); "
+                           "pip install 'dask[distributed]'") from None
+    _quiet_dask()
+    cluster = None
+    with dask.config.set({"distributed.admin.tick.limit": "30s"}):
+        if scheduler:
+            try:
+                client = Client(scheduler, timeout="10s", set_as_default=False)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ClusterError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
+            try:
+                client.wait_for_workers(1, timeout=30)
+            except (TimeoutError, OSError):
+                client.close()
+                raise ClusterError(f"the Dask scheduler at {scheduler} has no workers (waited 30 s); start some "
+                                   f"with `dask worker {scheduler} --nthreads 1`") from None
+        else:
+            n = workers or local_cores()
+            try:
+                with _sigint_ignored():
+                    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                           scheduler_port=0, dashboard_address=None, worker_dashboard_address=None,
+                                           silence_logs=logging.CRITICAL)
+                client = Client(cluster, set_as_default=False)
+            except Exception as exc:  # noqa: BLE001 - a cluster that does not start: one line
+                if cluster is not None:
+                    cluster.close()
+                raise ClusterError(f"cannot start a local Dask cluster of {n} worker(s): {exc}") from None
+    try:
+        from .case import prepare_worker
+        infos = client.run(prepare_worker, analyses)
+    except BaseException as exc:  # noqa: BLE001 - e.g. the package is not installed on a worker; Ctrl-C
+        _close(client, cluster)
+        if not isinstance(exc, Exception):
+            raise
+        raise ClusterError(f"a worker cannot run the package's cases ({type(exc).__name__}: {exc}); install "
+                           "bearingless_ros (same version) on every worker machine") from None
+    for addr, info in sorted(infos.items()):
+        if info["kernels_compiled"]:
+            say(f"worker {addr}: compiled {info['kernels_compiled']} kernel(s) in {info['compile_s']:.0f} s "
+                f"(cold numba cache {info['cache_dir']})")
+    return client, cluster, infos
+
+
+def _close(client, cluster) -> None:
+    with _sigint_ignored():
+        try:
+            client.close(timeout=10)
+        except Exception:  # noqa: BLE001 - closing what is already gone
+            pass
+        if cluster is not None:
+            try:
+                cluster.close(timeout=20)
+            except Exception:  # noqa: BLE001
+                pass
+
+
+class _Stop(Exception):
+    pass
+
+
+def _environment() -> dict:
+    from importlib import metadata
+
+    versions = {}
+    for dist in ("numpy", "scipy", "numba", "llvmlite", "PyYAML", "pandas", "pyarrow", "mcap", "dask",
+                 "distributed", "matplotlib"):
+        try:
+            versions[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            versions[dist] = None
+    from .. import compile_cache
+
+    where = compile_cache.cache_dir()
+    return {"python": platform.python_version(), "implementation": platform.python_implementation(),
+            "platform": platform.platform(), "machine": platform.machine(), "processor": platform.processor(),
+            "hostname": socket.gethostname(), "cores": local_cores(), "versions": versions,
+            "numba_cache_dir": str(where) if where else None,
+            "env": {k: os.environ[k] for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                                                "NUMBA_CACHE_DIR", "OPENBLAS_CORETYPE") if k in os.environ}}
+
+
+def _manifest(sweep: Sweep, store: SweepStore, records: dict, run: dict) -> dict:
+    import bearingless_ros
+    from .. import compile_cache
+
+    old = store.read_manifest()
+    runs = [r for r in old.get("runs", []) if isinstance(r, dict) and r.get("run_id") != run["run_id"]]
+    runs.append(run)
+    status = [(records.get(c.key) or {}).get("status", "pending") for c in sweep.cases]
+    return {
+        "format": "bearingless_ros sweep 1",
+        "sweep": {"file": str(Path(sweep.path).resolve()), "name": sweep.name, "description": sweep.description,
+                  "model": sweep.model_path, "scenario": sweep.scenario_path, "analysis": sweep.analysis,
+                  "paths": sweep.paths, "varied": sweep.varied, "text": sweep.text},
+        "package": {"name": "bearingless_ros", "version": bearingless_ros.__version__,
+                    "source_digest": compile_cache.source_digest()},
+        "environment": _environment(),
+        "counts": {"cases": len(sweep.cases), "ok": status.count("ok"), "failed": status.count("failed"),
+                   "pending": status.count("pending")},
+        "cases": [{"case": c.name, "key": c.key, "overrides": c.overrides,
+                   "status": (records.get(c.key) or {}).get("status", "pending")} for c in sweep.cases],
+        "runs": runs,
+    }
+
+
+def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, workers: int | None = None,
+              progress: bool = True, say=None, command: str = "") -> SweepRun:
+    """Run the cases of ``sweep`` not yet finished in ``out`` (see the
+    module docstring); returns what this run did.  ``ClusterError`` when the
+    cluster cannot be used, ``store.StoreError`` when ``out`` cannot."""
+    say = say or (lambda line: print(line, file=sys.stderr, flush=True))
+    t_start = time.time()
+    run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
+    store = SweepStore(out)
+    try:
+        records = store.records()
+        todo = [c for c in sweep.cases if (records.get(c.key) or {}).get("status") != "ok"]
+        res = SweepRun(Path(out), run_id, len(sweep.cases), skipped=len(sweep.cases) - len(todo))
+        run_info = {"run_id": run_id, "started": t_start, "command": command, "scheduler": scheduler or "local",
+                    "skipped": res.skipped, "to_run": len(todo)}
+        if res.skipped:
+            say(f"{res.skipped} of {len(sweep.cases)} cases already finished in {out} (skipped)")
+        interrupted = False
+        if todo:
+            interrupted = _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, say,
+                                     run_info)
+        res.interrupted = interrupted
+        res.wall_s = time.time() - t_start
+        run_info.update({"finished": time.time(), "computed": res.computed, "failed": res.failed_now,
+                         "interrupted": interrupted, "case_phase_s": res.case_phase_s, "wall_s": res.wall_s})
+        with _sigint_ignored():                      # the summary files are written whatever happens
+            store.write_table(sweep, records)
+            store.write_manifest(_manifest(sweep, store, records, run_info))
+        status = [(records.get(c.key) or {}).get("status", "pending") for c in sweep.cases]
+        res.counts = {"ok": status.count("ok"), "failed": status.count("failed"), "pending": status.count("pending")}
+        return res
+    finally:
+        store.close()
+
+
+def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, say, run_info) -> bool:
+    """Submit ``todo`` and collect results; True when interrupted."""
+    from .case import prepare_worker  # noqa: F401 - importable here means importable on local workers
+
+    stop = {"sig": None}
+
+    def on_term(signum, frame):
+        stop["sig"] = signum
+        raise KeyboardInterrupt
+
+    try:
+        old_term = signal.signal(signal.SIGTERM, on_term)
+    except ValueError:
+        old_term = None
+    client = cluster = None
+    bar = None
+    futures: dict = {}
+    try:
+        analyses = tuple(dict.fromkeys(c.analysis["type"] for c in todo))
+        client, cluster, infos = _start(scheduler, workers, analyses, say)
+        res.workers = [{"address": a, **i} for a, i in sorted(infos.items())]
+        run_info["workers"] = res.workers
+        threads = sum(client.nthreads().values()) or 1
+        from distributed import as_completed
+
+        from .case import run_case
+        say(f"sweep {sweep.name!r}: {len(todo)} case(s) to run on {len(infos)} worker(s) "
+            f"({'scheduler ' + scheduler if scheduler else 'local cluster'})")
+        bar = _Progress(len(sweep.cases), res.skipped, len(todo), enabled=progress)
+        t0 = time.perf_counter()
+        futures = {}
+        for c in todo:
+            fut = client.submit(run_case, c.task(sweep), key=f"case-{c.name}-{c.key[:12]}", pure=False)
+            futures[fut] = c
+        pending = set(futures)
+        ac = as_completed(list(futures), loop=client.loop)
+        while pending:
+            if not ac.has_ready():
+                bar.update(min(threads, len(pending)))
+                time.sleep(0.05)
+                continue
+            for fut in ac.next_batch(block=False):
+                c = futures[fut]
+                pending.discard(fut)
+                try:
+                    outcome = fut.result()
+                except Exception as exc:  # noqa: BLE001 - worker lost (KilledWorker), cancelled, comm error
+                    msg = str(exc).splitlines()[0] if str(exc) else ""
+                    outcome = {"case": c.name, "key": c.key, "status": "failed",
+                               "error": f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__,
+                               "results": {}, "files": {}, "wall_time_s": None}
+                fut.release()
+                rec = store.save(c, outcome, run_info["run_id"], records.get(c.key))
+                records[c.key] = rec
+                res.computed += 1
+                res.failed_now += rec["status"] != "ok"
+                bar.finished(rec, min(threads, len(pending)))
+        res.case_phase_s = time.perf_counter() - t0
+        bar.close()
+        return False
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        done = sum(1 for c in sweep.cases if (records.get(c.key) or {}).get("status") == "ok")
+        say(f"interrupted{' (SIGTERM)' if stop['sig'] == signal.SIGTERM else ''}: stopping; {done} of "
+            f"{len(sweep.cases)} cases finished and kept in {store.out}; rerun the same command to continue")
+        if client is not None:
+            with _sigint_ignored():
+                try:
+                    client.cancel(list(futures), force=True)
+                except Exception:  # noqa: BLE001
+                    pass
+        return True
+    finally:
+        if client is not None:
+            _close(client, cluster)
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
