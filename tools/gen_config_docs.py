@@ -1,4 +1,4 @@
-"""Regenerate docs/config.md and docs/logs.md from the schemas and table definitions."""
+"""Regenerate docs/config.md, docs/logs.md and docs/sweeps.md from the schemas and table definitions."""
 from pathlib import Path
 import sys
 
@@ -7,8 +7,10 @@ sys.path.insert(0, str(ROOT))
 
 from bearingless_ros.configuration.docs import config_reference  # noqa: E402
 from bearingless_ros.logs.docs import logs_reference  # noqa: E402
+from bearingless_ros.sweeps.docs import sweeps_reference  # noqa: E402
 
 if __name__ == "__main__":
     (ROOT / "docs" / "config.md").write_text(config_reference())
     (ROOT / "docs" / "logs.md").write_text(logs_reference())
-    print("wrote docs/config.md and docs/logs.md")
+    (ROOT / "docs" / "sweeps.md").write_text(sweeps_reference())
+    print("wrote docs/config.md, docs/logs.md and docs/sweeps.md")

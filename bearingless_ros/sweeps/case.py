@@ -240,8 +240,12 @@ class _NodeLayoutRecorder:
                                                              message, values, ns), ns)
 
     def finish(self, integ=None, error: str = "") -> None:
-        if integ is not None and (error or self.last != integ.t):
-            self.sample(integ, "ERROR" if error else "OK", error or "finished")
+        """The final state (if not just sampled) and a last diagnostics
+        message (ERROR with the solver's error when the run failed)."""
+        if integ is not None:
+            if self.last != integ.t:
+                self.sample(integ)
+            self.diagnostics(integ, self.wire.stamp_ns(integ.t), "ERROR" if error else "OK", error or "finished")
         self.rec.close()
 
 

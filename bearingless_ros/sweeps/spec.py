@@ -58,7 +58,7 @@ class Overrides(Spec):
         return "mapping of path: value"
 
     def allowed(self) -> str:
-        return "override paths (below)"
+        return "override paths (see above)"
 
     def validate(self, value, file, path):
         if value is None:

@@ -1,0 +1,179 @@
+"""The text of ``docs/sweeps.md``: the sweep file reference rendered from
+``spec.SWEEP_SCHEMA`` and the result columns from ``case.COLUMNS`` (single
+source; ``python tools/gen_config_docs.py`` writes it, a test keeps it current)."""
+from __future__ import annotations
+
+from ..configuration.schema import render_markdown
+from .case import COLUMNS
+from .spec import MAX_CASES, SWEEP_SCHEMA
+
+__all__ = ["sweeps_reference"]
+
+INTRO = """# Design sweeps
+
+Many cases of one model (rotor speeds, snubber stiffnesses, loads, model variants), each solved as
+one task on a **Dask distributed** cluster: a local cluster by default, any Dask scheduler when given.
+
+```sh
+.venv/bin/python -m bearingless_ros sweep snubber_study.yaml --out runs/snubber_study      # local cluster
+.venv/bin/python -m bearingless_ros sweep snubber_study.yaml --out runs/snubber_study --workers 2
+.venv/bin/python -m bearingless_ros sweep snubber_study.yaml --out runs/snubber_study --scheduler tcp://head:8786
+.venv/bin/python -m bearingless_ros sweep report runs/snubber_study --out runs/snubber_study/report
+# installed with pip: bearingless-rotor sweep ...   (`sweep SWEEP.yaml` is short for `sweep run SWEEP.yaml`)
+```
+
+```python
+from bearingless_ros.sweeps import load_sweep, run_sweep, make_report
+sweep = load_sweep("snubber_study.yaml")          # validated, expanded into sweep.cases
+run = run_sweep(sweep, "runs/snubber_study", workers=2)
+import pandas as pd
+table = pd.read_parquet("runs/snubber_study/cases.parquet")
+```
+
+## A sweep file
+
+```yaml
+name: snubber_study
+model: ../config/bo105_bmr_snubber.yaml      # relative to this file
+analysis: {type: modes, modes: 6}
+grid:                                        # cartesian product: 3 x 2 = 6 cases
+  rotor.rotor_speed: [0.0, 30.0, 44.506]
+  snubbers[0].stiffness_translation: [[2.0e5, 1.0e6, 1.0e6], [8.0e5, 1.0e6, 1.0e6]]
+cases:                                       # and explicit cases after the grid's
+  - name: heavy_tip
+    set:
+      rotor.rotor_speed: 44.506
+      beams[name=blade].point_loads[0].force: [0.0, 0.0, 500.0]
+```
+
+A time-run sweep names a scenario file and may override it too:
+
+```yaml
+model: ../config/bo105_bmr.yaml
+scenario: gust.yaml                           # docs/config.md, "Scenario files"
+analysis: {type: simulate, duration: 2.0, dt: 3.92e-4, statistics_from: 0.5}
+grid:
+  scenario.rotor_speed: [[[0.0, 40.0]], [[0.0, 44.506]]]
+  scenario.loads[0].force: [[0.0, 0.0, 100.0], [0.0, 0.0, 200.0]]
+```
+
+### Override paths
+
+A path addresses one field of the base **model** file (docs/config.md), of the **scenario** file
+(`scenario.` prefix) or of the **analysis** settings (`analysis.` prefix, e.g. a time-step study
+over `analysis.dt`): field names joined by `.`, list items by index `[k]` (from 0) or by selector
+`[field=value]` (the one item whose field has that value):
+
+| path | sets |
+|---|---|
+| `rotor.rotor_speed` | the rotor speed of the static / steady solve (rad/s) |
+| `snubbers[0].stiffness_translation` | the first snubber's k_u, a list of 3 numbers (N/m) |
+| `snubbers[name=snubber].stiffness_rotation[1]` | one component |
+| `beams[name=blade].point_loads[0].force` | the blade's first point load (N) |
+| `beams[name=blade].section.EI_flap` | one section property |
+| `solver.load_steps` | solver settings |
+| `scenario.loads[0].force`, `scenario.rotor_speed` | the scenario's first load history, its speed schedule |
+
+Paths are checked against the file formats' schemas before anything runs; a missing mapping on the
+way is created (`solver.tolerance` in a file without `solver`), a list item must exist.  YAML
+anchors of the base file are resolved first, so an override changes only the place it names.  In
+a flow mapping (`{...}`) a path with brackets must be quoted; block style needs no quotes.  The
+order of application: the sweep's `set`, then the grid point's values, then the case's `set`.
+
+### Validation
+
+Every case is expanded and validated before the first one runs: the paths, every grid value on its
+own (so that a bad value is named by its axis and position), every case's merged model and scenario
+against their validators, and every case's structural system is built.  Errors are one line naming
+the file, the case and the path, and the command exits with 2:
+
+    sweep error: snubber_study.yaml: grid: rotor.rotor_sped: rotor.rotor_sped: unknown field (allowed in rotor: rotor_speed, ...)
+    sweep error: snubber_study.yaml: grid: rotor.rotor_speed[2] = fast: model rotor.rotor_speed: must be a number, got 'fast'
+    sweep error: snubber_study.yaml: case 'heavy_tip' (cases[0]): beams[name=blade].point_loads[3]: no such item (...)
+    sweep error: snubber_study.yaml: grid: rotor.rotor_speed: empty list of values: a grid axis needs at least one
+    sweep error: snubber_study.yaml: model: ../config/nope.yaml: cannot read file (No such file or directory)
+
+Two cases that would run exactly the same thing are an error too.  A sweep has at most {max_cases}
+cases.
+
+## Running
+
+- One Dask task per case (a case is the unit of retry).  The default cluster is a `LocalCluster` on
+  127.0.0.1 with one single-threaded worker process per core (`--workers N` for another count).
+- `--scheduler tcp://host:8786` uses an existing cluster instead.  Start one with
+  `dask scheduler` on one machine and `dask worker tcp://host:8786 --nthreads 1` on each machine
+  (one worker process per core: `--nworkers N`), with this package installed in the workers'
+  environment (same version: the driver checks that every worker can run a case before the first
+  one).  The model is shipped to the workers as the merged YAML text of each case, and results come
+  back to the driver, which writes every file: workers need no disk shared with the driver.
+- Numba kernels: every worker loads them from its machine's package cache
+  (`~/.cache/bearingless_ros/numba/`, docs/performance.md "Cold start") before the first case, so
+  no case compiles anything; a machine with a cold cache compiles once (about a minute), and the
+  driver says so.  The `kernel_compiles` column counts compiles during a case (0 when warm).
+- A progress line on the terminal: cases done (of the whole sweep), failed, running, elapsed, ETA.
+- A case that fails — the solver does not converge, a time step fails after its cut-backs, any error,
+  or its worker is lost (after Dask's own retries on other workers) — is recorded with its error and
+  never stops the others.
+- **Resumable**: each case is keyed by a hash of its merged model text, scenario text and analysis
+  settings.  A rerun with the same `--out` skips every case whose record says `ok`, and runs the
+  failed and missing ones; editing the sweep file (another grid value, a new case) reuses every
+  case that did not change.  Ctrl-C (or SIGTERM) stops cleanly: running cases are cancelled, the
+  local cluster is shut down, and the table and `sweep.json` are written with everything finished so
+  far.  A driver killed outright (SIGKILL) loses only the cases that were running; the rerun rebuilds
+  the table.  One driver at a time per output directory (a lock).
+- Exit codes: 0 every case ok, 1 some case failed, 2 bad input (sweep file, arguments, output
+  directory, cluster), 130 interrupted.
+
+## Output directory
+
+| path | content |
+|---|---|
+| `cases.parquet` | one row per case (columns below); `pandas.read_parquet` |
+| `cases/<key16>/record.json` | the case's outcome: status, error and traceback, results, worker, attempts, run id |
+| `cases/<key16>/result.json` | `static`, `modes`: full results (per-beam arrays, clevis loads, hub reactions, joints; the modes with shapes), as `static --json` |
+| `cases/<key16>/run.mcap` | `simulate`: the run in the rotor node's recording layout (topics, frames, metadata; docs/ros.md) at `record_rate`, readable by `log info/plot/export/compare` (docs/logs.md) |
+| `sweep.json` | the sweep file (path, text, parsed analysis, override paths), package version and source digest, environment (Python, platform, library versions, cores, numba cache), counts, every case's key and status, and one entry per run (command, workers, times) |
+
+`<key16>`: the first 16 hex digits of the case key.  Each record is written last and atomically, so
+a record on disk is a complete case.
+
+## Report
+
+`sweep report DIR [--out DIR/report] [--x PATH] [--y COLUMN ...]` writes `table.md`, `table.csv`
+and PNG figures: one figure per group of results and varied parameter, the parameter on the x axis,
+one line per value of the other varied parameters.  A list-valued parameter is plotted by its
+component that varies (`snubbers[0].stiffness_translation[0]`).  Default groups: `modes` — mode
+frequencies, tip displacements, the blade-root clevis loads and hub reactions; `static` — the same
+without the frequencies; `simulate` — the blade-root clevis Fz harmonics 1P..NP and statistics, tip
+displacement maxima and RMS.  `--y` picks columns by shell pattern (`'mode_*_hz'`,
+`'clevis_blade_fz_N_*p'`), `--x` one parameter.  Failed and pending cases are listed, not plotted.
+
+## Columns of cases.parquet
+
+| column | meaning |
+|---|---|
+| `case` | case name (grid points `grid_<k>`, explicit cases by their `name`) |
+| `status` | `ok`, `failed` or `pending` (not run yet: interrupted) |
+| `error` | why a case failed (one line) |
+| `analysis` | `static`, `modes` or `simulate` |
+| `wall_time_s` | time the case took on its worker, s |
+| `attempts` | how many runs of the sweep have run this case |
+| `worker` | the Dask worker that ran it |
+| `kernel_compiles` | numba kernels compiled during the case (0 with a warm cache) |
+| `key` | the case key (SHA-256 of merged model text, scenario text, analysis settings) |
+| `result_file` | the case's result file, relative to DIR |
+| `set:<path>` | the value of every override path (a number, or the JSON text of a list) |
+
+Results (a failed case keeps only `converged`, `newton_iterations`, `residual`, `simulated_time_s`,
+`steps`: the last state it reached is not its result):
+
+"""
+
+
+def sweeps_reference() -> str:
+    """Markdown of docs/sweeps.md."""
+    rows = ["| column | unit | analyses | meaning |", "|---|---|---|---|"]
+    rows += [f"| `{c}` | {u} | {a} | {m} |" for c, u, a, m in COLUMNS]
+    return (INTRO.replace("{max_cases}", f"{MAX_CASES:,}") + "\n".join(rows)
+            + "\n\n## Sweep file fields\n\nGenerated from the validator.\n\n"
+            + render_markdown(SWEEP_SCHEMA))

@@ -1,0 +1,469 @@
+"""Design sweeps on Dask (issue 15): sweep files, override paths, the runner on a
+local cluster and on a real scheduler with two workers, resume after SIGINT and
+SIGKILL of the driver, bad sweep files, the report."""
+from __future__ import annotations
+
+import ast
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+pd = pytest.importorskip("pandas")
+pytest.importorskip("distributed", reason="the sweep runner needs dask and distributed (requirements/top.txt)")
+
+from bearingless_ros.analyses.modal import modal_analysis  # noqa: E402
+from bearingless_ros.analyses.static import solve_static  # noqa: E402
+from bearingless_ros.configuration.model_config import ModelConfig, build_system, load_config  # noqa: E402
+from bearingless_ros.sweeps import load_sweep  # noqa: E402
+from bearingless_ros.sweeps.case import harmonic_amplitudes, mode_scalars, steady_scalars  # noqa: E402
+from bearingless_ros.sweeps.spec import PathError, apply_override, parse_path  # noqa: E402
+from bearingless_ros.configuration.model_config import MODEL_SCHEMA  # noqa: E402
+
+SNUBBER = ROOT / "config" / "bo105_bmr_snubber.yaml"
+BMR = ROOT / "config" / "bo105_bmr.yaml"
+SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
+ENV = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
+       "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+SPEEDS = [0.0, 30.0, 44.506]
+STIFF = [[2.0e5, 1.0e6, 1.0e6], [8.0e5, 1.0e6, 1.0e6]]
+
+
+def _cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "bearingless_ros", *map(str, args)], capture_output=True, text=True,
+                          cwd=ROOT, env=ENV, timeout=timeout)
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def _grid_sweep(tmp: Path, analysis: str, extra: str = "") -> Path:
+    return _write(tmp / f"grid_{analysis}.yaml", f"""
+model: {SNUBBER}
+analysis: {{type: {analysis}{', modes: 6' if analysis == 'modes' else ''}}}
+grid:
+  rotor.rotor_speed: {SPEEDS}
+  snubbers[0].stiffness_translation: {STIFF}
+{extra}""")
+
+
+IMPOSSIBLE = """cases:
+  - name: impossible
+    set:
+      beams[name=blade].point_loads[0].force: [0.0, 0.0, 1.0e9]
+      solver.max_cutbacks: 3
+"""
+
+
+def _direct(speed: float, stiffness: list, analysis: str) -> dict:
+    """The same case solved directly through the API (no sweep machinery)."""
+    cfg = load_config(SNUBBER)
+    data = json.loads(json.dumps(cfg.data))
+    data["rotor"]["rotor_speed"] = speed
+    data["snubbers"][0]["stiffness_translation"] = stiffness
+    system, inputs, options = build_system(ModelConfig(str(SNUBBER), data))
+    sol = solve_static(system, inputs, options)
+    assert sol.report.converged
+    out = steady_scalars(sol)
+    if analysis == "modes":
+        out.update(mode_scalars(modal_analysis(system, sol, n_modes=6)))
+    return out
+
+
+def _assert_rows_equal_direct(df: pd.DataFrame, analysis: str) -> None:
+    ok = df[df.status == "ok"]
+    direct = {r.case: _direct(r["set:rotor.rotor_speed"], json.loads(r["set:snubbers[0].stiffness_translation"]),
+                              analysis) for _, r in ok.iterrows()}
+    cols = [c for c in next(iter(direct.values())) if not c.endswith("_kind")]
+    for c in cols:
+        got = ok[c].to_numpy(dtype=float)
+        want = np.array([direct[n][c] for n in ok.case])
+        scale = max(1.0, np.abs(want).max()) if c.endswith(("_N", "_Nm")) else np.abs(want).max()
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * scale, err_msg=c)
+    for c in (c for c in direct[ok.case.iloc[0]] if c.endswith("_kind")):
+        assert list(ok[c]) == [direct[n][c] for n in ok.case], c
+
+
+@pytest.fixture(scope="module")
+def grid_modes(tmp_path_factory):
+    """The 3 x 2 modes grid run in-process on the runner's LocalCluster (2 workers)."""
+    from bearingless_ros.sweeps.runner import run_sweep
+
+    tmp = tmp_path_factory.mktemp("grid")
+    sweep = load_sweep(_grid_sweep(tmp, "modes"))
+    out = tmp / "out"
+    run = run_sweep(sweep, out, workers=2, progress=False, say=lambda line: None)
+    return sweep, out, run
+
+
+def test_grid_modes_rows_equal_direct_api(grid_modes):
+    """Reference: every case solved directly (load_config, build_system,
+    solve_static, modal_analysis) in this process; tolerance 1e-12 relative
+    (1e-12 of the largest value of the column for near-zero entries).  The
+    workers load every kernel from the shared numba cache: no case compiles."""
+    sweep, out, run = grid_modes
+    assert run.counts == {"ok": 6, "failed": 0, "pending": 0} and run.computed == 6
+    df = pd.read_parquet(out / "cases.parquet")
+    assert list(df.case) == [f"grid_{k:04d}" for k in range(6)]
+    assert list(df["set:rotor.rotor_speed"]) == [s for s in SPEEDS for _ in STIFF]
+    _assert_rows_equal_direct(df, "modes")
+    assert (df.kernel_compiles == 0).all()
+    assert len(set(df.worker)) >= 1 and all(w.startswith("tcp://127.0.0.1:") for w in df.worker)
+    res = json.loads((out / df.result_file[5]).read_text())
+    assert res["modes"][0]["frequency_hz"] == df.mode_1_hz[5]
+    assert res["steady"]["beams"]["blade"]["displacements"][-1][2] == df.tip_blade_uz_m[5]
+    man = json.loads((out / "sweep.json").read_text())
+    assert man["package"]["version"] and man["environment"]["versions"]["distributed"].startswith("2026.8")
+    assert man["counts"]["ok"] == 6 and len(man["runs"]) == 1 and len(man["runs"][0]["workers"]) == 2
+    assert all(w["cache_dir"] == man["environment"]["numba_cache_dir"] for w in man["runs"][0]["workers"])
+
+
+def test_grid_static_cli_failure_recorded_others_succeed(tmp_path):
+    """`sweep SWEEP.yaml --out DIR` on the default LocalCluster: the static grid
+    rows equal the direct API solves (1e-12 relative); the case with an
+    impossible tip load (1e9 N, 3 cut-backs allowed) fails with its error in
+    the table, the six others succeed, exit code 1."""
+    f = _grid_sweep(tmp_path, "static", IMPOSSIBLE)
+    out = tmp_path / "out"
+    run = _cli("sweep", f, "--out", out, "--workers", "2")
+    assert run.returncode == 1, run.stderr
+    assert "Traceback" not in run.stderr
+    df = pd.read_parquet(out / "cases.parquet")
+    assert len(df) == 7 and list(df.status) == ["ok"] * 6 + ["failed"]
+    bad = df[df.case == "impossible"].iloc[0]
+    assert "did not converge" in bad.error and math.isnan(bad.tip_blade_uz_m)
+    _assert_rows_equal_direct(df, "static")
+    assert "6 ok, 1 failed" in run.stdout
+
+
+def test_report_table_and_figures(grid_modes, tmp_path, capsys):
+    """The report writes the table and one PNG per result group and varied
+    parameter; --x/--y narrow it to one figure; a bad --y is one line, exit 2."""
+    from bearingless_ros.cli import main
+
+    sweep, out, _ = grid_modes
+    assert main(["sweep", "report", str(out), "--out", str(tmp_path / "r")]) == 0
+    pngs = sorted(p.name for p in (tmp_path / "r").glob("*.png"))
+    assert "modes_vs_rotor.rotor_speed.png" in pngs
+    assert "modes_vs_snubbers_0_.stiffness_translation_0.png" in pngs
+    assert len(pngs) == 8                      # modes, tip, clevis_blade, hub vs each of the 2 parameters
+    assert all((tmp_path / "r" / p).stat().st_size > 5000 for p in pngs)
+    table = (tmp_path / "r" / "table.md").read_text()
+    assert table.count("| grid_") == 6
+    assert main(["sweep", "report", str(out), "--out", str(tmp_path / "r1"), "--x", "snubbers[0].stiffness_translation",
+                 "--y", "mode_[12]_hz"]) == 0
+    assert [p.name for p in (tmp_path / "r1").glob("*.png")] == ["selected_vs_snubbers_0_.stiffness_translation_0.png"]
+    capsys.readouterr()
+    assert main(["sweep", "report", str(out), "--y", "nope_*"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "nope_*" in err
+
+
+SCENARIO = """name: sine_load
+rotor_speed: [[0.0, 20.0]]
+loads:
+  - {beam: blade, at: end, force: [0.0, 0.0, 40.0], profile: sine, frequency: 9.5493}
+"""
+
+
+def _simulate_sweep(tmp: Path) -> Path:
+    _write(tmp / "scenario.yaml", SCENARIO)
+    return _write(tmp / "sim.yaml", f"""
+model: {SMALL}
+scenario: scenario.yaml
+analysis: {{type: simulate, duration: 0.36, dt: 2.0e-3, record_rate: 500}}
+grid:
+  scenario.loads[0].force: [[0.0, 0.0, 40.0], [0.0, 0.0, 80.0]]
+  beams[name=blade].section.EI_flap: [6.0e3, 1.2e4]
+""")
+
+
+def _start(args, **kw):
+    return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
+                            start_new_session=True, **kw)
+
+
+def _stop_group(proc) -> None:
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait(10)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            pass
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait(10)
+
+
+def test_scheduler_with_two_workers_equals_local_run(tmp_path):
+    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1
+    (random ports) run a small simulate sweep through --scheduler; every
+    result column equals the local-cluster run of the same sweep (same code,
+    same machine: 1e-12 relative).  Each case's MCAP is in the node's layout
+    (readable by `log info`) and holds every step (record_rate = 1/dt), so its
+    blade-root clevis Fz extremes equal the table's (1e-9 relative: Probe
+    multipliers vs the node's clevis loads); the 3P harmonic of a load at 3P
+    is the largest."""
+    from bearingless_ros.logs import RunLog
+    from bearingless_ros.sweeps.runner import run_sweep
+
+    f = _simulate_sweep(tmp_path)
+    dask = Path(sys.executable).parent / "dask"
+    sched_file = tmp_path / "scheduler.json"
+    procs = [_start([str(dask), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                     "--scheduler-file", str(sched_file)])]
+    try:
+        for _ in range(300):
+            if sched_file.exists() and sched_file.stat().st_size:
+                break
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        for _ in range(2):
+            procs.append(_start([str(dask), "worker", address, "--nthreads", "1", "--host", "127.0.0.1",
+                                 "--no-dashboard", "--name", f"w{len(procs)}"]))
+        remote = tmp_path / "remote"
+        run = _cli("sweep", f, "--out", remote, "--scheduler", address)
+        assert run.returncode == 0, run.stderr
+        man = json.loads((remote / "sweep.json").read_text())
+        assert man["runs"][-1]["scheduler"] == address and len(man["runs"][-1]["workers"]) == 2
+    finally:
+        for p in reversed(procs):
+            _stop_group(p)
+    local = tmp_path / "local"
+    res = run_sweep(load_sweep(f), local, workers=1, progress=False, say=lambda line: None)
+    assert res.counts["ok"] == 4
+    a, b = pd.read_parquet(remote / "cases.parquet"), pd.read_parquet(local / "cases.parquet")
+    assert list(a.case) == list(b.case) and list(a.key) == list(b.key) and (a.status == "ok").all()
+    results = [c for c in a.columns if c.startswith(("tip_", "clevis_", "hub_"))]
+    assert len(results) == 4 * 3 * 8 + 4 * 6 * 8 + 2 * 6 * 8
+    np.testing.assert_allclose(a[results].to_numpy(float), b[results].to_numpy(float), rtol=1e-12, atol=1e-15)
+    assert set(a.worker) <= {w["address"] for w in man["runs"][-1]["workers"]}
+    row = a.iloc[1]
+    mcap = remote / row.result_file
+    info = _cli("log", "info", mcap)
+    assert info.returncode == 0, info.stderr
+    assert "/clevis/blade/wrench" in info.stdout and "model 'small_rotor'" in info.stdout
+    with RunLog(mcap) as log:
+        d = log.load()
+    fz = d.clevis["blade"].values[:, 2]
+    assert len(fz) == 181                              # t = 0 and every step of 2 ms to 0.36 s
+    scale = np.abs(fz).max()
+    assert abs(fz.max() - row.clevis_blade_fz_N_max) <= 1e-9 * scale
+    assert abs(fz.min() - row.clevis_blade_fz_N_min) <= 1e-9 * scale
+    harmonics = [row[f"clevis_blade_fz_N_{k}p"] for k in range(1, 5)]
+    assert int(np.argmax(harmonics)) == 2
+
+
+def test_harmonic_amplitudes_exact():
+    """Reference: a signal that is a sum of harmonics of the azimuth (mean
+    3, 1P amplitude 2, 3P amplitude 0.5, phases arbitrary) over 1.4
+    revolutions of a non-uniform speed: amplitudes recovered to 1e-10; less
+    than one revolution gives NaN."""
+    t = np.linspace(0.0, 0.3, 400)
+    psi = 2 * np.pi * 1.4 * (t / 0.3) ** 1.2
+    v = 3.0 + 2.0 * np.cos(psi + 0.3) + 0.5 * np.sin(3 * psi - 1.0)
+    amp = harmonic_amplitudes(psi, v, 4)
+    np.testing.assert_allclose(amp, [2.0, 0.0, 0.5, 0.0], atol=1e-10)
+    assert np.isnan(harmonic_amplitudes(psi[:200], v[:200], 4)).all()
+
+
+def _records(out: Path) -> dict:
+    recs = {}
+    for f in (out / "cases").glob("*/record.json"):
+        r = json.loads(f.read_text())
+        recs[r["case"]] = r
+    return recs
+
+
+def _wait_records(out: Path, n: int, proc, timeout: float = 120.0) -> None:
+    t0 = time.monotonic()
+    while len(list((out / "cases").glob("*/record.json"))) < n:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - t0 < timeout, "the sweep made no progress"
+        time.sleep(0.05)
+
+
+def _children(pid: int) -> list[int]:
+    import psutil
+    try:
+        return [c.pid for c in psutil.Process(pid).children(recursive=True)]
+    except psutil.NoSuchProcess:
+        return []
+
+
+def _all_gone(pids: list[int], timeout: float = 20.0) -> bool:
+    import psutil
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        alive = [p for p in pids if psutil.pid_exists(p) and psutil.Process(p).status() != psutil.STATUS_ZOMBIE]
+        if not alive:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def test_resume_after_sigint_and_sigkill(tmp_path):
+    """Run 1 is stopped by Ctrl-C (SIGINT to the driver's whole process group,
+    as a terminal sends it): exit 130, the table has every case once (ok or
+    pending), the worker processes are gone.  Run 2 is killed with SIGKILL:
+    its workers exit too.  Run 3 finishes: every case present exactly once,
+    all ok, and no finished case was computed again (each record keeps the
+    run that computed it, attempts = 1)."""
+    speeds = [round(float(v), 3) for v in np.linspace(0.0, 44.506, 12)]
+    f = _write(tmp_path / "resume.yaml", f"""
+model: {BMR}
+analysis: {{type: modes, modes: 4}}
+grid:
+  rotor.rotor_speed: {speeds}
+""")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "bearingless_ros", "sweep", str(f), "--out", str(out), "--workers", "1"]
+    p1 = _start(cmd, cwd=ROOT)
+    try:
+        _wait_records(out, 2, p1)
+        kids = _children(p1.pid)
+        assert kids, "the local cluster's worker processes"
+        os.killpg(p1.pid, signal.SIGINT)
+        _, err = p1.communicate(timeout=60)
+    finally:
+        if p1.poll() is None:
+            _stop_group(p1)
+    assert p1.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err, err
+    assert _all_gone(kids), "worker processes left behind by Ctrl-C"
+    df = pd.read_parquet(out / "cases.parquet")
+    assert sorted(df.case) == sorted(f"grid_{k:04d}" for k in range(12))
+    first = {n: r for n, r in _records(out).items() if r["status"] == "ok"}
+    assert 2 <= len(first) < 12 and set(df[df.status == "ok"].case) == set(first)
+    assert set(df.status) <= {"ok", "pending"}
+
+    p2 = _start(cmd, cwd=ROOT)
+    try:
+        _wait_records(out, len(first) + 1, p2)
+        kids = _children(p2.pid)
+        p2.kill()
+        p2.wait(10)
+    finally:
+        _stop_group(p2)
+    assert _all_gone(kids), "worker processes outlived the SIGKILLed driver"
+    second = _records(out)
+    assert len(second) < 12, "run 2 finished before it was killed"
+
+    p3 = _cli(*cmd[3:])
+    assert p3.returncode == 0, p3.stderr
+    assert f"{len(second)} of 12 cases already finished" in p3.stderr
+    df = pd.read_parquet(out / "cases.parquet")
+    assert sorted(df.case) == sorted(f"grid_{k:04d}" for k in range(12)) and (df.status == "ok").all()
+    final = _records(out)
+    assert len(final) == 12
+    for name, rec in second.items():
+        assert final[name]["run"] == rec["run"] and final[name]["finished"] == rec["finished"], name
+    assert all(r["attempts"] == 1 for r in final.values())
+    assert len({r["run"] for r in final.values()}) == 3
+    man = json.loads((out / "sweep.json").read_text())
+    assert [r.get("interrupted") for r in man["runs"]] == [True, False]     # the killed run wrote nothing
+
+
+BAD = {
+    "unknown path": ("grid:\n  rotor.rotor_sped: [1.0, 2.0]\n", ["grid: rotor.rotor_sped", "unknown field"]),
+    "unknown case path": ("cases:\n  - name: tipload\n    set:\n      beams[name=blad].point_loads[0].force: [0, 0, 1]\n",
+                          ["case 'tipload'", "beams[name=blad]", "no item with name = 'blad'"]),
+    "item out of range": ("cases:\n  - set:\n      snubbers[3].stiffness_translation: [1, 1, 1]\n",
+                          ["case 'case_0'", "snubbers[3]", "no such item"]),
+    "wrong type": ("grid:\n  rotor.rotor_speed: [10.0, fast]\n",
+                   ["grid: rotor.rotor_speed[1] = fast", "model rotor.rotor_speed", "must be a number"]),
+    "wrong vector type": ("cases:\n  - name: v\n    set:\n      snubbers[0].stiffness_translation: 5.0\n",
+                          ["case 'v'", "snubbers[0].stiffness_translation", "must be a list of 3 numbers"]),
+    "empty grid axis": ("grid:\n  rotor.rotor_speed: []\n", ["grid: rotor.rotor_speed", "empty list of values"]),
+    "empty grid": ("grid: {}\n", ["grid", "empty grid"]),
+    "nothing to sweep": ("", ["give a grid and/or a list of cases"]),
+}
+
+
+@pytest.mark.parametrize("what", list(BAD))
+def test_bad_sweep_files_one_line_exit_2(tmp_path, what, capsys):
+    """Each bad sweep file is refused before anything runs: exit 2, one line
+    on stderr naming the file, the case or grid axis and the path; no
+    output directory is created."""
+    from bearingless_ros.cli import main
+
+    body, needles = BAD[what]
+    f = _write(tmp_path / "bad.yaml", f"model: {SNUBBER}\nanalysis: {{type: static}}\n{body}")
+    code = main(["sweep", str(f), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1, err
+    assert err.startswith(f"bearingless-rotor: sweep error: {f}: "), err
+    for n in needles:
+        assert n in err, (n, err)
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_base_model_cli(tmp_path):
+    """A sweep whose base model file does not exist: one line, exit 2, from
+    the installed command's code path (a subprocess)."""
+    f = _write(tmp_path / "s.yaml", "model: nope.yaml\nanalysis: {type: static}\ngrid: {rotor.rotor_speed: [1.0]}\n")
+    run = _cli("sweep", f, "--out", tmp_path / "out")
+    assert run.returncode == 2
+    assert run.stderr.strip() == f"bearingless-rotor: sweep error: {f}: model: nope.yaml: cannot read file (No such file or directory)"
+
+
+def test_override_paths():
+    """Paths parse into fields, indices and selectors; an override through a
+    YAML anchor changes only the place it names; a missing mapping is
+    created, a missing list item is an error naming the path."""
+    assert parse_path("beams[name=blade].point_loads[0].force") == [
+        ("field", "beams"), ("select", "name", "blade"), ("field", "point_loads"), ("index", 0), ("field", "force")]
+    for bad in ("", "rotor..speed", "beams[", "beams[-1]", "beams[x]", "1rotor"):
+        with pytest.raises(PathError):
+            parse_path(bad)
+    from bearingless_ros.configuration.model_config import read_yaml
+    data = read_yaml(BMR)
+    from bearingless_ros.sweeps.spec import _plain
+    data = _plain(data)
+    apply_override(data, MODEL_SCHEMA, parse_path("beams[name=flexbeam_1].sections[0].GJ"), 300.0)
+    assert data["beams"][0]["sections"][0]["GJ"] == 300.0 and data["beams"][1]["sections"][0]["GJ"] == 250.0
+    apply_override(data, MODEL_SCHEMA, parse_path("rotor.gravity[2]"), -9.81)
+    assert data["rotor"]["gravity"] == [0.0, 0.0, -9.81]
+    apply_override(data, MODEL_SCHEMA, parse_path("solver.tolerance"), 1e-9)
+    assert data["solver"] == {"load_steps": 2, "tolerance": 1e-9}
+    MODEL_SCHEMA.validate(data, "x", "")
+    with pytest.raises(PathError, match=r"beams\[7\]: no such item"):
+        apply_override(data, MODEL_SCHEMA, parse_path("beams[7].name"), "x")
+    with pytest.raises(PathError, match="unknown field"):
+        apply_override(data, MODEL_SCHEMA, parse_path("beams[0].geometry.keypointz"), [])
+
+
+def test_docs_sweeps_md_is_current():
+    """docs/sweeps.md is generated from the validator; regenerate with
+    `python tools/gen_config_docs.py` when this fails."""
+    from bearingless_ros.sweeps.docs import sweeps_reference
+    assert (ROOT / "docs" / "sweeps.md").read_text() == sweeps_reference()
+
+
+def test_lower_layers_do_not_import_the_sweep_runner():
+    """mechanics, analyses, configuration and the runtime import neither the
+    sweeps adapter nor Dask."""
+    pkg = ROOT / "bearingless_ros"
+    files = [*pkg.glob("mechanics/*.py"), *pkg.glob("analyses/*.py"), *pkg.glob("configuration/*.py"),
+             pkg / "runtime.py", pkg / "blades.py"]
+    for f in files:
+        for node in ast.walk(ast.parse(f.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            for n in names:
+                assert "sweeps" not in n and not n.startswith(("dask", "distributed")), (f, n)
