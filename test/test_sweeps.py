@@ -235,6 +235,9 @@ def test_scheduler_with_two_workers_equals_local_run(tmp_path):
         for _ in range(2):
             procs.append(_start([str(dask), "worker", address, "--nthreads", "1", "--host", "127.0.0.1",
                                  "--no-dashboard", "--name", f"w{len(procs)}"]))
+        from distributed import Client
+        with Client(address, timeout="30s") as c:          # both workers up before the sweep starts
+            c.wait_for_workers(2, timeout=120)
         remote = tmp_path / "remote"
         run = _cli("sweep", f, "--out", remote, "--scheduler", address)
         assert run.returncode == 0, run.stderr
@@ -442,6 +445,17 @@ def test_override_paths():
     apply_override(data, MODEL_SCHEMA, parse_path("solver.tolerance"), 1e-9)
     assert data["solver"] == {"load_steps": 2, "tolerance": 1e-9}
     MODEL_SCHEMA.validate(data, "x", "")
+    # through a sweep file: the anchored flexbeam sections of bo105_bmr are two places
+    f = ROOT / "test" / "data" / "_anchor_sweep.yaml"
+    try:
+        f.write_text(f"model: {BMR}\nanalysis: {{type: static}}\ngrid:\n  beams[name=flexbeam_1].sections[0].GJ: [300.0]\n")
+        case = load_sweep(f, build=False).cases[0]
+    finally:
+        f.unlink()
+    from bearingless_ros.configuration.model_config import yaml_load
+    merged = yaml_load(case.model_yaml)
+    assert [b["sections"][0]["GJ"] for b in merged["beams"][:2]] == [300.0, 250.0]
+    assert "extends" not in merged and "&" not in case.model_yaml
     with pytest.raises(PathError, match=r"beams\[7\]: no such item"):
         apply_override(data, MODEL_SCHEMA, parse_path("beams[7].name"), "x")
     with pytest.raises(PathError, match="unknown field"):
