@@ -109,6 +109,8 @@ setup(
             "ros-jazzy-rmw-fastrtps-cpp",
         ],
         "test": ["pytest>=7", "pytest-timeout"],
+        # design sweeps (bearingless-rotor sweep): the Dask cluster, the results table
+        "sweeps": ["dask>=2024.1", "distributed>=2024.1", "pandas>=2.0", "pyarrow>=14", "mcap>=1.1"],
     },
     zip_safe=False,
     cmdclass={"install": install_and_precompile, "precompile_kernels": precompile_kernels,
