@@ -85,13 +85,15 @@ def _assert_rows_equal_direct(df: pd.DataFrame, analysis: str) -> None:
     ok = df[df.status == "ok"]
     direct = {r.case: _direct(r["set:rotor.rotor_speed"], json.loads(r["set:snubbers[0].stiffness_translation"]),
                               analysis) for _, r in ok.iterrows()}
-    cols = [c for c in next(iter(direct.values())) if not c.endswith("_kind")]
-    for c in cols:
+    cols = list(dict.fromkeys(c for d in direct.values() for c in d))    # kinds of modes differ between cases
+    assert set(cols) <= set(df.columns)
+    for c in (c for c in cols if not c.endswith("_kind")):
         got = ok[c].to_numpy(dtype=float)
-        want = np.array([direct[n][c] for n in ok.case])
-        scale = max(1.0, np.abs(want).max()) if c.endswith(("_N", "_Nm")) else np.abs(want).max()
+        want = np.array([direct[n].get(c, np.nan) for n in ok.case])
+        scale = np.nanmax(np.abs(want))
+        scale = max(1.0, scale) if c.endswith(("_N", "_Nm")) else scale
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * scale, err_msg=c)
-    for c in (c for c in direct[ok.case.iloc[0]] if c.endswith("_kind")):
+    for c in (c for c in cols if c.endswith("_kind")):
         assert list(ok[c]) == [direct[n][c] for n in ok.case], c
 
 
@@ -133,7 +135,8 @@ def test_grid_static_cli_failure_recorded_others_succeed(tmp_path):
     """`sweep SWEEP.yaml --out DIR` on the default LocalCluster: the static grid
     rows equal the direct API solves (1e-12 relative); the case with an
     impossible tip load (1e9 N, 3 cut-backs allowed) fails with its error in
-    the table, the six others succeed, exit code 1."""
+    the table, the six others succeed, exit code 1.  A rerun retries only the
+    failed case."""
     f = _grid_sweep(tmp_path, "static", IMPOSSIBLE)
     out = tmp_path / "out"
     run = _cli("sweep", f, "--out", out, "--workers", "2")
@@ -145,6 +148,13 @@ def test_grid_static_cli_failure_recorded_others_succeed(tmp_path):
     assert "did not converge" in bad.error and math.isnan(bad.tip_blade_uz_m)
     _assert_rows_equal_direct(df, "static")
     assert "6 ok, 1 failed" in run.stdout
+    # a rerun skips the six finished cases and retries the failed one
+    before = _records(out)
+    again = _cli("sweep", f, "--out", out, "--workers", "1", "--quiet")
+    assert again.returncode == 1 and "6 of 7 cases already finished" in again.stderr, again.stderr
+    after = _records(out)
+    assert after["impossible"]["attempts"] == 2 and after["impossible"]["run"] != before["impossible"]["run"]
+    assert all(after[n] == before[n] for n in before if n != "impossible")
 
 
 def test_report_table_and_figures(grid_modes, tmp_path, capsys):
@@ -157,7 +167,7 @@ def test_report_table_and_figures(grid_modes, tmp_path, capsys):
     pngs = sorted(p.name for p in (tmp_path / "r").glob("*.png"))
     assert "modes_vs_rotor.rotor_speed.png" in pngs
     assert "modes_vs_snubbers_0_.stiffness_translation_0.png" in pngs
-    assert len(pngs) == 8                      # modes, tip, clevis_blade, hub vs each of the 2 parameters
+    assert len(pngs) == 10            # modes, modes_by_kind, tip, clevis_blade, hub vs each of the 2 parameters
     assert all((tmp_path / "r" / p).stat().st_size > 5000 for p in pngs)
     table = (tmp_path / "r" / "table.md").read_text()
     assert table.count("| grid_") == 6

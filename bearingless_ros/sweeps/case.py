@@ -57,6 +57,8 @@ COLUMNS = (
     ("mode_<k>_hz", "Hz", "modes", "damped frequency of mode k (k = 1 lowest), rotating frame"),
     ("mode_<k>_damping", "", "modes", "damping ratio of mode k"),
     ("mode_<k>_kind", "", "modes", "dominant motion of mode k: flap, lag, axial or torsion"),
+    ("flap_<n>_hz, lag_<n>_hz, torsion_<n>_hz, axial_<n>_hz", "Hz", "modes",
+     "frequency of the n-th mode of each kind among the computed modes (`lag_1_hz`: the first lag mode)"),
     ("<quantity>_min, _max, _mean, _rms", "as the quantity", "simulate",
      "statistics over the window of every steady-state quantity above (RMS about zero, as `log info`)"),
     ("<quantity>_<n>p", "as the quantity", "simulate",
@@ -99,11 +101,18 @@ def steady_scalars(sol) -> dict:
 
 
 def mode_scalars(result) -> dict:
+    """The modes of a row: ``mode_<k>_*`` in frequency order, and
+    ``<kind>_<n>_hz``, the n-th mode of each kind (``lag_1_hz``: the first
+    lag mode, whichever its place in the frequency order at this case)."""
     out: dict = {}
     for k, m in enumerate(result.modes, start=1):
         out[f"mode_{k}_hz"] = float(m.frequency_hz)
         out[f"mode_{k}_damping"] = float(m.damping_ratio)
         out[f"mode_{k}_kind"] = m.kind
+    seen: dict[str, int] = {}
+    for m in result.modes:
+        seen[m.kind] = seen.get(m.kind, 0) + 1
+        out[f"{m.kind}_{seen[m.kind]}_hz"] = float(m.frequency_hz)
     return out
 
 

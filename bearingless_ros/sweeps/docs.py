@@ -143,7 +143,7 @@ a record on disk is a complete case.
 and PNG figures: one figure per group of results and varied parameter, the parameter on the x axis,
 one line per value of the other varied parameters.  A list-valued parameter is plotted by its
 component that varies (`snubbers[0].stiffness_translation[0]`).  Default groups: `modes` — mode
-frequencies, tip displacements, the blade-root clevis loads and hub reactions; `static` — the same
+frequencies in frequency order and by kind (first lag, first flap, ...), tip displacements, the blade-root clevis loads and hub reactions; `static` — the same
 without the frequencies; `simulate` — the blade-root clevis Fz harmonics 1P..NP and statistics, tip
 displacement maxima and RMS.  `--y` picks columns by shell pattern (`'mode_*_hz'`,
 `'clevis_blade_fz_N_*p'`), `--x` one parameter.  Failed and pending cases are listed, not plotted.

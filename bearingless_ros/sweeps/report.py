@@ -97,6 +97,8 @@ def default_columns(analysis: str, columns: list[str]) -> dict[str, list[str]]:
     if analysis in ("static", "modes"):
         if analysis == "modes":
             groups["modes"] = [c for c in columns if re.fullmatch(r"mode_\d+_hz", c)][:MAX_PANELS]
+            groups["modes_by_kind"] = sorted((c for c in columns if re.fullmatch(r"(flap|lag|torsion|axial)_\d+_hz", c)),
+                                             key=lambda c: (int(c.split("_")[1]), c))[:MAX_PANELS]
         groups["tip"] = [f"tip_{b}_uz_m" for b in beams]
         for c, root in roots:
             groups[f"{c}_{root}"] = [f"{c}_{root}_{k}" for k in ("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")]
