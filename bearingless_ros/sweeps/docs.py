@@ -164,6 +164,11 @@ displacement maxima and RMS.  `--y` picks columns by shell pattern (`'mode_*_hz'
 | `result_file` | the case's result file, relative to DIR |
 | `set:<path>` | the value of every override path (a number, or the JSON text of a list) |
 
+The harmonics are a least-squares fit of a mean and 1P..NP cosines and sines of the azimuth (the
+integral of the recorded rotor speed) over the window: give `statistics_from` past the start
+transient and a `duration` that leaves several whole revolutions in the window (fewer than one gives
+NaN).
+
 Results (a failed case keeps only `converged`, `newton_iterations`, `residual`, `simulated_time_s`,
 `steps`: the last state it reached is not its result):
 
