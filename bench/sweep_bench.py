@@ -58,27 +58,34 @@ def run_loop(sweep, out: Path) -> dict:
     from bearingless_ros.sweeps.case import run_case
     from bearingless_ros.sweeps.store import SweepStore
 
-    times = []
+    times, cpu = [], []
     with SweepStore(out) as store:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for c in sweep.cases:
             t1 = time.perf_counter()
             o = run_case(c.task(sweep))
             assert o["status"] == "ok", o["error"]
             store.save(c, o, "loop", None)
             times.append(time.perf_counter() - t1)
+            cpu.append(o["cpu_time_s"])
         total = time.perf_counter() - t0
-    return {"case_phase_s": total, "median_case_s": statistics.median(times)}
+        driver_cpu = time.process_time() - c0
+    return {"case_phase_s": total, "median_case_s": statistics.median(times), "case_cpu_s": sum(cpu),
+            "process_cpu_s": driver_cpu}
 
 
 def run_dask(sweep, out: Path, workers: int) -> dict:
     from bearingless_ros.sweeps.runner import run_sweep
 
-    t0 = time.perf_counter()
+    import json
+
+    t0, c0 = time.perf_counter(), time.process_time()
     res = run_sweep(sweep, out, workers=workers, progress=False, say=lambda line: None)
-    wall = time.perf_counter() - t0
+    wall, driver_cpu = time.perf_counter() - t0, time.process_time() - c0
     assert res.counts["ok"] == len(sweep.cases), res.counts
-    return {"case_phase_s": res.case_phase_s, "overhead_s": wall - res.case_phase_s}
+    cpu = sum(json.loads(f.read_text())["cpu_time_s"] for f in out.glob("cases/*/record.json"))
+    return {"case_phase_s": res.case_phase_s, "overhead_s": wall - res.case_phase_s, "case_cpu_s": cpu,
+            "process_cpu_s": driver_cpu}
 
 
 def main() -> None:
@@ -103,7 +110,9 @@ def main() -> None:
                 rows[label].append(fig)
                 extra = f", cluster start+stop {fig['overhead_s']:.2f} s" if "overhead_s" in fig else ""
                 print(f"round {r + 1} {label:7s}: {fig['case_phase_s']:6.2f} s for {n} cases "
-                      f"({n / fig['case_phase_s']:5.2f} cases/s){extra}; load average before {la:.2f}", flush=True)
+                      f"({n / fig['case_phase_s']:5.2f} cases/s){extra}; CPU in the cases {fig['case_cpu_s']:.2f} s, "
+                      f"of this (driver) process {fig['process_cpu_s']:.2f} s; load average before {la:.2f}",
+                      flush=True)
                 shutil.rmtree(out, ignore_errors=True)
         best = {k: min(f["case_phase_s"] for f in v) for k, v in rows.items()}
         med = {k: statistics.median(f["case_phase_s"] for f in v) for k, v in rows.items()}
@@ -117,6 +126,10 @@ def main() -> None:
             over = (t["dask 1"] - t["loop"]) / n
             print(f"  {tag:6s}: parallel efficiency on 2 workers {eff * 100:5.1f} % (goal >= 85 %); Dask overhead "
                   f"per case {over * 1e3:+.1f} ms = {over / (t['loop'] / n) * 100:+.1f} % of a case (goal <= 5 %)")
+        for k in rows:
+            print(f"  {k:7s} CPU per case in the case {statistics.median(f['case_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms, "
+                  f"driver process CPU per case {statistics.median(f['process_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms "
+                  "(loop: the cases themselves; Dask: client, scheduler and file writes, with start-up)")
         print(f"  cluster start + stop: {statistics.median(f['overhead_s'] for f in rows['dask 1']):.2f} s (1 worker), "
               f"{statistics.median(f['overhead_s'] for f in rows['dask 2']):.2f} s (2 workers)")
     finally:

@@ -386,7 +386,7 @@ def run_case(task: dict) -> dict:
     """Run one case (a task from ``Case.task``); never raises: a failure
     (solver divergence, any error) is returned as ``status: failed`` with
     a one-line ``error`` and the traceback."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     n0 = len(compile_cache.compile_events())
     files: dict[str, bytes] = {}
     row: dict = {}
@@ -402,7 +402,8 @@ def run_case(task: dict) -> dict:
         row = {k: v for k, v in row.items() if k in _PROGRESS}
     new = compile_cache.compile_events()[n0:]
     out.update({"status": "failed" if error else "ok", "error": error, "traceback": tb, "results": row,
-                "files": files, "wall_time_s": time.perf_counter() - t0, "kernel_compiles": len(new),
+                "files": files, "wall_time_s": time.perf_counter() - t0,
+                "cpu_time_s": time.process_time() - c0, "kernel_compiles": len(new),
                 "kernel_compile_s": sum(s for _, s in new)})
     return out
 
