@@ -20,7 +20,8 @@ def _random_case(rng, n=6):
     Mm = r(n, 6, 6) * 0.3
     args = dict(frames=frames, compliance=S, mass=Mm, half_lengths=np.abs(r(n)) + 0.1,
                 centres=r(n, 3), f_dead=r(n, 3), m_dead=r(n, 3), f_follower=r(n, 3),
-                m_follower=r(n, 3), first_mass_moment=r(n, 3), R0=rotation_matrix(r(3)),
+                m_follower=r(n, 3), first_mass_moment=r(n, 3),
+                R0=np.array([rotation_matrix(r(3)) for _ in range(n)]),      # one chart per element
                 omega=r(3), gravity=r(3))
     return r(n, 18) * 0.5, r(n, 18) * 0.5, args
 
@@ -71,6 +72,6 @@ def test_undeformed_curved_twisted_beam_is_at_rest():
     args = dict(frames=mesh.frames, compliance=np.repeat(np.eye(6)[None], n, 0),
                 mass=np.repeat(np.eye(6)[None], n, 0), half_lengths=mesh.lengths / 2,
                 centres=mesh.x_centres, f_dead=z, m_dead=z, f_follower=z, m_follower=z,
-                first_mass_moment=z, R0=np.eye(3), omega=np.zeros(3), gravity=np.zeros(3))
+                first_mass_moment=z, R0=np.repeat(np.eye(3)[None], n, 0), omega=np.zeros(3), gravity=np.zeros(3))
     res, _, _ = _eval(np.zeros((n, 18)), np.zeros((n, 18)), args)
     assert np.max(np.abs(res)) < 1e-15

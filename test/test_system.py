@@ -77,3 +77,116 @@ def test_rest_state_without_loads_is_a_solution():
     r, _, _ = sys_.residual(np.zeros(sys_.n), np.zeros(sys_.n), Inputs(load_factor=0.0),
                             np.array([1.0, 0, 0, 0]))
     assert np.abs(r).max() < 1e-15
+
+
+def _rescaled(sys_, rng):
+    """A random state (x, xdot) in charts of its own per element and point:
+    charts centred on a random state (``local_chart``), then new random
+    parameters (up to ~1 rad) in them, so every element and point chart
+    differs from its neighbours' and from the identity."""
+    x = rng.normal(size=sys_.n) * 0.2
+    q0 = wm_to_quaternion(rotation_vector_to_wm(np.array([0.2, -0.4, 0.9])))
+    big = sys_.rechart(x, q0, q0)
+    cols = sys_.rotation_columns()
+    big[cols] = rng.normal(size=cols.shape) * 2.0                    # rotations of ~1 rad and more
+    q = sys_.local_chart(big, q0)
+    x = sys_.rechart(big, q0, q)
+    x[cols] += rng.normal(size=cols.shape) * 0.2
+    return x, rng.normal(size=sys_.n) * 0.2, q
+
+
+def test_assembled_jacobian_is_exact_in_per_element_and_point_charts(rng):
+    """The same finite-difference check (step 1e-6, tolerance 1e-6 relative
+    to the largest entry) on a state whose rotation parameters are rescaled:
+    every element and every point in a chart of its own (``local_chart``),
+    so the chart transfer of the compatibility rows, the follower loads,
+    the joints and the snubber all use point charts."""
+    sys_ = _model()
+    x, xd, q = _rescaled(sys_, rng)
+    assert q.shape == (sys_.n_charts, 4)
+    assert len({tuple(np.round(r, 12)) for r in q}) > 0.8 * sys_.n_charts   # (nearly) all charts differ
+    inp = Inputs(rotor_speed=3.0, load_factor=0.7)
+    r, vx, vxd = sys_.residual(x, xd, inp, q, True)
+    Jx = sys_.csc(vx.copy(), scaled=False).toarray()
+    Jxd = sys_.csc(vxd.copy(), scaled=False).toarray()
+    eps = 1e-6
+    fdx = np.zeros_like(Jx)
+    fdxd = np.zeros_like(Jx)
+    for c in range(sys_.n):
+        e = np.zeros(sys_.n)
+        e[c] = eps
+        fdx[:, c] = (sys_.residual(x + e, xd, inp, q)[0] - sys_.residual(x - e, xd, inp, q)[0]) / (2 * eps)
+        fdxd[:, c] = (sys_.residual(x, xd + e, inp, q)[0] - sys_.residual(x, xd - e, inp, q)[0]) / (2 * eps)
+    scale = np.abs(Jx).max()
+    assert np.abs(Jx - fdx).max() < 1e-6 * scale
+    assert np.abs(Jxd - fdxd).max() < 1e-6 * scale
+
+
+def test_point_charts_do_not_change_the_solution():
+    """Points carry their rotations in charts of their own; re-expressing a
+    converged state's points in arbitrary other charts (element charts
+    kept, so the discrete equations are the same) leaves it converged
+    (scaled residual < 1e-9) with the same deformed shape and loads.
+    Reference: the solution of the undeformed-chart solve.  The snubber's
+    two points keep their chart: its rotational spring acts on the
+    difference of their parameters (paper Eq. 13), which is chart-dependent
+    beyond first order."""
+    from bearingless_ros.analyses.static import solve_static
+    from bearingless_ros.analyses.results import beam_results, joint_loads
+
+    sys_ = _model()
+    sol = solve_static(sys_, Inputs(rotor_speed=3.0))
+    assert sol.report.converged
+    rng = np.random.default_rng(7)
+    q = sys_.full_chart(sol.q_ref).copy()
+    ne = sys_.n_elements
+    turns = rng.normal(size=(sys_.n_charts - ne, 3)) * 1.5
+    q[ne:] = np.array([wm_to_quaternion(rotation_vector_to_wm(t)) for t in turns])
+    q[ne:] = q[ne:][sys_._chart_rep[ne:] - ne]                         # tied points share a chart
+    for sn in sys_.snubbers:
+        for ref in (sn.t, sn.f):
+            q[sys_.point_chart(ref)] = sys_.full_chart(sol.q_ref)[0]
+    x = sys_.rechart(sol.x, sol.q_ref, q)
+    assert not np.allclose(x, sol.x)
+    r, _, _ = sys_.residual(x, np.zeros(sys_.n), Inputs(rotor_speed=3.0), q)
+    assert np.max(np.abs(r / sys_.row_scale)) < 1e-9
+    a, b = beam_results(sys_, sol.x, sol.q_ref), beam_results(sys_, x, q)
+    for name in a:
+        assert np.allclose(a[name].points, b[name].points, atol=1e-12)
+        assert np.allclose(a[name].orientations, b[name].orientations, atol=1e-12)
+    ja, jb = joint_loads(sys_, sol.x, sol.q_ref), joint_loads(sys_, x, q)
+    for name in ja:
+        assert np.allclose(ja[name].force_local, jb[name].force_local, atol=1e-9)
+
+
+def test_recharted_rates_keep_the_inertial_terms():
+    """``rechart_rates`` carries a state and its rates to new charts (the
+    integrator's re-centring): the element rotations and their body angular
+    velocities are unchanged, so every residual row that does not hold a
+    rotation in parameters (all but the rotation-compatibility rows and the
+    joints' rotation rows) is the same to round-off, inertial terms
+    (momentum rates, Coriolis) included.  Model without the snubber (its
+    rotational law compares parameters)."""
+    sys_ = _model()
+    sys_ = StructuralSystem(sys_.beams, sys_.joints, [], sys_.point_loads, gravity=(0.0, 0.0, -9.81))
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=sys_.n) * 0.3
+    xd = rng.normal(size=sys_.n) * 0.3
+    q0 = np.array([1.0, 0.0, 0.0, 0.0])
+    q1 = sys_.local_chart(x, q0)
+    x1, xd1 = sys_.rechart_rates(x, xd, q0, q1)
+    inp = Inputs(rotor_speed=2.0, load_factor=0.5)
+    r0 = sys_.residual(x, xd, inp, q0)[0]
+    r1 = sys_.residual(x1, xd1, inp, q1)[0]
+    changed = set(sys_.elem_rows[:, 9:12].ravel()) | set(sys_.elem_rows[:, 21:24].ravel())
+    for j, rows in zip(sys_.joints, sys_.joint_rows):
+        changed |= set(rows[j.n_translation:])
+    # follower point loads turn with the point rotation, which the one-point
+    # rule computes from the element chart: leave their rows out too
+    for ld in sys_.point_loads:
+        if ld.follower:
+            changed |= set(sys_.layout(ld.beam).eq_rows[ld.point])
+    keep = np.array(sorted(set(range(sys_.n)) - changed))
+    assert len(keep) > 0.6 * sys_.n
+    assert np.abs(r1[keep] - r0[keep]).max() < 1e-12 * max(1.0, np.abs(r0).max())
+    assert np.abs(r1 - r0).max() > 1e-6                                # the others do change

@@ -40,7 +40,7 @@ from numba import njit
 from ..mechanics import assembly as asm
 from .newton import FactorCache
 from .sparse_lu import SparseLU, coo_to_permuted, lu_solve, refactor
-from .static import StaticOptions, solve_static
+from .static import StaticOptions, chart_angle, solve_static
 
 __all__ = ["TimeOptions", "StepReport", "IntegrationError", "Integrator", "generalized_alpha"]
 
@@ -81,6 +81,10 @@ class TimeOptions:
     predictor : ``extrapolated`` (default: constant rates plus the
         extrapolated corrections of the last two steps) or ``constant``
         (constant rates only), the starting point of each step's iteration
+    recentre_angle : between runs (and before retrying a failed step) the
+        rotation charts are re-centred element by element and point by point
+        when some rotation unknown is further than this from its chart's
+        reference (rad); ``Integrator`` docstring
     """
 
     rho_inf: float = 0.8
@@ -92,6 +96,7 @@ class TimeOptions:
     verify_every: int = 8
     refresh_cost: float = 6.0
     predictor: str = "extrapolated"
+    recentre_angle: float = 0.75 * np.pi
 
     def __post_init__(self) -> None:
         if self.predictor not in ("extrapolated", "constant"):
@@ -149,7 +154,9 @@ class Integrator:
     ----------
     system : the model (its point loads are managed by the integrator)
     x0, xdot0 : initial state and rates, shape (n,)
-    q_ref : rotation chart of the state (kept fixed during the run)
+    q_ref : rotation charts of the state (one quaternion (4,), or one per
+        element and point, ``system.n_charts`` x 4); ``self.q_ref`` is always
+        the per-chart array
     inputs : operating inputs at ``t0`` (rotor speed, rad/s)
     loads : point loads acting at ``t0``
 
@@ -163,6 +170,20 @@ class Integrator:
     one simplified-Newton correction on the reused matrix usually meets the
     tolerance.  The predictor changes the starting point of the iteration
     only, never the equations it solves.
+
+    Rotations of any size: the charts are constant within a compiled run.
+    At the start of every ``run``/``step``, and before a failing step is
+    halved, the integrator checks how far the rotation unknowns are from
+    their charts; past ``options.recentre_angle`` every element and point
+    gets a chart centred on its current rotation
+    (``StructuralSystem.local_chart``) and the state is carried over
+    exactly: the parameters by ``rechart`` (the same rotations), their rates
+    by ``dp' = Q^{-1}(p') Q(p) dp`` (the same angular velocities), all other
+    unknowns and rates unchanged.  The generalized-alpha step then continues
+    from that state in the new charts; the predictor history, which is in the
+    old charts, is dropped (it only sets the starting point of the next
+    step's iteration) and the Newton matrix is refactored.  ``recentrings``
+    counts them.
     """
 
     def __init__(self, system: StructuralSystem, x0: np.ndarray, xdot0: np.ndarray, q_ref: np.ndarray,
@@ -174,7 +195,8 @@ class Integrator:
         self.t = float(t0)
         self.x = np.array(x0, dtype=float)
         self.xdot = np.array(xdot0, dtype=float)
-        self.q_ref = np.array(q_ref, dtype=float)
+        self.q_ref = system.full_chart(q_ref).copy()
+        self.recentrings = 0
         self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
         self.loads = _load_list(loads)
         self._cache = FactorCache()
@@ -210,11 +232,28 @@ class Integrator:
     def _saved(self) -> tuple:
         return (self.t, self.x.copy(), self.xdot.copy(), self.inputs, list(self.loads), self.steps,
                 self.last_report, self._d1.copy(), self._d2.copy(), self._hist, self._hist_dt,
-                self._state.copy())
+                self._state.copy(), self.q_ref, self.recentrings)
 
     def _restore(self, saved: tuple) -> None:
+        q_ref = self.q_ref
         (self.t, self.x, self.xdot, self.inputs, self.loads, self.steps, self.last_report, self._d1,
-         self._d2, self._hist, self._hist_dt, self._state) = saved
+         self._d2, self._hist, self._hist_dt, self._state, self.q_ref, self.recentrings) = saved
+        if self.q_ref is not q_ref:
+            self._cache.clear()            # the Newton matrix belongs to the other charts
+
+    def _recentre(self) -> bool:
+        """Re-centre the rotation charts on the current state if some rotation
+        unknown is further than ``options.recentre_angle`` from its chart
+        (class docstring); returns whether it did."""
+        if chart_angle(self.system, self.x) <= self.options.recentre_angle:
+            return False
+        q_new = self.system.local_chart(self.x, self.q_ref)
+        self.x, self.xdot = self.system.rechart_rates(self.x, self.xdot, self.q_ref, q_new)
+        self.q_ref = q_new
+        self._hist = 0
+        self._cache.clear()
+        self.recentrings += 1
+        return True
 
     def warm_up(self, dt: float) -> None:
         """Take two steps of ``dt`` and undo them: compiles the stepping kernels
@@ -254,6 +293,7 @@ class Integrator:
         n_steps = int(n_steps)
         if n_steps < 1:
             raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        self._recentre()
         speeds = np.empty(n_steps + 1)
         speeds[0] = self.inputs.rotor_speed
         speeds[1:] = speeds[0] if rotor_speeds is None else np.asarray(rotor_speeds, dtype=float).reshape(n_steps)
@@ -336,6 +376,8 @@ class Integrator:
             nfact += nf
             subs += done
             if status == _DONE:
+                continue
+            if self._recentre():               # deep in a chart: new charts, then the same step again
                 continue
             # step k0 failed: two half steps (the step's own end values)
             if depth >= self.options.max_cutbacks:

@@ -43,12 +43,11 @@ def kinetic_energy(system: StructuralSystem, x: np.ndarray) -> float:
 def _snubber_relative(system: StructuralSystem, s, x: np.ndarray, xdot: np.ndarray, q_ref):
     """The snubber's relative motion and its current (turned) K and C."""
     from ..mechanics.connections import snubber_relative_motion
-    from ..mechanics.rotations import quaternion_to_matrix
     ct, cf = system.point_columns(s.t), system.point_columns(s.f)
     d = system.undeformed_position(s.t) - system.undeformed_position(s.f)
     Kb, _, Cb, _ = s.matrices()
-    return snubber_relative_motion(x[ct], x[cf], xdot[ct], xdot[cf], d,
-                                   quaternion_to_matrix(np.asarray(q_ref, dtype=float)), Kb, Cb)
+    R0 = system.chart_matrix(q_ref)[system.point_chart(s.f)]     # t and f share this chart
+    return snubber_relative_motion(x[ct], x[cf], xdot[ct], xdot[cf], d, np.ascontiguousarray(R0), Kb, Cb)
 
 
 def snubber_energy(system: StructuralSystem, x: np.ndarray, q_ref=(1.0, 0.0, 0.0, 0.0)) -> float:

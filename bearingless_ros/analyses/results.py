@@ -98,25 +98,23 @@ class JointLoad(_Plain):
 
 
 
-def _total_quaternions(q_ref: np.ndarray, params: np.ndarray) -> np.ndarray:
-    return np.array([quaternion_multiply(q_ref, wm_to_quaternion(p)) for p in params])
-
-
 def beam_results(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
                  states: dict | None = None) -> dict[str, BeamResult]:
-    """Per-beam result arrays of state ``x`` in chart ``q_ref`` (``states``:
+    """Per-beam result arrays of state ``x`` in the charts ``q_ref`` (``states``:
     precomputed ``system.point_states``)."""
     states = system.point_states(x, q_ref) if states is None else states
-    q_ref = np.asarray(q_ref, dtype=float)
+    charts = system.full_chart(q_ref)
     out = {}
     for lay in system.layouts:
         b = lay.beam
         u, th = states[b.name]
-        qt, _, orient = section_frames(q_ref, np.ascontiguousarray(th), b.mesh.point_frames)
+        erows, prows = system.chart_rows(b.name)
+        qt, _, orient = section_frames(charts[prows], np.ascontiguousarray(th), b.mesh.point_frames)
         xe = x[lay.elem_cols]
         F = xe[:, el.F:el.F + 3]
         M = xe[:, el.M:el.M + 3]
-        _, A, _ = section_frames(q_ref, np.ascontiguousarray(xe[:, el.THETA:el.THETA + 3]), b.mesh.frames)
+        _, A, _ = section_frames(charts[erows], np.ascontiguousarray(xe[:, el.THETA:el.THETA + 3]),
+                                 b.mesh.frames)
         out[b.name] = BeamResult(
             name=b.name,
             s=b.mesh.s_points.copy(),
@@ -142,10 +140,7 @@ def joint_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> d
         nt = j.n_translation
         f = np.asarray(j.axes, dtype=float).T @ lam[:nt]
         m = lam[nt:] if j.rotation else np.zeros(3)
-        _, th = states[j.slave.beam]
-        qt = quaternion_multiply(q_ref, wm_to_quaternion(th[j.slave.point]))
-        cab = system.layout(j.slave.beam).beam.mesh.point_frames[j.slave.point]
-        AB = quaternion_to_matrix(qt) @ cab
+        AB = _point_rotation(system, states, q_ref, j.slave)
         out[j.name] = JointLoad(j.name, j.slave.beam, None if j.master is None else j.master.beam,
                                 f, m, AB.T @ f, AB.T @ m)
     return out
@@ -174,10 +169,13 @@ class ConnectionLoad(_Plain):
 
 
 def _point_rotation(system, states, q_ref, ref) -> np.ndarray:
-    """Deformed section frame (3, 3) at a point: R0 R(theta) C^ab."""
+    """Deformed section frame (3, 3) at a point: R0 R(theta) C^ab, in the
+    point's chart."""
     _, th = states[ref.beam]
     cab = system.layout(ref.beam).beam.mesh.point_frames[ref.point]
-    return quaternion_to_matrix(quaternion_multiply(q_ref, wm_to_quaternion(th[ref.point]))) @ cab
+    q = np.asarray(q_ref, dtype=float)
+    q0 = q if q.shape == (4,) else system.full_chart(q)[system.point_chart(ref)]
+    return quaternion_to_matrix(quaternion_multiply(q0, wm_to_quaternion(th[ref.point]))) @ cab
 
 
 def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -258,7 +256,7 @@ def applied_point_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarr
     """
     lf = float(inputs.load_factor)
     states = system.point_states(x, q_ref)
-    R0 = quaternion_to_matrix(q_ref)
+    R0 = system.chart_matrix(q_ref)
     out = {lay.beam.name: np.zeros((lay.beam.n_points, 6)) for lay in system.layouts}
     for ld in system.point_loads:
         fm = np.concatenate([np.asarray(ld.force, float), np.asarray(ld.moment, float)]) * lf
@@ -272,7 +270,7 @@ def applied_point_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarr
         sl = lay.elem_slice
         xe = x[lay.elem_cols]
         for i, e in enumerate(range(sl.start, sl.stop)):
-            A = R0 @ quaternion_to_matrix(wm_to_quaternion(xe[i, el.THETA:el.THETA + 3])) @ system.frames[e]
+            A = R0[e] @ quaternion_to_matrix(wm_to_quaternion(xe[i, el.THETA:el.THETA + 3])) @ system.frames[e]
             h = system.half_lengths[e]
             mu = system.mass[e, 0, 0]
             f = h * (lf * fd[e] + mu * g + A @ (lf * ff[e]))

@@ -6,15 +6,18 @@ ramped together by a load factor from the start state to 1 (formulation note,
 Newton solve; a failed step is retried with half the increment (cut-back), an
 easy one lets the next step grow.
 
-Rotations of any size: after every accepted step the rotation chart is
-re-centred if some rotation unknown has moved past ``recentre_angle`` from
-the chart's reference (``StructuralSystem.rechart``), and the step is solved
-again in the new chart.  The new reference is the geodesic midpoint of the
-two most distant rotations, so a field spanning up to 4 pi stays inside the
-Wiener–Milenkovic chart (singular at 2 pi).  Re-solving matters: the
-one-point rule is applied to the chart parameters, so the discrete solution
-is most accurate in a chart centred on the field; a step that ends deeper
-than ``max_chart_angle`` in its chart is cut back.
+Rotations of any size: the state starts in one chart for the whole model
+(``q_ref``, default the identity).  After an accepted step in which some
+rotation unknown has moved past ``recentre_angle`` from its chart's
+reference, every element and every point gets a chart of its own, centred
+on its current rotation (``StructuralSystem.local_chart`` and ``rechart``:
+the parameters are rescaled element by element and point by point), and
+the step is solved again in the new charts.  No single chart has to hold
+the whole field, so a beam may wind up any number of turns while every
+parameter stays far from the Wiener–Milenkovic singularity at 2 pi.
+Re-solving matters: the one-point rule is applied to the chart parameters,
+so the discrete solution is most accurate in charts centred on the field; a
+step that ends deeper than ``max_chart_angle`` in some chart is cut back.
 """
 from __future__ import annotations
 
@@ -22,12 +25,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..mechanics.rotations import (
-    quaternion_multiply,
-    quaternion_to_wm,
-    wm_scale_angle,
-    wm_to_quaternion,
-)
 from ..mechanics.system import Inputs, StructuralSystem
 from .newton import NewtonOptions, newton_solve
 from .results import (
@@ -41,7 +38,7 @@ from .results import (
 )
 
 __all__ = ["StaticOptions", "StaticReport", "StaticSolution", "solve_static", "IDENTITY_CHART",
-           "chart_angle", "centred_chart"]
+           "chart_angle"]
 
 IDENTITY_CHART = np.array([1.0, 0.0, 0.0, 0.0])
 DEEP = "the step went too deep into the rotation chart"
@@ -55,10 +52,11 @@ class StaticOptions:
     max_cutbacks : how many times a step may be halved in a whole solve
     min_step : smallest continuation increment (fraction of the way) before giving up
     growth : increment growth after a step that converged in <= 4 iterations
-    recentre_angle : re-centre the rotation chart when a rotation unknown is
-        further than this from the chart reference (rad)
+    recentre_angle : re-centre the rotation charts (one per element and
+        point) when a rotation unknown is further than this from its chart's
+        reference (rad)
     max_chart_angle : reject (and cut back) a step that ends further than this
-        from the chart reference (rad); the WM chart is singular at 2 pi
+        from some chart reference (rad); the WM chart is singular at 2 pi
     newton : Newton settings of each step
     """
 
@@ -94,7 +92,9 @@ class StaticReport:
 
 @dataclass
 class StaticSolution:
-    """State of a solved system: unknowns ``x`` in chart ``q_ref``."""
+    """State of a solved system: unknowns ``x`` in the charts ``q_ref``
+    (one quaternion (4,) for the whole model, or one per element and point,
+    shape (system.n_charts, 4), after a re-centring)."""
 
     system: StructuralSystem
     x: np.ndarray
@@ -123,39 +123,11 @@ class StaticSolution:
         return hub_reactions(self.system, self.x, self.q_ref)
 
 
-def _quaternions(p: np.ndarray) -> np.ndarray:
-    """Quaternions (k, 4) of WM parameters (k, 3) (vectorised wm_to_quaternion)."""
-    s = np.sum(p * p, axis=1) / 16.0
-    return np.column_stack([(1.0 - s) / (1.0 + s), p / (2.0 * (1.0 + s))[:, None]])
-
-
-def _angles_from(q_a: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Rotation angles (rad, in [0, 2 pi]) from q_a to each row of q, on the
-    branch of the chart (no sign flip: a field spanning more than pi is
-    measured along itself, not the short way round)."""
-    return 2.0 * np.arccos(np.clip(q @ q_a, -1.0, 1.0))
-
-
 def chart_angle(system: StructuralSystem, x: np.ndarray) -> float:
-    """Largest rotation angle (rad) of any rotation unknown in its chart."""
+    """Largest rotation angle (rad) of any rotation unknown in its chart
+    (the parameters' singularity is at 2 pi)."""
     n = np.linalg.norm(x[system.rotation_columns()], axis=1)
     return float(4.0 * np.arctan(n.max() / 4.0)) if n.size else 0.0
-
-
-def centred_chart(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
-    """A chart reference in the middle of the rotation field of ``x``.
-
-    Take the rotation furthest from the current reference (a) and the one
-    furthest from it (b); the new reference is the geodesic midpoint of a and
-    b, which halves the largest angle any unknown has to its reference.
-    """
-    p = x[system.rotation_columns()]
-    q = _quaternions(p)
-    a = int(np.argmax(np.linalg.norm(p, axis=1)))
-    b = int(np.argmax(_angles_from(q[a], q)))
-    rel = quaternion_multiply(np.array([q[a, 0], *(-q[a, 1:])]), q[b])
-    half = wm_scale_angle(quaternion_to_wm(rel), 0.5)
-    return quaternion_multiply(quaternion_multiply(q_ref, q[a]), wm_to_quaternion(half))
 
 
 def _equilibrium(system, inputs, q_ref, xdot):
@@ -217,7 +189,7 @@ def solve_static(
         rep.iterations += nrep.iterations
         rep.residual_norm = nrep.residual_norm
         if nrep.converged and chart_angle(system, x_new) > options.recentre_angle:
-            q_new = centred_chart(system, x_new, q)
+            q_new = system.local_chart(x_new, q)
             x_c = system.rechart(x_new, q, q_new)
             x_c, nrep_c = newton_solve(_equilibrium(system, inputs_at(tau_try), q_new, xdot), x_c,
                                        system.row_scale, system.col_scale, options.newton)

@@ -31,6 +31,8 @@ __all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "Config
 
 NAME = r"[A-Za-z][A-Za-z0-9_]*"
 MAX_BLADES = 16                  # largest accepted rotor.blades (real rotors have up to 8)
+MAX_ARC_TURNS = 100              # largest accepted arc angle, in full turns
+MAX_ARC_ELEMENT_ANGLE = math.pi / 2   # largest turn of one arc element (its chord must stay well defined)
 
 # --------------------------------------------------------------------- specs
 def _pos(doc, unit, default=None, **kw):
@@ -118,6 +120,15 @@ def _check_geometry(g: dict) -> None:
             raise ValueError(f"keypoints[{k + 1}]", "zero-length segment (coincides with the previous keypoint)")
         if isinstance(g["elements"], list) and len(g["elements"]) != len(seg):
             raise ValueError("elements", f"{len(g['elements'])} counts given for {len(seg)} segments")
+    if g["arc"] is not None:
+        counts = g["elements"] if isinstance(g["elements"], list) else [g["elements"]]
+        if len(counts) != 1:
+            raise ValueError("elements", f"{len(counts)} counts given for an arc (one segment)")
+        per = g["arc"]["angle"] / counts[0]
+        if per > MAX_ARC_ELEMENT_ANGLE * (1 + 1e-12):
+            raise ValueError("elements", f"each element of the arc turns by {per:.4g} rad; at most pi/2 "
+                                         f"(give at least {math.ceil(g['arc']['angle'] / MAX_ARC_ELEMENT_ANGLE)} "
+                                         "elements)")
     if g["twist"] is not None and g["twist_stations"] is not None:
         if len(g["twist"]) != len(g["twist_stations"]):
             raise ValueError("twist", f"{len(g['twist'])} values for {len(g['twist_stations'])} twist_stations")
@@ -132,8 +143,9 @@ ARC = Record(
         "tangent": Vector(doc="initial tangent direction", default=[1.0, 0.0, 0.0], nonzero=True),
         "axis": Vector(doc="axis the arc turns about (normal to tangent)", default=[0.0, 0.0, 1.0], nonzero=True),
         "radius": _pos("radius of curvature", "m"),
-        "angle": Number(doc="total turning angle", unit="rad", minimum=0.0, exclusive_minimum=True,
-                        maximum=2 * math.pi),
+        "angle": Number(doc="total turning angle; more than 2 pi winds the arc into a coil of several "
+                            "turns (in one plane); each element may turn by at most pi/2", unit="rad",
+                        minimum=0.0, exclusive_minimum=True, maximum=MAX_ARC_TURNS * 2 * math.pi),
     },
 )
 

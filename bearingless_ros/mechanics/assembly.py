@@ -6,6 +6,16 @@ into the COO value arrays ``vx`` (d/dx) and ``vxd`` (d/dxdot) *in the order of
 the pattern* built by ``StructuralSystem._build_pattern`` (one block after
 another: elements, point identities, follower loads, joints, snubbers).
 Each returns the next free position in the value arrays.
+
+Rotation charts (``R0`` (k, 3, 3), ``q_ref`` (k, 4), one row per chart,
+``StructuralSystem.full_chart``): every element has its own chart, and so
+has every beam point.  The element kernel writes its rows ``f_M`` (the
+rotations of its two end points) in the element's chart; ``chart_transfers``
+turns them into the charts of those points, so that the compatibility rows
+of a point compare rotations in one chart, whatever the charts of the two
+elements that meet there.  Where the charts agree (one chart for the whole
+model) nothing is done.  Follower loads, joints and snubbers use the charts
+of their points (points tied by a joint or a snubber share one).
 """
 from __future__ import annotations
 
@@ -15,6 +25,7 @@ from numba import njit
 from . import element as el
 from .connections import joint_equations, snubber_equations
 from .rotations import (
+    chart_transfer,
     quaternion_conjugate,
     quaternion_multiply,
     quaternion_to_wm,
@@ -45,6 +56,54 @@ def scatter_elements(res, jx, jxd, elem_rows, lr, lc, r, vx, vxd, want):
 
 
 @njit(cache=True)
+def chart_transfers(res, jx, q_ref, chart_s, chart_e, want):
+    """Rows ``f_M`` of every element from its own chart into the charts of
+    its start (``chart_s``) and end (``chart_e``) points, with their
+    Jacobian rows (``f_M`` does not depend on rates: ``jxd`` is unchanged).
+
+    Start side: ``f_M^s = theta^s`` becomes ``T(theta^s)``; end side:
+    ``f_M^e = -theta^e`` becomes ``-T(theta^e)``; either way the new rows'
+    derivatives are ``dT/dp`` times the old ones (``rotations.chart_transfer``).
+    """
+    ne = res.shape[0]
+    dq = np.empty(4)
+    th = np.empty(3)
+    out = np.empty(3)
+    J = np.empty((3, 3))
+    Q = np.empty((3, 3))
+    Qi = np.empty((3, 3))
+    scratch = np.empty((3, 3, 3))
+    rows = np.empty((3, el.N_ELEMENT_UNKNOWNS))
+    for e in range(ne):
+        for side in range(2):
+            c = chart_s[e] if side == 0 else chart_e[e]
+            if (q_ref[c, 0] == q_ref[e, 0] and q_ref[c, 1] == q_ref[e, 1]
+                    and q_ref[c, 2] == q_ref[e, 2] and q_ref[c, 3] == q_ref[e, 3]):
+                continue
+            # dq = conj(q_point) q_element
+            a0, a1, a2, a3 = q_ref[c, 0], -q_ref[c, 1], -q_ref[c, 2], -q_ref[c, 3]
+            b0, b1, b2, b3 = q_ref[e, 0], q_ref[e, 1], q_ref[e, 2], q_ref[e, 3]
+            dq[0] = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3
+            dq[1] = a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2
+            dq[2] = a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1
+            dq[3] = a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0
+            row0 = el.ROW_FM_S if side == 0 else el.ROW_FM_E
+            sg = 1.0 if side == 0 else -1.0
+            for a in range(3):
+                th[a] = sg * res[e, row0 + a]
+            chart_transfer(dq, th, out, J, want, Q, Qi, scratch)
+            for a in range(3):
+                res[e, row0 + a] = sg * out[a]
+            if want:
+                for a in range(3):
+                    for j in range(el.N_ELEMENT_UNKNOWNS):
+                        rows[a, j] = jx[e, row0 + a, j]
+                for a in range(3):
+                    for j in range(el.N_ELEMENT_UNKNOWNS):
+                        jx[e, row0 + a, j] = J[a, 0] * rows[0, j] + J[a, 1] * rows[1, j] + J[a, 2] * rows[2, j]
+
+
+@njit(cache=True)
 def point_identities(x, rows, cols, vals, r, vx, vxd, k, want):
     """The +/- u_hat, theta_hat terms of the point compatibility rows."""
     for i in range(rows.shape[0]):
@@ -57,9 +116,10 @@ def point_identities(x, rows, cols, vals, r, vx, vxd, k, want):
 
 
 @njit(cache=True)
-def follower_loads(res, jx, R0, lf, eq_rows, src_elem, src_sign, frames, fm, r, vx, vxd, k, want):
+def follower_loads(res, jx, R0, lf, eq_rows, src_elem, src_sign, frames, fm, charts, r, vx, vxd, k, want):
     """Follower point loads ``F_a = R0 R(theta_j) C^ab_j F_B`` (F2), with the
-    point rotation from its source half-element (``theta_j = -/+ f_M``)."""
+    point rotation from its source half-element (``theta_j = -/+ f_M``) in
+    the point's chart (row ``charts[i]`` of ``R0``)."""
     A = np.empty((3, 3))
     tmp = np.empty((3, 3))
     for i in range(eq_rows.shape[0]):
@@ -70,7 +130,8 @@ def follower_loads(res, jx, R0, lf, eq_rows, src_elem, src_sign, frames, fm, r, 
         for a in range(3):
             theta[a] = sg * res[e, row0 + a]
         R, dR = rotation_matrix_and_derivatives(theta)
-        tmp[:] = R0 @ R
+        R0i = R0[charts[i]]
+        tmp[:] = R0i @ R
         A[:] = tmp @ frames[i]
         for a in range(3):
             fa = 0.0
@@ -83,7 +144,7 @@ def follower_loads(res, jx, R0, lf, eq_rows, src_elem, src_sign, frames, fm, r, 
         if want:
             dl = np.zeros((6, 3))
             for kk in range(3):
-                dA = (R0 @ dR[kk]) @ frames[i]
+                dA = (R0i @ dR[kk]) @ frames[i]
                 for a in range(3):
                     for b in range(3):
                         dl[a, kk] += lf * dA[a, b] * fm[i, b]
@@ -102,16 +163,17 @@ def follower_loads(res, jx, R0, lf, eq_rows, src_elem, src_sign, frames, fm, r, 
 
 @njit(cache=True)
 def joints(x, R0, q_ref, lf, slave, master, lam_cols, con_rows, nt, rot, axes, offset, u_pres, rot_pres,
-           eq_s, eq_m, r, vx, vxd, k, want):
-    """All joints (Eqs. 7-9): constraint rows and multiplier loads."""
+           eq_s, eq_m, charts, r, vx, vxd, k, want):
+    """All joints (Eqs. 7-9): constraint rows and multiplier loads, in the
+    chart (row ``charts[j]``) that the joint's points share."""
     nj = slave.shape[0]
     c = np.empty(6)
     dc = np.empty((6, 12))
     loads = np.empty(12)
     dl = np.empty((12, 6))
     dthm = np.empty((12, 3))
-    qc = quaternion_conjugate(q_ref)
     for j in range(nj):
+        qc = quaternion_conjugate(q_ref[charts[j]])
         grounded = master[j, 0] < 0
         n = nt[j] + (3 if rot[j] else 0)
         lam = np.zeros(6)
@@ -129,7 +191,7 @@ def joints(x, R0, q_ref, lf, slave, master, lam_cols, con_rows, nt, rot, axes, o
                 thm[a] = x[master[j, 3 + a]]
         ug = lf * u_pres[j]
         th_g = quaternion_to_wm(quaternion_multiply(qc, wm_to_quaternion(rotation_vector_to_wm(lf * rot_pres[j]))))
-        joint_equations(us, ths, um, thm, lam, R0, ug, th_g, axes[j], nt[j], rot[j], offset[j], grounded,
+        joint_equations(us, ths, um, thm, lam, R0[charts[j]], ug, th_g, axes[j], nt[j], rot[j], offset[j], grounded,
                         c, dc, loads, dl, dthm)
         neq = 6 if grounded else 12
         for i in range(n):
@@ -160,8 +222,9 @@ def joints(x, R0, q_ref, lf, slave, master, lam_cols, con_rows, nt, rot, axes, o
 
 
 @njit(cache=True)
-def snubbers(x, xdot, R0, cols_t, cols_f, eq_t, eq_f, arm, Kb, Kt, Cb, Ct, r, vx, vxd, k, want):
-    """All snubbers (Eqs. 13-14) into the equilibrium rows of their points."""
+def snubbers(x, xdot, R0, cols_t, cols_f, eq_t, eq_f, arm, Kb, Kt, Cb, Ct, charts, r, vx, vxd, k, want):
+    """All snubbers (Eqs. 13-14) into the equilibrium rows of their points
+    (which share the chart of row ``charts[s]``)."""
     loads = np.empty(12)
     dq = np.empty((12, 12))
     dqd = np.empty((12, 12))
@@ -175,7 +238,7 @@ def snubbers(x, xdot, R0, cols_t, cols_f, eq_t, eq_f, arm, Kb, Kt, Cb, Ct, r, vx
             qf[a] = x[cols_f[s, a]]
             vt[a] = xdot[cols_t[s, a]]
             vf[a] = xdot[cols_f[s, a]]
-        snubber_equations(qt, qf, vt, vf, arm[s], R0, Kb[s], Kt[s], Cb[s], Ct[s], loads, dq, dqd)
+        snubber_equations(qt, qf, vt, vf, arm[s], R0[charts[s]], Kb[s], Kt[s], Cb[s], Ct[s], loads, dq, dqd)
         for a in range(6):
             r[eq_t[s, a]] += loads[a]
             r[eq_f[s, a]] += loads[6 + a]
@@ -192,15 +255,17 @@ def snubbers(x, xdot, R0, cols_t, cols_f, eq_t, eq_f, arm, Kb, Kt, Cb, Ct, r, vx
 def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde, r, vx, vxd):
     """The whole system residual ``r`` (and Jacobian values) in one call.
 
-    ``P`` is the packed model (``StructuralSystem.packed``); ``res, jx, jxd,
-    xe, xde`` are element work arrays.  Returns the number of value slots
+    ``P`` is the packed model (``StructuralSystem.packed``); ``R0`` (k, 3, 3)
+    and ``q_ref`` (k, 4) the rotation charts (module docstring); ``res, jx,
+    jxd, xe, xde`` are element work arrays.  Returns the number of value slots
     written (the pattern length when ``want``).
     """
     (elem_cols, elem_rows, lr, lc, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, gravity,
      id_rows, id_cols, id_vals, dead,
      fol_rows, fol_elem, fol_sign, fol_frames, fol_fm,
      j_slave, j_master, j_lam, j_rows, j_nt, j_rot, j_axes, j_offset, j_upres, j_rotpres, j_eq_s, j_eq_m,
-     s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct) = P
+     s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct,
+     chart_s, chart_e, fol_chart, j_chart, s_chart) = P
     ne = elem_cols.shape[0]
     for e in range(ne):
         for a in range(el.N_ELEMENT_UNKNOWNS):
@@ -211,12 +276,15 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
     omega[2] = rotor_speed
     el.element_residuals(xe, xde, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, R0, omega,
                          gravity, lf, want, res, jx, jxd)
+    chart_transfers(res, jx, q_ref, chart_s, chart_e, want)
     for i in range(r.shape[0]):
         r[i] = lf * dead[i]
     k = scatter_elements(res, jx, jxd, elem_rows, lr, lc, r, vx, vxd, want)
     k = point_identities(x, id_rows, id_cols, id_vals, r, vx, vxd, k, want)
-    k = follower_loads(res, jx, R0, lf, fol_rows, fol_elem, fol_sign, fol_frames, fol_fm, r, vx, vxd, k, want)
+    k = follower_loads(res, jx, R0, lf, fol_rows, fol_elem, fol_sign, fol_frames, fol_fm, fol_chart, r, vx, vxd, k,
+                       want)
     k = joints(x, R0, q_ref, lf, j_slave, j_master, j_lam, j_rows, j_nt, j_rot, j_axes, j_offset, j_upres,
-               j_rotpres, j_eq_s, j_eq_m, r, vx, vxd, k, want)
-    k = snubbers(x, xdot, R0, s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct, r, vx, vxd, k, want)
+               j_rotpres, j_eq_s, j_eq_m, j_chart, r, vx, vxd, k, want)
+    k = snubbers(x, xdot, R0, s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct, s_chart, r, vx, vxd, k,
+                 want)
     return k

@@ -30,7 +30,9 @@ contributions + external load = 0``; with that the end contributions are
 * ``f_F^{s,e}   = +/- u - h (A (e1 + gamma) - C^{ab} e1)``
 * ``f_M^{s,e}   = +/- theta - h Q^{-1} C^{ab} kappa``
 
-with ``h = Delta L / 2``, ``A = C^T C^{ab} = R0 R(theta) C^{ab}`` (B to a),
+with ``h = Delta L / 2``, ``A = C^T C^{ab} = R0 R(theta) C^{ab}`` (B to a;
+``R0`` the element's chart: its rows ``f_M`` hold point rotations in the
+element's chart, which the assembly turns into the point's chart),
 ``(gamma, kappa) = S (F, M)`` and the inertial terms (Hodges 1990, Eq. 3)
 
 * ``G_P = omega~ A P + d/dt(A P)``,
@@ -139,7 +141,8 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     f_dead, m_dead : (n, 3) dead distributed force (N/m) and moment (N m/m), a.
     f_follower, m_follower : (n, 3) follower distributed loads, B components.
     first_mass_moment : (n, 3) ``mu xi`` (kg), B components.
-    R0 : (3, 3) reference rotation of the rotation chart.
+    R0 : (>= n, 3, 3) reference rotation of each element's rotation chart
+        (row i for element i; formulation note "Frames and symbols").
     omega : (3,) angular velocity of frame a (rad/s), a components.
     gravity : (3,) gravitational acceleration (m/s^2), a components.
     load_factor : multiplies the distributed loads and gravity.
@@ -214,13 +217,14 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
 
         # --- kinematics of the rotation ------------------------------------
         rotation_into(th, Rl, dRl, want_jacobian)
-        _mm(R0, Rl, Rt)
+        R0i = R0[i]
+        _mm(R0i, Rl, Rt)
         _mm(Rt, Cab, A)
         q_inverse_into(th, Qi, dQi, want_jacobian)
         q_into(th, Q, dQ, dQi, want_jacobian)
         if want_jacobian:
             for k in range(3):
-                _mm(R0, dRl[k], tmp33)
+                _mm(R0i, dRl[k], tmp33)
                 for a in range(3):
                     for b in range(3):
                         dRt[k, a, b] = tmp33[a, b]

@@ -17,10 +17,15 @@ Conventions (all matrices act on hub-frame *a* components):
 * ``Q^{-1}(p) = (1 - s) I + p p^T / 8 + p~ / 2`` with ``s = p.p / 16`` — a
   polynomial, which is why the compatibility equation uses ``Q^{-1}``.
 
-A global *reference rotation* ``R0`` can be composed on the left:
+A *reference rotation* (chart) ``R0`` can be composed on the left:
 ``R_total = R0 R(p)``.  Because ``R0`` is constant, ``R_total^T dR_total =
 R^T dR`` and ``Q`` is unchanged; re-centring ``R0`` between load steps keeps
-``|p|`` far from the singularity for rotations of any size.
+``|p|`` far from the singularity for rotations of any size.  Each element and
+each point of a model may have its own chart (``system.StructuralSystem``);
+``chart_transfer`` re-expresses parameters of one chart in another, and its
+Jacobian follows from the same invariance: the parameters ``p`` and
+``p' = T(p)`` of one rotation path in two constant charts have the same body
+angular velocity, ``Q(p') dp' = Q(p) dp``, so ``dT/dp = Q^{-1}(p') Q(p)``.
 
 Quaternions here are ``(w, x, y, z)`` with ``w = cos(phi/2)``.  The WM map
 ``p -> q`` is continuous for ``|phi| < 2 pi`` (``w`` may be negative), which is
@@ -58,6 +63,13 @@ __all__ = [
     "wm_scale_angle",
     "section_frames",
     "principal_rotation_vectors",
+    "chart_transfer",
+    "quaternion_rows_multiply",
+    "quaternion_rows_to_matrices",
+    "wm_rows_to_quaternions",
+    "quaternion_rows_to_wm",
+    "q_matrix_rows",
+    "q_inverse_rows",
 ]
 
 
@@ -385,17 +397,18 @@ def wm_scale_angle(p, factor):
 def section_frames(q_ref, params, frames):
     """Deformed section frames of many sections at once.
 
-    ``params`` (k, 3) chart parameters, ``frames`` (k, 3, 3) undeformed
-    ``C^{ab}``.  Returns the total rotation quaternions ``q_ref q(p)`` (k, 4),
-    the matrices ``A = R0 R(p) C^{ab}`` (k, 3, 3) and their quaternions with
-    ``w >= 0`` (k, 4).
+    ``q_ref`` (k, 4) the chart of each section, ``params`` (k, 3) chart
+    parameters, ``frames`` (k, 3, 3) undeformed ``C^{ab}``.  Returns the
+    total rotation quaternions ``q_ref q(p)`` (k, 4), the matrices
+    ``A = R0 R(p) C^{ab}`` (k, 3, 3) and their quaternions with ``w >= 0``
+    (k, 4).
     """
     k = params.shape[0]
     qt = np.empty((k, 4))
     A = np.empty((k, 3, 3))
     qa = np.empty((k, 4))
     for i in range(k):
-        q = quaternion_multiply(q_ref, wm_to_quaternion(params[i]))
+        q = quaternion_multiply(q_ref[i], wm_to_quaternion(params[i]))
         qt[i] = q
         A[i] = quaternion_to_matrix(q) @ frames[i]
         qa[i] = matrix_to_quaternion(A[i])
@@ -415,3 +428,111 @@ def principal_rotation_vectors(quats):
         out[i, 1] = f * q[2]
         out[i, 2] = f * q[3]
     return out
+
+
+@njit(cache=True)
+def chart_transfer(dq, p, out, jac, want_jacobian, Q, Qi, scratch):
+    """Parameters ``out = T(p)`` (3,) of the rotation ``q(p)`` in another chart.
+
+    ``dq = conj(q_new) q_old`` (4,) relates the charts: ``q(T(p)) = dq q(p)``
+    (quaternion product, no sign flip, so the branch is kept).  If asked,
+    ``jac`` (3, 3) = ``dT/dp = Q^{-1}(T(p)) Q(p)`` (module docstring).
+    ``Q``, ``Qi`` (3, 3) and ``scratch`` (3, 3, 3) are work arrays.
+    Allocation-free (called per element by the assembly).
+    """
+    s = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) / 16.0
+    w = (1.0 - s) / (1.0 + s)
+    f = 0.5 / (1.0 + s)
+    vx, vy, vz = f * p[0], f * p[1], f * p[2]
+    r0 = dq[0] * w - dq[1] * vx - dq[2] * vy - dq[3] * vz
+    r1 = dq[0] * vx + dq[1] * w + dq[2] * vz - dq[3] * vy
+    r2 = dq[0] * vy - dq[1] * vz + dq[2] * w + dq[3] * vx
+    r3 = dq[0] * vz + dq[1] * vy - dq[2] * vx + dq[3] * w
+    d = 4.0 / (1.0 + r0)
+    out[0] = d * r1
+    out[1] = d * r2
+    out[2] = d * r3
+    if not want_jacobian:
+        return
+    q_into(p, Q, scratch, scratch, False)
+    q_inverse_into(out, Qi, scratch, False)
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc += Qi[i, k] * Q[k, j]
+            jac[i, j] = acc
+
+
+# ----------------------------------------------------------------- row-wise (numpy)
+# Vectorised forms over rows (k, .) for the chart bookkeeping done between
+# solves (re-centring, rates), where a compiled kernel per call is not needed.
+
+def wm_rows_to_quaternions(p: np.ndarray) -> np.ndarray:
+    """Quaternions (k, 4) of WM parameters (k, 3) (``wm_to_quaternion`` per row)."""
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    s = np.sum(p * p, axis=1) / 16.0
+    return np.column_stack([(1.0 - s) / (1.0 + s), p / (2.0 * (1.0 + s))[:, None]])
+
+
+def quaternion_rows_to_wm(q: np.ndarray) -> np.ndarray:
+    """WM parameters (k, 3) of quaternions (k, 4), keeping the branch (no sign flip)."""
+    q = np.asarray(q, dtype=float).reshape(-1, 4)
+    return 4.0 * q[:, 1:] / (1.0 + q[:, 0])[:, None]
+
+
+def quaternion_rows_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products ``a b`` row by row, (k, 4) (either may be (4,))."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    w1, x1, y1, z1 = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    w2, x2, y2, z2 = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                     w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                     w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=-1)
+
+
+def quaternion_rows_to_matrices(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4)."""
+    q = np.asarray(q, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = w * w + x * x - y * y - z * z
+    out[..., 0, 1] = 2.0 * (x * y - w * z)
+    out[..., 0, 2] = 2.0 * (x * z + w * y)
+    out[..., 1, 0] = 2.0 * (x * y + w * z)
+    out[..., 1, 1] = w * w - x * x + y * y - z * z
+    out[..., 1, 2] = 2.0 * (y * z - w * x)
+    out[..., 2, 0] = 2.0 * (x * z - w * y)
+    out[..., 2, 1] = 2.0 * (y * z + w * x)
+    out[..., 2, 2] = w * w - x * x - y * y + z * z
+    return out
+
+
+def _skew_rows(p: np.ndarray) -> np.ndarray:
+    out = np.zeros(p.shape[:-1] + (3, 3))
+    out[..., 0, 1] = -p[..., 2]
+    out[..., 0, 2] = p[..., 1]
+    out[..., 1, 0] = p[..., 2]
+    out[..., 1, 2] = -p[..., 0]
+    out[..., 2, 0] = -p[..., 1]
+    out[..., 2, 1] = p[..., 0]
+    return out
+
+
+def q_inverse_rows(p: np.ndarray) -> np.ndarray:
+    """``Q^{-1}(p)`` (k, 3, 3) per row of ``p`` (k, 3)."""
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    s = np.sum(p * p, axis=1) / 16.0
+    return ((1.0 - s)[:, None, None] * np.eye(3) + np.einsum("ki,kj->kij", p, p) / 8.0
+            + 0.5 * _skew_rows(p))
+
+
+def q_matrix_rows(p: np.ndarray) -> np.ndarray:
+    """``Q(p)`` (k, 3, 3) per row of ``p`` (k, 3)."""
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    s = np.sum(p * p, axis=1) / 16.0
+    num = ((1.0 - s)[:, None, None] * np.eye(3) + np.einsum("ki,kj->kij", p, p) / 8.0
+           - 0.5 * _skew_rows(p))
+    return num / ((1.0 + s) ** 2)[:, None, None]

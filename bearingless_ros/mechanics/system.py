@@ -32,6 +32,19 @@ alongside ``d res/d x`` on one common sparsity pattern.
 Scaling: residual rows and unknowns are scaled by a force, length and momentum
 reference so that Newton tolerances are dimensionless (``row_scale``,
 ``col_scale``).
+
+Rotation charts: the rotation unknowns are Wiener–Milenkovic parameters
+relative to a reference rotation (chart, ``rotations.py``).  ``q_ref`` is
+either one unit quaternion (4,) for the whole model or one per chart
+(``n_charts``, 4): row ``e`` for element ``e`` (global element order), row
+``chart_rows(beam)[1][j]`` for point ``j`` of a beam.  An element's ``theta``
+is in its own chart, an exposed point's ``theta_hat`` in the point's chart,
+and the compatibility rows of a point in the point's chart (the assembly
+turns the element rows into it), so each element and point can be
+re-centred on its own rotation (``local_chart``, ``rechart``): fields that
+wind up any number of turns stay far from the parameters' singularity at
+2 pi.  Points tied together by a joint or a snubber always share one chart
+(their equations compare parameters).
 """
 from __future__ import annotations
 
@@ -45,11 +58,16 @@ from . import element as el
 from .beam import Beam, PointLoad
 from .connections import Clevis, Joint, PointRef, Snubber
 from .rotations import (
+    q_inverse_rows,
+    q_matrix_rows,
     quaternion_conjugate,
     quaternion_multiply,
-    quaternion_to_matrix,
+    quaternion_rows_multiply,
+    quaternion_rows_to_matrices,
+    quaternion_rows_to_wm,
     quaternion_to_wm,
     rotation_vector_to_wm,
+    wm_rows_to_quaternions,
     wm_to_quaternion,
 )
 
@@ -129,6 +147,7 @@ class StructuralSystem:
         self._stack_element_data()
         self._build_scaling()
         self._pack_connections()
+        self._build_charts()
         self.point_loads: list[PointLoad] = []
         self.set_point_loads(point_loads)
 
@@ -344,6 +363,62 @@ class StructuralSystem:
             self._s_arm[i] = self.undeformed_position(sn.t) - self.undeformed_position(sn.f)
             self._s_mats[:, i] = np.array(sn.matrices())
 
+    def _build_charts(self) -> None:
+        """Chart rows of elements and points, and the groups of points that
+        must share a chart (joined by a joint with a master, or a snubber)."""
+        ne = self.n_elements
+        self._chart_point0 = {}
+        row = ne
+        cs, ce = [], []
+        for lay in self.layouts:
+            n = lay.beam.n_elements
+            self._chart_point0[lay.beam.name] = row
+            cs.append(np.arange(row, row + n))
+            ce.append(np.arange(row + 1, row + n + 1))
+            row += n + 1
+        self.n_charts = row
+        self._chart_s = np.ascontiguousarray(np.concatenate(cs).astype(np.int64))
+        self._chart_e = np.ascontiguousarray(np.concatenate(ce).astype(np.int64))
+        # rotation unknowns and the chart each is expressed in
+        cols = [self.elem_cols[:, el.THETA:el.THETA + 3]]
+        charts = [np.arange(ne)]
+        for lay in self.layouts:
+            for j, pc in lay.point_cols.items():
+                cols.append(pc[None, 3:6])
+                charts.append(np.array([self._chart_point0[lay.beam.name] + j]))
+        self._rot_cols = np.concatenate(cols)
+        self._rot_charts = np.concatenate(charts).astype(np.int64)
+        # point groups sharing a chart (union-find over chart rows)
+        parent = np.arange(self.n_charts)
+
+        def find(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        pairs = [(j.slave, j.master) for j in self.joints if j.master is not None]
+        pairs += [(sn.f, sn.t) for sn in self.snubbers]
+        for a, b in pairs:
+            ra, rb = find(self.point_chart(a)), find(self.point_chart(b))
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+        self._chart_rep = np.array([find(i) for i in range(self.n_charts)], dtype=np.int64)
+        self._j_chart = np.array([self.point_chart(j.slave) for j in self.joints], dtype=np.int64)
+        self._s_chart = np.array([self.point_chart(sn.f) for sn in self.snubbers], dtype=np.int64)
+        self._chart_cache_key = None
+
+    def point_chart(self, ref: PointRef) -> int:
+        """Chart row of a beam point."""
+        return self._chart_point0[ref.beam] + ref.point
+
+    def chart_rows(self, beam: str) -> tuple[np.ndarray, np.ndarray]:
+        """Chart rows of a beam's elements (N,) and points (N+1,)."""
+        lay = self.layout(beam)
+        p0 = self._chart_point0[beam]
+        return (np.arange(lay.elem_slice.start, lay.elem_slice.stop),
+                np.arange(p0, p0 + lay.beam.n_points))
+
     # ------------------------------------------------------------------ loads
     def set_point_loads(self, loads: list[PointLoad]) -> None:
         """Replace all point loads (validated against the beams).
@@ -390,6 +465,8 @@ class StructuralSystem:
         self._fol_frames = np.array([self.layout(ld.beam).beam.mesh.point_frames[ld.point]
                                      for ld, _, _ in follower]).reshape(nf, 3, 3)
         self._fol_fm = np.array([fm for _, _, fm in follower], dtype=float).reshape(nf, 6)
+        self._fol_chart = np.array([self.point_chart(PointRef(ld.beam, ld.point)) for ld, _, _ in follower],
+                                   dtype=np.int64).reshape(nf)
         self.loads_version = getattr(self, "loads_version", 0) + 1
         if signature != getattr(self, "_follower_signature", None):
             self._follower_signature = signature
@@ -503,16 +580,99 @@ class StructuralSystem:
         return np.concatenate([s, self.layout(j.master.beam).eq_rows[j.master.point]])
 
     # ------------------------------------------------------------------ charts
-    @staticmethod
-    def chart_matrix(q_ref: np.ndarray) -> np.ndarray:
-        """Reference rotation ``R0`` (3, 3) of a chart quaternion."""
-        return quaternion_to_matrix(np.asarray(q_ref, dtype=float))
+    def full_chart(self, q_ref) -> np.ndarray:
+        """Charts (n_charts, 4) of ``q_ref``: one quaternion (4,) for the whole
+        model is repeated; a per-chart array is checked and returned as is.
+        Raises ``ValueError`` if points tied by a joint or snubber do not
+        share their chart.  (Cached for the last ``q_ref``: do not modify.)"""
+        return self._charts(q_ref)[0]
+
+    def _full_chart(self, q_ref) -> np.ndarray:
+        q = np.asarray(q_ref, dtype=float)
+        if q.shape == (4,):
+            return np.ascontiguousarray(np.broadcast_to(q, (self.n_charts, 4)))
+        if q.shape != (self.n_charts, 4):
+            raise ValueError(f"rotation charts must have shape (4,) or ({self.n_charts}, 4), got {q.shape}")
+        if not np.array_equal(q, q[self._chart_rep]):
+            raise ValueError("points joined by a joint or a snubber must share one rotation chart")
+        return np.ascontiguousarray(q)
+
+    def _charts(self, q_ref) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, R0)``: charts (n_charts, 4) and their matrices (n_charts, 3, 3),
+        cached for the last ``q_ref`` seen."""
+        q = np.asarray(q_ref, dtype=float)
+        key = (q.shape, q.tobytes())
+        if key != self._chart_cache_key:
+            full = self._full_chart(q)
+            self._chart_cache = (full, quaternion_rows_to_matrices(full))
+            self._chart_cache_key = key
+        return self._chart_cache
+
+    def chart_matrix(self, q_ref: np.ndarray) -> np.ndarray:
+        """Reference rotations ``R0`` (n_charts, 3, 3) of the charts ``q_ref``
+        (the compiled assembly's ``R0`` argument)."""
+        return self._charts(q_ref)[1]
 
     @staticmethod
     def chart_parameters(q_ref: np.ndarray, rotation_vector: np.ndarray) -> np.ndarray:
         """Chart parameters ``p`` with ``R0 R(p)`` = the given rotation."""
         q = wm_to_quaternion(rotation_vector_to_wm(np.asarray(rotation_vector, float)))
-        return quaternion_to_wm(quaternion_multiply(quaternion_conjugate(q_ref), q))
+        return quaternion_to_wm(quaternion_multiply(quaternion_conjugate(np.asarray(q_ref, float)), q))
+
+    def rotation_charts(self) -> np.ndarray:
+        """Chart row (k,) of each rotation unknown of ``rotation_columns()``."""
+        return self._rot_charts
+
+    def local_chart(self, x: np.ndarray, q_ref) -> np.ndarray:
+        """Charts (n_charts, 4) centred on the rotations of state ``x``.
+
+        Every element's chart becomes its own current rotation, every point's
+        chart the point's rotation (points that share a chart take the
+        rotation of the group's first point), so that after ``rechart`` the
+        element parameters are zero and the point parameters zero or small.
+        Quaternions are composed, never re-normalised to ``w >= 0``: the
+        charts of neighbours stay on one branch.
+        """
+        q_old = self.full_chart(q_ref)
+        q_new = q_old.copy()
+        xe = x[self.elem_cols]
+        q_new[:self.n_elements] = quaternion_rows_multiply(
+            q_old[:self.n_elements], wm_rows_to_quaternions(xe[:, el.THETA:el.THETA + 3]))
+        for name, (_, th) in self.point_states(x, q_old).items():
+            rows = self.chart_rows(name)[1]
+            q_new[rows] = quaternion_rows_multiply(q_old[rows], wm_rows_to_quaternions(th))
+        q_new = q_new[self._chart_rep]
+        return q_new / np.linalg.norm(q_new, axis=1, keepdims=True)
+
+    def rechart(self, x: np.ndarray, q_ref, q_new) -> np.ndarray:
+        """Re-express every rotation unknown of ``x`` in the charts ``q_new``.
+
+        ``R0_old R(p) = R0_new R(p')``: ``q(p') = conj(q_new) q_old q(p)`` per
+        unknown, in its own chart; the quaternion product keeps the branch, so
+        the field stays continuous.
+        """
+        return self.rechart_rates(x, None, q_ref, q_new)[0]
+
+    def rechart_rates(self, x: np.ndarray, xdot: np.ndarray | None, q_ref, q_new):
+        """``(x', xdot')``: ``rechart`` of ``x`` and the rates of its rotation
+        unknowns turned consistently, ``dp' = Q^{-1}(p') Q(p) dp`` (the body
+        angular velocity does not depend on the chart); other rates are
+        unchanged.  ``xdot`` may be None (then ``xdot'`` is None)."""
+        qo = self.full_chart(q_ref)
+        qn = self.full_chart(q_new)
+        out = np.array(x, dtype=float)
+        rows = self._rot_charts
+        cols = self._rot_cols
+        dq = quaternion_rows_multiply(qn[rows] * np.array([1.0, -1.0, -1.0, -1.0]), qo[rows])
+        p = out[cols]
+        p_new = quaternion_rows_to_wm(quaternion_rows_multiply(dq, wm_rows_to_quaternions(p)))
+        out[cols] = p_new
+        if xdot is None:
+            return out, None
+        xd = np.array(xdot, dtype=float)
+        jac = np.einsum("kij,kjl->kil", q_inverse_rows(p_new), q_matrix_rows(p))
+        xd[cols] = np.einsum("kij,kj->ki", jac, xd[cols])
+        return out, xd
 
     # ------------------------------------------------------------------ evaluation
     @property
@@ -530,7 +690,8 @@ class StructuralSystem:
                 self._j_slave, self._j_master, self._j_lam, self._j_rows, self._j_nt, self._j_rot,
                 self._j_axes, self._j_offset, self._j_upres, self._j_rotpres, self._j_eq_s, self._j_eq_m,
                 self._s_t, self._s_f, self._s_eq_t, self._s_eq_f, self._s_arm,
-                self._s_mats[0], self._s_mats[1], self._s_mats[2], self._s_mats[3])
+                self._s_mats[0], self._s_mats[1], self._s_mats[2], self._s_mats[3],
+                self._chart_s, self._chart_e, self._fol_chart, self._j_chart, self._s_chart)
             self._packed_key = key
         return self._packed
 
@@ -541,23 +702,17 @@ class StructuralSystem:
     def residual(self, x, xdot, inputs: Inputs, q_ref, want_jacobian: bool = False):
         """Residual (n,) and, if asked, the COO values of ``d/dx`` and ``d/dxdot``.
 
-        The value arrays are views into buffers reused by the next call.
+        ``q_ref``: one chart (4,) or one per chart (n_charts, 4).  The value
+        arrays are views into buffers reused by the next call.
         """
-        q_ref = np.asarray(q_ref, dtype=float)
-        R0 = self._chart_cached(q_ref)
+        q_full, R0 = self._charts(q_ref)
         r = np.empty(self.n)
         k = asm.assemble(np.asarray(x, dtype=float), np.asarray(xdot, dtype=float), float(inputs.rotor_speed),
-                         float(inputs.load_factor), R0, q_ref, want_jacobian, self.packed, self._res, self._jx,
+                         float(inputs.load_factor), R0, q_full, want_jacobian, self.packed, self._res, self._jx,
                          self._jxd, self._xe, self._xde, r, self._vals_x, self._vals_xd)
         if want_jacobian and k != len(self._vals_x):  # pragma: no cover - pattern bookkeeping
             raise RuntimeError("Jacobian pattern bookkeeping error")
         return r, self._vals_x, self._vals_xd
-
-    def _chart_cached(self, q_ref: np.ndarray) -> np.ndarray:
-        key = q_ref.tobytes()
-        if key != getattr(self, "_chart_key", None):
-            self._chart_key, self._chart_R0 = key, self.chart_matrix(q_ref)
-        return self._chart_R0
 
     def csc(self, values: np.ndarray, scaled: bool = True) -> sp.csc_matrix:
         """Sparse matrix (CSC) from COO values on the system pattern."""
@@ -571,38 +726,31 @@ class StructuralSystem:
         """The undeformed state (all unknowns zero), shape (n,)."""
         return np.zeros(self.n)
 
-    def rechart(self, x: np.ndarray, q_ref: np.ndarray, q_new: np.ndarray) -> np.ndarray:
-        """Re-express every rotation unknown of ``x`` in the chart ``q_new``.
-
-        ``R0_old R(p) = R0_new R(p')``: ``q(p') = conj(q_new) q_old q(p)``; the
-        quaternion product keeps the branch, so the field stays continuous.
-        """
-        out = x.copy()
-        dq = quaternion_multiply(quaternion_conjugate(q_new), q_ref)
-        cols = [self.elem_cols[:, el.THETA:el.THETA + 3]]
-        for lay in self.layouts:
-            cols.extend(pc[None, 3:6] for pc in lay.point_cols.values())
-        for c in np.concatenate(cols):
-            out[c] = quaternion_to_wm(quaternion_multiply(dq, wm_to_quaternion(x[c])))
-        return out
-
     def rotation_columns(self) -> np.ndarray:
-        """All (k, 3) column triples that hold rotation parameters."""
-        cols = [self.elem_cols[:, el.THETA:el.THETA + 3]]
-        for lay in self.layouts:
-            cols.extend(pc[None, 3:6] for pc in lay.point_cols.values())
-        return np.concatenate(cols)
+        """All (k, 3) column triples that hold rotation parameters (element
+        ``theta``, then exposed points' ``theta_hat``; ``rotation_charts``
+        gives the chart of each)."""
+        return self._rot_cols
 
     def element_values(self, x, xdot=None, inputs: Inputs = Inputs(), q_ref=None):
-        """Raw element residual rows (n_elements, 30) at ``x`` (no Jacobian);
-        used to recover point kinematics by the half-element extrapolation."""
+        """Raw element residual rows (n_elements, 30) at ``x`` (no Jacobian),
+        rows ``f_M`` in the points' charts; used to recover point kinematics
+        by the half-element extrapolation."""
         q_ref = np.array([1.0, 0, 0, 0]) if q_ref is None else q_ref
         xdot = np.zeros_like(x) if xdot is None else xdot
         self.residual(x, xdot, inputs, q_ref, want_jacobian=False)
         return self._res.copy()
 
+    def point_quaternions(self, states: dict, q_ref) -> dict[str, np.ndarray]:
+        """Per beam: total rotation quaternions (N+1, 4) of the points, chart
+        times parameters, from ``point_states``."""
+        q = self.full_chart(q_ref)
+        return {name: quaternion_rows_multiply(q[self.chart_rows(name)[1]], wm_rows_to_quaternions(th))
+                for name, (_, th) in states.items()}
+
     def point_states(self, x, q_ref):
-        """Per beam: point displacements (N+1, 3) and chart parameters (N+1, 3).
+        """Per beam: point displacements (N+1, 3) and rotation parameters
+        (N+1, 3), each point's in its own chart (``chart_rows``).
 
         Point ``j >= 1`` from the end side of element ``j-1`` (``u = -f_F^e``,
         ``theta = -f_M^e``), point 0 from the start side of element 0; these
