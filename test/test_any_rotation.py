@@ -182,3 +182,18 @@ def test_integrator_spins_a_pinned_beam_through_three_revolutions():
     assert abs(force.mean() / f0 - 1.0) < 2e-2
     assert integ.recentrings >= 7
     assert chart_angle(integ.system, integ.x) < np.pi
+
+
+def test_answer_does_not_depend_on_the_load_path():
+    """With charts per element the discrete equations depend (at second
+    order, through the one-point rule) on the charts; the final state is
+    re-centred on itself, so 1, 3 or 8 initial load steps (different
+    re-centring histories) give the same 4 pi roll-up to 1e-12 L."""
+    tips = []
+    for steps in (1, 3, 8):
+        sol = solve_static(cantilever(straight_beam(elements=80), tip_moment=(0, 0, 4 * np.pi)),
+                           options=StaticOptions(load_steps=steps))
+        assert sol.report.converged
+        assert chart_angle(sol.system, sol.x) < 1e-8
+        tips.append(sol.beams["beam"].points[-1])
+    assert np.max(np.abs(np.array(tips) - tips[0])) < 1e-12

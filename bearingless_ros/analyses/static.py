@@ -18,6 +18,10 @@ parameter stays far from the Wiener–Milenkovic singularity at 2 pi.
 Re-solving matters: the one-point rule is applied to the chart parameters,
 so the discrete solution is most accurate in charts centred on the field; a
 step that ends deeper than ``max_chart_angle`` in some chart is cut back.
+Once charts of their own are in use, the final state is re-centred on
+itself until every element and point parameter is (nearly) zero
+(``_centre_charts``), so the answer does not depend on the load steps that
+led to it.
 """
 from __future__ import annotations
 
@@ -130,6 +134,29 @@ def chart_angle(system: StructuralSystem, x: np.ndarray) -> float:
     return float(4.0 * np.arctan(n.max() / 4.0)) if n.size else 0.0
 
 
+def _centre_charts(system, x, q, make_fun, options, rep, tol=1e-8, passes=12):
+    """Final state in charts centred on itself: re-centre every element and
+    point chart on the solution and solve again, until no rotation unknown
+    is further than ``tol`` (rad) from its chart.  The discrete solution
+    depends (slightly, through the one-point rule) on the element charts;
+    centred ones make it independent of the load path that led there.
+    Each pass changes the solution by about ``h kappa`` times the previous
+    change, so a few passes suffice.  A pass that does not converge is
+    dropped (the previous state stands)."""
+    for _ in range(passes):
+        if chart_angle(system, x) <= tol:
+            break
+        q_new = system.local_chart(x, q)
+        x_new, nrep = newton_solve(make_fun(q_new), system.rechart(x, q, q_new), system.row_scale,
+                                   system.col_scale, options.newton)
+        rep.iterations += nrep.iterations
+        if not nrep.converged:
+            break
+        rep.residual_norm = nrep.residual_norm
+        x, q = x_new, q_new
+    return x, q
+
+
 def _equilibrium(system, inputs, q_ref, xdot):
     def fun(x, want_jacobian):
         r, vx, _ = system.residual(x, xdot, inputs, q_ref, want_jacobian)
@@ -214,6 +241,9 @@ def solve_static(
             if tau >= 1.0:
                 rep.converged = True
                 rep.reason = nrep.reason
+                if np.ndim(q) == 2:
+                    x, q = _centre_charts(system, x, q, lambda qq: _equilibrium(system, inputs_at(tau), qq, xdot),
+                                          options, rep)
                 break
         else:
             rep.cutbacks += 1
