@@ -42,8 +42,8 @@ def _static(args) -> int:
     from .mechanics.system import Inputs
 
     cfg = load_config(args.config)
-    _one_blade_note(cfg)
     system, inputs, options = build_system(cfg)
+    _one_blade_note(cfg)
     if args.rotor_speed is not None:
         inputs = Inputs(rotor_speed=args.rotor_speed, load_factor=inputs.load_factor)
     t0 = time.perf_counter()
@@ -118,8 +118,8 @@ def _modes(args) -> int:
     from .plots.fan import fan_table, plot_fan, write_fan_csv, write_fan_json
 
     cfg = load_config(args.config)
-    _one_blade_note(cfg)
     system, _, options = build_system(cfg)
+    _one_blade_note(cfg)
     if args.unloaded:
         system.set_point_loads([])
     t0 = time.perf_counter()
@@ -158,12 +158,12 @@ def _simulate(args) -> int:
     from .configuration.scenario import default_scenario, load_scenario
 
     cfg = load_config(args.config)
-    _one_blade_note(cfg)
     system, _, options = build_system(cfg)
     if args.scenario:
         scenario = load_scenario(args.scenario, system)
     else:
         scenario = default_scenario(system, cfg.data["rotor"]["nominal_speed"], cfg.data["rotor"]["spin_up_time"])
+    _one_blade_note(cfg)
     duration = args.duration if args.duration is not None else scenario.duration
     if duration is None:
         print("bearingless-rotor: give --duration (the scenario sets none)", file=sys.stderr)

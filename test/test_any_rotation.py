@@ -197,3 +197,45 @@ def test_answer_does_not_depend_on_the_load_path():
         assert chart_angle(sol.system, sol.x) < 1e-8
         tips.append(sol.beams["beam"].points[-1])
     assert np.max(np.abs(np.array(tips) - tips[0])) < 1e-12
+
+
+TWIST = """
+name: twist
+beams:
+  - name: shaft
+    geometry: {{keypoints: [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], elements: {elements}}}
+    section: {{EA: 1.0e9, GA2: 1.0e9, GA3: 1.0e9, GJ: 2.0, EI_flap: 5.0, EI_lag: 5.0}}
+    start: {{type: prescribed, displacement: [0.0, 0.0, 0.0], rotation: [{angle}, 0.0, 0.0]}}
+    end: clamped
+solver: {{load_steps: 4}}
+"""
+
+
+def test_root_twisted_by_two_turns():
+    """A shaft clamped at its tip and turned at its root by a prescribed
+    rotation of 4 pi about its axis (a model file: rotations beyond 2 pi are
+    accepted): uniform torsion, the section at s turned by 4 pi (1 - s/L),
+    internal torque M1 = -GJ phi / L (continuum, within 2e-4), exactly the
+    discrete value GJ (4/h) tan(-phi / (8 N)) of the one-point rule in
+    charts centred per element (N elements of length 2h, within 1e-9), the
+    axis unmoved (1e-9 L)."""
+    import tempfile
+    from pathlib import Path
+    L, GJ, phi, n = 1.0, 2.0, 4.0 * np.pi, 80
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "twist.yaml"
+        path.write_text(TWIST.format(elements=n, angle=phi))
+        system, inputs, options = build_system(load_config(path))
+    sol = solve_static(system, inputs, options)
+    assert sol.report.converged, sol.report.summary()
+    b = sol.beams["shaft"]
+    assert np.max(np.abs(b.displacements)) < 1e-9 * L
+    h = 0.5 * L / n
+    discrete = GJ * (4.0 / h) * np.tan(-phi / (8 * n))
+    assert np.allclose(b.moments[:, 0], discrete, rtol=1e-9)
+    assert np.allclose(b.moments[:, 0], -GJ * phi / L, rtol=2e-4)
+    q = b.orientations
+    assert np.allclose(q[:, 2:], 0.0, atol=1e-9)
+    ang = 2.0 * np.arctan2(q[:, 1], q[:, 0])                       # about x, modulo 2 pi
+    err = (ang - phi * (1 - b.s / L) + np.pi) % (2 * np.pi) - np.pi
+    assert np.max(np.abs(err)) < 1e-9

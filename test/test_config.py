@@ -52,7 +52,18 @@ BAD = [
     # (mutation path, value, expected field in message, expected text)
     (("beams", 0, "section", "EI_flap"), KeyError, "beams[0].section.EI_flap", "required"),
     (("beams", 0, "section", "EA"), "big", "beams[0].section.EA", "must be a number"),
-    (("beams", 0, "section", "GJ"), -5.0, "beams[0].section.GJ", "must be > 0"),
+    (("beams", 0, "section", "GJ"), -5.0, "beams[0].section.GJ", "must be >= 1e-12, <= 1e+18 N m^2, got -5"),
+    (("beams", 0, "section", "EA"), 1e300, "beams[0].section.EA", "<= 1e+18 N"),
+    (("beams", 0, "geometry", "keypoints"), [[0, 0, 0], [1e300, 0, 0]], "beams[0].geometry.keypoints[1][0]",
+     "<= 100000 m"),
+    (("beams", 0, "point_loads", 0, "force"), [0, 0, 1e30], "beams[0].point_loads[0].force[2]", "<= 1e+12 N"),
+    (("beams", 0, "point_loads", 0, "force"), [0, 0, 10 ** 400], "beams[0].point_loads[0].force[2]",
+     "must be finite"),
+    (("beams", 0, "geometry", "elements"), 10001, "beams[0].geometry.elements", "<= 10000"),
+    (("beams", 0, "geometry"), {"keypoints": [[k, 0, 0] for k in range(10003)], "elements": 1},
+     "beams[0].geometry.elements", "makes 10002 elements"),
+    (("beams", 0, "geometry"), {"arc": {"radius": 1.0, "angle": 20.0}, "elements": 12},
+     "beams[0].geometry.elements", "at most pi/2"),
     (("beams", 0, "geometry", "keypoints"), [[0, 0, 0], [0, 0, 0]], "beams[0].geometry.keypoints[1]", "zero-length"),
     (("beams", 0, "section", "EIflap"), 3.0, "beams[0].section.EIflap", "unknown field"),
     (("beams", 0, "geometry", "elements"), 0, "beams[0].geometry.elements", ">= 1"),
@@ -180,3 +191,71 @@ def test_shipped_configs_are_valid():
         if p.name == "rotor_node.yaml":
             continue
         build_system(load_config(p))
+
+
+# --------------------------------------------------------------------- files (issue 14)
+def _err(path, where=None) -> str:
+    with pytest.raises(ConfigError) as info:
+        build_system(load_config(path))
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith(str(where or path))
+    return msg
+
+
+def test_duplicate_yaml_keys_are_an_error(tmp_path):
+    """YAML keys are unique; PyYAML alone would keep the last one silently."""
+    p = _write(tmp_path, yaml.safe_dump(GOOD) + "name: again\n")
+    assert "duplicate key 'name'" in _err(p)
+    # merge keys (<<) are not duplicates: explicit keys override the merged ones
+    ok = _write(tmp_path, """
+name: t
+beams:
+  - {name: a, geometry: {keypoints: [[0, 0, 0], [1, 0, 0]]}, start: clamped,
+     section: &s {EA: 1.0e6, GJ: 10.0, EI_flap: 2.0, EI_lag: 20.0}}
+  - {name: b, geometry: {keypoints: [[0, 1, 0], [1, 1, 0]]}, start: clamped,
+     section: {<<: *s, EI_flap: 3.0}}
+""", "merge.yaml")
+    sec = load_config(ok).data["beams"][1]["section"]
+    assert sec["EI_flap"] == 3.0 and sec["EA"] == 1.0e6
+
+
+def test_files_that_are_too_big_or_not_files_or_not_text(tmp_path):
+    big = _write(tmp_path, yaml.safe_dump(GOOD) + "# " + "x" * (1 << 20) + "\n", "big.yaml")
+    assert "at most 1048576 bytes" in _err(big)
+    assert "not a regular file" in _err(tmp_path)
+    assert "not a regular file" in _err("/dev/zero")
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(yaml.safe_dump(GOOD).encode() + b"description: \xff\xfe\n")
+    assert "not UTF-8 text (line" in _err(bad)
+    day = _write(tmp_path, yaml.safe_dump(GOOD) + "description: 2024-13-45\n", "day.yaml")
+    assert "invalid YAML value" in _err(day)
+
+
+def test_alias_bombs_recursive_aliases_and_deep_nesting(tmp_path):
+    lines = ["a0: &a0 [0.0, 0.0, 0.0]"] + [f"a{k}: &a{k} [" + ", ".join([f"*a{k - 1}"] * 10) + "]"
+                                            for k in range(1, 8)]
+    bomb = _write(tmp_path, "\n".join(lines).replace("a7: &a7", "description: &a7") + "\n"
+                  + yaml.safe_dump(GOOD), "bomb.yaml")
+    assert "more than 500000 values" in _err(bomb)
+    rec = _write(tmp_path, "rotor: &r {gravity: *r}\n" + yaml.safe_dump({k: v for k, v in GOOD.items()}),
+                 "rec.yaml")
+    assert "recursive" in _err(rec)
+    deep = _write(tmp_path, yaml.safe_dump(GOOD) + "description: " + "[" * 70 + "]" * 70 + "\n", "deep.yaml")
+    assert "nested more than 64 levels" in _err(deep)
+
+
+def test_extends_chains_are_bounded(tmp_path):
+    _write(tmp_path, GOOD, "base.yaml")
+    for k in range(40):
+        _write(tmp_path, f"extends: {'base' if k == 0 else f'c{k - 1}'}.yaml\n", f"c{k}.yaml")
+    assert load_config(tmp_path / "c20.yaml").name == "t"              # 22 files: fine
+    # the file whose `extends` would be the 33rd is named
+    assert "more than 32 files in the extends chain" in _err(tmp_path / "c39.yaml", tmp_path / "c8.yaml")
+    _write(tmp_path, "extends: /dev/zero\n", "z.yaml")
+    assert "not a regular file" in _err(tmp_path / "z.yaml", "/dev/zero")
+
+
+def test_model_element_total_is_bounded(tmp_path):
+    beams = [{**GOOD["beams"][0], "name": f"b{k}", "geometry": {"keypoints": [[0, k, 0], [1, k, 0]],
+                                                              "elements": 9000}} for k in range(3)]
+    assert "27000 elements in all; a model may have at most 20000" in _err(_write(tmp_path, {**GOOD, "beams": beams}))

@@ -1,7 +1,14 @@
 """The text of ``docs/config.md``, rendered from the schemas (single source)."""
 from __future__ import annotations
 
-from .model_config import MODEL_SCHEMA
+from .model_config import (
+    MAX_DEPTH,
+    MAX_EXTENDS,
+    MAX_FILE_BYTES,
+    MAX_MODEL_ELEMENTS,
+    MAX_VALUES,
+    MODEL_SCHEMA,
+)
 from .scenario import SCENARIO_SCHEMA
 from .schema import render_markdown
 
@@ -17,11 +24,21 @@ for internal forces and follower loads.
 Unknown fields are errors, every number is range-checked, and an error names
 the file, the field and what is allowed, e.g.
 
-    config error: model.yaml: beams[0].section.EI_flap: must be > 0 N m^2, got -5
+    config error: model.yaml: beams[0].section.EI_flap: must be >= 1e-12, <= 1e+18 N m^2, got -5
 
 Numbers may be written `1e6`, `1.0e6` or `1.0e+6`; `rigid`/`inf` is allowed
-where the table says so.  This page is generated from the validator
-(`python tools/gen_config_docs.py`); a test keeps it in sync.
+where the table says so.  The ranges are physical (SI) and far beyond any
+rotor; they also keep every product of them finite in the solver.  This page
+is generated from the validator (`python tools/gen_config_docs.py`); a test
+keeps it in sync.
+
+Files.  A model (or scenario) file is UTF-8 YAML of at most %(max_bytes)d bytes (1 MiB),
+one document, with at most %(max_values)d values (every use of a YAML alias counts
+again) nested at most %(max_depth)d levels; a key may appear once per mapping; a
+YAML alias may not refer to a structure that contains it.  `extends` chains have
+at most %(max_extends)d files and may not loop.  A model has at most %(max_elements)d
+elements in all its beams.  Each of these is one `config error:` line (exit code 2
+on the command line).
 
 ## Example
 
@@ -51,8 +68,11 @@ the rotor speed as a piecewise-linear schedule and point loads with a time profi
 `simulate` spins the rotor up from rest to `rotor.nominal_speed` over `rotor.spin_up_time` (cosine
 ramp) with the model's point loads.
 
+`config/scenarios/gust.yaml` is this example, for `config/bo105_bmr.yaml`:
+
 ```yaml
 name: gust
+duration: 0.2
 rotor_speed: [[0.0, 44.506]]          # constant 425 RPM
 loads:
   - {beam: blade, at: end, force: [0.0, 0.0, 200.0], profile: step, start: 0.05}
@@ -64,5 +84,7 @@ loads:
 
 def config_reference() -> str:
     """Markdown of the model-file and scenario-file reference."""
-    return (INTRO + render_markdown(MODEL_SCHEMA) + SCENARIO_INTRO
+    intro = INTRO % dict(max_bytes=MAX_FILE_BYTES, max_values=MAX_VALUES, max_depth=MAX_DEPTH,
+                         max_extends=MAX_EXTENDS, max_elements=MAX_MODEL_ELEMENTS)
+    return (intro + render_markdown(MODEL_SCHEMA) + SCENARIO_INTRO
             + render_markdown(SCENARIO_SCHEMA, root="scenario"))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,13 +33,27 @@ __all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "Config
 NAME = r"[A-Za-z][A-Za-z0-9_]*"
 MAX_BLADES = 16                  # largest accepted rotor.blades (real rotors have up to 8)
 MAX_ARC_TURNS = 100              # largest accepted arc angle, in full turns
+MAX_FILE_BYTES = 1 << 20         # model and scenario files: at most 1 MiB (real ones are a few kB)
+MAX_VALUES = 500_000             # values in one file, every use of a YAML alias counted (alias bombs)
+MAX_DEPTH = 64                   # nesting levels of one file
+MAX_EXTENDS = 32                 # files in one `extends` chain
+MAX_BEAM_ELEMENTS = 10_000       # elements of one beam
+MAX_MODEL_ELEMENTS = 20_000      # elements of all beams of a model (one blade)
+# Physical ranges (SI): far beyond any rotor, small enough that no product of
+# them overflows in the solver.
+MAX_LENGTH = 1e5                 # m: coordinates, radii, arc lengths, offsets
+MIN_STIFFNESS, MAX_STIFFNESS = 1e-12, 1e18   # N, N m^2: sectional stiffness
+MAX_MASS = 1e6                   # kg/m, kg, kg m: sectional mass and inertia
+MAX_LOAD = 1e12                  # N, N m, N/m, N m/m: applied loads
+MAX_SPRING, MAX_DAMPER = 1e18, 1e15          # snubber N/m, N m/rad and N s/m, N m s/rad
+MAX_ACCELERATION = 1e4           # m/s^2: gravity
+MAX_ANGLE = 200 * math.pi        # rad: pretwist, prescribed rotations (100 turns)
 MAX_ARC_ELEMENT_ANGLE = math.pi / 2   # largest turn of one arc element (its chord must stay well defined)
 
 # --------------------------------------------------------------------- specs
-def _pos(doc, unit, default=None, **kw):
-    from .schema import REQUIRED
-    return Number(doc=doc, unit=unit, default=REQUIRED if default is None else default,
-                  minimum=0.0, exclusive_minimum=True, **kw)
+def _stiffness(doc, unit, allow_infinite=False):
+    return Number(doc=doc, unit=unit, default=None, minimum=MIN_STIFFNESS, maximum=MAX_STIFFNESS,
+                  allow_infinite=allow_infinite)
 
 
 def _check_section(sec: dict) -> None:
@@ -72,30 +87,28 @@ SECTION = Record(
         "or a full `mass_matrix`. Section frame b: e1 along the beam, e2 lag/in-plane, "
         "e3 flap/out-of-plane.",
     fields={
-        "EA": Number(doc="axial stiffness", unit="N", default=None, minimum=0, exclusive_minimum=True),
-        "GA2": Number(doc="shear stiffness along e2; omit for shear-rigid", unit="N", default=None,
-                      minimum=0, exclusive_minimum=True, allow_infinite=True),
-        "GA3": Number(doc="shear stiffness along e3; omit for shear-rigid", unit="N", default=None,
-                      minimum=0, exclusive_minimum=True, allow_infinite=True),
-        "GJ": Number(doc="torsional stiffness", unit="N m^2", default=None, minimum=0, exclusive_minimum=True),
-        "EI_flap": Number(doc="flap bending stiffness (about e2, deflection along e3)", unit="N m^2",
-                          default=None, minimum=0, exclusive_minimum=True),
-        "EI_lag": Number(doc="lag bending stiffness (about e3, deflection along e2)", unit="N m^2",
-                         default=None, minimum=0, exclusive_minimum=True),
+        "EA": _stiffness("axial stiffness", "N"),
+        "GA2": _stiffness("shear stiffness along e2; omit for shear-rigid", "N", allow_infinite=True),
+        "GA3": _stiffness("shear stiffness along e3; omit for shear-rigid", "N", allow_infinite=True),
+        "GJ": _stiffness("torsional stiffness", "N m^2"),
+        "EI_flap": _stiffness("flap bending stiffness (about e2, deflection along e3)", "N m^2"),
+        "EI_lag": _stiffness("lag bending stiffness (about e3, deflection along e2)", "N m^2"),
         "stiffness_matrix": Matrix(doc="full symmetric positive-definite 6x6 sectional stiffness, "
                                        "order (F1, F2, F3, M1, M2, M3) vs (gamma11, 2gamma12, 2gamma13, "
-                                       "kappa1, kappa2, kappa3)", unit="N, N m, N m^2", default=None),
-        "mass_per_length": Number(doc="mass per unit length", unit="kg/m", default=0.0, minimum=0),
+                                       "kappa1, kappa2, kappa3)", unit="N, N m, N m^2", default=None,
+                                   limit=MAX_STIFFNESS),
+        "mass_per_length": Number(doc="mass per unit length", unit="kg/m", default=0.0, minimum=0,
+                                  maximum=MAX_MASS),
         "i11": Number(doc="polar (torsional) mass moment of inertia per length; default i22 + i33",
-                      unit="kg m", default=None, minimum=0),
+                      unit="kg m", default=None, minimum=0, maximum=MAX_MASS),
         "i22": Number(doc="mass moment of inertia per length about e2 (flapwise)", unit="kg m",
-                      default=0.0, minimum=0),
+                      default=0.0, minimum=0, maximum=MAX_MASS),
         "i33": Number(doc="mass moment of inertia per length about e3 (lagwise)", unit="kg m",
-                      default=0.0, minimum=0),
+                      default=0.0, minimum=0, maximum=MAX_MASS),
         "mass_offset": Vector(doc="centre-of-mass offset (xi2, xi3) from the reference line", unit="m",
-                              length=2, default=[0.0, 0.0]),
+                              length=2, default=[0.0, 0.0], limit=MAX_LENGTH),
         "mass_matrix": Matrix(doc="full symmetric 6x6 sectional mass matrix (instead of the shorthand)",
-                              unit="kg/m, kg, kg m", default=None),
+                              unit="kg/m, kg, kg m", default=None, limit=MAX_MASS),
     },
     check=_check_section,
 )
@@ -105,10 +118,24 @@ SECTION_STATION = Record(
     doc="A section at arc length `s`. Element properties are the stiffness and mass "
         "interpolated linearly in `s` at the element centre (compliance, where a section is "
         "rigid in some mode), constant beyond the first and last station.",
-    fields={"s": Number(doc="arc length of the station from the beam start", unit="m", minimum=0.0),
+    fields={"s": Number(doc="arc length of the station from the beam start", unit="m", minimum=0.0,
+                        maximum=MAX_LENGTH),
             **SECTION.fields},
     check=_check_section,
 )
+
+
+def element_count(g: dict) -> int:
+    """Elements of a validated geometry mapping, as ``mesh_reference_line``
+    will make them (at least one per segment)."""
+    if isinstance(g["elements"], list):
+        return int(sum(g["elements"]))
+    if g["keypoints"] is None:
+        return int(g["elements"])
+    seg = np.linalg.norm(np.diff(np.array(g["keypoints"], dtype=float), axis=0), axis=1)
+    if len(seg) == 1:
+        return int(g["elements"])
+    return int(np.sum(np.maximum(1, np.round(g["elements"] * seg / seg.sum()))))
 
 
 def _check_geometry(g: dict) -> None:
@@ -120,6 +147,10 @@ def _check_geometry(g: dict) -> None:
             raise ValueError(f"keypoints[{k + 1}]", "zero-length segment (coincides with the previous keypoint)")
         if isinstance(g["elements"], list) and len(g["elements"]) != len(seg):
             raise ValueError("elements", f"{len(g['elements'])} counts given for {len(seg)} segments")
+    n = element_count(g)
+    if n > MAX_BEAM_ELEMENTS:
+        raise ValueError("elements", f"makes {n} elements; a beam may have at most {MAX_BEAM_ELEMENTS} "
+                                     "(at least one per keypoint segment)")
     if g["arc"] is not None:
         counts = g["elements"] if isinstance(g["elements"], list) else [g["elements"]]
         if len(counts) != 1:
@@ -139,10 +170,10 @@ def _check_geometry(g: dict) -> None:
 ARC = Record(
     title="circular arc",
     fields={
-        "start": Vector(doc="start point", unit="m", default=[0.0, 0.0, 0.0]),
+        "start": Vector(doc="start point", unit="m", default=[0.0, 0.0, 0.0], limit=MAX_LENGTH),
         "tangent": Vector(doc="initial tangent direction", default=[1.0, 0.0, 0.0], nonzero=True),
         "axis": Vector(doc="axis the arc turns about (normal to tangent)", default=[0.0, 0.0, 1.0], nonzero=True),
-        "radius": _pos("radius of curvature", "m"),
+        "radius": Number(doc="radius of curvature", unit="m", minimum=1e-6, maximum=MAX_LENGTH),
         "angle": Number(doc="total turning angle; more than 2 pi winds the arc into a coil of several "
                             "turns (in one plane); each element may turn by at most pi/2", unit="rad",
                         minimum=0.0, exclusive_minimum=True, maximum=MAX_ARC_TURNS * 2 * math.pi),
@@ -153,17 +184,21 @@ GEOMETRY = Record(
     title="reference line and mesh",
     fields={
         "keypoints": ListOf(doc="points of a polyline reference line, hub frame",
-                            item=Vector(unit="m"), min_items=2, default=None),
+                            item=Vector(unit="m", limit=MAX_LENGTH), min_items=2, default=None),
         "arc": ARC,
-        "elements": Choice(doc="number of elements (total, spread by segment length) or one count per segment",
+        "elements": Choice(doc="number of elements (total, spread by segment length, at least one per "
+                               "segment) or one count per segment; at most 10000 in a beam",
                            options=(Number(integer=True, minimum=1, maximum=10000),
                                     ListOf(item=Number(integer=True, minimum=1, maximum=10000), min_items=1)),
                            default=10),
         "normal": Vector(doc="reference direction for the section axis e3 (its part normal to the beam)",
                          default=[0.0, 0.0, 1.0], nonzero=True),
         "twist": ListOf(doc="pretwist angles about e1 at `twist_stations` (default: at the keypoints, "
-                            "or uniform if one value)", item=Number(unit="rad"), min_items=1, default=None),
-        "twist_stations": ListOf(doc="arc lengths of the twist values", item=Number(unit="m", minimum=0.0),
+                            "or uniform if one value)", item=Number(unit="rad", minimum=-MAX_ANGLE,
+                                                                     maximum=MAX_ANGLE),
+                     min_items=1, default=None),
+        "twist_stations": ListOf(doc="arc lengths of the twist values",
+                                 item=Number(unit="m", minimum=0.0, maximum=MAX_LENGTH),
                                  min_items=1, default=None),
     },
     one_required=(("keypoints", "arc"),),
@@ -175,9 +210,9 @@ PRESCRIBED = Record(
     fields={
         "type": Text(doc="support kind", choices=("prescribed",)),
         "displacement": Vector(doc="prescribed displacement; `null` leaves a component free",
-                               unit="m", nullable=True, default=None),
-        "rotation": Vector(doc="prescribed rotation vector (axis x angle); omit to leave rotation free",
-                           unit="rad", default=None),
+                               unit="m", nullable=True, default=None, limit=MAX_LENGTH),
+        "rotation": Vector(doc="prescribed rotation vector (axis x angle, any number of turns); omit to leave "
+                               "rotation free", unit="rad", default=None, limit=MAX_ANGLE),
     },
 )
 
@@ -192,9 +227,10 @@ POINT_LOAD = Record(
     fields={
         "at": Choice(doc="point: `start`, `end` or a point index 0..N",
                      options=(Text(choices=("start", "end")), Number(integer=True, minimum=0)), default=None),
-        "s": Number(doc="arc length of the point (must be a mesh point)", unit="m", minimum=0.0, default=None),
-        "force": Vector(doc="force", unit="N", default=[0.0, 0.0, 0.0]),
-        "moment": Vector(doc="moment", unit="N m", default=[0.0, 0.0, 0.0]),
+        "s": Number(doc="arc length of the point (must be a mesh point)", unit="m", minimum=0.0,
+                    maximum=MAX_LENGTH, default=None),
+        "force": Vector(doc="force", unit="N", default=[0.0, 0.0, 0.0], limit=MAX_LOAD),
+        "moment": Vector(doc="moment", unit="N m", default=[0.0, 0.0, 0.0], limit=MAX_LOAD),
         "follower": Flag(doc="false: dead load in hub-frame components; true: follower load in the "
                              "deformed section frame B (turns with the section)", default=False),
     },
@@ -204,11 +240,11 @@ POINT_LOAD = Record(
 DISTRIBUTED_LOAD = Record(
     title="distributed load",
     fields={
-        "force": Vector(doc="force per unit length", unit="N/m", default=[0.0, 0.0, 0.0]),
-        "moment": Vector(doc="moment per unit length", unit="N m/m", default=[0.0, 0.0, 0.0]),
+        "force": Vector(doc="force per unit length", unit="N/m", default=[0.0, 0.0, 0.0], limit=MAX_LOAD),
+        "moment": Vector(doc="moment per unit length", unit="N m/m", default=[0.0, 0.0, 0.0], limit=MAX_LOAD),
         "follower": Flag(doc="false: hub-frame components; true: deformed section frame B", default=False),
         "s_range": ListOf(doc="[s_start, s_end] arc-length range (elements whose centre lies in it); "
-                              "default the whole beam", item=Number(unit="m", minimum=0.0),
+                              "default the whole beam", item=Number(unit="m", minimum=0.0, maximum=MAX_LENGTH),
                           min_items=2, max_items=2, default=None),
     },
 )
@@ -241,7 +277,7 @@ ROTOR = Record(
                                    "(cosine ramp) of time runs", unit="s", default=5.0, minimum=0.0,
                                exclusive_minimum=True, maximum=1e4),
         "gravity": Vector(doc="gravitational acceleration in the hub frame", unit="m/s^2",
-                          default=[0.0, 0.0, 0.0]),
+                          default=[0.0, 0.0, 0.0], limit=MAX_ACCELERATION),
         "blades": Number(doc="number N of identical blades, blade k at azimuth 2 pi k / N about hub z "
                              "(each the model's beams, supports and loads in its own blade-aligned frame); "
                              "the node and `RotorRuntime` run all of them, `static`, `modes` and "
@@ -272,7 +308,7 @@ POINT_REF = Record(
         "at": Choice(doc="point: `start`, `end` or a point index 0..N",
                      options=(Text(choices=("start", "end")), Number(integer=True, minimum=0)), default=None),
         "s": Number(doc="arc length of the point from the beam start (must be a mesh point)", unit="m",
-                    minimum=0.0, default=None),
+                    minimum=0.0, maximum=MAX_LENGTH, default=None),
     },
     one_required=(("at", "s"),),
 )
@@ -305,7 +341,7 @@ JOINT = Record(
                        max_items=3),
         "rotation": Flag(doc="tie the three rotations", default=True),
         "displacement": Vector(doc="prescribed ground displacement (ground joints only)", unit="m",
-                               default=[0.0, 0.0, 0.0]),
+                               default=[0.0, 0.0, 0.0], limit=MAX_LENGTH),
     },
 )
 
@@ -317,11 +353,12 @@ SNUBBER = Record(
         "name": Text(doc="name used in results", pattern=NAME, default="snubber"),
         "torque_tube": POINT_REF,
         "flexbeam": POINT_REF,
-        "stiffness_translation": Vector(doc="k_u per axis", unit="N/m", minimum=0.0),
-        "stiffness_rotation": Vector(doc="k_theta per axis", unit="N m/rad", minimum=0.0),
-        "damping_translation": Vector(doc="C_u per axis", unit="N s/m", minimum=0.0, default=[0.0, 0.0, 0.0]),
+        "stiffness_translation": Vector(doc="k_u per axis", unit="N/m", minimum=0.0, limit=MAX_SPRING),
+        "stiffness_rotation": Vector(doc="k_theta per axis", unit="N m/rad", minimum=0.0, limit=MAX_SPRING),
+        "damping_translation": Vector(doc="C_u per axis", unit="N s/m", minimum=0.0, default=[0.0, 0.0, 0.0],
+                                      limit=MAX_DAMPER),
         "damping_rotation": Vector(doc="C_theta per axis", unit="N m s/rad", minimum=0.0,
-                                   default=[0.0, 0.0, 0.0]),
+                                   default=[0.0, 0.0, 0.0], limit=MAX_DAMPER),
         "axes": Matrix(doc="rows: the snubber axes as orthonormal unit vectors in the hub frame",
                        rows=3, cols=3, default=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
     },
@@ -333,6 +370,9 @@ def _check_model(m: dict) -> None:
     for i, n in enumerate(names):
         if n in names[:i]:
             raise ValueError(f"beams[{i}].name", f"duplicate beam name {n!r}")
+    total = sum(element_count(b["geometry"]) for b in m["beams"])
+    if total > MAX_MODEL_ELEMENTS:
+        raise ValueError("beams", f"{total} elements in all; a model may have at most {MAX_MODEL_ELEMENTS}")
 
 
 MODEL_SCHEMA = Record(
@@ -356,9 +396,29 @@ MODEL_SCHEMA = Record(
 
 
 # --------------------------------------------------------------------- loading
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads ``1e6`` and ``1.0e6`` as floats (YAML 1.2 style);
-    PyYAML's YAML 1.1 resolver would make them strings."""
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """SafeLoader (libyaml's parser where available) that reads ``1e6`` and
+    ``1.0e6`` as floats (YAML 1.2 style; PyYAML's YAML 1.1 resolver would
+    make them strings) and rejects a key given twice in one mapping (YAML
+    says keys are unique; PyYAML would silently keep the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=deep)
+                try:
+                    duplicate = key in seen
+                    seen.add(key)
+                except TypeError:          # unhashable: the base class says so
+                    continue
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark,
+                        f"found duplicate key {key!r}", key_node.start_mark)
+        return super().construct_mapping(node, deep=deep)
 
 
 _Loader.add_implicit_resolver(
@@ -401,19 +461,83 @@ def _merge(base: dict, over: dict) -> dict:
     return out
 
 
-def read_yaml(path: Path, chain: tuple[str, ...] = ()) -> dict:
-    """Parse a model file with its `extends` chain merged (not yet validated)."""
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def _read_text(path: Path) -> str:
+    """The UTF-8 text of a regular file of at most ``MAX_FILE_BYTES``."""
     p = str(path)
     try:
-        text = path.read_text()
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise ConfigError(p, "", "not a regular file")
+        if st.st_size > MAX_FILE_BYTES:
+            raise ConfigError(p, "", f"file is {st.st_size} bytes; model and scenario files may have at most "
+                                     f"{MAX_FILE_BYTES} bytes (1 MiB)")
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise ConfigError(p, "", f"cannot read file ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:                      # grew while we looked
+        raise ConfigError(p, "", f"file has more than {MAX_FILE_BYTES} bytes (1 MiB)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise ConfigError(p, "", f"not UTF-8 text (line {line}: byte {data[exc.start:exc.start + 1]!r})") from None
+
+
+def _check_tree(root, file: str) -> None:
+    """Reject parsed YAML that would make validation explode: more than
+    ``MAX_VALUES`` values (an alias counts every time it is used: alias
+    bombs), deeper than ``MAX_DEPTH``, or a structure that contains itself
+    (a recursive alias).  Iterative, so it cannot itself recurse too deeply."""
+    count = 0
+    active: set[int] = set()
+    stack = [(root, 0, False)]
+    while stack:
+        node, depth, leaving = stack.pop()
+        if leaving:
+            active.discard(id(node))
+            continue
+        count += 1
+        if count > MAX_VALUES:
+            raise ConfigError(file, "", f"more than {MAX_VALUES} values (every use of a YAML alias counts)")
+        if isinstance(node, (dict, list)):
+            if id(node) in active:
+                raise ConfigError(file, "", "a YAML alias refers to a structure that contains it (recursive)")
+            if depth >= MAX_DEPTH:
+                raise ConfigError(file, "", f"nested more than {MAX_DEPTH} levels deep")
+            active.add(id(node))
+            stack.append((node, depth, True))
+            stack.extend((c, depth + 1, False) for c in (node.values() if isinstance(node, dict) else node))
+
+
+def parse_yaml_file(path: Path):
+    """Parse one YAML file (no `extends`): size, encoding and structure are
+    checked, every problem is a one-line ``ConfigError`` naming the file."""
+    p = str(path)
+    text = _read_text(path)
     try:
         raw = yaml_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        raise ConfigError(p, "", f"invalid YAML ({where}{getattr(exc, 'problem', exc)})") from None
+        what = getattr(exc, "problem", None) or exc
+        raise ConfigError(p, "", _one_line(f"invalid YAML ({where}{what})")) from None
+    except RecursionError:
+        raise ConfigError(p, "", f"invalid YAML (nested more than {MAX_DEPTH} levels deep)") from None
+    except (ValueError, OverflowError) as exc:      # e.g. a date that does not exist, a 5000-digit integer
+        raise ConfigError(p, "", _one_line(f"invalid YAML value ({exc})")) from None
+    _check_tree(raw, p)
+    return raw
+
+
+def read_yaml(path: Path, chain: tuple[str, ...] = ()) -> dict:
+    """Parse a model file with its `extends` chain merged (not yet validated)."""
+    p = str(path)
+    raw = parse_yaml_file(path)
     if raw is None:
         raise ConfigError(p, "", "file is empty")
     if not isinstance(raw, dict):
@@ -426,6 +550,8 @@ def read_yaml(path: Path, chain: tuple[str, ...] = ()) -> dict:
     base_path = (path.parent / base).resolve()
     if str(base_path) in chain + (str(path.resolve()),):
         raise ConfigError(p, "extends", f"circular extends ({base})")
+    if len(chain) + 1 >= MAX_EXTENDS:
+        raise ConfigError(p, "extends", f"more than {MAX_EXTENDS} files in the extends chain")
     inherited = read_yaml(base_path, chain + (str(path.resolve()),))
     inherited.pop("extends", None)
     merged = _merge(inherited, {k: v for k, v in raw.items() if k != "extends"})

@@ -17,10 +17,13 @@ import numpy as np
 
 from ..mechanics.beam import PointLoad
 from ..mechanics.system import Inputs, StructuralSystem
-from .model_config import NAME, POINT_REF, ConfigError, read_yaml, resolve_point
+from .model_config import MAX_LOAD, NAME, POINT_REF, ConfigError, read_yaml, resolve_point
 from .schema import Flag, ListOf, Number, Record, Text, Vector
 
 __all__ = ["SCENARIO_SCHEMA", "Scenario", "LoadHistory", "load_scenario", "default_scenario"]
+
+MAX_TIME = 1e7                   # s: times and durations of a scenario (about 4 months)
+MAX_FREQUENCY = 1e6              # Hz
 
 LOAD = Record(
     title="load history",
@@ -28,19 +31,20 @@ LOAD = Record(
     fields={
         **{k: v for k, v in POINT_REF.fields.items()},
         "force": Vector(doc="force (dead: hub frame; follower: section frame)", unit="N",
-                        default=[0.0, 0.0, 0.0]),
-        "moment": Vector(doc="moment", unit="N m", default=[0.0, 0.0, 0.0]),
+                        default=[0.0, 0.0, 0.0], limit=MAX_LOAD),
+        "moment": Vector(doc="moment", unit="N m", default=[0.0, 0.0, 0.0], limit=MAX_LOAD),
         "follower": Flag(doc="turns with the section", default=False),
         "profile": Text(doc="time profile of the amplitude", choices=("constant", "step", "ramp", "sine"),
                         default="constant"),
-        "start": Number(doc="time the profile starts (step/ramp/sine)", unit="s", minimum=0.0, default=0.0),
-        "end": Number(doc="time the load is removed", unit="s", minimum=0.0, default=math.inf,
-                      allow_infinite=True),
+        "start": Number(doc="time the profile starts (step/ramp/sine)", unit="s", minimum=0.0,
+                        maximum=MAX_TIME, default=0.0),
+        "end": Number(doc="time the load is removed (`inf`: never)", unit="s", minimum=0.0, maximum=MAX_TIME,
+                      default=math.inf, allow_infinite=True),
         "ramp_time": Number(doc="duration of the ramp (profile `ramp`)", unit="s", minimum=0.0,
-                            exclusive_minimum=True, default=0.1),
+                            exclusive_minimum=True, maximum=MAX_TIME, default=0.1),
         "frequency": Number(doc="frequency of the sine (profile `sine`)", unit="Hz", minimum=0.0,
-                            exclusive_minimum=True, default=1.0),
-        "phase": Number(doc="phase of the sine", unit="rad", default=0.0),
+                            exclusive_minimum=True, maximum=MAX_FREQUENCY, default=1.0),
+        "phase": Number(doc="phase of the sine", unit="rad", minimum=-1e3, maximum=1e3, default=0.0),
     },
     one_required=POINT_REF.one_required,
 )
@@ -51,7 +55,7 @@ SCENARIO_SCHEMA = Record(
     fields={
         "name": Text(doc="scenario name", pattern=NAME, default="scenario"),
         "duration": Number(doc="default run length (`--duration` overrides)", unit="s", minimum=0.0,
-                           exclusive_minimum=True, default=None),
+                           exclusive_minimum=True, maximum=MAX_TIME, default=None),
         "rotor_speed": ListOf(doc="schedule of [time (s), rotor speed (rad/s)] pairs, piecewise linear, "
                                   "constant before the first and after the last", item=Vector(length=2),
                               min_items=1, default=None),
@@ -156,8 +160,8 @@ def load_scenario(path: str | Path, system: StructuralSystem) -> Scenario:
         tab = np.array(d["rotor_speed"], dtype=float)
         if np.any(np.diff(tab[:, 0]) <= 0):
             raise ConfigError(p, "rotor_speed", "times must be strictly increasing")
-        if np.any(tab[:, 0] < 0):
-            raise ConfigError(p, "rotor_speed", "times must be >= 0 s")
+        if np.any(tab[:, 0] < 0) or np.any(tab[:, 0] > MAX_TIME):
+            raise ConfigError(p, "rotor_speed", f"times must be within 0..{MAX_TIME:g} s")
         if np.any(np.abs(tab[:, 1]) > 1e4):
             raise ConfigError(p, "rotor_speed", "speeds must be within +/-1e4 rad/s")
         times, values = tab[:, 0], tab[:, 1]

@@ -8,6 +8,7 @@ The same specs render the reference tables of ``docs/config.md``
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -34,8 +35,18 @@ class ConfigError(ValueError):
         super().__init__(f"{file}: {where}{message}")
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 3, 6, 6, 4
+_REPR.maxstring, _REPR.maxother, _REPR.maxlong = 50, 50, 30
+
+
 def _describe(value: Any) -> str:
-    text = repr(value)
+    """A short one-line rendering of a (possibly huge or deeply nested) value."""
+    try:
+        text = _REPR.repr(value)
+    except (ValueError, RecursionError):            # e.g. an integer too long to print
+        text = f"a {type(value).__name__}"
+    text = " ".join(text.split())
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -85,11 +96,17 @@ class Number(Spec):
                 return math.inf
             article = "an" if self.integer else "a"
             raise ConfigError(file, path, f"must be {article} {self.type_name()}, got {_describe(value)}")
-        if self.integer and not float(value).is_integer():
+        try:
+            f = float(value)
+        except OverflowError:                        # an integer beyond the float range
+            raise ConfigError(file, path, f"must be finite, got {_describe(value)}") from None
+        if self.integer and not f.is_integer():
             raise ConfigError(file, path, f"must be an integer, got {_describe(value)}")
-        v = int(value) if self.integer else float(value)
+        v = int(value) if self.integer else f
         if math.isnan(v) or (math.isinf(v) and not self.allow_infinite):
             raise ConfigError(file, path, f"must be finite, got {_describe(value)}")
+        if self.allow_infinite and v == math.inf and self.maximum is not None:
+            return v                                   # `rigid` / `inf`: above any finite maximum
         bad = False
         if self.minimum is not None:
             bad |= v <= self.minimum if self.exclusive_minimum else v < self.minimum
@@ -153,12 +170,16 @@ class Vector(Spec):
     nullable: bool = False
     nonzero: bool = False
     minimum: float | None = None
+    limit: float | None = None           # largest magnitude of a component
 
     def type_name(self) -> str:
         return f"list of {self.length} numbers"
 
     def allowed(self) -> str:
-        parts = ["finite"] if self.minimum is None else [f"each >= {self.minimum:g}"]
+        if self.minimum is None:
+            parts = ["finite"] if self.limit is None else [f"each within +/-{self.limit:g}"]
+        else:
+            parts = [f"each >= {self.minimum:g}" + ("" if self.limit is None else f", <= {self.limit:g}")]
         if self.nullable:
             parts.append("`null` = unconstrained")
         if self.nonzero:
@@ -173,7 +194,8 @@ class Vector(Spec):
             if v is None and self.nullable:
                 out.append(None)
                 continue
-            out.append(Number(unit=self.unit, minimum=self.minimum).validate(v, file, f"{path}[{i}]"))
+            lo = self.minimum if self.minimum is not None else (None if self.limit is None else -self.limit)
+            out.append(Number(unit=self.unit, minimum=lo, maximum=self.limit).validate(v, file, f"{path}[{i}]"))
         if self.nonzero and all(v == 0 for v in out if v is not None):
             raise ConfigError(file, path, "must not be the zero vector")
         return out
@@ -186,17 +208,19 @@ class Matrix(Spec):
     unit: str = ""
     rows: int = 6
     cols: int = 6
+    limit: float | None = None           # largest magnitude of an entry
 
     def type_name(self) -> str:
         return f"{self.rows}x{self.cols} matrix"
 
     def allowed(self) -> str:
-        return "finite"
+        return "finite" if self.limit is None else f"entries within +/-{self.limit:g}"
 
     def validate(self, value, file, path):
         if not isinstance(value, (list, tuple)) or len(value) != self.rows:
             raise ConfigError(file, path, f"must be a {self.rows}x{self.cols} matrix (list of {self.rows} rows)")
-        return [Vector(length=self.cols).validate(r, file, f"{path}[{i}]") for i, r in enumerate(value)]
+        return [Vector(length=self.cols, limit=self.limit).validate(r, file, f"{path}[{i}]")
+                for i, r in enumerate(value)]
 
 
 @dataclass(frozen=True)

@@ -30,8 +30,7 @@ from .rotations import (
     quaternion_multiply,
     quaternion_to_wm,
     rotation_matrix_and_derivatives,
-    rotation_vector_to_wm,
-    wm_to_quaternion,
+    rotation_vector_to_quaternion,
 )
 
 __all__ = ["assemble", "scatter_elements", "point_identities", "follower_loads", "joints", "snubbers"]
@@ -190,7 +189,7 @@ def joints(x, R0, q_ref, lf, slave, master, lam_cols, con_rows, nt, rot, axes, o
                 um[a] = x[master[j, a]]
                 thm[a] = x[master[j, 3 + a]]
         ug = lf * u_pres[j]
-        th_g = quaternion_to_wm(quaternion_multiply(qc, wm_to_quaternion(rotation_vector_to_wm(lf * rot_pres[j]))))
+        th_g = quaternion_to_wm(quaternion_multiply(qc, rotation_vector_to_quaternion(lf * rot_pres[j])))
         joint_equations(us, ths, um, thm, lam, R0[charts[j]], ug, th_g, axes[j], nt[j], rot[j], offset[j], grounded,
                         c, dc, loads, dl, dthm)
         neq = 6 if grounded else 12

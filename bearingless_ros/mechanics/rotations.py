@@ -58,6 +58,7 @@ __all__ = [
     "quaternion_to_matrix",
     "matrix_to_quaternion",
     "rotation_vector_to_wm",
+    "rotation_vector_to_quaternion",
     "wm_to_rotation_vector",
     "wm_angle",
     "wm_scale_angle",
@@ -365,6 +366,20 @@ def rotation_vector_to_wm(phi):
     if ang < 1e-12:
         return phi.copy()
     return (4.0 * np.tan(ang / 4.0) / ang) * phi
+
+
+@njit(cache=True)
+def rotation_vector_to_quaternion(phi):
+    """Unit quaternion (w, x, y, z) of a rotation vector of any size (rad);
+    ``w < 0`` past pi, so a growing rotation stays on one branch (unlike the
+    WM parameters, singular at 2 pi)."""
+    ang = np.sqrt(phi[0] ** 2 + phi[1] ** 2 + phi[2] ** 2)
+    out = np.empty(4)
+    out[0] = np.cos(0.5 * ang)
+    f = 0.5 if ang < 1e-12 else np.sin(0.5 * ang) / ang
+    for i in range(3):
+        out[i + 1] = f * phi[i]
+    return out
 
 
 @njit(cache=True)
