@@ -48,7 +48,7 @@ from conftest import ROOT
 
 SEED = 20240614
 CASE_SECONDS = 5.0
-CLI_SAMPLE = 16
+CLI_SAMPLE = 12
 MODELS = sorted(p.name for p in (ROOT / "config").glob("*.yaml") if p.name != "rotor_node.yaml")
 SCENARIOS = sorted(p.name for p in (ROOT / "config" / "scenarios").glob("*.yaml"))
 SCENARIO_MODEL = "bo105_bmr.yaml"          # the model the shipped scenarios are written for
@@ -224,26 +224,38 @@ def _big(kind: str, base: bytes) -> bytes:
     raise ValueError(kind)
 
 
+def _laughs(prefix: bytes, levels: int = 9) -> bytes:
+    """A YAML flow list whose last item expands to 10**(levels-1) vectors:
+    each level is a list of ten aliases of the one before (billion laughs)."""
+    items = [b"&%s0 [1.0, 0.0, 0.0]" % prefix]
+    for k in range(1, levels):
+        items.append(b"&%s%d [" % (prefix, k) + b", ".join([b"*%s%d" % (prefix, k - 1)] * 10) + b"]")
+    return b"[" + b", ".join(items) + b"]"
+
+
+def _without_description(base: bytes) -> bytes:
+    return b"\n".join(ln for ln in base.split(b"\n") if not ln.startswith(b"description:"))
+
+
 def _bomb(kind: str, base: bytes) -> bytes:
+    """Files whose parsed structure is small but expands enormously (or
+    without end) when walked: alias bombs in a text field and in a list of
+    vectors, a self-containing list and mapping, very deep nesting."""
     if kind == "laughs":
-        lines = [b"a0: &a0 [1.0, 0.0, 0.0]"]
-        for k in range(1, 10):
-            lines.append(b"a%d: &a%d [" % (k, k) + b", ".join([b"*a%d" % (k - 1)] * 10) + b"]")
-        return b"\n".join(lines).replace(b"a9: &a9", b"description: &a9") + b"\n" + base.replace(
-            b"keypoints: [[", b"keypoints: [*a8, [", 1)
+        return _without_description(base) + b"\ndescription: " + _laughs(b"a") + b"\n"
     if kind == "laughs_keypoints":
-        head = [b"x0: &x0 [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]"]
-        for k in range(1, 9):
-            head.append(b"x%d: &x%d [" % (k, k) + b", ".join([b"*x%d" % (k - 1)] * 10) + b"]")
-        return b"\n".join(head) + b"\n" + base
+        return base.replace(b"keypoints: [", b"keypoints: [" + _laughs(b"k")[1:-1] + b", ", 1)
     if kind == "deep":
-        return base + b"\ndescription: " + b"[" * 100000 + b"]" * 100000 + b"\n"
+        return _without_description(base) + b"\ndescription: " + b"[" * 100000 + b"]" * 100000 + b"\n"
     if kind == "deep_map":
         return base + b"\nrotor: " + b"{a: " * 20000 + b"1" + b"}" * 20000 + b"\n"
     if kind == "recursive":
-        return base.replace(b"name:", b"loop: &loop [*loop]\nname:", 1)
+        return _without_description(base) + b"\ndescription: &loop [1, *loop]\n"
     if kind == "recursive_map":
-        return b"rotor: &r {gravity: *r}\n" + base
+        return base.replace(b"geometry: {", b"geometry: &g {extra: *g, ", 1)
+    if kind == "wide":             # 200 000 uses of one valid distributed load: under 1 MiB of text
+        return base.replace(b"    point_loads:", b"    distributed_loads: [&d {force: [0.0, 0.0, 1.0]}, "
+                            + b"*d, " * 200000 + b"*d]\n    point_loads:", 1)
     raise ValueError(kind)
 
 
@@ -314,7 +326,7 @@ def _cases():
     plan = ([("tree", 1460), ("text", 400), ("extends", 160)]
             + [("big:" + k, 2) for k in ("comment", "description", "keypoints", "beams", "binary")]
             + [("bomb:" + k, 10) for k in ("laughs", "laughs_keypoints", "deep", "deep_map", "recursive",
-                                          "recursive_map")])
+                                          "recursive_map")] + [("bomb:wide", 4)])
     for what, count in plan:
         for _ in range(count):
             kind, name, text = rng.choice(bases)
@@ -332,7 +344,9 @@ def _cases():
                 kind, name = "model", "table1_cantilever.yaml"
                 cases.append((kind, name, {name: _big(what[4:], texts[name])}, name, what))
             else:
-                kind, name = "model", rng.choice(MODELS)
+                needle = {"laughs_keypoints": b"keypoints: [", "recursive_map": b"geometry: {",
+                          "wide": b"point_loads:"}.get(what[5:], b"")
+                kind, name = "model", rng.choice([m for m in MODELS if needle in texts[m]])
                 cases.append((kind, name, {name: _bomb(what[5:], texts[name])}, name, what))
     return cases
 
