@@ -50,6 +50,10 @@ def _static(args) -> int:
     sol = solve_static(system, inputs, options)
     wall = time.perf_counter() - t0
     rep = sol.report
+    if not rep.converged:           # one line; no tables or JSON of a state that is not the requested one
+        print(f"bearingless-rotor: static solve of {cfg.name!r} did not converge: {_not_converged(rep)}",
+              file=sys.stderr)
+        return EXIT_NOT_CONVERGED
     beams, clevis, hub = sol.beams, sol.clevis_loads, sol.hub_reactions
     others = {n: j for n, j in sol.joints.items()
               if next(jj for jj in system.joints if jj.name == n).role not in ("hub", "clevis")}
@@ -92,7 +96,15 @@ def _static(args) -> int:
             print(f"bearingless-rotor: cannot write {path}: {exc.strerror or exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         print(f"wrote {path}")
-    return EXIT_OK if rep.converged else EXIT_NOT_CONVERGED
+    return EXIT_OK
+
+
+def _not_converged(rep) -> str:
+    """What a failed static solve reached, and what to try."""
+    return (f"reached load factor {rep.load_factor:.4g} of 1 after {rep.iterations} Newton iterations and "
+            f"{rep.cutbacks} cut-backs ({rep.reason}; scaled residual {rep.residual_norm:.3g}); "
+            "the loads or rotor speed are beyond what the model carries, or need more load steps "
+            "(solver.load_steps, docs/config.md)")
 
 
 def _rpm_range(text: str) -> np.ndarray:
@@ -125,8 +137,8 @@ def _modes(args) -> int:
     t0 = time.perf_counter()
     try:
         results = speed_sweep(system, args.rpm, n_modes=args.modes, options=options)
-    except RuntimeError as exc:
-        print(f"bearingless-rotor: {exc}", file=sys.stderr)
+    except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:   # steady state or eigensolver
+        print(f"bearingless-rotor: modes of {cfg.name!r} failed: {exc}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
     rows = fan_table(results)
     print(f"model {cfg.name!r}: {len(results)} speeds x {args.modes} modes in "
@@ -169,12 +181,18 @@ def _simulate(args) -> int:
         print("bearingless-rotor: give --duration (the scenario sets none)", file=sys.stderr)
         return EXIT_BAD_INPUT
     opts = TimeOptions(rho_inf=args.rho_inf)
+    failure = ""
     try:
         hist = simulate(system, scenario, duration, args.dt, opts, options, every=args.every)
-        status = EXIT_OK
     except IntegrationError as exc:
-        print(f"bearingless-rotor: {exc}", file=sys.stderr)
-        hist, status = exc.history, EXIT_NOT_CONVERGED
+        hist = getattr(exc, "history", None)
+        if hist is None:                # the initial steady state: nothing to report or write
+            print(f"bearingless-rotor: simulation of {cfg.name!r} cannot start: {exc.reason} "
+                  f"(scaled residual {exc.residual:.3g}); the loads or rotor speed at t = 0 are beyond "
+                  "what the model carries", file=sys.stderr)
+            return EXIT_NOT_CONVERGED
+        failure = (f"bearingless-rotor: the simulation diverged: {exc}; the results up to "
+                   f"t = {hist.time[-1]:.6g} s are reported and written")
     print(f"model {cfg.name!r}, scenario {scenario.name!r}: {hist.steps} steps of {args.dt:g} s "
           f"to t = {hist.time[-1]:.4g} s in {hist.wall_time:.2f} s wall "
           f"(real-time factor {hist.real_time_factor:.2f}, "
@@ -198,7 +216,10 @@ def _simulate(args) -> int:
     except OSError as exc:
         print(f"bearingless-rotor: cannot write output: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    return status
+    if failure:
+        print(failure, file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
 
 
 def _compile(args) -> int:

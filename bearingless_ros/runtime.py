@@ -5,9 +5,13 @@ its own time integrator, loads and status, and keeps the inputs of a live
 run: the commanded rotor speed (one for the whole rotor, approached along a
 smooth ramp), and point loads on named targets of a blade that hold until
 replaced.  ``advance(t)`` steps every blade up to time ``t``; a step that
-fails after the integrator's cut-backs does not stop the run: the last good
-state is kept, the failure is reported in ``status``, and stepping is
-retried once the inputs change (or when the caller asks for a retry).
+fails after the integrator's cut-backs does not stop the run (the rules
+are in ``advance``): inputs that arrived for the failed batch are rejected
+and the batch is taken again without them; failing that, a speed ramp in
+progress is stopped at the last good speed; failing that, the last good
+state is held and stepping is retried once the inputs change (or when the
+caller asks for a retry).  Every rejected input is counted by reason
+(``REJECT_REASONS``) in ``status``.
 
 Blades (``rotor.blades`` = N in the model file, docs/config.md): N identical
 blades at azimuths ``psi_k = 2 pi k / N`` about hub z in the same rotating
@@ -47,7 +51,7 @@ from .mechanics.beam import PointLoad
 from .mechanics.system import Inputs, StructuralSystem
 
 __all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "RuntimeStatus", "InputError", "parse_target",
-           "blade_prefix"]
+           "blade_prefix", "REJECT_REASONS"]
 
 _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(?P<k>\d+))(?P<hub>/hub_aligned)?$")
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
@@ -61,8 +65,25 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
+# why an input is refused (``InputError.reason``, ``RuntimeStatus.rejected_by_reason``)
+REJECT_REASONS = {
+    "non_finite": "NaN, inf or not a number",
+    "out_of_range": "rotor speed command below 0 or above max_rotor_speed",
+    "over_limit": "load with |F| above max_force or |M| above max_moment",
+    "unknown_target": "load on a frame that is not a beam node",
+    "no_such_blade": "input for a blade the rotor does not have",
+    "diverged": "accepted, but the solver diverged with it: rejected after the fact, the input before it "
+                "is back in effect",
+}
+
+
 class InputError(ValueError):
-    """An input (speed command, load) that cannot be applied; the message says why."""
+    """An input (speed command, load) that cannot be applied; the message
+    says why, ``reason`` is one of ``REJECT_REASONS``."""
+
+    def __init__(self, message: str, reason: str = "") -> None:
+        super().__init__(message)
+        self.reason = reason
 
 
 def parse_target(system: StructuralSystem, frame_id: str) -> tuple[str, int, bool]:
@@ -73,12 +94,13 @@ def parse_target(system: StructuralSystem, frame_id: str) -> tuple[str, int, boo
         names = ", ".join(f"{b}/{{root,tip,node_0..node_{system.beams[i].n_elements}}}"
                           for b, i in system.beam_index.items())
         raise InputError(f"unknown load target {frame_id!r}; valid targets: {names} "
-                         "(append /hub_aligned for hub-frame components)")
+                         "(append /hub_aligned for hub-frame components)", "unknown_target")
     beam = system.beams[system.beam_index[m.group("beam")]]
     node = m.group("node")
     point = 0 if node == "root" else beam.n_elements if node == "tip" else int(m.group("k"))
     if point > beam.n_elements:
-        raise InputError(f"load target {frame_id!r}: beam '{beam.name}' has nodes 0..{beam.n_elements}")
+        raise InputError(f"load target {frame_id!r}: beam '{beam.name}' has nodes 0..{beam.n_elements}",
+                         "unknown_target")
     return beam.name, point, m.group("hub") is None
 
 
@@ -118,6 +140,19 @@ class RuntimeStatus:
     cutbacks: int = 0                 # steps halved to converge (all time)
     last_error: str = ""
     substeps: int = 0                 # steps of the last advance, cut-back halves counted
+    rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
+    last_recovery: str = ""           # what was done about the last solver failure
+
+
+def _count(st: RuntimeStatus, reason: str, n: int = 1) -> None:
+    """Count ``n`` rejected inputs of ``reason`` (``REJECT_REASONS``)."""
+    if n:
+        st.rejected_inputs += n
+        st.rejected_by_reason[reason] = st.rejected_by_reason.get(reason, 0) + n
+
+
+def _copy_status(st: RuntimeStatus) -> RuntimeStatus:
+    return replace(st, rejected_by_reason=dict(st.rejected_by_reason))
 
 
 class Blade:
@@ -138,6 +173,7 @@ class Blade:
             (ld.beam, ld.point, bool(ld.follower)): ld for ld in system.point_loads}
         self._load_list = list(self._loads.values())
         self._pending: set = set()
+        self._before: dict = {}       # pending target -> the load in effect before it (None: none)
         self._stalled_since: float | None = None
         self._inputs_changed = False
         self._targets: dict[str, tuple[str, int, bool]] = {}     # parsed load frame ids
@@ -153,6 +189,8 @@ class Blade:
     def _set_load(self, key: tuple[str, int, bool], load: PointLoad) -> None:
         if key in self._pending:
             self.status.superseded_inputs += 1
+        else:
+            self._before[key] = self._loads.get(key)
         self._pending.add(key)
         self._loads[key] = load
         self._load_list = list(self._loads.values())
@@ -203,19 +241,39 @@ class Blade:
         if steps > 0 and self._pending:
             self.status.applied_inputs += len(self._pending)
             self._pending.clear()
+            self._before.clear()
+
+    def _reject_pending(self) -> list[tuple[str, int, bool]]:
+        """Put back the loads in effect before the pending ones (which a
+        failed batch was to use) and count those as rejected (``diverged``);
+        returns their targets."""
+        keys = sorted(self._pending)
+        for key in keys:
+            old = self._before.get(key)
+            if old is None:
+                self._loads.pop(key, None)
+            else:
+                self._loads[key] = old
+        self._load_list = list(self._loads.values())
+        self._pending.clear()
+        self._before.clear()
+        _count(self.status, "diverged", len(keys))
+        self._inputs_changed = True
+        return keys
 
     def _save(self) -> tuple:
         """What ``_restore`` needs to set the blade back to now (the
         integrator's own state copy, and the blade's bookkeeping)."""
-        return (self.integrator._saved(), replace(self.status), set(self._pending), self._stalled_since,
-                self._inputs_changed)
+        return (self.integrator._saved(), _copy_status(self.status), set(self._pending), dict(self._before),
+                self._stalled_since, self._inputs_changed)
 
     def _restore(self, saved: tuple) -> None:
         """Back to ``saved``; ``saved`` must not be used again (the
         integrator takes over its arrays)."""
-        integ, status, pending, stalled, changed = saved
+        integ, status, pending, before, stalled, changed = saved
         self.integrator._restore(integ)
-        self.status, self._pending, self._stalled_since, self._inputs_changed = status, pending, stalled, changed
+        self.status, self._pending, self._before = status, pending, before
+        self._stalled_since, self._inputs_changed = stalled, changed
 
 
 class RotorRuntime:
@@ -265,7 +323,11 @@ class RotorRuntime:
             self._blades.append(b)
         self.blades: tuple[Blade, ...] = tuple(self._blades)
         self.ramp = SpeedRamp(initial_speed, initial_speed, 0.0, 0.0)
+        self._ramp_before: SpeedRamp | None = None     # the ramp before a command no step has used yet
         self._rejected = 0                # rotor-level rejections (speed commands, blade indices)
+        self._rejected_by: dict[str, int] = {}
+        self._last_recovery = ""
+        self._recovered = ""              # what the last advance did about a failed batch
         self.workers = max(1, min(n, _cores()) if workers is None else min(int(workers), n))
         self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="blade") if self.workers > 1 else None
         # blade 0, as the single-blade API had them
@@ -313,7 +375,8 @@ class RotorRuntime:
     def _blade(self, k) -> Blade:
         """Blade k, or ``InputError`` naming the valid indices."""
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= int(k) < self.n_blades:
-            raise InputError(f"blade {k!r} does not exist; the rotor has blades 0..{self.n_blades - 1}")
+            raise InputError(f"blade {k!r} does not exist; the rotor has blades 0..{self.n_blades - 1}",
+                             "no_such_blade")
         return self._blades[int(k)]
 
     # ------------------------------------------------------------------ inputs
@@ -328,13 +391,16 @@ class RotorRuntime:
 
     def command_rotor_speed(self, value: float) -> None:
         """Ramp the hub speed to ``value`` (rad/s) from now (all blades)."""
-        if not isinstance(value, (int, float)) or not math.isfinite(value):
-            self._reject(f"rotor speed command {value!r} is not a finite number")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self._reject(f"rotor speed command {value!r} is not a finite number", "non_finite")
         if value < 0.0 or value > self.max_rotor_speed:
-            self._reject(f"rotor speed command {value:g} rad/s is outside [0, {self.max_rotor_speed:g}] rad/s")
+            self._reject(f"rotor speed command {value:g} rad/s is outside [0, {self.max_rotor_speed:g}] rad/s",
+                         "out_of_range")
         now = self.time
         current = self.ramp(now)
         duration = 0.5 * math.pi * abs(value - current) / self.rotor_acceleration
+        if self._ramp_before is None:
+            self._ramp_before = self.ramp
         self.ramp = SpeedRamp(current, float(value), now, duration)
         for b in self._blades:
             b._inputs_changed = True
@@ -347,13 +413,13 @@ class RotorRuntime:
         try:
             b = self._blade(blade)
         except InputError as exc:
-            self._reject(str(exc))
+            self._reject(str(exc), exc.reason)
         parsed = b._targets.get(target)
         if parsed is None:
             try:
                 parsed = parse_target(b.system, target)
             except InputError as exc:
-                self._reject(str(exc), b)
+                self._reject(str(exc), exc.reason, b)
             if len(b._targets) < 10000:
                 b._targets[target] = parsed
         beam, point, follower = parsed
@@ -362,26 +428,27 @@ class RotorRuntime:
             fx, fy, fz = (float(v) for v in force)
             mx, my, mz = (float(v) for v in moment)
         except (TypeError, ValueError):
-            self._reject(f"load on {target!r}: force and moment must be three numbers each", b)
+            self._reject(f"load on {target!r}: force and moment must be three numbers each", "non_finite", b)
         if not all(map(math.isfinite, (fx, fy, fz, mx, my, mz))):
-            self._reject(f"load on {target!r} has non-finite components", b)
+            self._reject(f"load on {target!r} has non-finite components", "non_finite", b)
         f, m = np.array((fx, fy, fz)), np.array((mx, my, mz))
-        if math.sqrt(fx * fx + fy * fy + fz * fz) > self.max_force or \
-                math.sqrt(mx * mx + my * my + mz * mz) > self.max_moment:
+        # math.hypot: no overflow to inf for components near the float limit (1e200**2)
+        if math.hypot(fx, fy, fz) > self.max_force or math.hypot(mx, my, mz) > self.max_moment:
             self._reject(f"load on {target!r} exceeds the limits |F| <= {self.max_force:g} N, "
-                         f"|M| <= {self.max_moment:g} N m", b)
+                         f"|M| <= {self.max_moment:g} N m", "over_limit", b)
         if not follower and b.azimuth != 0.0:
             to_blade = azimuth_matrix(b.azimuth).T           # hub -> blade frame: Rz(-psi_k)
             f, m = to_blade @ f, to_blade @ m
         b._set_load((beam, point, follower), PointLoad(beam, point, f, m, follower))
         return beam, point, follower
 
-    def _reject(self, why: str, blade: Blade | None = None):
+    def _reject(self, why: str, reason: str, blade: Blade | None = None):
         if blade is None:
             self._rejected += 1
+            self._rejected_by[reason] = self._rejected_by.get(reason, 0) + 1
         else:
-            blade.status.rejected_inputs += 1
-        raise InputError(why)
+            _count(blade.status, reason)
+        raise InputError(why, reason)
 
     @property
     def loads(self) -> list[PointLoad]:
@@ -394,10 +461,29 @@ class RotorRuntime:
         returns the number of steps taken.  Each blade's steps run as one
         compiled batch (``Integrator.run``): inputs set before the call are
         reached at the end of the first step and held, the rotor speed
-        follows its ramp step by step.  Never raises for solver trouble:
-        after a failed step the rotor is *stalled* (every blade holds the
-        state of the last time all reached) and tries again only when the
-        inputs of a stalled blade change or ``retry`` is given."""
+        follows its ramp step by step.
+
+        Never raises for solver trouble.  When a step fails after the
+        integrator's cut-backs (the solver diverged):
+
+        1. if inputs arrived for this batch, they are taken to be the cause:
+           every blade goes back to the start of the batch, the failing
+           blades' new loads are rejected (the loads before them are back in
+           effect), then, if that is not enough, a new speed command too (the
+           speed programme before it goes on), and the batch is taken again;
+        2. else, if a speed ramp is in progress, it stops at the speed of the
+           last good step (the command is rejected) and the next advance
+           steps on at that speed;
+        3. else (or if that fails too) the rotor is *stalled*: every blade
+           holds the state of the last time all of them reached, and
+           stepping is tried again only when the inputs of a stalled blade
+           change or ``retry`` is given.
+
+        Rejections count under ``diverged`` in ``status.rejected_by_reason``;
+        the advance in which it happened reports level ERROR with what was
+        done (``status.message``, kept in ``status.last_recovery``).
+        """
+        self._recovered = ""
         stalled = [b for b in self._blades if b.stalled]
         if stalled and not (retry or any(b._inputs_changed for b in stalled)):
             return 0
@@ -408,10 +494,68 @@ class RotorRuntime:
             n = min(n, int(max_steps))
         if n <= 0:
             return 0
-        speeds = np.array([self.ramp(t0 + (i + 1) * self.dt) for i in range(n)])
+        new_inputs = self._ramp_before is not None or any(b._pending for b in self._blades)
+        saved = [b._save() for b in self._blades] if new_inputs or len(self._blades) > 1 else None
+        speeds = self._speeds(t0, n)
+        m = self._lockstep(n, speeds, saved)
+        for what in ("loads", "speed"):
+            if m == n or not new_inputs:
+                break
+            failed = [b for b in self._blades if b.stalled]
+            if what == "loads" and not any(b._pending for b in failed):
+                continue
+            if what == "speed" and self._ramp_before is None:
+                break
+            errors = [(b, b.status.last_error, b.status.last_residual) for b in failed]
+            for b, sv in zip(self._blades, saved):
+                b._restore(sv)                 # back to the start of the batch
+            saved = [b._save() for b in self._blades]
+            for b, err, res in errors:         # the failure stands in the restored status
+                b.status.failures += 1
+                b.status.last_error, b.status.last_residual = err, res
+            if what == "loads":
+                done = [(b, b._reject_pending()) for b in failed if b._pending]
+                names = ", ".join(self.blade_prefix(b.index) + self._frame(b, key) for b, keys in done for key in keys)
+                why = f"load(s) on {names} rejected (the loads before them are back in effect)"
+            else:
+                rejected = self.ramp.target
+                self.ramp, self._ramp_before = self._ramp_before, None
+                self._count_rotor("diverged")
+                for b in self._blades:
+                    b._inputs_changed = True
+                speeds = self._speeds(t0, n)
+                why = f"rotor speed command {rejected:g} rad/s rejected (the speed programme before it goes on)"
+            self._note_recovery(errors, t0, why)
+            m = self._lockstep(n, speeds, saved)
+        if m < n and not self.ramp_done(self.time):
+            failed = [b for b in self._blades if b.stalled]
+            w = self.rotor_speed
+            rejected = self.ramp.target
+            self.ramp, self._ramp_before = SpeedRamp(w, w, self.time, 0.0), None
+            self._count_rotor("diverged")
+            for b in failed:
+                b._inputs_changed = True          # the next advance tries the held speed
+            self._note_recovery([(b, b.status.last_error, b.status.last_residual) for b in failed], self.time,
+                                f"speed ramp to {rejected:g} rad/s stopped at {w:g} rad/s")
+        if m > 0:
+            self._ramp_before = None
+        return m
+
+    def ramp_done(self, t: float) -> bool:
+        """Whether the speed programme has reached its target by ``t`` (s)."""
+        r = self.ramp
+        return r.duration <= 0 or t >= r.t0 + r.duration
+
+    def _speeds(self, t0: float, n: int) -> np.ndarray:
+        return np.array([self.ramp(t0 + (i + 1) * self.dt) for i in range(n)])
+
+    def _lockstep(self, n: int, speeds: np.ndarray, saved: list | None) -> int:
+        """Every blade takes up to ``n`` steps; blades that got further than
+        the one that failed first are set back (from ``saved``, their states
+        at the start, which are replaced by fresh copies) and step again to
+        the common time.  Returns the steps all blades took."""
         if len(self._blades) == 1:
             return self._blades[0]._run(n, speeds, self.dt)
-        saved = [b._save() for b in self._blades]
         counts = self._map(lambda b: b._run(n, speeds, self.dt), self._blades)
         while True:                       # lock-step: set blades that got further back
             m = min(counts)
@@ -423,6 +567,24 @@ class RotorRuntime:
                 b._restore(saved[k])
                 saved[k] = b._save()      # a fresh copy in case this blade must go back once more
                 counts[k] = b._run(m, speeds, self.dt)
+
+    def _frame(self, b: Blade, key: tuple[str, int, bool]) -> str:
+        beam, point, follower = key
+        n = b.system.layout(beam).beam.n_elements
+        node = "root" if point == 0 else "tip" if point == n else f"node_{point}"
+        return f"{beam}/{node}" + ("" if follower else "/hub_aligned")
+
+    def _count_rotor(self, reason: str) -> None:
+        self._rejected += 1
+        self._rejected_by[reason] = self._rejected_by.get(reason, 0) + 1
+
+    def _note_recovery(self, errors, t: float, what: str) -> None:
+        """Report a recovery from a failed batch (``status`` of this advance)."""
+        where = ", ".join(self.blade_prefix(b.index).rstrip("/") for b, _, _ in errors if self.n_blades > 1)
+        err = errors[0][1] if errors else ""
+        self._recovered = self._last_recovery = (
+            f"solver diverged{' on ' + where if where else ''} in the batch from t = {t:.6g} s; {what}"
+            + (f" [{err}]" if err else ""))
 
     def _map(self, fn, blades) -> list:
         if self._pool is None:
@@ -440,17 +602,29 @@ class RotorRuntime:
         residual, summed failures and input counts (``blades[k].status``:
         one blade's)."""
         blades = self._blades
+        by_reason = dict(self._rejected_by)
+        for b in blades:
+            for k, v in b.status.rejected_by_reason.items():
+                by_reason[k] = by_reason.get(k, 0) + v
         if len(blades) == 1:
-            st = replace(blades[0].status)
+            st = _copy_status(blades[0].status)
             st.rejected_inputs += self._rejected
+            st.rejected_by_reason = by_reason
+            st.last_recovery = self._last_recovery
+            if self._recovered:
+                st.level, st.message = "ERROR", self._recovered
             return st
         worst = max(blades, key=lambda b: (_RANK[b.status.level], -b.index))
         w = worst.status
         tag = self.blade_prefix(worst.index).rstrip("/")
         errors = [b for b in blades if b.status.last_error]
         err = worst if w.last_error else (errors[0] if errors else None)
+        if self._recovered:
+            level, message = "ERROR", self._recovered
+        else:
+            level, message = w.level, (w.message if w.level == "OK" else f"{tag}: {w.message}")
         return RuntimeStatus(
-            level=w.level, message=w.message if w.level == "OK" else f"{tag}: {w.message}",
+            level=level, message=message,
             last_iterations=max(b.status.last_iterations for b in blades),
             last_residual=max(b.status.last_residual for b in blades),
             steps=min(b.status.steps for b in blades),
@@ -460,7 +634,8 @@ class RotorRuntime:
             applied_inputs=sum(b.status.applied_inputs for b in blades),
             cutbacks=sum(b.status.cutbacks for b in blades),
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
-            substeps=max(b.status.substeps for b in blades))
+            substeps=max(b.status.substeps for b in blades),
+            rejected_by_reason=by_reason, last_recovery=self._last_recovery)
 
     @property
     def pending_inputs(self) -> int:

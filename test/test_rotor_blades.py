@@ -254,30 +254,36 @@ def test_parallel_and_sequential_stepping_agree(tmp_path):
     assert np.array_equal(runs[0][0], lone.integrator.x)
 
 
-def test_a_failing_blade_stalls_the_rotor_in_lock_step(tmp_path):
-    """A load blade 2 cannot follow: the rotor reports ERROR naming blade 2,
-    every blade holds the state of the last common time (the others are set
-    back), nothing steps until blade 2's inputs change; then all carry on."""
+def test_a_failing_blade_rejects_its_load_and_the_rotor_goes_on(tmp_path):
+    """A load blade 2 cannot follow: every blade goes back to the start of
+    the batch (lock-step), blade 2's load is rejected (its load before is
+    back in effect), the other blades' new loads stand, and the whole rotor
+    takes the batch again: all reach the same time.  The rotor reports
+    ERROR naming blade 2 and the rejected target.  Reference: a rotor that
+    never got blade 2's load (equal within the Newton tolerance, 1e-9 m)."""
     from bearingless_ros.analyses.dynamics import TimeOptions
-    rt = _rotor(tmp_path, 4, max_force=1e12, options=TimeOptions(max_iterations=4, max_cutbacks=2))
+    opts = TimeOptions(max_iterations=4, max_cutbacks=2)
+    rt = _rotor(tmp_path, 4, max_force=1e12, options=opts)
+    ref = _rotor(tmp_path, 4, max_force=1e12, options=opts)
     rt.advance(0.01)
-    t_good = rt.time
-    good = [b.integrator.x.copy() for b in rt.blades]
+    ref.advance(0.01)
+    for r in (rt, ref):
+        r.set_load("blade/tip", (0, 0, 5.0), (0, 0, 0), blade=1)
     rt.set_load("blade/tip/hub_aligned", (0, 0, 1e10), (0, 0, 0), blade=2)
-    assert rt.advance(0.02) == 0
+    assert rt.advance(0.02) == 10 and ref.advance(0.02) == 10
     st = rt.status
-    assert st.level == "ERROR" and st.message.startswith("blade_2: ") and st.last_error.startswith("blade_2: ")
-    assert st.failures == 1 and rt.stalled and rt.blades[2].stalled and not rt.blades[0].stalled
-    assert [b.status.level for b in rt.blades] == ["OK", "OK", "ERROR", "OK"]
-    for b, x in zip(rt.blades, good):
-        assert b.integrator.t == t_good and np.array_equal(b.integrator.x, x)
-    rt.set_load("blade/tip", (0, 0, 5.0), (0, 0, 0), blade=1)     # not the failing blade: still waits
-    assert rt.advance(0.02) == 0
-    rt.set_load("blade/tip/hub_aligned", (0, 0, 30.0), (0, 0, 0), blade=2)
-    assert rt.advance(0.02) == 10
-    assert rt.status.level == "OK" and not rt.stalled
+    assert st.level == "ERROR" and "blade_2/blade/tip/hub_aligned rejected" in st.message, st.message
+    assert st.message.startswith("solver diverged on blade_2") and st.failures == 1
+    assert st.rejected_by_reason == {"diverged": 1} and not rt.stalled
     assert all(b.integrator.t == pytest.approx(0.02, abs=1e-12) for b in rt.blades)
+    assert [list(ld.force) for ld in rt.blades[2].loads] == [[0.0, 0.0, 20.0]]
+    assert [list(ld.force) for ld in rt.blades[1].loads] == [[0.0, 0.0, 20.0], [0.0, 0.0, 5.0]]
+    for k in range(4):
+        a, b = rt.snapshot(k).beams["blade"].points, ref.snapshot(k).beams["blade"].points
+        assert np.abs(a - b).max() < 1e-9, k
+    assert rt.advance(0.03) == 10 and rt.status.level == "OK"
     rt.close()
+    ref.close()
 
 
 def test_rotor_status_aggregates_the_blades(tmp_path):

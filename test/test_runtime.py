@@ -58,22 +58,64 @@ def test_commands_are_validated_and_counted():
     assert rt.rotor_speed > 0 and rt.status.steps == 50
 
 
-def test_divergence_is_contained_and_the_run_recovers():
-    """A load the solver cannot follow in one step: the runtime reports
-    ERROR, holds the last good state, does not step on; once the load is
-    back in a solvable range it carries on (status OK)."""
+def test_a_diverging_load_is_rejected_and_the_run_goes_on():
+    """A load the solver cannot follow (1e10 N at the tip): the batch is
+    taken again from its start without it, so the run goes on at once with
+    the load before it (the model's 20 N) in effect.  Reference: a second
+    runtime that never got the load, advanced the same way; equal within
+    the Newton tolerance (tip position 1e-9 m; the two took different
+    Newton matrices).  The advance reports ERROR naming the rejected target,
+    the rejection counts under ``diverged``, the next advance is OK."""
     rt = _runtime(max_force=1e12, options=TimeOptions(max_iterations=4, max_cutbacks=2))
+    ref = _runtime(max_force=1e12, options=TimeOptions(max_iterations=4, max_cutbacks=2))
     rt.advance(0.01)
-    x_good, t_good = rt.integrator.x.copy(), rt.time
+    ref.advance(0.01)
     rt.set_load("blade/tip/hub_aligned", (0, 0, 1e10), (0, 0, 0))
-    rt.advance(0.02)
-    assert rt.status.level == "ERROR" and rt.stalled and rt.status.failures >= 1
-    assert rt.time == t_good and np.array_equal(rt.integrator.x, x_good)
-    assert "t = " in rt.status.last_error and "residual" in rt.status.last_error
-    assert rt.advance(0.03) == 0                              # no new inputs: waits
-    rt.set_load("blade/tip/hub_aligned", (0, 0, 30.0), (0, 0, 0))
-    assert rt.advance(0.03) > 0
-    assert rt.status.level == "OK" and not rt.stalled and rt.time == pytest.approx(0.03)
+    assert rt.advance(0.02) == 10 and ref.advance(0.02) == 10
+    st = rt.status
+    assert st.level == "ERROR" and "blade/tip/hub_aligned rejected" in st.message, st.message
+    assert st.failures == 1 and st.rejected_by_reason == {"diverged": 1} and st.rejected_inputs == 1
+    assert "residual" in st.last_error and st.last_recovery == st.message
+    assert not rt.stalled and rt.time == pytest.approx(0.02)
+    assert [(ld.beam, ld.point, list(ld.force)) for ld in rt.loads] == [("blade", 6, [0.0, 0.0, 20.0])]
+    tip = rt.snapshot().beams["blade"].points[-1]
+    assert np.abs(tip - ref.snapshot().beams["blade"].points[-1]).max() < 1e-9
+    assert rt.advance(0.03) == 10 and rt.status.level == "OK" and rt.status.last_recovery == st.message
+    assert rt.status.applied_inputs == 0                        # the rejected load never counted as applied
+
+
+def test_a_diverging_speed_ramp_stops_and_a_stalled_run_waits():
+    """A speed command whose ramp the solver cannot follow (20 000 rad/s at
+    2e4 rad/s^2 peak with a 4-iteration, 2-cut-back Newton): once the
+    command has been in use for a few batches, the failing batch stops the
+    ramp at the last good speed (the command counts as rejected,
+    ``diverged``).  If the rotor then still cannot step (here the held
+    speed after that acceleration), it is stalled: it holds the last good
+    state, takes no step without new inputs, and tries again with
+    ``retry``.  Reference: the documented rules of ``RotorRuntime.advance``."""
+    rt = _runtime(max_force=1e12, max_rotor_speed=1e5, rotor_acceleration=2e4,
+                  options=TimeOptions(max_iterations=4, max_cutbacks=2))
+    rt.advance(0.01)
+    rt.command_rotor_speed(20000.0)
+    stopped = None
+    for _ in range(20):
+        n = rt.advance(rt.time + 0.01)
+        if rt.status.level == "ERROR":
+            stopped = rt.status
+            break
+        assert n == 10
+    assert stopped is not None and "speed ramp to 20000 rad/s stopped at" in stopped.message, stopped
+    assert stopped.rejected_by_reason == {"diverged": 1}
+    w = rt.rotor_speed
+    assert 0 < w < 100 and rt.ramp.target == w and rt.ramp_done(rt.time)
+    rt.advance(rt.time + 0.01)              # the held speed after that acceleration fails too: stalled
+    assert rt.stalled and rt.rotor_speed == w
+    t, x, failures = rt.time, rt.integrator.x.copy(), rt.status.failures
+    assert rt.advance(rt.time + 0.01) == 0 and rt.time == t and np.array_equal(rt.integrator.x, x)
+    assert rt.status.level == "ERROR" and "holding the last good state" in rt.status.message
+    assert rt.status.failures == failures                  # no new inputs: not even tried
+    rt.advance(rt.time + 0.01, retry=True)
+    assert rt.status.failures == failures + 1              # tried again, failed again
 
 
 def test_halved_step_is_reported_and_the_run_goes_on():
