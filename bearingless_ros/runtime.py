@@ -141,6 +141,7 @@ class RuntimeStatus:
     last_error: str = ""
     substeps: int = 0                 # steps of the last advance, cut-back halves counted
     rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
+    rejected_rotor_speed: dict = field(default_factory=dict)  # the speed commands among them, by reason
     last_recovery: str = ""           # what was done about the last solver failure
 
 
@@ -326,6 +327,7 @@ class RotorRuntime:
         self._ramp_before: SpeedRamp | None = None     # the ramp before a command no step has used yet
         self._rejected = 0                # rotor-level rejections (speed commands, blade indices)
         self._rejected_by: dict[str, int] = {}
+        self._rejected_speed: dict[str, int] = {}
         self._last_recovery = ""
         self._recovered = ""              # what the last advance did about a failed batch
         self.workers = max(1, min(n, _cores()) if workers is None else min(int(workers), n))
@@ -392,10 +394,10 @@ class RotorRuntime:
     def command_rotor_speed(self, value: float) -> None:
         """Ramp the hub speed to ``value`` (rad/s) from now (all blades)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self._reject(f"rotor speed command {value!r} is not a finite number", "non_finite")
+            self._reject(f"rotor speed command {value!r} is not a finite number", "non_finite", speed=True)
         if value < 0.0 or value > self.max_rotor_speed:
             self._reject(f"rotor speed command {value:g} rad/s is outside [0, {self.max_rotor_speed:g}] rad/s",
-                         "out_of_range")
+                         "out_of_range", speed=True)
         now = self.time
         current = self.ramp(now)
         duration = 0.5 * math.pi * abs(value - current) / self.rotor_acceleration
@@ -442,10 +444,9 @@ class RotorRuntime:
         b._set_load((beam, point, follower), PointLoad(beam, point, f, m, follower))
         return beam, point, follower
 
-    def _reject(self, why: str, reason: str, blade: Blade | None = None):
+    def _reject(self, why: str, reason: str, blade: Blade | None = None, speed: bool = False):
         if blade is None:
-            self._rejected += 1
-            self._rejected_by[reason] = self._rejected_by.get(reason, 0) + 1
+            self._count_rotor(reason, speed)
         else:
             _count(blade.status, reason)
         raise InputError(why, reason)
@@ -574,9 +575,13 @@ class RotorRuntime:
         node = "root" if point == 0 else "tip" if point == n else f"node_{point}"
         return f"{beam}/{node}" + ("" if follower else "/hub_aligned")
 
-    def _count_rotor(self, reason: str) -> None:
+    def _count_rotor(self, reason: str, speed: bool = True) -> None:
+        """Count a rotor-level rejection (a speed command, or a load for a
+        blade that does not exist)."""
         self._rejected += 1
         self._rejected_by[reason] = self._rejected_by.get(reason, 0) + 1
+        if speed:
+            self._rejected_speed[reason] = self._rejected_speed.get(reason, 0) + 1
 
     def _note_recovery(self, errors, t: float, what: str) -> None:
         """Report a recovery from a failed batch (``status`` of this advance)."""
@@ -610,6 +615,7 @@ class RotorRuntime:
             st = _copy_status(blades[0].status)
             st.rejected_inputs += self._rejected
             st.rejected_by_reason = by_reason
+            st.rejected_rotor_speed = dict(self._rejected_speed)
             st.last_recovery = self._last_recovery
             if self._recovered:
                 st.level, st.message = "ERROR", self._recovered
@@ -635,7 +641,8 @@ class RotorRuntime:
             cutbacks=sum(b.status.cutbacks for b in blades),
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
             substeps=max(b.status.substeps for b in blades),
-            rejected_by_reason=by_reason, last_recovery=self._last_recovery)
+            rejected_by_reason=by_reason, rejected_rotor_speed=dict(self._rejected_speed),
+            last_recovery=self._last_recovery)
 
     @property
     def pending_inputs(self) -> int:

@@ -54,18 +54,18 @@ def test_full_disk_stops_the_recording_not_the_node(tmp_path, monkeypatch):
         code, out, err = _finish(proc)
     assert code == 0, err
     assert "Traceback" not in err, err
-    assert "recording to" in err and "stopped at t =" in err and "simulation and publishing go on" in err, err
+    assert "recording to" in err and "recording stopped" in err and "simulation and publishing go on" in err, err
     assert "simulated 6 s" in out, out
     last = {kv.key: kv.value for kv in peer.msgs["/diagnostics"][-1].status[0].values}
     d = peer.msgs["/diagnostics"][-1]
     epoch = d.header.stamp.sec + 1e-9 * d.header.stamp.nanosec - float(last["simulated_time_s"])
-    t_fail = float(re.search(r"stopped at t = ([0-9.e+-]+) s", err).group(1))
+    t_fail = float(re.search(r"at t = ([0-9.e+-]+) s: recording to", err).group(1))
     sim = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec - epoch for m in peer.msgs["/beams/blade/poses"]]
     after = [s for s in sim if s > t_fail + 0.05]
     assert 0.5 < t_fail < 5.5, t_fail                         # the fault came mid-run ...
     assert len(after) >= 50 and max(sim) > 5.99, (t_fail, max(sim), len(after))   # ... and publishing went on
     assert peer.msgs["/diagnostics"][-1].status[0].level in (2, b"\x02")          # ERROR
-    assert last["recording"] == "False" and "stopped at t" in last["record_error"]
+    assert last["recording"] == "False" and "No such" not in last["record_error"] and last["record_error"]
     assert rec.stat().st_size <= LIMIT
     fixed = tmp_path / "fixed.mcap"
     r = subprocess.run([sys.executable, "-m", "bearingless_ros", "log", "recover", str(rec), str(fixed)],

@@ -24,6 +24,11 @@ for a single blade, ``blade_<k>/blade`` for blade k of N > 1.
 
 Times are seconds since the first message of the run (header stamps where
 messages have them, else the log time).
+
+A recording split into several files (``<stem>.mcap``, ``<stem>_1.mcap``,
+..., by the recorder's size/duration limits or after a recorder fault,
+``recording.splits``) is one run: opening any of its files opens them all,
+in order (``splits=False``: only that file).
 """
 from __future__ import annotations
 
@@ -189,17 +194,105 @@ def _stamp_ns(msg) -> int | None:
     return int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec)
 
 
+@dataclass
+class SplitInfo:
+    """One file of a split recording: its ``index``, ``path``, whether it is
+    ``finished``, its ``messages``, log times ``start_ns``/``end_ns`` of its
+    first and last message and why it was started (``reason``)."""
+
+    index: int
+    path: Path
+    finished: bool
+    messages: int
+    start_ns: int
+    end_ns: int
+    reason: str
+
+
+def _own_metadata(path: Path) -> dict | None:
+    """The ``bearingless_ros`` metadata record of a recording (the second
+    record of the file, so read by streaming from the start), or None."""
+    from mcap.records import Chunk, Metadata
+    from mcap.stream_reader import StreamReader
+
+    try:
+        with open(path, "rb") as fh:
+            if fh.read(len(MAGIC)) != MAGIC:
+                return None
+            fh.seek(0)
+            for k, rec in enumerate(StreamReader(fh, skip_magic=False, emit_chunks=True).records):
+                if isinstance(rec, Metadata) and rec.name == "bearingless_ros":
+                    return dict(rec.metadata)
+                if isinstance(rec, Chunk) or k > 1000:
+                    return None
+    except Exception:  # noqa: BLE001 - unreadable: not part of the set
+        return None
+    return None
+
+
 class RunLog:
     """An MCAP recording opened for analysis.
 
     Parameters
     ----------
-    path : the .mcap file
+    path : the .mcap file (any file of a split recording opens the set)
     namespace : which node's topics when the file holds several (``/rotor_1``);
         default: the only one, or an error listing them
+    splits : open every file of a split recording as one run (default);
+        False: only ``path``
     """
 
-    def __init__(self, path: str | Path, namespace: str | None = None) -> None:
+    def __init__(self, path: str | Path, namespace: str | None = None, splits: bool = True) -> None:
+        self._open_file(path, namespace)
+        self.parts: list[RunLog] = [self]
+        self.missing_splits: list[int] = []
+        if splits and self.metadata.get("run_id"):
+            from ..recording.splits import split_set
+            found = split_set(self.path, _own_metadata)
+            if len(found) > 1 or (found and found[0][0] != 0):
+                self._join([(k, p) for k, p in found], namespace)
+
+    def _join(self, found: list, namespace: str | None) -> None:
+        """Open the other files of a split set; this object becomes the set."""
+        me = RunLog.__new__(RunLog)
+        me.__dict__.update(self.__dict__)         # this file as a part of its own
+        me.parts = [me]
+        parts = []
+        for k, p in found:
+            parts.append(me if p == self.path else RunLog(p, namespace, splits=False))
+        self.parts = parts
+        idx = [k for k, _ in found]
+        self.missing_splits = [k for k in range(max(idx) + 1) if k not in idx]
+        self.path = parts[0].path
+        self.size = sum(p.size for p in parts)
+        self.finished = all(p.finished for p in parts)
+        self.profile, self.library = parts[0].profile, parts[0].library
+        self.metadata = {k: v for k, v in parts[0].metadata.items()}
+        self.bag_metadata = parts[0].bag_metadata
+        topics: dict[str, TopicInfo] = {}
+        for part in parts:
+            for name, t in part.topics.items():
+                if name in topics:
+                    topics[name].count += t.count
+                else:
+                    topics[name] = TopicInfo(t.name, t.type, t.count, t.first, t.last)
+        self.topics = topics
+        spans = [(p.start_ns, p.end_ns) for p in parts if sum(t.count for t in p.topics.values())]
+        self.start_ns = min((a for a, _ in spans), default=0)
+        self.end_ns = max((b for _, b in spans), default=0)
+        self.namespace = self._pick_namespace(namespace)
+
+    @property
+    def splits(self) -> list[SplitInfo]:
+        """The files of the run (one for an unsplit recording), in order."""
+        out = []
+        for k, p in enumerate(self.parts):
+            out.append(SplitInfo(int(p.metadata.get("split_index", k)), p.path, p.finished,
+                                 sum(t.count for t in p.topics.values()), p.start_ns, p.end_ns,
+                                 p.metadata.get("split_reason", "")))
+        return out
+
+    def _open_file(self, path: str | Path, namespace: str | None) -> None:
         from mcap.exceptions import McapError
         from mcap.reader import make_reader
 
@@ -367,7 +460,8 @@ class RunLog:
             return {}
 
     def close(self) -> None:
-        self._fh.close()
+        for part in self.parts:
+            part._fh.close()
 
     def __enter__(self) -> "RunLog":
         return self
@@ -381,7 +475,26 @@ class RunLog:
         at a time), in log-time order (``ordered=False``: in file order, which
         is faster; an unfinished file is always read in file order).
         ``progress(fraction)`` is called as the file is read.  An unfinished
-        file is read up to its last complete chunk, with a warning."""
+        file is read up to its last complete chunk, with a warning.  The
+        files of a split recording are read one after the other."""
+        if len(self.parts) == 1:
+            yield from self._file_messages(topics, progress, ordered)
+            return
+        total = max(1, self.size)
+        done = 0
+        self.truncated_at = None
+        n = 0
+        for part in self.parts:
+            prog = None if progress is None else (lambda f, d=done, s=part.size: progress(min(1.0, (d + f * s) / total)))
+            part.truncated_at = None
+            for item in part._file_messages(topics, prog, ordered):
+                n += 1
+                yield item
+            if part.truncated_at is not None and self.truncated_at is None:
+                self.truncated_at = n
+            done += part.size
+
+    def _file_messages(self, topics=None, progress=None, ordered: bool = True):
         from mcap.reader import NonSeekingReader, make_reader
 
         fh = open(self.path, "rb")

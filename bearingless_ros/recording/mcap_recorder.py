@@ -28,14 +28,17 @@ recover``).
 """
 from __future__ import annotations
 
+import errno
 import os
 import re
+import struct
 import sys
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["McapRecorder", "OWN_METADATA", "bag_metadata", "message_definition", "qos_metadata", "recover",
-           "type_hash"]
+__all__ = ["McapRecorder", "OWN_METADATA", "RecordFile", "RecorderFault", "bag_metadata", "message_definition",
+           "qos_metadata", "recover", "type_hash"]
 
 OWN_METADATA = "bearingless_ros"     # name of our metadata record
 ROSBAG2_METADATA = "rosbag2"         # the record rosbag2 reads
@@ -48,6 +51,9 @@ _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "i
                "uint32", "int64", "uint64", "string"}
 _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _DELIMITER = "=" * 80 + "\n"
+MAGIC = b"\x89MCAP0\r\n"
+_MESSAGE = struct.Struct("<BQHIQQ")      # Message record head: opcode, length, channel, sequence, log, publish
+_INDEX_ENTRY = struct.Struct("<QQ")      # MessageIndex entry: log time, offset in the chunk
 
 
 def _share_dirs() -> list[Path]:
@@ -198,86 +204,491 @@ def qos_metadata(qos: Qos) -> str:
             "  avoid_ros_namespace_conventions: false")
 
 
+class RecordFile:
+    """The recorder's file layer: unbuffered writes of whole byte strings to
+    one file, tracking how many bytes are on disk (``size``).
+
+    A write either completes or raises ``OSError`` (disk full, file too
+    large, I/O error, read-only file system), with ``size`` the bytes that
+    did reach the file; ``truncate`` cuts a partly written tail off again.
+    ``lost()`` tells whether the file was deleted while open (writes to the
+    descriptor then go nowhere a reader can find).  A file renamed while
+    open is not lost: it lives on under its new name.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_CLOEXEC", 0), 0o644)
+        self.size = 0
+
+    def write(self, data) -> None:
+        view = memoryview(data)
+        while view:
+            n = os.write(self.fd, view)
+            if n <= 0:                   # pragma: no cover - os.write raises rather than return 0
+                raise OSError(errno.EIO, "write wrote nothing")
+            self.size += n
+            view = view[n:]
+
+    def truncate(self, size: int) -> None:
+        os.ftruncate(self.fd, size)
+        os.lseek(self.fd, size, os.SEEK_SET)
+        self.size = size
+
+    def lost(self) -> bool:
+        try:
+            return os.fstat(self.fd).st_nlink == 0
+        except OSError:
+            return True
+
+    def close(self) -> None:
+        if self.fd >= 0:
+            fd, self.fd = self.fd, -1
+            os.close(fd)
+
+
+class RecorderFault(OSError):
+    """Writing the recording failed; ``salvage`` says what was kept."""
+
+
+@dataclass
+class _Chunk:
+    """A compressed chunk and its message indexes, ready to be written at
+    any offset of any file with the same channel ids."""
+
+    record: bytes                     # the Chunk record
+    indexes: list                     # [(channel_id, MessageIndex record bytes)]
+    start: int                        # log times (ns) of its first and last message
+    end: int
+    counts: dict                      # channel id -> messages
+    uncompressed_size: int
+    compressed_size: int
+
+    @property
+    def nbytes(self) -> int:
+        return len(self.record) + sum(len(b) for _, b in self.indexes)
+
+
+def _record(op: int, body: bytes) -> bytes:
+    return struct.pack("<BQ", op, len(body)) + body
+
+
+def _built(rec) -> bytes:
+    """The bytes of one mcap record object."""
+    from mcap.data_stream import RecordBuilder
+    b = RecordBuilder()
+    rec.write(b)
+    return b.end()
+
+
 class McapRecorder:
     """Streams serialised ROS 2 messages to an MCAP file (rosbag2 layout).
 
     ``topic(name, type_name, qos)`` registers a channel; ``write(name, msg,
     stamp_ns)`` appends a message (``rclpy`` message object or CDR bytes);
     ``close()`` writes the summary and footer.  Usable as a context manager.
+
+    What is on disk is always a valid MCAP prefix: header, metadata, schemas
+    and channels (written as they are registered, outside chunks, so that no
+    later fault can lose them), then whole chunks, each written with its
+    message indexes in one piece.  A write that fails raises
+    ``RecorderFault`` (an ``OSError``) and leaves the recorder *failed*:
+    ``salvage()`` then cuts the partly written tail off and finishes the file
+    as far as the disk lets it.  A small reserve file next to the recording
+    (``.<name>.reserve``, removed when the file is finished) holds the space
+    the summary needs, so a full disk still gets a finished file.
+
+    ``max_bytes`` > 0: ``write`` returns False instead of writing a chunk
+    that would take the finished file beyond ``max_bytes`` (unless it is the
+    first chunk); the chunk is kept in ``overflow`` for the next file
+    (``SplitRecorder``).
     """
 
-    def __init__(self, path: str | Path, chunk_size: int = 1 << 20, metadata: dict | None = None) -> None:
-        from mcap.writer import CompressionType, Writer
+    RESERVE_MARGIN = 64 * 1024           # bytes of reserve beyond the summary's estimated size
 
+    def __init__(self, path: str | Path, chunk_size: int = 1 << 20, metadata: dict | None = None,
+                 max_bytes: int = 0, reserve: bool = True) -> None:
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = open(self.path, "wb")
-        self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.LZ4)
-        self._writer.start(profile="ros2", library="bearingless_ros recorder (mcap-python)")
+        self.chunk_size = int(chunk_size)
+        self.max_bytes = int(max_bytes)
         self._own = {"recorder": "bearingless_ros", **{str(k): str(v) for k, v in (metadata or {}).items()}}
-        self._writer.add_metadata(OWN_METADATA, self._own)
         self._schemas: dict[str, int] = {}
+        self._schema_records: list[bytes] = []
         self._channels: dict[str, int] = {}
+        self._channel_records: list[bytes] = []
         self._types: dict[str, str] = {}
         self._channel_meta: dict[str, dict] = {}
-        self._counts: dict[str, int] = {}
-        self._t0: int | None = None
+        self._counts: dict[int, int] = {}            # committed (on disk) messages per channel id
+        self._chunk_indexes: list[bytes] = []
+        self._metadata_indexes: list[bytes] = []
+        self._t0: int | None = None                  # log times of the committed messages
         self._t1: int | None = None
-        self.messages = 0
+        self._buf = bytearray()                       # the chunk being filled
+        self._index: dict[int, list] = {}             # channel id -> [(log time, offset in chunk)]
+        self._pending_counts: dict[int, int] = {}
+        self._p0 = self._p1 = 0
+        self._seq = 0
+        self.overflow: _Chunk | None = None
+        self.messages = 0                             # written (accepted) messages
         self.closed = False
+        self.failed: str = ""                         # why writing stopped ("" while it works)
+        self.deleted = False                          # the file was deleted while open
+        self.finished = False
+        self.last_ns: int | None = None               # log time of the last message written
+        self._reserve_path = self.path.with_name(f".{self.path.name}.reserve") if reserve else None
+        self._reserve_size = 0
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = RecordFile(self.path)
+        try:
+            from mcap.records import Header, Metadata, MetadataIndex
+            head = MAGIC + _built(Header(profile="ros2", library="bearingless_ros recorder (mcap-python records)"))
+            meta = _built(Metadata(name=OWN_METADATA, metadata=self._own))
+            self._metadata_indexes.append(_built(MetadataIndex(offset=len(head), length=len(meta), name=OWN_METADATA)))
+            self._file.write(head + meta)
+            self.committed = self._file.size
+            self._grow_reserve()
+        except BaseException:
+            self._discard()
+            raise
+
+    def _discard(self) -> None:
+        """Remove a file that could not even be started (and its reserve)."""
+        self._file.close()
+        self.closed = True
+        for p in (self.path, self._reserve_path):
+            if p is not None:
+                try:
+                    p.unlink()
+                except OSError:
+                    pass
+
+    # ------------------------------------------------------------------ writing
+    @property
+    def size(self) -> int:
+        """Bytes on disk of complete records."""
+        return self.committed
 
     def topic(self, name: str, type_name: str, qos: Qos = Qos()) -> None:
         """Register topic ``name`` of type ``pkg/msg/Type`` (idempotent)."""
+        from mcap.records import Channel, Schema
+
         if name in self._channels:
             return
+        out = b""
         if type_name not in self._schemas:
-            self._schemas[type_name] = self._writer.register_schema(
-                name=type_name, encoding="ros2msg", data=message_definition(type_name).encode())
+            sid = len(self._schemas) + 1
+            rec = _built(Schema(id=sid, data=message_definition(type_name).encode(), encoding="ros2msg", name=type_name))
+            self._schemas[type_name] = sid
+            self._schema_records.append(rec)
+            out += rec
         meta = {"offered_qos_profiles": qos_metadata(qos)}
         digest = type_hash(type_name)
         if digest:
             meta["topic_type_hash"] = digest
-        self._channels[name] = self._writer.register_channel(
-            topic=name, message_encoding="cdr", schema_id=self._schemas[type_name], metadata=meta)
+        cid = len(self._channels) + 1
+        rec = _built(Channel(id=cid, topic=name, message_encoding="cdr", metadata=meta, schema_id=self._schemas[type_name]))
+        self._channels[name] = cid
+        self._channel_records.append(rec)
         self._types[name] = type_name
         self._channel_meta[name] = meta
-        self._counts[name] = 0
+        self._counts[cid] = 0
+        out += rec
+        self._put(out)
 
-    def write(self, name: str, msg, stamp_ns: int, publish_ns: int | None = None) -> None:
-        """Append one message on a registered topic at log time ``stamp_ns``."""
+    def _put(self, data: bytes) -> None:
+        """Write whole records and commit them (or fail)."""
+        if self.failed or self._file.fd < 0:
+            raise RecorderFault(errno.EIO, f"the recording {self.path} is {'failed' if self.failed else 'closed'}")
+        if self._file.lost():
+            self.deleted = True
+            self.failed = f"{self.path} was deleted while recording"
+            raise RecorderFault(errno.ENOENT, self.failed)
+        try:
+            self._file.write(data)
+        except OSError as exc:
+            self.failed = f"{type(exc).__name__}: {exc}"
+            raise RecorderFault(exc.errno, f"writing {self.path} failed: {exc.strerror or exc}") from exc
+        self.committed = self._file.size
+
+    def write(self, name: str, msg, stamp_ns: int, publish_ns: int | None = None) -> bool:
+        """Append one message on a registered topic at log time ``stamp_ns``.
+        Returns False when the chunk it completed did not fit under
+        ``max_bytes`` (kept in ``overflow``; the message is in it)."""
         if self.closed:
-            return
+            return True
         if isinstance(msg, (bytes, bytearray, memoryview)):
-            data = bytes(msg)
+            data = msg
         else:
             from rclpy.serialization import serialize_message
             data = serialize_message(msg)
-        self._writer.add_message(self._channels[name], log_time=int(stamp_ns), data=data,
-                                 publish_time=int(stamp_ns if publish_ns is None else publish_ns),
-                                 sequence=self.messages)
-        self.messages += 1
-        self._counts[name] += 1
+        cid = self._channels[name]
         t = int(stamp_ns)
-        self._t0 = t if self._t0 is None else min(self._t0, t)
-        self._t1 = t if self._t1 is None else max(self._t1, t)
+        buf = self._buf
+        if not self._pending_counts:
+            self._p0 = self._p1 = t
+        elif t < self._p0:
+            self._p0 = t
+        elif t > self._p1:
+            self._p1 = t
+        idx = self._index.get(cid)
+        if idx is None:
+            idx = self._index[cid] = []
+        idx.append((t, len(buf)))
+        buf += _MESSAGE.pack(0x05, 22 + len(data), cid, self._seq & 0xFFFFFFFF, t,
+                             t if publish_ns is None else int(publish_ns))
+        buf += data
+        self._seq += 1
+        self.messages += 1
+        self.last_ns = t
+        self._pending_counts[cid] = self._pending_counts.get(cid, 0) + 1
+        if len(buf) >= self.chunk_size:
+            return self._write_chunk(self._take_chunk())
+        return True
+
+    def _take_chunk(self) -> _Chunk | None:
+        """The chunk being filled, compressed, with its message indexes; the
+        buffer starts anew."""
+        if not self._pending_counts:
+            return None
+        import lz4.frame
+
+        data = bytes(self._buf)
+        comp = lz4.frame.compress(data)
+        body = (struct.pack("<QQQI", self._p0, self._p1, len(data), zlib.crc32(data))
+                + struct.pack("<I", 3) + b"lz4" + struct.pack("<Q", len(comp)) + comp)
+        indexes = []
+        for cid in sorted(self._index):
+            entries = self._index[cid]
+            arr = b"".join(_INDEX_ENTRY.pack(t, off) for t, off in entries)
+            indexes.append((cid, _record(0x07, struct.pack("<HI", cid, len(arr)) + arr)))
+        chunk = _Chunk(_record(0x06, body), indexes, self._p0, self._p1, dict(self._pending_counts), len(data),
+                       len(comp))
+        self._buf = bytearray()
+        self._index = {}
+        self._pending_counts = {}
+        return chunk
+
+    def _write_chunk(self, chunk: _Chunk | None) -> bool:
+        """Write ``chunk`` (or keep it in ``overflow`` when ``max_bytes`` says
+        it belongs in the next file); ``RecorderFault`` on failure, with the
+        chunk in ``overflow`` for ``salvage`` or the next file."""
+        if chunk is None:
+            return True
+        if (self.max_bytes and self._chunk_indexes
+                and self.committed + chunk.nbytes + self._summary_estimate(chunk) > self.max_bytes):
+            self.overflow = chunk
+            return False
+        start = self.committed
+        try:
+            self._grow_reserve(chunk)
+            self._put(chunk.record + b"".join(b for _, b in chunk.indexes))
+        except RecorderFault:
+            self.overflow = chunk
+            raise
+        self._commit(chunk, start)
+        return True
+
+    def write_chunk(self, chunk: _Chunk) -> None:
+        """Write a chunk taken from another file (``overflow``) with the
+        same channels, as the next chunk of this one."""
+        self.overflow = None
+        self.messages += sum(chunk.counts.values())
+        if not self._write_chunk(chunk):        # pragma: no cover - a first chunk always fits
+            raise RecorderFault(errno.EFBIG, "chunk larger than max_bytes")
+
+    def _commit(self, chunk: _Chunk, start: int) -> None:
+        from mcap.records import ChunkIndex
+
+        offsets, pos = {}, start + len(chunk.record)
+        for cid, b in chunk.indexes:
+            offsets[cid] = pos
+            pos += len(b)
+        self._chunk_indexes.append(_built(ChunkIndex(
+            message_start_time=chunk.start, message_end_time=chunk.end, chunk_start_offset=start,
+            chunk_length=len(chunk.record), message_index_offsets=offsets,
+            message_index_length=chunk.nbytes - len(chunk.record), compression="lz4",
+            compressed_size=chunk.compressed_size, uncompressed_size=chunk.uncompressed_size)))
+        for cid, n in chunk.counts.items():
+            self._counts[cid] += n
+        self._t0 = chunk.start if self._t0 is None else min(self._t0, chunk.start)
+        self._t1 = chunk.end if self._t1 is None else max(self._t1, chunk.end)
+
+    @property
+    def recorded(self) -> int:
+        """Messages in complete chunks on disk."""
+        return sum(self._counts.values())
+
+    @property
+    def pending(self) -> int:
+        """Messages not on disk yet (the chunk being filled and ``overflow``)."""
+        return sum(self._pending_counts.values()) + (sum(self.overflow.counts.values()) if self.overflow else 0)
+
+    # ------------------------------------------------------------------ the reserve
+    def _summary_estimate(self, extra: _Chunk | None = None) -> int:
+        """Bytes the tail (rosbag2 record, summary, footer) takes, generously."""
+        n = (sum(map(len, self._schema_records)) + sum(map(len, self._channel_records))
+             + sum(map(len, self._chunk_indexes)) + sum(map(len, self._metadata_indexes))
+             + 700 * len(self._channels) + 4096)
+        if extra is not None:
+            n += 80 + 10 * len(extra.indexes)
+        return n
+
+    def _grow_reserve(self, extra: _Chunk | None = None) -> None:
+        """Keep the reserve file at least the tail's estimate plus a margin."""
+        if self._reserve_path is None:
+            return
+        want = self._summary_estimate(extra) + self.RESERVE_MARGIN // 2
+        if want <= self._reserve_size:
+            return
+        target = want + self.RESERVE_MARGIN
+        try:
+            with open(self._reserve_path, "ab") as fh:
+                fh.write(b"\0" * (target - self._reserve_size))
+        except OSError as exc:
+            self.failed = f"{type(exc).__name__}: {exc}"
+            raise RecorderFault(exc.errno, f"no room for the recording's reserve next to {self.path}: "
+                                           f"{exc.strerror or exc}") from exc
+        self._reserve_size = target
+
+    def _release_reserve(self) -> None:
+        if self._reserve_path is not None and self._reserve_size:
+            try:
+                self._reserve_path.unlink()
+            except OSError:
+                pass
+            self._reserve_size = 0
+
+    # ------------------------------------------------------------------ finishing
+    def _tail(self) -> bytes:
+        """rosbag2 metadata record, DataEnd, summary, footer and magic for
+        the committed content (as ``mcap.writer.Writer.finish`` lays them out)."""
+        from mcap.records import DataEnd, Metadata, MetadataIndex, Statistics, SummaryOffset
+
+        start = self.committed
+        names = {cid: n for n, cid in self._channels.items()}
+        meta = _built(Metadata(name=ROSBAG2_METADATA, metadata=bag_metadata(
+            self.path.name, self._topics(), self._t0, self._t1, _custom_data(self._own))))
+        meta_index = self._metadata_indexes + [_built(MetadataIndex(offset=start, length=len(meta), name=ROSBAG2_METADATA))]
+        data = meta + _built(DataEnd(0))
+        summary_start = start + len(data)
+        groups = []
+        stats = Statistics(message_count=self.recorded, schema_count=len(self._schemas),
+                           channel_count=len(self._channels), attachment_count=0,
+                           metadata_count=len(meta_index), chunk_count=len(self._chunk_indexes),
+                           message_start_time=self._t0 or 0, message_end_time=self._t1 or 0,
+                           channel_message_counts={cid: self._counts[cid] for cid in names})
+        for op, recs in ((0x03, self._schema_records), (0x04, self._channel_records), (0x0B, [_built(stats)]),
+                         (0x08, self._chunk_indexes), (0x0A, []), (0x0D, meta_index)):
+            groups.append((op, b"".join(recs)))
+        summary, offsets, pos = b"", [], summary_start
+        for op, blob in groups:
+            offsets.append(_built(SummaryOffset(group_opcode=op, group_start=pos, group_length=len(blob))))
+            summary += blob
+            pos += len(blob)
+        summary_offset_start = pos
+        summary += b"".join(offsets)
+        crc = zlib.crc32(summary)
+        crc = zlib.crc32(struct.pack("<BQQQ", 0x02, 20, summary_start, summary_offset_start), crc)
+        footer = _record(0x02, struct.pack("<QQI", summary_start, summary_offset_start, crc))
+        return data + summary + footer + MAGIC
+
+    def _finish(self) -> None:
+        start = self.committed
+        try:
+            self._put(self._tail())
+        except RecorderFault:
+            self._cut(start)
+            raise
+        self.finished = True
+
+    def _cut(self, size: int) -> None:
+        """Cut a partly written tail off (the file ends with whole records)."""
+        try:
+            self._file.truncate(size)
+            self.committed = size
+        except OSError:
+            pass
+
+    def salvage(self) -> str:
+        """After a fault: cut the partly written tail off, release the
+        reserve and finish the file with what fits (the failed chunk if it
+        can still be written, else only the complete chunks before it); if
+        even that fails, leave the file ending at its last complete chunk
+        (readable as an unfinished file; ``recover`` finishes it).  Closes
+        the recorder; returns what was kept, one line."""
+        if self.closed:
+            return "closed"
+        self.deleted = self.deleted or self._file.lost()
+        try:
+            if self.deleted:
+                return f"{self.path} was deleted while recording; the {self.recorded} messages in its complete chunks are lost"
+            self._cut(self.committed)
+            self._release_reserve()
+            carry = self.overflow or self._take_chunk()
+            err = self.failed
+            self.failed = ""
+            if carry is not None:
+                start = self.committed
+                try:
+                    self._put(carry.record + b"".join(b for _, b in carry.indexes))
+                    self._commit(carry, start)
+                    carry = None
+                except RecorderFault:
+                    self._cut(start)
+                    self.failed = ""
+            self.overflow = carry
+            try:
+                self._finish()
+            except RecorderFault as exc:
+                self.failed = err or str(exc)
+                return (f"{self.path} could not be finished ({exc.strerror or exc}); it ends with its last complete "
+                        f"chunk ({self.recorded} messages readable; `bearingless-rotor log recover` finishes it)")
+            kept = f"{self.path} finished with {self.recorded} messages"
+            if carry is not None:
+                kept += f" (the last {sum(carry.counts.values())} did not fit)"
+            return kept
+        finally:
+            self.closed = True
+            self._file.close()
+            self._release_reserve()
 
     def _topics(self) -> list[dict]:
         return [{"name": n, "type": self._types[n],
                  "offered_qos_profiles": self._channel_meta[n]["offered_qos_profiles"],
                  "type_description_hash": self._channel_meta[n].get("topic_type_hash", ""),
-                 "message_count": self._counts[n]} for n in self._channels]
+                 "message_count": self._counts[self._channels[n]]} for n in self._channels]
 
-    def close(self) -> None:
-        """Write summary and footer (the file is complete and indexed)."""
+    def finish(self) -> None:
+        """Write the chunk being filled, the summary and the footer: the file
+        is complete and indexed (``RecorderFault`` if the disk refuses;
+        ``salvage`` then keeps what it can)."""
         if self.closed:
             return
+        if self.failed:
+            raise RecorderFault(errno.EIO, self.failed)
+        if self.overflow is not None:            # max_bytes: the caller did not take it; write it here
+            chunk, self.overflow = self.overflow, None
+            mb, self.max_bytes = self.max_bytes, 0
+            try:
+                self._write_chunk(chunk)
+            finally:
+                self.max_bytes = mb
+        self._write_chunk(self._take_chunk())
+        self._finish()
         self.closed = True
+        self._file.close()
+        self._release_reserve()
+
+    def close(self) -> None:
+        """Finish the file; after a fault keep what can be kept (``salvage``)
+        and raise ``RecorderFault`` saying so."""
+        if self.closed:
+            return
         try:
-            self._writer.add_metadata(ROSBAG2_METADATA, bag_metadata(
-                self.path.name, self._topics(), self._t0, self._t1, _custom_data(self._own)))
-            self._writer.finish()
-        finally:
-            self._fh.close()
+            self.finish()
+        except RecorderFault:
+            kept = self.salvage()
+            raise RecorderFault(errno.EIO, f"{self.failed or 'writing failed'}; {kept}") from None
 
     def __enter__(self) -> "McapRecorder":
         return self

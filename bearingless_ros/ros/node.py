@@ -34,12 +34,14 @@ from visualization_msgs.msg import MarkerArray
 
 from ..analyses.dynamics import TimeOptions
 from ..configuration.model_config import ConfigError, load_config
-from ..recording import McapRecorder, Qos
-from ..runtime import InputError, RotorRuntime
+from ..recording import Qos, SplitRecorder
+from ..runtime import REJECT_REASONS, InputError, RotorRuntime
 from . import messages as conv
 from . import wire
 
 __all__ = ["RotorNode", "main", "default_config"]
+
+_RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
 
 
 def default_config() -> str:
@@ -86,6 +88,12 @@ PARAMETERS = {
     "publish_clock": (False, _bool("act as the time source: publish /clock with the simulated time")),
     "duration": (0.0, _float("stop after this much simulated time (s); 0 = run until shut down", 0.0, 1e7)),
     "record_path": ("", _str("MCAP file recording everything published and received; empty = off")),
+    "record_split": (False, _bool("after a recorder fault (disk full, file deleted, directory not writable) go "
+                                  "on recording into a new split file <name>_<k>.mcap once writing works again")),
+    "record_max_bytes": (0, _int("split the recording into files of at most this many bytes "
+                                 "(<name>_<k>.mcap); 0 = no limit, else at least 65536", 0, 2**62)),
+    "record_max_duration": (0.0, _float("split the recording into files of at most this much recorded "
+                                        "(simulated) time (s); 0 = no limit", 0.0, 1e7)),
     "qos_depth": (10, _int("history depth of every publisher", 1, 10000)),
     "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed): what "
                                      "arrives while the node steps waits here, and every message is applied",
@@ -138,16 +146,10 @@ class RotorNode(Node):
         depth = int(p["qos_depth"])
         self.qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.VOLATILE)
-        self.recorder = None
-        self._record_error = ""
+        self.recorder: SplitRecorder | None = None
+        self._record_fault_at = 0.0
         if p["record_path"]:
-            import yaml
-            from ..configuration.model_config import read_yaml
-            self.recorder = McapRecorder(p["record_path"], metadata={
-                "model": cfg.name, "config": self.config_path,
-                "model_yaml": yaml.safe_dump(read_yaml(Path(self.config_path)), sort_keys=False),
-                "node_parameters": yaml.safe_dump({k: v for k, v in p.items()}, sort_keys=False),
-                "node": self.get_fully_qualified_name()})
+            self.recorder = self._start_recorder(cfg, p)
         self._pubs = {}
         # per-blade topics: blade_<k>/... when the rotor has more than one blade
         self._prefixes = [self.runtime.blade_prefix(k) for k in range(self.n_blades)]
@@ -179,9 +181,13 @@ class RotorNode(Node):
         for k, pre in enumerate(self._prefixes):
             self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
                       lambda data, k=k: self._on_load(data, k))
-        self.rejected = {"rotor_speed": 0, "load": 0}
-        self._warned: dict[str, float] = {}
+        # rejected at arrival, per input and reason (REJECT_REASONS, and `malformed`: bytes that are not the type)
+        self._rejected_at = {(k, r): 0 for k in ("load", "rotor_speed") for r in (*REJECT_REASONS, "malformed")}
+        self._warned: dict[tuple[str, str], list] = {}      # (input, reason) -> [last warning, suppressed since]
         self.received = {"rotor_speed": 0, "load": 0}
+        self._failures_reported = 0
+        self._graph_check = 0.0
+        self._duplicates = 0                                  # other nodes with this node's name
         self._lag = 0.0
         self._max_lag = 0.0
         self._max_lag_at = 0.0
@@ -239,6 +245,34 @@ class RotorNode(Node):
     def _stamp_seconds(self) -> float:
         return self._epoch + self.runtime.time
 
+    def _start_recorder(self, cfg, p) -> SplitRecorder:
+        """The recording (docs/ros.md, Recording): a fault of the disk never
+        stops the node; it is logged here and reported on /diagnostics."""
+        import yaml
+        from ..configuration.model_config import read_yaml
+
+        path = Path(p["record_path"])
+        if path.is_dir() or not path.name:
+            raise ValueError(f"parameter record_path must name a file, got {p['record_path']!r} (a directory)")
+        if 0 < p["record_max_bytes"] < 65536:
+            raise ValueError(f"parameter record_max_bytes must be 0 (no limit) or at least 65536, "
+                             f"got {p['record_max_bytes']}")
+        log = self.get_logger()
+
+        def notify(level: str, text: str) -> None:
+            if level == "error":
+                self._record_fault_at = self.runtime.time
+                log.error(f"at t = {self.runtime.time:.6g} s: {text}; the simulation and publishing go on")
+            else:
+                log.warning(f"at t = {self.runtime.time:.6g} s: {text}")
+        return SplitRecorder(path, metadata={
+            "model": cfg.name, "config": self.config_path,
+            "model_yaml": yaml.safe_dump(read_yaml(Path(self.config_path)), sort_keys=False),
+            "node_parameters": yaml.safe_dump({k: v for k, v in p.items()}, sort_keys=False),
+            "node": self.get_fully_qualified_name()},
+            max_bytes=p["record_max_bytes"], max_duration=p["record_max_duration"], resume=p["record_split"],
+            notify=notify)
+
     def _publish(self, name, data: bytes):
         """Publish CDR bytes (``wire``) and record the same bytes."""
         pub, full = self._pubs[name]
@@ -247,25 +281,10 @@ class RotorNode(Node):
             self._record(full, data, self._stamp_ns)
 
     def _record(self, full: str, data: bytes, stamp_ns: int) -> None:
-        try:
-            self.recorder.write(full, data, stamp_ns)
-        except Exception as exc:  # noqa: BLE001 - disk full, file gone, ...: the run goes on
-            self._recording_failed(exc)
-
-    def _recording_failed(self, exc: Exception) -> None:
-        """A recorder fault (disk full, file removed or unwritable, ...) stops
-        the recording, never the simulation: the file is finished as far as
-        it can be (its complete chunks stay readable; ``log recover`` rebuilds
-        the rest), the fault is logged and reported as ERROR on /diagnostics."""
-        rec, self.recorder = self.recorder, None
-        self._record_error = (f"recording to {rec.path} stopped at t = {self.runtime.time:.6g} s after "
-                              f"{rec.messages} messages: {type(exc).__name__}: {exc}")
-        try:
-            rec.close()
-        except Exception as close_exc:  # noqa: BLE001
-            self._record_error += (f"; the file could not be finished ({close_exc}); "
-                                   f"`bearingless-rotor log recover {rec.path}` restores its complete chunks")
-        self.get_logger().error(self._record_error + "; the simulation and publishing go on")
+        """Record (a recorder fault is handled inside ``SplitRecorder``:
+        the file is finished as far as the disk lets it, recording pauses
+        or stops, ``notify`` logs it)."""
+        self.recorder.write(full, data, stamp_ns)
 
     def _drain(self) -> int:
         """Take every input message waiting in the subscriptions' queues
@@ -286,26 +305,57 @@ class RotorNode(Node):
         self.received["rotor_speed"] += 1
         try:
             self.runtime.command_rotor_speed(wire.read_float64(data))
-        except (InputError, wire.WireError) as exc:
-            self.rejected["rotor_speed"] += 1
-            self._warn(f"rejected rotor_speed: {exc}")
+        except InputError as exc:
+            self._rejected("rotor_speed", exc.reason, exc)
+        except wire.WireError as exc:
+            self._rejected("rotor_speed", "malformed", exc)
 
     def _on_load(self, data: bytes, blade: int = 0) -> None:
         self.received["load"] += 1
         try:
             _, frame, f, m = wire.read_wrench_stamped(data)
             self.runtime.set_load(frame, f, m, blade=blade)
-        except (InputError, wire.WireError) as exc:
-            self.rejected["load"] += 1
-            self._warn(f"rejected load: {exc}")
+        except InputError as exc:
+            self._rejected("load", exc.reason, exc)
+        except wire.WireError as exc:
+            self._rejected("load", "malformed", exc)
 
-    def _warn(self, text: str) -> None:
-        """Warn once per second per distinct message (a flood of one bad input
-        must not hide a different one)."""
+    def _rejected(self, kind: str, reason: str, exc: Exception) -> None:
+        """Count a rejected input and warn at most once per second per input
+        and reason (a flood of one bad input neither floods the log nor hides
+        a different one), saying how many more were rejected in between."""
+        key = (kind, reason)
+        self._rejected_at[key] = self._rejected_at.get(key, 0) + 1
         now = time.monotonic()
-        if now - self._warned.get(text, -1e9) >= 1.0:
-            self._warned[text] = now
-            self.get_logger().warning(text)
+        w = self._warned.get(key)
+        if w is None:
+            w = self._warned[key] = [-1e9, 0]
+        if now - w[0] >= 1.0:
+            more = f" ({w[1]} more rejected for this reason since the last warning)" if w[1] else ""
+            w[0], w[1] = now, 0
+            self.get_logger().warning(f"rejected {kind} ({reason}): {exc}{more}")
+        else:
+            w[1] += 1
+
+    @property
+    def rejected(self) -> dict:
+        """Rejected input messages per input: at arrival, and accepted ones
+        rejected later because the solver diverged with them."""
+        st = self.runtime.status
+        speed_div = st.rejected_rotor_speed.get("diverged", 0)
+        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k) for k in ("load", "rotor_speed")}
+        out["load"] += st.rejected_by_reason.get("diverged", 0) - speed_div
+        out["rotor_speed"] += speed_div
+        return out
+
+    def rejected_by_reason(self) -> dict:
+        """``{(input, reason): count}`` of every rejection (zeros included)."""
+        st = self.runtime.status
+        out = dict(self._rejected_at)
+        speed_div = st.rejected_rotor_speed.get("diverged", 0)
+        out[("load", "diverged")] += st.rejected_by_reason.get("diverged", 0) - speed_div
+        out[("rotor_speed", "diverged")] += speed_div
+        return out
 
     # ------------------------------------------------------------------ stepping
     def _target_time(self) -> float | None:
@@ -386,6 +436,10 @@ class RotorNode(Node):
                 break                                   # stalled: wait for new inputs or a retry
         if math.isfinite(target):
             self._lag = max(0.0, self._note_lag(target))
+        if self.recorder is not None and not self.recorder.recording:
+            self.recorder.poll()                        # resume a paused recording (record_split)
+        if time.monotonic() - self._graph_check >= 2.0:
+            self._check_graph()
         # in simulated time, and at least as often in wall time, so that a
         # stalled (diverged) or slow run still reports
         period_diag = 1.0 / self.p["diagnostics_rate"]
@@ -433,22 +487,66 @@ class RotorNode(Node):
         wall = time.monotonic() - self._wall0
         return self.runtime.time / wall if wall > 0 else 0.0
 
+    def _check_graph(self) -> None:
+        """Warn when another node with this node's name joins the graph: its
+        topics (the same names) mix with this node's, and a stack cannot
+        tell them apart; this node goes on as before."""
+        self._graph_check = time.monotonic()
+        try:
+            me = (self.get_name(), self.get_namespace())
+            n = sum(1 for nn in self.get_node_names_and_namespaces() if nn == me) - 1
+        except Exception:  # noqa: BLE001 - a graph query during shutdown
+            return
+        if n > 0 and n != self._duplicates:
+            self.get_logger().warning(f"{n} other node(s) named {self.get_fully_qualified_name()} on the graph: "
+                                      "their topics mix with this node's (give each node its own name or "
+                                      "namespace); this node goes on")
+        self._duplicates = max(n, 0)
+
+    def _record_status(self) -> tuple[str, str]:
+        """(level, message) of the recording: ERROR while a recording that
+        was asked for is not being written, WARN once it has resumed after
+        a fault (some messages are missing), else OK."""
+        rec = self.recorder
+        if rec is None or not rec.error:
+            return "OK", ""
+        if not rec.recording:
+            state = "paused, resumes into a new split when writing works again" if rec.resume and not rec.closed \
+                else "stopped"
+            return "ERROR", f"recording {state} (fault at t = {self._record_fault_at:.6g} s): {rec.error}"
+        return "WARN", (f"recording resumed into {rec.path} after {rec.faults} fault(s); {rec.lost} message(s) "
+                        f"were not recorded (last fault: {rec.error})")
+
     def _publish_diagnostics(self) -> None:
         st = self.runtime.status
-        rej = sum(self.rejected.values())
+        rejected = self.rejected
+        by_reason = self.rejected_by_reason()
+        rej = sum(rejected.values())
         level = st.level
         message = st.message
+        if st.failures > self._failures_reported and level != "ERROR":
+            # a failure since the last report that the runtime has recovered
+            # from (input rejected, ramp stopped): report it once as ERROR
+            level, message = "ERROR", st.last_recovery or f"solver failure: {st.last_error}"
+        self._failures_reported = st.failures
         period = 1.0 / self.p["publish_rate"]
         if level == "OK" and self._lag > period:
             level, message = "WARN", (f"lagging {self._lag:.3g} s behind the pacing target (more than one "
                                       f"publish period): the node cannot keep up")
         elif level == "OK" and rej:
             level, message = "WARN", f"running; {rej} input message(s) rejected"
-        if self._record_error:                  # the run goes on, but what it promised to keep is not kept
-            level = "ERROR"
-            message = self._record_error if st.level != "ERROR" else f"{message}; {self._record_error}"
+        elif level == "OK" and self._duplicates:
+            level, message = "WARN", (f"{self._duplicates} other node(s) named {self.get_fully_qualified_name()} "
+                                      "on the graph: their topics mix with this node's")
+        rec_level, rec_message = self._record_status()
+        if rec_level != "OK":                   # the run goes on, but what it promised to keep is not all kept
+            if _RANK[rec_level] > _RANK[level]:
+                level, message = rec_level, rec_message
+            else:
+                message = f"{message}; {rec_message}"
         received = sum(self.received.values())
         pending = self.runtime.pending_inputs
+        rec = self.recorder
         values = {
             "simulated_time_s": float(self.runtime.time), "rotor_speed_rad_s": float(self.runtime.rotor_speed),
             "newton_iterations": st.last_iterations, "residual": float(st.last_residual), "steps": st.steps,
@@ -460,9 +558,18 @@ class RotorNode(Node):
             "received_inputs": received, "received_load": self.received["load"],
             "received_rotor_speed": self.received["rotor_speed"],
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
-            "rejected_inputs": rej, "rejected_rotor_speed": self.rejected["rotor_speed"],
-            "rejected_load": self.rejected["load"], "last_error": st.last_error,
-            "recording": bool(self.recorder is not None), "record_error": self._record_error,
+            "rejected_inputs": rej, "rejected_rotor_speed": rejected["rotor_speed"],
+            "rejected_load": rejected["load"],
+            **{f"rejected_{kind}_{reason}": n for (kind, reason), n in sorted(by_reason.items())},
+            "last_error": st.last_error, "last_recovery": st.last_recovery,
+            "duplicate_nodes": self._duplicates,
+            "recording": bool(rec is not None and rec.recording),
+            "record_error": rec.error if rec is not None else "",
+            "record_file": str(rec.path) if rec is not None and rec.recording else "",
+            "record_files": len(rec.files) if rec is not None else 0,
+            "record_faults": rec.faults if rec is not None else 0,
+            "recorded_messages": rec.messages if rec is not None else 0,
+            "record_lost_messages": rec.lost if rec is not None else 0,
         }
         self._stamp_ns = wire.stamp_ns(self._stamp_seconds())
         self._publish("/diagnostics", wire.diagnostics(f"{self.get_fully_qualified_name()}: solver", self.model_name,
@@ -495,19 +602,24 @@ class RotorNode(Node):
                 lines.append(f"  load {pre}{conv.node_frame(beam, point, n, not follower)} F "
                              f"{[float(v) for v in f]!r} N  M {[float(v) for v in m]!r} N m"
                              + (" (blade frame)" if blade.azimuth != 0.0 and not follower else ""))
-        if self.recorder:
-            lines.append(f"  recorded {self.recorder.messages} messages to {self.recorder.path}")
-        if self._record_error:
-            lines.append(f"  {self._record_error}")
+        rec = self.recorder
+        if rec is not None:
+            files = ", ".join(str(f) for f in rec.files) or "none"
+            lines.append(f"  recorded {rec.messages} messages to {files}"
+                         + (f"; {rec.faults} recorder fault(s), {rec.lost} message(s) not recorded; last: {rec.error}"
+                            if rec.error else ""))
+        by = {k: n for k, n in self.rejected_by_reason().items() if n}
+        if by:
+            lines.append("  rejected by reason: " + ", ".join(f"{kind} {reason} {n}" for (kind, reason), n
+                                                              in sorted(by.items())))
         return "\n".join(lines)
 
     def close(self) -> None:
         """Finish the recording (summary and footer) and stop the stepping threads."""
         if self.recorder is not None:
-            try:
-                self.recorder.close()
-            except Exception as exc:  # noqa: BLE001 - finishing failed (disk full): say so, exit cleanly
-                self._recording_failed(exc)
+            err = self.recorder.close()     # never raises for the disk; a failure to finish is logged
+            if err:
+                self.get_logger().error(err)
         self.runtime.close()
 
 
