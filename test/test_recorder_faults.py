@@ -257,30 +257,42 @@ def test_a_full_disk_still_gets_a_finished_file(tmp_path, monkeypatch):
 
 def test_a_deleted_file_is_noticed_and_the_recording_resumes(tmp_path):
     """The recording is deleted mid-run (its descriptor would write on into
-    nothing): the next chunk write notices, the messages of the deleted file
-    are counted as lost, and the recording resumes into ``run_1.mcap``,
-    which ``RunLog`` opens as the run, reporting split 0 missing."""
+    nothing): ``poll`` notices within ``retry_interval``, the messages of
+    the deleted file are counted as lost, those not yet on disk go to the
+    next split, and the recording resumes into ``run_1.mcap``, which
+    ``RunLog`` opens as the run, warning that split 0 is missing.  Without
+    ``poll`` the next chunk write notices (second half)."""
     clock = Clock()
     rec = _recorder(tmp_path / "run.mcap", resume=True, clock=clock)
     for k in range(200):
         _write(rec, k)
     (tmp_path / "run.mcap").unlink()
-    k = 200
-    while rec.recording:
+    assert not rec.poll() and rec.recording                  # not yet time to look
+    clock.t += 1.0
+    assert not rec.poll() and not rec.recording and "deleted" in rec.error
+    clock.t += 1.0
+    assert rec.poll() and rec.path == tmp_path / "run_1.mcap"
+    for k in range(200, 400):
+        _write(rec, k)
+    (tmp_path / "run_1.mcap").unlink()
+    k = 400
+    while rec.recording:                                      # no poll: the next chunk write notices
         _write(rec, k)
         k += 1
-    assert "deleted" in rec.error
     clock.t += 2.0
-    assert rec.poll()
+    assert rec.poll() and rec.path == tmp_path / "run_2.mcap" and rec.faults == 2
     for j in range(k, k + 200):
         _write(rec, j)
     assert rec.close() == ""
-    got = _rosbags(tmp_path / "run_1.mcap")
+    got = _rosbags(tmp_path / "run_2.mcap")
     assert got == list(range(got[0], k + 200)) and got[0] < k        # the chunk that noticed came along
     assert rec.recorded + rec.lost == 2 * (k + 200)
-    with RunLog(tmp_path / "run_1.mcap") as log:
-        assert log.missing_splits == [0] and [s.index for s in log.splits] == [1]
-    assert _run_indices(tmp_path / "run_1.mcap") == got
+    with pytest.warns(UserWarning, match="split file.s. 0, 1 of this recording are missing"):
+        log = RunLog(tmp_path / "run_2.mcap")
+    with log:
+        assert log.missing_splits == [0, 1] and [s.index for s in log.splits] == [2]
+    with pytest.warns(UserWarning, match="missing"):
+        assert _run_indices(tmp_path / "run_2.mcap") == got
     _no_reserve(tmp_path)
 
 

@@ -25,9 +25,10 @@ def open_run(path: str, namespace: str | None, progress: bool, every: int = 1, n
         data = log.load(every=every, nodes=nodes, progress=bar)
     for w in caught:
         print(f"bearingless-rotor: warning: {w.message}", file=sys.stderr)
-    if not log.finished:
-        print(f"bearingless-rotor: warning: {path} has no summary/footer (the recording did not finish); "
-              "read up to its last complete chunk", file=sys.stderr)
+    for part in log.parts:
+        if not part.finished:
+            print(f"bearingless-rotor: warning: {part.path} has no summary/footer (the recording did not finish); "
+                  "read up to its last complete chunk", file=sys.stderr)
     return log, data
 
 
@@ -42,6 +43,16 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
              f"duration {log.duration:.4g} s, {sum(t.count for t in log.topics.values())} messages on "
              f"{len(log.topics)} topics" + (f", node namespace {log.namespace!r}" if log.namespace else ""),
              log.bag_summary]
+    if len(log.parts) > 1 or log.missing_splits:
+        lines[-1] = lines[-1].replace("rosbag2 metadata:", "rosbag2 metadata (of each file; the first's):", 1)
+        lines.append(f"split recording: {len(log.parts)} files read as one run"
+                     + (f" (split(s) {', '.join(map(str, log.missing_splits))} missing)" if log.missing_splits else ""))
+        t0 = log.start_ns
+        for sp in log.splits:
+            span = (f"{(sp.start_ns - t0) * 1e-9:9.3f} .. {(sp.end_ns - t0) * 1e-9:9.3f} s" if sp.messages
+                    else "no messages")
+            lines.append(f"  [{sp.index}] {sp.path.name:32s} {'finished' if sp.finished else 'UNFINISHED':10s} "
+                         f"{sp.messages:8d} msgs  {span}  {sp.reason}")
     cfg = log.model_config()
     if cfg:
         rotor = cfg.get("rotor", {}) or {}

@@ -263,6 +263,9 @@ class RunLog:
         self.parts = parts
         idx = [k for k, _ in found]
         self.missing_splits = [k for k in range(max(idx) + 1) if k not in idx]
+        if self.missing_splits:
+            warnings.warn(f"{self.path}: split file(s) {', '.join(map(str, self.missing_splits))} of this recording "
+                          "are missing (deleted, or a recorder fault lost them); reading the others", stacklevel=3)
         self.path = parts[0].path
         self.size = sum(p.size for p in parts)
         self.finished = all(p.finished for p in parts)

@@ -620,8 +620,9 @@ class McapRecorder:
             return "closed"
         self.deleted = self.deleted or self._file.lost()
         try:
-            if self.deleted:
-                return f"{self.path} was deleted while recording; the {self.recorded} messages in its complete chunks are lost"
+            if self.deleted:                     # what is not on disk yet can go to the next file
+                self.overflow = self.overflow or self._take_chunk()
+                return f"the {self.recorded} messages in its complete chunks are lost"
             self._cut(self.committed)
             self._release_reserve()
             carry = self.overflow or self._take_chunk()

@@ -26,6 +26,7 @@ run).
 """
 from __future__ import annotations
 
+import errno
 import os
 import re
 import time
@@ -170,6 +171,7 @@ class SplitRecorder:
         self.rec = rec
         self.files.append(path)
         self._t_split = None
+        self._next_try = self._clock() + self.retry_interval      # the next look at the file
         return True
 
     def _fault(self, what: str, new: bool = True) -> None:
@@ -260,9 +262,20 @@ class SplitRecorder:
             self._failed(exc)
 
     def poll(self) -> bool:
-        """Resume after a fault when it is time to try and writing works
-        again; True when it resumed.  Cheap when recording."""
-        if self.rec is not None or self.closed or not self.resume or self._clock() < self._next_try:
+        """Call often (cheap): every ``retry_interval`` s checks that the file
+        being written still exists (a deleted file is a fault: writes to it
+        would go nowhere), and after a fault resumes when writing works
+        again; True when it resumed."""
+        if self.closed or self._clock() < self._next_try:
+            return False
+        if self.rec is not None:
+            self._next_try = self._clock() + self.retry_interval
+            if self.rec._file.lost():
+                self.rec.deleted = True
+                self.rec.failed = f"{self.rec.path} was deleted while recording"
+                self._failed(OSError(errno.ENOENT, self.rec.failed))
+            return False
+        if not self.resume:
             return False
         self._next_try = self._clock() + self.retry_interval
         if not self._room():

@@ -436,8 +436,8 @@ class RotorNode(Node):
                 break                                   # stalled: wait for new inputs or a retry
         if math.isfinite(target):
             self._lag = max(0.0, self._note_lag(target))
-        if self.recorder is not None and not self.recorder.recording:
-            self.recorder.poll()                        # resume a paused recording (record_split)
+        if self.recorder is not None:
+            self.recorder.poll()                        # file deleted? resume a paused recording (record_split)
         if time.monotonic() - self._graph_check >= 2.0:
             self._check_graph()
         # in simulated time, and at least as often in wall time, so that a
