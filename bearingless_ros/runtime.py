@@ -412,10 +412,13 @@ class RotorRuntime:
         returns ``(beam, point, follower)``.  Force in N, moment in N m; a
         ``/hub_aligned`` load in ``rotor_hub`` components (turned into the
         blade's frame here), a follower load in the section frame."""
-        try:
-            b = self._blade(blade)
-        except InputError as exc:
-            self._reject(str(exc), exc.reason)
+        if blade.__class__ is int and 0 <= blade < len(self._blades):
+            b = self._blades[blade]
+        else:
+            try:
+                b = self._blade(blade)
+            except InputError as exc:
+                self._reject(str(exc), exc.reason)
         parsed = b._targets.get(target)
         if parsed is None:
             try:
@@ -426,12 +429,16 @@ class RotorRuntime:
                 b._targets[target] = parsed
         beam, point, follower = parsed
         # plain floats: this runs once per input message (thousands per second from a stack)
-        try:
-            fx, fy, fz = (float(v) for v in force)
-            mx, my, mz = (float(v) for v in moment)
-        except (TypeError, ValueError):
-            self._reject(f"load on {target!r}: force and moment must be three numbers each", "non_finite", b)
-        if not all(map(math.isfinite, (fx, fy, fz, mx, my, mz))):
+        if force.__class__ is tuple and moment.__class__ is tuple and len(force) == 3 and len(moment) == 3 \
+                and all(v.__class__ is float for v in (*force, *moment)):
+            (fx, fy, fz), (mx, my, mz) = force, moment          # as ``wire`` decodes them
+        else:
+            try:
+                fx, fy, fz = (float(v) for v in force)
+                mx, my, mz = (float(v) for v in moment)
+            except (TypeError, ValueError):
+                self._reject(f"load on {target!r}: force and moment must be three numbers each", "non_finite", b)
+        if not math.isfinite(fx + fy + fz + mx + my + mz) and not all(map(math.isfinite, (fx, fy, fz, mx, my, mz))):
             self._reject(f"load on {target!r} has non-finite components", "non_finite", b)
         f, m = np.array((fx, fy, fz)), np.array((mx, my, mz))
         # math.hypot: no overflow to inf for components near the float limit (1e200**2)

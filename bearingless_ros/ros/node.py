@@ -98,6 +98,10 @@ PARAMETERS = {
     "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed): what "
                                      "arrives while the node steps waits here, and every message is applied",
                                      1, 100000)),
+    "input_budget": (0.3, _float("when the node is behind its pacing: largest share of a publish period (wall "
+                                 "time at the pacing) spent taking input messages before each batch of steps; what "
+                                 "a flood brings beyond it waits for the next batch, so that the simulation keeps "
+                                 "its pacing", 0.01, 1.0)),
     "initial_rotor_speed": (0.0, _float("rotor speed of the initial steady state (rad/s)", 0.0, 1e4)),
     "rotor_speed_command": (-1.0, _float("initial speed command (rad/s); -1 = the model's nominal speed, "
                                          "i.e. spin up", -1.0, 1e4)),
@@ -186,6 +190,7 @@ class RotorNode(Node):
         self._warned: dict[tuple[str, str], list] = {}      # (input, reason) -> [last warning, suppressed since]
         self.received = {"rotor_speed": 0, "load": 0}
         self._failures_reported = 0
+        self._overloads = 0                                   # batches that left inputs waiting (input_budget)
         self._graph_check = 0.0
         self._duplicates = 0                                  # other nodes with this node's name
         self._lag = 0.0
@@ -234,9 +239,9 @@ class RotorNode(Node):
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos_in.depth))
 
-        def on_bytes(data, full=full):
+        def on_bytes(data, stamp=None, full=full):
             if self.recorder:
-                self._record(full, data, wire.stamp_ns(self._stamp_seconds()))
+                self._record(full, data, wire.stamp_ns(self._stamp_seconds()) if stamp is None else stamp)
             handler(data)
 
         sub = self.create_subscription(msg_type, name, on_bytes, self.qos_in, raw=True)
@@ -286,18 +291,46 @@ class RotorNode(Node):
         or stops, ``notify`` logs it)."""
         self.recorder.write(full, data, stamp_ns)
 
-    def _drain(self) -> int:
+    def _input_budget(self, target: float, period: float) -> float:
+        """Wall time (s) the next drain may take: unlimited while the node
+        keeps its pacing; once it is more than a publish period behind,
+        ``input_budget`` of a publish period (in wall time at the pacing),
+        so that a flood of inputs cannot stop the simulation from catching
+        up (what is not taken waits for the next batch)."""
+        if not math.isfinite(target) or self.use_sim_time:
+            return math.inf
+        now = self._target_time()
+        if now is None or now - self.runtime.time <= period:
+            return math.inf
+        return self.p["input_budget"] * period / max(float(self.get_parameter("pacing").value), 1e-9)
+
+    def _drain(self, budget: float = math.inf) -> int:
         """Take every input message waiting in the subscriptions' queues
-        (they fill while the node steps); returns how many."""
+        (they fill while the node steps), or as many as ``budget`` s of wall
+        time allows, shared by the subscriptions (a flood beyond what the
+        node can take in its pacing waits for the next batch; counted in
+        ``input_overload_batches``); returns how many."""
         n = 0
+        stamp = wire.stamp_ns(self._stamp_seconds())        # the time the inputs take effect from
+        share = budget / len(self._inputs)
+        over = False
         for sub, on_bytes in self._inputs:
+            take = sub.handle.take_message
+            typ = sub.msg_type
+            end = time.monotonic() + share
+            k = 0
             with sub.handle:
                 while True:
-                    taken = sub.handle.take_message(sub.msg_type, True)
+                    taken = take(typ, True)
                     if taken is None:
                         break
-                    on_bytes(taken[0])
-                    n += 1
+                    on_bytes(taken[0], stamp)
+                    k += 1
+                    if not k & 31 and time.monotonic() > end:
+                        over = True
+                        break
+            n += k
+        self._overloads += over
         return n
 
     # ------------------------------------------------------------------ inputs
@@ -414,9 +447,9 @@ class RotorNode(Node):
         budget_end = time.monotonic() + 0.02           # stay responsive to callbacks
         retry = time.monotonic() - self._last_retry > 0.5
         period = 1.0 / self.p["publish_rate"]
-        self._drain()
+        self._drain(self._input_budget(target, period))
         while self.runtime.time + 0.5 * self.runtime.dt <= target and time.monotonic() < budget_end:
-            self._drain()                               # every input that arrived is used by the next step
+            self._drain(self._input_budget(target, period))   # every input that arrived is used by the next step
             target = self._refresh_target(target, duration)
             t_next = min(target, self._next_pub)
             w0 = time.monotonic()
@@ -556,7 +589,7 @@ class RotorNode(Node):
             "lag_s": float(self._lag), "max_lag_s": float(self._max_lag),
             "max_lag_at_simulated_s": float(self._max_lag_at), "late_publish_cycles": self._late_cycles,
             "received_inputs": received, "received_load": self.received["load"],
-            "received_rotor_speed": self.received["rotor_speed"],
+            "received_rotor_speed": self.received["rotor_speed"], "input_overload_batches": self._overloads,
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
             "rejected_inputs": rej, "rejected_rotor_speed": rejected["rotor_speed"],
             "rejected_load": rejected["load"],
