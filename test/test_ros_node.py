@@ -694,13 +694,17 @@ def test_halved_step_is_a_warning_and_the_run_goes_on(tmp_path):
 
 
 def test_solver_trouble_never_kills_the_node(tmp_path):
-    """A load the solver cannot follow: /diagnostics reports ERROR (last good
-    state held, node alive); a solvable load again brings it back to OK."""
+    """A load the solver cannot follow (9e8 N at the tip, within
+    ``max_load_force``): the batch it was to enter is taken again without
+    it, so the node goes on stepping and publishing; /diagnostics reports
+    the event as ERROR once (naming the rejected target, counted as
+    ``rejected_load_diverged``), then WARN (a rejected input); the load in
+    effect at the end is the one before it.  Reference: docs/ros.md (Solver
+    trouble)."""
     domain = next(_DOMAINS)
     proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "time_step:=0.001", "max_load_force:=1e9",
                       "diagnostics_rate:=20.0")
     peer = Peer(domain)
-    levels = []
     try:
         peer.sub("/diagnostics", DiagnosticArray)
         peer.sub("/beams/blade/poses", PoseArray)
@@ -713,15 +717,20 @@ def test_solver_trouble_never_kills_the_node(tmp_path):
         load.publish(w)
 
         def level(n):
-            return any(d.status[0].level == n for d in peer.msgs["/diagnostics"][-3:])
-        assert peer.spin(60.0, lambda: level(b"\x02") or level(2)), "no ERROR on /diagnostics"
-        err = peer.msgs["/diagnostics"][-1].status[0]
-        assert "diverged" in err.message
+            return any(d.status[0].level in (n, bytes([n])) for d in peer.msgs["/diagnostics"])
+        assert peer.spin(60.0, lambda: level(2)), "no ERROR on /diagnostics"
+        err = next(d for d in peer.msgs["/diagnostics"] if d.status[0].level in (2, b"\x02")).status[0]
+        assert "diverged" in err.message and "blade/tip/hub_aligned rejected" in err.message, err.message
+        n_poses = len(peer.msgs["/beams/blade/poses"])
+        assert peer.spin(30.0, lambda: len(peer.msgs["/beams/blade/poses"]) > n_poses + 50), "stopped publishing"
+        last = peer.msgs["/diagnostics"][-1].status[0]
+        assert last.level in (1, b"\x01"), last.message                     # WARN: an input was rejected
+        vals = {kv.key: kv.value for kv in last.values}
+        assert vals["rejected_load_diverged"] == "1" and int(vals["solver_failures"]) >= 1
         assert proc.poll() is None                            # still alive
-        w.wrench.force.z = 30.0
-        load.publish(w)
-        assert peer.spin(60.0, lambda: level(b"\x00") or level(0)), "did not recover"
     finally:
         peer.close()
-        code, _, stderr = _finish(proc)
+        code, out, stderr = _finish(proc)
     assert code == 0, stderr
+    assert "Traceback" not in stderr
+    assert "load blade/tip/hub_aligned F [0.0, 0.0, 20.0] N" in out, out       # the load before it, in effect

@@ -240,9 +240,9 @@ class RotorNode(Node):
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos_in.depth))
 
         def on_bytes(data, stamp=None, full=full):
-            if self.recorder:
+            # bytes that are not the topic's type are counted, not recorded (a reader of the file would fail on them)
+            if handler(data) and self.recorder:
                 self._record(full, data, wire.stamp_ns(self._stamp_seconds()) if stamp is None else stamp)
-            handler(data)
 
         sub = self.create_subscription(msg_type, name, on_bytes, self.qos_in, raw=True)
         self._inputs.append((sub, on_bytes))
@@ -334,24 +334,33 @@ class RotorNode(Node):
         return n
 
     # ------------------------------------------------------------------ inputs
-    def _on_rotor_speed(self, data: bytes) -> None:
+    def _on_rotor_speed(self, data: bytes) -> bool:
+        """Apply a speed command; False if the bytes are not a Float64."""
         self.received["rotor_speed"] += 1
         try:
-            self.runtime.command_rotor_speed(wire.read_float64(data))
-        except InputError as exc:
-            self._rejected("rotor_speed", exc.reason, exc)
+            value = wire.read_float64(data)
         except wire.WireError as exc:
             self._rejected("rotor_speed", "malformed", exc)
+            return False
+        try:
+            self.runtime.command_rotor_speed(value)
+        except InputError as exc:
+            self._rejected("rotor_speed", exc.reason, exc)
+        return True
 
-    def _on_load(self, data: bytes, blade: int = 0) -> None:
+    def _on_load(self, data: bytes, blade: int = 0) -> bool:
+        """Apply a load; False if the bytes are not a WrenchStamped."""
         self.received["load"] += 1
         try:
             _, frame, f, m = wire.read_wrench_stamped(data)
+        except wire.WireError as exc:
+            self._rejected("load", "malformed", exc)
+            return False
+        try:
             self.runtime.set_load(frame, f, m, blade=blade)
         except InputError as exc:
             self._rejected("load", exc.reason, exc)
-        except wire.WireError as exc:
-            self._rejected("load", "malformed", exc)
+        return True
 
     def _rejected(self, kind: str, reason: str, exc: Exception) -> None:
         """Count a rejected input and warn at most once per second per input
@@ -555,28 +564,26 @@ class RotorNode(Node):
         rejected = self.rejected
         by_reason = self.rejected_by_reason()
         rej = sum(rejected.values())
-        level = st.level
-        message = st.message
-        if st.failures > self._failures_reported and level != "ERROR":
+        # every condition that holds, the worst first: (level, text)
+        conditions = [(st.level, st.message)] if st.level != "OK" else []
+        if st.failures > self._failures_reported and st.level != "ERROR":
             # a failure since the last report that the runtime has recovered
             # from (input rejected, ramp stopped): report it once as ERROR
-            level, message = "ERROR", st.last_recovery or f"solver failure: {st.last_error}"
+            conditions.append(("ERROR", st.last_recovery or f"solver failure: {st.last_error}"))
         self._failures_reported = st.failures
+        conditions.append(self._record_status())    # the run goes on, but what it promised to keep is not all kept
         period = 1.0 / self.p["publish_rate"]
-        if level == "OK" and self._lag > period:
-            level, message = "WARN", (f"lagging {self._lag:.3g} s behind the pacing target (more than one "
-                                      f"publish period): the node cannot keep up")
-        elif level == "OK" and rej:
-            level, message = "WARN", f"running; {rej} input message(s) rejected"
-        elif level == "OK" and self._duplicates:
-            level, message = "WARN", (f"{self._duplicates} other node(s) named {self.get_fully_qualified_name()} "
-                                      "on the graph: their topics mix with this node's")
-        rec_level, rec_message = self._record_status()
-        if rec_level != "OK":                   # the run goes on, but what it promised to keep is not all kept
-            if _RANK[rec_level] > _RANK[level]:
-                level, message = rec_level, rec_message
-            else:
-                message = f"{message}; {rec_message}"
+        if self._lag > period:
+            conditions.append(("WARN", f"lagging {self._lag:.3g} s behind the pacing target (more than one "
+                                       "publish period): the node cannot keep up"))
+        if rej:
+            conditions.append(("WARN", f"{rej} input message(s) rejected"))
+        if self._duplicates:
+            conditions.append(("WARN", f"{self._duplicates} other node(s) named {self.get_fully_qualified_name()} "
+                                       "on the graph: their topics mix with this node's"))
+        conditions = sorted((c for c in conditions if c[0] != "OK"), key=lambda c: -_RANK[c[0]])
+        level = conditions[0][0] if conditions else "OK"
+        message = "; ".join(text for _, text in conditions) if conditions else "running"
         received = sum(self.received.values())
         pending = self.runtime.pending_inputs
         rec = self.recorder
