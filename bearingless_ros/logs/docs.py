@@ -70,6 +70,29 @@ Bad input gives a one-line error and exit code 2: not an MCAP file, a profile ot
 rotor topics (the message lists the topics found), several node namespaces without `--namespace`.  A
 file without summary and footer (a killed run) is read up to its last complete chunk, with a warning.
 
+## Split recordings
+
+A recording the node split into several files — by `record_max_bytes` / `record_max_duration`, or by
+resuming into a new file after a recorder fault (`record_split`, docs/ros.md) — is one run:
+`runs/x.mcap`, `runs/x_1.mcap`, `runs/x_2.mcap`, ..., each a finished MCAP file whose `bearingless_ros`
+metadata record names the run (`run_id`), the file's place in it (`split_index`) and why it was started
+(`split_reason`).  Opening any of them opens them all, in order, as one run: one time axis from the
+first message of the first file, the series of all files concatenated (a pause after a recorder fault
+is a gap in the time series), topic counts summed.
+
+```python
+with RunLog("runs/x_2.mcap") as log:             # any file of the set
+    [(s.index, s.path.name, s.reason) for s in log.splits]   # the files, in order
+    log.missing_splits                           # indices of files that are not there (deleted), warned about
+    run = log.load()                             # the whole run
+RunLog("runs/x_2.mcap", splits=False)            # that file alone
+```
+
+`log info` lists the files (finished or not, messages, time span, reason); `log export`, `log plot` and
+`log compare` read the whole set.  Files of other runs with the same name (another `run_id`) are not
+part of it.  A file of the set without summary (a fault that left no room to finish it) is read up to its
+last complete chunk, with a warning.
+
 Times are seconds since the first message of the run, from header stamps (the log time for
 `hub/rotor_speed`, which has none).  Tip displacements are measured from the undeformed tip of the
 model recorded in the file's metadata (`model_yaml`, in the `bearingless_ros` metadata record; files of
