@@ -221,12 +221,14 @@ def test_disk_full_pauses_the_recording_and_it_resumes_into_a_new_split(tmp_path
     _no_reserve(tmp_path)
 
 
-def test_a_full_disk_still_gets_a_finished_file(tmp_path, monkeypatch):
-    """The reserve next to the recording makes room for the summary on a
-    disk that is full: the fault comes on a chunk write with nothing
-    written, the reserve is released and the file is finished (the failed
-    chunk included: it fits the released space); without ``resume`` the
-    recording stops, later messages are lost and counted."""
+def test_a_refused_chunk_is_saved_when_the_file_is_finished(tmp_path, monkeypatch):
+    """One chunk write refused (ENOSPC, nothing written) and the disk has
+    room again when the file is finished: ``salvage`` writes the failed
+    chunk and the summary, so the file is finished with every message
+    before the fault; without ``resume`` the recording stays off and later
+    messages are counted as lost.  (That the reserve gives a really full
+    disk room for the summary is tested on a real tmpfs,
+    test_node_faults.py.)"""
     disk = Disk(monkeypatch)
     disk.partial = 0.0
     rec = _recorder(tmp_path / "run.mcap", chunk_size=4096)
