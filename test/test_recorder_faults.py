@@ -252,7 +252,7 @@ def test_a_refused_chunk_is_saved_when_the_file_is_finished(tmp_path, monkeypatc
         _write(rec, j)
     assert rec.close() == "" and not rec.resume and rec.files == [tmp_path / "run.mcap"]
     got = _rosbags(tmp_path / "run.mcap")
-    assert _finished(tmp_path / "run.mcap") and got == list(range(len(got))) and len(got) > before // 2
+    assert _finished(tmp_path / "run.mcap") and got == list(range(k)) and k > before // 2   # every pose before the stop
     assert rec.recorded + rec.lost == 2 * (k + 10)        # pose + speed per k
     _no_reserve(tmp_path)
 
