@@ -17,7 +17,7 @@ rotor_node:
     record_max_duration: 0.0     # ... of at most this much recorded time (s); 0 = no limit
     qos_depth: 10                # history depth of every publisher
     input_queue_depth: 1000      # history depth of the load / rotor_speed subscriptions (drained every batch)
-    input_budget: 0.3            # behind the pacing: share of a publish period spent taking inputs per batch
+    input_budget: 0.5            # behind the pacing in a flood: share of the time spent taking inputs
     initial_rotor_speed: 0.0     # rad/s of the initial steady state
     rotor_speed_command: -1.0    # rad/s; -1 = spin up to the model's nominal speed
     rotor_acceleration: 0.0      # rad/s^2 peak of speed ramps; 0 = from the model's spin_up_time

@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import math
 import re
-import subprocess
-import sys
 import time
 
 import numpy as np

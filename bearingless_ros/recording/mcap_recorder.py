@@ -8,8 +8,14 @@ of 80 ``=`` and ``MSG: pkg/Type``); channels with message encoding
 ``cdr`` and metadata ``offered_qos_profiles`` (YAML, metadata-v9 string form)
 and ``topic_type_hash`` (RIHS01, from the installed type description);
 messages serialised with ``rclpy.serialization`` exactly as the middleware
-sends them; chunked and indexed with a summary and footer when the file is
-closed.
+sends them (or their CDR bytes as given); LZ4-compressed chunks with
+message indexes, and a summary and footer when the file is finished.  The
+records are built here (with ``mcap.records``) and written by one file
+layer (``RecordFile``), so that the recorder always knows which bytes on
+disk are complete: a fault of the disk never leaves a partial record at
+the end of the file, and the file is finished as far as the disk lets it
+(``McapRecorder.salvage``).  ``splits.SplitRecorder`` builds on it: size
+and duration splits, and resumption into a new file after a fault.
 
 Metadata records: ``bearingless_ros`` (our keys: model, model text, node
 parameters), written when the file is opened so that a killed run keeps it;
@@ -21,7 +27,7 @@ version 9 with the final counts — and ``ROS_DISTRO``.  Without
 policies as integers, which fails on the v9 strings.
 
 Memory stays bounded: chunks are compressed and written as they fill
-(``chunk_size``, default 1 MiB).  A process killed before ``close`` leaves a
+(``chunk_size``, default 1 MiB of messages).  A process killed before ``close`` leaves a
 file without summary or footer whose complete chunks can still be read —
 ``recover`` rewrites them into a finished file (``bearingless-rotor log
 recover``).

@@ -33,7 +33,7 @@ import time
 import uuid
 from pathlib import Path
 
-from .mcap_recorder import McapRecorder, Qos, RecorderFault
+from .mcap_recorder import McapRecorder, Qos
 
 __all__ = ["SplitRecorder", "split_path", "split_set", "SPLIT_KEYS"]
 

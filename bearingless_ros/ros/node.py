@@ -98,10 +98,10 @@ PARAMETERS = {
     "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed): what "
                                      "arrives while the node steps waits here, and every message is applied",
                                      1, 100000)),
-    "input_budget": (0.3, _float("when the node is behind its pacing: largest share of a publish period (wall "
-                                 "time at the pacing) spent taking input messages before each batch of steps; what "
-                                 "a flood brings beyond it waits for the next batch, so that the simulation keeps "
-                                 "its pacing", 0.01, 1.0)),
+    "input_budget": (0.5, _float("share of wall time the node may spend taking input messages when it is behind "
+                                 "its pacing: beyond it (a flood), each batch of steps takes at most this share of "
+                                 "a publish period of inputs and the rest waits, so that the simulation catches up",
+                                 0.01, 1.0)),
     "initial_rotor_speed": (0.0, _float("rotor speed of the initial steady state (rad/s)", 0.0, 1e4)),
     "rotor_speed_command": (-1.0, _float("initial speed command (rad/s); -1 = the model's nominal speed, "
                                          "i.e. spin up", -1.0, 1e4)),
@@ -191,6 +191,7 @@ class RotorNode(Node):
         self.received = {"rotor_speed": 0, "load": 0}
         self._failures_reported = 0
         self._overloads = 0                                   # batches that left inputs waiting (input_budget)
+        self._intake_t0, self._intake_wall, self._intake_share = time.monotonic(), 0.0, 0.0
         self._graph_check = 0.0
         self._duplicates = 0                                  # other nodes with this node's name
         self._lag = 0.0
@@ -292,15 +293,21 @@ class RotorNode(Node):
         self.recorder.write(full, data, stamp_ns)
 
     def _input_budget(self, target: float, period: float) -> float:
-        """Wall time (s) the next drain may take: unlimited while the node
-        keeps its pacing; once it is more than a publish period behind,
-        ``input_budget`` of a publish period (in wall time at the pacing),
-        so that a flood of inputs cannot stop the simulation from catching
-        up (what is not taken waits for the next batch)."""
-        if not math.isfinite(target) or self.use_sim_time:
+        """Wall time (s) the next drain may take: unlimited, unless the node
+        is more than a publish period behind its pacing *and* taking inputs
+        has used more than ``input_budget`` of the wall time over the last
+        half second (a flood, not a burst, and not a machine busy with other
+        work): then ``input_budget`` of a publish period (in wall time at
+        the pacing), so that the flood cannot stop the simulation from
+        catching up (what is not taken waits for the next batch)."""
+        now = time.monotonic()
+        if now - self._intake_t0 >= 0.5:
+            self._intake_share = self._intake_wall / (now - self._intake_t0)
+            self._intake_t0, self._intake_wall = now, 0.0
+        if not math.isfinite(target) or self.use_sim_time or self._intake_share <= self.p["input_budget"]:
             return math.inf
-        now = self._target_time()
-        if now is None or now - self.runtime.time <= period:
+        sim_now = self._target_time()
+        if sim_now is None or sim_now - self.runtime.time <= period:
             return math.inf
         return self.p["input_budget"] * period / max(float(self.get_parameter("pacing").value), 1e-9)
 
@@ -311,6 +318,7 @@ class RotorNode(Node):
         node can take in its pacing waits for the next batch; counted in
         ``input_overload_batches``); returns how many."""
         n = 0
+        w0 = time.monotonic()
         stamp = wire.stamp_ns(self._stamp_seconds())        # the time the inputs take effect from
         share = budget / len(self._inputs)
         over = False
@@ -331,6 +339,7 @@ class RotorNode(Node):
                         break
             n += k
         self._overloads += over
+        self._intake_wall += time.monotonic() - w0
         return n
 
     # ------------------------------------------------------------------ inputs
