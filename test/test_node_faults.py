@@ -201,7 +201,7 @@ def test_a_full_tmpfs_pauses_the_recording_and_it_resumes_into_a_split(tmp_path,
         peer.sub("/beams/blade/poses", PoseArray)
         peer.sub("/diagnostics", DiagnosticArray)
         assert peer.spin(120.0, lambda: (here / "run.mcap").exists() and (here / "run.mcap").stat().st_size > 400_000
-                         or proc.poll() is not None)
+                         and len(peer.msgs["/beams/blade/poses"]) > 10 or proc.poll() is not None)
         with open(here / "filler", "wb") as fh:          # another process fills the disk
             try:
                 while True:
@@ -234,8 +234,13 @@ def test_a_full_tmpfs_pauses_the_recording_and_it_resumes_into_a_split(tmp_path,
     assert 1 in levels[first_error:] and levels[-1] == 1, levels                   # WARN after the resumption
     last = _diag(peer.msgs["/diagnostics"][-1])
     assert last["recording"] == "True" and int(last["record_faults"]) == 1 and int(last["record_lost_messages"]) > 0
-    sim = _stamps(peer.msgs["/beams/blade/poses"])
-    assert np.max(np.diff(sim)) < 0.0105 and sim[-1] - sim[0] > 5.5       # published without a gap (from discovery on)
+    d = peer.msgs["/diagnostics"][-1]
+    epoch = d.header.stamp.sec + 1e-9 * d.header.stamp.nanosec - float(last["simulated_time_s"])
+    sim = _stamps(peer.msgs["/beams/blade/poses"]) - epoch
+    t_fault = float(re.search(r"at t = ([0-9.e+-]+) s: recording to \S+ failed", err).group(1))
+    t_resume = float(re.search(r"at t = ([0-9.e+-]+) s: recording resumed into", err).group(1))
+    assert sim[0] < t_fault < t_resume < sim[-1] - 0.5, (sim[0], t_fault, t_resume, sim[-1])
+    assert np.max(np.diff(sim)) < 0.0105                     # published without a gap through the fault
     assert [s.index for s in splits] == [0, 1] and "resumed after a recorder fault" in splits[1].reason
     t = run.tip["blade"].time
     assert t[0] == 0.0 and t[-1] == pytest.approx(7.0, abs=1e-6)
