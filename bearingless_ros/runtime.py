@@ -206,7 +206,7 @@ class Blade:
         if key in self._pending:
             self.status.superseded_inputs += 1
         else:
-            self._before[key] = self._loads.get(key)
+            self._before[key] = self._values.get(key)        # six floats, or None: no load there before
         self._pending.add(key)
         new = key not in self._values
         self._values[key] = values
@@ -270,10 +270,10 @@ class Blade:
         for key in keys:
             old = self._before.get(key)
             if old is None:
-                self._loads.pop(key, None)
+                self._values.pop(key, None)
             else:
-                self._loads[key] = old
-        self._load_list = list(self._loads.values())
+                self._values[key] = old
+        self._keys = tuple(self._values)
         self._pending.clear()
         self._before.clear()
         _count(self.status, "diverged", len(keys))
