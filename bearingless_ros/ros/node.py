@@ -181,7 +181,6 @@ class RotorNode(Node):
         self.qos_in = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(p["input_queue_depth"]),
                                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self._inputs = []
-        self._taken_inputs: set[int] = set()
         self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
         for k, pre in enumerate(self._prefixes):
             self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
@@ -238,14 +237,6 @@ class RotorNode(Node):
         self._timer = self.create_timer(self._tick_period(pacing), self._on_timer,
                                         clock=RclClock(clock_type=ClockType.STEADY_TIME))
 
-    @property
-    def subscriptions(self):
-        """The subscriptions the executor waits on: all but the inputs, which
-        the stepping loop takes itself before every batch (``_drain``), so
-        that a stack's flood of inputs costs a take per message, not an
-        executor round trip (wait set, handler, task) per message."""
-        return (sub for sub in self._subscriptions if id(sub) not in self._taken_inputs)
-
     # ------------------------------------------------------------------ topics
     def _resolved(self, name: str) -> str:
         return self.resolve_topic_name(name)
@@ -260,8 +251,12 @@ class RotorNode(Node):
     def _sub(self, name, msg_type, type_name, handler):
         """A raw (CDR bytes) input subscription: the bytes are recorded as
         they arrived and decoded by ``wire``.  ``_drain`` takes everything
-        that is waiting before each batch of steps (on every timer tick);
-        the executor does not wait on it (``subscriptions``)."""
+        that is waiting before each batch of steps (every timer tick); when
+        a message arrives while the node idles between ticks, the executor
+        hands it over and the same drain takes everything else waiting, so
+        that a burst costs one executor round trip, not one per message, and
+        the subscription's queue (``input_queue_depth``) is emptied as the
+        messages come, not once per publish period."""
         full = self._resolved(name)
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos_in.depth))
@@ -271,9 +266,12 @@ class RotorNode(Node):
             if handler(data) and self.recorder:
                 self._record(full, data, wire.stamp_ns(self._stamp_seconds()) if stamp is None else stamp)
 
-        sub = self.create_subscription(msg_type, name, on_bytes, self.qos_in, raw=True)
+        def on_arrival(data):
+            on_bytes(data)
+            self._drain(self._arrival_budget())
+
+        sub = self.create_subscription(msg_type, name, on_arrival, self.qos_in, raw=True)
         self._inputs.append((sub, on_bytes))
-        self._taken_inputs.add(id(sub))
 
     def _stamp_seconds(self) -> float:
         return self._epoch + self.runtime.time
@@ -337,6 +335,11 @@ class RotorNode(Node):
         if sim_now is None or sim_now - self.runtime.time <= period:
             return math.inf
         return self.p["input_budget"] * period / max(float(self.get_parameter("pacing").value), 1e-9)
+
+    def _arrival_budget(self) -> float:
+        """``_input_budget`` for a drain between timer ticks."""
+        target = self._target_time() if self._spinning else None
+        return math.inf if target is None else self._input_budget(target, 1.0 / self.p["publish_rate"])
 
     def _drain(self, budget: float = math.inf) -> int:
         """Take every input message waiting in the subscriptions' queues
