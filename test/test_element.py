@@ -2,7 +2,8 @@
 
 Reference for the Jacobian: central finite differences of the residual
 (step 1e-6) on random states with every term active (rotation chart, hub
-rotation, gravity, follower loads, full 6x6 compliance and mass); tolerance
+rotation, gravity, follower loads, full 6x6 compliance and mass, structural
+damping per strain component on all but one element); tolerance
 1e-7 absolute on entries of order 1.
 """
 import numpy as np
@@ -21,7 +22,10 @@ def _random_case(rng, n=6):
     args = dict(frames=frames, compliance=S, mass=Mm, half_lengths=np.abs(r(n)) + 0.1,
                 centres=r(n, 3), f_dead=r(n, 3), m_dead=r(n, 3), f_follower=r(n, 3),
                 m_follower=r(n, 3), first_mass_moment=r(n, 3), R0=rotation_matrix(r(3)),
-                omega=r(3), gravity=r(3))
+                omega=r(3), gravity=r(3),
+                damping=np.abs(r(n, 6)) * 0.2)
+    args["damping"][0] = 0.0             # one undamped element (the skipped path)
+    args["damping"][1, :3] = 0.0         # moment damping only
     return r(n, 18) * 0.5, r(n, 18) * 0.5, args
 
 
@@ -31,7 +35,8 @@ def _eval(x, xd, args, jac=False):
     element_residuals(x, xd, args["frames"], args["compliance"], args["mass"], args["half_lengths"],
                       args["centres"], args["f_dead"], args["m_dead"], args["f_follower"],
                       args["m_follower"], args["first_mass_moment"], args["R0"], args["omega"],
-                      args["gravity"], args.get("load_factor", 0.7), jac, res, J, Jd)
+                      args["gravity"], args.get("load_factor", 0.7), jac, res, J, Jd,
+                      args.get("damping", np.zeros((n, 6))))
     return res, J, Jd
 
 

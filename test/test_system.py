@@ -3,19 +3,21 @@
 The assembled Jacobian, with joints (Lagrange multipliers, offsets), a ground
 support with prescribed motion, follower point loads, a snubber, gravity and
 hub rotation all active, is checked against central finite differences of the
-assembled residual (step 1e-6, tolerance 1e-6 relative to the largest entry).
+assembled residual (step 1e-6, tolerance 1e-6 relative to the largest entry);
+likewise with structural damping (scalar and per-component ``mu``) and axial
+dampers between two beams and to the hub.
 """
 import numpy as np
 
 from bearingless_ros.mechanics.beam import PointLoad
-from bearingless_ros.mechanics.connections import Joint, PointRef, Snubber
+from bearingless_ros.mechanics.connections import Damper, Joint, PointRef, Snubber
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 from bearingless_ros.mechanics.rotations import rotation_vector_to_wm, wm_to_quaternion
 
 from conftest import straight_beam
 
 
-def _model():
+def _model(damped=False):
     a = straight_beam("a", length=1.0, elements=4, EI=2.0, EA=50.0, GA=40.0, GJ=3.0, mass=0.7, i22=0.01, i33=0.02)
     b = straight_beam("b", length=0.8, elements=3, EI=1.5, EA=60.0, GA=30.0, GJ=2.0, mass=0.4,
                       start=(1.0, 0.1, 0.0), direction=(1.0, 0.2, 0.1))
@@ -34,7 +36,14 @@ def _model():
     loads = [PointLoad("a", 2, np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.0, 0.2]), True),
              PointLoad("b", 3, np.array([0.0, 0.0, 1.0]), np.zeros(3), False),
              PointLoad("c", 0, np.array([0.2, 0.1, 0.0]), np.array([0.0, 0.1, 0.0]), True)]
-    return StructuralSystem([a, b, c], joints, snub, loads, gravity=(0.0, 0.0, -9.81))
+    dampers = []
+    if damped:
+        a.damping = 0.05
+        b.damping = np.array([0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
+        dampers = [Damper("lag", PointRef("a", 3), PointRef("c", 2), stiffness=4.0, damping=0.8),
+                   Damper.elastomeric("to_hub", PointRef("b", 2), None, storage_stiffness=3.0, loss_factor=0.5,
+                                      reference_frequency_hz=0.2, hub_point=np.array([0.5, -0.4, 0.2]))]
+    return StructuralSystem([a, b, c], joints, snub, loads, gravity=(0.0, 0.0, -9.81), dampers=dampers)
 
 
 def test_unknown_count_is_18n_plus_12_per_beam_plus_multipliers():
@@ -46,7 +55,16 @@ def test_unknown_count_is_18n_plus_12_per_beam_plus_multipliers():
 
 
 def test_assembled_jacobian_matches_finite_differences(rng):
-    sys_ = _model()
+    _check_jacobian(_model(), rng)
+
+
+def test_damped_assembled_jacobian_matches_finite_differences(rng):
+    sys_ = _model(damped=True)
+    assert len(sys_.dampers) == 2 and sys_.damping[:4].max() == 0.05
+    _check_jacobian(sys_, rng)
+
+
+def _check_jacobian(sys_, rng):
     x = rng.normal(size=sys_.n) * 0.2
     xd = rng.normal(size=sys_.n) * 0.2
     q = wm_to_quaternion(rotation_vector_to_wm(np.array([0.2, -0.4, 0.9])))
@@ -77,3 +95,29 @@ def test_rest_state_without_loads_is_a_solution():
     r, _, _ = sys_.residual(np.zeros(sys_.n), np.zeros(sys_.n), Inputs(load_factor=0.0),
                             np.array([1.0, 0, 0, 0]))
     assert np.abs(r).max() < 1e-15
+
+
+def test_damper_states_report_stroke_rate_and_force():
+    """Stroke, rate and tension of an axial damper against a hand calculation:
+    moving point a[3] by (0, 0, dz) and at velocity (0, 0, vz) against the
+    fixed point c[2]: l = |X_c - X_a - dz e3|, rate = n . (-vz e3),
+    T = K (l - L0) + c rate."""
+    sys_ = _model(damped=True)
+    x = np.zeros(sys_.n)
+    xd = np.zeros(sys_.n)
+    cols = sys_.point_columns(PointRef("a", 3))
+    x[cols[2]] = 0.01
+    xd[cols[2]] = 0.3
+    Xa = sys_.undeformed_position(PointRef("a", 3))
+    Xc = sys_.undeformed_position(PointRef("c", 2))
+    d = Xc - Xa - np.array([0.0, 0.0, 0.01])
+    L0 = np.linalg.norm(Xc - Xa)
+    n = d / np.linalg.norm(d)
+    rate = -0.3 * n[2]
+    s, v, t = sys_.damper_states(x, xd)["lag"]
+    assert abs(s - (np.linalg.norm(d) - L0)) < 1e-15
+    assert abs(v - rate) < 1e-15
+    assert abs(t - (4.0 * s + 0.8 * rate)) < 1e-14
+    # the elastomeric one: c = eta K' / (2 pi f_ref)
+    assert abs(sys_.dampers[1].damping - 0.5 * 3.0 / (2 * np.pi * 0.2)) < 1e-15
+    assert sys_.damper_states(np.zeros(sys_.n))["to_hub"] == (0.0, 0.0, 0.0)

@@ -4,7 +4,8 @@
 add each contribution into the residual ``r`` and write its Jacobian entries
 into the COO value arrays ``vx`` (d/dx) and ``vxd`` (d/dxdot) *in the order of
 the pattern* built by ``StructuralSystem._build_pattern`` (one block after
-another: elements, point identities, follower loads, joints, snubbers).
+another: elements, point identities, follower loads, joints, snubbers,
+axial dampers).
 Each returns the next free position in the value arrays.
 """
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 from numba import njit
 
 from . import element as el
-from .connections import joint_equations, snubber_equations
+from .connections import damper_equations, joint_equations, snubber_equations
 from .rotations import (
     quaternion_conjugate,
     quaternion_multiply,
@@ -23,7 +24,8 @@ from .rotations import (
     wm_to_quaternion,
 )
 
-__all__ = ["assemble", "scatter_elements", "point_identities", "follower_loads", "joints", "snubbers"]
+__all__ = ["assemble", "scatter_elements", "point_identities", "follower_loads", "joints", "snubbers",
+           "dampers"]
 
 
 @njit(cache=True)
@@ -189,6 +191,48 @@ def snubbers(x, xdot, R0, cols_t, cols_f, eq_t, eq_f, arm, Kb, Kt, Cb, Ct, r, vx
 
 
 @njit(cache=True)
+def dampers(x, xdot, cols_a, cols_b, eq_a, eq_b, Xa, Xb, L0, K, C, r, vx, vxd, k, want):
+    """All axial dampers (``connections.Damper``) into the force rows of
+    their points; a point ``b`` with columns ``-1`` is the fixed hub point
+    ``Xb``.  Pattern order: rows (eq_a, eq_b) x columns (u_a, u_b)."""
+    loads = np.empty(6)
+    G = np.empty((3, 3))
+    Gd = np.empty((3, 3))
+    xa = np.empty(3)
+    xb = np.empty(3)
+    va = np.empty(3)
+    vb = np.empty(3)
+    for d in range(cols_a.shape[0]):
+        hub = cols_b[d, 0] < 0
+        for a in range(3):
+            xa[a] = Xa[d, a] + x[cols_a[d, a]]
+            va[a] = xdot[cols_a[d, a]]
+            if hub:
+                xb[a] = Xb[d, a]
+                vb[a] = 0.0
+            else:
+                xb[a] = Xb[d, a] + x[cols_b[d, a]]
+                vb[a] = xdot[cols_b[d, a]]
+        damper_equations(xa, xb, va, vb, L0[d], K[d], C[d], loads, G, Gd)
+        for a in range(3):
+            r[eq_a[d, a]] += loads[a]
+            if not hub:
+                r[eq_b[d, a]] += loads[3 + a]
+        if want:
+            nb = 1 if hub else 2
+            for side in range(nb):          # rows: a (+T n), then b (-T n)
+                sr = 1.0 if side == 0 else -1.0
+                for a in range(3):
+                    for pt in range(nb):    # columns: u_a (-d), then u_b (+d)
+                        sc = -1.0 if pt == 0 else 1.0
+                        for q in range(3):
+                            vx[k] = sr * sc * G[a, q]
+                            vxd[k] = sr * sc * Gd[a, q]
+                            k += 1
+    return k
+
+
+@njit(cache=True)
 def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde, r, vx, vxd):
     """The whole system residual ``r`` (and Jacobian values) in one call.
 
@@ -200,7 +244,8 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
      id_rows, id_cols, id_vals, dead,
      fol_rows, fol_elem, fol_sign, fol_frames, fol_fm,
      j_slave, j_master, j_lam, j_rows, j_nt, j_rot, j_axes, j_offset, j_upres, j_rotpres, j_eq_s, j_eq_m,
-     s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct) = P
+     s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct,
+     damping, d_a, d_b, d_eq_a, d_eq_b, d_Xa, d_Xb, d_L0, d_K, d_C) = P
     ne = elem_cols.shape[0]
     for e in range(ne):
         for a in range(el.N_ELEMENT_UNKNOWNS):
@@ -210,7 +255,7 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
     omega = np.zeros(3)
     omega[2] = rotor_speed
     el.element_residuals(xe, xde, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, R0, omega,
-                         gravity, lf, want, res, jx, jxd)
+                         gravity, lf, want, res, jx, jxd, damping)
     for i in range(r.shape[0]):
         r[i] = lf * dead[i]
     k = scatter_elements(res, jx, jxd, elem_rows, lr, lc, r, vx, vxd, want)
@@ -219,4 +264,5 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
     k = joints(x, R0, q_ref, lf, j_slave, j_master, j_lam, j_rows, j_nt, j_rot, j_axes, j_offset, j_upres,
                j_rotpres, j_eq_s, j_eq_m, r, vx, vxd, k, want)
     k = snubbers(x, xdot, R0, s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct, r, vx, vxd, k, want)
+    k = dampers(x, xdot, d_a, d_b, d_eq_a, d_eq_b, d_Xa, d_Xb, d_L0, d_K, d_C, r, vx, vxd, k, want)
     return k

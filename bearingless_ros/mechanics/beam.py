@@ -56,6 +56,12 @@ class Beam:
         stations; element properties are interpolated linearly in ``s`` at
         the element centres (constant beyond the first/last station).
     distributed_loads : loads per unit length on ranges of the beam
+    damping : structural (stiffness-proportional, Kelvin-Voigt) damping
+        coefficient ``mu`` (s): a scalar for all six strain components or a
+        6-vector per component (gamma_1, gamma_2, gamma_3, kappa_1, kappa_2,
+        kappa_3), BeamDyn's ``mu``; 0 = undamped (element.py, F3).  A uniform
+        beam's mode of circular frequency omega then has damping ratio
+        ``zeta = mu omega / 2``.
     """
 
     name: str
@@ -63,10 +69,21 @@ class Beam:
     elements: int | list[int]
     sections: Section | list[tuple[float, Section]]
     distributed_loads: list[DistributedLoad] = field(default_factory=list)
+    damping: float | np.ndarray = 0.0
     mesh: Mesh = field(init=False)
 
     def __post_init__(self) -> None:
         self.mesh = mesh_reference_line(self.line, self.elements)
+        mu = np.asarray(self.damping, dtype=float)
+        if mu.shape not in ((), (6,)):
+            raise ValueError(f"beam '{self.name}': damping must be a number or 6 numbers (s), got shape {mu.shape}")
+        if not np.all(np.isfinite(mu)) or np.any(mu < 0):
+            raise ValueError(f"beam '{self.name}': damping must be finite and >= 0 s, got {self.damping!r}")
+
+    def element_damping(self) -> np.ndarray:
+        """Structural damping ``mu`` (s) per element and strain component, (N, 6)."""
+        mu = np.broadcast_to(np.asarray(self.damping, dtype=float), (6,))
+        return np.repeat(mu[None], self.n_elements, axis=0)
 
     @property
     def n_elements(self) -> int:

@@ -54,8 +54,8 @@ from numba import njit
 from .linalg3 import cross, mm, mv
 from .rotations import q_matrix_and_derivatives, rotation_matrix_and_derivatives
 
-__all__ = ["PointRef", "Joint", "Snubber", "Clevis", "joint_equations", "snubber_equations",
-           "snubber_relative_motion"]
+__all__ = ["PointRef", "Joint", "Snubber", "Clevis", "Damper", "joint_equations", "snubber_equations",
+           "snubber_relative_motion", "damper_equations"]
 
 
 @dataclass(frozen=True)
@@ -151,6 +151,49 @@ class Clevis:
         x0 = positions[self.master]
         return [Joint(f"{self.name}/{m.beam}", m, self.master, offset=positions[m] - x0, role="clevis")
                 for m in self.members]
+
+
+@dataclass(frozen=True)
+class Damper:
+    """Axial spring-damper (lag damper) between beam point ``a`` and beam
+    point ``b`` or, when ``b`` is ``None``, the fixed hub point ``hub_point``
+    (m, frame a).
+
+    It acts along the line joining the two deformed attachment points
+    ``x = X + u`` (frame a)::
+
+        d = x_b - x_a,  l = |d|,  n = d / l
+        stroke  s     = l - L0                  (L0: undeformed distance), m
+        rate    s_dot = n . (u_b_dot - u_a_dot), m/s
+        tension T     = K s + c s_dot,          N (positive pulls the points together)
+        load on a: +T n,   load on b: -T n      (frame a)
+
+    ``s_dot`` is the objective elongation rate: the hub-frame rotation adds
+    ``omega x d`` to the relative velocity, which is normal to ``n``.  The
+    loads lie on the line of the points, so they are in exact moment balance
+    and the damper dissipates exactly ``c s_dot^2``.
+
+    ``stiffness`` K (N/m) and ``damping`` c (N s/m); ``Damper.elastomeric``
+    builds them from an elastomer's storage stiffness K', loss factor eta and
+    reference frequency: K = K', c = eta K' / omega_ref (the loss stiffness
+    K'' = eta K' matched at omega_ref).
+    """
+
+    name: str
+    a: PointRef
+    b: PointRef | None = None
+    stiffness: float = 0.0
+    damping: float = 0.0
+    hub_point: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @staticmethod
+    def elastomeric(name: str, a: PointRef, b: PointRef | None, storage_stiffness: float, loss_factor: float,
+                    reference_frequency_hz: float, hub_point=(0.0, 0.0, 0.0)) -> "Damper":
+        """An elastomeric damper: ``K = K'`` (N/m), ``c = eta K' / (2 pi f_ref)`` (N s/m)."""
+        if reference_frequency_hz <= 0:
+            raise ValueError("the reference frequency must be positive")
+        c = loss_factor * storage_stiffness / (2.0 * np.pi * reference_frequency_hz)
+        return Damper(name, a, b, float(storage_stiffness), float(c), np.asarray(hub_point, dtype=float))
 
 
 # --------------------------------------------------------------------- kernels
@@ -362,3 +405,38 @@ def snubber_equations(qt, qf, qt_dot, qf_dot, offset, R0, Kb, Kt, Cb, Ct, loads,
     dq[9:12, 0:3] += sF
     dq[9:12, 6:9] -= sF
     dqd[9:12] = -dqd[3:6] - ss @ dFd
+
+
+@njit(cache=True)
+def damper_equations(xa, xb, va, vb, free_length, K, c, loads, G, Gd):
+    """Axial damper (``Damper``): tension and its derivatives.
+
+    ``xa, xb`` deformed positions (3,), ``va, vb`` their rates (frame a).
+    Outputs (overwritten): ``loads`` (6,) = force on a then on b;
+    ``G = d(T n)/d d`` and ``Gd = d(T n)/d d_dot`` (3, 3), ``d = xb - xa``
+    (so d loads_a / d u_b = G, d loads_a / d u_a = -G, and opposite for b).
+    Returns ``(stroke, rate, tension)``.
+    """
+    l2 = 0.0
+    for i in range(3):
+        l2 += (xb[i] - xa[i]) ** 2
+    ln = np.sqrt(l2)
+    n = np.empty(3)
+    dd = np.empty(3)
+    for i in range(3):
+        n[i] = (xb[i] - xa[i]) / ln
+        dd[i] = vb[i] - va[i]
+    rate = n[0] * dd[0] + n[1] * dd[1] + n[2] * dd[2]
+    stroke = ln - free_length
+    T = K * stroke + c * rate
+    dT = np.empty(3)
+    for i in range(3):
+        dT[i] = K * n[i] + c * (dd[i] - n[i] * rate) / ln
+    for i in range(3):
+        loads[i] = T * n[i]
+        loads[3 + i] = -T * n[i]
+        for j in range(3):
+            p = (1.0 if i == j else 0.0) - n[i] * n[j]
+            G[i, j] = n[i] * dT[j] + T * p / ln
+            Gd[i, j] = c * n[i] * n[j]
+    return stroke, rate, T

@@ -55,6 +55,31 @@ which stays well posed for massless parts (then ``P = H = 0``).
 Distributed loads per unit length: dead ``f, m`` (a), follower ``f_B, m_B``
 (B), and gravity ``g`` (a) acting on ``mu`` at the mass centre, lumped half to
 each end (``fbar = h (f + mu g + A f_B)``, ``mbar = h (m + A m_B + (A mu xi) x g)``).
+
+Structural damping (formulation note F3, BeamDyn's ``mu``).  The sectional law
+is Kelvin-Voigt, stiffness proportional: the stress resultants that load the
+section are ``(F, M)_total = K eps + D K eps_dot`` with ``eps = (gamma,
+kappa)``, ``K = S^-1`` and ``D = diag(mu_1..mu_6)`` (s), i.e. the issue's
+"damping stresses = mu . K . eps_dot" in BeamDyn's order (``K`` is what BeamDyn
+and the issue call ``S``; here ``S`` is the compliance).  In this mixed form the
+unknowns ``F, M`` are taken as the *elastic* resultants, so the strain stays
+exactly ``eps = S (F, M)`` (compatibility rows unchanged) and its rate is
+``eps_dot = S (F_dot, M_dot)``; then ``D K eps_dot = D (F_dot, M_dot)`` and the
+total resultants are simply::
+
+    F_t = F + mu_F * F_dot,   M_t = M + mu_M * M_dot      (componentwise, B)
+
+which replace ``F, M`` in the equilibrium rows ``f_u, f_psi`` (``+/- A F_t``,
+``+/- A M_t``, ``h A (e1 + gamma) x F_t``).  This is exact Kelvin-Voigt (no
+``mu omega << 1`` approximation of F3's second option, no extra unknowns):
+``F_dot`` is the rate of B-frame components, so the damping vanishes in a
+rigid motion and in any steady state, and for a scalar ``mu`` the linearised
+system is ``M q'' + mu K q' + K q = 0``: modal damping ``zeta_i = mu omega_i /
+2`` exactly.  The sectional ``F, M`` reported by the results are the elastic
+part; joint multipliers and reactions carry the total.  With a 6-vector ``mu``
+and a strongly coupled ``K`` the dissipation ``eps_dot . D K eps_dot`` is not
+guaranteed positive (as in BeamDyn); a scalar ``mu`` always dissipates.
+Elements whose ``mu`` is all zero skip the rate terms.
 """
 from __future__ import annotations
 
@@ -125,7 +150,7 @@ def _momentum_rate_dtheta(dA_k, dRt_k, Rt, omega, w, dw, CX, X, Xdot, out, s1, s
 @njit(cache=True)
 def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                       f_dead, m_dead, f_follower, m_follower, first_mass_moment,
-                      R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot):
+                      R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot, damping):
     """Residuals (n, 30) and, if ``want_jacobian``, ``d res / d x`` and
     ``d res / d xdot`` (n, 30, 18) of ``n`` elements (formulation F1).
 
@@ -144,6 +169,9 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     gravity : (3,) gravitational acceleration (m/s^2), a components.
     load_factor : multiplies the distributed loads and gravity.
     res, jac_x, jac_xdot : outputs, overwritten.
+    damping : (n, 6) structural damping coefficients ``mu`` (s) per strain
+        component (gamma_1..3, kappa_1..3); all zero = undamped (formulation
+        F3, see "Structural damping" in the module docstring).
     """
     n = x.shape[0]
     if want_jacobian:
@@ -194,6 +222,8 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     dw = np.empty(3)
     ej = np.empty(3)
     Axi = np.empty(3)
+    Ft = np.empty(3)           # total force F + mu_F * F_dot (elastic + damping), B
+    Mt = np.empty(3)           # total moment M + mu_M * M_dot, B
 
     for i in range(n):
         u = x[i, 0:3]
@@ -211,6 +241,21 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
         Ms = mass[i]
         h = half_lengths[i]
         mu = Ms[0, 0]
+        dmp = damping[i]
+        damped = False
+        for a in range(6):
+            if dmp[a] != 0.0:
+                damped = True
+        if damped:
+            Fd = xdot[i, 6:9]
+            Md = xdot[i, 9:12]
+            for a in range(3):
+                Ft[a] = Fv[a] + dmp[a] * Fd[a]
+                Mt[a] = Mv[a] + dmp[a + 3] * Md[a]
+        else:
+            for a in range(3):
+                Ft[a] = Fv[a]
+                Mt[a] = Mv[a]
 
         # --- kinematics of the rotation ------------------------------------
         rotation_into(th, Rl, dRl, want_jacobian)
@@ -236,9 +281,9 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
         e1g[0] = 1.0 + gam[0]
         e1g[1] = gam[1]
         e1g[2] = gam[2]
-        _mv(A, Fv, AF)
-        _mv(A, Mv, AM)
-        _cross(e1g, Fv, c)
+        _mv(A, Ft, AF)
+        _mv(A, Mt, AM)
+        _cross(e1g, Ft, c)
         _mv(A, c, Ac)
         _mv(A, e1g, Ae)
         _mv(Cab, kap, Cabk)
@@ -311,7 +356,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                 dOm[a, k] = (dA[k, 0, a] * omega[0] + dA[k, 1, a] * omega[1]
                              + dA[k, 2, a] * omega[2] + t1[a])
             # force rows: dA F, follower load, dG_P
-            _mv(dA[k], Fv, t1)
+            _mv(dA[k], Ft, t1)
             _mv(dA[k], f_follower[i], t2)
             # dG_P/dtheta_k (GP reused as scratch: the residual is written)
             _momentum_rate_dtheta(dA[k], dRt[k], Rt, omega, w, dw, CP, Pv, Pd, GP, t3, t4)
@@ -320,7 +365,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                 J[ROW_FU_S + a, col] = t1[a] + dfl - h * GP[a]
                 J[ROW_FU_E + a, col] = -t1[a] + dfl - h * GP[a]
             # moment rows: dA M, dA c, follower, gravity, dG_H
-            _mv(dA[k], Mv, t1)
+            _mv(dA[k], Mt, t1)
             _mv(dA[k], c, t2)
             _mv(dA[k], m_follower[i], t3)
             _mv(dA[k], first_mass_moment[i], t4)
@@ -390,8 +435,8 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             for a in range(3):
                 t1[a] = S[a, j]          # d gamma / d (F, M)_j
                 t2[a] = S[a + 3, j]      # d kappa / d (F, M)_j
-            # d c = d gamma x F + e1g x dF
-            _cross(t1, Fv, t3)
+            # d c = d gamma x F_total + e1g x dF
+            _cross(t1, Ft, t3)
             if j < 3:
                 for a in range(3):
                     ej[a] = 0.0
@@ -488,6 +533,24 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                 Jd[ROW_FU_E + a, P + j] = -h * A[a, j]
                 Jd[ROW_FPSI_S + a, H + j] = -h * A[a, j]
                 Jd[ROW_FPSI_E + a, H + j] = -h * A[a, j]
+
+        # --- structural damping: rates of F and M (F3) ---------------------------
+        if damped:
+            for j in range(3):
+                for a in range(3):
+                    ej[a] = 0.0
+                ej[j] = 1.0
+                _cross(e1g, ej, t1)
+                _mv(A, t1, t2)               # A (e1 + gamma) x e_j
+                mf = dmp[j]
+                mm_ = dmp[j + 3]
+                for a in range(3):
+                    Jd[ROW_FU_S + a, F + j] = mf * A[a, j]
+                    Jd[ROW_FU_E + a, F + j] = -mf * A[a, j]
+                    Jd[ROW_FPSI_S + a, F + j] = h * mf * t2[a]
+                    Jd[ROW_FPSI_E + a, F + j] = h * mf * t2[a]
+                    Jd[ROW_FPSI_S + a, M + j] = mm_ * A[a, j]
+                    Jd[ROW_FPSI_E + a, M + j] = -mm_ * A[a, j]
 
 
 def jacobian_pattern() -> np.ndarray:

@@ -26,7 +26,8 @@ Equations (rows) per beam, formulation F2 with the sign convention of
     element i: centre equations f_P, f_H (6)
 
 Time rates: the residual depends on ``xdot`` (rates in frame *a*) only through
-the element kernel and the snubber dampers; ``d res/d xdot`` is returned
+the element kernel (inertia and structural damping), the snubber and the
+axial dampers; ``d res/d xdot`` is returned
 alongside ``d res/d x`` on one common sparsity pattern.
 
 Scaling: residual rows and unknowns are scaled by a force, length and momentum
@@ -43,7 +44,7 @@ import scipy.sparse as sp
 from . import assembly as asm
 from . import element as el
 from .beam import Beam, PointLoad
-from .connections import Clevis, Joint, PointRef, Snubber
+from .connections import Clevis, Damper, Joint, PointRef, Snubber, damper_equations
 from .rotations import (
     quaternion_conjugate,
     quaternion_multiply,
@@ -98,12 +99,14 @@ class StructuralSystem:
     gravity : (3,) gravitational acceleration in frame a (m/s^2)
     name : model name
     clevises : rigid clevises, expanded into joints (role ``clevis``)
+    dampers : axial spring-dampers (lag dampers) between points or a point
+        and the hub (``connections.Damper``)
     """
 
     def __init__(self, beams: list[Beam], joints: list[Joint] = (),
                  snubbers: list[Snubber] = (), point_loads: list[PointLoad] = (),
                  gravity=(0.0, 0.0, 0.0), name: str = "model",
-                 clevises: list[Clevis] = ()) -> None:
+                 clevises: list[Clevis] = (), dampers: list[Damper] = ()) -> None:
         self.name = name
         self.beams = list(beams)
         self.beam_index = {b.name: i for i, b in enumerate(self.beams)}
@@ -122,6 +125,11 @@ class StructuralSystem:
                 raise ValueError(f"point {r} is the constrained (slave) point of two joints; "
                                  "constrain it once (redundant constraints make the system singular)")
         self.snubbers = list(snubbers)
+        self.dampers = list(dampers)
+        names = [d.name for d in self.dampers]
+        for i, nm in enumerate(names):
+            if nm in names[:i]:
+                raise ValueError(f"damper name {nm!r} is used twice")
         self._gravity = np.asarray(gravity, dtype=float)
         for ref in self._all_refs():
             self._check_ref(ref)
@@ -151,6 +159,10 @@ class StructuralSystem:
         for s in self.snubbers:
             yield s.t
             yield s.f
+        for d in getattr(self, "dampers", ()):
+            yield d.a
+            if d.b is not None:
+                yield d.b
 
     def undeformed_position(self, ref: PointRef) -> np.ndarray:
         """Undeformed position (3,) of a point, frame a (m)."""
@@ -255,7 +267,7 @@ class StructuralSystem:
         return self.layout(ref.beam).point_cols[ref.point]
 
     def _stack_element_data(self) -> None:
-        comp, mass, frames, h, centres = [], [], [], [], []
+        comp, mass, frames, h, centres, damp = [], [], [], [], [], []
         loads = [[], [], [], []]
         for b in self.beams:
             c, m = b.element_sections()
@@ -264,6 +276,7 @@ class StructuralSystem:
             frames.append(b.mesh.frames)
             h.append(0.5 * b.mesh.lengths)
             centres.append(b.mesh.x_centres)
+            damp.append(b.element_damping())
             for k, arr in enumerate(b.distributed_load_arrays()):
                 loads[k].append(arr)
         self.compliance = np.ascontiguousarray(np.concatenate(comp))
@@ -271,6 +284,7 @@ class StructuralSystem:
         self.frames = np.ascontiguousarray(np.concatenate(frames))
         self.half_lengths = np.concatenate(h)
         self.centres = np.ascontiguousarray(np.concatenate(centres))
+        self.damping = np.ascontiguousarray(np.concatenate(damp))     # (n_elements, 6) mu, s
         self.dist_loads = [np.ascontiguousarray(np.concatenate(a)) for a in loads]
         m12 = self.mass[:, 0:3, 3:6]
         self.first_mass_moment = np.ascontiguousarray(
@@ -356,6 +370,34 @@ class StructuralSystem:
             self._s_eq_f[i] = self.layout(sn.f.beam).eq_rows[sn.f.point]
             self._s_arm[i] = self.undeformed_position(sn.t) - self.undeformed_position(sn.f)
             self._s_mats[:, i] = np.array(sn.matrices())
+        nd = len(self.dampers)
+        self._d_a = np.zeros((nd, 3), dtype=np.int64)
+        self._d_b = np.full((nd, 3), -1, dtype=np.int64)
+        self._d_eq_a = np.zeros((nd, 3), dtype=np.int64)
+        self._d_eq_b = np.full((nd, 3), -1, dtype=np.int64)
+        self._d_Xa = np.zeros((nd, 3))
+        self._d_Xb = np.zeros((nd, 3))
+        self._d_L0 = np.zeros(nd)
+        self._d_K = np.zeros(nd)
+        self._d_C = np.zeros(nd)
+        for i, dp in enumerate(self.dampers):
+            self._d_a[i] = self.point_columns(dp.a)[0:3]
+            self._d_eq_a[i] = self.layout(dp.a.beam).eq_rows[dp.a.point][0:3]
+            self._d_Xa[i] = self.undeformed_position(dp.a)
+            if dp.b is None:
+                self._d_Xb[i] = np.asarray(dp.hub_point, dtype=float)
+            else:
+                self._d_b[i] = self.point_columns(dp.b)[0:3]
+                self._d_eq_b[i] = self.layout(dp.b.beam).eq_rows[dp.b.point][0:3]
+                self._d_Xb[i] = self.undeformed_position(dp.b)
+            self._d_L0[i] = np.linalg.norm(self._d_Xb[i] - self._d_Xa[i])
+            if self._d_L0[i] < 1e-9 * self.length_scale:
+                raise ValueError(f"damper '{dp.name}': its two attachment points coincide "
+                                 "(an axial damper needs a line of action)")
+            if not (np.isfinite(dp.stiffness) and np.isfinite(dp.damping)) or dp.stiffness < 0 or dp.damping < 0:
+                raise ValueError(f"damper '{dp.name}': stiffness and damping must be finite and >= 0")
+            self._d_K[i] = dp.stiffness
+            self._d_C[i] = dp.damping
 
     # ------------------------------------------------------------------ loads
     def set_point_loads(self, loads: list[PointLoad]) -> None:
@@ -488,6 +530,15 @@ class StructuralSystem:
                                  self.layout(s.f.beam).eq_rows[s.f.point]])
             rows.append(np.repeat(eq, 12))
             cols.append(np.tile(kin, 12))
+        # axial dampers: force rows of both points x displacements of both points
+        for i in range(len(self.dampers)):
+            pts = [(self._d_a[i], self._d_eq_a[i])]
+            if self._d_b[i, 0] >= 0:
+                pts.append((self._d_b[i], self._d_eq_b[i]))
+            kin = np.concatenate([c for c, _ in pts])
+            eq = np.concatenate([e for _, e in pts])
+            rows.append(np.repeat(eq, len(kin)))
+            cols.append(np.tile(kin, len(eq)))
         self._coo_rows = np.concatenate(rows).astype(np.int64)
         self._coo_cols = np.concatenate(cols).astype(np.int64)
         nnz_coo = len(self._coo_rows)
@@ -543,7 +594,9 @@ class StructuralSystem:
                 self._j_slave, self._j_master, self._j_lam, self._j_rows, self._j_nt, self._j_rot,
                 self._j_axes, self._j_offset, self._j_upres, self._j_rotpres, self._j_eq_s, self._j_eq_m,
                 self._s_t, self._s_f, self._s_eq_t, self._s_eq_f, self._s_arm,
-                self._s_mats[0], self._s_mats[1], self._s_mats[2], self._s_mats[3])
+                self._s_mats[0], self._s_mats[1], self._s_mats[2], self._s_mats[3],
+                self.damping, self._d_a, self._d_b, self._d_eq_a, self._d_eq_b, self._d_Xa, self._d_Xb,
+                self._d_L0, self._d_K, self._d_C)
             self._packed_key = key
         return self._packed
 
@@ -665,4 +718,25 @@ class StructuralSystem:
             th = np.vstack([e[0:1, el.ROW_FM_S:el.ROW_FM_S + 3],
                             -e[:, el.ROW_FM_E:el.ROW_FM_E + 3]])
             out[lay.beam.name] = (u, th)
+        return out
+
+    # ------------------------------------------------------------------ dampers
+    def damper_states(self, x, xdot=None) -> dict[str, tuple[float, float, float]]:
+        """Per axial damper: ``(stroke m, rate m/s, force N)`` at state ``x``
+        and rates ``xdot`` (zero if omitted).  Stroke is the elongation from
+        the undeformed length, rate its time derivative, force the tension
+        ``K stroke + c rate`` (positive pulls the points together)."""
+        x = np.asarray(x, dtype=float)
+        xdot = np.zeros_like(x) if xdot is None else np.asarray(xdot, dtype=float)
+        out = {}
+        loads, G, Gd = np.empty(6), np.empty((3, 3)), np.empty((3, 3))
+        for i, dp in enumerate(self.dampers):
+            xa = self._d_Xa[i] + x[self._d_a[i]]
+            va = xdot[self._d_a[i]]
+            if self._d_b[i, 0] < 0:
+                xb, vb = self._d_Xb[i].copy(), np.zeros(3)
+            else:
+                xb, vb = self._d_Xb[i] + x[self._d_b[i]], xdot[self._d_b[i]]
+            s, v, t = damper_equations(xa, xb, va, vb, self._d_L0[i], self._d_K[i], self._d_C[i], loads, G, Gd)
+            out[dp.name] = (float(s), float(v), float(t))
         return out
