@@ -62,6 +62,28 @@ BAD = [
     (("beams", 0, "start"), "free", "beams[0]", "not supported"),
     (("solver",), {"tolerance": 0.5}, "solver.tolerance", "<= 0.001"),
     (("beams", 0, "section", "mass_per_length"), float("nan"), "beams[0].section.mass_per_length", "finite"),
+    (("beams", 0, "damping"), -0.01, "beams[0].damping", "must be >= 0, <= 10 s"),
+    (("beams", 0, "damping"), [0.01, 0.02], "beams[0].damping", "number or list of 6 numbers"),
+    (("beams", 0, "damping"), [0, 0, 0, -1, 0, 0], "beams[0].damping[3]", ">= 0"),
+    (("beams", 0, "damping"), "lots", "beams[0].damping", "number or list of 6 numbers"),
+    (("dampers",), [{"name": "d", "point_a": {"beam": "beam", "at": "end"}, "hub_point": [1, 0.2, 0]}],
+     "dampers[0]", "stiffness/damping (linear) or elastomeric"),
+    (("dampers",), [{"name": "d", "point_a": {"beam": "beam", "at": "end"}, "damping": 1.0}],
+     "dampers[0]", "exactly one of point_b"),
+    (("dampers",), [{"name": "d", "point_a": {"beam": "beam", "at": "end"}, "hub_point": [1, 0, 0],
+                     "damping": 1.0}], "dampers[0]", "coincide"),
+    (("dampers",), [{"name": "d", "point_a": {"beam": "rotor", "at": "end"}, "hub_point": [1, 1, 0],
+                     "damping": 1.0}], "dampers[0].point_a.beam", "unknown beam"),
+    (("dampers",), [{"name": "d", "point_a": {"beam": "beam", "at": 3}, "hub_point": [1, 1, 0],
+                     "elastomeric": {"storage_stiffness": 1e4, "loss_factor": 0.5, "reference_frequency": 0}}],
+     "dampers[0].elastomeric.reference_frequency", "> 0"),
+    (("dampers",), [{"name": "d", "point_a": {"beam": "beam", "at": 3}, "hub_point": [1, 1, 0],
+                     "damping": 1.0, "elastomeric": {"storage_stiffness": 1e4, "loss_factor": 0.5,
+                                                     "reference_frequency": 7.0}}],
+     "dampers[0]", "not both"),
+    (("dampers",), [{"name": "d", "point_a": {"beam": "beam", "at": 3}, "hub_point": [1, 1, 0], "damping": 1.0},
+                    {"name": "d", "point_a": {"beam": "beam", "at": 4}, "hub_point": [1, 1, 0], "damping": 1.0}],
+     "dampers[1].name", "used twice"),
 ]
 
 
@@ -180,3 +202,26 @@ def test_shipped_configs_are_valid():
         if p.name == "rotor_node.yaml":
             continue
         build_system(load_config(p))
+
+
+def test_damping_and_dampers_build_into_the_system(tmp_path):
+    """`damping` (scalar and 6-vector) reaches every element; a linear and an
+    elastomeric damper get K and c = eta K' / (2 pi f_ref) (hand value)."""
+    import copy
+    d = copy.deepcopy(GOOD)
+    d["beams"][0]["damping"] = 0.002
+    d["dampers"] = [
+        {"name": "lin", "point_a": {"beam": "beam", "at": "end"}, "hub_point": [1.0, 0.5, 0.0],
+         "stiffness": 100.0, "damping": 3.0},
+        {"name": "elast", "point_a": {"beam": "beam", "s": 0.5}, "point_b": {"beam": "beam", "at": "end"},
+         "elastomeric": {"storage_stiffness": 2e4, "loss_factor": 0.4, "reference_frequency": 5.0}},
+    ]
+    sys_, _, _ = build_system(load_config(_write(tmp_path, d)))
+    assert np.all(sys_.damping == 0.002) and sys_.damping.shape == (8, 6)
+    lin, el = sys_.dampers
+    assert (lin.stiffness, lin.damping, lin.b) == (100.0, 3.0, None)
+    assert el.b.point == 8 and el.a.point == 4
+    assert el.stiffness == 2e4 and abs(el.damping - 0.4 * 2e4 / (2 * np.pi * 5.0)) < 1e-12
+    d["beams"][0]["damping"] = [0.0, 0.0, 0.0, 0.001, 0.002, 0.003]
+    sys_, _, _ = build_system(load_config(_write(tmp_path, d)))
+    assert np.array_equal(sys_.damping[3], [0.0, 0.0, 0.0, 0.001, 0.002, 0.003])

@@ -18,7 +18,7 @@ import yaml
 from ..analyses.newton import NewtonOptions
 from ..analyses.static import StaticOptions
 from ..mechanics.beam import Beam, DistributedLoad, PointLoad
-from ..mechanics.connections import Clevis, Joint, PointRef, Snubber
+from ..mechanics.connections import Clevis, Damper, Joint, PointRef, Snubber
 from ..mechanics.geometry import Arc, Polyline
 from ..mechanics.section import Section, diagonal_section
 from ..mechanics.system import Inputs, StructuralSystem
@@ -213,6 +213,14 @@ BEAM = Record(
         "end": BOUNDARY,
         "point_loads": ListOf(doc="concentrated loads", item=POINT_LOAD, default=[]),
         "distributed_loads": ListOf(doc="loads per unit length", item=DISTRIBUTED_LOAD, default=[]),
+        "damping": Choice(doc="structural damping mu in s (stiffness-proportional, Kelvin-Voigt: damping "
+                              "stresses = mu K (gamma_dot, kappa_dot)): one number for all strains or 6 "
+                              "numbers per strain component [gamma_1, gamma_2, gamma_3, kappa_1, kappa_2, "
+                              "kappa_3] (BeamDyn's mu); a mode of circular frequency omega of a uniform "
+                              "beam gets damping ratio mu omega / 2; 0 = undamped",
+                          options=(Number(unit="s", minimum=0.0, maximum=10.0),
+                                   Vector(unit="s", length=6, minimum=0.0)),
+                          default=0.0),
     },
     one_required=(("section", "sections"),),
 )
@@ -316,6 +324,48 @@ SNUBBER = Record(
 )
 
 
+def _check_damper(d: dict) -> None:
+    lin = d["stiffness"] is not None or d["damping"] is not None
+    if lin == (d["elastomeric"] is not None):
+        raise ValueError("give either stiffness/damping (linear) or elastomeric, not both or neither")
+    if (d["hub_point"] is None) == (d["point_b"] is None):
+        raise ValueError("give exactly one of point_b (a second beam point) and hub_point (the hub)")
+
+
+ELASTOMER = Record(
+    title="elastomeric damper properties",
+    doc="Complex stiffness K' (1 + i eta) at the reference frequency, represented as the spring "
+        "K = K' and the viscous damping c = eta K' / (2 pi f_ref) (matches the loss stiffness at f_ref).",
+    default=None,
+    fields={
+        "storage_stiffness": _pos("storage stiffness K'", "N/m", maximum=1e12),
+        "loss_factor": Number(doc="loss factor eta = K''/K'", minimum=0.0, maximum=10.0),
+        "reference_frequency": _pos("frequency f_ref at which K' and eta are given (typically the lag "
+                                    "frequency or 1/rev)", "Hz", maximum=1e5),
+    },
+)
+
+DAMPER = Record(
+    title="axial spring-damper / lag damper",
+    doc="Acts along the line joining its two deformed attachment points (beam point `point_a` and "
+        "beam point `point_b`, or the fixed `hub_point`): tension T = K (l - L0) + c l_dot, L0 the "
+        "undeformed distance. Give `stiffness`/`damping` or `elastomeric`. Its stroke l - L0, rate l_dot "
+        "and force T are reported per step.",
+    fields={
+        "name": Text(doc="unique damper name used in results", pattern=NAME),
+        "point_a": POINT_REF,
+        "point_b": Record(title=POINT_REF.title, fields=POINT_REF.fields, one_required=POINT_REF.one_required,
+                          default=None, doc="second beam point (or give hub_point)"),
+        "hub_point": Vector(doc="fixed attachment point in the hub frame (instead of point_b)", unit="m",
+                            default=None),
+        "stiffness": Number(doc="linear stiffness K", unit="N/m", minimum=0.0, maximum=1e12, default=None),
+        "damping": Number(doc="linear viscous damping c", unit="N s/m", minimum=0.0, maximum=1e12, default=None),
+        "elastomeric": ELASTOMER,
+    },
+    check=_check_damper,
+)
+
+
 def _check_model(m: dict) -> None:
     names = [b["name"] for b in m["beams"]]
     for i, n in enumerate(names):
@@ -337,6 +387,7 @@ MODEL_SCHEMA = Record(
         "clevis": CLEVIS,
         "joints": ListOf(doc="further rigid joints", item=JOINT, default=[]),
         "snubbers": ListOf(doc="elastomeric snubbers", item=SNUBBER, default=[]),
+        "dampers": ListOf(doc="axial spring-dampers (lag dampers)", item=DAMPER, default=[]),
         "solver": SOLVER,
     },
     check=_check_model,
@@ -531,7 +582,7 @@ def build_beam(spec: dict, file: str, path: str) -> Beam:
             raise ConfigError(file, f"{path}.distributed_loads[{i}].s_range", "must be [s_start, s_end] with s_end >= s_start")
         dls.append(DistributedLoad(np.array(d["force"]), np.array(d["moment"]), d["follower"], lo, hi))
     try:
-        return Beam(spec["name"], line, g["elements"], sections, dls)
+        return Beam(spec["name"], line, g["elements"], sections, dls, damping=spec["damping"])
     except ValueError as exc:
         raise ConfigError(file, f"{path}.geometry", str(exc)) from None
 
@@ -617,9 +668,29 @@ def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticO
                            for j in c.joints({r: by_name[r.beam].mesh.x_points[r.point]
                                               for r in (c.master, *c.members)})]
     _check_supported(beams, all_joints, snubbers, file)
+    dampers = []
+    for k, dm in enumerate(d["dampers"]):
+        path = f"dampers[{k}]"
+        if dm["name"] in [x.name for x in dampers]:
+            raise ConfigError(file, f"{path}.name", f"damper name {dm['name']!r} is used twice")
+        a = resolve_point(by_name, dm["point_a"], file, f"{path}.point_a")
+        b = None if dm["point_b"] is None else resolve_point(by_name, dm["point_b"], file, f"{path}.point_b")
+        hub = np.zeros(3) if dm["hub_point"] is None else np.array(dm["hub_point"], dtype=float)
+        xa = by_name[a.beam].mesh.x_points[a.point]
+        xb = hub if b is None else by_name[b.beam].mesh.x_points[b.point]
+        if np.linalg.norm(xb - xa) < 1e-9 * max(1.0, np.linalg.norm(xa)):
+            raise ConfigError(file, path, "the two attachment points coincide; an axial damper needs a "
+                                          "line of action (points apart)")
+        if dm["elastomeric"] is not None:
+            el_ = dm["elastomeric"]
+            dampers.append(Damper.elastomeric(dm["name"], a, b, el_["storage_stiffness"], el_["loss_factor"],
+                                              el_["reference_frequency"], hub_point=hub))
+        else:
+            dampers.append(Damper(dm["name"], a, b, stiffness=dm["stiffness"] or 0.0,
+                                  damping=dm["damping"] or 0.0, hub_point=hub))
     try:
         system = StructuralSystem(beams, joints, snubbers, loads, gravity=d["rotor"]["gravity"],
-                                  name=d["name"], clevises=clevises)
+                                  name=d["name"], clevises=clevises, dampers=dampers)
     except ValueError as exc:
         raise ConfigError(file, "", str(exc)) from None
     sv = d["solver"]
