@@ -10,7 +10,10 @@ laws of the formulation note)::
 its range), and a snubber stores ``1/2 (du . K_u du + dth . K_th dth)``
 (Eq. 13).  In the non-rotating frame their sum is conserved by the exact
 equations without damping; the snubber dampers dissipate
-``du_dot . C_u du_dot + dth_dot . C_th dth_dot`` (Eq. 14).
+``du_dot . C_u du_dot + dth_dot . C_th dth_dot`` (Eq. 14).  An axial damper
+(``connections.Damper``) stores ``1/2 K s^2`` and dissipates ``c s_dot^2``;
+structural damping (element.py, F3) dissipates per element
+``Delta L eps_dot . D K eps_dot = Delta L (S (F_dot, M_dot)) . D (F_dot, M_dot)``.
 """
 from __future__ import annotations
 
@@ -19,7 +22,8 @@ import numpy as np
 from ..mechanics import element as el
 from ..mechanics.system import StructuralSystem
 
-__all__ = ["strain_energy", "kinetic_energy", "snubber_energy", "mechanical_energy", "snubber_dissipation"]
+__all__ = ["strain_energy", "kinetic_energy", "snubber_energy", "mechanical_energy", "snubber_dissipation",
+           "damper_energy", "damper_dissipation", "structural_dissipation"]
 
 
 def strain_energy(system: StructuralSystem, x: np.ndarray) -> float:
@@ -62,8 +66,28 @@ def snubber_energy(system: StructuralSystem, x: np.ndarray, q_ref=(1.0, 0.0, 0.0
 
 
 def mechanical_energy(system: StructuralSystem, x: np.ndarray, q_ref=(1.0, 0.0, 0.0, 0.0)) -> float:
-    """Strain + kinetic + snubber spring energy (J)."""
-    return strain_energy(system, x) + kinetic_energy(system, x) + snubber_energy(system, x, q_ref)
+    """Strain + kinetic + snubber and axial damper spring energy (J)."""
+    return (strain_energy(system, x) + kinetic_energy(system, x) + snubber_energy(system, x, q_ref)
+            + damper_energy(system, x))
+
+
+def damper_energy(system: StructuralSystem, x: np.ndarray) -> float:
+    """Elastic energy ``1/2 K s^2`` of the axial dampers' springs (J)."""
+    st = system.damper_states(x)
+    return float(sum(0.5 * d.stiffness * st[d.name][0] ** 2 for d in system.dampers))
+
+
+def damper_dissipation(system: StructuralSystem, x: np.ndarray, xdot: np.ndarray) -> float:
+    """Power ``c s_dot^2`` dissipated by the axial dampers (W)."""
+    st = system.damper_states(x, xdot)
+    return float(sum(d.damping * st[d.name][1] ** 2 for d in system.dampers))
+
+
+def structural_dissipation(system: StructuralSystem, xdot: np.ndarray) -> float:
+    """Power dissipated by the beams' structural damping (W)."""
+    rates = xdot[system.elem_cols][:, el.F:el.M + 3]
+    eps_dot = np.einsum("nij,nj->ni", system.compliance, rates)
+    return float(np.sum(2.0 * system.half_lengths * np.einsum("ni,ni->n", eps_dot, system.damping * rates)))
 
 
 def snubber_dissipation(system: StructuralSystem, x: np.ndarray, xdot: np.ndarray,
