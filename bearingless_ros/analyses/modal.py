@@ -5,8 +5,11 @@ state, ``J_x dx + J_xdot dxdot = 0``; with ``dx = phi e^{s t}`` this is the
 generalised eigenproblem ``J_x phi = -s J_xdot phi``.  It is solved by
 shift-invert about ``sigma``: ``(J_x + sigma J_xdot)^{-1} J_xdot phi =
 phi / (sigma - s)``, whose largest eigenvalues are the modes nearest the
-shift.  ``J_xdot`` is singular (forces, moments and multipliers have no
-rates): those directions are infinite eigenvalues and drop out.
+shift.  ``J_xdot`` is singular (multipliers, and forces and moments of
+undamped beams, have no rates): those directions are infinite eigenvalues
+and drop out.  Damping (structural ``mu`` of the beams, snubber and axial
+dampers) is in ``J_xdot``, so this is the damped eigenproblem: complex
+modes, ``damping_ratio = -Re s / |s|``.
 
 Frequencies are in the rotating hub frame (as the blade sees them); the
 Coriolis and centrifugal terms come from the same residual as every other

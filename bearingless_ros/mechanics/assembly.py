@@ -195,6 +195,8 @@ def dampers(x, xdot, cols_a, cols_b, eq_a, eq_b, Xa, Xb, L0, K, C, r, vx, vxd, k
     """All axial dampers (``connections.Damper``) into the force rows of
     their points; a point ``b`` with columns ``-1`` is the fixed hub point
     ``Xb``.  Pattern order: rows (eq_a, eq_b) x columns (u_a, u_b)."""
+    if cols_a.shape[0] == 0:
+        return k                            # nothing configured: no work, no allocations
     loads = np.empty(6)
     G = np.empty((3, 3))
     Gd = np.empty((3, 3))
