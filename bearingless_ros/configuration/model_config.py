@@ -51,6 +51,13 @@ MAX_ANGLE = 200 * math.pi        # rad: pretwist, prescribed rotations (100 turn
 MAX_ARC_ELEMENT_ANGLE = math.pi / 2   # largest turn of one arc element (its chord must stay well defined)
 
 # --------------------------------------------------------------------- specs
+def _pos(doc, unit, default=None, **kw):
+    """A required (or defaulted) number > 0."""
+    from .schema import REQUIRED
+    return Number(doc=doc, unit=unit, default=REQUIRED if default is None else default,
+                  minimum=0.0, exclusive_minimum=True, **kw)
+
+
 def _stiffness(doc, unit, allow_infinite=False):
     return Number(doc=doc, unit=unit, default=None, minimum=MIN_STIFFNESS, maximum=MAX_STIFFNESS,
                   allow_infinite=allow_infinite)
