@@ -65,6 +65,14 @@ def chart_transfers(res, jx, q_ref, chart_s, chart_e, want):
     derivatives are ``dT/dp`` times the old ones (``rotations.chart_transfer``).
     """
     ne = res.shape[0]
+    same = True
+    for e in range(ne):
+        for c in (chart_s[e], chart_e[e]):
+            if (q_ref[c, 0] != q_ref[e, 0] or q_ref[c, 1] != q_ref[e, 1]
+                    or q_ref[c, 2] != q_ref[e, 2] or q_ref[c, 3] != q_ref[e, 3]):
+                same = False
+    if same:                        # one chart for all: nothing to turn (the usual small-rotation case)
+        return
     dq = np.empty(4)
     th = np.empty(3)
     out = np.empty(3)
