@@ -18,7 +18,7 @@ from test_ros_node import SMALL, Peer, _DOMAINS, _finish, start_node
 
 rclpy = pytest.importorskip("rclpy")
 
-from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 # 20 targets: every node of the blade and the flexbeam tips, dead and follower loads
@@ -59,8 +59,10 @@ def test_every_load_message_is_applied(tmp_path):
                                           QoSProfile(history=HistoryPolicy.KEEP_ALL,
                                                      reliability=ReliabilityPolicy.RELIABLE))
         peer.pubs["/load"] = load
+        peer.sub("/beams/blade/poses", PoseArray)
         peer.wait_for_node(proc, "/load")
-        peer.spin(0.5)
+        # a stack starts sending once the node runs (its first poses are out)
+        assert peer.spin(60.0, lambda: len(peer.msgs["/beams/blade/poses"]) >= 3)
         for j in range(n_msgs):
             for i, target in enumerate(TARGETS):
                 w = WrenchStamped()

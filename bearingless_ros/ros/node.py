@@ -220,21 +220,16 @@ class RotorNode(Node):
             f"speed command {command:g} rad/s; publishing at {p['publish_rate']:g} Hz"
             + (f"; recording to {p['record_path']}" if self.recorder else ""))
 
-    def _tick_period(self, pacing: float) -> float:
-        """Wall seconds between timer ticks: paced by the wall clock, one tick
-        per publish slot (the node steps a slot ahead and publishes on the
-        tick); as fast as possible or driven by /clock, every 2 ms."""
-        rate = self.p["publish_rate"]
-        if self.use_sim_time or pacing <= 0.0:
-            return min(0.002, 1.0 / rate)
-        return 1.0 / (rate * pacing)
-
     def _start_timer(self) -> None:
-        pacing = float(self.get_parameter("pacing").value)
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-        self._timer_pacing = pacing
-        self._timer = self.create_timer(self._tick_period(pacing), self._on_timer,
+        """The stepping timer: every 2 ms (at most the publish period).  Paced
+        by the wall clock the node steps one batch per publish slot, a slot
+        ahead, and the tick that finds the clock past the slot publishes it,
+        so the state goes out within 2 ms of its time; the ticks between
+        cost an executor round trip each and keep the input queues drained
+        (a 10 ms tick let a burst of 4 000 loads overflow the 1 000-deep
+        input queue even with the drain on arrival: 3 648 of 4 000
+        received)."""
+        self._timer = self.create_timer(min(0.002, 1.0 / self.p["publish_rate"]), self._on_timer,
                                         clock=RclClock(clock_type=ClockType.STEADY_TIME))
 
     # ------------------------------------------------------------------ topics
@@ -483,8 +478,6 @@ class RotorNode(Node):
     def _on_timer(self) -> None:
         if self.done:
             return
-        if float(self.get_parameter("pacing").value) != self._timer_pacing:
-            self._start_timer()                 # pacing changed: ticks at the new slot period
         if not self._spinning:               # pacing starts with the first tick, not at construction
             self._spinning = True
             self._wall0 = time.monotonic()
