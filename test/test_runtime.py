@@ -135,3 +135,29 @@ def test_halved_step_is_reported_and_the_run_goes_on():
     assert rt.advance(0.03) == 1
     assert (rt.status.level, rt.status.substeps, rt.status.failures) == ("OK", 1, 0)
     assert rt.status.steps == 3
+
+
+def test_a_restored_integrator_steps_as_if_the_undone_run_never_was():
+    """The rollback the runtime relies on (``Integrator._saved`` /
+    ``_restore``): run 5 steps towards a 500 N tip load, restore the state
+    from before, run 5 steps with the loads of then.  Reference: an
+    integrator that never ran the undone steps; equal within the Newton
+    tolerance (1e-9 m; the two may use different Newton matrices).  Fails
+    if the restored run starts from the undone run's end load values."""
+    from bearingless_ros.analyses.dynamics import Integrator
+    from bearingless_ros.mechanics.beam import PointLoad
+    from bearingless_ros.mechanics.system import Inputs
+
+    system, _, so = build_system(load_config(SMALL))
+    ref_system, _, _ = build_system(load_config(SMALL))
+    opts = TimeOptions(rho_inf=0.5)
+    integ = Integrator.from_steady(system, Inputs(rotor_speed=20.0), system.point_loads, opts, so)
+    ref = Integrator.from_steady(ref_system, Inputs(rotor_speed=20.0), ref_system.point_loads, opts, so)
+    saved = integ._saved()
+    integ.run(1e-3, 5, loads=[PointLoad("blade", 6, np.array([0.0, 0.0, 500.0]), np.zeros(3), False)])
+    integ._restore(saved)
+    integ.run(1e-3, 5)
+    ref.run(1e-3, 5)
+    tip = system.layout("blade").beam.n_points
+    assert integ.t == ref.t and tip > 0
+    assert np.abs(integ.x - ref.x).max() < 1e-9 * max(1.0, np.abs(ref.x).max()), np.abs(integ.x - ref.x).max()
