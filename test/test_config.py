@@ -193,6 +193,17 @@ def test_shipped_configs_are_valid():
         build_system(load_config(p))
 
 
+def test_shipped_scenarios_are_valid():
+    """config/scenarios/*.yaml are written for config/bo105_bmr.yaml."""
+    from bearingless_ros.configuration.scenario import load_scenario
+    system, _, _ = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    scenarios = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))
+    assert scenarios
+    for p in scenarios:
+        sc = load_scenario(p, system)
+        assert sc.duration and len(sc.loads) >= 1
+
+
 # --------------------------------------------------------------------- files (issue 14)
 def _err(path, where=None) -> str:
     with pytest.raises(ConfigError) as info:

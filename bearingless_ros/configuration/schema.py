@@ -88,7 +88,8 @@ class Number(Spec):
     def allowed(self) -> str:
         lo = "" if self.minimum is None else f"{'>' if self.exclusive_minimum else '>='} {self.minimum:g}"
         hi = "" if self.maximum is None else f"{'<' if self.exclusive_maximum else '<='} {self.maximum:g}"
-        return ", ".join(p for p in (lo, hi) if p)
+        text = ", ".join(p for p in (lo, hi) if p)
+        return f"{text}, or `rigid`/`inf`" if self.allow_infinite else text
 
     def validate(self, value, file, path):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
