@@ -780,6 +780,10 @@ class StructuralSystem:
             raise RuntimeError("Jacobian pattern bookkeeping error")
         return r, self._vals_x, self._vals_xd
 
+    def _chart_cached(self, q_ref: np.ndarray) -> np.ndarray:
+        """``chart_matrix`` (cached for the last ``q_ref``)."""
+        return self._charts(q_ref)[1]
+
     def jacobian_support(self) -> np.ndarray:
         """Boolean per stored entry of the CSC pattern (``csc``): False where
         the Newton matrix ``a J_x + b J_xdot`` of *this* model is zero for
@@ -788,9 +792,8 @@ class StructuralSystem:
         no mass offsets, no gravity, no distributed loads: about a quarter
         on the BO-105), and the sparse factorisation can leave them out.
         Found from the exact Jacobian at three random states, rates, rotor
-        speeds, load factors, follower point-load values and charts (one
-        per element and point, centred on another random state, as after a
-        re-centring, so that the chart transfers' entries count): every
+        speeds, load factors, charts (one per element and point) and follower
+        point-load values: every
         entry is an analytic function of those, so one that vanishes at all
         three random points is identically zero (with probability one);
         "vanishes" is below 1e-14 of the largest scaled entry (terms that
@@ -805,14 +808,14 @@ class StructuralSystem:
         for _ in range(3):
             x = rng.normal(scale=0.3, size=self.n)
             xd = rng.normal(scale=3.0, size=self.n)
-            q = rng.normal(size=4)
-            q /= np.linalg.norm(q)
-            q = self.local_chart(rng.normal(scale=0.5, size=self.n), q)
-            R0 = quaternion_rows_to_matrices(q)
+            # a random chart per element and point (tied points share one), so
+            # that the chart transfers of the compatibility rows are active too
+            q = rng.normal(size=(self.n_charts, 4))
+            q = np.ascontiguousarray((q / np.linalg.norm(q, axis=1, keepdims=True))[self._chart_rep])
             Pr = P[:23] + (rng.normal(size=P[23].shape),) + P[24:]
-            asm.assemble(x, xd, float(rng.uniform(10.0, 60.0)), float(rng.uniform(0.5, 1.0)), R0,
-                         q, True, Pr, self._res, self._jx, self._jxd, self._xe, self._xde, r,
-                         self._vals_x, self._vals_xd)
+            asm.assemble(x, xd, float(rng.uniform(10.0, 60.0)), float(rng.uniform(0.5, 1.0)),
+                         quaternion_rows_to_matrices(q), q, True, Pr, self._res, self._jx, self._jxd, self._xe,
+                         self._xde, r, self._vals_x, self._vals_xd)
             for v in (self._vals_x, self._vals_xd):
                 data = np.abs(np.bincount(self._coo_to_csc, weights=v, minlength=self.nnz) * self._entry_scale)
                 keep |= data > 1e-14 * data.max()       # not round-off of terms that cancel
