@@ -110,16 +110,12 @@ def test_extrapolated_predictor_needs_fewer_corrections():
     assert counts["extrapolated"] < 0.85 * counts["constant"], counts
 
 
-def test_refactorisation_solves_like_superlu(model):
-    """The Newton matrix at a perturbed state and speed, factored in place on
-    the structure and pivot order of the first factorisation, solves
-    A x = b to the same round-off as SuperLU's own factorisation of it."""
-    system, base = model
-    rng = np.random.default_rng(7)
-    _, vx, vxd = system.residual(base.x, base.xdot, Inputs(OMEGA), base.q_ref, True)
-    lu = SparseLU(system.csc(0.6 * vx + 2000.0 * vxd))
+def _refactored_solves_like_superlu(system, base, lu, rng, rate_shift):
+    """Refactor ``lu`` in place for the Newton matrix at a perturbed state,
+    rates and speed; its solve must leave the residual of SuperLU's own
+    factorisation of that matrix (within 100 times, and below 1e-8)."""
     x2 = base.x + 1e-3 * rng.normal(size=system.n) * system.col_scale
-    _, vx, vxd = system.residual(x2, base.xdot, Inputs(1.1 * OMEGA), base.q_ref, True)
+    _, vx, vxd = system.residual(x2, base.xdot + rate_shift, Inputs(1.1 * OMEGA), base.q_ref, True)
     vx, vxd = vx.copy(), vxd.copy()
     A = system.csc(0.6 * vx + 2000.0 * vxd)
     coo_to_permuted(vx, vxd, 0.6, 2000.0, system._coo_to_csc, system._entry_scale, lu.b_from_a,
@@ -129,6 +125,17 @@ def test_refactorisation_solves_like_superlu(model):
     mine = np.abs(A @ lu.solve(b) - b).max()
     theirs = np.abs(A @ splu(A).solve(b) - b).max()
     assert mine < 100 * max(theirs, 1e-14) and mine < 1e-8
+
+
+def test_refactorisation_solves_like_superlu(model):
+    """The Newton matrix at a perturbed state and speed, factored in place on
+    the structure and pivot order of the first factorisation, solves
+    A x = b to the same round-off as SuperLU's own factorisation of it."""
+    system, base = model
+    rng = np.random.default_rng(7)
+    _, vx, vxd = system.residual(base.x, base.xdot, Inputs(OMEGA), base.q_ref, True)
+    lu = SparseLU(system.csc(0.6 * vx + 2000.0 * vxd))
+    _refactored_solves_like_superlu(system, base, lu, rng, 0.0)
     # the structure: too little room is reported (SparseLU then doubles it), enough gives the same
     from bearingless_ros.analyses.sparse_lu import _symbolic
     assert not _symbolic(*lu.b_pattern, 10)[4]
@@ -189,16 +196,6 @@ def test_momenta_first_and_zero_free_factors_solve_exactly(config):
     for f in (first, lu):
         x = f.solve(b0 := rng.normal(size=system.n))
         assert np.abs(A0 @ x - b0).max() < 1e-8
-    x2 = base.x + 1e-3 * rng.normal(size=system.n) * system.col_scale
-    _, vx, vxd = system.residual(x2, base.xdot + 0.1, Inputs(1.1 * OMEGA), base.q_ref, True)
-    vx, vxd = vx.copy(), vxd.copy()
-    A = system.csc(0.6 * vx + 2000.0 * vxd)
-    coo_to_permuted(vx, vxd, 0.6, 2000.0, system._coo_to_csc, system._entry_scale, lu.b_from_a,
-                    np.zeros(system.nnz), lu.b_data)
-    assert lu.refactor(lu.b_data)
-    b = rng.normal(size=system.n)
-    mine = np.abs(A @ lu.solve(b) - b).max()
-    theirs = np.abs(A @ splu(A).solve(b) - b).max()
-    assert mine < 100 * max(theirs, 1e-14) and mine < 1e-8
+    _refactored_solves_like_superlu(system, base, lu, rng, 0.1)
     with pytest.raises(ValueError):
         SparseLU(A0, keep=keep[:-1])

@@ -165,7 +165,9 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
                            "pip install 'dask[distributed]'") from None
     _quiet_dask()
     cluster = None
-    with dask.config.set({"distributed.admin.tick.limit": "30s"}):
+    # no statistical profiler in the workers: it samples every thread's stack every 10 ms, which
+    # made a case cost about 40 % more CPU in a worker than in a plain loop (docs/performance.md)
+    with dask.config.set({"distributed.admin.tick.limit": "30s", "distributed.worker.profile.enabled": False}):
         if scheduler:
             try:
                 client = Client(scheduler, timeout="10s", set_as_default=False)
