@@ -190,12 +190,8 @@ class Blade:
                 for key, v in self._values.items()}
 
     @property
-    def _load_list(self) -> list[PointLoad]:
-        return list(self._loads.values())
-
-    @property
     def loads(self) -> list[PointLoad]:
-        return self._load_list
+        return list(self._loads.values())
 
     @property
     def stalled(self) -> bool:

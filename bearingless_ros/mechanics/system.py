@@ -780,10 +780,6 @@ class StructuralSystem:
             raise RuntimeError("Jacobian pattern bookkeeping error")
         return r, self._vals_x, self._vals_xd
 
-    def _chart_cached(self, q_ref: np.ndarray) -> np.ndarray:
-        """``chart_matrix`` (cached for the last ``q_ref``)."""
-        return self._charts(q_ref)[1]
-
     def jacobian_support(self) -> np.ndarray:
         """Boolean per stored entry of the CSC pattern (``csc``): False where
         the Newton matrix ``a J_x + b J_xdot`` of *this* model is zero for
