@@ -163,7 +163,10 @@ def main(argv=None) -> int:
     row = run(args.duration, warmup, args.sample, args.record_max_bytes)
     common.print_values(row)
     goals = [("memory growth <= 5 MB after the first minute", row.get("rss_growth_after_warmup_MB", 1e9) <= 5.0),
-             ("lag within one publish period (10 ms) after the first minute", row["max_lag_after_warmup_s"] <= 0.01),
+             # the samples (every --sample s) and the node's own maximum, if it came after the warm-up
+             ("lag within one publish period (10 ms) after the first minute",
+              row["max_lag_after_warmup_s"] <= 0.01
+              and (row["max_lag_s"] <= 0.01 or row["max_lag_at_simulated_s"] < warmup)),
              ("recording complete: finished, every publication, no gap",
               row["recording_finished"] == 1 and row["recorded_poses"] == row["expected_poses"]
               and row["largest_pose_gap_s"] < 0.0105)]
