@@ -64,11 +64,10 @@ def test_damped_assembled_jacobian_matches_finite_differences(rng):
     _check_jacobian(sys_, rng)
 
 
-def _check_jacobian(sys_, rng):
+def _check_jacobian(sys_, rng, inp=Inputs(rotor_speed=3.0, load_factor=0.7)):
     x = rng.normal(size=sys_.n) * 0.2
     xd = rng.normal(size=sys_.n) * 0.2
     q = wm_to_quaternion(rotation_vector_to_wm(np.array([0.2, -0.4, 0.9])))
-    inp = Inputs(rotor_speed=3.0, load_factor=0.7)
     r, vx, vxd = sys_.residual(x, xd, inp, q, True)
     Jx = sys_.csc(vx.copy(), scaled=False).toarray()
     Jxd = sys_.csc(vxd.copy(), scaled=False).toarray()

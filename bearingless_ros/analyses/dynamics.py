@@ -210,7 +210,9 @@ class Integrator:
         self.xdot = np.array(xdot0, dtype=float)
         self.q_ref = system.full_chart(q_ref).copy()
         self.recentrings = 0
-        self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
+        self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0, collective=inputs.collective,
+                             cyclic_cos=inputs.cyclic_cos, cyclic_sin=inputs.cyclic_sin, azimuth=inputs.azimuth)
+        self._azimuth = np.array([float(inputs.azimuth)])    # rotor azimuth (rad), integrated from the speed
         self._cache = FactorCache()
         self._targets: tuple = ()
         self.loads = _load_list(loads)
@@ -253,7 +255,9 @@ class Integrator:
                     static_options: StaticOptions = StaticOptions()) -> "Integrator":
         """Start from the steady state at ``inputs`` (speed stepping from rest)."""
         system.set_point_loads(_load_list(loads))
-        sol = solve_static(system, Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0), static_options)
+        sol = solve_static(system, Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0,
+                                          collective=inputs.collective, cyclic_cos=inputs.cyclic_cos,
+                                          cyclic_sin=inputs.cyclic_sin, azimuth=inputs.azimuth), static_options)
         if not sol.report.converged:
             raise IntegrationError(0.0, sol.report.residual_norm,
                                    f"initial steady state did not converge ({sol.report.reason})")
@@ -262,12 +266,13 @@ class Integrator:
     def _saved(self) -> tuple:
         return (self.t, self.x.copy(), self.xdot.copy(), self.inputs, self._loads_now, self.steps,
                 self.last_report, self._d1.copy(), self._d2.copy(), self._hist, self._hist_dt,
-                self._state.copy(), self.q_ref, self.recentrings)
+                self._state.copy(), self.q_ref, self.recentrings, float(self._azimuth[0]))
 
     def _restore(self, saved: tuple) -> None:
         q_ref = self.q_ref
         (self.t, self.x, self.xdot, self.inputs, self._loads_now, self.steps, self.last_report, self._d1,
-         self._d2, self._hist, self._hist_dt, self._state, self.q_ref, self.recentrings) = saved
+         self._d2, self._hist, self._hist_dt, self._state, self.q_ref, self.recentrings, az) = saved
+        self._azimuth[0] = az
         self._loads_list = None
         self._fm_end = None
         if self.q_ref is not q_ref:
@@ -299,13 +304,24 @@ class Integrator:
         self._restore(saved)
 
     # ------------------------------------------------------------------ stepping
+    @property
+    def azimuth(self) -> float:
+        """Rotor azimuth (rad) now: the start's plus the integral of the
+        rotor speed (linear within a step); drives the cyclic pitch."""
+        return float(self._azimuth[0])
+
     def step(self, dt: float, inputs: Inputs | None = None, loads=None) -> StepReport:
         """Advance by ``dt`` (s) to the inputs/loads given for the end of the
-        step (default: unchanged); both vary linearly over the step."""
-        speeds = None if inputs is None else np.array([float(inputs.rotor_speed)])
-        return self.run(dt, 1, speeds, loads)
+        step (default: unchanged); both vary linearly over the step (the
+        rotor speed and pitch controls of ``inputs``; its azimuth is not
+        used: the integrator integrates its own)."""
+        if inputs is None:
+            return self.run(dt, 1, None, loads)
+        return self.run(dt, 1, np.array([float(inputs.rotor_speed)]), loads,
+                        controls=inputs.pitch_controls.reshape(1, 3))
 
-    def run(self, dt: float, n_steps: int, rotor_speeds=None, loads=None, load_values=None) -> StepReport:
+    def run(self, dt: float, n_steps: int, rotor_speeds=None, loads=None, load_values=None,
+            controls=None) -> StepReport:
         """Take ``n_steps`` steps of ``dt`` (s) in one compiled loop.
 
         rotor_speeds : (n_steps,) rotor speed (rad/s) at the end of each step;
@@ -319,6 +335,9 @@ class Integrator:
         load_values : (n_steps, len(loads), 6) force (N) and moment (N m) of
             each load of ``loads`` (or of the current loads) at the end of
             each step, for loads that change every step
+        controls : (n_steps, 3) pitch controls (collective, cyclic_cos,
+            cyclic_sin; rad) at the end of each step, linear within a step
+            (``Inputs``, ``connections.PitchLink``); default: held
         Returns the report of the whole run (iterations and substeps summed,
         the last residual).  A step that fails is halved and retried (up to
         ``max_cutbacks`` times); if it still fails ``IntegrationError`` is
@@ -333,6 +352,9 @@ class Integrator:
         speeds = np.empty(n_steps + 1)
         speeds[0] = self.inputs.rotor_speed
         speeds[1:] = speeds[0] if rotor_speeds is None else np.asarray(rotor_speeds, dtype=float).reshape(n_steps)
+        ctl = np.empty((n_steps + 1, 3))
+        ctl[0] = self.inputs.pitch_controls
+        ctl[1:] = ctl[0] if controls is None else np.asarray(controls, dtype=float).reshape(n_steps, 3)
         if loads is None:
             new_targets, vals = self._loads_now
         elif isinstance(loads, tuple) and len(loads) == 2 and isinstance(loads[0], tuple):
@@ -365,7 +387,7 @@ class Integrator:
                 np.add.at(fm, (slice(1, None), rows), np.broadcast_to(vals, (n_steps, len(rows), 6)))
         t0 = self.t
         try:
-            rep = self._segment(dt, speeds, fm, 0)
+            rep = self._segment(dt, speeds, fm, ctl, 0)
         finally:                               # also after a failure: the steps taken stand
             done = int(round((self.t - t0) / dt))
             if done:
@@ -412,15 +434,16 @@ class Integrator:
             self._P_key = (self._targets, sys_.pattern_version)
         return self._P
 
-    def _segment(self, dt, speeds, fm, depth) -> StepReport:
-        """Steps of ``dt`` between the boundary values ``speeds`` (m+1,) and
-        ``fm`` (m+1, n_targets, 6); a failing step is halved recursively."""
+    def _segment(self, dt, speeds, fm, ctl, depth) -> StepReport:
+        """Steps of ``dt`` between the boundary values ``speeds`` (m+1,),
+        ``fm`` (m+1, n_targets, 6) and pitch controls ``ctl`` (m+1, 3); a
+        failing step is halved recursively."""
         m = len(speeds) - 1
         k0 = 0
         iters = subs = nfact = cuts = 0
         norm = 0.0
         while k0 < m:
-            done, status, its, norm, nf = self._compiled(dt, speeds[k0:], fm[k0:])
+            done, status, its, norm, nf = self._compiled(dt, speeds[k0:], fm[k0:], ctl[k0:])
             k0 += done
             iters += its
             nfact += nf
@@ -436,9 +459,10 @@ class Integrator:
             w0, w1 = speeds[k0], speeds[k0 + 1]
             sp = np.array([w0, 0.5 * (w0 + w1), w1])
             f2 = np.stack([fm[k0], 0.5 * (fm[k0] + fm[k0 + 1]), fm[k0 + 1]])
+            c2 = np.stack([ctl[k0], 0.5 * (ctl[k0] + ctl[k0 + 1]), ctl[k0 + 1]])
             saved = self._saved()
             try:
-                rep = self._segment(0.5 * dt, sp, f2, depth + 1)
+                rep = self._segment(0.5 * dt, sp, f2, c2, depth + 1)
             except IntegrationError:
                 self._restore(saved)
                 raise
@@ -451,7 +475,7 @@ class Integrator:
             k0 += 1
         return StepReport(self.t, iters, norm, subs, nfact, cuts)
 
-    def _compiled(self, dt, speeds, fm):
+    def _compiled(self, dt, speeds, fm, ctl):
         """Run ``_ga_run`` over the boundary values, refreshing the Newton
         matrix when it asks; returns (steps done, status, iterations,
         residual, factorisations).  Leaves ``why`` in ``self._why``."""
@@ -479,7 +503,7 @@ class Integrator:
                     return done, _FAILED, iters, norm, nfact
                 try:
                     self._refresh(dt, speeds[done], speeds[done + 1], fm[done], fm[done + 1],
-                                  self._xp if resume else None, R0, P)
+                                  self._xp if resume else None, R0, P, ctl[done], ctl[done + 1])
                 except RuntimeError as exc:
                     cache.clear()
                     self._why = f"singular Newton matrix ({exc})"
@@ -497,7 +521,7 @@ class Integrator:
                 sys_._vals_x, sys_._vals_xd, sys_._coo_to_csc, sys_._entry_scale, cache.lu.b_from_a,
                 self._csc_work(), *cache.lu.b_pattern, cache.lu.b_data, cache.lu.work,
                 predicted, opt.verify_every, not opt.modified_newton, float(opt.refresh_cost),
-                2 if opt.predictor == "extrapolated" else 0, self._state)
+                2 if opt.predictor == "extrapolated" else 0, self._state, ctl[done:], self._azimuth, P[-1])
             self._hist = hist
             nfact += int(self._state[4])
             self._state[4] = 0.0
@@ -505,7 +529,9 @@ class Integrator:
             done += k
             iters += its
             if k:
-                self.inputs = Inputs(rotor_speed=float(speeds[done]), load_factor=1.0)
+                c = ctl[done]
+                self.inputs = Inputs(rotor_speed=float(speeds[done]), load_factor=1.0, collective=float(c[0]),
+                                     cyclic_cos=float(c[1]), cyclic_sin=float(c[2]), azimuth=float(self._azimuth[0]))
             if status == _DONE:
                 return done, _DONE, iters, norm, nfact
             if status == _ADVISE:              # factor anew (pivoting) at the start of the next step
@@ -526,7 +552,7 @@ class Integrator:
             self._cw = np.zeros(self.system.nnz)
         return self._cw
 
-    def _refresh(self, dt, w0, w1, f0, f1, xp, R0, P) -> None:
+    def _refresh(self, dt, w0, w1, f0, f1, xp, R0, P, c0, c1) -> None:
         """Factor the Newton matrix ``a_f J_x + a_m/(gamma dt) J_xdot`` of the
         step from ``(w0, f0)`` to ``(w1, f1)`` at the iterate ``xp`` (default:
         the start of the step)."""
@@ -538,6 +564,7 @@ class Integrator:
         xda = xdn * (1.0 - am / g) - c * xn + c * x1
         keep = sys_.jacobian_support()           # (uses the system's work arrays: before the assembly)
         _set_alpha_loads(f0, f1, af, self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w, self._fol_w)
+        _set_alpha_controls(P[-1], self._azimuth[0], dt, af, w0, w1, c0, c1)
         res, jx, jxd, xe, xde = sys_.work_arrays()
         r = np.empty(sys_.n)
         asm.assemble(xa, xda, w0 + af * (w1 - w0), 1.0, R0, self.q_ref, True, P, res, jx, jxd, xe, xde, r,
@@ -571,11 +598,23 @@ def _set_alpha_loads(f0, f1, af, dead_idx, dead_rows, fol_idx, dead_w, fol_w):
 
 
 @njit(cache=True, nogil=True)
+def _set_alpha_controls(ctl_now, psi_n, dt, af, w0, w1, c0, c1):
+    """Pitch-control array (``connections.swashplate_height``) at
+    t_{n+af}: azimuth ``psi_n + int Omega dt`` (Omega linear over the
+    step), speed and controls interpolated, control rates ``(c1 - c0)/dt``."""
+    ctl_now[0] = psi_n + dt * af * (w0 + 0.5 * af * (w1 - w0))
+    ctl_now[1] = w0 + af * (w1 - w0)
+    for a in range(3):
+        ctl_now[2 + a] = c0[a] + af * (c1[a] - c0[a])
+        ctl_now[5 + a] = (c1[a] - c0[a]) / dt
+
+
+@njit(cache=True, nogil=True)
 def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_idx, dead_rows, fol_idx,
             dead_w, fol_w, R0, q_ref, P, res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
             row_scale, col_scale, tol, max_iterations, Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c,
             vx, vxd, coo_to_csc, entry_scale, b_from_a, csc_work, Bp, Bi, Bx, lu_work,
-            predicted, verify_every, full_newton, refresh_cost, max_hist, state):
+            predicted, verify_every, full_newton, refresh_cost, max_hist, state, ctl, azimuth, ctl_now):
     """Generalized-alpha steps by simplified Newton on the factored matrix.
 
     Steps ``k = 0..m-1`` go from the boundary values ``speeds[k], fm[k]`` to
@@ -594,6 +633,10 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
     less than 4, and before a step when the corrections beyond the first
     since the last refresh have cost about ``refresh_cost`` corrections
     (cost/benefit rule).
+
+    ``ctl`` (m+1, 3) are the pitch controls at the step boundaries,
+    ``azimuth`` (1,) the rotor azimuth (advanced per accepted step) and
+    ``ctl_now`` the packed model's control array, written per step.
 
     Returns ``(steps done, status, corrections, scaled residual, history)``
     with status 0 all done; 1 the in-place refactorisation failed (pivot too
@@ -642,6 +685,7 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
     while k < m:
         omega_a = speeds[k] + af * (speeds[k + 1] - speeds[k])
         _set_alpha_loads(fm[k], fm[k + 1], af, dead_idx, dead_rows, fol_idx, dead_w, fol_w)
+        _set_alpha_controls(ctl_now, azimuth[0], dt, af, speeds[k], speeds[k + 1], ctl[k], ctl[k + 1])
         for i in range(n):
             base[i] = xdot[i] * (1.0 - am / g) - c * x[i]
         if not resume:
@@ -701,6 +745,7 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
             d1[i] = xp[i] - (x[i] + dt * xdot[i])
             x[i] = xp[i]
             xdot[i] = xd_new[i]
+        azimuth[0] += 0.5 * dt * (speeds[k] + speeds[k + 1])
         if hist < max_hist:
             hist += 1
         if not verify:

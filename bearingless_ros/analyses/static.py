@@ -207,8 +207,11 @@ def solve_static(
     b = inputs
 
     def inputs_at(tau: float) -> Inputs:
-        return Inputs(rotor_speed=a.rotor_speed + tau * (b.rotor_speed - a.rotor_speed),
-                      load_factor=a.load_factor + tau * (b.load_factor - a.load_factor))
+        def lerp(f):
+            return getattr(a, f) + tau * (getattr(b, f) - getattr(a, f))
+        return Inputs(rotor_speed=lerp("rotor_speed"), load_factor=lerp("load_factor"),
+                      collective=lerp("collective"), cyclic_cos=lerp("cyclic_cos"), cyclic_sin=lerp("cyclic_sin"),
+                      azimuth=b.azimuth)
 
     def guard(xi: np.ndarray) -> str | None:
         return DEEP if chart_angle(system, xi) > options.max_chart_angle else None

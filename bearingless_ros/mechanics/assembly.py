@@ -5,7 +5,7 @@ add each contribution into the residual ``r`` and write its Jacobian entries
 into the COO value arrays ``vx`` (d/dx) and ``vxd`` (d/dxdot) *in the order of
 the pattern* built by ``StructuralSystem._build_pattern`` (one block after
 another: elements, point identities, follower loads, joints, snubbers,
-axial dampers).
+axial dampers, hinges, pitch links).
 Each returns the next free position in the value arrays.
 
 Rotation charts (``R0`` (k, 3, 3), ``q_ref`` (k, 4), one row per chart,
@@ -24,7 +24,8 @@ import numpy as np
 from numba import njit
 
 from . import element as el
-from .connections import damper_equations, joint_equations, snubber_equations
+from .connections import (damper_equations, hinge_equations, joint_equations, pitch_link_equations,
+                          snubber_equations, swashplate_height)
 from .rotations import (
     chart_transfer,
     quaternion_conjugate,
@@ -35,7 +36,7 @@ from .rotations import (
 )
 
 __all__ = ["assemble", "scatter_elements", "point_identities", "follower_loads", "joints", "snubbers",
-           "dampers"]
+           "dampers", "hinges", "pitch_links"]
 
 
 @njit(cache=True)
@@ -305,6 +306,92 @@ def dampers(x, xdot, cols_a, cols_b, eq_a, eq_b, Xa, Xb, L0, K, C, r, vx, vxd, k
 
 
 @njit(cache=True)
+def hinges(x, xdot, R0, s_cols, m_cols, lam_cols, con_rows, eq_s, eq_m, frames, K, C, charts, r, vx, vxd, k,
+           want):
+    """Rotation rows and moments of all hinges (``connections.Hinge``; their
+    translations are joints).  Pattern order: rows (2) x (th_s[, th_m]),
+    then moment rows (slave[, master]) x (lam (2), th_s[, th_m])."""
+    nh = s_cols.shape[0]
+    if nh == 0:
+        return k                            # nothing configured: no work, no allocations
+    con = np.empty(2)
+    dcon = np.empty((2, 6))
+    m = np.empty(3)
+    dm = np.empty((3, 8))
+    dmd = np.empty((3, 8))
+    ps = np.empty(3)
+    pm = np.zeros(3)
+    psd = np.empty(3)
+    pmd = np.zeros(3)
+    lam = np.empty(2)
+    eye = np.eye(3)
+    for h in range(nh):
+        grounded = m_cols[h, 0] < 0
+        for a in range(3):
+            ps[a] = x[s_cols[h, a]]
+            psd[a] = xdot[s_cols[h, a]]
+            if not grounded:
+                pm[a] = x[m_cols[h, a]]
+                pmd[a] = xdot[m_cols[h, a]]
+        lam[0] = x[lam_cols[h, 0]]
+        lam[1] = x[lam_cols[h, 1]]
+        hinge_equations(ps, pm, psd, pmd, lam, R0[charts[h]], eye, frames[h], K[h], C[h], grounded,
+                        con, dcon, m, dm, dmd)
+        r[con_rows[h, 0]] += con[0]
+        r[con_rows[h, 1]] += con[1]
+        for a in range(3):
+            r[eq_s[h, a]] += m[a]
+            if not grounded:
+                r[eq_m[h, a]] -= m[a]
+        if want:
+            nth = 3 if grounded else 6
+            for i in range(2):
+                for q in range(nth):
+                    vx[k] = dcon[i, q]
+                    vxd[k] = 0.0
+                    k += 1
+            nside = 1 if grounded else 2
+            for side in range(nside):
+                sg = 1.0 if side == 0 else -1.0
+                for a in range(3):
+                    for q in range(2 + nth):
+                        vx[k] = sg * dm[a, q]
+                        vxd[k] = sg * dmd[a, q]
+                        k += 1
+    return k
+
+
+@njit(cache=True)
+def pitch_links(x, xdot, R0, cols, eq, X, arm, Xb, L0, K, C, kappa, az, charts, ctl, r, vx, vxd, k, want):
+    """All pitch links (``connections.PitchLink``) into their horn points'
+    equilibrium rows; the swashplate heights from the pitch controls ``ctl``
+    (``connections.swashplate_height``).  Pattern: rows (6) x (u, theta)."""
+    npl = cols.shape[0]
+    if npl == 0:
+        return k
+    q = np.empty(6)
+    qd = np.empty(6)
+    loads = np.empty(6)
+    dq = np.empty((6, 6))
+    dqd = np.empty((6, 6))
+    for i in range(npl):
+        for a in range(6):
+            q[a] = x[cols[i, a]]
+            qd[a] = xdot[cols[i, a]]
+        z, zd = swashplate_height(kappa[i], az[i], ctl)
+        pitch_link_equations(q, qd, X[i], arm[i], R0[charts[i]], Xb[i], z, zd, L0[i], K[i], C[i], loads, dq, dqd)
+        for a in range(6):
+            r[eq[i, a]] += loads[a]
+        if want:
+            for a in range(6):
+                for b in range(6):
+                    vx[k] = dq[a, b]
+                    vxd[k] = dqd[a, b]
+                    k += 1
+    return k
+
+
+@njit(cache=True)
 def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde, r, vx, vxd):
     """The whole system residual ``r`` (and Jacobian values) in one call.
 
@@ -319,7 +406,9 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
      j_slave, j_master, j_lam, j_rows, j_nt, j_rot, j_axes, j_offset, j_upres, j_rotpres, j_eq_s, j_eq_m,
      s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct,
      chart_s, chart_e, fol_chart, j_chart, s_chart,
-     damping, d_a, d_b, d_eq_a, d_eq_b, d_Xa, d_Xb, d_L0, d_K, d_C) = P
+     damping, d_a, d_b, d_eq_a, d_eq_b, d_Xa, d_Xb, d_L0, d_K, d_C,
+     h_s, h_m, h_lam, h_rows, h_eq_s, h_eq_m, h_frame, h_k, h_c, h_chart,
+     p_cols, p_eq, p_X, p_arm, p_Xb, p_L0, p_K, p_C, p_kappa, p_az, p_chart, ctl) = P
     ne = elem_cols.shape[0]
     for e in range(ne):
         for a in range(el.N_ELEMENT_UNKNOWNS):
@@ -342,4 +431,7 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
     k = snubbers(x, xdot, R0, s_t, s_f, s_eq_t, s_eq_f, s_arm, s_Kb, s_Kt, s_Cb, s_Ct, s_chart, r, vx, vxd, k,
                  want)
     k = dampers(x, xdot, d_a, d_b, d_eq_a, d_eq_b, d_Xa, d_Xb, d_L0, d_K, d_C, r, vx, vxd, k, want)
+    k = hinges(x, xdot, R0, h_s, h_m, h_lam, h_rows, h_eq_s, h_eq_m, h_frame, h_k, h_c, h_chart, r, vx, vxd, k, want)
+    k = pitch_links(x, xdot, R0, p_cols, p_eq, p_X, p_arm, p_Xb, p_L0, p_K, p_C, p_kappa, p_az, p_chart, ctl,
+                    r, vx, vxd, k, want)
     return k

@@ -54,8 +54,9 @@ from numba import njit
 from .linalg3 import cross, mm, mv
 from .rotations import q_matrix_and_derivatives, rotation_matrix_and_derivatives
 
-__all__ = ["PointRef", "Joint", "Snubber", "Clevis", "Damper", "joint_equations", "snubber_equations",
-           "snubber_relative_motion", "damper_equations"]
+__all__ = ["PointRef", "Joint", "Snubber", "Clevis", "Damper", "Hinge", "PitchLink", "joint_equations",
+           "snubber_equations", "snubber_relative_motion", "damper_equations", "hinge_equations",
+           "pitch_link_equations", "swashplate_height", "hinge_frame"]
 
 
 @dataclass(frozen=True)
@@ -194,6 +195,100 @@ class Damper:
             raise ValueError("the reference frequency must be positive")
         c = loss_factor * storage_stiffness / (2.0 * np.pi * reference_frequency_hz)
         return Damper(name, a, b, float(storage_stiffness), float(c), np.asarray(hub_point, dtype=float))
+
+
+@dataclass(frozen=True)
+class Hinge:
+    """A hinge: ``slave`` turns freely relative to ``master`` (``None`` = the
+    hub) about one axis, optionally against a torsional spring and damper.
+
+    Translations are tied as by a rigid ``Joint`` (its three rows, offset
+    ``d = X_slave - X_master`` carried by the master section); the rotations
+    by two rows that keep the slave's copy of the hinge axis normal to the
+    master's two other axes (an exact revolute joint)::
+
+        a_s = S a0,  c_i = M b_i   (S, M total rotations of slave, master;
+                                    M = I for the hub)
+        C_i = c_i . a_s = 0,  i = 1, 2
+
+    with ``(b1, b2, a0)`` a right-handed orthonormal triad of the undeformed
+    hinge (``axis`` = a0, frame a).  The multipliers ``lambda_i`` are moments:
+    the slave receives ``m = sum_i lambda_i a_s x c_i`` (normal to the axis:
+    the hinge transmits no moment about it), the master ``-m`` (virtual work
+    of the constraint).  Hinge angle and its rate::
+
+        phi     = atan2(c2 . S b1, c1 . S b1)
+        phi_dot = a_m . (omega_s - omega_m),  a_m = M a0, omega = R Q(p) p_dot
+
+    (exact on the hinge: there ``S = M R(phi about a0)``).  The spring and
+    damper add ``-(k phi + c phi_dot) a_m`` to the slave's moment and the
+    opposite to the master's.
+
+    stiffness : k (N m/rad);  damping : c (N m s/rad);  axis : unit vector a0
+    in frame a (undeformed; it turns with the master);  offset : d (m)
+    """
+
+    name: str
+    slave: PointRef
+    master: PointRef | None = None
+    axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
+    stiffness: float = 0.0
+    damping: float = 0.0
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def translation_joint(self) -> Joint:
+        """The rigid joint of its translations (role ``hinge``)."""
+        return Joint(self.name, self.slave, self.master, offset=np.asarray(self.offset, dtype=float),
+                     rotation=False, role="hinge")
+
+
+def hinge_frame(axis) -> np.ndarray:
+    """Rows ``(b1, b2, a0)``: a right-handed orthonormal triad with ``a0`` the
+    unit hinge axis (``b1`` the hub axis least aligned with it, made normal)."""
+    a = np.asarray(axis, dtype=float)
+    n = np.linalg.norm(a)
+    if not (np.isfinite(n) and n > 0):
+        raise ValueError("the hinge axis must be a non-zero finite vector")
+    a = a / n
+    e = np.eye(3)[int(np.argmin(np.abs(a)))]
+    b1 = e - (e @ a) * a
+    b1 /= np.linalg.norm(b1)
+    return np.array([b1, np.cross(a, b1), a])
+
+
+@dataclass(frozen=True)
+class PitchLink:
+    """Pitch link from the pitch horn to the rotating swashplate.
+
+    The horn is a rigid arm ``horn_arm`` h (m, frame a, undeformed) from beam
+    point ``horn`` (usually the torque tube's inboard end); it turns with
+    that section, so the link's upper end is ``x_a = X + u + R h``.  The
+    lower end is on the swashplate, at ``swashplate_point`` X_b (m, frame a,
+    undeformed) moved vertically by the commanded pitch::
+
+        theta(psi) = theta0 + theta1c cos psi + theta1s sin psi
+        x_b = X_b + z e_z,  z = kappa sin theta(psi)
+        kappa = n0 . (e_p x h) / (n0 . e_z),  n0 = (X_b - X_a) / |X_b - X_a|
+
+    ``e_p`` the blade's pitch (feathering) axis ``pitch_axis`` and psi the
+    blade azimuth (rotor azimuth + the azimuth of ``e_p`` in frame a).
+    ``kappa`` is the horn's effective arm: turning the section rigidly by
+    theta about ``e_p`` keeps a rigid link's length to first order, so a
+    rigid link on a torsionally rigid blade gives the commanded pitch.  The
+    link itself is an axial spring-damper (``Damper`` law, ``stiffness`` K
+    N/m, ``damping`` c N s/m): tension ``T = K (l - L0) + c l_dot`` along the
+    deformed link; the horn point receives ``F = T n`` and ``M = (R h) x F``
+    (n from the upper to the lower end); the swashplate's reaction is not
+    part of the model (prescribed motion).
+    """
+
+    name: str
+    horn: PointRef
+    horn_arm: np.ndarray
+    swashplate_point: np.ndarray
+    stiffness: float
+    damping: float = 0.0
+    pitch_axis: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
 
 
 # --------------------------------------------------------------------- kernels
@@ -440,3 +535,186 @@ def damper_equations(xa, xb, va, vb, free_length, K, c, loads, G, Gd):
             G[i, j] = n[i] * dT[j] + T * p / ln
             Gd[i, j] = c * n[i] * n[j]
     return stroke, rate, T
+
+
+@njit(cache=True)
+def hinge_equations(ps, pm, ps_dot, pm_dot, lam, R0, Rg, frame, k, c, grounded, con, dcon, m, dm, dmd):
+    """Hinge rotation rows and moments (``Hinge``) with their derivatives.
+
+    ``ps, pm`` (3,) chart parameters of slave and master (``pm`` ignored when
+    ``grounded``; then ``Rg`` is the master's rotation), their rates, the two
+    multipliers ``lam``; ``R0`` the chart both share; ``frame`` rows
+    (b1, b2, a0).  Outputs (overwritten): ``con`` (2,), ``dcon`` (2, 6) w.r.t.
+    (ps, pm); ``m`` (3,) moment on the slave (the master gets ``-m``); ``dm``
+    (3, 8) w.r.t. (lam, ps, pm), ``dmd`` (3, 8) w.r.t. their rates (lam
+    columns zero).  Returns ``(phi, phi_dot, spring_moment)``.
+    """
+    b1 = frame[0]
+    b2 = frame[1]
+    a0 = frame[2]
+    Rs, dRs = rotation_matrix_and_derivatives(ps)
+    Qs, dQs = q_matrix_and_derivatives(ps)
+    S = R0 @ Rs
+    Rm, dRm = rotation_matrix_and_derivatives(pm)
+    Qm, dQm = q_matrix_and_derivatives(pm)
+    M = Rg.copy() if grounded else R0 @ Rm
+    a_s = S @ a0
+    s1 = S @ b1
+    c1 = M @ b1
+    c2 = M @ b2
+    a_m = M @ a0
+    ws = S @ (Qs @ ps_dot)
+    om = ws.copy()
+    if not grounded:
+        om -= M @ (Qm @ pm_dot)
+    X = c1 @ s1
+    Y = c2 @ s1
+    phi = np.arctan2(Y, X)
+    phi_dot = a_m @ om
+    T = k * phi + c * phi_dot
+    con[0] = c1 @ a_s
+    con[1] = c2 @ a_s
+    x1 = np.cross(a_s, c1)
+    x2 = np.cross(a_s, c2)
+    for i in range(3):
+        m[i] = lam[0] * x1[i] + lam[1] * x2[i] - T * a_m[i]
+    dcon[:] = 0.0
+    dm[:] = 0.0
+    dmd[:] = 0.0
+    for i in range(3):
+        dm[i, 0] = x1[i]
+        dm[i, 1] = x2[i]
+    den = X * X + Y * Y
+    # slave parameters
+    for q in range(3):
+        dS = R0 @ dRs[q]
+        da = dS @ a0
+        ds1 = dS @ b1
+        dcon[0, q] = c1 @ da
+        dcon[1, q] = c2 @ da
+        dphi = (X * (c2 @ ds1) - Y * (c1 @ ds1)) / den
+        dom = dS @ (Qs @ ps_dot) + S @ (dQs[q] @ ps_dot)
+        dT = k * dphi + c * (a_m @ dom)
+        t1 = np.cross(da, c1)
+        t2 = np.cross(da, c2)
+        for i in range(3):
+            dm[i, 2 + q] = lam[0] * t1[i] + lam[1] * t2[i] - dT * a_m[i]
+    # slave rates
+    G = S @ Qs
+    for q in range(3):
+        g = 0.0
+        for i in range(3):
+            g += a_m[i] * G[i, q]
+        for i in range(3):
+            dmd[i, 2 + q] = -c * g * a_m[i]
+    if not grounded:
+        for q in range(3):
+            dM = R0 @ dRm[q]
+            dc1 = dM @ b1
+            dc2 = dM @ b2
+            dam = dM @ a0
+            dcon[0, 3 + q] = dc1 @ a_s
+            dcon[1, 3 + q] = dc2 @ a_s
+            dphi = (X * (dc2 @ s1) - Y * (dc1 @ s1)) / den
+            dom = -(dM @ (Qm @ pm_dot) + M @ (dQm[q] @ pm_dot))
+            dT = k * dphi + c * (dam @ om + a_m @ dom)
+            t1 = np.cross(a_s, dc1)
+            t2 = np.cross(a_s, dc2)
+            for i in range(3):
+                dm[i, 5 + q] = lam[0] * t1[i] + lam[1] * t2[i] - dT * a_m[i] - T * dam[i]
+        G = M @ Qm
+        for q in range(3):
+            g = 0.0
+            for i in range(3):
+                g += a_m[i] * G[i, q]
+            for i in range(3):
+                dmd[i, 5 + q] = c * g * a_m[i]
+    return phi, phi_dot, T
+
+
+@njit(cache=True)
+def swashplate_height(kappa, azimuth, ctl):
+    """Lower-end height ``z = kappa sin theta(psi)`` (m) and its rate (m/s),
+    ``psi = ctl[0] + azimuth``; ``ctl = (rotor azimuth, rotor speed, theta0,
+    theta1c, theta1s, and their three rates)`` (rad, rad/s)."""
+    psi = ctl[0] + azimuth
+    cp = np.cos(psi)
+    sp = np.sin(psi)
+    th = ctl[2] + ctl[3] * cp + ctl[4] * sp
+    thd = ctl[5] + ctl[6] * cp + ctl[7] * sp + ctl[1] * (ctl[4] * cp - ctl[3] * sp)
+    return kappa * np.sin(th), kappa * np.cos(th) * thd
+
+
+@njit(cache=True)
+def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq, dqd):
+    """Pitch link (``PitchLink``) loads on the horn point and their derivatives.
+
+    ``q = (u, p)`` (6,) of the horn's beam point and rates, ``X`` its
+    undeformed position, ``arm`` the horn arm h, ``R0`` its chart, ``Xb`` the
+    swashplate point, ``z, z_dot`` its prescribed height and rate.  The axial
+    law is ``damper_equations`` (one place).  Outputs (overwritten):
+    ``loads`` (6,) force and moment on the point (frame a), ``dq``/``dqd``
+    (6, 6) w.r.t. ``q`` and ``q_dot``.  Returns ``(stroke, rate, tension)``.
+    """
+    Rl, dRl = rotation_matrix_and_derivatives(q[3:6])
+    Q, dQ = q_matrix_and_derivatives(q[3:6])
+    R = R0 @ Rl
+    r = R @ arm
+    w = Q @ q_dot[3:6]
+    wxh = np.cross(w, arm)
+    xa = X + q[0:3] + r
+    va = q_dot[0:3] + R @ wxh
+    xb = Xb.copy()
+    xb[2] += z
+    vb = np.zeros(3)
+    vb[2] = z_dot
+    lab = np.empty(6)
+    G = np.empty((3, 3))
+    Gd = np.empty((3, 3))
+    st, rate, T = damper_equations(xa, xb, va, vb, L0, K, c, lab, G, Gd)
+    F = lab[0:3]
+    Mo = np.cross(r, F)
+    for i in range(3):
+        loads[i] = F[i]
+        loads[3 + i] = Mo[i]
+    # d xa / dq and d va / dq, d va / dq_dot  (3, 6)
+    dxa = np.zeros((3, 6))
+    dva = np.zeros((3, 6))
+    dvad = np.zeros((3, 6))
+    sh = np.empty((3, 3))
+    _skew_into(arm, sh)
+    Rsh = R @ sh
+    for i in range(3):
+        dxa[i, i] = 1.0
+        dvad[i, i] = 1.0
+    for kk in range(3):
+        dR = R0 @ dRl[kk]
+        col = dR @ arm
+        colv = dR @ wxh + R @ np.cross(dQ[kk] @ q_dot[3:6], arm)
+        for i in range(3):
+            dxa[i, 3 + kk] = col[i]
+            dva[i, 3 + kk] = colv[i]
+    B = -(Rsh @ Q)
+    for i in range(3):
+        for kk in range(3):
+            dvad[i, 3 + kk] = B[i, kk]
+    # F depends on d = xb - xa and its rate: dF = -G dxa - Gd dva
+    dF = -(G @ dxa) - Gd @ dva
+    dFd = -(Gd @ dvad)
+    sr = np.empty((3, 3))
+    _skew_into(r, sr)
+    sF = np.empty((3, 3))
+    _skew_into(F, sF)
+    dM = sr @ dF
+    dMd = sr @ dFd
+    for kk in range(3):
+        dr = dxa[:, 3 + kk]
+        for i in range(3):
+            dM[i, 3 + kk] -= sF[i, 0] * dr[0] + sF[i, 1] * dr[1] + sF[i, 2] * dr[2]
+    for i in range(3):
+        for j in range(6):
+            dq[i, j] = dF[i, j]
+            dq[3 + i, j] = dM[i, j]
+            dqd[i, j] = dFd[i, j]
+            dqd[3 + i, j] = dMd[i, j]
+    return st, rate, T

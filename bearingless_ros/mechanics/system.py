@@ -57,7 +57,8 @@ import scipy.sparse as sp
 from . import assembly as asm
 from . import element as el
 from .beam import Beam, PointLoad
-from .connections import Clevis, Damper, Joint, PointRef, Snubber, damper_equations
+from .connections import (Clevis, Damper, Hinge, Joint, PitchLink, PointRef, Snubber, damper_equations,
+                          hinge_equations, hinge_frame, pitch_link_equations, swashplate_height)
 from .rotations import (
     q_inverse_rows,
     q_matrix_rows,
@@ -82,10 +83,25 @@ class Inputs:
     rotor_speed : hub angular speed Omega about hub z (rad/s)
     load_factor : multiplies every applied load, gravity and prescribed
         support motion (used for load stepping; 1 = full load)
+    collective, cyclic_cos, cyclic_sin : commanded blade pitch
+        ``theta(psi) = collective + cyclic_cos cos psi + cyclic_sin sin psi``
+        (rad), which moves the pitch links' swashplate ends
+        (``connections.PitchLink``); not scaled by the load factor
+    azimuth : rotor azimuth (rad) at which a static/steady solve freezes the
+        cyclic pitch (the blade's azimuth is this plus its own)
     """
 
     rotor_speed: float = 0.0
     load_factor: float = 1.0
+    collective: float = 0.0
+    cyclic_cos: float = 0.0
+    cyclic_sin: float = 0.0
+    azimuth: float = 0.0
+
+    @property
+    def pitch_controls(self) -> np.ndarray:
+        """``(collective, cyclic_cos, cyclic_sin)`` (3,) rad."""
+        return np.array([self.collective, self.cyclic_cos, self.cyclic_sin], dtype=float)
 
     @property
     def omega(self) -> np.ndarray:
@@ -119,12 +135,17 @@ class StructuralSystem:
     clevises : rigid clevises, expanded into joints (role ``clevis``)
     dampers : axial spring-dampers (lag dampers) between points or a point
         and the hub (``connections.Damper``)
+    hinges : hinges (``connections.Hinge``): each adds a translation joint
+        (role ``hinge``, in ``joints``) and two rotation rows
+    pitch_links : pitch links to the swashplate (``connections.PitchLink``),
+        driven by the pitch controls of ``Inputs``
     """
 
     def __init__(self, beams: list[Beam], joints: list[Joint] = (),
                  snubbers: list[Snubber] = (), point_loads: list[PointLoad] = (),
                  gravity=(0.0, 0.0, 0.0), name: str = "model",
-                 clevises: list[Clevis] = (), dampers: list[Damper] = ()) -> None:
+                 clevises: list[Clevis] = (), dampers: list[Damper] = (),
+                 hinges: list[Hinge] = (), pitch_links: list[PitchLink] = ()) -> None:
         self.name = name
         self.beams = list(beams)
         self.beam_index = {b.name: i for i, b in enumerate(self.beams)}
@@ -136,6 +157,16 @@ class StructuralSystem:
             for ref in (c.master, *c.members):
                 self._check_ref(ref)
             joints.extend(c.joints({r: self.undeformed_position(r) for r in (c.master, *c.members)}))
+        self.hinges = list(hinges)
+        self.pitch_links = list(pitch_links)
+        for nm in (*[h.name for h in self.hinges], *[p.name for p in self.pitch_links]):
+            if [h.name for h in self.hinges].count(nm) + [p.name for p in self.pitch_links].count(nm) > 1:
+                raise ValueError(f"hinge/pitch link name {nm!r} is used twice")
+        for h in self.hinges:
+            for ref in (h.slave, h.master):
+                if ref is not None:
+                    self._check_ref(ref)
+            joints.append(h.translation_joint())
         self.joints = joints
         slaves = [j.slave for j in self.joints]
         for i, r in enumerate(slaves):
@@ -182,6 +213,8 @@ class StructuralSystem:
             yield d.a
             if d.b is not None:
                 yield d.b
+        for p in getattr(self, "pitch_links", ()):
+            yield p.horn
 
     def undeformed_position(self, ref: PointRef) -> np.ndarray:
         """Undeformed position (3,) of a point, frame a (m)."""
@@ -258,6 +291,13 @@ class StructuralSystem:
             self.joint_rows.append(np.arange(row, row + j.n_rows))
             col += j.n_rows
             row += j.n_rows
+        self.hinge_cols: list[np.ndarray] = []     # the two rotation multipliers (N m) of each hinge
+        self.hinge_rows: list[np.ndarray] = []
+        for _ in self.hinges:
+            self.hinge_cols.append(np.arange(col, col + 2))
+            self.hinge_rows.append(np.arange(row, row + 2))
+            col += 2
+            row += 2
         self.n = col
         self._ident_rows = np.concatenate(ident_rows)
         self._ident_cols = np.concatenate(ident_cols)
@@ -343,6 +383,9 @@ class StructuralSystem:
             col[cols[nt:]] = Fs * L
             row[rows[:nt]] = L
             row[rows[nt:]] = 1.0
+        for cols, rows in zip(self.hinge_cols, self.hinge_rows):
+            col[cols] = Fs * L
+            row[rows] = 1.0
         self.col_scale = col
         self.row_scale = row
 
@@ -417,6 +460,85 @@ class StructuralSystem:
                 raise ValueError(f"damper '{dp.name}': stiffness and damping must be finite and >= 0")
             self._d_K[i] = dp.stiffness
             self._d_C[i] = dp.damping
+        self._pack_hinges_and_links()
+
+    def _pack_hinges_and_links(self) -> None:
+        """Hinge and pitch-link data as arrays for the compiled assembly, and
+        the pitch-control array ``_ctl`` (``connections.swashplate_height``)
+        that every residual evaluation writes."""
+        nh = len(self.hinges)
+        self._h_s = np.zeros((nh, 3), dtype=np.int64)
+        self._h_m = np.full((nh, 3), -1, dtype=np.int64)
+        self._h_lam = np.zeros((nh, 2), dtype=np.int64)
+        self._h_rows = np.zeros((nh, 2), dtype=np.int64)
+        self._h_eq_s = np.zeros((nh, 3), dtype=np.int64)
+        self._h_eq_m = np.full((nh, 3), -1, dtype=np.int64)
+        self._h_frame = np.zeros((nh, 3, 3))
+        self._h_k = np.zeros(nh)
+        self._h_c = np.zeros(nh)
+        for i, h in enumerate(self.hinges):
+            self._h_s[i] = self.point_columns(h.slave)[3:6]
+            self._h_eq_s[i] = self.layout(h.slave.beam).eq_rows[h.slave.point][3:6]
+            if h.master is not None:
+                self._h_m[i] = self.point_columns(h.master)[3:6]
+                self._h_eq_m[i] = self.layout(h.master.beam).eq_rows[h.master.point][3:6]
+            self._h_lam[i] = self.hinge_cols[i]
+            self._h_rows[i] = self.hinge_rows[i]
+            self._h_frame[i] = hinge_frame(h.axis)
+            if not (np.isfinite(h.stiffness) and np.isfinite(h.damping)) or h.stiffness < 0 or h.damping < 0:
+                raise ValueError(f"hinge '{h.name}': stiffness and damping must be finite and >= 0")
+            self._h_k[i] = h.stiffness
+            self._h_c[i] = h.damping
+        npl = len(self.pitch_links)
+        self._p_cols = np.zeros((npl, 6), dtype=np.int64)
+        self._p_eq = np.zeros((npl, 6), dtype=np.int64)
+        self._p_X = np.zeros((npl, 3))
+        self._p_arm = np.zeros((npl, 3))
+        self._p_Xb = np.zeros((npl, 3))
+        self._p_L0 = np.zeros(npl)
+        self._p_K = np.zeros(npl)
+        self._p_C = np.zeros(npl)
+        self._p_kappa = np.zeros(npl)
+        self._p_az = np.zeros(npl)
+        for i, pl in enumerate(self.pitch_links):
+            self._p_cols[i] = self.point_columns(pl.horn)
+            self._p_eq[i] = self.layout(pl.horn.beam).eq_rows[pl.horn.point]
+            self._p_X[i] = self.undeformed_position(pl.horn)
+            self._p_arm[i] = np.asarray(pl.horn_arm, dtype=float)
+            self._p_Xb[i] = np.asarray(pl.swashplate_point, dtype=float)
+            d = self._p_Xb[i] - (self._p_X[i] + self._p_arm[i])
+            self._p_L0[i] = np.linalg.norm(d)
+            ep = np.asarray(pl.pitch_axis, dtype=float)
+            if not (np.all(np.isfinite(ep)) and np.linalg.norm(ep) > 0):
+                raise ValueError(f"pitch link '{pl.name}': the pitch axis must be a non-zero vector")
+            ep = ep / np.linalg.norm(ep)
+            if self._p_L0[i] < 1e-9 * self.length_scale:
+                raise ValueError(f"pitch link '{pl.name}': the horn end and the swashplate point coincide")
+            n0 = d / self._p_L0[i]
+            if abs(n0[2]) < 0.1:
+                raise ValueError(f"pitch link '{pl.name}': the link is within 6 deg of the hub plane; the "
+                                 "swashplate moves its lower end along hub z, so the link must be closer "
+                                 "to vertical")
+            if not (np.isfinite(pl.stiffness) and np.isfinite(pl.damping)) or pl.stiffness <= 0 or pl.damping < 0:
+                raise ValueError(f"pitch link '{pl.name}': stiffness must be finite and > 0, damping >= 0")
+            self._p_kappa[i] = n0 @ np.cross(ep, self._p_arm[i]) / n0[2]
+            self._p_az[i] = float(np.arctan2(ep[1], ep[0]))
+            self._p_K[i] = pl.stiffness
+            self._p_C[i] = pl.damping
+        # (rotor azimuth, rotor speed, theta0, theta1c, theta1s, their rates): written per evaluation
+        self._ctl = np.zeros(8)
+
+    def set_pitch_controls(self, inputs: "Inputs", rates=(0.0, 0.0, 0.0)) -> None:
+        """Write the pitch controls of ``inputs`` (and their rates, rad/s) into
+        the array the compiled assembly reads; a static evaluation has zero
+        rates (the swashplate frozen at ``inputs.azimuth``)."""
+        c = self._ctl
+        c[0] = inputs.azimuth
+        c[1] = inputs.rotor_speed
+        c[2] = inputs.collective
+        c[3] = inputs.cyclic_cos
+        c[4] = inputs.cyclic_sin
+        c[5:8] = rates
 
     def _build_charts(self) -> None:
         """Chart rows of elements and points, and the groups of points that
@@ -460,6 +582,8 @@ class StructuralSystem:
                 parent[max(ra, rb)] = min(ra, rb)
         self._chart_rep = np.array([find(i) for i in range(self.n_charts)], dtype=np.int64)
         self._j_chart = np.array([self.point_chart(j.slave) for j in self.joints], dtype=np.int64)
+        self._h_chart = np.array([self.point_chart(h.slave) for h in self.hinges], dtype=np.int64)
+        self._p_chart = np.array([self.point_chart(p.horn) for p in self.pitch_links], dtype=np.int64)
         self._s_chart = np.array([self.point_chart(sn.f) for sn in self.snubbers], dtype=np.int64)
         self._chart_cache_key = None
 
@@ -616,6 +740,19 @@ class StructuralSystem:
             eq = np.concatenate([e for _, e in pts])
             rows.append(np.repeat(eq, len(kin)))
             cols.append(np.tile(kin, len(eq)))
+        # hinges: rotation rows x rotations; moment rows x (multipliers, rotations)
+        for i in range(len(self.hinges)):
+            th = self._h_s[i] if self._h_m[i, 0] < 0 else np.concatenate([self._h_s[i], self._h_m[i]])
+            rows.append(np.repeat(self._h_rows[i], len(th)))
+            cols.append(np.tile(th, 2))
+            eq = self._h_eq_s[i] if self._h_m[i, 0] < 0 else np.concatenate([self._h_eq_s[i], self._h_eq_m[i]])
+            kin = np.concatenate([self._h_lam[i], th])
+            rows.append(np.repeat(eq, len(kin)))
+            cols.append(np.tile(kin, len(eq)))
+        # pitch links: the horn point's equilibrium rows x its (u, theta)
+        for i in range(len(self.pitch_links)):
+            rows.append(np.repeat(self._p_eq[i], 6))
+            cols.append(np.tile(self._p_cols[i], 6))
         self._coo_rows = np.concatenate(rows).astype(np.int64)
         self._coo_cols = np.concatenate(cols).astype(np.int64)
         nnz_coo = len(self._coo_rows)
@@ -757,7 +894,11 @@ class StructuralSystem:
                 self._s_mats[0], self._s_mats[1], self._s_mats[2], self._s_mats[3],
                 self._chart_s, self._chart_e, self._fol_chart, self._j_chart, self._s_chart,
                 self.damping, self._d_a, self._d_b, self._d_eq_a, self._d_eq_b, self._d_Xa, self._d_Xb,
-                self._d_L0, self._d_K, self._d_C)
+                self._d_L0, self._d_K, self._d_C,
+                self._h_s, self._h_m, self._h_lam, self._h_rows, self._h_eq_s, self._h_eq_m, self._h_frame,
+                self._h_k, self._h_c, self._h_chart,
+                self._p_cols, self._p_eq, self._p_X, self._p_arm, self._p_Xb, self._p_L0, self._p_K, self._p_C,
+                self._p_kappa, self._p_az, self._p_chart, self._ctl)
             self._packed_key = key
         return self._packed
 
@@ -772,6 +913,8 @@ class StructuralSystem:
         arrays are views into buffers reused by the next call.
         """
         q_full, R0 = self._charts(q_ref)
+        if self.pitch_links:
+            self.set_pitch_controls(inputs)
         r = np.empty(self.n)
         k = asm.assemble(np.asarray(x, dtype=float), np.asarray(xdot, dtype=float), float(inputs.rotor_speed),
                          float(inputs.load_factor), R0, q_full, want_jacobian, self.packed, self._res, self._jx,
@@ -890,4 +1033,55 @@ class StructuralSystem:
                 xb, vb = self._d_Xb[i] + x[self._d_b[i]], xdot[self._d_b[i]]
             s, v, t = damper_equations(xa, xb, va, vb, self._d_L0[i], self._d_K[i], self._d_C[i], loads, G, Gd)
             out[dp.name] = (float(s), float(v), float(t))
+        return out
+
+    # ------------------------------------------------------------------ hinges and pitch links
+    def hinge_states(self, x, xdot=None, q_ref=None) -> dict[str, tuple[float, float, float]]:
+        """Per hinge: ``(angle rad, rate rad/s, spring-damper moment N m)``:
+        the rotation of the slave relative to the master about the hinge
+        axis, its rate, and ``k angle + c rate`` (the moment about the axis
+        that the spring-damper exerts on the master, minus on the slave)."""
+        x = np.asarray(x, dtype=float)
+        xdot = np.zeros_like(x) if xdot is None else np.asarray(xdot, dtype=float)
+        R0 = self.chart_matrix(np.array([1.0, 0, 0, 0]) if q_ref is None else q_ref)
+        out = {}
+        con, dcon, m, dm, dmd = np.empty(2), np.empty((2, 6)), np.empty(3), np.empty((3, 8)), np.empty((3, 8))
+        for i, h in enumerate(self.hinges):
+            grounded = self._h_m[i, 0] < 0
+            pm = np.zeros(3) if grounded else x[self._h_m[i]]
+            pmd = np.zeros(3) if grounded else xdot[self._h_m[i]]
+            phi, rate, T = hinge_equations(x[self._h_s[i]], pm, xdot[self._h_s[i]], pmd, np.zeros(2),
+                                           R0[self._h_chart[i]], np.eye(3), self._h_frame[i], self._h_k[i],
+                                           self._h_c[i], grounded, con, dcon, m, dm, dmd)
+            out[h.name] = (float(phi), float(rate), float(T))
+        return out
+
+    def pitch_link_states(self, x, xdot=None, inputs: "Inputs" = None, q_ref=None,
+                          control_rates=(0.0, 0.0, 0.0)) -> dict[str, dict]:
+        """Per pitch link at state ``x`` (rates ``xdot``) and pitch controls
+        ``inputs``: ``stroke`` (m, elongation from the undeformed length),
+        ``rate`` (m/s), ``tension`` (N, positive pulls the horn towards the
+        swashplate), ``force`` (3,) and ``moment`` (3,) on the horn point
+        (frame a, N and N m), ``swashplate_height`` (m) and ``pitch_command``
+        (rad, theta at the blade's azimuth)."""
+        x = np.asarray(x, dtype=float)
+        xdot = np.zeros_like(x) if xdot is None else np.asarray(xdot, dtype=float)
+        inputs = Inputs() if inputs is None else inputs
+        R0 = self.chart_matrix(np.array([1.0, 0, 0, 0]) if q_ref is None else q_ref)
+        ctl = np.zeros(8)
+        ctl[:5] = (inputs.azimuth, inputs.rotor_speed, inputs.collective, inputs.cyclic_cos, inputs.cyclic_sin)
+        ctl[5:8] = control_rates
+        out = {}
+        loads, dq, dqd = np.empty(6), np.empty((6, 6)), np.empty((6, 6))
+        for i, pl in enumerate(self.pitch_links):
+            z, zd = swashplate_height(self._p_kappa[i], self._p_az[i], ctl)
+            c = self._p_cols[i]
+            st, rate, T = pitch_link_equations(x[c], xdot[c], self._p_X[i], self._p_arm[i], R0[self._p_chart[i]],
+                                               self._p_Xb[i], z, zd, self._p_L0[i], self._p_K[i], self._p_C[i],
+                                               loads, dq, dqd)
+            psi = inputs.azimuth + self._p_az[i]
+            out[pl.name] = {"stroke": float(st), "rate": float(rate), "tension": float(T),
+                            "force": loads[0:3].copy(), "moment": loads[3:6].copy(), "swashplate_height": float(z),
+                            "pitch_command": float(inputs.collective + inputs.cyclic_cos * np.cos(psi)
+                                                   + inputs.cyclic_sin * np.sin(psi))}
         return out
