@@ -194,12 +194,56 @@ def solve_static(
     """Solve the static (steady, if ``inputs.rotor_speed`` != 0) equilibrium.
 
     Continuation from the operating point ``start`` (state ``x0``; default:
-    at rest and unloaded, undeformed state) to ``inputs``: rotor speed and
-    load factor move together along a straight path, in steps that adapt to
-    the Newton effort.  Returns the last converged state and a report; when
-    the solve fails, ``report.converged`` is False and the state is the last
-    one that converged (``report.load_factor`` tells how far it got).
+    at rest and unloaded, undeformed state) to ``inputs``: rotor speed, the
+    load factor and the pitch controls move together along a straight path,
+    in steps that adapt to the Newton effort.  Returns the last converged
+    state and a report; when the solve fails, ``report.converged`` is False
+    and the state is the last one that converged (``report.load_factor``
+    tells how far it got).
+
+    Hinges without a spring: at the start state (no centrifugal tension
+    yet) a free hinge has no stiffness and the Newton matrix is singular.
+    The continuation then runs with a temporary spring ``1e-2 F L`` (F, L
+    the system's force and length scales, ``StructuralSystem``) on every
+    free hinge, which is then taken away in steps of 10 (down to ``1e-10 F
+    L``, then 0), each a Newton solve at the full inputs from the state
+    before.  The answer is that of the hinges as given; a model that is a
+    mechanism without the temporary springs (a free hinge at rest) fails
+    with a reason that says so.
     """
+    free = [i for i, h in enumerate(system.hinges) if h.stiffness == 0.0]
+    if not free:
+        return _continuation(system, inputs, options, x0, q_ref, start)
+    k0 = system._h_k.copy()
+    ref = system.force_scale * system.length_scale
+    try:
+        system._h_k[free] = 1e-2 * ref
+        sol = _continuation(system, inputs, options, x0, q_ref, start)
+        if not sol.report.converged:
+            return sol
+        rep = sol.report
+        x, q = sol.x, sol.q_ref
+        for j in range(3, 12):
+            system._h_k[free] = 0.0 if j == 11 else 10.0 ** -j * ref
+            x_new, nrep = newton_solve(_equilibrium(system, inputs, q, np.zeros(system.n)), x, system.row_scale,
+                                       system.col_scale, options.newton)
+            rep.iterations += nrep.iterations
+            rep.residual_norm = nrep.residual_norm
+            if not nrep.converged:
+                names = ", ".join(system.hinges[i].name for i in free)
+                rep.converged = False
+                rep.reason = (f"the free hinges ({names}) leave a mechanism: no equilibrium without a hinge "
+                              f"spring ({nrep.reason}); a free hinge needs rotation (centrifugal stiffness) "
+                              "or a hinge stiffness")
+                return StaticSolution(system, x, q, sol.inputs, rep)
+            x = x_new
+        return StaticSolution(system, x, q, sol.inputs, rep)
+    finally:
+        system._h_k[:] = k0
+
+
+def _continuation(system, inputs, options, x0, q_ref, start) -> StaticSolution:
+    """``solve_static``'s load-stepping continuation (its docstring)."""
     x = system.zero_state() if x0 is None else np.array(x0, dtype=float)
     q = IDENTITY_CHART.copy() if q_ref is None else np.array(q_ref, dtype=float)
     xdot = np.zeros(system.n)
