@@ -144,3 +144,89 @@ def test_hinged_blade_static_flap_angle_and_hinge_state():
     assert beta == pytest.approx(F * (1 - e) / k, rel=1e-3)
     assert moment == pytest.approx(k * beta, rel=1e-12) and rate == 0.0
     assert sol.beams["blade"].rotations[0][1] == pytest.approx(-beta, rel=1e-3)
+
+
+# ----------------------------------------------------------------- pitch link
+L_FB, GJ_FB, EI_FB, H_ARM, K_LINK = 0.6, 200.0, 1.0e4, 0.1, 1.0e5
+
+
+def _pitch_model(mass=0.0, damping=0.0):
+    """A flexbeam clamped at the hub (x = 0..0.6 m, GJ = 200 N m^2, EI =
+    1e4 N m^2 flap and lag), a horn arm h = 0.1 m along +y at its tip and a
+    vertical pitch link (K = 1e5 N/m) down to the swashplate point 0.3 m
+    below the horn."""
+    b = straight_beam("flexbeam", length=L_FB, elements=12, EI=EI_FB, GJ=GJ_FB, EA=1e10, GA=1e10, mass=mass,
+                      i22=1e-4 if mass else 0.0, i33=1e-4 if mass else 0.0)
+    link = PitchLink("pitch_link", PointRef("flexbeam", 12), horn_arm=np.array([0.0, H_ARM, 0.0]),
+                     swashplate_point=np.array([L_FB, H_ARM, -0.3]), stiffness=K_LINK, damping=damping)
+    return StructuralSystem([b], [Joint("hub/flexbeam", PointRef("flexbeam", 0), role="hub")], pitch_links=[link])
+
+
+def _pitch_gain():
+    """Hand calculation: the swashplate lifts the link's lower end by
+    kappa sin theta_c with kappa = h (vertical link, horn along y); the link
+    shortens by that minus the horn's rise ``h theta + w`` and pushes with
+    -T = K (kappa sin theta_c - h theta - w); the flexbeam twists by
+    theta = -T h L / GJ and bends by w = -T L^3 / (3 EI).  Hence
+    theta = sin theta_c (h^2 L / GJ) / (1/K + L^3 / (3 EI) + h^2 L / GJ)."""
+    c_t = H_ARM ** 2 * L_FB / GJ_FB
+    return c_t / (1.0 / K_LINK + L_FB ** 3 / (3 * EI_FB) + c_t)
+
+
+def _tip_pitch(system, x):
+    from bearingless_ros.mechanics.rotations import wm_to_rotation_vector
+    return float(wm_to_rotation_vector(x[system.point_columns(PointRef("flexbeam", 12))[3:6]])[0])
+
+
+def test_static_collective_gives_the_hand_calculated_pitch():
+    """Collective 2 deg, non-rotating: the tip (horn) pitch equals
+    ``_pitch_gain() sin(theta_c)`` (hand calculation in ``_pitch_gain``,
+    0.62 of the command) within 0.3 % (small-angle and bending-torsion
+    coupling terms of order theta^2); the link tension is -GJ theta / (h L)
+    (the horn moment balancing the twist) within 0.3 %, and a zero command
+    leaves the link unloaded."""
+    sys_ = _pitch_model()
+    th_c = np.radians(2.0)
+    sol = solve_static(sys_, Inputs(collective=th_c))
+    assert sol.report.converged
+    theta = _tip_pitch(sys_, sol.x)
+    assert theta == pytest.approx(_pitch_gain() * np.sin(th_c), rel=3e-3)
+    st = sys_.pitch_link_states(sol.x, inputs=sol.inputs, q_ref=sol.q_ref)["pitch_link"]
+    assert st["tension"] == pytest.approx(-GJ_FB * theta / (H_ARM * L_FB), rel=3e-3)
+    assert st["pitch_command"] == pytest.approx(th_c)
+    assert st["swashplate_height"] == pytest.approx(H_ARM * np.sin(th_c), rel=1e-12)
+    zero = solve_static(sys_, Inputs())
+    assert abs(sys_.pitch_link_states(zero.x)["pitch_link"]["tension"]) < 1e-9
+
+
+def test_cyclic_pitch_gives_one_per_rev_pitch_in_a_time_run():
+    """Cyclic 2 deg cos + 1 deg sin at 20 rad/s (mass 1 kg/m; the torsion and
+    flap modes are > 40 times the rotor speed, so the response is
+    quasi-static): over the second revolution the tip pitch fits
+    ``A cos psi + B sin psi + C`` (psi = Omega t, the blade azimuth) with
+    (A, B) = G (theta_1c, theta_1s) within 1 % of the amplitude, G the
+    steady gain of a collective at the same speed (which includes the
+    rotation's own terms), and |C| < 1 % of the amplitude."""
+    from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
+    omega = 20.0
+    sys_ = _pitch_model(mass=1.0)
+    th1c, th1s = np.radians(2.0), np.radians(1.0)
+    ref = solve_static(sys_, Inputs(rotor_speed=omega, collective=np.radians(1.0)))
+    gain = _tip_pitch(sys_, ref.x) / np.sin(np.radians(1.0))
+    integ = Integrator.from_steady(sys_, Inputs(rotor_speed=omega, cyclic_cos=th1c, cyclic_sin=th1s),
+                                   options=TimeOptions(rho_inf=0.8))
+    T = 2 * np.pi / omega
+    dt = T / 200
+    t, th = [], []
+    for _ in range(400):
+        integ.step(dt)
+        t.append(integ.t)
+        th.append(_tip_pitch(sys_, integ.x))
+    assert integ.azimuth == pytest.approx(omega * integ.t, rel=1e-12)
+    t, th = np.array(t[200:]), np.array(th[200:])
+    psi = omega * t
+    A, B, C = np.linalg.lstsq(np.stack([np.cos(psi), np.sin(psi), np.ones_like(psi)], 1), th, rcond=None)[0]
+    amp = gain * np.hypot(th1c, th1s)
+    assert abs(A - gain * th1c) < 1e-2 * amp
+    assert abs(B - gain * th1s) < 1e-2 * amp
+    assert abs(C) < 1e-2 * amp
