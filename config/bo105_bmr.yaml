@@ -68,5 +68,17 @@ clevis:
     - {beam: flexbeam_1, at: end}
     - {beam: flexbeam_2, at: end}
     - {beam: torque_tube, at: end}
+# Pitch control (REPRESENTATIVE numbers, not BO-105 data): a pitch horn on the torque
+# tube's inboard end, 0.10 m towards the leading edge (+y), and a pitch link 0.25 m long
+# straight down to the rotating swashplate ring (attachment radius 0.316 m, 18.4 deg
+# ahead of the pitch axis).  Link stiffness 2e6 N/m (a steel link with its bearings);
+# with the horn arm that is K h^2 = 2e4 N m/rad against the flexbeams' torsion.
+# Zero pitch commands leave the link unloaded in the undeformed state.
+pitch_links:
+  - name: pitch_link
+    horn: {beam: torque_tube, at: start}
+    horn_arm: [0.0, 0.10, 0.0]           # m, hub frame
+    swashplate: {radius: 0.31623, phase: 0.32175, height: -0.25}   # m, rad, m: below the horn end
+    stiffness: 2.0e6                     # N/m
 solver:
   load_steps: 2

@@ -29,8 +29,17 @@ from conftest import ROOT, straight_beam
 CONFIGS = ["three_beam", "bo105_bmr", "bo105_bmr_snubber"]
 
 
+def _paper_config(name):
+    """A shipped model as the paper's Sec. 3.2-3.3 case: its floating torque
+    tube without the pitch link the shipped BO-105 files add (pitch control,
+    test_hinges.py)."""
+    cfg = load_config(ROOT / "config" / f"{name}.yaml")
+    cfg.data["pitch_links"] = []
+    return cfg
+
+
 def _solve(name, **kw):
-    system, inputs, options = build_system(load_config(ROOT / "config" / f"{name}.yaml"))
+    system, inputs, options = build_system(_paper_config(name))
     sol = solve_static(system, inputs, options)
     assert sol.report.converged, sol.report.summary()
     return sol
@@ -102,7 +111,8 @@ def _section_values(beam_cfg, key, s):
                          ids=["small_rotor", "bo105_bmr_snubber"])
 def test_rotating_global_balance_from_the_inputs(path, omega):
     """Steady rotation at Omega about hub z: the hub reactions balance the
-    applied point loads (from the model file) and the inertial loads of the
+    applied point loads (from the model file), the pitch link's load on its
+    horn and the inertial loads of the
     deformed shape, all computed here from the inputs, forces and moments
     about the hub origin.  Per element (one-point rule, length 2h, centre x_c
     = mean of its deformed end points): centrifugal force
@@ -148,6 +158,11 @@ def test_rotating_global_balance_from_the_inputs(path, omega):
         assert np.array_equal(r.position, beams[name].points[0])
         F += r.force
         M += np.cross(r.position, r.force) + r.moment
+    for pl, st in zip(system.pitch_links, system.pitch_link_states(sol.x, inputs=sol.inputs, q_ref=sol.q_ref).values()):
+        pos = beams[pl.horn.beam].points[pl.horn.point]     # the swashplate's reaction on the horn
+        F += st["force"]
+        M += np.cross(pos, st["force"]) + st["moment"]
+        terms += [np.abs(st["force"]).max()]
     scale = max(terms)
     assert np.linalg.norm(F_cf) > 10.0 * max(abs(ld) for bc in cfg["beams"] for p in bc.get("point_loads", [])
                                              for ld in p.get("force", [0.0]))   # centrifugal load dominates
@@ -456,6 +471,7 @@ def test_pitch_link_is_a_config_change(tmp_path):
     one more joint in the file; its constraint holds and its multiplier is
     the link load."""
     d = _bo105()
+    d.pop("pitch_links")                 # the shipped axial link replaced by a rigid one
     d["joints"] = [{"name": "pitch_link", "slave": {"beam": "torque_tube", "at": "start"},
                     "axes": [[0.0, 0.0, 1.0]], "rotation": False}]
     system, inputs, options = build_system(load_config(_write(tmp_path, d)))

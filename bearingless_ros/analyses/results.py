@@ -294,7 +294,8 @@ def global_balance(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
     Returns the sum (6,) of all ground reactions (joints to the ground) and
     applied loads, forces and moments about the origin of frame a (deformed
     positions), and the magnitude of the applied loads for a relative check.
-    Snubbers and beam-to-beam joints are internal and drop out.
+    Snubbers and beam-to-beam joints are internal and drop out; pitch links
+    are external (the swashplate's reaction on the horn).
     """
     states = system.point_states(x, q_ref)
     total = np.zeros(6)
@@ -314,6 +315,10 @@ def global_balance(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
         pos = system.undeformed_position(j.slave) + states[j.slave.beam][0][j.slave.point]
         total[0:3] += f
         total[3:6] += np.cross(pos, f) + m
+    for pl, st in zip(system.pitch_links, system.pitch_link_states(x, inputs=inputs, q_ref=q_ref).values()):
+        pos = system.undeformed_position(pl.horn) + states[pl.horn.beam][0][pl.horn.point]
+        total[0:3] += st["force"]                    # the swashplate's reaction on the horn
+        total[3:6] += np.cross(pos, st["force"]) + st["moment"]
     return total, scale
 
 

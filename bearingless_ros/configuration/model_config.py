@@ -19,7 +19,7 @@ import yaml
 from ..analyses.newton import NewtonOptions
 from ..analyses.static import StaticOptions
 from ..mechanics.beam import Beam, DistributedLoad, PointLoad
-from ..mechanics.connections import Clevis, Damper, Joint, PointRef, Snubber
+from ..mechanics.connections import Clevis, Damper, Hinge, Joint, PitchLink, PointRef, Snubber
 from ..mechanics.geometry import Arc, Polyline
 from ..mechanics.section import Section, diagonal_section
 from ..mechanics.system import Inputs, StructuralSystem
@@ -422,6 +422,68 @@ DAMPER = Record(
 )
 
 
+HINGE = Record(
+    title="hinge (flap, lag or feathering hinge)",
+    doc="Leaves `slave` free to turn relative to `master` (or to the hub when `master` is omitted) "
+        "about one axis, against an optional torsional spring and damper; translations and the other "
+        "two rotations are tied (3 + 2 Lagrange multipliers). The axis turns with the master's "
+        "section (it is fixed in the hub frame for a hinge to the hub). Its angle, rate and the "
+        "spring-damper moment are reported.",
+    fields={
+        "name": Text(doc="unique hinge name used in results", pattern=NAME),
+        "slave": POINT_REF,
+        "master": Record(title=POINT_REF.title, fields=POINT_REF.fields, one_required=POINT_REF.one_required,
+                         default=None, doc="omit for a hinge to the hub"),
+        "axis": Vector(doc="hinge axis (normalised), e.g. [0, 1, 0] flap, [0, 0, 1] lag, [1, 0, 0] feathering "
+                           "for a blade along hub x", nonzero=True, limit=1e6),
+        "axis_frame": Text(doc="components of `axis`: `hub` (hub frame) or `section` (the undeformed section "
+                               "axes of the master point, of the slave point for a hinge to the hub; x along "
+                               "the beam)", choices=("hub", "section"), default="hub"),
+        "stiffness": Number(doc="torsional spring about the axis", unit="N m/rad", minimum=0.0, maximum=MAX_SPRING,
+                            default=0.0),
+        "damping": Number(doc="torsional damper about the axis", unit="N m s/rad", minimum=0.0, maximum=MAX_DAMPER,
+                          default=0.0),
+    },
+)
+
+SWASHPLATE = Record(
+    title="swashplate attachment of a pitch link",
+    doc="Where the link's lower end sits on the rotating swashplate ring, in the hub frame of the blade "
+        "(undeformed, zero pitch): at `radius` from the shaft, `phase` ahead of the blade's pitch axis "
+        "(positive in the direction of rotation), `height` along hub z. The plate lifts it by "
+        "kappa sin theta(psi) (docs/config.md, pitch links).",
+    fields={
+        "radius": Number(doc="attachment radius", unit="m", minimum=0.0, maximum=MAX_LENGTH),
+        "phase": Number(doc="azimuth of the attachment ahead of the pitch axis", unit="rad", minimum=-math.pi,
+                        maximum=math.pi, default=0.0),
+        "height": Number(doc="height of the attachment (hub z)", unit="m", minimum=-MAX_LENGTH, maximum=MAX_LENGTH),
+    },
+)
+
+PITCH_LINK = Record(
+    title="pitch link and swashplate",
+    doc="An axial spring-damper from the end of a rigid pitch horn (arm `horn_arm` from beam point "
+        "`horn`, turning with that section) to the swashplate, whose attachment moves along hub z by "
+        "z = kappa sin theta(psi), theta(psi) = theta0 + theta1c cos psi + theta1s sin psi the commanded "
+        "pitch (`--collective/--cyclic-cos/--cyclic-sin`, scenario `pitch`, node topic `swashplate`) at "
+        "the blade azimuth psi, kappa the horn's effective arm about `pitch_axis` (so that a rigid link "
+        "on a torsionally rigid blade gives theta). Its stroke, rate, tension and the load on the horn "
+        "are reported.",
+    fields={
+        "name": Text(doc="unique pitch-link name used in results and topics", pattern=NAME),
+        "horn": POINT_REF,
+        "horn_arm": Vector(doc="from the horn's beam point to the link's upper end (hub frame, undeformed)",
+                           unit="m", limit=MAX_LENGTH, nonzero=True),
+        "swashplate": SWASHPLATE,
+        "pitch_axis": Vector(doc="the blade's pitch (feathering) axis in the hub frame; its azimuth is the "
+                                 "blade's", default=[1.0, 0.0, 0.0], nonzero=True, limit=1e6),
+        "stiffness": _pos("axial stiffness K of the link", "N/m", maximum=1e12),
+        "damping": Number(doc="axial viscous damping c of the link", unit="N s/m", minimum=0.0, maximum=1e12,
+                          default=0.0),
+    },
+)
+
+
 def _check_model(m: dict) -> None:
     names = [b["name"] for b in m["beams"]]
     for i, n in enumerate(names):
@@ -447,6 +509,8 @@ MODEL_SCHEMA = Record(
         "joints": ListOf(doc="further rigid joints", item=JOINT, default=[]),
         "snubbers": ListOf(doc="elastomeric snubbers", item=SNUBBER, default=[]),
         "dampers": ListOf(doc="axial spring-dampers (lag dampers)", item=DAMPER, default=[]),
+        "hinges": ListOf(doc="hinges (one free rotation, optional spring and damper)", item=HINGE, default=[]),
+        "pitch_links": ListOf(doc="pitch links to the swashplate (pitch control)", item=PITCH_LINK, default=[]),
         "solver": SOLVER,
     },
     check=_check_model,
@@ -809,9 +873,29 @@ def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticO
     for k, n in enumerate(names):
         if n in names[:k]:
             raise ConfigError(file, "joints", f"joint name {n!r} is used twice")
-    all_joints = joints + [j for c in clevises
-                           for j in c.joints({r: by_name[r.beam].mesh.x_points[r.point]
-                                              for r in (c.master, *c.members)})]
+    hinges = []
+    for k, hs in enumerate(d["hinges"]):
+        path = f"hinges[{k}]"
+        slave = resolve_point(by_name, hs["slave"], file, f"{path}.slave")
+        master = None if hs["master"] is None else resolve_point(by_name, hs["master"], file, f"{path}.master")
+        if master is not None and master.beam == slave.beam:
+            raise ConfigError(file, f"{path}.master", "slave and master must be on different beams")
+        axis = np.array(hs["axis"], dtype=float)
+        if hs["axis_frame"] == "section":
+            ref = slave if master is None else master
+            axis = by_name[ref.beam].mesh.point_frames[ref.point] @ axis
+        axis = axis / np.linalg.norm(axis)
+        offset = np.zeros(3) if master is None else (
+            by_name[slave.beam].mesh.x_points[slave.point] - by_name[master.beam].mesh.x_points[master.point])
+        hinges.append(Hinge(hs["name"], slave, master, axis=axis, stiffness=hs["stiffness"], damping=hs["damping"],
+                            offset=offset))
+    names = [j.name for j in joints] + [f"{c.name}/{m.beam}" for c in clevises for m in c.members]
+    for k, h in enumerate(hinges):
+        if h.name in names:
+            raise ConfigError(file, f"hinges[{k}].name", f"name {h.name!r} is already used by a joint or hinge")
+        names.append(h.name)
+    all_joints = joints + [h.translation_joint() for h in hinges] + [
+        j for c in clevises for j in c.joints({r: by_name[r.beam].mesh.x_points[r.point] for r in (c.master, *c.members)})]
     _check_supported(beams, all_joints, snubbers, file)
     dampers = []
     for k, dm in enumerate(d["dampers"]):
@@ -833,9 +917,28 @@ def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticO
         else:
             dampers.append(Damper(dm["name"], a, b, stiffness=dm["stiffness"] or 0.0,
                                   damping=dm["damping"] or 0.0, hub_point=hub))
+    links = []
+    for k, pl in enumerate(d["pitch_links"]):
+        path = f"pitch_links[{k}]"
+        if pl["name"] in [x.name for x in links] or pl["name"] in names:
+            raise ConfigError(file, f"{path}.name", f"name {pl['name']!r} is used twice")
+        horn = resolve_point(by_name, pl["horn"], file, f"{path}.horn")
+        ep = np.array(pl["pitch_axis"], dtype=float)
+        sw = pl["swashplate"]
+        az = math.atan2(ep[1], ep[0]) + sw["phase"]
+        xb = np.array([sw["radius"] * math.cos(az), sw["radius"] * math.sin(az), sw["height"]])
+        xa = by_name[horn.beam].mesh.x_points[horn.point] + np.array(pl["horn_arm"], dtype=float)
+        n0 = xb - xa
+        if np.linalg.norm(n0) < 1e-6 or abs(n0[2]) < 0.1 * np.linalg.norm(n0):
+            raise ConfigError(file, f"{path}.swashplate", "the link (horn end to swashplate point) must have a "
+                                                          "length and lie closer to hub z than 84 deg: the "
+                                                          "swashplate moves its lower end along hub z")
+        links.append(PitchLink(pl["name"], horn, np.array(pl["horn_arm"], dtype=float), xb, pl["stiffness"],
+                               pl["damping"], ep / np.linalg.norm(ep)))
     try:
         system = StructuralSystem(beams, joints, snubbers, loads, gravity=d["rotor"]["gravity"],
-                                  name=d["name"], clevises=clevises, dampers=dampers)
+                                  name=d["name"], clevises=clevises, dampers=dampers, hinges=hinges,
+                                  pitch_links=links)
     except ValueError as exc:
         raise ConfigError(file, "", str(exc)) from None
     sv = d["solver"]
