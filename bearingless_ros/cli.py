@@ -46,6 +46,10 @@ def _static(args) -> int:
     _one_blade_note(cfg)
     if args.rotor_speed is not None:
         inputs = Inputs(rotor_speed=args.rotor_speed, load_factor=inputs.load_factor)
+    pitch = _pitch_inputs(args, system)
+    if pitch is None:
+        return EXIT_BAD_INPUT
+    inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=inputs.load_factor, **pitch)
     t0 = time.perf_counter()
     sol = solve_static(system, inputs, options)
     wall = time.perf_counter() - t0
@@ -73,6 +77,11 @@ def _static(args) -> int:
             print(f"  {name:14s} F {_vec(ld.force)} N  M {_vec(ld.moment)} N m")
     for name, j in others.items():
         print(f"  {name}: F {_vec(j.force)} N  M {_vec(j.moment)} N m (on {j.slave})")
+    for name, (angle, _, moment) in system.hinge_states(sol.x, q_ref=sol.q_ref).items():
+        print(f"hinge {name}: angle {np.degrees(angle):.5g} deg, spring moment {moment:.5g} N m")
+    for name, st in system.pitch_link_states(sol.x, inputs=sol.inputs, q_ref=sol.q_ref).items():
+        print(f"pitch link {name}: command {np.degrees(st['pitch_command']):.4g} deg, tension {st['tension']:.5g} N "
+              f"(stroke {st['stroke']:.4e} m), force on the horn {_vec(st['force'])} N")
     if args.json:
         out = {"model": cfg.name, "config": str(cfg.path), **sol.to_dict()}
         path = Path(args.json)
@@ -83,6 +92,44 @@ def _static(args) -> int:
             return EXIT_BAD_INPUT
         print(f"wrote {path}")
     return EXIT_OK
+
+
+def _pitch_inputs(args, system) -> dict | None:
+    """``--collective/--cyclic-cos/--cyclic-sin/--azimuth`` (deg) as ``Inputs``
+    fields (rad); None (after one error line) when given for a model without
+    pitch links."""
+    vals = {"collective": args.collective, "cyclic_cos": args.cyclic_cos, "cyclic_sin": args.cyclic_sin,
+            "azimuth": args.azimuth}
+    if any(v for v in vals.values()) and not system.pitch_links:
+        print(f"bearingless-rotor: --collective/--cyclic-cos/--cyclic-sin/--azimuth need a model with "
+              f"pitch_links; {system.name!r} has none (docs/config.md)", file=sys.stderr)
+        return None
+    return {k: float(np.radians(v or 0.0)) for k, v in vals.items()}
+
+
+def _pitch_deg(text: str) -> float:
+    v = _finite_float(text)
+    if abs(v) > 45.0:
+        raise argparse.ArgumentTypeError(f"pitch must be within +/-45 deg, got {text}")
+    return v
+
+
+def _azimuth_deg(text: str) -> float:
+    v = _finite_float(text)
+    if abs(v) > 360.0:
+        raise argparse.ArgumentTypeError(f"azimuth must be within +/-360 deg, got {text}")
+    return v
+
+
+def _add_pitch_arguments(parser) -> None:
+    parser.add_argument("--collective", metavar="DEG", type=_pitch_deg, default=None,
+                        help="collective pitch theta0 (deg) commanded through the model's pitch links")
+    parser.add_argument("--cyclic-cos", metavar="DEG", type=_pitch_deg, default=None,
+                        help="cyclic pitch theta1c (deg): theta = theta0 + theta1c cos psi + theta1s sin psi")
+    parser.add_argument("--cyclic-sin", metavar="DEG", type=_pitch_deg, default=None,
+                        help="cyclic pitch theta1s (deg)")
+    parser.add_argument("--azimuth", metavar="DEG", type=_azimuth_deg, default=None,
+                        help="rotor azimuth psi (deg) at which the cyclic pitch is frozen (default 0)")
 
 
 def _not_converged(rep) -> str:
@@ -120,9 +167,12 @@ def _modes(args) -> int:
     _one_blade_note(cfg)
     if args.unloaded:
         system.set_point_loads([])
+    pitch = _pitch_inputs(args, system)
+    if pitch is None:
+        return EXIT_BAD_INPUT
     t0 = time.perf_counter()
     try:
-        results = speed_sweep(system, args.rpm, n_modes=args.modes, options=options)
+        results = speed_sweep(system, args.rpm, n_modes=args.modes, options=options, pitch=pitch)
     except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:   # steady state or eigensolver
         print(f"bearingless-rotor: modes of {cfg.name!r} failed: {exc}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
@@ -283,6 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--json", metavar="OUT", help="write per-beam result arrays to this JSON file")
     st.add_argument("--rotor-speed", metavar="RAD_S", type=_finite_float, default=None,
                     help="rotor speed (rad/s) of a steady rotating solve; default: the model's rotor.rotor_speed")
+    _add_pitch_arguments(st)
     st.set_defaults(func=_static)
     md = sub.add_parser("modes", help="modal analysis about the steady state over a rotor-speed sweep (fan plot)")
     md.add_argument("config", help="model YAML file")
@@ -292,6 +343,7 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("--out", default="runs", help="output folder for CSV, JSON and the fan plot PNG")
     md.add_argument("--unloaded", action="store_true",
                     help="linearise about the steady state without the model's point loads")
+    _add_pitch_arguments(md)
     md.set_defaults(func=_modes)
     sm = sub.add_parser("simulate", help="time-domain simulation (generalized-alpha) of a scenario")
     sm.add_argument("config", help="model YAML file")

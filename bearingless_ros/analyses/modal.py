@@ -155,15 +155,17 @@ def modal_analysis(system: StructuralSystem, steady: StaticSolution, n_modes: in
 
 def speed_sweep(system: StructuralSystem, speeds: np.ndarray, n_modes: int = 8,
                 options: StaticOptions = StaticOptions(), load_factor: float = 1.0,
-                track: bool = True) -> list[ModalResult]:
+                track: bool = True, pitch: dict | None = None) -> list[ModalResult]:
     """Modal analyses at each rotor speed (rad/s), each steady state
     continued from the previous one; with ``track`` the modes of each speed
     are reordered to follow the previous speed's modes by MAC (a fan plot
-    line is then one physical mode even where frequencies cross)."""
+    line is then one physical mode even where frequencies cross).
+    ``pitch``: pitch controls of every steady state (``Inputs`` fields
+    ``collective``, ``cyclic_cos``, ``cyclic_sin``, ``azimuth``; rad)."""
     results: list[ModalResult] = []
     prev = None
     for omega in speeds:
-        target = Inputs(rotor_speed=float(omega), load_factor=load_factor)
+        target = Inputs(rotor_speed=float(omega), load_factor=load_factor, **(pitch or {}))
         if prev is None:
             sol = solve_static(system, target, options)
         else:

@@ -332,7 +332,10 @@ class Probe:
     ``names`` lists the quantities of ``sample``'s flat vector:
     ``tip/<beam>/{x,y,z}`` (m), ``clevis/<beam>/{fx,..,mz}`` (load the beam
     transmits to the clevis, N and N m about its clevis point) and
-    ``hub/<beam>/{fx,..,mz}`` (hub reaction on the beam).
+    ``hub/<beam>/{fx,..,mz}`` (hub reaction on the beam), and for models
+    with them ``hinge/<name>/angle`` (rad, ``StructuralSystem.hinge_states``)
+    and ``pitch_link/<name>/{tension,command}`` (N; rad, the commanded pitch
+    at the blade's azimuth), which need the rates and inputs (``sample``).
     """
 
     def __init__(self, system: StructuralSystem) -> None:
@@ -357,10 +360,15 @@ class Probe:
             self._clevis.append((mcols, members))
         self._hub = [(cols, j) for j, cols in zip(system.joints, system.joint_cols) if j.role == "hub"]
         names += [f"hub/{j.slave.beam}/{k}" for _, j in self._hub for k in comps]
+        names += [f"hinge/{h.name}/angle" for h in system.hinges]
+        names += [f"pitch_link/{p.name}/{k}" for p in system.pitch_links for k in ("tension", "command")]
         self.names = names
 
-    def sample(self, x: np.ndarray) -> np.ndarray:
-        """The quantities of ``names`` at state ``x``, shape (len(names),)."""
+    def sample(self, x: np.ndarray, xdot: np.ndarray | None = None, inputs: Inputs | None = None,
+               q_ref=None) -> np.ndarray:
+        """The quantities of ``names`` at state ``x`` (rates ``xdot``, pitch
+        controls ``inputs`` and charts ``q_ref`` for the hinges and pitch
+        links), shape (len(names),)."""
         out = [x[c] for c in self._tips]
         for mcols, members in self._clevis:
             um = x[mcols[0:3]]
@@ -378,4 +386,10 @@ class Probe:
             f = np.asarray(j.axes, dtype=float).T @ lam[:j.n_translation]
             m = lam[j.n_translation:] if j.rotation else np.zeros(3)
             out.append(np.concatenate([f, m]))
+        sys_ = self.system
+        if sys_.hinges:
+            out.append(np.array([a for a, _, _ in sys_.hinge_states(x, xdot, q_ref).values()]))
+        if sys_.pitch_links:
+            st = sys_.pitch_link_states(x, xdot, inputs, q_ref)
+            out.append(np.array([v for s in st.values() for v in (s["tension"], s["pitch_command"])]))
         return np.concatenate(out) if out else np.zeros(0)

@@ -68,11 +68,20 @@ class TimeHistory:
         Path(path).write_text(json.dumps(data))
 
 
-_UNITS = {"time": "s", "rotor_speed": "rad/s", "tip": "m", "fx..fz": "N", "mx..mz": "N m"}
+_UNITS = {"time": "s", "rotor_speed": "rad/s", "tip": "m", "fx..fz": "N", "mx..mz": "N m", "hinge angle": "rad",
+          "pitch_link tension": "N", "pitch_link command": "rad"}
 
 
 def _csv_name(name: str) -> str:
-    unit = "m" if name.startswith("tip/") else ("N" if name.rsplit("/", 1)[1].startswith("f") else "N_m")
+    last = name.rsplit("/", 1)[1]
+    if name.startswith("tip/"):
+        unit = "m"
+    elif last in ("angle", "command"):
+        unit = "rad"
+    elif last == "tension" or last.startswith("f"):
+        unit = "N"
+    else:
+        unit = "N_m"
     return name.replace("/", "_") + "_" + unit
 
 
@@ -93,7 +102,8 @@ def simulate(system: StructuralSystem, scenario: Scenario, duration: float, dt: 
     integ = Integrator.from_steady(system, scenario.inputs_at(0.0), scenario.loads_at(0.0),
                                    options, static_options)
     probe = Probe(system)
-    times, speeds, iters, vals = [0.0], [integ.inputs.rotor_speed], [0], [probe.sample(integ.x)]
+    times, speeds, iters, vals = [0.0], [integ.inputs.rotor_speed], [0], [
+        probe.sample(integ.x, integ.xdot, integ.inputs, integ.q_ref)]
     wall = 0.0
     if observe is not None:
         observe(integ)
@@ -107,7 +117,7 @@ def simulate(system: StructuralSystem, scenario: Scenario, duration: float, dt: 
                 times.append(integ.t)
                 speeds.append(integ.inputs.rotor_speed)
                 iters.append(rep.iterations)
-                vals.append(probe.sample(integ.x))
+                vals.append(probe.sample(integ.x, integ.xdot, integ.inputs, integ.q_ref))
             if progress is not None:
                 progress(integ.t, rep)
             if observe is not None:

@@ -128,8 +128,9 @@ class StaticSolution:
 
     def to_dict(self) -> dict:
         """The solution as plain JSON-ready data (``static --json``): the
-        report, operating point, units, per-beam arrays, clevis loads, hub
-        reactions and every joint's load (arrays as lists)."""
+        report, operating point (with the pitch controls, rad), units,
+        per-beam arrays, clevis loads, hub reactions, every joint's load,
+        hinge states and pitch-link states (arrays as lists)."""
         rep = self.report
         return {
             "converged": rep.converged,
@@ -143,6 +144,13 @@ class StaticSolution:
             "clevis": {c: {b: ld.to_dict() for b, ld in loads.items()} for c, loads in self.clevis_loads.items()},
             "hub": {b: ld.to_dict() for b, ld in self.hub_reactions.items()},
             "joints": {name: j.to_dict() for name, j in self.joints.items()},
+            "pitch": {"collective": self.inputs.collective, "cyclic_cos": self.inputs.cyclic_cos,
+                      "cyclic_sin": self.inputs.cyclic_sin, "azimuth": self.inputs.azimuth},
+            "hinges": {name: {"angle": a, "rate": r, "moment": m}
+                       for name, (a, r, m) in self.system.hinge_states(self.x, q_ref=self.q_ref).items()},
+            "pitch_links": {name: {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in st.items()}
+                            for name, st in self.system.pitch_link_states(self.x, inputs=self.inputs,
+                                                                          q_ref=self.q_ref).items()},
         }
 
 

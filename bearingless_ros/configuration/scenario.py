@@ -1,8 +1,9 @@
-"""Scenario files for time runs: rotor-speed schedule and load histories.
+"""Scenario files for time runs: rotor-speed and pitch schedules, load histories.
 
-A scenario says how the inputs of a time run vary: the rotor speed as a
-piecewise-linear schedule, and point loads with a time profile (constant,
-step, ramp or sine).  ``Scenario.inputs_at(t)`` and ``Scenario.loads_at(t)``
+A scenario says how the inputs of a time run vary: the rotor speed and the
+pitch controls (collective and cyclic, moving the pitch links' swashplate)
+as piecewise-linear schedules, and point loads with a time profile
+(constant, step, ramp or sine).  ``Scenario.inputs_at(t)`` and ``Scenario.loads_at(t)``
 give the values at any time; the integrator interpolates linearly within a
 step.  Without a scenario file, ``default_scenario`` spins the rotor up from
 rest to the model's nominal speed with the model's own point loads.
@@ -59,6 +60,10 @@ SCENARIO_SCHEMA = Record(
         "rotor_speed": ListOf(doc="schedule of [time (s), rotor speed (rad/s)] pairs, piecewise linear, "
                                   "constant before the first and after the last", item=Vector(length=2),
                               min_items=1, default=None),
+        "pitch": ListOf(doc="schedule of [time (s), theta0, theta1c, theta1s (rad)] rows, piecewise linear, "
+                            "constant before the first and after the last: the commanded blade pitch "
+                            "theta0 + theta1c cos psi + theta1s sin psi of the model's pitch links (psi the "
+                            "blade azimuth); default zero", item=Vector(length=4), min_items=1, default=None),
         "include_model_loads": Flag(doc="keep the model file's point loads (constant) as well",
                                     default=True),
         "loads": ListOf(doc="load histories", item=LOAD, default=[]),
@@ -102,13 +107,21 @@ class Scenario:
     speed_values: np.ndarray
     loads: list[LoadHistory] = field(default_factory=list)
     duration: float | None = None
+    pitch_times: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    pitch_values: np.ndarray = field(default_factory=lambda: np.zeros((1, 3)))   # theta0, theta1c, theta1s (rad)
 
     def rotor_speed(self, t: float) -> float:
         """Rotor speed (rad/s) at ``t``."""
         return float(np.interp(t, self.speed_times, self.speed_values))
 
+    def pitch(self, t: float) -> np.ndarray:
+        """Pitch controls ``(theta0, theta1c, theta1s)`` (3,) rad at ``t``."""
+        return np.array([np.interp(t, self.pitch_times, self.pitch_values[:, k]) for k in range(3)])
+
     def inputs_at(self, t: float) -> Inputs:
-        return Inputs(rotor_speed=self.rotor_speed(t))
+        th = self.pitch(t)
+        return Inputs(rotor_speed=self.rotor_speed(t), collective=float(th[0]), cyclic_cos=float(th[1]),
+                      cyclic_sin=float(th[2]))
 
     def loads_at(self, t: float) -> list[PointLoad]:
         """Point loads at ``t``; the same list object while nothing varies
@@ -173,4 +186,16 @@ def scenario_from_data(raw: dict, system: StructuralSystem, file: str = "<scenar
         if np.any(np.abs(tab[:, 1]) > 1e4):
             raise ConfigError(p, "rotor_speed", "speeds must be within +/-1e4 rad/s")
         times, values = tab[:, 0], tab[:, 1]
-    return Scenario(d["name"], times, values, hist, d["duration"])
+    p_times, p_values = np.zeros(1), np.zeros((1, 3))
+    if d["pitch"] is not None:
+        if not system.pitch_links:
+            raise ConfigError(p, "pitch", f"the model {system.name!r} has no pitch_links to command")
+        tab = np.array(d["pitch"], dtype=float)
+        if np.any(np.diff(tab[:, 0]) <= 0):
+            raise ConfigError(p, "pitch", "times must be strictly increasing")
+        if np.any(tab[:, 0] < 0) or np.any(tab[:, 0] > MAX_TIME):
+            raise ConfigError(p, "pitch", f"times must be within 0..{MAX_TIME:g} s")
+        if np.any(np.abs(tab[:, 1:]) > math.pi / 4):
+            raise ConfigError(p, "pitch", "pitch angles must be within +/-0.785 rad (45 deg)")
+        p_times, p_values = tab[:, 0], tab[:, 1:]
+    return Scenario(d["name"], times, values, hist, d["duration"], p_times, p_values)
