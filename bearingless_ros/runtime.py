@@ -50,8 +50,8 @@ from .blades import azimuth_matrix, blade_azimuth, blade_prefix, rotate_quaterni
 from .mechanics.beam import PointLoad
 from .mechanics.system import Inputs, StructuralSystem
 
-__all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "RuntimeStatus", "InputError", "parse_target",
-           "blade_prefix", "REJECT_REASONS"]
+__all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "PitchRamp", "RuntimeStatus", "InputError",
+           "parse_target", "blade_prefix", "REJECT_REASONS"]
 
 _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(?P<k>\d+))(?P<hub>/hub_aligned)?$")
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
@@ -68,7 +68,8 @@ def _cores() -> int:
 # why an input is refused (``InputError.reason``, ``RuntimeStatus.rejected_by_reason``)
 REJECT_REASONS = {
     "non_finite": "NaN, inf or not a number",
-    "out_of_range": "rotor speed command below 0 or above max_rotor_speed",
+    "out_of_range": "rotor speed command below 0 or above max_rotor_speed, or a pitch command beyond max_pitch "
+                    "(or for a model without pitch links)",
     "over_limit": "load with |F| above max_force or |M| above max_moment",
     "unknown_target": "load on a frame that is not a beam node",
     "no_such_blade": "input for a blade the rotor does not have",
@@ -125,6 +126,27 @@ class SpeedRamp:
 
 
 @dataclass
+class PitchRamp:
+    """The pitch controls ``(theta0, theta1c, theta1s)`` (rad) moving from
+    ``start`` to ``target`` (3,) along one cosine ramp (``SpeedRamp``'s
+    shape, all three together) from ``t0`` (s) over ``duration`` (s)."""
+
+    start: tuple
+    target: tuple
+    t0: float
+    duration: float
+
+    def __call__(self, t: float) -> np.ndarray:
+        a, b = np.asarray(self.start, dtype=float), np.asarray(self.target, dtype=float)
+        if self.duration <= 0 or t >= self.t0 + self.duration:
+            return b
+        if t <= self.t0:
+            return a
+        s = (t - self.t0) / self.duration
+        return a + (b - a) * 0.5 * (1.0 - math.cos(math.pi * s))
+
+
+@dataclass
 class RuntimeStatus:
     """Solver state for diagnostics (of one blade, or of the rotor)."""
 
@@ -142,6 +164,7 @@ class RuntimeStatus:
     substeps: int = 0                 # steps of the last advance, cut-back halves counted
     rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
     rejected_rotor_speed: dict = field(default_factory=dict)  # the speed commands among them, by reason
+    rejected_pitch: dict = field(default_factory=dict)        # the pitch (swashplate) commands among them
     last_recovery: str = ""           # what was done about the last solver failure
 
 
@@ -153,7 +176,7 @@ def _count(st: RuntimeStatus, reason: str, n: int = 1) -> None:
 
 
 def _copy_status(st: RuntimeStatus) -> RuntimeStatus:
-    return replace(st, rejected_by_reason=dict(st.rejected_by_reason))
+    return replace(st, rejected_by_reason=dict(st.rejected_by_reason), rejected_pitch=dict(st.rejected_pitch))
 
 
 class Blade:
@@ -210,8 +233,9 @@ class Blade:
             self._keys = tuple(self._values)
         self._inputs_changed = True
 
-    def _run(self, n: int, speeds: np.ndarray, dt: float) -> int:
-        """Take ``n`` steps of ``dt`` (s; rotor speed ``speeds[k]`` at the end of step k)
+    def _run(self, n: int, speeds: np.ndarray, dt: float, controls: np.ndarray | None = None) -> int:
+        """Take ``n`` steps of ``dt`` (s; rotor speed ``speeds[k]`` and pitch
+        controls ``controls[k]`` (None: held) at the end of step k)
         in one compiled run (``Integrator.run``: the GIL is released
         throughout), stopping at a failed step; returns the steps taken.
         Runs on a pool thread when the rotor has several blades."""
@@ -222,7 +246,7 @@ class Blade:
         speeds = speeds[:n]
         loads = (self._keys, np.array(list(self._values.values()), dtype=float).reshape(len(self._keys), 6))
         try:
-            rep = integ.run(dt, n, speeds, loads)
+            rep = integ.run(dt, n, speeds, loads, controls=None if controls is None else controls[:n])
         except IntegrationError as exc:
             st.level = "ERROR"
             st.message = "solver diverged; holding the last good state"
@@ -305,6 +329,9 @@ class RotorRuntime:
     max_rotor_speed : largest accepted speed command (rad/s)
     max_force, max_moment : largest accepted load magnitudes (N, N m)
     initial_speed : rotor speed of the initial steady state (rad/s)
+    pitch_rate : peak rate of pitch-control changes (rad/s; cosine ramps
+        like the speed's)
+    max_pitch : largest accepted |theta0|, |theta1c|, |theta1s| (rad)
     workers : threads stepping the blades (default: one per core, at most
         one per blade; 1 steps them one after the other in the caller)
     """
@@ -312,7 +339,8 @@ class RotorRuntime:
     def __init__(self, system: StructuralSystem | Sequence[StructuralSystem], dt: float,
                  rotor_acceleration: float = 20.0, max_rotor_speed: float = 100.0, max_force: float = 1e5,
                  max_moment: float = 1e5, initial_speed: float = 0.0, options: TimeOptions = TimeOptions(),
-                 static_options: StaticOptions = StaticOptions(), workers: int | None = None) -> None:
+                 static_options: StaticOptions = StaticOptions(), workers: int | None = None,
+                 pitch_rate: float = 1.0, max_pitch: float = math.radians(20.0)) -> None:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be positive, got {dt}")
         systems = [system] if isinstance(system, StructuralSystem) else list(system)
@@ -328,17 +356,24 @@ class RotorRuntime:
         self.rotor_acceleration = float(rotor_acceleration)
         self.max_rotor_speed = float(max_rotor_speed)
         self.max_force, self.max_moment = float(max_force), float(max_moment)
+        if not (pitch_rate > 0 and math.isfinite(pitch_rate)) or not (0 <= max_pitch <= math.pi / 4):
+            raise ValueError("pitch_rate must be > 0 and max_pitch within 0..pi/4 rad")
+        self.pitch_rate, self.max_pitch = float(pitch_rate), float(max_pitch)
         n = len(systems)
         self._blades: list[Blade] = []
         for k, s in enumerate(systems):
             b = Blade(k, blade_azimuth(k, n), s)
-            b.integrator = Integrator.from_steady(s, Inputs(rotor_speed=initial_speed), b.loads, options,
-                                                  static_options)
+            # each blade's integrator carries its own azimuth psi_k + Omega t (its cyclic pitch)
+            b.integrator = Integrator.from_steady(s, Inputs(rotor_speed=initial_speed, azimuth=b.azimuth), b.loads,
+                                                  options, static_options)
             b.integrator.warm_up(self.dt)
             self._blades.append(b)
         self.blades: tuple[Blade, ...] = tuple(self._blades)
         self.ramp = SpeedRamp(initial_speed, initial_speed, 0.0, 0.0)
         self._ramp_before: SpeedRamp | None = None     # the ramp before a command no step has used yet
+        self.pitch_ramp = PitchRamp((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, 0.0)
+        self._pitch_before: PitchRamp | None = None
+        self._rejected_pitch: dict[str, int] = {}
         self._rejected = 0                # rotor-level rejections (speed commands, blade indices)
         self._rejected_by: dict[str, int] = {}
         self._rejected_speed: dict[str, int] = {}
@@ -420,6 +455,48 @@ class RotorRuntime:
         self.ramp = SpeedRamp(current, float(value), now, duration)
         for b in self._blades:
             b._inputs_changed = True
+
+    @property
+    def has_pitch_links(self) -> bool:
+        return bool(self._blades[0].system.pitch_links)
+
+    @property
+    def pitch(self) -> np.ndarray:
+        """Pitch controls ``(theta0, theta1c, theta1s)`` (rad) now."""
+        return self._blades[0].integrator.inputs.pitch_controls
+
+    @property
+    def azimuth(self) -> float:
+        """Rotor azimuth (rad) now (blade 0's; blade k's is this + psi_k)."""
+        return self._blades[0].integrator.azimuth
+
+    def command_pitch(self, theta0: float, theta1c: float, theta1s: float) -> None:
+        """Ramp the pitch controls (rad; swashplate: theta = theta0 + theta1c
+        cos psi + theta1s sin psi at each blade's azimuth psi) to the given
+        values from now, along a cosine ramp of peak rate ``pitch_rate``."""
+        vals = (theta0, theta1c, theta1s)
+        if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in vals):
+            self._reject_pitch(f"pitch command {vals!r} has components that are not finite numbers", "non_finite")
+        if not self.has_pitch_links:
+            self._reject_pitch("pitch command for a model without pitch links (pitch_links in the model file)",
+                               "out_of_range")
+        if max(abs(v) for v in vals) > self.max_pitch:
+            self._reject_pitch(f"pitch command ({', '.join(f'{v:.4g}' for v in vals)}) rad exceeds "
+                               f"max_pitch = {self.max_pitch:.4g} rad", "out_of_range")
+        now = self.time
+        current = self.pitch_ramp(now)
+        target = tuple(float(v) for v in vals)
+        duration = 0.5 * math.pi * float(np.max(np.abs(np.asarray(target) - current))) / self.pitch_rate
+        if self._pitch_before is None:
+            self._pitch_before = self.pitch_ramp
+        self.pitch_ramp = PitchRamp(tuple(current), target, now, duration)
+        for b in self._blades:
+            b._inputs_changed = True
+
+    def _reject_pitch(self, why: str, reason: str):
+        self._count_rotor(reason, speed=False)
+        self._rejected_pitch[reason] = self._rejected_pitch.get(reason, 0) + 1
+        raise InputError(why, reason)
 
     def set_load(self, target: str, force, moment, blade: int = 0) -> tuple[str, int, bool]:
         """Apply (replace) the point load on a target frame id of ``blade``;
@@ -516,17 +593,21 @@ class RotorRuntime:
             n = min(n, int(max_steps))
         if n <= 0:
             return 0
-        new_inputs = self._ramp_before is not None or any(b._pending for b in self._blades)
+        new_inputs = (self._ramp_before is not None or self._pitch_before is not None
+                      or any(b._pending for b in self._blades))
         saved = [b._save() for b in self._blades] if new_inputs or len(self._blades) > 1 else None
         speeds = self._speeds(t0, n)
-        m = self._lockstep(n, speeds, saved)
-        for what in ("loads", "speed"):
+        controls = self._controls(t0, n)
+        m = self._lockstep(n, speeds, saved, controls)
+        for what in ("loads", "speed", "pitch"):
             if m == n or not new_inputs:
                 break
             failed = [b for b in self._blades if b.stalled]
             if what == "loads" and not any(b._pending for b in failed):
                 continue
             if what == "speed" and self._ramp_before is None:
+                continue
+            if what == "pitch" and self._pitch_before is None:
                 break
             errors = [(b, b.status.last_error, b.status.last_residual) for b in failed]
             for b, sv in zip(self._blades, saved):
@@ -539,6 +620,16 @@ class RotorRuntime:
                 done = [(b, b._reject_pending()) for b in failed if b._pending]
                 names = ", ".join(self.blade_prefix(b.index) + self._frame(b, key) for b, keys in done for key in keys)
                 why = f"load(s) on {names} rejected (the loads before them are back in effect)"
+            elif what == "pitch":
+                rejected = self.pitch_ramp.target
+                self.pitch_ramp, self._pitch_before = self._pitch_before, None
+                self._count_rotor("diverged", speed=False)
+                self._rejected_pitch["diverged"] = self._rejected_pitch.get("diverged", 0) + 1
+                for b in self._blades:
+                    b._inputs_changed = True
+                controls = self._controls(t0, n)
+                why = (f"pitch command ({', '.join(f'{v:.4g}' for v in rejected)}) rad rejected (the pitch "
+                       "programme before it goes on)")
             else:
                 rejected = self.ramp.target
                 self.ramp, self._ramp_before = self._ramp_before, None
@@ -548,7 +639,7 @@ class RotorRuntime:
                 speeds = self._speeds(t0, n)
                 why = f"rotor speed command {rejected:g} rad/s rejected (the speed programme before it goes on)"
             self._note_recovery(errors, t0, why)
-            m = self._lockstep(n, speeds, saved)
+            m = self._lockstep(n, speeds, saved, controls)
         if m < n and not self.ramp_done(self.time):
             failed = [b for b in self._blades if b.stalled]
             w = self.rotor_speed
@@ -559,9 +650,34 @@ class RotorRuntime:
                 b._inputs_changed = True          # the next advance tries the held speed
             self._note_recovery([(b, b.status.last_error, b.status.last_residual) for b in failed], self.time,
                                 f"speed ramp to {rejected:g} rad/s stopped at {w:g} rad/s")
+        if m < n and self.has_pitch_links and not self.pitch_done(self.time):
+            failed = [b for b in self._blades if b.stalled]
+            now = tuple(float(v) for v in self.pitch_ramp(self.time))
+            rejected = self.pitch_ramp.target
+            self.pitch_ramp, self._pitch_before = PitchRamp(now, now, self.time, 0.0), None
+            self._count_rotor("diverged", speed=False)
+            self._rejected_pitch["diverged"] = self._rejected_pitch.get("diverged", 0) + 1
+            for b in failed:
+                b._inputs_changed = True
+            self._note_recovery([(b, b.status.last_error, b.status.last_residual) for b in failed], self.time,
+                                f"pitch ramp to ({', '.join(f'{v:.4g}' for v in rejected)}) rad stopped at "
+                                f"({', '.join(f'{v:.4g}' for v in now)}) rad")
         if m > 0:
             self._ramp_before = None
+            self._pitch_before = None
         return m
+
+    def pitch_done(self, t: float) -> bool:
+        """Whether the pitch programme has reached its target by ``t`` (s)."""
+        r = self.pitch_ramp
+        return r.duration <= 0 or t >= r.t0 + r.duration
+
+    def _controls(self, t0: float, n: int) -> np.ndarray | None:
+        """Pitch controls (n, 3) at the end of each step; None (held, no
+        work) for a model without pitch links."""
+        if not self.has_pitch_links:
+            return None
+        return np.array([self.pitch_ramp(t0 + (i + 1) * self.dt) for i in range(n)]).reshape(n, 3)
 
     def ramp_done(self, t: float) -> bool:
         """Whether the speed programme has reached its target by ``t`` (s)."""
@@ -571,14 +687,14 @@ class RotorRuntime:
     def _speeds(self, t0: float, n: int) -> np.ndarray:
         return np.array([self.ramp(t0 + (i + 1) * self.dt) for i in range(n)])
 
-    def _lockstep(self, n: int, speeds: np.ndarray, saved: list | None) -> int:
+    def _lockstep(self, n: int, speeds: np.ndarray, saved: list | None, controls: np.ndarray | None = None) -> int:
         """Every blade takes up to ``n`` steps; blades that got further than
         the one that failed first are set back (from ``saved``, their states
         at the start, which are replaced by fresh copies) and step again to
         the common time.  Returns the steps all blades took."""
         if len(self._blades) == 1:
-            return self._blades[0]._run(n, speeds, self.dt)
-        counts = self._map(lambda b: b._run(n, speeds, self.dt), self._blades)
+            return self._blades[0]._run(n, speeds, self.dt, controls)
+        counts = self._map(lambda b: b._run(n, speeds, self.dt, controls), self._blades)
         while True:                       # lock-step: set blades that got further back
             m = min(counts)
             ahead = [k for k, c in enumerate(counts) if c > m]
@@ -588,7 +704,7 @@ class RotorRuntime:
                 b = self._blades[k]
                 b._restore(saved[k])
                 saved[k] = b._save()      # a fresh copy in case this blade must go back once more
-                counts[k] = b._run(m, speeds, self.dt)
+                counts[k] = b._run(m, speeds, self.dt, controls)
 
     def _frame(self, b: Blade, key: tuple[str, int, bool]) -> str:
         beam, point, follower = key
@@ -637,6 +753,7 @@ class RotorRuntime:
             st.rejected_inputs += self._rejected
             st.rejected_by_reason = by_reason
             st.rejected_rotor_speed = dict(self._rejected_speed)
+            st.rejected_pitch = dict(self._rejected_pitch)
             st.last_recovery = self._last_recovery
             if self._recovered:
                 st.level, st.message = "ERROR", self._recovered
@@ -663,7 +780,7 @@ class RotorRuntime:
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
             substeps=max(b.status.substeps for b in blades),
             rejected_by_reason=by_reason, rejected_rotor_speed=dict(self._rejected_speed),
-            last_recovery=self._last_recovery)
+            rejected_pitch=dict(self._rejected_pitch), last_recovery=self._last_recovery)
 
     @property
     def pending_inputs(self) -> int:
@@ -693,7 +810,8 @@ class RotorRuntime:
         snap = Snapshot(integ.t, integ.inputs.rotor_speed,
                         beam_results(b.system, integ.x, integ.q_ref, states),
                         clevis_loads(b.system, integ.x, integ.q_ref, states),
-                        hub_reactions(b.system, integ.x, integ.q_ref, states), b.index, b.azimuth)
+                        hub_reactions(b.system, integ.x, integ.q_ref, states), b.index, b.azimuth,
+                        _pitch_link_loads(b.system, integ, states))
         return _to_hub_frame(snap) if b.azimuth != 0.0 else snap
 
 
@@ -709,6 +827,27 @@ class Snapshot:
     hub: dict = field(default_factory=dict)
     blade: int = 0
     azimuth: float = 0.0
+    pitch_links: dict = field(default_factory=dict)   # name -> ConnectionLoad: the link's load on its horn point
+
+
+def _pitch_link_loads(system: StructuralSystem, integ: Integrator, states: dict) -> dict:
+    """Per pitch link: its load on the horn's beam point (force N, moment N m
+    about the point, blade frame; ``force_local``/``moment_local`` in the
+    point's section frame), at the integrator's state and pitch controls
+    (the swashplate's rate from the rotation; that of a pitch ramp in
+    progress is left out of the link's damping force)."""
+    if not system.pitch_links:
+        return {}
+    out = {}
+    st = system.pitch_link_states(integ.x, integ.xdot, integ.inputs, integ.q_ref)
+    for pl in system.pitch_links:
+        v = st[pl.name]
+        ref = pl.horn
+        cab = system.layout(ref.beam).beam.mesh.point_frames[ref.point]
+        pos = system.undeformed_position(ref) + states[ref.beam][0][ref.point]
+        out[pl.name] = ConnectionLoad(ref.beam, ref.point, pos, v["force"], v["moment"], cab.T @ v["force"],
+                                      cab.T @ v["moment"])
+    return out
 
 
 def _to_hub_frame(snap: Snapshot) -> Snapshot:
@@ -732,4 +871,5 @@ def _to_hub_frame(snap: Snapshot) -> Snapshot:
              for name, b in snap.beams.items()}
     clevis = {c: {beam: conn(ld) for beam, ld in loads.items()} for c, loads in snap.clevis.items()}
     hub = {beam: conn(ld) for beam, ld in snap.hub.items()}
-    return replace(snap, beams=beams, clevis=clevis, hub=hub)
+    links = {name: conn(ld) for name, ld in snap.pitch_links.items()}
+    return replace(snap, beams=beams, clevis=clevis, hub=hub, pitch_links=links)

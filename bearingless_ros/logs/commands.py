@@ -82,8 +82,17 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
     if d.rotor_speed is not None:
         mn, mx, rms = _stats(d.rotor_speed.values)
         lines.append(f"  rotor speed (rad/s)  {mn: .5e} {mx: .5e} {rms: .5e}")
+    for b, s in d.pitch_link.items():
+        for k, c in enumerate(("fx (N)", "fy (N)", "fz (N)", "mx (N m)", "my (N m)", "mz (N m)")):
+            mn, mx, rms = _stats(s.values[:, k])
+            lines.append(f"  pitch_link {b} {c:8s} {mn: .5e} {mx: .5e} {rms: .5e}")
+    if d.pitch is not None:
+        for k, c in enumerate(("theta0", "theta1c", "theta1s")):
+            mn, mx, rms = _stats(d.pitch.values[:, k])
+            lines.append(f"  pitch {c} (rad)  {mn: .5e} {mx: .5e} {rms: .5e}")
     lines.append(f"inputs: {len(d.loads)} load messages, "
-                 f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands")
+                 f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands"
+                 + (f", {len(d.pitch_command)} swashplate commands" if d.pitch_command is not None else ""))
     if d.diagnostics is not None and len(d.diagnostic_levels):
         worst = int(d.diagnostic_levels.max())
         lines.append(f"diagnostics: {len(d.diagnostic_levels)} messages, worst level "

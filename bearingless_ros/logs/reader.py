@@ -15,8 +15,11 @@ N > 1 blades with the blade prefix ``<b>`` = ``/blade_<k>``, ``blades.py``)::
     <ns><b>/clevis/<beam>/wrench   geometry_msgs/msg/WrenchStamped  load the beam transmits to the clevis
     <ns><b>/hub/<beam>/wrench      geometry_msgs/msg/WrenchStamped  hub reaction on the beam
     <ns><b>/load                   geometry_msgs/msg/WrenchStamped  load inputs
+    <ns><b>/pitch_link/<name>/wrench  geometry_msgs/msg/WrenchStamped  pitch link's load on its horn
     <ns>/hub/rotor_speed           std_msgs/msg/Float64             actual rotor speed
     <ns>/rotor_speed               std_msgs/msg/Float64             speed commands (inputs)
+    <ns>/hub/swashplate            geometry_msgs/msg/Vector3Stamped actual pitch controls (rad)
+    <ns>/swashplate                geometry_msgs/msg/Vector3Stamped pitch commands (inputs)
     /diagnostics                   diagnostic_msgs/msg/DiagnosticArray
 
 Per-blade series are keyed by the topic-relative name of the beam: ``blade``
@@ -54,6 +57,7 @@ _POSES = re.compile(rf"^(?P<ns>.*?){_BLADE}/beams/(?P<beam>[^/]+)/poses$")
 _CLEVIS = re.compile(rf"^(?P<ns>.*?){_BLADE}/clevis/(?P<beam>[^/]+)/wrench$")
 _HUB = re.compile(rf"^(?P<ns>.*?){_BLADE}/hub/(?P<beam>[^/]+)/wrench$")
 _LOAD = re.compile(rf"^(?P<ns>.*?){_BLADE}/load$")
+_LINK = re.compile(rf"^(?P<ns>.*?){_BLADE}/pitch_link/(?P<beam>[^/]+)/wrench$")
 _WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
 
 
@@ -113,6 +117,11 @@ class RunData:
     rotor_speed : Series (k,) actual speed, rad/s (hub/rotor_speed, or the
         diagnostics when absent)
     rotor_speed_command : Series (k,) commands received, rad/s
+    pitch_link[key] : Series (k, 6) the pitch link's load on its horn node
+        (fx, fy, fz N, mx, my, mz N m; hub-frame axes), key
+        ``[blade_<k>/]<link name>``
+    pitch, pitch_command : Series (k, 3) theta0, theta1c, theta1s (rad):
+        the actual (ramped) pitch controls and the commands received
     loads : list of ``LoadInput`` (time, frame_id, force (3,), moment (3,),
         blade) inputs received
     blades : {k: psi_k} azimuth (rad) of every blade, ``{0: 0.0}`` for one
@@ -129,6 +138,9 @@ class RunData:
     hub: dict = field(default_factory=dict)
     rotor_speed: Series | None = None
     rotor_speed_command: Series | None = None
+    pitch_link: dict = field(default_factory=dict)
+    pitch: Series | None = None
+    pitch_command: Series | None = None
     loads: list = field(default_factory=list)
     diagnostics: Series | None = None
     diagnostic_levels: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
@@ -566,7 +578,8 @@ class RunLog:
         n_blades = self.n_blades
         want = {}
         for t in self.topics:
-            for kind, rx in (("poses", _POSES), ("clevis", _CLEVIS), ("hub", _HUB), ("load", _LOAD)):
+            for kind, rx in (("poses", _POSES), ("clevis", _CLEVIS), ("hub", _HUB), ("load", _LOAD),
+                             ("pitch_link", _LINK)):
                 m = rx.match(t)
                 if m and m.group("ns") == ns:
                     k = m.group("blade")
@@ -574,6 +587,7 @@ class RunLog:
                     want[t] = (kind, None if kind == "load" else prefix + m.group("beam"),
                                0 if k is None else int(k))
         for name, kind in ((f"{ns}/hub/rotor_speed", "speed"), (f"{ns}/rotor_speed", "command"),
+                           (f"{ns}/hub/swashplate", "pitch"), (f"{ns}/swashplate", "pitch_command"),
                            ("/diagnostics", "diag")):
             if name in self.topics:
                 want[name] = (kind, None, 0)
@@ -590,7 +604,7 @@ class RunLog:
             if (start is not None and tr < start) or (end is not None and tr > end):
                 continue
             data.messages += 1
-            if kind in ("poses", "clevis", "hub"):
+            if kind in ("poses", "clevis", "hub", "pitch_link"):
                 k = seen.get(topic, 0)
                 seen[topic] = k + 1
                 if k % every:
@@ -600,7 +614,7 @@ class RunLog:
                 rec = acc.setdefault(("poses", beam), ([], []))
                 rec[0].append(tr)
                 rec[1].append(pts if nodes else pts[-1:])
-            elif kind in ("clevis", "hub"):
+            elif kind in ("clevis", "hub", "pitch_link"):
                 w = msg.wrench
                 rec = acc.setdefault((kind, beam), ([], []))
                 rec[0].append(tr)
@@ -609,6 +623,10 @@ class RunLog:
                 rec = acc.setdefault((kind, None), ([], []))
                 rec[0].append(tr)
                 rec[1].append(float(msg.data))
+            elif kind in ("pitch", "pitch_command"):
+                rec = acc.setdefault((kind, None), ([], []))
+                rec[0].append(tr)
+                rec[1].append((float(msg.vector.x), float(msg.vector.y), float(msg.vector.z)))
             elif kind == "load":
                 w = msg.wrench
                 data.loads.append(LoadInput(tr, msg.header.frame_id, np.array([w.force.x, w.force.y, w.force.z]),
@@ -653,8 +671,11 @@ class RunLog:
                 else:                          # blade k's undeformed tip: the model's, turned by psi_k
                     ref_tip = ref[-1] if k is None else azimuth_matrix(data.blades[k]) @ ref[-1]
                 data.tip_displacement[beam] = Series(t, tip - ref_tip, ("x", "y", "z"), "m")
-            elif kind in ("clevis", "hub"):
+            elif kind in ("clevis", "hub", "pitch_link"):
                 getattr(data, kind)[beam] = Series(t, np.array(rec[1]), _WRENCH, "N, N m")
+            elif kind in ("pitch", "pitch_command"):
+                setattr(data, kind, Series(t, np.array(rec[1]).reshape(-1, 3), ("theta0", "theta1c", "theta1s"),
+                                           "rad"))
             elif kind == "speed":
                 data.rotor_speed = Series(t, np.array(rec[1]), (), "rad/s")
             elif kind == "command":

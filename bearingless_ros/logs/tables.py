@@ -37,6 +37,12 @@ COLUMNS: dict[str, tuple[str, list[tuple[str, str]]]] = {
                     "commands received (`rotor_speed`)", [
         ("time_s", "time since the start of the run, s"), ("source", "`actual` or `command`"),
         ("rotor_speed_rad_s", "rotor speed, rad/s")]),
+    "pitch_link": ("each pitch link's load on its horn node, from `[blade_<k>/]pitch_link/<name>/wrench` "
+                   "(hub-frame axes, at the horn's beam node)", [_T, _B, ("link", "pitch link name")] + _W),
+    "pitch": ("pitch controls: the actual (ramped) values (`hub/swashplate`) and the commands received "
+              "(`swashplate`)", [
+        ("time_s", "time since the start of the run, s"), ("source", "`actual` or `command`"),
+        ("theta0_rad", "collective, rad"), ("theta1c_rad", "cyclic cos, rad"), ("theta1s_rad", "cyclic sin, rad")]),
     "loads": ("load inputs received on `[blade_<k>/]load`, as sent (a `hub_aligned` load in `rotor_hub` "
               "components)", [
         _T, _B,
@@ -86,6 +92,16 @@ def build_tables(data) -> dict[str, dict]:
         if s is not None:
             parts.append([s.time, np.full(len(s.time), src, dtype=object), s.values])
     out["rotor_speed"] = stack(parts, [c for c, _ in COLUMNS["rotor_speed"][1]])
+    parts = []
+    for key, s in data.pitch_link.items():
+        k = len(s.time)
+        parts.append([s.time, *keys(k, key)] + [s.values[:, i] for i in range(6)])
+    out["pitch_link"] = stack(parts, [c for c, _ in COLUMNS["pitch_link"][1]])
+    parts = []
+    for src, s in (("actual", data.pitch), ("command", data.pitch_command)):
+        if s is not None:
+            parts.append([s.time, np.full(len(s.time), src, dtype=object)] + [s.values[:, i] for i in range(3)])
+    out["pitch"] = stack(parts, [c for c, _ in COLUMNS["pitch"][1]])
     out["loads"] = {
         "time_s": np.array([ld[0] for ld in data.loads]),
         "blade": np.array([ld.blade for ld in data.loads], dtype=np.int64),

@@ -62,6 +62,26 @@ def _wrench_figure(runs, kind, title):
     return fig
 
 
+def _pitch_figure(d, title):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 3.5), dpi=110)
+    for k, c in enumerate(("theta0", "theta1c", "theta1s")):
+        if d.pitch is not None:
+            line, = ax.plot(d.pitch.time, np.degrees(d.pitch.values[:, k]), lw=1.2, label=f"{c} actual")
+            colour = line.get_color()
+        else:
+            colour = None
+        if d.pitch_command is not None and len(d.pitch_command):
+            ax.plot(d.pitch_command.time, np.degrees(d.pitch_command.values[:, k]), "o", ms=4, color=colour,
+                    label=f"{c} command")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("pitch (deg)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.suptitle(title)
+    return fig
+
+
 def _speed_figure(runs, title):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 3.5), dpi=110)
@@ -123,6 +143,11 @@ def plot_run(d, out: str | Path, name: str, times=None) -> list[Path]:
         paths.append(_save(_wrench_figure(runs, "hub", f"{name}: hub reactions"), out / f"{name}_hub.png"))
     if d.rotor_speed is not None:
         paths.append(_save(_speed_figure(runs, f"{name}: rotor speed"), out / f"{name}_rotor_speed.png"))
+    if d.pitch_link:
+        paths.append(_save(_wrench_figure(runs, "pitch_link", f"{name}: pitch-link loads on the horns"),
+                           out / f"{name}_pitch_link.png"))
+    if d.pitch is not None or d.pitch_command is not None:
+        paths.append(_save(_pitch_figure(d, f"{name}: pitch controls"), out / f"{name}_pitch.png"))
     if d.nodes:
         s = next(iter(d.nodes.values()))
         if times is None:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseArray, WrenchStamped
+from geometry_msgs.msg import PoseArray, Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
@@ -111,6 +111,9 @@ PARAMETERS = {
                                     "(or 100 rad/s)", 0.0, 1e4)),
     "max_load_force": (1e5, _float("largest accepted |force| on the load topic (N)", 0.0, 1e9)),
     "max_load_moment": (1e5, _float("largest accepted |moment| on the load topic (N m)", 0.0, 1e9)),
+    "max_pitch": (0.35, _float("largest accepted |theta0|, |theta1c|, |theta1s| on the swashplate topic (rad)",
+                               0.0, 0.785)),
+    "pitch_rate": (1.0, _float("peak rate of the pitch ramps towards a swashplate command (rad/s)", 1e-3, 100.0)),
     "rho_inf": (0.5, _float("numerical dissipation of the integrator (spectral radius at infinity); "
                             "0.5 damps the high-frequency content that large transients excite", 0.0, 1.0)),
     "newton_tolerance": (1e-6, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
@@ -138,6 +141,7 @@ class RotorNode(Node):
         self.runtime = RotorRuntime.from_config(
             cfg, p["time_step"], rotor_acceleration=accel, max_rotor_speed=max_speed,
             max_force=p["max_load_force"], max_moment=p["max_load_moment"], initial_speed=p["initial_rotor_speed"],
+            max_pitch=p["max_pitch"], pitch_rate=p["pitch_rate"],
             options=TimeOptions(rho_inf=p["rho_inf"], tolerance=p["newton_tolerance"], convergence=p["convergence"]))
         system = self.runtime.system
         self.n_blades = self.runtime.n_blades
@@ -173,7 +177,15 @@ class RotorNode(Node):
                 self._publisher(f"{pre}clevis/{m.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
             for ref in self._hub_beams:
                 self._publisher(f"{pre}hub/{ref.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+            for pl in system.pitch_links:
+                self._publisher(f"{pre}pitch_link/{pl.name}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+        # each pitch link's wrench: its load on the horn's beam node, in that node's hub-aligned frame
+        self._link_frames = [(pl.name, conv.node_frame(pl.horn.beam, pl.horn.point,
+                                                       system.layout(pl.horn.beam).beam.n_points, True))
+                             for pl in system.pitch_links]
         self._publisher("hub/rotor_speed", Float64, "std_msgs/msg/Float64")
+        if system.pitch_links:
+            self._publisher("hub/swashplate", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped")
         self._publisher("markers", MarkerArray, "visualization_msgs/msg/MarkerArray")
         self._publisher("/diagnostics", DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray")
         if p["publish_clock"]:
@@ -182,13 +194,15 @@ class RotorNode(Node):
                                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self._inputs = []
         self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
+        self._sub("swashplate", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped", self._on_swashplate)
         for k, pre in enumerate(self._prefixes):
             self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
                       lambda data, k=k: self._on_load(data, k))
         # rejected at arrival, per input and reason (REJECT_REASONS, and `malformed`: bytes that are not the type)
-        self._rejected_at = {(k, r): 0 for k in ("load", "rotor_speed") for r in (*REJECT_REASONS, "malformed")}
+        self._rejected_at = {(k, r): 0 for k in ("load", "rotor_speed", "swashplate")
+                             for r in (*REJECT_REASONS, "malformed")}
         self._warned: dict[tuple[str, str], list] = {}      # (input, reason) -> [last warning, suppressed since]
-        self.received = {"rotor_speed": 0, "load": 0}
+        self.received = {"rotor_speed": 0, "load": 0, "swashplate": 0}
         self._failures_reported = 0
         self._overloads = 0                                   # batches that left inputs waiting (input_budget)
         self._intake_t0, self._intake_wall, self._intake_share = time.monotonic(), 0.0, 0.0
@@ -382,6 +396,21 @@ class RotorNode(Node):
             self._rejected("rotor_speed", exc.reason, exc)
         return True
 
+    def _on_swashplate(self, data: bytes) -> bool:
+        """Apply a pitch command (x = theta0, y = theta1c, z = theta1s, rad;
+        the header is not used); False if the bytes are not a Vector3Stamped."""
+        self.received["swashplate"] += 1
+        try:
+            _, _, (th0, th1c, th1s) = wire.read_vector3_stamped(data)
+        except wire.WireError as exc:
+            self._rejected("swashplate", "malformed", exc)
+            return False
+        try:
+            self.runtime.command_pitch(th0, th1c, th1s)
+        except InputError as exc:
+            self._rejected("swashplate", exc.reason, exc)
+        return True
+
     def _on_load(self, data: bytes, blade: int = 0) -> bool:
         """Apply a load; False if the bytes are not a WrenchStamped."""
         self.received["load"] += 1
@@ -419,9 +448,12 @@ class RotorNode(Node):
         rejected later because the solver diverged with them."""
         st = self.runtime.status
         speed_div = st.rejected_rotor_speed.get("diverged", 0)
-        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k) for k in ("load", "rotor_speed")}
-        out["load"] += st.rejected_by_reason.get("diverged", 0) - speed_div
+        pitch_div = st.rejected_pitch.get("diverged", 0)
+        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k)
+               for k in ("load", "rotor_speed", "swashplate")}
+        out["load"] += st.rejected_by_reason.get("diverged", 0) - speed_div - pitch_div
         out["rotor_speed"] += speed_div
+        out["swashplate"] += pitch_div
         return out
 
     def rejected_by_reason(self) -> dict:
@@ -429,8 +461,10 @@ class RotorNode(Node):
         st = self.runtime.status
         out = dict(self._rejected_at)
         speed_div = st.rejected_rotor_speed.get("diverged", 0)
-        out[("load", "diverged")] += st.rejected_by_reason.get("diverged", 0) - speed_div
+        pitch_div = st.rejected_pitch.get("diverged", 0)
+        out[("load", "diverged")] += st.rejected_by_reason.get("diverged", 0) - speed_div - pitch_div
         out[("rotor_speed", "diverged")] += speed_div
+        out[("swashplate", "diverged")] += pitch_div
         return out
 
     # ------------------------------------------------------------------ stepping
@@ -564,9 +598,14 @@ class RotorNode(Node):
             for ref, frame in self._hub_frames:
                 ld = snap.hub[ref.beam]
                 self._publish(f"{pre}hub/{ref.beam}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
+            for name, frame in self._link_frames:
+                ld = snap.pitch_links[name]
+                self._publish(f"{pre}pitch_link/{name}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
             if k == 0:
                 self.last_snapshot = snap
         self._publish("hub/rotor_speed", wire.float64(float(self.runtime.rotor_speed)))
+        if self._link_frames:
+            self._publish("hub/swashplate", wire.vector3_stamped(ns, hub, self.runtime.pitch))
         if self.runtime.time + 0.5 * self.runtime.dt >= self._next_markers:
             self._publish("markers", wire.marker_array(ns, all_beams))
             self._next_markers = self._next_slot(self._next_markers, 1.0 / self.p["markers_rate"])
@@ -645,6 +684,9 @@ class RotorNode(Node):
             "max_lag_at_simulated_s": float(self._max_lag_at), "late_publish_cycles": self._late_cycles,
             "received_inputs": received, "received_load": self.received["load"],
             "received_rotor_speed": self.received["rotor_speed"], "input_overload_batches": self._overloads,
+            "received_swashplate": self.received["swashplate"], "rejected_swashplate": rejected["swashplate"],
+            **({f"pitch_{k}_rad": float(v) for k, v in zip(("theta0", "theta1c", "theta1s"), self.runtime.pitch)}
+               if self._link_frames else {}),
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
             "rejected_inputs": rej, "rejected_rotor_speed": rejected["rotor_speed"],
             "rejected_load": rejected["load"],
@@ -678,8 +720,16 @@ class RotorNode(Node):
                 lines.append(f"  clevis/{name:10s} F [{f[0]: .4e}, {f[1]: .4e}, {f[2]: .4e}] N  "
                              f"M [{m[0]: .4e}, {m[1]: .4e}, {m[2]: .4e}] N m")
         st = self.runtime.status
-        lines.append(f"  inputs: {sum(self.received.values())} received ({self.received['load']} load, "
-                     f"{self.received['rotor_speed']} rotor_speed), {st.applied_inputs} loads applied, "
+        for name, ld in snap.pitch_links.items():
+            f = ld.force
+            lines.append(f"  pitch_link/{name:6s} F [{f[0]: .4e}, {f[1]: .4e}, {f[2]: .4e}] N on the horn; pitch "
+                         f"controls {[round(float(v), 6) for v in self.runtime.pitch]} rad")
+        if self.received["swashplate"] or self._link_frames:
+            lines.append(f"  swashplate: {self.received['swashplate']} commands received, "
+                         f"{self.rejected['swashplate']} rejected")
+        lines.append(f"  inputs: {sum(self.received.values()) - self.received['swashplate']} received "
+                     f"({self.received['load']} load, {self.received['rotor_speed']} rotor_speed), "
+                     f"{st.applied_inputs} loads applied, "
                      f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
                      f"{self.runtime.pending_inputs} pending, {sum(self.rejected.values())} rejected")
         for k, pre in enumerate(self._prefixes):

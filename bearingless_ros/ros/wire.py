@@ -361,6 +361,32 @@ def read_wrench_stamped(data: bytes) -> tuple[int, str, tuple, tuple]:
     return sec * _NS + nsec, frame, v[0:3], v[3:6]
 
 
+def read_vector3_stamped(data: bytes) -> tuple[int, str, tuple]:
+    """``(stamp ns, frame_id, (x, y, z))`` of the CDR bytes of a
+    ``geometry_msgs/Vector3Stamped`` (either byte order); ``WireError`` for
+    truncated or malformed bytes."""
+    o = _order(data, "Vector3Stamped")
+    try:
+        sec, nsec, n = struct.unpack_from(o + "iII", data, 4)
+        end = 16 + n
+        if n < 1 or end > len(data) or data[end - 1] != 0:
+            raise WireError("Vector3Stamped: bad frame_id string")
+        frame = bytes(data[16:end - 1]).decode("utf-8")
+        off = 4 + ((end - 4 + 7) & ~7)
+        v = struct.unpack_from(o + "3d", data, off)
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise WireError(f"Vector3Stamped: malformed bytes ({exc})") from None
+    return sec * _NS + nsec, frame, v
+
+
+def vector3_stamped(stamp: int, frame_id: str, v) -> bytes:
+    """``geometry_msgs/Vector3Stamped`` of ``v`` (3,) in ``frame_id``."""
+    b = _header(stamp, frame_id)
+    _align(b, 8)
+    b += struct.pack("<3d", *_vector3(v, "vector"))
+    return bytes(b)
+
+
 def read_float64(data: bytes) -> float:
     """The value of the CDR bytes of a ``std_msgs/Float64``."""
     o = _order(data, "Float64")
