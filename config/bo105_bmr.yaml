@@ -73,7 +73,11 @@ clevis:
 # straight down to the rotating swashplate ring (attachment radius 0.316 m, 18.4 deg
 # ahead of the pitch axis).  Link stiffness 2e6 N/m (a steel link with its bearings);
 # with the horn arm that is K h^2 = 2e4 N m/rad against the flexbeams' torsion.
-# Zero pitch commands leave the link unloaded in the undeformed state.
+# Zero pitch commands leave the link unloaded in the undeformed state.  Without a snubber the
+# torque tube's inboard end is held vertically by the link alone and the tube (soft in bending)
+# bends: a collective command then reaches the blade root at only ~0.19 of its value (static,
+# 0 and 425 RPM); with the snubber of bo105_bmr_snubber.yaml, which supports the tube's root as
+# on the BMR, ~0.8-0.9.
 pitch_links:
   - name: pitch_link
     horn: {beam: torque_tube, at: start}

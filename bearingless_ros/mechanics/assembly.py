@@ -24,8 +24,8 @@ import numpy as np
 from numba import njit
 
 from . import element as el
-from .connections import (damper_equations, hinge_equations, joint_equations, pitch_link_equations,
-                          snubber_equations, swashplate_height)
+from .connections import (PITCH_LINK_WORK, damper_equations, hinge_equations, joint_equations,
+                          pitch_link_equations, snubber_equations, swashplate_height)
 from .rotations import (
     chart_transfer,
     quaternion_conjugate,
@@ -374,12 +374,14 @@ def pitch_links(x, xdot, R0, cols, eq, X, arm, Xb, L0, K, C, kappa, az, charts, 
     loads = np.empty(6)
     dq = np.empty((6, 6))
     dqd = np.empty((6, 6))
+    wk = np.empty(PITCH_LINK_WORK)
     for i in range(npl):
         for a in range(6):
             q[a] = x[cols[i, a]]
             qd[a] = xdot[cols[i, a]]
         z, zd = swashplate_height(kappa[i], az[i], ctl)
-        pitch_link_equations(q, qd, X[i], arm[i], R0[charts[i]], Xb[i], z, zd, L0[i], K[i], C[i], loads, dq, dqd)
+        pitch_link_equations(q, qd, X[i], arm[i], R0[charts[i]], Xb[i], z, zd, L0[i], K[i], C[i], loads, dq, dqd,
+                             wk)
         for a in range(6):
             r[eq[i, a]] += loads[a]
         if want:

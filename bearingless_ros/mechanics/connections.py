@@ -52,11 +52,12 @@ import numpy as np
 from numba import njit
 
 from .linalg3 import cross, mm, mv
-from .rotations import q_matrix_and_derivatives, rotation_matrix_and_derivatives
+from .rotations import (q_into, q_inverse_into, q_matrix_and_derivatives, rotation_into,
+                        rotation_matrix_and_derivatives)
 
 __all__ = ["PointRef", "Joint", "Snubber", "Clevis", "Damper", "Hinge", "PitchLink", "joint_equations",
            "snubber_equations", "snubber_relative_motion", "damper_equations", "hinge_equations",
-           "pitch_link_equations", "swashplate_height", "hinge_frame"]
+           "pitch_link_equations", "swashplate_height", "hinge_frame", "PITCH_LINK_WORK"]
 
 
 @dataclass(frozen=True)
@@ -645,8 +646,11 @@ def swashplate_height(kappa, azimuth, ctl):
     return kappa * np.sin(th), kappa * np.cos(th) * thd
 
 
+PITCH_LINK_WORK = 240        # float64 scratch of ``pitch_link_equations``
+
+
 @njit(cache=True)
-def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq, dqd):
+def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq, dqd, wk):
     """Pitch link (``PitchLink``) loads on the horn point and their derivatives.
 
     ``q = (u, p)`` (6,) of the horn's beam point and rates, ``X`` its
@@ -654,67 +658,109 @@ def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq
     swashplate point, ``z, z_dot`` its prescribed height and rate.  The axial
     law is ``damper_equations`` (one place).  Outputs (overwritten):
     ``loads`` (6,) force and moment on the point (frame a), ``dq``/``dqd``
-    (6, 6) w.r.t. ``q`` and ``q_dot``.  Returns ``(stroke, rate, tension)``.
+    (6, 6) w.r.t. ``q`` and ``q_dot``.  ``wk`` is scratch
+    (``PITCH_LINK_WORK`` floats: no allocation here, it runs every residual).
+    Returns ``(stroke, rate, tension)``.
+
+    Kinematics: upper end ``x_a = X + u + R h`` (``R = R0 R(p)``), its
+    velocity ``u_dot + R (w x h)`` with ``w = Q(p) p_dot``; force on the
+    horn ``F = T n``, moment ``(R h) x F``.
     """
-    Rl, dRl = rotation_matrix_and_derivatives(q[3:6])
-    Q, dQ = q_matrix_and_derivatives(q[3:6])
-    R = R0 @ Rl
-    r = R @ arm
-    w = Q @ q_dot[3:6]
-    wxh = np.cross(w, arm)
-    xa = X + q[0:3] + r
-    va = q_dot[0:3] + R @ wxh
-    xb = Xb.copy()
+    Rl = wk[0:9].reshape(3, 3)
+    dRl = wk[9:36].reshape(3, 3, 3)
+    Q = wk[36:45].reshape(3, 3)
+    dQ = wk[45:72].reshape(3, 3, 3)
+    Qi = wk[72:81].reshape(3, 3)
+    dQi = wk[81:108].reshape(3, 3, 3)
+    R = wk[108:117].reshape(3, 3)
+    dR = wk[117:126].reshape(3, 3)
+    G = wk[126:135].reshape(3, 3)
+    Gd = wk[135:144].reshape(3, 3)
+    r = wk[144:147]
+    w = wk[147:150]
+    wxh = wk[150:153]
+    xa = wk[153:156]
+    va = wk[156:159]
+    xb = wk[159:162]
+    vb = wk[162:165]
+    lab = wk[165:171]
+    t1 = wk[171:174]
+    t2 = wk[174:177]
+    t3 = wk[177:180]
+    dxa = wk[180:189].reshape(3, 3)     # d x_a / d p   (d x_a / d u = I)
+    dva = wk[189:198].reshape(3, 3)     # d v_a / d p   (d v_a / d u = 0)
+    dvp = wk[198:207].reshape(3, 3)     # d v_a / d p_dot (d v_a / d u_dot = I)
+    p = q[3:6]
+    pd = q_dot[3:6]
+    damped = c != 0.0                     # the rate enters the force (and its derivatives) only through c
+    rotation_into(p, Rl, dRl, True)
+    q_inverse_into(p, Qi, dQi, damped)
+    q_into(p, Q, dQ, dQi, damped)
+    mm(R0, Rl, R)
+    mv(R, arm, r)
+    mv(Q, pd, w)
+    cross(w, arm, wxh)
+    mv(R, wxh, t1)
+    for i in range(3):
+        xa[i] = X[i] + q[i] + r[i]
+        va[i] = q_dot[i] + t1[i]
+        xb[i] = Xb[i]
+        vb[i] = 0.0
     xb[2] += z
-    vb = np.zeros(3)
     vb[2] = z_dot
-    lab = np.empty(6)
-    G = np.empty((3, 3))
-    Gd = np.empty((3, 3))
     st, rate, T = damper_equations(xa, xb, va, vb, L0, K, c, lab, G, Gd)
-    F = lab[0:3]
-    Mo = np.cross(r, F)
-    for i in range(3):
-        loads[i] = F[i]
-        loads[3 + i] = Mo[i]
-    # d xa / dq and d va / dq, d va / dq_dot  (3, 6)
-    dxa = np.zeros((3, 6))
-    dva = np.zeros((3, 6))
-    dvad = np.zeros((3, 6))
-    sh = np.empty((3, 3))
-    _skew_into(arm, sh)
-    Rsh = R @ sh
-    for i in range(3):
-        dxa[i, i] = 1.0
-        dvad[i, i] = 1.0
-    for kk in range(3):
-        dR = R0 @ dRl[kk]
-        col = dR @ arm
-        colv = dR @ wxh + R @ np.cross(dQ[kk] @ q_dot[3:6], arm)
+    for k in range(3):
+        mm(R0, dRl[k], dR)
+        mv(dR, arm, t1)
         for i in range(3):
-            dxa[i, 3 + kk] = col[i]
-            dva[i, 3 + kk] = colv[i]
-    B = -(Rsh @ Q)
-    for i in range(3):
-        for kk in range(3):
-            dvad[i, 3 + kk] = B[i, kk]
-    # F depends on d = xb - xa and its rate: dF = -G dxa - Gd dva
-    dF = -(G @ dxa) - Gd @ dva
-    dFd = -(Gd @ dvad)
-    sr = np.empty((3, 3))
-    _skew_into(r, sr)
-    sF = np.empty((3, 3))
-    _skew_into(F, sF)
-    dM = sr @ dF
-    dMd = sr @ dFd
-    for kk in range(3):
-        dr = dxa[:, 3 + kk]
+            dxa[i, k] = t1[i]
+            dva[i, k] = 0.0
+            dvp[i, k] = 0.0
+        if not damped:
+            continue                        # Gd = 0: the rate's derivatives drop out
+        mv(dR, wxh, t2)
+        mv(dQ[k], pd, t3)
+        cross(t3, arm, xb)                  # (xb is free now)
+        mv(R, xb, t3)
         for i in range(3):
-            dM[i, 3 + kk] -= sF[i, 0] * dr[0] + sF[i, 1] * dr[1] + sF[i, 2] * dr[2]
+            dva[i, k] = t2[i] + t3[i]
+            vb[i] = Q[i, k]
+        cross(vb, arm, t1)                  # R (Q e_k x h): d v_a / d p_dot_k
+        mv(R, t1, t2)
+        for i in range(3):
+            dvp[i, k] = t2[i]
+    # force F = lab[0:3] depends on d = x_b - x_a and its rate: dF = -G dx_a - Gd dv_a
     for i in range(3):
-        for j in range(6):
-            dq[i, j] = dF[i, j]
-            dq[3 + i, j] = dM[i, j]
-            dqd[i, j] = dFd[i, j]
-            dqd[3 + i, j] = dMd[i, j]
+        for j in range(3):
+            dq[i, j] = -G[i, j]                          # u
+            dqd[i, j] = -Gd[i, j]                        # u_dot
+            a = 0.0
+            b = 0.0
+            for m in range(3):
+                a += G[i, m] * dxa[m, j] + Gd[i, m] * dva[m, j]
+                b += Gd[i, m] * dvp[m, j]
+            dq[i, 3 + j] = -a
+            dqd[i, 3 + j] = -b
+    F0, F1, F2 = lab[0], lab[1], lab[2]
+    loads[0] = F0
+    loads[1] = F1
+    loads[2] = F2
+    loads[3] = r[1] * F2 - r[2] * F1
+    loads[4] = r[2] * F0 - r[0] * F2
+    loads[5] = r[0] * F1 - r[1] * F0
+    # moment M = r x F: dM = r x dF - F x dr (dr = dx_a columns for p only)
+    for j in range(6):
+        a0, a1, a2 = dq[0, j], dq[1, j], dq[2, j]
+        dq[3, j] = r[1] * a2 - r[2] * a1
+        dq[4, j] = r[2] * a0 - r[0] * a2
+        dq[5, j] = r[0] * a1 - r[1] * a0
+        b0, b1, b2 = dqd[0, j], dqd[1, j], dqd[2, j]
+        dqd[3, j] = r[1] * b2 - r[2] * b1
+        dqd[4, j] = r[2] * b0 - r[0] * b2
+        dqd[5, j] = r[0] * b1 - r[1] * b0
+    for k in range(3):
+        d0, d1, d2 = dxa[0, k], dxa[1, k], dxa[2, k]
+        dq[3, 3 + k] -= F1 * d2 - F2 * d1
+        dq[4, 3 + k] -= F2 * d0 - F0 * d2
+        dq[5, 3 + k] -= F0 * d1 - F1 * d0
     return st, rate, T

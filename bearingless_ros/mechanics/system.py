@@ -57,7 +57,8 @@ import scipy.sparse as sp
 from . import assembly as asm
 from . import element as el
 from .beam import Beam, PointLoad
-from .connections import (Clevis, Damper, Hinge, Joint, PitchLink, PointRef, Snubber, damper_equations,
+from .connections import (PITCH_LINK_WORK, Clevis, Damper, Hinge, Joint, PitchLink, PointRef, Snubber,
+                          damper_equations,
                           hinge_equations, hinge_frame, pitch_link_equations, swashplate_height)
 from .rotations import (
     q_inverse_rows,
@@ -1078,7 +1079,7 @@ class StructuralSystem:
             c = self._p_cols[i]
             st, rate, T = pitch_link_equations(x[c], xdot[c], self._p_X[i], self._p_arm[i], R0[self._p_chart[i]],
                                                self._p_Xb[i], z, zd, self._p_L0[i], self._p_K[i], self._p_C[i],
-                                               loads, dq, dqd)
+                                               loads, dq, dqd, np.empty(PITCH_LINK_WORK))
             psi = inputs.azimuth + self._p_az[i]
             out[pl.name] = {"stroke": float(st), "rate": float(rate), "tension": float(T),
                             "force": loads[0:3].copy(), "moment": loads[3:6].copy(), "swashplate_height": float(z),
