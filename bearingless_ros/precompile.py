@@ -2,7 +2,7 @@
 
 The kernels are compiled by *running* the analyses the way the command line
 and the ROS node run them, on a tiny model that has every kind of part (two
-clamped flexbeams, a free torque tube, clevis, snubber, a ground joint, dead,
+clamped flexbeams, a free torque tube, clevis, snubber, a ground joint, a hinge, a pitch link, dead,
 follower and distributed loads, gravity, pretwist): static and steady solves,
 a modal sweep, the node's runtime (steady start, warm-up, speed ramp, loads,
 snapshots) and a batch time simulation.  Every kernel these reach is compiled
@@ -52,6 +52,15 @@ beams:
     distributed_loads:
       - {force: [0.0, 0.0, 2.0]}
       - {force: [0.0, 0.0, 1.0], moment: [0.1, 0.0, 0.0], follower: true, s_range: [0.5, 1.1]}
+  - name: tab
+    geometry: {keypoints: [[2.0, 0.0, 0.0], [2.2, 0.0, 0.0]], elements: 1}
+    section: {EA: 1.0e8, GJ: 1.0e4, EI_flap: 1.0e4, EI_lag: 1.0e5, mass_per_length: 1.0}
+hinges:
+  - {name: tab_hinge, slave: {beam: tab, at: start}, master: {beam: blade, at: end}, axis: [0.0, 1.0, 0.0],
+     stiffness: 500.0, damping: 1.0}
+pitch_links:
+  - {name: pitch_rod, horn: {beam: torque_tube, at: start}, horn_arm: [0.0, 0.1, 0.0],
+     swashplate: {radius: 0.31623, phase: 0.32175, height: -0.25}, stiffness: 1.0e6, damping: 10.0}
 clevis:
   master: {beam: blade, at: start}
   members:
@@ -123,6 +132,7 @@ def _static_phase() -> None:
     sol = solve_static(system, inputs, options)
     _check(sol.report.converged, f"static solve did not converge ({sol.report.summary()})")
     sol.beams, sol.joints, sol.clevis_loads, sol.hub_reactions         # the CLI's and the node's results
+    sol.to_dict()                                                      # (hinge and pitch-link states)
     steady = solve_static(system, Inputs(rotor_speed=20.0, load_factor=inputs.load_factor), options)
     _check(steady.report.converged, f"steady solve did not converge ({steady.report.summary()})")
     steady.beams, steady.clevis_loads
@@ -149,6 +159,7 @@ def _runtime_phase(dt: float) -> None:
                       options=TimeOptions(rho_inf=0.5, tolerance=1e-7, convergence="predicted"),
                       static_options=options)
     rt.command_rotor_speed(30.0)
+    rt.command_pitch(0.02, 0.01, -0.01)                                     # the swashplate
     rt.set_load("blade/tip", (0.0, 0.0, 10.0), (0.0, 0.0, 0.0))            # follower
     rt.set_load("blade/node_1/hub_aligned", (0.0, 5.0, 0.0), (0.0, 0.0, 1.0))  # dead
     rt.snapshot()

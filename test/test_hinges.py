@@ -230,3 +230,35 @@ def test_cyclic_pitch_gives_one_per_rev_pitch_in_a_time_run():
     assert abs(A - gain * th1c) < 1e-2 * amp
     assert abs(B - gain * th1s) < 1e-2 * amp
     assert abs(C) < 1e-2 * amp
+
+
+def test_hinged_blade_free_flapping_in_a_time_run():
+    """The rigid blade on a flap hinge at e = 0.1 (20 rad/s), released from
+    the steady state under a 2 N tip force that is removed over the first
+    step: it flaps freely about the hinge at the modal frequency
+    nu = sqrt(1 + 3 e / (2 (1 - e))) per rev; the mean period between the
+    hinge angle's zero crossings over three cycles matches it within 0.5 %
+    (100 steps per rev, rho_inf = 1: no numerical damping of the flap
+    motion; period error of the midpoint rule ~(omega dt)^2/12 = 5e-4)."""
+    from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
+    e = 0.1
+    nu = np.sqrt(1.0 + 1.5 * e / (1.0 - e))
+    sys_ = _hinged_blade(e, (0.0, 1.0, 0.0))
+    tip = PointLoad("blade", 24, np.array([0.0, 0.0, 2.0]), np.zeros(3), False)
+    integ = Integrator.from_steady(sys_, Inputs(rotor_speed=OMEGA), [tip], TimeOptions(rho_inf=1.0))
+    beta0 = sys_.hinge_states(integ.x, q_ref=integ.q_ref)["hinge"][0]
+    assert abs(beta0) > 1e-4
+    dt = 2 * np.pi / OMEGA / 100
+    integ.step(dt, loads=[PointLoad("blade", 24, np.zeros(3), np.zeros(3), False)])
+    t, beta = [], []
+    for _ in range(int(3.5 * 100 / nu)):
+        integ.step(dt)
+        t.append(integ.t)
+        beta.append(sys_.hinge_states(integ.x, integ.xdot, integ.q_ref)["hinge"][0])
+    t, beta = np.array(t), np.array(beta)
+    k = np.where(np.sign(beta[1:]) != np.sign(beta[:-1]))[0]
+    tz = t[k] - beta[k] * (t[k + 1] - t[k]) / (beta[k + 1] - beta[k])
+    assert len(tz) >= 6
+    period = 2 * np.mean(np.diff(tz))
+    assert period == pytest.approx(2 * np.pi / (nu * OMEGA), rel=5e-3)
+    assert np.abs(beta).max() == pytest.approx(abs(beta0), rel=2e-2)        # undamped: the amplitude stays

@@ -587,9 +587,15 @@ def _one_line(text) -> str:
     return " ".join(str(text).split())
 
 
+def _short_path(p: str) -> str:
+    """A path for a one-line message: a very long one (e.g. an `extends`
+    value of thousands of characters) keeps its start and end."""
+    return p if len(p) <= 300 else f"{p[:120]}...({len(p)} characters)...{p[-120:]}"
+
+
 def _read_text(path: Path) -> str:
     """The UTF-8 text of a regular file of at most ``MAX_FILE_BYTES``."""
-    p = str(path)
+    p = _short_path(str(path))
     try:
         st = path.stat()
         if not stat.S_ISREG(st.st_mode):

@@ -73,11 +73,14 @@ _WRENCH = ("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")
 
 def quantity_name(probe_name: str) -> str:
     """Column stem of a ``Probe`` quantity: ``tip/blade/z`` -> ``tip_blade_uz_m``,
-    ``clevis/blade/fz`` -> ``clevis_blade_fz_N``, ``hub/flexbeam_1/my`` -> ``hub_flexbeam_1_my_Nm``."""
+    ``clevis/blade/fz`` -> ``clevis_blade_fz_N``, ``hub/flexbeam_1/my`` -> ``hub_flexbeam_1_my_Nm``,
+    ``hinge/flap/angle`` -> ``hinge_flap_angle_rad``, ``pitch_link/pl/tension`` -> ``pitch_link_pl_tension_N``."""
     group, beam, comp = probe_name.split("/")
     if group == "tip":
         return f"tip_{beam}_u{comp}_m"
-    return f"{group}_{beam}_{comp}_{'N' if comp.startswith('f') else 'Nm'}"
+    if comp in ("angle", "command"):
+        return f"{group}_{beam}_{comp}_rad"
+    return f"{group}_{beam}_{comp}_{'N' if comp.startswith('f') or comp == 'tension' else 'Nm'}"
 
 
 def steady_scalars(sol) -> dict:
