@@ -262,3 +262,92 @@ def test_hinged_blade_free_flapping_in_a_time_run():
     period = 2 * np.mean(np.diff(tz))
     assert period == pytest.approx(2 * np.pi / (nu * OMEGA), rel=5e-3)
     assert np.abs(beta).max() == pytest.approx(abs(beta0), rel=2e-2)        # undamped: the amplitude stays
+
+
+# ----------------------------------------------------------------- model files, CLI
+HINGED_YAML = """
+name: hinged
+rotor: {rotor_speed: 20.0}
+beams:
+  - name: arm
+    geometry: {keypoints: [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]], elements: 2, twist: [0.0, 1.5707963267948966]}
+    section: {EA: 1.0e10, GJ: 1.0e6, EI_flap: 1.0e6, EI_lag: 1.0e6, mass_per_length: 1.0}
+    start: clamped
+  - name: blade
+    geometry: {keypoints: [[0.1, 0.0, 0.0], [1.0, 0.0, 0.0]], elements: 12}
+    section: {EA: 1.0e10, GJ: 1.0e6, EI_flap: 1.0e6, EI_lag: 1.0e6, mass_per_length: 1.0}
+hinges:
+  - {name: flap, slave: {beam: blade, at: start}, master: {beam: arm, at: end}, axis: [0.0, 0.0, 1.0],
+     axis_frame: section}
+"""
+
+
+def test_hinge_from_a_model_file_matches_the_hub_hinge(tmp_path):
+    """A hinge between two beams, its axis given in the master's section
+    axes (the arm is twisted by 90 deg at its tip: section z = hub -y there,
+    a flap hinge), at the tip of a rigid 0.1 m arm: the same flap frequency as the hub hinge
+    at e = 0.1 (0.5 %, ``test_flap_hinge_offset_frequency``)."""
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    p = tmp_path / "hinged.yaml"
+    p.write_text(HINGED_YAML)
+    system, inputs, options = build_system(load_config(p))
+    assert np.allclose(np.abs(system.hinges[0].axis), [0.0, 1.0, 0.0])
+    mode = modal_analysis(system, solve_static(system, inputs, options), n_modes=2).modes[0]
+    nu2 = 1.0 + 1.5 * 0.1 / 0.9
+    assert mode.frequency_hz * 2 * np.pi / 20.0 == pytest.approx(np.sqrt(nu2), rel=5e-3)
+
+
+@pytest.mark.parametrize("edit,field", [
+    (lambda d: d["hinges"][0].update(axis=[0.0, 0.0, 0.0]), "hinges[0].axis"),
+    (lambda d: d["hinges"][0].update(stiffness=-1.0), "hinges[0].stiffness"),
+    (lambda d: d["hinges"][0].update(master={"beam": "blade", "at": 3}), "hinges[0].master"),
+    (lambda d: d["hinges"][0].update(name="hub/arm"), "hinges[0].name"),
+    (lambda d: d.update(pitch_links=[{"name": "pl", "horn": {"beam": "blade", "at": 0}, "horn_arm": [0, 0.1, 0],
+                                      "swashplate": {"radius": 0.5, "height": 0.0}, "stiffness": 1e5}]),
+     "pitch_links[0].swashplate"),
+    (lambda d: d.update(pitch_links=[{"name": "pl", "horn": {"beam": "blade", "at": 0}, "horn_arm": [0, 0.1, 0],
+                                      "swashplate": {"radius": 0.1, "height": -0.2}, "stiffness": 0.0}]),
+     "pitch_links[0].stiffness"),
+])
+def test_bad_hinge_or_pitch_link_is_one_config_error(tmp_path, edit, field):
+    """Bad entries give one ConfigError naming the file and the field."""
+    import yaml
+    from bearingless_ros.configuration.model_config import ConfigError, build_system, load_config
+    d = yaml.safe_load(HINGED_YAML)
+    edit(d)
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(ConfigError) as err:
+        build_system(load_config(p))
+    assert field in str(err.value) and "bad.yaml" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_cli_pitch_flags(tmp_path):
+    """``static --collective`` on the shipped BO-105 reports the pitch link
+    and writes its state to the JSON; on a model without pitch links, or
+    beyond 45 deg, it is one error line and exit 2; a scenario `pitch` for
+    such a model is a config error (exit 2)."""
+    import json
+    import subprocess
+    import sys
+    from conftest import ROOT
+
+    def cli(*a):
+        return subprocess.run([sys.executable, "-m", "bearingless_ros", *a], capture_output=True, text=True,
+                              cwd=ROOT)
+    out = tmp_path / "s.json"
+    proc = cli("static", "config/bo105_bmr.yaml", "--collective", "3", "--cyclic-cos", "1", "--json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert "pitch link pitch_link: command 4 deg" in proc.stdout          # 3 + 1 cos(0)
+    d = json.loads(out.read_text())
+    assert d["pitch"]["collective"] == pytest.approx(np.radians(3.0))
+    assert d["pitch_links"]["pitch_link"]["tension"] < 0                # pushes the horn up: compression
+    for args in (("static", "config/three_beam.yaml", "--collective", "3"),
+                 ("static", "config/bo105_bmr.yaml", "--collective", "50")):
+        proc = cli(*args)
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()[-1]) > 0, proc.stderr
+        assert "Traceback" not in proc.stderr
+    scen = tmp_path / "p.yaml"
+    scen.write_text("pitch: [[0.0, 0.01, 0.0, 0.0]]\n")
+    proc = cli("simulate", "config/three_beam.yaml", "--scenario", str(scen), "--dt", "1e-3", "--duration", "0.01")
+    assert proc.returncode == 2 and "pitch" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr

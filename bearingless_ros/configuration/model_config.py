@@ -427,8 +427,9 @@ HINGE = Record(
     doc="Leaves `slave` free to turn relative to `master` (or to the hub when `master` is omitted) "
         "about one axis, against an optional torsional spring and damper; translations and the other "
         "two rotations are tied (3 + 2 Lagrange multipliers). The axis turns with the master's "
-        "section (it is fixed in the hub frame for a hinge to the hub). Its angle, rate and the "
-        "spring-damper moment are reported.",
+        "section (it is fixed in the hub frame for a hinge to the hub). Its angle (slave relative to "
+        "master, right-handed about the axis: [0, -1, 0] makes flap up positive for a blade along hub x), "
+        "rate and the spring-damper moment are reported.",
     fields={
         "name": Text(doc="unique hinge name used in results", pattern=NAME),
         "slave": POINT_REF,
