@@ -58,7 +58,7 @@ def run_loop(sweep, out: Path) -> dict:
     from bearingless_ros.sweeps.case import run_case
     from bearingless_ros.sweeps.store import SweepStore
 
-    times, cpu = [], []
+    times, cpu, thread = [], [], []
     with SweepStore(out) as store:
         t0, c0 = time.perf_counter(), time.process_time()
         for c in sweep.cases:
@@ -68,9 +68,11 @@ def run_loop(sweep, out: Path) -> dict:
             store.save(c, o, "loop", None)
             times.append(time.perf_counter() - t1)
             cpu.append(o["cpu_time_s"])
+            thread.append(o["thread_cpu_s"])
         total = time.perf_counter() - t0
         driver_cpu = time.process_time() - c0
     return {"case_phase_s": total, "median_case_s": statistics.median(times), "case_cpu_s": sum(cpu),
+            "case_thread_cpu_s": sum(thread),
             "process_cpu_s": driver_cpu}
 
 
@@ -83,8 +85,9 @@ def run_dask(sweep, out: Path, workers: int) -> dict:
     res = run_sweep(sweep, out, workers=workers, progress=False, say=lambda line: None)
     wall, driver_cpu = time.perf_counter() - t0, time.process_time() - c0
     assert res.counts["ok"] == len(sweep.cases), res.counts
-    cpu = sum(json.loads(f.read_text())["cpu_time_s"] for f in out.glob("cases/*/record.json"))
-    return {"case_phase_s": res.case_phase_s, "overhead_s": wall - res.case_phase_s, "case_cpu_s": cpu,
+    recs = [json.loads(f.read_text()) for f in out.glob("cases/*/record.json")]
+    return {"case_phase_s": res.case_phase_s, "overhead_s": wall - res.case_phase_s,
+            "case_cpu_s": sum(r["cpu_time_s"] for r in recs), "case_thread_cpu_s": sum(r["thread_cpu_s"] for r in recs),
             "process_cpu_s": driver_cpu}
 
 
@@ -127,7 +130,8 @@ def main() -> None:
             print(f"  {tag:6s}: parallel efficiency on 2 workers {eff * 100:5.1f} % (goal >= 85 %); Dask overhead "
                   f"per case {over * 1e3:+.1f} ms = {over / (t['loop'] / n) * 100:+.1f} % of a case (goal <= 5 %)")
         for k in rows:
-            print(f"  {k:7s} CPU per case in the case {statistics.median(f['case_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms, "
+            print(f"  {k:7s} CPU per case in the case {statistics.median(f['case_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms "
+                  f"(its own thread {statistics.median(f['case_thread_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms), "
                   f"driver process CPU per case {statistics.median(f['process_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms "
                   "(loop: the cases themselves; Dask: client, scheduler and file writes, with start-up)")
         print(f"  cluster start + stop: {statistics.median(f['overhead_s'] for f in rows['dask 1']):.2f} s (1 worker), "

@@ -379,14 +379,16 @@ def _json(data) -> bytes:
         if isinstance(v, (np.floating, np.integer, np.bool_)):
             return v.item()
         raise TypeError(f"not JSON serialisable: {type(v).__name__}")
-    return json.dumps(data, indent=1, default=plain).encode()
+    # compact: an indent makes json use its pure-Python encoder, twice as slow (9.7 vs 4.4 ms for the
+    # 256 kB of a BO-105 modes case, about a tenth of the case)
+    return json.dumps(data, separators=(",", ":"), default=plain).encode()
 
 
 def run_case(task: dict) -> dict:
     """Run one case (a task from ``Case.task``); never raises: a failure
     (solver divergence, any error) is returned as ``status: failed`` with
     a one-line ``error`` and the traceback."""
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0, c0, h0 = time.perf_counter(), time.process_time(), time.thread_time()
     n0 = len(compile_cache.compile_events())
     files: dict[str, bytes] = {}
     row: dict = {}
@@ -403,7 +405,8 @@ def run_case(task: dict) -> dict:
     new = compile_cache.compile_events()[n0:]
     out.update({"status": "failed" if error else "ok", "error": error, "traceback": tb, "results": row,
                 "files": files, "wall_time_s": time.perf_counter() - t0,
-                "cpu_time_s": time.process_time() - c0, "kernel_compiles": len(new),
+                "cpu_time_s": time.process_time() - c0, "thread_cpu_s": time.thread_time() - h0,
+                "kernel_compiles": len(new),
                 "kernel_compile_s": sum(s for _, s in new)})
     return out
 

@@ -157,7 +157,8 @@ displacement maxima and RMS.  `--y` picks columns by shell pattern (`'mode_*_hz'
 | `error` | why a case failed (one line) |
 | `analysis` | `static`, `modes` or `simulate` |
 | `wall_time_s` | time the case took on its worker, s |
-| `cpu_time_s` | CPU time of the worker process during the case, s (below `wall_time_s` when the machine is shared) |
+| `cpu_time_s` | CPU time of the worker process during the case, s, all its threads (Dask's own included; below `wall_time_s` when the machine is shared) |
+| `thread_cpu_s` | CPU time of the thread that ran the case, s (the case alone) |
 | `attempts` | how many runs of the sweep have run this case |
 | `worker` | the Dask worker that ran it |
 | `kernel_compiles` | numba kernels compiled during the case (0 with a warm cache) |

@@ -22,7 +22,7 @@ from pathlib import Path
 __all__ = ["make_report", "Report", "ReportError", "parameters", "default_columns"]
 
 MAX_PANELS = 9
-_META = {"case", "status", "error", "analysis", "wall_time_s", "cpu_time_s", "attempts", "worker", "kernel_compiles", "key",
+_META = {"case", "status", "error", "analysis", "wall_time_s", "cpu_time_s", "thread_cpu_s", "attempts", "worker", "kernel_compiles", "key",
          "result_file", "converged"}
 
 

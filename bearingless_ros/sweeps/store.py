@@ -162,7 +162,7 @@ def table_rows(sweep, records: dict[str, dict]) -> list[dict]:
         files = rec.get("files") or []
         row = {"case": c.name, "status": rec.get("status", "pending"), "error": rec.get("error", ""),
                "analysis": c.analysis["type"], "wall_time_s": rec.get("wall_time_s"),
-               "cpu_time_s": rec.get("cpu_time_s"),
+               "cpu_time_s": rec.get("cpu_time_s"), "thread_cpu_s": rec.get("thread_cpu_s"),
                "attempts": int(rec.get("attempts", 0)), "worker": rec.get("worker", ""),
                "kernel_compiles": rec.get("kernel_compiles"), "key": c.key,
                "result_file": files[0] if files else ""}
