@@ -253,12 +253,16 @@ def test_scheduler_with_two_workers_equals_local_run(tmp_path):
         assert run.returncode == 0, run.stderr
         man = json.loads((remote / "sweep.json").read_text())
         assert man["runs"][-1]["scheduler"] == address and len(man["runs"][-1]["workers"]) == 2
+        # nanny workers run with Dask's MALLOC_TRIM_THRESHOLD_ (8 x the page faults per case): the driver names them
+        assert "2 worker(s) run with MALLOC_TRIM_THRESHOLD_ set" in run.stdout + run.stderr
     finally:
         for p in reversed(procs):
             _stop_group(p)
     local = tmp_path / "local"
-    res = run_sweep(load_sweep(f), local, workers=1, progress=False, say=lambda line: None)
+    said = []
+    res = run_sweep(load_sweep(f), local, workers=1, progress=False, say=said.append)
     assert res.counts["ok"] == 4
+    assert not any("MALLOC_TRIM_THRESHOLD_" in line for line in said)     # the local cluster's workers unset it
     a, b = pd.read_parquet(remote / "cases.parquet"), pd.read_parquet(local / "cases.parquet")
     assert list(a.case) == list(b.case) and list(a.key) == list(b.key) and (a.status == "ok").all()
     results = [c for c in a.columns if c.startswith(("tip_", "clevis_", "hub_"))]

@@ -426,4 +426,4 @@ def prepare_worker(analyses=("static", "modes", "simulate")) -> dict:
     return {"version": bearingless_ros.__version__, "source_digest": compile_cache.source_digest(),
             "cache_dir": str(where) if where else None, "host": socket.gethostname(), "pid": os.getpid(),
             "python": platform.python_version(), "kernels_compiled": compiled, "compile_s": compile_s,
-            "warm_s": time.perf_counter() - t0}
+            "warm_s": time.perf_counter() - t0, "malloc_trim_threshold": os.environ.get("MALLOC_TRIM_THRESHOLD_")}

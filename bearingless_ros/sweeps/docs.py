@@ -106,6 +106,12 @@ cases.
   environment (same version: the driver checks that every worker can run a case before the first
   one).  The model is shipped to the workers as the merged YAML text of each case, and results come
   back to the driver, which writes every file: workers need no disk shared with the driver.
+  A nanny (the default of `dask worker`) sets `MALLOC_TRIM_THRESHOLD_` in its worker, which turns
+  off glibc's adaptive mmap threshold: every large array of a case is then a fresh mmap (about
+  8 x the page faults, 5-20 % more CPU per case here); the driver names such workers.  Start them
+  with `--no-nanny`, or give the worker machines a Dask config file with
+  `distributed: {nanny: {pre-spawn-environ: {MALLOC_TRIM_THRESHOLD_: null}}}`.  The local cluster
+  does the latter itself.
 - Numba kernels: every worker loads them from its machine's package cache
   (`~/.cache/bearingless_ros/numba/`, docs/performance.md "Cold start") before the first case, so
   no case compiles anything; a machine with a cold cache compiles once (about a minute), and the

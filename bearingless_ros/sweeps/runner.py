@@ -166,8 +166,12 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
     _quiet_dask()
     cluster = None
     # no statistical profiler in the workers: it samples every thread's stack every 10 ms, which
-    # made a case cost about 40 % more CPU in a worker than in a plain loop (docs/performance.md)
-    with dask.config.set({"distributed.admin.tick.limit": "30s", "distributed.worker.profile.enabled": False}):
+    # made a case cost about 40 % more CPU in a worker than in a plain loop (docs/performance.md);
+    # and no MALLOC_TRIM_THRESHOLD_ in the workers we start: Dask's nannies set it (to hand freed
+    # memory back), which also switches off glibc's adaptive mmap threshold, so every large numpy
+    # array of a case is a fresh mmap: 5 400 page faults per BO-105 modes case instead of 700
+    with dask.config.set({"distributed.admin.tick.limit": "30s", "distributed.worker.profile.enabled": False,
+                          "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
         if scheduler:
             try:
                 client = Client(scheduler, timeout="10s", set_as_default=False)
@@ -200,6 +204,10 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
             raise
         raise ClusterError(f"a worker cannot run the package's cases ({type(exc).__name__}: {exc}); install "
                            "bearingless_ros (same version) on every worker machine") from None
+    trimmed = sorted(addr for addr, info in infos.items() if info.get("malloc_trim_threshold"))
+    if trimmed:
+        say(f"{len(trimmed)} worker(s) run with MALLOC_TRIM_THRESHOLD_ set (by their nanny): cases there cost "
+            "5-20 % more CPU in page faults; start them with `dask worker --no-nanny` or see docs/sweeps.md")
     for addr, info in sorted(infos.items()):
         if info["kernels_compiled"]:
             say(f"worker {addr}: compiled {info['kernels_compiled']} kernel(s) in {info['compile_s']:.0f} s "
