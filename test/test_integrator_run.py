@@ -199,3 +199,67 @@ def test_momenta_first_and_zero_free_factors_solve_exactly(config):
     _refactored_solves_like_superlu(system, base, lu, rng, 0.1)
     with pytest.raises(ValueError):
         SparseLU(A0, keep=keep[:-1])
+
+
+def test_block_inverse_of_the_momenta_is_exact():
+    """``D^-1`` of a permuted block-diagonal matrix (the element momenta's
+    6 x 6 blocks) from its dense blocks: ``D^-1 D = I`` to 1e-12
+    (reference: the identity); a wider block than allowed or a singular
+    one gives None (the Schur complement then solves with D as a whole)."""
+    from bearingless_ros.analyses.sparse_lu import _block_inverse
+
+    rng = np.random.default_rng(3)
+    blocks = [rng.normal(size=(6, 6)) + 6 * np.eye(6) for _ in range(30)] + [rng.normal(size=(3, 3)) + 3 * np.eye(3)]
+    D = sp.block_diag(blocks).tocsc()
+    p = rng.permutation(D.shape[0])
+    D = D[p][:, p].tocsc()
+    Di = _block_inverse(D)
+    assert Di is not None
+    assert np.abs((Di @ D).toarray() - np.eye(D.shape[0])).max() < 1e-12
+    assert _block_inverse(D, largest=5) is None
+    S = D.tolil()
+    S[p[0], :] = 0.0
+    assert _block_inverse(S.tocsc()) is None
+
+
+def test_a_new_follower_target_keeps_the_ordering():
+    """A stack's first load on a new follower target changes the Jacobian's
+    pattern (the load turns with its section): the integrator factors the
+    new pattern once in the ordering chosen for the system (SparseLU is
+    built once, not once per candidate ordering: the search cost 1.9 s per
+    blade of the BO-105 in the node), and the steps after it equal those of
+    an integrator that had the target from the start (1e-9 relative on the
+    state; both meet the 1e-10 tolerance)."""
+    import bearingless_ros.analyses.dynamics as dyn
+
+    system, _, so = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    tip = system.beams[system.beam_index["blade"]].n_elements
+    start = [PointLoad("blade", tip, np.array([0.0, 0.0, 100.0]))]
+    new = start + [PointLoad("flexbeam_1", 6, np.array([0.0, 0.0, 20.0]), follower=True)]
+    opts = TimeOptions(tolerance=1e-10)
+    base = Integrator.from_steady(system, Inputs(OMEGA), loads=start, static_options=so)
+    it = Integrator(system, base.x, base.xdot, base.q_ref, base.inputs, loads=start, options=opts)
+    it.run(DT, 3)
+    ordering = dyn._ORDERINGS[system][1]
+    version = system.pattern_version
+    built = []
+    init = SparseLU.__init__
+
+    def counting(self, *a, **k):
+        built.append(k.get("permc_spec", a[2] if len(a) > 2 else "COLAMD"))
+        init(self, *a, **k)
+
+    SparseLU.__init__ = counting
+    try:
+        it.run(DT, 5, loads=new)
+    finally:
+        SparseLU.__init__ = init
+    assert system.pattern_version != version               # the target did change the pattern
+    assert len(built) == it.last_report.factorizations >= 1 and dyn._ORDERINGS[system][1] == ordering
+    assert built[0] == ordering[1]
+    # the same steps by an integrator built with the new target from the start of them
+    ref_sys, _, _ = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    ref = Integrator(ref_sys, base.x, base.xdot, base.q_ref, base.inputs, loads=start, options=opts)
+    ref.run(DT, 3)
+    ref.run(DT, 5, loads=new)
+    assert np.abs(it.x - ref.x).max() <= 1e-9 * np.abs(ref.x).max()

@@ -152,7 +152,7 @@ def _values(ld: PointLoad) -> np.ndarray:
     return v
 
 
-# The factor ordering chosen for a system's pattern (``SparseLU.sparsest``), shared by all
+# The factor ordering chosen for a system (``SparseLU.sparsest``, on its first pattern), shared by all
 # its integrators: system -> (pattern version, ordering)
 _ORDERINGS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
@@ -543,10 +543,13 @@ class Integrator:
         asm.assemble(xa, xda, w0 + af * (w1 - w0), 1.0, R0, self.q_ref, True, P, res, jx, jxd, xe, xde, r,
                      sys_._vals_x, sys_._vals_xd)
         # without the model's identically zero entries, in the ordering (momenta first or not,
-        # COLAMD or minimum degree) that gives the sparsest factors, chosen once per pattern:
-        # a third fewer entries than COLAMD on the whole pattern for the BO-105 (docs/performance.md)
+        # COLAMD or minimum degree) that gives the sparsest factors, chosen once per system:
+        # a third fewer entries than COLAMD on the whole pattern for the BO-105 (docs/performance.md).
+        # A later pattern of the same system (a stack's first load on a new follower target adds
+        # a few entries) keeps the choice: the search is four factorisations, ~0.1 s on the BO-105,
+        # that a running node must not spend per new target
         known = _ORDERINGS.get(sys_)
-        ordering = known[1] if known is not None and known[0] == sys_.pattern_version else None
+        ordering = known[1] if known is not None else None
         lu = SparseLU.sparsest(sys_.csc(af * sys_._vals_x + c * sys_._vals_xd), first=sys_.momentum_pairs,
                                keep=keep, ordering=ordering)
         _ORDERINGS[sys_] = (sys_.pattern_version, lu.ordering)

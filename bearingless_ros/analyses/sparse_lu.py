@@ -60,7 +60,7 @@ class SparseLU:
     """
 
     def __init__(self, matrix, first: tuple[np.ndarray, np.ndarray] | None = None,
-                 permc_spec: str = "COLAMD", keep: np.ndarray | None = None) -> None:
+                 permc_spec: str = "COLAMD", keep: np.ndarray | None = None, _schur=None) -> None:
         A = matrix.tocsc()
         if keep is not None and not A.has_sorted_indices:
             raise ValueError("keep refers to a CSC matrix with sorted indices")
@@ -70,7 +70,9 @@ class SparseLU:
         elif len(keep) != A.nnz:
             raise ValueError(f"keep has {len(keep)} entries for a matrix of {A.nnz} stored entries")
         n = self.n = matrix.shape[0]
-        orders = _first_then_superlu(A, first, permc_spec) if first is not None else None
+        if first is not None and _schur is None:
+            _schur = _schur_complement(A, first)
+        orders = _order_with_schur(n, _schur, permc_spec, A.nnz) if first is not None else None
         if orders is None:
             lu = splu(A, permc_spec=permc_spec)
             perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
@@ -105,20 +107,32 @@ class SparseLU:
 
     @classmethod
     def sparsest(cls, matrix, first: tuple[np.ndarray, np.ndarray] | None = None,
-                 keep: np.ndarray | None = None, ordering: tuple | None = None) -> "SparseLU":
+                 keep: np.ndarray | None = None, ordering: tuple | None = None, _only=None) -> "SparseLU":
         """The factors with the fewest entries among the orderings
         (momenta-first or not) x (COLAMD, minimum degree on A + A^T): which
         one wins depends on the model (the BO-105 wants the momenta first,
         a small rotor or the three-beam frame do not; docs/performance.md).
-        ``ordering`` (``.ordering`` of an earlier result) skips the search."""
-        candidates = [ordering] if ordering is not None else [
-            (f, spec) for f in ((False, True) if first is not None else (False,))
-            for spec in ("COLAMD", "MMD_AT_PLUS_A")]
+        ``ordering`` (``.ordering`` of an earlier result) skips the search
+        (which is made after all if that ordering fails on this matrix)."""
+        every = [(f, spec) for f in ((False, True) if first is not None else (False,))
+                 for spec in ("COLAMD", "MMD_AT_PLUS_A")]
+        if ordering is not None:
+            try:
+                return cls.sparsest(matrix, first if ordering[0] else None, keep, None, _only=[tuple(ordering)])
+            except RuntimeError:
+                pass
+        candidates = _only if _only is not None else every
         best = None
         error = None
+        schur = None
+        if first is not None and any(f for f, _ in candidates):
+            A = matrix.tocsc()
+            A.sort_indices()
+            schur = _schur_complement(A, first)        # once for both orderings of it
         for use_first, spec in candidates:
             try:
-                lu = cls(matrix, first=first if use_first else None, permc_spec=spec, keep=keep)
+                lu = cls(matrix, first=first if use_first else None, permc_spec=spec, keep=keep,
+                         _schur=schur if use_first else None)
             except RuntimeError as exc:          # a singular candidate: the others may do
                 error = exc
                 continue
@@ -142,15 +156,11 @@ class SparseLU:
         return out
 
 
-def _first_then_superlu(A, first, permc_spec):
-    """Row and column orders (original index -> position) that eliminate
-    the paired rows/columns ``first`` before everything else, the rest in
-    SuperLU's order for the Schur complement ``S = A_RC - A_RE D^-1 A_EC``
-    (``D = A[first rows, first cols]``): factoring ``A`` in that order is
-    exactly factoring ``D`` and then ``S``, whose factors are much sparser
-    than those of ``A`` when ``D`` is (block) diagonal.  ``None`` when ``D``
-    is singular (the caller then orders ``A`` as a whole).  Also returns a
-    capacity hint for the factors' structure."""
+def _schur_complement(A, first):
+    """``(rE, cE, R, C, S)``: the paired rows/columns ``first`` to eliminate
+    before everything else, the rest ``R``, ``C``, and the Schur complement
+    ``S = A_RC - A_RE D^-1 A_EC`` (``D = A[first rows, first cols]``);
+    ``None`` when ``D`` is singular or the pairs do not leave a square rest."""
     rE, cE = (np.asarray(v, dtype=np.int64) for v in first)
     n = A.shape[0]
     nE = len(rE)
@@ -160,14 +170,37 @@ def _first_then_superlu(A, first, permc_spec):
         return None
     Ar = A.tocsr()
     D = Ar[rE][:, cE].tocsc()
-    try:
-        DiAEC = splu(D, permc_spec="NATURAL", diag_pivot_thresh=1.0).solve(Ar[rE][:, C].toarray())
-    except RuntimeError:                       # singular D
+    Di = _block_inverse(D)
+    AEC = Ar[rE][:, C]
+    if Di is not None:                         # D block diagonal (the element momenta): D^-1 A_EC stays sparse
+        DiAEC = (Di @ AEC.tocsc()).tocsr()
+        finite = np.all(np.isfinite(DiAEC.data))
+    else:
+        try:
+            DiAEC = splu(D, permc_spec="NATURAL", diag_pivot_thresh=1.0).solve(AEC.toarray())
+        except RuntimeError:                   # singular D
+            return None
+        finite = np.all(np.isfinite(DiAEC))
+        DiAEC = sp.csr_matrix(DiAEC)
+    if not finite:
         return None
-    if not np.all(np.isfinite(DiAEC)):
-        return None
-    S = (Ar[R][:, C] - Ar[R][:, cE] @ sp.csr_matrix(DiAEC)).tocsc()
+    S = (Ar[R][:, C] - Ar[R][:, cE] @ DiAEC).tocsc()
     S.sort_indices()
+    return rE, cE, R, C, S
+
+
+def _order_with_schur(n, schur, permc_spec, nnz_a):
+    """Row and column orders (original index -> position) that eliminate
+    the paired rows/columns first (``_schur_complement``), the rest in
+    SuperLU's order for the Schur complement: factoring ``A`` in that order
+    is exactly factoring ``D`` and then ``S``, whose factors are much
+    sparser than those of ``A`` when ``D`` is (block) diagonal.  ``None``
+    when there is no usable Schur complement (the caller then orders ``A``
+    as a whole).  Also returns a capacity hint for the factors' structure."""
+    if schur is None:
+        return None
+    rE, cE, R, C, S = schur
+    nE = len(rE)
     try:
         lus = splu(S, permc_spec=permc_spec)
     except RuntimeError:
@@ -178,7 +211,41 @@ def _first_then_superlu(A, first, permc_spec):
     perm_c[cE] = np.arange(nE)
     perm_r[R] = nE + lus.perm_r
     perm_c[C] = nE + lus.perm_c
-    return perm_r, perm_c, 2 * (lus.L.nnz + lus.U.nnz + 2 * A.nnz) + n
+    return perm_r, perm_c, 2 * (lus.L.nnz + lus.U.nnz + 2 * nnz_a) + n
+
+
+def _block_inverse(D, largest: int = 64):
+    """``D^-1`` as a sparse matrix when ``D`` is block diagonal up to a
+    permutation (the blocks are the connected components of its pattern, at
+    most ``largest`` wide), each block inverted densely; ``None`` when a
+    block is wider or singular (the caller then solves with ``D`` as a
+    whole).  For the element momenta (6 x 6 per element) this is the exact
+    inverse at a few microseconds per block, where a SuperLU solve with the
+    dense right-hand side ``A_EC`` took 0.8 s on the BO-105."""
+    from scipy.sparse.csgraph import connected_components
+
+    n = D.shape[0]
+    pat = D.copy()
+    pat.data = np.ones_like(pat.data)
+    k, label = connected_components(pat + pat.T, directed=False)
+    order = np.argsort(label, kind="stable")
+    bounds = np.searchsorted(label[order], np.arange(k + 1))
+    if np.max(np.diff(bounds)) > largest:
+        return None
+    Dd = D.toarray() if n <= 4000 else None
+    rows, cols, vals = [], [], []
+    sizes = np.diff(bounds)
+    for m in np.unique(sizes):                      # blocks of one size inverted together
+        idx = np.stack([order[bounds[b]:bounds[b + 1]] for b in np.flatnonzero(sizes == m)])   # (k, m)
+        blk = (Dd[idx[:, :, None], idx[:, None, :]] if Dd is not None
+               else np.stack([D.tocsr()[i][:, i].toarray() for i in idx]))
+        if not np.all(np.isfinite(blk)) or np.any(np.linalg.cond(blk) > 1e14):
+            return None
+        inv = np.linalg.inv(blk)
+        rows.append(np.repeat(idx, m, axis=1).ravel())
+        cols.append(np.tile(idx, (1, m)).ravel())
+        vals.append(inv.ravel())
+    return sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
 
 
 @njit(cache=True, nogil=True)
