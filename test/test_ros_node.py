@@ -734,3 +734,46 @@ def test_solver_trouble_never_kills_the_node(tmp_path):
     assert code == 0, stderr
     assert "Traceback" not in stderr
     assert "load blade/tip/hub_aligned F [0.0, 0.0, 20.0] N" in out, out       # the load before it, in effect
+
+
+def test_a_node_that_cannot_keep_up_says_so_and_where_the_time_went(tmp_path):
+    """Paced at 30 x real time, the BO-105/BMR (about 5 x real time on one
+    core here) cannot keep up: /diagnostics reports WARN "lagging", late
+    publish cycles, the maximum lag, and the forensics of the latest cycle
+    (reference: the node's own figures, consistent among themselves): it was
+    published no later than the maximum lag, its ticks' parts (inputs,
+    stepping, publishing) add up to no more than the tick, and stepping took
+    a part of it.  The exit summary repeats the line."""
+    import re
+
+    domain = next(_DOMAINS)
+    proc = start_node(domain, f"config_file:={ROOT / 'config' / 'bo105_bmr.yaml'}", "pacing:=30.0",
+                      "initial_rotor_speed:=44.506", "rotor_speed_command:=44.506", "duration:=20.0",
+                      "diagnostics_rate:=20.0")
+    peer = Peer(domain)
+    try:
+        peer.sub("/diagnostics", DiagnosticArray)
+        assert peer.spin(180.0, lambda: any("lagging" in d.status[0].message for d in peer.msgs["/diagnostics"])
+                         or proc.poll() is not None)
+        last = next(d for d in reversed(peer.msgs["/diagnostics"]) if "lagging" in d.status[0].message)
+        values = {kv.key: kv.value for kv in last.status[0].values}
+    finally:
+        peer.close()
+        code, out, err = _finish(proc, timeout=120.0)
+    assert code == 0 and "Traceback" not in err, err[-2000:]
+    assert last.status[0].level == b"\x01" or last.status[0].level == 1
+    assert int(values["late_publish_cycles"]) > 0 and float(values["max_lag_s"]) > 0.01
+    line = values["worst_late_cycle"]
+    m = re.match(r"published ([\d.]+) ms after its time \(t = [\d.e+-]+ s\): ([\d.]+) ms of wall time between the "
+                 r"timer tick before and this one \(([\d.]+) ms of it taking inputs\); this tick until then: "
+                 r"inputs ([\d.]+) ms, stepping ([\d.]+) ms, publishing ([\d.]+) ms; the tick before: (.*)$", line)
+    assert m, line
+    lag, gap, between, inputs, stepping, publishing = (float(v) for v in m.groups()[:6])
+    assert lag <= float(values["max_lag_s"]) * 1e3 + 0.1, (line, values["max_lag_s"])
+    assert 0.0 <= between <= gap + 0.1, line
+    before = {k: float(v) for k, v in re.findall(r"(\w+) ([\d.]+) ms", m.group(7))}
+    if before:                                   # "none" when the late cycle was the first tick's
+        assert set(before) == {"inputs", "stepping", "publishing", "total"}, m.group(7)
+        assert before["inputs"] + before["stepping"] + before["publishing"] <= before["total"] + 0.3
+    assert max(before.get("stepping", 0.0), stepping) > 0.5, line       # a BO-105 batch takes milliseconds
+    assert "late publish cycle(s); the latest published" in out

@@ -198,6 +198,11 @@ class RotorNode(Node):
         self._max_lag = 0.0
         self._max_lag_at = 0.0
         self._late_cycles = 0
+        # forensics of the latest-published cycle: where the wall time went around it
+        self._worst_late: dict | None = None
+        self._tick_end: float | None = None                  # wall time the previous timer tick ended
+        self._prev_parts: dict = {}
+        self._between = 0.0                                  # wall s taking inputs between ticks
         self._wall0 = time.monotonic()
         self._spinning = False
         self._epoch = 0.0 if (p["publish_clock"] or self.use_sim_time) else time.time()
@@ -262,8 +267,10 @@ class RotorNode(Node):
                 self._record(full, data, wire.stamp_ns(self._stamp_seconds()) if stamp is None else stamp)
 
         def on_arrival(data):
+            w0 = time.monotonic()
             on_bytes(data)
             self._drain(self._arrival_budget())
+            self._between += time.monotonic() - w0
 
         sub = self.create_subscription(msg_type, name, on_arrival, self.qos_in, raw=True)
         self._inputs.append((sub, on_bytes))
@@ -487,7 +494,11 @@ class RotorNode(Node):
         duration = self.p["duration"]
         if duration > 0:
             target = min(target, duration)
-        budget_end = time.monotonic() + 0.02           # stay responsive to callbacks
+        tick0 = time.monotonic()
+        parts = {"inputs": 0.0, "stepping": 0.0, "publishing": 0.0}
+        gap = tick0 - self._tick_end if self._tick_end is not None else 0.0
+        between, self._between = self._between, 0.0
+        budget_end = tick0 + 0.02                       # stay responsive to callbacks
         retry = time.monotonic() - self._last_retry > 0.5
         period = 1.0 / self.p["publish_rate"]
         # Paced by the wall clock, the node steps a whole publish period ahead
@@ -499,16 +510,25 @@ class RotorNode(Node):
         ahead = math.isfinite(target) and not self.use_sim_time
         half = 0.5 * self.runtime.dt
         while time.monotonic() < budget_end:
+            w0 = time.monotonic()
             self._drain(self._input_budget(target, period))   # every input that arrived is used by the next step
+            parts["inputs"] += time.monotonic() - w0
             target = self._refresh_target(target, duration)
             if self.runtime.time + half >= self._next_pub:          # the state of the next slot is there
                 if ahead and target + half < self._next_pub:
                     break                                # hold it until its time
+                w0 = time.monotonic()
                 self._publish_all()
+                parts["publishing"] += time.monotonic() - w0
                 if math.isfinite(target):
-                    behind = self._note_lag(self._target_time())
+                    now = self._target_time()
+                    behind = self._note_lag(min(now, duration) if duration > 0 else now)
                     if behind > period:
                         self._late_cycles += 1          # published more than a period after its time
+                        if self._worst_late is None or behind > self._worst_late["lag_s"]:
+                            self._worst_late = {"lag_s": behind, "at_s": self.runtime.time, "gap_s": gap,
+                                                "between_s": between, "tick": dict(parts),
+                                                "tick_s": time.monotonic() - tick0, "previous": self._prev_parts}
                 self._next_pub = self._next_slot(self._next_pub, period)
                 continue
             t_next = self._next_pub if ahead else min(target, self._next_pub)
@@ -519,6 +539,7 @@ class RotorNode(Node):
             w0 = time.monotonic()
             steps = self.runtime.advance(t_next, max_steps=200, retry=retry)
             self._stepping_wall += time.monotonic() - w0
+            parts["stepping"] += time.monotonic() - w0
             if retry:
                 self._last_retry = time.monotonic()
                 retry = False
@@ -543,6 +564,27 @@ class RotorNode(Node):
                 self._publish_all()
             self._publish_diagnostics()
             self.done = True
+        self._tick_end = time.monotonic()
+        parts["total"] = self._tick_end - tick0
+        self._prev_parts = parts
+
+    def worst_late_cycle(self) -> str:
+        """Where the wall time went around the cycle published latest after
+        its time (empty when none was late): the wall time since the timer
+        tick before, inputs taken between ticks, and the parts of the tick
+        that published it and of the one before."""
+        w = self._worst_late
+        if w is None:
+            return ""
+
+        def ms(v):
+            return f"{v * 1e3:.1f} ms"
+
+        def tick(d):
+            return ", ".join(f"{k} {ms(v)}" for k, v in d.items()) or "none"
+        return (f"published {ms(w['lag_s'])} after its time (t = {w['at_s']:.6g} s): {ms(w['gap_s'])} of wall time "
+                f"between the timer tick before and this one ({ms(w['between_s'])} of it taking inputs); "
+                f"this tick until then: {tick(w['tick'])}; the tick before: {tick(w['previous'])}")
 
     # ------------------------------------------------------------------ outputs
     def _publish_all(self) -> None:
@@ -643,6 +685,7 @@ class RotorNode(Node):
             "stepping_real_time_factor": float(self.runtime.time / self._stepping_wall) if self._stepping_wall else 0.0,
             "lag_s": float(self._lag), "max_lag_s": float(self._max_lag),
             "max_lag_at_simulated_s": float(self._max_lag_at), "late_publish_cycles": self._late_cycles,
+            "worst_late_cycle": self.worst_late_cycle(),
             "received_inputs": received, "received_load": self.received["load"],
             "received_rotor_speed": self.received["rotor_speed"], "input_overload_batches": self._overloads,
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
@@ -677,6 +720,8 @@ class RotorNode(Node):
                 f, m = ld.force, ld.moment
                 lines.append(f"  clevis/{name:10s} F [{f[0]: .4e}, {f[1]: .4e}, {f[2]: .4e}] N  "
                              f"M [{m[0]: .4e}, {m[1]: .4e}, {m[2]: .4e}] N m")
+        if self._worst_late is not None:
+            lines.append(f"  {self._late_cycles} late publish cycle(s); the latest {self.worst_late_cycle()}")
         st = self.runtime.status
         lines.append(f"  inputs: {sum(self.received.values())} received ({self.received['load']} load, "
                      f"{self.received['rotor_speed']} rotor_speed), {st.applied_inputs} loads applied, "
