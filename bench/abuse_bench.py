@@ -108,6 +108,7 @@ def run(rate: float, seconds: float, domain: int) -> dict:
             "max_lag_in_flood_s": max(lag_in_flood) if lag_in_flood else math.nan,
             "median_lag_in_flood_s": float(np.median(lag_in_flood)) if lag_in_flood else math.nan,
             "max_lag_s": float(last["max_lag_s"]), "late_publish_cycles": int(last["late_publish_cycles"]),
+            "worst_late_cycle": last.get("worst_late_cycle", ""),
             "input_overload_batches": int(last["input_overload_batches"]),
             "loads_sent": sent["load"], "loads_received": int(last["received_load"]),
             "speeds_sent": sent["rotor_speed"], "speeds_received": int(last["received_rotor_speed"]),

@@ -116,6 +116,7 @@ def run(duration: float, warmup: float, sample: float = 5.0, record_max_bytes: i
     row.update({"max_lag_s": float(last.get("max_lag_s", "nan")),
                 "max_lag_at_simulated_s": float(last.get("max_lag_at_simulated_s", "nan")),
                 "late_publish_cycles": int(last.get("late_publish_cycles", -1)),
+                "worst_late_cycle": last.get("worst_late_cycle", ""),
                 "max_lag_after_warmup_s": float(after[:, 2].max()) if len(after) else float("nan"),
                 "real_time_factor": float(last.get("real_time_factor", "nan")),
                 "loads_sent": sent, "loads_received": int(last.get("received_load", -1)),

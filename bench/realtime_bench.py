@@ -158,6 +158,7 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20) ->
         "lag_end_s": float(diag.get("lag_s", "nan")), "max_lag_s": float(diag.get("max_lag_s", "nan")),
         "max_lag_at_simulated_s": float(diag.get("max_lag_at_simulated_s", "nan")),
         "late_publish_cycles": int(diag.get("late_publish_cycles", -1)),
+        "worst_late_cycle": diag.get("worst_late_cycle", ""),
         "real_time_factor": float(diag.get("real_time_factor", "nan")),
         "stepping_real_time_factor": float(diag.get("stepping_real_time_factor", "nan")),
         "min_rate_per_topic_hz": float(min(rates.values())), "median_rate_per_topic_hz": float(np.median(list(rates.values()))),
@@ -179,4 +180,5 @@ if __name__ == "__main__":
     a = ap.parse_args()
     print(common.machine().replace(", 1 core", ", 2 cores (node and stack share them)"))
     r = run(a.config, a.duration, n_targets=max(1, min(20, a.targets)))
-    common.print_values({k: v for k, v in r.items()})
+    common.print_values({k: v for k, v in r.items() if k != "worst_late_cycle"})
+    print(f"worst late cycle: {r['worst_late_cycle'] or 'none'}")
