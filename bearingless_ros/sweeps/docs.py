@@ -106,6 +106,12 @@ cases.
   environment (same version: the driver checks that every worker can run a case before the first
   one).  The model is shipped to the workers as the merged YAML text of each case, and results come
   back to the driver, which writes every file: workers need no disk shared with the driver.
+  A nanny (the default of `dask worker`) sets `MALLOC_TRIM_THRESHOLD_` in its worker, which turns
+  off glibc's adaptive mmap threshold: every large array of a case is then a fresh mmap (about
+  8 x the page faults, 5-20 % more CPU per case here); the driver names such workers.  Start them
+  with `--no-nanny`, or give the worker machines a Dask config file with
+  `distributed: {nanny: {pre-spawn-environ: {MALLOC_TRIM_THRESHOLD_: null}}}`.  The local cluster
+  does the latter itself.
 - Numba kernels: every worker loads them from its machine's package cache
   (`~/.cache/bearingless_ros/numba/`, docs/performance.md "Cold start") before the first case, so
   no case compiles anything; a machine with a cold cache compiles once (about a minute), and the
@@ -157,7 +163,8 @@ displacement maxima and RMS.  `--y` picks columns by shell pattern (`'mode_*_hz'
 | `error` | why a case failed (one line) |
 | `analysis` | `static`, `modes` or `simulate` |
 | `wall_time_s` | time the case took on its worker, s |
-| `cpu_time_s` | CPU time of the worker process during the case, s (below `wall_time_s` when the machine is shared) |
+| `cpu_time_s` | CPU time of the worker process during the case, s, all its threads (Dask's own included; below `wall_time_s` when the machine is shared) |
+| `thread_cpu_s` | CPU time of the thread that ran the case, s (the case alone) |
 | `attempts` | how many runs of the sweep have run this case |
 | `worker` | the Dask worker that ran it |
 | `kernel_compiles` | numba kernels compiled during the case (0 with a warm cache) |
