@@ -2,9 +2,10 @@
 
 Reference for the Jacobian: central finite differences of the residual
 (step 1e-6) on random states with every term active (rotation chart, hub
-rotation, gravity, follower loads, full 6x6 compliance and mass, structural
-damping per strain component on all but one element); tolerance
-1e-7 absolute on entries of order 1.
+rotation about any axis, frame angular acceleration of hub motion, gravity,
+follower loads, full 6x6 compliance and mass, structural damping per strain
+component on all but one element); tolerance 1e-7 absolute on entries of
+order 1.
 """
 import numpy as np
 
@@ -24,7 +25,7 @@ def _random_case(rng, n=6):
                 m_follower=r(n, 3), first_mass_moment=r(n, 3),
                 R0=np.array([rotation_matrix(r(3)) for _ in range(n)]),      # one chart per element
                 omega=r(3), gravity=r(3),
-                damping=np.abs(r(n, 6)) * 0.2)
+                damping=np.abs(r(n, 6)) * 0.2, alpha=r(3))
     args["damping"][0] = 0.0             # one undamped element (the skipped path)
     args["damping"][1, :3] = 0.0         # moment damping only
     return r(n, 18) * 0.5, r(n, 18) * 0.5, args
@@ -37,7 +38,7 @@ def _eval(x, xd, args, jac=False):
                       args["centres"], args["f_dead"], args["m_dead"], args["f_follower"],
                       args["m_follower"], args["first_mass_moment"], args["R0"], args["omega"],
                       args["gravity"], args.get("load_factor", 0.7), jac, res, J, Jd,
-                      args.get("damping", np.zeros((n, 6))))
+                      args.get("damping", np.zeros((n, 6))), args.get("alpha", np.zeros(3)))
     return res, J, Jd
 
 
@@ -56,13 +57,52 @@ def test_jacobian_matches_finite_differences(rng):
     assert np.array_equal(_eval(x, xd, args)[0], res)
 
 
+def test_jacobian_without_frame_acceleration_matches_finite_differences(rng):
+    """The same check with ``alpha`` = 0 (the skipped path of the explicit
+    frame-acceleration term)."""
+    x, xd, args = _random_case(rng)
+    args["alpha"] = np.zeros(3)
+    res, J, _ = _eval(x, xd, args, True)
+    eps = 1e-6
+    for c in range(18):
+        e = np.zeros_like(x)
+        e[:, c] = eps
+        fd_x = (_eval(x + e, xd, args)[0] - _eval(x - e, xd, args)[0]) / (2 * eps)
+        assert np.max(np.abs(J[:, :, c] - fd_x)) < 1e-7, f"d res / d x[{c}]"
+
+
+def test_frame_acceleration_is_the_momentum_rate_at_a_frozen_state(rng):
+    """Reference: the explicit term is ``d/dt(A P)`` of the mass law at a
+    frozen state, i.e. the residual with ``alpha`` equals the residual with
+    ``P_dot, H_dot`` set to ``M d(V, Omega)/d omega . alpha`` (found by
+    central differences of the centre rows in ``omega``, step 1e-6);
+    tolerance 1e-7."""
+    x, xd, args = _random_case(rng)
+    al = args["alpha"]
+    args0 = dict(args, alpha=np.zeros(3), damping=np.zeros_like(args["damping"]))
+    eps = 1e-6
+    rp = _eval(x, xd, dict(args0, omega=args["omega"] + eps * al))[0]
+    rm = _eval(x, xd, dict(args0, omega=args["omega"] - eps * al))[0]
+    # f_P = P - M (V, Omega): d/d omega of -M (V, Omega) along alpha
+    dPH = -(rp[:, 24:30] - rm[:, 24:30]) / (2 * eps)
+    xd2 = xd.copy()
+    xd2[:, 12:18] += dPH
+    ref = _eval(x, xd2, args0)[0]
+    got = _eval(x, xd, dict(args0, alpha=al))[0]
+    assert np.max(np.abs(got - ref)) < 1e-7
+
+
 def test_jacobian_vanishes_outside_declared_pattern(rng):
-    pat = jacobian_pattern()
-    for _ in range(3):
-        x, xd, args = _random_case(rng)
-        _, J, Jd = _eval(x, xd, args, True)
-        assert np.all(J[:, ~pat] == 0.0)
-        assert np.all(Jd[:, ~pat] == 0.0)
+    for accelerating in (True, False):
+        pat = jacobian_pattern(frame_acceleration=accelerating)
+        for _ in range(3):
+            x, xd, args = _random_case(rng)
+            if not accelerating:
+                args["alpha"] = np.zeros(3)
+            _, J, Jd = _eval(x, xd, args, True)
+            assert np.all(J[:, ~pat] == 0.0)
+            assert np.all(Jd[:, ~pat] == 0.0)
+    assert jacobian_pattern(True).sum() > jacobian_pattern().sum()
 
 
 def test_undeformed_curved_twisted_beam_is_at_rest():

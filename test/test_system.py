@@ -5,7 +5,9 @@ support with prescribed motion, follower point loads, a snubber, gravity and
 hub rotation all active, is checked against central finite differences of the
 assembled residual (step 1e-6, tolerance 1e-6 relative to the largest entry);
 likewise with structural damping (scalar and per-component ``mu``) and axial
-dampers between two beams and to the hub.
+dampers between two beams and to the hub, and with hub motion (body rate,
+frame angular acceleration, origin acceleration), steady and time-domain
+forms.
 """
 import numpy as np
 
@@ -64,12 +66,54 @@ def test_damped_assembled_jacobian_matches_finite_differences(rng):
     _check_jacobian(sys_, rng)
 
 
-def _check_jacobian(sys_, rng):
+def test_hub_motion_assembled_jacobian_matches_finite_differences(rng):
+    inp = Inputs(rotor_speed=3.0, load_factor=0.7, hub_velocity=(1.0, -2.0, 0.5), hub_acceleration=(2.0, -1.0, 4.0),
+                 body_rate=(0.4, -0.7, 0.3), body_acceleration=(1.5, 0.8, -0.6))
+    sys_ = _model(damped=True)
+    _check_jacobian(sys_, rng, inp)
+    _check_jacobian(sys_, rng, inp, steady=False)
+
+
+def test_zero_hub_motion_reproduces_the_residual_bit_for_bit(rng):
+    """Reference: the residual and Jacobian without hub-motion inputs (the
+    code path of before hub motion existed); tolerance: exact equality."""
+    sys_ = _model(damped=True)
+    x, xd = rng.normal(size=sys_.n) * 0.2, rng.normal(size=sys_.n) * 0.2
+    q = wm_to_quaternion(rotation_vector_to_wm(np.array([0.2, -0.4, 0.9])))
+    plain = [a.copy() for a in sys_.residual(x, xd, Inputs(3.0, 0.7), q, True)]
+    zero = Inputs(3.0, 0.7, (0.0, 0.0, 0.0), np.zeros(3), [0.0, 0.0, 0.0], (0, 0, 0))
+    for steady in (True, False):
+        got = sys_.residual(x, xd, zero, q, True, steady=steady)
+        for a, b in zip(plain, got):
+            assert np.array_equal(a, b)
+
+
+def test_frame_angular_acceleration_includes_the_turning_spin_axis():
+    """Reference: d/dt (w_b + Omega e3) = alpha_b + Omega w_b x e3 (e3 turns
+    with the body at w_b); exact."""
+    inp = Inputs(rotor_speed=40.0, body_rate=(0.1, -0.2, 0.3), body_acceleration=(1.0, 2.0, 3.0))
+    assert np.allclose(inp.frame_angular_acceleration,
+                       np.array([1.0, 2.0, 3.0]) + 40.0 * np.cross([0.1, -0.2, 0.3], [0, 0, 1]), rtol=0, atol=1e-14)
+    assert np.array_equal(inp.omega, [0.1, -0.2, 40.3])
+    # shaft to hub frame at azimuth psi: v_a = Rz(psi)^T v_shaft
+    psi = 0.7
+    sh = Inputs.from_shaft(40.0, psi, angular_velocity=(0.0, 0.5, 0.0), acceleration=(1.0, 0.0, -2.0))
+    Rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
+    assert np.allclose(sh.body_rate, Rz.T @ [0.0, 0.5, 0.0], atol=1e-15)
+    assert np.allclose(sh.hub_acceleration, Rz.T @ [1.0, 0.0, -2.0], atol=1e-15)
+
+
+def _check_jacobian(sys_, rng, inp=None, steady=True):
     x = rng.normal(size=sys_.n) * 0.2
     xd = rng.normal(size=sys_.n) * 0.2
     q = wm_to_quaternion(rotation_vector_to_wm(np.array([0.2, -0.4, 0.9])))
-    inp = Inputs(rotor_speed=3.0, load_factor=0.7)
-    r, vx, vxd = sys_.residual(x, xd, inp, q, True)
+    inp = Inputs(rotor_speed=3.0, load_factor=0.7) if inp is None else inp
+    if not steady:
+        import functools
+        res = functools.partial(sys_.residual, steady=False)
+    else:
+        res = sys_.residual
+    r, vx, vxd = res(x, xd, inp, q, True)
     Jx = sys_.csc(vx.copy(), scaled=False).toarray()
     Jxd = sys_.csc(vxd.copy(), scaled=False).toarray()
     eps = 1e-6
@@ -78,8 +122,8 @@ def _check_jacobian(sys_, rng):
     for c in range(sys_.n):
         e = np.zeros(sys_.n)
         e[c] = eps
-        fdx[:, c] = (sys_.residual(x + e, xd, inp, q)[0] - sys_.residual(x - e, xd, inp, q)[0]) / (2 * eps)
-        fdxd[:, c] = (sys_.residual(x, xd + e, inp, q)[0] - sys_.residual(x, xd - e, inp, q)[0]) / (2 * eps)
+        fdx[:, c] = (res(x + e, xd, inp, q)[0] - res(x - e, xd, inp, q)[0]) / (2 * eps)
+        fdxd[:, c] = (res(x, xd + e, inp, q)[0] - res(x, xd - e, inp, q)[0]) / (2 * eps)
     scale = np.abs(Jx).max()
     assert np.abs(Jx - fdx).max() < 1e-6 * scale
     assert np.abs(Jxd - fdxd).max() < 1e-6 * scale

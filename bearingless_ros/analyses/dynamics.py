@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import weakref
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -170,8 +170,20 @@ class Integrator:
     q_ref : rotation charts of the state (one quaternion (4,), or one per
         element and point, ``system.n_charts`` x 4); ``self.q_ref`` is always
         the per-chart array
-    inputs : operating inputs at ``t0`` (rotor speed, rad/s)
+    inputs : operating inputs at ``t0`` (rotor speed, rad/s; hub motion:
+        body rate and origin acceleration, frame-a components)
     loads : point loads acting at ``t0``
+
+    Hub motion (formulation note F4, ``mechanics/element.py``): the body
+    rate and the origin's acceleration are boundary values of each step like
+    the rotor speed (linear within a step).  The frame's angular
+    acceleration is *not* an input here: the momenta carry ``omega(t)``
+    through the centre equations and the integrator differentiates them, so
+    ``Inputs.body_acceleration`` is ignored (it is the rate of the body-rate
+    history the caller gives).  ``azimuth`` (rad) is the rotor azimuth of
+    frame a from the non-rotating shaft frame, ``int Omega dt`` from ``t0``
+    (trapezoidal per step: exact for the linear speed within a step), which a
+    caller needs to turn shaft-frame hub motion into frame a.
 
     Stepping runs in one compiled loop (``_ga_run``) over as many steps as
     the caller gives (``run``); ``step`` is one of them.  Each step starts
@@ -210,7 +222,9 @@ class Integrator:
         self.xdot = np.array(xdot0, dtype=float)
         self.q_ref = system.full_chart(q_ref).copy()
         self.recentrings = 0
-        self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0)
+        self.inputs = replace(inputs, load_factor=1.0)
+        self.azimuth = 0.0
+        self._hub_support = False          # Jacobian support for hub body rates (sticky once used)
         self._cache = FactorCache()
         self._targets: tuple = ()
         self.loads = _load_list(loads)
@@ -253,7 +267,7 @@ class Integrator:
                     static_options: StaticOptions = StaticOptions()) -> "Integrator":
         """Start from the steady state at ``inputs`` (speed stepping from rest)."""
         system.set_point_loads(_load_list(loads))
-        sol = solve_static(system, Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0), static_options)
+        sol = solve_static(system, replace(inputs, load_factor=1.0), static_options)
         if not sol.report.converged:
             raise IntegrationError(0.0, sol.report.residual_norm,
                                    f"initial steady state did not converge ({sol.report.reason})")
@@ -262,12 +276,12 @@ class Integrator:
     def _saved(self) -> tuple:
         return (self.t, self.x.copy(), self.xdot.copy(), self.inputs, self._loads_now, self.steps,
                 self.last_report, self._d1.copy(), self._d2.copy(), self._hist, self._hist_dt,
-                self._state.copy(), self.q_ref, self.recentrings)
+                self._state.copy(), self.q_ref, self.recentrings, self.azimuth)
 
     def _restore(self, saved: tuple) -> None:
         q_ref = self.q_ref
         (self.t, self.x, self.xdot, self.inputs, self._loads_now, self.steps, self.last_report, self._d1,
-         self._d2, self._hist, self._hist_dt, self._state, self.q_ref, self.recentrings) = saved
+         self._d2, self._hist, self._hist_dt, self._state, self.q_ref, self.recentrings, self.azimuth) = saved
         self._loads_list = None
         self._fm_end = None
         if self.q_ref is not q_ref:
@@ -302,10 +316,15 @@ class Integrator:
     def step(self, dt: float, inputs: Inputs | None = None, loads=None) -> StepReport:
         """Advance by ``dt`` (s) to the inputs/loads given for the end of the
         step (default: unchanged); both vary linearly over the step."""
-        speeds = None if inputs is None else np.array([float(inputs.rotor_speed)])
-        return self.run(dt, 1, speeds, loads)
+        if inputs is None:
+            return self.run(dt, 1, None, loads)
+        hub = None
+        if inputs.has_hub_motion or self.inputs.has_hub_motion:
+            hub = np.array([[inputs.body_rate, inputs.hub_acceleration]], dtype=float)
+        return self.run(dt, 1, np.array([float(inputs.rotor_speed)]), loads, hub_motion=hub)
 
-    def run(self, dt: float, n_steps: int, rotor_speeds=None, loads=None, load_values=None) -> StepReport:
+    def run(self, dt: float, n_steps: int, rotor_speeds=None, loads=None, load_values=None,
+            hub_motion=None) -> StepReport:
         """Take ``n_steps`` steps of ``dt`` (s) in one compiled loop.
 
         rotor_speeds : (n_steps,) rotor speed (rad/s) at the end of each step;
@@ -319,6 +338,9 @@ class Integrator:
         load_values : (n_steps, len(loads), 6) force (N) and moment (N m) of
             each load of ``loads`` (or of the current loads) at the end of
             each step, for loads that change every step
+        hub_motion : (n_steps, 2, 3) hub body rate (rad/s) and origin
+            acceleration (m/s^2), frame-a components, at the end of each
+            step; default: the current ones, held (class docstring)
         Returns the report of the whole run (iterations and substeps summed,
         the last residual).  A step that fails is halved and retried (up to
         ``max_cutbacks`` times); if it still fails ``IntegrationError`` is
@@ -333,6 +355,13 @@ class Integrator:
         speeds = np.empty(n_steps + 1)
         speeds[0] = self.inputs.rotor_speed
         speeds[1:] = speeds[0] if rotor_speeds is None else np.asarray(rotor_speeds, dtype=float).reshape(n_steps)
+        hubs = np.empty((n_steps + 1, 2, 3))
+        hubs[0, 0] = self.inputs.body_rate
+        hubs[0, 1] = self.inputs.hub_acceleration
+        hubs[1:] = hubs[0] if hub_motion is None else np.asarray(hub_motion, dtype=float).reshape(n_steps, 2, 3)
+        if not self._hub_support and hubs.any():
+            self._hub_support = True       # the Newton matrix needs the entries body rates fill
+            self._cache.clear()
         if loads is None:
             new_targets, vals = self._loads_now
         elif isinstance(loads, tuple) and len(loads) == 2 and isinstance(loads[0], tuple):
@@ -365,7 +394,7 @@ class Integrator:
                 np.add.at(fm, (slice(1, None), rows), np.broadcast_to(vals, (n_steps, len(rows), 6)))
         t0 = self.t
         try:
-            rep = self._segment(dt, speeds, fm, 0)
+            rep = self._segment(dt, speeds, fm, 0, hubs)
         finally:                               # also after a failure: the steps taken stand
             done = int(round((self.t - t0) / dt))
             if done:
@@ -412,15 +441,16 @@ class Integrator:
             self._P_key = (self._targets, sys_.pattern_version)
         return self._P
 
-    def _segment(self, dt, speeds, fm, depth) -> StepReport:
-        """Steps of ``dt`` between the boundary values ``speeds`` (m+1,) and
-        ``fm`` (m+1, n_targets, 6); a failing step is halved recursively."""
+    def _segment(self, dt, speeds, fm, depth, hubs) -> StepReport:
+        """Steps of ``dt`` between the boundary values ``speeds`` (m+1,),
+        ``fm`` (m+1, n_targets, 6) and ``hubs`` (m+1, 2, 3); a failing step
+        is halved recursively."""
         m = len(speeds) - 1
         k0 = 0
         iters = subs = nfact = cuts = 0
         norm = 0.0
         while k0 < m:
-            done, status, its, norm, nf = self._compiled(dt, speeds[k0:], fm[k0:])
+            done, status, its, norm, nf = self._compiled(dt, speeds[k0:], fm[k0:], hubs[k0:])
             k0 += done
             iters += its
             nfact += nf
@@ -436,9 +466,10 @@ class Integrator:
             w0, w1 = speeds[k0], speeds[k0 + 1]
             sp = np.array([w0, 0.5 * (w0 + w1), w1])
             f2 = np.stack([fm[k0], 0.5 * (fm[k0] + fm[k0 + 1]), fm[k0 + 1]])
+            h2 = np.stack([hubs[k0], 0.5 * (hubs[k0] + hubs[k0 + 1]), hubs[k0 + 1]])
             saved = self._saved()
             try:
-                rep = self._segment(0.5 * dt, sp, f2, depth + 1)
+                rep = self._segment(0.5 * dt, sp, f2, depth + 1, h2)
             except IntegrationError:
                 self._restore(saved)
                 raise
@@ -451,14 +482,14 @@ class Integrator:
             k0 += 1
         return StepReport(self.t, iters, norm, subs, nfact, cuts)
 
-    def _compiled(self, dt, speeds, fm):
+    def _compiled(self, dt, speeds, fm, hubs):
         """Run ``_ga_run`` over the boundary values, refreshing the Newton
         matrix when it asks; returns (steps done, status, iterations,
         residual, factorisations).  Leaves ``why`` in ``self._why``."""
         sys_, opt = self.system, self.options
         am, af, g = self.am, self.af, self.gamma
         P = self._packed()
-        key = (dt, sys_.pattern_version, opt.rho_inf)
+        key = (dt, sys_.pattern_version, opt.rho_inf, self._hub_support)
         cache = self._cache
         if cache.key != key:
             cache.clear()
@@ -479,7 +510,7 @@ class Integrator:
                     return done, _FAILED, iters, norm, nfact
                 try:
                     self._refresh(dt, speeds[done], speeds[done + 1], fm[done], fm[done + 1],
-                                  self._xp if resume else None, R0, P)
+                                  self._xp if resume else None, R0, P, hubs[done], hubs[done + 1])
                 except RuntimeError as exc:
                     cache.clear()
                     self._why = f"singular Newton matrix ({exc})"
@@ -491,7 +522,7 @@ class Integrator:
                 self._state[3] = 0.0
             k, status, its, norm, hist = _ga_run(
                 self.x, self.xdot, self._d1, self._d2, self._xp, self._hist, resume, dt, am, af, g,
-                speeds[done:], fm[done:], self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w,
+                speeds[done:], fm[done:], hubs[done:], self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w,
                 self._fol_w, R0, self.q_ref, P, res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
                 sys_.row_scale, sys_.col_scale, opt.tolerance, opt.max_iterations, *cache.lu.arrays,
                 sys_._vals_x, sys_._vals_xd, sys_._coo_to_csc, sys_._entry_scale, cache.lu.b_from_a,
@@ -502,10 +533,17 @@ class Integrator:
             nfact += int(self._state[4])
             self._state[4] = 0.0
             self.t += k * dt
+            if k:
+                self.azimuth += dt * float(0.5 * (speeds[done:done + k].sum() + speeds[done + 1:done + k + 1].sum()))
             done += k
             iters += its
             if k:
-                self.inputs = Inputs(rotor_speed=float(speeds[done]), load_factor=1.0)
+                if self._hub_support:
+                    h = hubs[done]
+                    self.inputs = Inputs(rotor_speed=float(speeds[done]), load_factor=1.0,
+                                         body_rate=tuple(h[0]), hub_acceleration=tuple(h[1]))
+                else:
+                    self.inputs = Inputs(rotor_speed=float(speeds[done]), load_factor=1.0)
             if status == _DONE:
                 return done, _DONE, iters, norm, nfact
             if status == _ADVISE:              # factor anew (pivoting) at the start of the next step
@@ -526,7 +564,7 @@ class Integrator:
             self._cw = np.zeros(self.system.nnz)
         return self._cw
 
-    def _refresh(self, dt, w0, w1, f0, f1, xp, R0, P) -> None:
+    def _refresh(self, dt, w0, w1, f0, f1, xp, R0, P, h0, h1) -> None:
         """Factor the Newton matrix ``a_f J_x + a_m/(gamma dt) J_xdot`` of the
         step from ``(w0, f0)`` to ``(w1, f1)`` at the iterate ``xp`` (default:
         the start of the step)."""
@@ -536,12 +574,15 @@ class Integrator:
         x1 = xn + dt * xdn if xp is None else xp
         xa = xn + af * (x1 - xn)
         xda = xdn * (1.0 - am / g) - c * xn + c * x1
-        keep = sys_.jacobian_support()           # (uses the system's work arrays: before the assembly)
+        keep = sys_.jacobian_support(self._hub_support)   # (uses the system's work arrays: before the assembly)
         _set_alpha_loads(f0, f1, af, self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w, self._fol_w)
         res, jx, jxd, xe, xde = sys_.work_arrays()
         r = np.empty(sys_.n)
+        hub = np.zeros((3, 3))
+        hub[0] = h0[0] + af * (h1[0] - h0[0])
+        hub[2] = h0[1] + af * (h1[1] - h0[1])
         asm.assemble(xa, xda, w0 + af * (w1 - w0), 1.0, R0, self.q_ref, True, P, res, jx, jxd, xe, xde, r,
-                     sys_._vals_x, sys_._vals_xd)
+                     sys_._vals_x, sys_._vals_xd, hub)
         # without the model's identically zero entries, in the ordering (momenta first or not,
         # COLAMD or minimum degree) that gives the sparsest factors, chosen once per pattern:
         # a third fewer entries than COLAMD on the whole pattern for the BO-105 (docs/performance.md)
@@ -571,15 +612,16 @@ def _set_alpha_loads(f0, f1, af, dead_idx, dead_rows, fol_idx, dead_w, fol_w):
 
 
 @njit(cache=True, nogil=True)
-def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_idx, dead_rows, fol_idx,
+def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, hubs, dead_idx, dead_rows, fol_idx,
             dead_w, fol_w, R0, q_ref, P, res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
             row_scale, col_scale, tol, max_iterations, Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c,
             vx, vxd, coo_to_csc, entry_scale, b_from_a, csc_work, Bp, Bi, Bx, lu_work,
             predicted, verify_every, full_newton, refresh_cost, max_hist, state):
     """Generalized-alpha steps by simplified Newton on the factored matrix.
 
-    Steps ``k = 0..m-1`` go from the boundary values ``speeds[k], fm[k]`` to
-    ``speeds[k+1], fm[k+1]``; ``x, xdot`` (the state), ``d1, d2`` (the
+    Steps ``k = 0..m-1`` go from the boundary values ``speeds[k], fm[k],
+    hubs[k]`` to ``speeds[k+1], fm[k+1], hubs[k+1]`` (hub body rate and
+    origin acceleration; no frame angular acceleration: the rates carry it); ``x, xdot`` (the state), ``d1, d2`` (the
     predictor history) are updated in place after each accepted step.
     ``state = [contraction rate (-1 unknown), steps since verification,
     excess corrections since the last refresh, steps since the last
@@ -611,12 +653,14 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
     total = 0
     norm = 0.0
     k = 0
+    hub = np.zeros((3, 3))
 
     def residual_at(omega_a):
         for i in range(n):
             xa[i] = x[i] + af * (xp[i] - x[i])
             xda[i] = base[i] + c * xp[i]
-        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, no_jacobian, P, res, jx, jxd, xe, xde, r, empty, empty)
+        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, no_jacobian, P, res, jx, jxd, xe, xde, r, empty, empty,
+                     hub)
         nrm = 0.0
         for i in range(n):
             r[i] /= row_scale[i]
@@ -629,7 +673,7 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
         for i in range(n):
             xa[i] = x[i] + af * (xp[i] - x[i])
             xda[i] = base[i] + c * xp[i]
-        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, jacobian, P, res, jx, jxd, xe, xde, r, vx, vxd)
+        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, jacobian, P, res, jx, jxd, xe, xde, r, vx, vxd, hub)
         coo_to_permuted(vx, vxd, af, c, coo_to_csc, entry_scale, b_from_a, csc_work, Bx)
         ok = refactor(Bp, Bi, Bx, Lp, Li, Lx, Up, Ui, Ux, Udiag, lu_work, 1e-12)
         if ok:
@@ -641,6 +685,9 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
 
     while k < m:
         omega_a = speeds[k] + af * (speeds[k + 1] - speeds[k])
+        for a in range(3):
+            hub[0, a] = hubs[k, 0, a] + af * (hubs[k + 1, 0, a] - hubs[k, 0, a])
+            hub[2, a] = hubs[k, 1, a] + af * (hubs[k + 1, 1, a] - hubs[k, 1, a])
         _set_alpha_loads(fm[k], fm[k + 1], af, dead_idx, dead_rows, fol_idx, dead_w, fol_w)
         for i in range(n):
             base[i] = xdot[i] * (1.0 - am / g) - c * x[i]

@@ -207,8 +207,10 @@ def solve_static(
     b = inputs
 
     def inputs_at(tau: float) -> Inputs:
-        return Inputs(rotor_speed=a.rotor_speed + tau * (b.rotor_speed - a.rotor_speed),
-                      load_factor=a.load_factor + tau * (b.load_factor - a.load_factor))
+        if not (a.has_hub_motion or b.has_hub_motion):
+            return Inputs(rotor_speed=a.rotor_speed + tau * (b.rotor_speed - a.rotor_speed),
+                          load_factor=a.load_factor + tau * (b.load_factor - a.load_factor))
+        return a.scaled_towards(b, tau)
 
     def guard(xi: np.ndarray) -> str | None:
         return DEEP if chart_angle(system, xi) > options.max_chart_angle else None

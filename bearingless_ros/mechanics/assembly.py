@@ -305,13 +305,18 @@ def dampers(x, xdot, cols_a, cols_b, eq_a, eq_b, Xa, Xb, L0, K, C, r, vx, vxd, k
 
 
 @njit(cache=True)
-def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde, r, vx, vxd):
+def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde, r, vx, vxd, hub):
     """The whole system residual ``r`` (and Jacobian values) in one call.
 
     ``P`` is the packed model (``StructuralSystem.packed``); ``R0`` (k, 3, 3)
     and ``q_ref`` (k, 4) the rotation charts (module docstring); ``res, jx,
-    jxd, xe, xde`` are element work arrays.  Returns the number of value slots
-    written (the pattern length when ``want``).
+    jxd, xe, xde`` are element work arrays.  ``hub`` (3, 3) is the hub
+    motion beyond the spin, frame-a components (``Inputs.hub_motion``): rows
+    body angular velocity (rad/s, added to ``rotor_speed e3``), frame angular
+    acceleration for rate-free analyses (rad/s^2; zero in time integration)
+    and the origin's inertial acceleration (m/s^2, acts as gravity ``-a``;
+    element.py "Hub motion").  Returns the number of value slots written
+    (the pattern length when ``want``).
     """
     (elem_cols, elem_rows, lr, lc, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, gravity,
      id_rows, id_cols, id_vals, dead,
@@ -326,10 +331,14 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
             c = elem_cols[e, a]
             xe[e, a] = x[c]
             xde[e, a] = xdot[c]
-    omega = np.zeros(3)
-    omega[2] = rotor_speed
+    omega = np.empty(3)
+    g_eff = np.empty(3)
+    for a in range(3):
+        omega[a] = hub[0, a]
+        g_eff[a] = gravity[a] - hub[2, a]
+    omega[2] += rotor_speed
     el.element_residuals(xe, xde, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, R0, omega,
-                         gravity, lf, want, res, jx, jxd, damping)
+                         g_eff, lf, want, res, jx, jxd, damping, hub[1])
     chart_transfers(res, jx, q_ref, chart_s, chart_e, want)
     for i in range(r.shape[0]):
         r[i] = lf * dead[i]

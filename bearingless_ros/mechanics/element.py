@@ -82,6 +82,28 @@ part; joint multipliers and reactions carry the total.  With a 6-vector ``mu``
 and a strongly coupled ``K`` the dissipation ``eps_dot . D K eps_dot`` is not
 guaranteed positive (as in BeamDyn); a scalar ``mu`` always dissipates.
 Elements whose ``mu`` is all zero skip the rate terms.
+
+Hub (fuselage) motion (formulation note F4).  Frame a may move beyond the
+spin: ``omega`` is its full angular velocity (spin ``Omega e3`` plus the body
+rate of the shaft, a components), which the ``omega~`` terms and ``V, Omega``
+above already take as any 3-vector.  The origin's linear motion does not enter
+``V``: with ``V`` measured from the moving origin, the inertial terms of the
+origin velocity ``v_O`` add exactly ``mu a_O`` to ``G_P`` and ``mu xi x a_O``
+to ``G_H`` (the ``V~ P`` and ``d/dt(A P)`` parts of ``v_O`` cancel; Galilean
+invariance), i.e. the origin's inertial acceleration ``a_O`` is a gravity
+``-a_O``, which the assembly adds to ``gravity``: one term, written once.
+The rate of ``omega`` enters through ``d/dt(A P)``: in time integration the
+integrator differentiates the momenta, which carry ``omega(t)`` through the
+centre equations, so nothing is added; analyses without rates (static,
+steady, modes about a steady state) pass the frame's angular acceleration
+``alpha`` (a components), which adds the explicit part of the momentum
+rates::
+
+    G_P += A M11 A^T (alpha x (r + u)) + A M12 A^T alpha
+    G_H += A M21 A^T (alpha x (r + u)) + A M22 A^T alpha
+
+(the mass law ``P, H = M (V, Omega)`` differentiated at a frozen state).
+``alpha`` all zero skips the term.
 """
 from __future__ import annotations
 
@@ -149,10 +171,24 @@ def _momentum_rate_dtheta(dA_k, dRt_k, Rt, omega, w, dw, CX, X, Xdot, out, s1, s
         out[a] += s1[a]
 
 
+@njit(cache=True, inline="always")
+def _mass_times(Ms, Vv, Ov, outP, outH):
+    """``(outP, outH) = Ms (Vv, Ov)``: the sectional mass law of (V, Omega)."""
+    for a in range(3):
+        sp = 0.0
+        sh = 0.0
+        for b in range(3):
+            sp += Ms[a, b] * Vv[b] + Ms[a, b + 3] * Ov[b]
+            sh += Ms[a + 3, b] * Vv[b] + Ms[a + 3, b + 3] * Ov[b]
+        outP[a] = sp
+        outH[a] = sh
+
+
 @njit(cache=True)
 def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                       f_dead, m_dead, f_follower, m_follower, first_mass_moment,
-                      R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot, damping):
+                      R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot, damping,
+                      alpha):
     """Residuals (n, 30) and, if ``want_jacobian``, ``d res / d x`` and
     ``d res / d xdot`` (n, 30, 18) of ``n`` elements (formulation F1).
 
@@ -175,6 +211,9 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     damping : (n, 6) structural damping coefficients ``mu`` (s) per strain
         component (gamma_1..3, kappa_1..3); all zero = undamped (formulation
         F3, see "Structural damping" in the module docstring).
+    alpha : (3,) angular acceleration of frame a (rad/s^2), a components,
+        for analyses whose rates do not carry it (static/steady: see "Hub
+        motion" in the module docstring); zeros skip the term.
     """
     n = x.shape[0]
     if want_jacobian:
@@ -227,6 +266,14 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     Axi = np.empty(3)
     Ft = np.empty(3)           # total force F + mu_F * F_dot (elastic + damping), B
     Mt = np.empty(3)           # total moment M + mu_M * M_dot, B
+    # explicit frame angular acceleration (hub motion, steady analyses)
+    accelerating = alpha[0] != 0.0 or alpha[1] != 0.0 or alpha[2] != 0.0
+    bet = np.empty(3)          # alpha x (r + u), a
+    dVa = np.empty(3)          # A^T beta: velocity rate from alpha, B
+    dOa = np.empty(3)          # A^T alpha, B
+    Pe = np.empty(3)           # explicit momentum rates M (dVa, dOa), B
+    He = np.empty(3)
+    zero3 = np.zeros(3)
 
     for i in range(n):
         u = x[i, 0:3]
@@ -313,6 +360,16 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
         _mv(A, VxP, t4)
         for a in range(3):
             GH[a] += t4[a]
+        if accelerating:
+            _cross(alpha, ru, bet)
+            _mtv(A, bet, dVa)
+            _mtv(A, alpha, dOa)
+            _mass_times(Ms, dVa, dOa, Pe, He)
+            _mv(A, Pe, t1)
+            _mv(A, He, t2)
+            for a in range(3):
+                GP[a] += t1[a]
+                GH[a] += t2[a]
 
         # --- distributed loads -----------------------------------------------
         _mv(A, f_follower[i], t1)
@@ -556,17 +613,54 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                     Jd[ROW_FPSI_S + a, M + j] = mm_ * A[a, j]
                     Jd[ROW_FPSI_E + a, M + j] = -mm_ * A[a, j]
 
+        # --- explicit frame angular acceleration (hub motion, steady) ----------
+        if accelerating:
+            for k in range(3):
+                col = THETA + k
+                for a in range(3):
+                    t1[a] = dA[k, 0, a] * bet[0] + dA[k, 1, a] * bet[1] + dA[k, 2, a] * bet[2]
+                    t2[a] = dA[k, 0, a] * alpha[0] + dA[k, 1, a] * alpha[1] + dA[k, 2, a] * alpha[2]
+                _mass_times(Ms, t1, t2, t3, t4)
+                _mv(A, t3, t1)
+                _mv(dA[k], Pe, t2)
+                _mv(A, t4, ej)
+                _mv(dA[k], He, dw)
+                for a in range(3):
+                    J[ROW_FU_S + a, col] -= h * (t1[a] + t2[a])
+                    J[ROW_FU_E + a, col] -= h * (t1[a] + t2[a])
+                    J[ROW_FPSI_S + a, col] -= h * (ej[a] + dw[a])
+                    J[ROW_FPSI_E + a, col] -= h * (ej[a] + dw[a])
+            for j in range(3):
+                col = U + j
+                for a in range(3):
+                    ej[a] = 0.0
+                ej[j] = 1.0
+                _cross(alpha, ej, t1)
+                _mtv(A, t1, t2)                  # d(A^T beta)/du_j
+                _mass_times(Ms, t2, zero3, t3, t4)
+                _mv(A, t3, t1)
+                _mv(A, t4, ej)
+                for a in range(3):
+                    J[ROW_FU_S + a, col] -= h * t1[a]
+                    J[ROW_FU_E + a, col] -= h * t1[a]
+                    J[ROW_FPSI_S + a, col] -= h * ej[a]
+                    J[ROW_FPSI_E + a, col] -= h * ej[a]
 
-def jacobian_pattern() -> np.ndarray:
+
+def jacobian_pattern(frame_acceleration: bool = False) -> np.ndarray:
     """Structural non-zeros (30, 18) of ``d res/d x`` union ``d res/d xdot``.
 
     Derived from the equations above (which unknowns each row can depend on);
-    the tests check that the kernel's Jacobian vanishes outside it.
+    the tests check that the kernel's Jacobian vanishes outside it.  The
+    force rows depend on ``u`` only through an explicit frame angular
+    acceleration ``alpha`` (hub motion in a steady analysis): with
+    ``frame_acceleration`` False that block is left out, so that models
+    without it keep the pattern (and the factorisations) they had.
     """
     pat = np.zeros((N_ELEMENT_ROWS, N_ELEMENT_UNKNOWNS), dtype=bool)
     blk = {"u": U, "theta": THETA, "F": F, "M": M, "P": P, "H": H}
     deps = {
-        (ROW_FU_S, ROW_FU_E): ("theta", "F", "P"),
+        (ROW_FU_S, ROW_FU_E): ("u", "theta", "F", "P") if frame_acceleration else ("theta", "F", "P"),
         (ROW_FPSI_S, ROW_FPSI_E): ("u", "theta", "F", "M", "P", "H"),
         (ROW_FF_S, ROW_FF_E): ("u", "theta", "F", "M"),
         (ROW_FM_S, ROW_FM_E): ("theta", "F", "M"),

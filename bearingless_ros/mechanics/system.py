@@ -49,6 +49,7 @@ wind up any number of turns stay far from the parameters' singularity at
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,22 +76,117 @@ from .rotations import (
 __all__ = ["Inputs", "StructuralSystem", "BeamLayout"]
 
 
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
 @dataclass(frozen=True)
 class Inputs:
     """Operating inputs of one evaluation.
 
     rotor_speed : hub angular speed Omega about hub z (rad/s)
     load_factor : multiplies every applied load, gravity and prescribed
-        support motion (used for load stepping; 1 = full load)
+        support motion (used for load stepping; 1 = full load); also the
+        hub acceleration, which acts as gravity
+    Hub (fuselage) motion beyond the spin (formulation note F4), each (3,)
+    in components of frame a (the frame the model is written in), about its
+    origin on the rotor axis:
+    hub_velocity : linear velocity of the origin (m/s); it does not load
+        the structure (only its rate does, Galilean invariance: element.py
+        "Hub motion") and is carried for reporting and airloads
+    hub_acceleration : inertial acceleration of the origin (m/s^2); acts as
+        a gravity ``-a``
+    body_rate : angular velocity of the non-rotating shaft (the fuselage,
+        rad/s); frame a turns at ``omega = Omega e3 + body_rate``
+    body_acceleration : inertial rate of ``body_rate`` (rad/s^2); with the
+        spin it makes the frame's angular acceleration
+        ``frame_angular_acceleration``, used by static/steady analyses and
+        modes (time integration differentiates ``omega(t)`` instead)
+
+    ``Inputs.from_shaft`` builds these from components in the non-rotating
+    shaft frame at a rotor azimuth.
     """
 
     rotor_speed: float = 0.0
     load_factor: float = 1.0
+    hub_velocity: tuple = _ZERO3
+    hub_acceleration: tuple = _ZERO3
+    body_rate: tuple = _ZERO3
+    body_acceleration: tuple = _ZERO3
+
+    def __post_init__(self) -> None:
+        for name in ("hub_velocity", "hub_acceleration", "body_rate", "body_acceleration"):
+            v = getattr(self, name)
+            if v is not _ZERO3:
+                t = tuple(float(e) for e in np.asarray(v, dtype=float).reshape(3))
+                object.__setattr__(self, name, t)
 
     @property
     def omega(self) -> np.ndarray:
-        """Angular velocity of frame a, (3,) rad/s."""
-        return np.array([0.0, 0.0, float(self.rotor_speed)])
+        """Angular velocity of frame a, (3,) rad/s: spin plus body rate."""
+        w = np.array(self.body_rate, dtype=float)
+        w[2] += float(self.rotor_speed)
+        return w
+
+    @property
+    def frame_angular_acceleration(self) -> np.ndarray:
+        """Inertial angular acceleration of frame a (3,) rad/s^2 at constant
+        spin: ``d/dt (w_b + Omega e3) = alpha_b + Omega w_b x e3`` (e3 turns
+        with the shaft)."""
+        wb = self.body_rate
+        al = np.array(self.body_acceleration, dtype=float)
+        om = float(self.rotor_speed)
+        al[0] += om * wb[1]
+        al[1] -= om * wb[0]
+        return al
+
+    @property
+    def has_hub_motion(self) -> bool:
+        """Whether any hub motion input is non-zero."""
+        return any(v != 0.0 for f in (self.hub_velocity, self.hub_acceleration, self.body_rate,
+                                      self.body_acceleration) for v in f)
+
+    def hub_motion(self, steady: bool = True) -> np.ndarray:
+        """(3, 3) hub motion rows for the compiled assembly
+        (``assembly.assemble``): body rate, frame angular acceleration
+        (zero unless ``steady``: a time integrator differentiates the
+        momenta instead) and origin acceleration, frame-a components."""
+        out = np.zeros((3, 3))
+        if self.has_hub_motion:
+            out[0] = self.body_rate
+            if steady:
+                out[1] = self.frame_angular_acceleration
+            out[2] = self.hub_acceleration
+        return out
+
+    @classmethod
+    def from_shaft(cls, rotor_speed: float, azimuth: float, load_factor: float = 1.0,
+                   velocity=_ZERO3, acceleration=_ZERO3, angular_velocity=_ZERO3,
+                   angular_acceleration=_ZERO3) -> "Inputs":
+        """Inputs from hub motion in the non-rotating shaft frame
+        (``rotor_shaft``: z along the rotor axis, coinciding with frame a at
+        azimuth 0): every vector turned into frame a at ``azimuth`` psi (rad),
+        ``v_a = Rz(psi)^T v_shaft``."""
+        c, s = math.cos(azimuth), math.sin(azimuth)
+
+        def turn(v):
+            x, y, z = (float(e) for e in v)
+            return (c * x + s * y, c * y - s * x, z)
+
+        return cls(float(rotor_speed), float(load_factor), turn(velocity), turn(acceleration),
+                   turn(angular_velocity), turn(angular_acceleration))
+
+    def scaled_towards(self, other: "Inputs", tau: float) -> "Inputs":
+        """The straight path ``self + tau (other - self)`` of every input
+        (continuation of static solves)."""
+        def lerp(a, b):
+            return tuple(float(x + tau * (y - x)) for x, y in zip(a, b))
+
+        return Inputs(self.rotor_speed + tau * (other.rotor_speed - self.rotor_speed),
+                      self.load_factor + tau * (other.load_factor - self.load_factor),
+                      lerp(self.hub_velocity, other.hub_velocity),
+                      lerp(self.hub_acceleration, other.hub_acceleration),
+                      lerp(self.body_rate, other.body_rate),
+                      lerp(self.body_acceleration, other.body_acceleration))
 
 
 @dataclass
@@ -577,7 +673,10 @@ class StructuralSystem:
 
     # ------------------------------------------------------------------ pattern
     def _build_pattern(self) -> None:
-        pat = el.jacobian_pattern()
+        # the element block of a frame angular acceleration (hub motion in a steady
+        # analysis) only once one was asked for (``residual``): the pattern of every
+        # other model stays as it was
+        pat = el.jacobian_pattern(getattr(self, "_accel_pattern", False))
         lr, lc = np.nonzero(pat)
         self._elem_lr, self._elem_lc = lr, lc
         rows = [self.elem_rows[:, lr].ravel(), self._ident_rows]
@@ -765,22 +864,29 @@ class StructuralSystem:
         """Element work arrays (res, jx, jxd, xe, xde) for ``assembly.assemble``."""
         return self._res, self._jx, self._jxd, self._xe, self._xde
 
-    def residual(self, x, xdot, inputs: Inputs, q_ref, want_jacobian: bool = False):
+    def residual(self, x, xdot, inputs: Inputs, q_ref, want_jacobian: bool = False, steady: bool = True):
         """Residual (n,) and, if asked, the COO values of ``d/dx`` and ``d/dxdot``.
 
-        ``q_ref``: one chart (4,) or one per chart (n_charts, 4).  The value
+        ``q_ref``: one chart (4,) or one per chart (n_charts, 4).  ``steady``:
+        the rates ``xdot`` do not carry the frame's angular acceleration, so
+        the inputs' ``frame_angular_acceleration`` is added explicitly (False
+        for a time integrator's rates, ``Inputs.hub_motion``).  The value
         arrays are views into buffers reused by the next call.
         """
         q_full, R0 = self._charts(q_ref)
+        hub = inputs.hub_motion(steady)
+        if want_jacobian and not getattr(self, "_accel_pattern", False) and hub[1].any():
+            self._accel_pattern = True
+            self._build_pattern()
         r = np.empty(self.n)
         k = asm.assemble(np.asarray(x, dtype=float), np.asarray(xdot, dtype=float), float(inputs.rotor_speed),
                          float(inputs.load_factor), R0, q_full, want_jacobian, self.packed, self._res, self._jx,
-                         self._jxd, self._xe, self._xde, r, self._vals_x, self._vals_xd)
+                         self._jxd, self._xe, self._xde, r, self._vals_x, self._vals_xd, hub)
         if want_jacobian and k != len(self._vals_x):  # pragma: no cover - pattern bookkeeping
             raise RuntimeError("Jacobian pattern bookkeeping error")
         return r, self._vals_x, self._vals_xd
 
-    def jacobian_support(self) -> np.ndarray:
+    def jacobian_support(self, body_rates: bool = False) -> np.ndarray:
         """Boolean per stored entry of the CSC pattern (``csc``): False where
         the Newton matrix ``a J_x + b J_xdot`` of *this* model is zero for
         every state.  The assembly pattern is that of any model; a given one
@@ -793,9 +899,12 @@ class StructuralSystem:
         entry is an analytic function of those, so one that vanishes at all
         three random points is identically zero (with probability one);
         "vanishes" is below 1e-14 of the largest scaled entry (terms that
-        cancel exactly leave round-off).
+        cancel exactly leave round-off).  ``body_rates``: also for hub body
+        rates and origin accelerations (time integration with hub motion:
+        a spin about z alone leaves more entries zero).
         Cached until the pattern changes."""
-        if getattr(self, "_support_key", None) == self.pattern_version:
+        key = (self.pattern_version, bool(body_rates))
+        if getattr(self, "_support_key", None) == key:
             return self._support
         rng = np.random.default_rng(20261213)
         P = self.packed
@@ -809,13 +918,17 @@ class StructuralSystem:
             q = rng.normal(size=(self.n_charts, 4))
             q = np.ascontiguousarray((q / np.linalg.norm(q, axis=1, keepdims=True))[self._chart_rep])
             Pr = P[:23] + (rng.normal(size=P[23].shape),) + P[24:]
+            hub = np.zeros((3, 3))
+            if body_rates:
+                hub[0] = rng.normal(scale=3.0, size=3)
+                hub[2] = rng.normal(scale=10.0, size=3)
             asm.assemble(x, xd, float(rng.uniform(10.0, 60.0)), float(rng.uniform(0.5, 1.0)),
                          quaternion_rows_to_matrices(q), q, True, Pr, self._res, self._jx, self._jxd, self._xe,
-                         self._xde, r, self._vals_x, self._vals_xd)
+                         self._xde, r, self._vals_x, self._vals_xd, hub)
             for v in (self._vals_x, self._vals_xd):
                 data = np.abs(np.bincount(self._coo_to_csc, weights=v, minlength=self.nnz) * self._entry_scale)
                 keep |= data > 1e-14 * data.max()       # not round-off of terms that cancel
-        self._support, self._support_key = keep, self.pattern_version
+        self._support, self._support_key = keep, key
         return keep
 
     def csc(self, values: np.ndarray, scaled: bool = True) -> sp.csc_matrix:

@@ -1,0 +1,174 @@
+"""Hub (fuselage) motion (issue 12, formulation note F4): validation.
+
+Each test states its reference and tolerance.  The hub frame may translate
+and rotate beyond the spin: origin acceleration (acts as gravity ``-a``),
+body angular velocity and angular acceleration (``Inputs``; element.py "Hub
+motion").
+"""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bearingless_ros as br
+from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
+from bearingless_ros.analyses.modal import modal_analysis
+from bearingless_ros.analyses.results import joint_loads
+from bearingless_ros.analyses.static import solve_static
+from bearingless_ros.mechanics.system import Inputs, StructuralSystem
+
+from conftest import cantilever, straight_beam
+
+ROOT = Path(__file__).resolve().parents[1]
+BO105_SPEED = 44.506
+
+
+def _bo105():
+    system, _, options = br.build_system(br.load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    return system, options
+
+
+def _rel(a, b):
+    return np.abs(a - b).max() / np.abs(b).max()
+
+
+def test_uniform_hub_acceleration_equals_gravity_minus_a():
+    """Reference: a uniform acceleration ``a`` of the hub origin is, in the
+    accelerating frame, a gravity ``-a`` (d'Alembert; note F4).  The BO-105
+    model (mass offsets, clevis, snubber-free) spinning at nominal speed with
+    ``a`` = (3, -2, 15) m/s^2 and no gravity equals the same model with gravity
+    ``-a`` within 1e-9 of the largest unknown; so does a time run that starts
+    from it (20 steps) and stays at the steady state."""
+    a = np.array([3.0, -2.0, 15.0])
+    system, options = _bo105()
+    g0 = system.gravity.copy()
+    moving = solve_static(system, Inputs(rotor_speed=BO105_SPEED, hub_acceleration=a), options)
+    system.gravity = g0 - a
+    fixed = solve_static(system, Inputs(rotor_speed=BO105_SPEED), options)
+    system.gravity = g0
+    assert moving.report.converged and fixed.report.converged
+    assert _rel(moving.x, fixed.x) < 1e-9
+    # the hub reaction carries the inertial load: a non-trivial solution
+    assert np.abs(moving.x).max() > 1e-3
+    integ = Integrator(system, moving.x, np.zeros(system.n), moving.q_ref, moving.inputs, system.point_loads)
+    integ.run(1e-3, 20, np.full(20, BO105_SPEED), hub_motion=np.tile([np.zeros(3), a], (20, 1, 1)))
+    assert _rel(integ.x, fixed.x) < 1e-9
+
+
+def test_cantilever_under_hub_acceleration_matches_beam_theory():
+    """Reference: Euler-Bernoulli cantilever under the uniform inertial load
+    ``q = -mu a`` of a hub acceleration ``a`` along z: tip deflection
+    ``q L^4 / 8 EI`` within 0.1 %, root shear ``mu a L`` (exact)."""
+    L, EI, mu, acc = 1.0, 10.0, 2e-3, 0.05
+    system = cantilever(straight_beam(length=L, elements=40, EI=EI, mass=mu))
+    sol = solve_static(system, Inputs(hub_acceleration=(0.0, 0.0, acc)))
+    assert sol.report.converged
+    assert sol.beams["beam"].tip_displacement[2] == pytest.approx(-mu * acc * L**4 / (8 * EI), rel=1e-3)
+    assert sol.joints["hub/beam"].force[2] == pytest.approx(mu * acc * L, rel=1e-9)
+
+
+def _spinning_blade(R=5.0, mu=10.0, elements=20):
+    """A stiff (quasi-rigid) cantilever blade from the rotor axis along x:
+    flap frequency ~35/rev at 40 rad/s, negligible rotary inertia."""
+    return cantilever(straight_beam("blade", length=R, elements=elements, EI=1e9, EI_lag=1e9, GJ=1e8, mass=mu))
+
+
+def _one_per_rev(psi, m):
+    """Least-squares ``c0 + c cos psi + s sin psi``: (c0, c, s)."""
+    A = np.column_stack([np.ones_like(psi), np.cos(psi), np.sin(psi)])
+    return np.linalg.lstsq(A, m, rcond=None)[0]
+
+
+def test_pitch_rate_gives_the_gyroscopic_one_per_rev_flap_moment_steady():
+    """Reference: a rigid blade spinning at Omega in a hub pitching at a steady
+    rate q (about the non-rotating shaft y axis) feels the Coriolis load
+    ``-2 Omega q r sin(psi) dm`` normal to the disc, so the root flap moment
+    (hub reaction about hub-frame y) is ``-2 Omega q I_beta sin(psi)``,
+    ``I_beta = mu R^3 / 3`` (Johnson, Rotorcraft Aeromechanics, gyroscopic
+    flap moment).  Quasi-steady solves at 8 azimuths (rates zero, the
+    frame's angular acceleration ``Omega w_b x e3`` as an input) give this
+    1/rev within 1 % (the cos part and the mean below 1 % of it).  A stiff
+    cantilever stands in for the issue's hinged rigid blade (e = 0), which
+    can be added once hinges land."""
+    R, mu, Om, q = 5.0, 10.0, 40.0, 0.2
+    system = _spinning_blade(R, mu)
+    I_beta = mu * R**3 / 3
+    psi = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
+    my = []
+    for p in psi:
+        sol = solve_static(system, Inputs.from_shaft(Om, p, angular_velocity=(0.0, q, 0.0)))
+        assert sol.report.converged
+        my.append(sol.joints["hub/blade"].moment[1])
+    c0, c, s = _one_per_rev(psi, np.array(my))
+    ref = 2 * Om * q * I_beta
+    assert -s == pytest.approx(ref, rel=1e-2)
+    assert abs(c) < 1e-2 * ref and abs(c0) < 1e-2 * ref
+
+
+def test_pitch_rate_gives_the_gyroscopic_one_per_rev_flap_moment_in_time():
+    """Reference as the steady test (``-2 Omega q I_beta sin(psi)``, within
+    1 %, cos part and mean below 1 %), from a time run: the integrator gets
+    only the body rate ``Rz(psi)^T (0, q, 0)`` in the rotating frame at each
+    step and differentiates the momenta (no angular acceleration input), one
+    revolution after a quarter revolution of settling (dt = T/100, rho_inf
+    0.5 damps the start transient of the stiff blade)."""
+    R, mu, Om, q = 5.0, 10.0, 40.0, 0.2
+    system = _spinning_blade(R, mu, elements=16)
+    I_beta = mu * R**3 / 3
+    T = 2 * np.pi / Om
+    n = 100
+    dt = T / n
+    integ = Integrator.from_steady(system, Inputs.from_shaft(Om, 0.0, angular_velocity=(0.0, q, 0.0)),
+                                   options=TimeOptions(rho_inf=0.5))
+    psi, my = [], []
+    for k in range(1, n + n // 4 + 1):
+        body = Inputs.from_shaft(Om, Om * k * dt, angular_velocity=(0.0, q, 0.0)).body_rate
+        integ.run(dt, 1, [Om], hub_motion=[[body, (0.0, 0.0, 0.0)]])
+        assert integ.azimuth == pytest.approx(Om * k * dt, rel=1e-12)
+        if k > n // 4:
+            psi.append(integ.azimuth)
+            my.append(joint_loads(system, integ.x, integ.q_ref)["hub/blade"].moment[1])
+    c0, c, s = _one_per_rev(np.array(psi), np.array(my))
+    ref = 2 * Om * q * I_beta
+    assert -s == pytest.approx(ref, rel=1e-2)
+    assert abs(c) < 1e-2 * ref and abs(c0) < 1e-2 * ref
+
+
+def test_zero_hub_motion_reproduces_the_results_of_before_hub_motion():
+    """Reference: results of the code before hub motion existed (main
+    68cff81, test/data/no_hub_motion_reference.npz): the BO-105 steady state
+    at nominal speed, its 6 lowest modes and a 30-step time run with a speed
+    ramp.  With no hub motion (default) and with explicit zero hub motion
+    every number agrees within 1e-12 (relative to the largest)."""
+    ref = np.load(ROOT / "test" / "data" / "no_hub_motion_reference.npz")
+    for zero in (None, (0.0, 0.0, 0.0)):
+        system, options = _bo105()
+        extra = {} if zero is None else dict(hub_velocity=zero, hub_acceleration=zero, body_rate=zero,
+                                             body_acceleration=zero)
+        inp = Inputs(rotor_speed=BO105_SPEED, **extra)
+        sol = solve_static(system, inp, options)
+        assert _rel(sol.x, ref["steady_x"]) < 1e-12
+        hz = np.array([m.frequency_hz for m in modal_analysis(system, sol, n_modes=6).modes])
+        assert _rel(hz, ref["mode_hz"]) < 1e-12
+        integ = Integrator.from_steady(system, inp, system.point_loads, static_options=options)
+        integ.run(1e-3, 30, np.linspace(BO105_SPEED, 46.0, 30),
+                  hub_motion=None if zero is None else np.zeros((30, 2, 3)))
+        assert _rel(integ.x, ref["time_x"]) < 1e-12
+        assert _rel(integ.xdot, ref["time_xdot"]) < 1e-12
+
+
+def test_modes_about_a_steady_state_with_hub_motion_use_its_inputs():
+    """Reference: the modes about a steady state with a hub acceleration
+    ``a`` equal those with gravity ``-a`` (same linearisation, 1e-9); a body
+    rate changes them (the linearisation sees the full frame rotation)."""
+    a = np.array([0.0, 0.0, 30.0])
+    system, options = _bo105()
+    g0 = system.gravity.copy()
+    hz = lambda s: np.array([m.frequency_hz for m in modal_analysis(system, s, n_modes=4).modes])  # noqa: E731
+    f_moving = hz(solve_static(system, Inputs(rotor_speed=BO105_SPEED, hub_acceleration=a), options))
+    system.gravity = g0 - a
+    f_fixed = hz(solve_static(system, Inputs(rotor_speed=BO105_SPEED), options))
+    system.gravity = g0
+    assert _rel(f_moving, f_fixed) < 1e-9
+    f_roll = hz(solve_static(system, Inputs(rotor_speed=BO105_SPEED, body_rate=(3.0, 0.0, 0.0)), options))
+    assert _rel(f_roll, f_fixed) > 1e-6
