@@ -46,6 +46,7 @@ def _static(args) -> int:
     _one_blade_note(cfg)
     if args.rotor_speed is not None:
         inputs = Inputs(rotor_speed=args.rotor_speed, load_factor=inputs.load_factor)
+    inputs = _with_hub_motion(inputs, args)
     t0 = time.perf_counter()
     sol = solve_static(system, inputs, options)
     wall = time.perf_counter() - t0
@@ -59,6 +60,10 @@ def _static(args) -> int:
               if next(jj for jj in system.joints if jj.name == n).role not in ("hub", "clevis")}
     print(f"model {cfg.name!r}: {system.n} unknowns, {system.n_elements} elements, "
           f"rotor speed {sol.inputs.rotor_speed:g} rad/s")
+    if inputs.has_hub_motion:
+        i = sol.inputs
+        print(f"hub motion (hub frame): acceleration {_vec(i.hub_acceleration, 'g')} m/s^2, body rate "
+              f"{_vec(i.body_rate, 'g')} rad/s, body acceleration {_vec(i.body_acceleration, 'g')} rad/s^2")
     print(rep.summary() + f" in {wall * 1e3:.1f} ms")
     print("tip displacement (m) and rotation (rad), hub frame:")
     for name, b in beams.items():
@@ -83,6 +88,31 @@ def _static(args) -> int:
             return EXIT_BAD_INPUT
         print(f"wrote {path}")
     return EXIT_OK
+
+
+def _with_hub_motion(inputs, args):
+    """``inputs`` with the hub-motion flags (hub-frame components) of
+    ``static``/``modes``."""
+    from dataclasses import replace
+
+    given = {k: tuple(getattr(args, k)) for k in ("hub_velocity", "hub_acceleration", "body_rate",
+                                                   "body_acceleration") if getattr(args, k) is not None}
+    return replace(inputs, **given) if given else inputs
+
+
+def _hub_motion_flags(sp) -> None:
+    """Hub (fuselage) motion flags of a steady analysis: constant inputs,
+    hub-frame components (formulation note F4)."""
+    for flag, unit, what in (("--hub-velocity", "M_S", "linear velocity of the hub origin (m/s; reported, "
+                              "does not load the structure)"),
+                             ("--hub-acceleration", "M_S2", "inertial acceleration of the hub origin (m/s^2; "
+                              "acts as gravity -a)"),
+                             ("--body-rate", "RAD_S", "angular velocity of the shaft/fuselage beyond the spin "
+                              "(rad/s)"),
+                             ("--body-acceleration", "RAD_S2", "angular acceleration of the shaft/fuselage "
+                              "(rad/s^2)")):
+        sp.add_argument(flag, nargs=3, type=_finite_float, metavar=(f"X_{unit}", "Y", "Z"), default=None,
+                        help=f"{what}, hub-frame components; default 0")
 
 
 def _not_converged(rep) -> str:
@@ -113,6 +143,7 @@ def _rpm_range(text: str) -> np.ndarray:
 def _modes(args) -> int:
     from .analyses.modal import speed_sweep
     from .configuration.model_config import build_system, load_config
+    from .mechanics.system import Inputs
     from .plots.fan import fan_table, plot_fan, write_fan_csv, write_fan_json
 
     cfg = load_config(args.config)
@@ -122,7 +153,8 @@ def _modes(args) -> int:
         system.set_point_loads([])
     t0 = time.perf_counter()
     try:
-        results = speed_sweep(system, args.rpm, n_modes=args.modes, options=options)
+        results = speed_sweep(system, args.rpm, n_modes=args.modes, options=options,
+                              hub_motion=_with_hub_motion(Inputs(), args))
     except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:   # steady state or eigensolver
         print(f"bearingless-rotor: modes of {cfg.name!r} failed: {exc}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
@@ -283,6 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--json", metavar="OUT", help="write per-beam result arrays to this JSON file")
     st.add_argument("--rotor-speed", metavar="RAD_S", type=_finite_float, default=None,
                     help="rotor speed (rad/s) of a steady rotating solve; default: the model's rotor.rotor_speed")
+    _hub_motion_flags(st)
     st.set_defaults(func=_static)
     md = sub.add_parser("modes", help="modal analysis about the steady state over a rotor-speed sweep (fan plot)")
     md.add_argument("config", help="model YAML file")
@@ -292,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("--out", default="runs", help="output folder for CSV, JSON and the fan plot PNG")
     md.add_argument("--unloaded", action="store_true",
                     help="linearise about the steady state without the model's point loads")
+    _hub_motion_flags(md)
     md.set_defaults(func=_modes)
     sm = sub.add_parser("simulate", help="time-domain simulation (generalized-alpha) of a scenario")
     sm.add_argument("config", help="model YAML file")

@@ -15,7 +15,10 @@ from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
 from bearingless_ros.analyses.modal import modal_analysis
 from bearingless_ros.analyses.results import joint_loads
 from bearingless_ros.analyses.static import solve_static
-from bearingless_ros.mechanics.system import Inputs, StructuralSystem
+from bearingless_ros.analyses.simulation import simulate
+from bearingless_ros.configuration.model_config import ConfigError
+from bearingless_ros.configuration.scenario import load_scenario, scenario_from_data
+from bearingless_ros.mechanics.system import Inputs
 
 from conftest import cantilever, straight_beam
 
@@ -70,7 +73,10 @@ def test_cantilever_under_hub_acceleration_matches_beam_theory():
 def _spinning_blade(R=5.0, mu=10.0, elements=20):
     """A stiff (quasi-rigid) cantilever blade from the rotor axis along x:
     flap frequency ~35/rev at 40 rad/s, negligible rotary inertia."""
-    return cantilever(straight_beam("blade", length=R, elements=elements, EI=1e9, EI_lag=1e9, GJ=1e8, mass=mu))
+    from bearingless_ros.mechanics.connections import Joint, PointRef
+    from bearingless_ros.mechanics.system import StructuralSystem
+    beam = straight_beam("blade", length=R, elements=elements, EI=1e9, EI_lag=1e9, GJ=1e8, mass=mu)
+    return StructuralSystem([beam], [Joint("hub/blade", PointRef("blade", 0), role="hub")])
 
 
 def _one_per_rev(psi, m):
@@ -172,3 +178,77 @@ def test_modes_about_a_steady_state_with_hub_motion_use_its_inputs():
     assert _rel(f_moving, f_fixed) < 1e-9
     f_roll = hz(solve_static(system, Inputs(rotor_speed=BO105_SPEED, body_rate=(3.0, 0.0, 0.0)), options))
     assert _rel(f_roll, f_fixed) > 1e-6
+
+
+def test_scenario_schedules_hub_motion_in_the_shaft_frame():
+    """Reference: piecewise-linear schedules (values, slopes, exact integrals
+    by hand) turned into the hub frame at the azimuth ``psi = int Omega dt``
+    (``Rz(psi)^T``); exact to 1e-12."""
+    system = _spinning_blade(elements=4)
+    sc = scenario_from_data({"rotor_speed": [[0.0, 10.0], [2.0, 30.0]],
+                             "hub_motion": {"angular_velocity": [[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.4, 0.0]],
+                                            "linear_acceleration": [[0.0, 1.0, 2.0, 3.0]]}}, system)
+    t = 0.5
+    psi = 10.0 * t + 0.5 * 10.0 * t**2            # Omega = 10 + 10 t
+    assert sc.azimuth(t) == pytest.approx(psi, rel=1e-12)
+    inp = sc.inputs_at(t)
+    c, s_ = np.cos(psi), np.sin(psi)
+    Rt = np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]])
+    assert np.allclose(inp.body_rate, Rt @ [0.0, 0.2, 0.0], rtol=0, atol=1e-12)
+    assert np.allclose(inp.body_acceleration, Rt @ [0.0, 0.4, 0.0], rtol=0, atol=1e-12)
+    assert np.allclose(inp.hub_acceleration, Rt @ [1.0, 2.0, 3.0], rtol=0, atol=1e-12)
+    assert np.allclose(inp.hub_velocity, Rt @ (t * np.array([1.0, 2.0, 3.0])), rtol=0, atol=1e-12)
+    assert inp.rotor_speed == pytest.approx(15.0)
+    # in the rotating frame itself: no turning
+    hub = scenario_from_data({"hub_motion": {"frame": "rotor_hub", "angular_velocity": [[0.0, 0.1, 0.0, 0.0]]},
+                              "rotor_speed": [[0.0, 10.0]]}, system)
+    assert hub.inputs_at(1.3).body_rate == (0.1, 0.0, 0.0)
+    # no hub motion: the inputs of before
+    assert scenario_from_data({"rotor_speed": [[0.0, 10.0]]}, system).inputs_at(1.0) == Inputs(10.0)
+
+
+@pytest.mark.parametrize("hub, field, words", [
+    ({"angular_velocity": [[0, 0, 0, 0]], "angular_acceleration": [[0, 0, 0, 0]]}, "hub_motion",
+     "give only one of angular_velocity, angular_acceleration"),
+    ({"linear_velocity": [[0, 0, 0, 0], [0, 1, 0, 0]]}, "hub_motion.linear_velocity", "strictly increasing"),
+    ({"angular_velocity": [[0, 0, 500.0, 0]]}, "hub_motion.angular_velocity", "within +/-100"),
+    ({"linear_acceleration": [[0, 0, 0]]}, "hub_motion.linear_acceleration[0]", "list of 4 numbers"),
+    ({"frame": "body"}, "hub_motion.frame", "rotor_shaft"),
+    ({"angular_rate": [[0, 0, 0, 0]]}, "hub_motion.angular_rate", "unknown field"),
+])
+def test_bad_hub_motion_in_a_scenario_is_one_clear_error(hub, field, words):
+    """Reference: docs/config.md (scenario.hub_motion): each bad entry is one
+    ConfigError naming the file and field."""
+    with pytest.raises(ConfigError) as err:
+        scenario_from_data({"hub_motion": hub}, _spinning_blade(elements=4), "s.yaml")
+    msg = str(err.value)
+    assert "s.yaml" in msg and field in msg and words in msg
+
+
+def test_simulate_with_a_pitch_rate_scenario_gives_the_gyroscopic_moment():
+    """Reference as the steady gyroscopic test (``-2 Omega q I_beta sin psi``
+    within 1 %, the cos part and the mean below 1 %), through a scenario file
+    and ``simulate`` (hub reaction series of the time history)."""
+    R, mu, Om, q = 5.0, 10.0, 40.0, 0.2
+    system = _spinning_blade(R, mu, elements=16)
+    sc = scenario_from_data({"rotor_speed": [[0.0, Om]],
+                             "hub_motion": {"angular_velocity": [[0.0, 0.0, q, 0.0]]}}, system)
+    T = 2 * np.pi / Om
+    hist = simulate(system, sc, 1.25 * T, T / 100, TimeOptions(rho_inf=0.5))
+    k = hist.time > 0.25 * T + 1e-9
+    my = hist.values[:, hist.names.index("hub/blade/my")]
+    c0, c, s = _one_per_rev(Om * hist.time[k], my[k])
+    ref = 2 * Om * q * mu * R**3 / 3
+    assert -s == pytest.approx(ref, rel=1e-2)
+    assert abs(c) < 1e-2 * ref and abs(c0) < 1e-2 * ref
+
+
+def test_pitch_rate_scenario_file_loads_for_the_bo105():
+    """The shipped example (config/scenarios/pitch_rate.yaml) validates
+    against the BO-105 model and ramps the shaft pitch rate to 0.2 rad/s."""
+    system, _ = _bo105()
+    sc = load_scenario(ROOT / "config" / "scenarios" / "pitch_rate.yaml", system)
+    inp = sc.inputs_at(0.2)
+    assert np.hypot(*inp.body_rate[:2]) == pytest.approx(0.2, rel=1e-12)
+    start = sc.inputs_at(0.0)                     # at rest, accelerating at the ramp's 2 rad/s^2
+    assert start.body_rate == (0.0, 0.0, 0.0) and start.body_acceleration == pytest.approx((0.0, 2.0, 0.0))

@@ -18,7 +18,7 @@ criterion (MAC) of their point displacement/rotation shapes.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace, field
 
 import numpy as np
 import scipy.linalg as sla
@@ -155,15 +155,19 @@ def modal_analysis(system: StructuralSystem, steady: StaticSolution, n_modes: in
 
 def speed_sweep(system: StructuralSystem, speeds: np.ndarray, n_modes: int = 8,
                 options: StaticOptions = StaticOptions(), load_factor: float = 1.0,
-                track: bool = True) -> list[ModalResult]:
+                track: bool = True, hub_motion: Inputs | None = None) -> list[ModalResult]:
     """Modal analyses at each rotor speed (rad/s), each steady state
     continued from the previous one; with ``track`` the modes of each speed
     are reordered to follow the previous speed's modes by MAC (a fan plot
-    line is then one physical mode even where frequencies cross)."""
+    line is then one physical mode even where frequencies cross).
+    ``hub_motion``: constant hub motion (its hub-motion fields, frame-a
+    components) at every speed."""
     results: list[ModalResult] = []
     prev = None
     for omega in speeds:
         target = Inputs(rotor_speed=float(omega), load_factor=load_factor)
+        if hub_motion is not None and hub_motion.has_hub_motion:
+            target = replace(hub_motion, rotor_speed=float(omega), load_factor=load_factor)
         if prev is None:
             sol = solve_static(system, target, options)
         else:

@@ -137,6 +137,11 @@ class StaticSolution:
             "report": dict(rep.__dict__),
             "rotor_speed": self.inputs.rotor_speed,
             "load_factor": self.inputs.load_factor,
+            "hub_motion": {"velocity": list(self.inputs.hub_velocity),
+                           "acceleration": list(self.inputs.hub_acceleration),
+                           "body_rate": list(self.inputs.body_rate),
+                           "body_acceleration": list(self.inputs.body_acceleration),
+                           "frame": "rotor_hub"},
             "units": {"length": "m", "angle": "rad", "force": "N", "moment": "N m"},
             "beams": {name: {**b.to_dict(), "converged": rep.converged, "iterations": rep.iterations}
                       for name, b in self.beams.items()},

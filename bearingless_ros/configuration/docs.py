@@ -79,6 +79,23 @@ loads:
   - {beam: blade, at: end, force: [0.0, 0.0, 50.0], profile: sine, frequency: 7.08}
 ```
 
+Hub (fuselage) motion: `hub_motion` schedules the shaft's linear and angular motion, by default in
+the non-rotating shaft frame `rotor_shaft` (turned into the rotating hub frame at the rotor azimuth
+`psi = int Omega dt` from 0 at t = 0).  `config/scenarios/pitch_rate.yaml`, for `config/bo105_bmr.yaml`:
+the rotor at 425 RPM while the fuselage pitches nose-up at 0.2 rad/s, reached over 0.1 s:
+
+```yaml
+name: pitch_rate
+duration: 0.3
+rotor_speed: [[0.0, 44.506]]
+hub_motion:
+  frame: rotor_shaft
+  angular_velocity: [[0.0, 0.0, 0.0, 0.0], [0.1, 0.0, 0.2, 0.0]]   # [t s, p, q, r rad/s]
+```
+
+Static and modal analyses take constant hub motion from the command line instead (`static`/`modes`
+`--hub-acceleration`, `--body-rate`, `--body-acceleration`, `--hub-velocity`, hub-frame components).
+
 """
 
 

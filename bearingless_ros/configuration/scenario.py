@@ -1,8 +1,9 @@
-"""Scenario files for time runs: rotor-speed schedule and load histories.
+"""Scenario files for time runs: rotor-speed schedule, hub motion and load histories.
 
 A scenario says how the inputs of a time run vary: the rotor speed as a
-piecewise-linear schedule, and point loads with a time profile (constant,
-step, ramp or sine).  ``Scenario.inputs_at(t)`` and ``Scenario.loads_at(t)``
+piecewise-linear schedule, the hub (fuselage) motion as piecewise-linear
+schedules of the shaft's linear and angular velocity (or acceleration), and
+point loads with a time profile (constant, step, ramp or sine).  ``Scenario.inputs_at(t)`` and ``Scenario.loads_at(t)``
 give the values at any time; the integrator interpolates linearly within a
 step.  Without a scenario file, ``default_scenario`` spins the rotor up from
 rest to the model's nominal speed with the model's own point loads.
@@ -20,10 +21,49 @@ from ..mechanics.system import Inputs, StructuralSystem
 from .model_config import MAX_LOAD, NAME, POINT_REF, ConfigError, read_yaml, resolve_point
 from .schema import Flag, ListOf, Number, Record, Text, Vector
 
-__all__ = ["SCENARIO_SCHEMA", "Scenario", "LoadHistory", "load_scenario", "scenario_from_data", "default_scenario"]
+__all__ = ["SCENARIO_SCHEMA", "Scenario", "LoadHistory", "HubMotion", "VectorSchedule", "load_scenario",
+           "scenario_from_data", "default_scenario"]
 
 MAX_TIME = 1e7                   # s: times and durations of a scenario (about 4 months)
 MAX_FREQUENCY = 1e6              # Hz
+MAX_HUB_VELOCITY = 1e3           # m/s, each component of a linear velocity schedule
+MAX_HUB_ACCELERATION = 1e4       # m/s^2
+MAX_BODY_RATE = 1e2              # rad/s
+MAX_BODY_ACCELERATION = 1e4      # rad/s^2
+
+_ROW = Vector(length=4)
+
+
+def _schedule(what: str, unit: str, other: str, limit: float) -> ListOf:
+    return ListOf(doc=f"schedule of [time (s), x, y, z ({unit})] rows of the {what}, piecewise linear, "
+                      f"constant before the first and after the last row; times 0..{MAX_TIME:g} s, strictly "
+                      f"increasing, components within +/-{limit:g} {unit}; exclusive with `{other}`",
+                  item=_ROW, min_items=1, default=None)
+
+
+HUB_MOTION = Record(
+    title="hub motion",
+    doc="Motion of the hub (the fuselage) beyond the rotor spin (formulation note F4). Give a velocity "
+        "schedule (its slope is the acceleration) or an acceleration schedule (the velocity is its "
+        "integral from zero at t = 0) for each of the linear and angular motion. The origin's linear "
+        "velocity does not load the structure (only its acceleration does: a gravity `-a`); the angular "
+        "velocity turns the hub frame beyond the spin (gyroscopic and centrifugal loads).",
+    fields={
+        "frame": Text(doc="frame of the vector components: `rotor_shaft` (non-rotating shaft: z along the "
+                          "rotor axis, equal to the hub frame at azimuth 0, t = 0) or `rotor_hub` (the rotating "
+                          "hub frame itself)", choices=("rotor_shaft", "rotor_hub"), default="rotor_shaft"),
+        "linear_velocity": _schedule("hub origin's linear velocity", "m/s", "linear_acceleration",
+                                     MAX_HUB_VELOCITY),
+        "linear_acceleration": _schedule("hub origin's inertial acceleration", "m/s^2", "linear_velocity",
+                                         MAX_HUB_ACCELERATION),
+        "angular_velocity": _schedule("shaft's (body) angular velocity", "rad/s", "angular_acceleration",
+                                      MAX_BODY_RATE),
+        "angular_acceleration": _schedule("shaft's (body) angular acceleration", "rad/s^2", "angular_velocity",
+                                          MAX_BODY_ACCELERATION),
+    },
+    exclusive=(("linear_velocity", "linear_acceleration"), ("angular_velocity", "angular_acceleration")),
+    default=None,
+)
 
 LOAD = Record(
     title="load history",
@@ -62,8 +102,65 @@ SCENARIO_SCHEMA = Record(
         "include_model_loads": Flag(doc="keep the model file's point loads (constant) as well",
                                     default=True),
         "loads": ListOf(doc="load histories", item=LOAD, default=[]),
+        "hub_motion": HUB_MOTION,
     },
 )
+
+
+@dataclass(frozen=True)
+class VectorSchedule:
+    """A piecewise-linear schedule ``times`` (k,) s, ``values`` (k, 3),
+    constant outside; ``integral(t)`` from t = 0 and ``slope(t)`` (the
+    segment's, zero outside) give its other kinematic level."""
+
+    times: np.ndarray
+    values: np.ndarray
+
+    def __call__(self, t: float) -> np.ndarray:
+        return np.array([np.interp(t, self.times, self.values[:, a]) for a in range(3)])
+
+    def slope(self, t: float) -> np.ndarray:
+        tt = self.times
+        if len(tt) < 2 or t < tt[0] or t >= tt[-1]:
+            return np.zeros(3)
+        i = int(np.searchsorted(tt, t, side="right")) - 1
+        return (self.values[i + 1] - self.values[i]) / (tt[i + 1] - tt[i])
+
+    def integral(self, t: float) -> np.ndarray:
+        """``int_0^t value dt`` (exact for the piecewise-linear value)."""
+        knots = np.concatenate([[0.0], self.times[(self.times > 0.0) & (self.times < t)], [t]]) if t > 0 \
+            else np.array([0.0, 0.0])
+        vals = np.array([self(k) for k in knots])
+        return np.trapezoid(vals, knots, axis=0)
+
+
+@dataclass(frozen=True)
+class HubMotion:
+    """Hub motion of a scenario: components in ``frame`` (``rotor_shaft`` or
+    ``rotor_hub``); each of the linear and angular motion is either a
+    velocity schedule (``*_rate=False``: the acceleration is its slope) or an
+    acceleration schedule (the velocity its integral from zero)."""
+
+    frame: str = "rotor_shaft"
+    linear: VectorSchedule | None = None
+    linear_is_acceleration: bool = False
+    angular: VectorSchedule | None = None
+    angular_is_acceleration: bool = False
+
+    @staticmethod
+    def _levels(sched, is_acc, t):
+        if sched is None:
+            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        if is_acc:
+            return tuple(sched.integral(t)), tuple(sched(t))
+        return tuple(sched(t)), tuple(sched.slope(t))
+
+    def at(self, t: float) -> tuple:
+        """(velocity, acceleration, angular velocity, angular acceleration)
+        at ``t``, each (3,) in ``frame`` components."""
+        v, a = self._levels(self.linear, self.linear_is_acceleration, t)
+        w, al = self._levels(self.angular, self.angular_is_acceleration, t)
+        return v, a, w, al
 
 
 @dataclass(frozen=True)
@@ -102,13 +199,27 @@ class Scenario:
     speed_values: np.ndarray
     loads: list[LoadHistory] = field(default_factory=list)
     duration: float | None = None
+    hub_motion: HubMotion | None = None
 
     def rotor_speed(self, t: float) -> float:
         """Rotor speed (rad/s) at ``t``."""
         return float(np.interp(t, self.speed_times, self.speed_values))
 
+    def azimuth(self, t: float) -> float:
+        """Rotor azimuth ``int_0^t Omega dt`` (rad; exact for the
+        piecewise-linear speed schedule)."""
+        return float(VectorSchedule(self.speed_times, np.repeat(self.speed_values[:, None], 3, 1)).integral(t)[0])
+
     def inputs_at(self, t: float) -> Inputs:
-        return Inputs(rotor_speed=self.rotor_speed(t))
+        """Operating inputs at ``t``: rotor speed and hub motion in frame a
+        (shaft-frame schedules turned by the azimuth, ``Inputs.from_shaft``)."""
+        if self.hub_motion is None:
+            return Inputs(rotor_speed=self.rotor_speed(t))
+        v, a, w, al = self.hub_motion.at(t)
+        om = self.rotor_speed(t)
+        if self.hub_motion.frame == "rotor_hub":
+            return Inputs(om, 1.0, v, a, w, al)
+        return Inputs.from_shaft(om, self.azimuth(t), 1.0, v, a, w, al)
 
     def loads_at(self, t: float) -> list[PointLoad]:
         """Point loads at ``t``; the same list object while nothing varies
@@ -173,4 +284,30 @@ def scenario_from_data(raw: dict, system: StructuralSystem, file: str = "<scenar
         if np.any(np.abs(tab[:, 1]) > 1e4):
             raise ConfigError(p, "rotor_speed", "speeds must be within +/-1e4 rad/s")
         times, values = tab[:, 0], tab[:, 1]
-    return Scenario(d["name"], times, values, hist, d["duration"])
+    return Scenario(d["name"], times, values, hist, d["duration"], _hub_motion(d["hub_motion"], p))
+
+
+def _hub_motion(d: dict | None, p: str) -> HubMotion | None:
+    """The validated ``hub_motion`` record as a ``HubMotion`` (None: none)."""
+    if d is None:
+        return None
+    levels = {}
+    for kind, limits in (("linear", (MAX_HUB_VELOCITY, MAX_HUB_ACCELERATION)),
+                         ("angular", (MAX_BODY_RATE, MAX_BODY_ACCELERATION))):
+        vel, acc = d[f"{kind}_velocity"], d[f"{kind}_acceleration"]      # at most one (schema: exclusive)
+        rows, is_acc = (acc, True) if acc is not None else (vel, False)
+        if rows is None:
+            levels[kind] = (None, False)
+            continue
+        field_ = f"hub_motion.{kind}_{'acceleration' if is_acc else 'velocity'}"
+        tab = np.array(rows, dtype=float)
+        if np.any(np.diff(tab[:, 0]) <= 0):
+            raise ConfigError(p, field_, "times must be strictly increasing")
+        if np.any(tab[:, 0] < 0) or np.any(tab[:, 0] > MAX_TIME):
+            raise ConfigError(p, field_, f"times must be within 0..{MAX_TIME:g} s")
+        lim = limits[1] if is_acc else limits[0]
+        if np.any(np.abs(tab[:, 1:]) > lim):
+            raise ConfigError(p, field_, f"components must be within +/-{lim:g} "
+                                         f"{('m/s^2' if is_acc else 'm/s') if kind == 'linear' else ('rad/s^2' if is_acc else 'rad/s')}")
+        levels[kind] = (VectorSchedule(tab[:, 0], tab[:, 1:].copy()), is_acc)
+    return HubMotion(d["frame"], levels["linear"][0], levels["linear"][1], levels["angular"][0], levels["angular"][1])
