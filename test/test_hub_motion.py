@@ -252,3 +252,29 @@ def test_pitch_rate_scenario_file_loads_for_the_bo105():
     assert np.hypot(*inp.body_rate[:2]) == pytest.approx(0.2, rel=1e-12)
     start = sc.inputs_at(0.0)                     # at rest, accelerating at the ramp's 2 rad/s^2
     assert start.body_rate == (0.0, 0.0, 0.0) and start.body_acceleration == pytest.approx((0.0, 2.0, 0.0))
+
+
+def test_static_cli_takes_hub_motion(tmp_path, capsys):
+    """Reference: the static CLI with ``--hub-acceleration a`` writes the
+    solution of ``solve_static`` with that input (JSON tip displacement
+    equal to 1e-12, the inputs echoed); a bad vector is one line, exit 2."""
+    import json
+    from bearingless_ros.cli import main
+    cfg = ROOT / "config" / "table1_cantilever.yaml"
+    out = tmp_path / "s.json"
+    assert main(["static", str(cfg), "--hub-acceleration", "0", "0", "9.81", "--body-rate", "0", "0.5", "0",
+                 "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["hub_motion"]["acceleration"] == [0.0, 0.0, 9.81]
+    assert data["hub_motion"]["body_rate"] == [0.0, 0.5, 0.0]
+    system, inputs, options = br.build_system(br.load_config(cfg))
+    from dataclasses import replace
+    sol = solve_static(system, replace(inputs, hub_acceleration=(0.0, 0.0, 9.81), body_rate=(0.0, 0.5, 0.0)), options)
+    name = next(iter(sol.beams))
+    assert np.allclose(data["beams"][name]["displacements"], sol.beams[name].displacements, rtol=1e-12, atol=1e-300)
+    assert "hub motion (hub frame)" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as ex:
+        main(["static", str(cfg), "--body-rate", "0", "nan", "0"])
+    assert ex.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("bearingless-rotor static: error: argument --body-rate")
