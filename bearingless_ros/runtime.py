@@ -13,6 +13,20 @@ state is held and stepping is retried once the inputs change (or when the
 caller asks for a retry).  Every rejected input is counted by reason
 (``REJECT_REASONS``) in ``status``.
 
+Hub (fuselage) motion (formulation note F4): ``set_hub_twist`` and
+``set_hub_accel`` take the shaft's linear and angular velocity and
+acceleration in the non-rotating shaft frame ``rotor_shaft`` (z along the
+rotor axis; it coincides with ``rotor_hub`` at azimuth 0, t = 0).  They hold
+until replaced, except that the body rate follows the last angular
+acceleration from the time it was given (``w(t) = w_k + alpha (t - t_k)``,
+limited to ``max_body_rate``), so that a stack publishing both messages gets
+a rate history consistent with its accelerations.  Each step turns them into
+each blade's frame at the rotor azimuth ``psi = int Omega dt`` plus the
+blade's ``psi_k``; the integrator gets the body rate and the origin's
+acceleration (the angular acceleration acts through the rate history: the
+integrator differentiates the momenta).  The linear velocity does not load
+the structure (only its rate does); it is kept for reporting.
+
 Blades (``rotor.blades`` = N in the model file, docs/config.md): N identical
 blades at azimuths ``psi_k = 2 pi k / N`` about hub z in the same rotating
 hub frame (``blades.py``).  Each is solved in its own blade-aligned frame,
@@ -51,6 +65,7 @@ from .mechanics.beam import PointLoad
 from .mechanics.system import Inputs, StructuralSystem
 
 __all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "RuntimeStatus", "InputError", "parse_target",
+           "HubMotionState",
            "blade_prefix", "REJECT_REASONS"]
 
 _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(?P<k>\d+))(?P<hub>/hub_aligned)?$")
@@ -68,13 +83,41 @@ def _cores() -> int:
 # why an input is refused (``InputError.reason``, ``RuntimeStatus.rejected_by_reason``)
 REJECT_REASONS = {
     "non_finite": "NaN, inf or not a number",
-    "out_of_range": "rotor speed command below 0 or above max_rotor_speed",
+    "out_of_range": "rotor speed command below 0 or above max_rotor_speed; hub twist/accel beyond max_hub_velocity, "
+                    "max_body_rate, max_hub_acceleration or max_body_acceleration",
+    "wrong_frame": "hub twist/accel not in the non-rotating shaft frame rotor_shaft",
     "over_limit": "load with |F| above max_force or |M| above max_moment",
     "unknown_target": "load on a frame that is not a beam node",
     "no_such_blade": "input for a blade the rotor does not have",
     "diverged": "accepted, but the solver diverged with it: rejected after the fact, the input before it "
                 "is back in effect",
 }
+
+
+@dataclass(frozen=True)
+class HubMotionState:
+    """Hub motion inputs in the shaft frame ``rotor_shaft``: linear velocity
+    (m/s), origin acceleration (m/s^2), the body rate ``rate`` (rad/s) given
+    at ``rate_time`` (s) and the angular acceleration (rad/s^2) it follows."""
+
+    velocity: tuple = (0.0, 0.0, 0.0)
+    acceleration: tuple = (0.0, 0.0, 0.0)
+    rate: tuple = (0.0, 0.0, 0.0)
+    rate_time: float = 0.0
+    angular_acceleration: tuple = (0.0, 0.0, 0.0)
+
+    @property
+    def used(self) -> bool:
+        """Whether any of it is non-zero (else the plain stepping path)."""
+        return any(v != 0.0 for f in (self.velocity, self.acceleration, self.rate, self.angular_acceleration)
+                   for v in f)
+
+    def body_rate(self, t: float, limit: float) -> np.ndarray:
+        """Body rate at ``t``: ``rate + angular_acceleration (t - rate_time)``,
+        its magnitude limited to ``limit``."""
+        w = np.asarray(self.rate, dtype=float) + (t - self.rate_time) * np.asarray(self.angular_acceleration)
+        m = float(np.linalg.norm(w))
+        return w * (limit / m) if m > limit else w
 
 
 class InputError(ValueError):
@@ -142,6 +185,7 @@ class RuntimeStatus:
     substeps: int = 0                 # steps of the last advance, cut-back halves counted
     rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
     rejected_rotor_speed: dict = field(default_factory=dict)  # the speed commands among them, by reason
+    rejected_hub_motion: dict = field(default_factory=dict)   # the hub twist/accel inputs among them, by reason
     last_recovery: str = ""           # what was done about the last solver failure
 
 
@@ -210,11 +254,12 @@ class Blade:
             self._keys = tuple(self._values)
         self._inputs_changed = True
 
-    def _run(self, n: int, speeds: np.ndarray, dt: float) -> int:
+    def _run(self, n: int, speeds: np.ndarray, dt: float, hub=None) -> int:
         """Take ``n`` steps of ``dt`` (s; rotor speed ``speeds[k]`` at the end of step k)
         in one compiled run (``Integrator.run``: the GIL is released
         throughout), stopping at a failed step; returns the steps taken.
-        Runs on a pool thread when the rotor has several blades."""
+        Runs on a pool thread when the rotor has several blades.
+        ``hub``: ``RotorRuntime._hub_steps`` of this blade (None: no hub motion)."""
         integ, st = self.integrator, self.status
         if n <= 0:
             return 0
@@ -222,7 +267,7 @@ class Blade:
         speeds = speeds[:n]
         loads = (self._keys, np.array(list(self._values.values()), dtype=float).reshape(len(self._keys), 6))
         try:
-            rep = integ.run(dt, n, speeds, loads)
+            rep = integ.run(dt, n, speeds, loads, hub_motion=None if hub is None else hub[:n])
         except IntegrationError as exc:
             st.level = "ERROR"
             st.message = "solver diverged; holding the last good state"
@@ -304,6 +349,11 @@ class RotorRuntime:
     rotor_acceleration : peak angular acceleration of speed changes (rad/s^2)
     max_rotor_speed : largest accepted speed command (rad/s)
     max_force, max_moment : largest accepted load magnitudes (N, N m)
+    max_hub_velocity, max_body_rate : largest accepted |linear| (m/s) and
+        |angular| (rad/s) hub velocity (``set_hub_twist``)
+    max_hub_acceleration, max_body_acceleration : largest accepted
+        |linear| (m/s^2) and |angular| (rad/s^2) hub acceleration
+        (``set_hub_accel``)
     initial_speed : rotor speed of the initial steady state (rad/s)
     workers : threads stepping the blades (default: one per core, at most
         one per blade; 1 steps them one after the other in the caller)
@@ -312,7 +362,9 @@ class RotorRuntime:
     def __init__(self, system: StructuralSystem | Sequence[StructuralSystem], dt: float,
                  rotor_acceleration: float = 20.0, max_rotor_speed: float = 100.0, max_force: float = 1e5,
                  max_moment: float = 1e5, initial_speed: float = 0.0, options: TimeOptions = TimeOptions(),
-                 static_options: StaticOptions = StaticOptions(), workers: int | None = None) -> None:
+                 static_options: StaticOptions = StaticOptions(), workers: int | None = None,
+                 max_hub_velocity: float = 100.0, max_body_rate: float = 2.0, max_hub_acceleration: float = 100.0,
+                 max_body_acceleration: float = 50.0) -> None:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be positive, got {dt}")
         systems = [system] if isinstance(system, StructuralSystem) else list(system)
@@ -328,6 +380,13 @@ class RotorRuntime:
         self.rotor_acceleration = float(rotor_acceleration)
         self.max_rotor_speed = float(max_rotor_speed)
         self.max_force, self.max_moment = float(max_force), float(max_moment)
+        self.max_hub_velocity, self.max_body_rate = float(max_hub_velocity), float(max_body_rate)
+        self.max_hub_acceleration, self.max_body_acceleration = float(max_hub_acceleration), float(max_body_acceleration)
+        # hub motion, shaft frame: velocity, acceleration, body rate w_k at t_k, angular acceleration
+        self._hub = HubMotionState()
+        self._hub_before: HubMotionState | None = None   # the hub motion before an input no step has used yet
+        self._rejected_hub: dict[str, int] = {}
+        self._hub_ever = False                            # some hub motion was set (then always the hub path)
         n = len(systems)
         self._blades: list[Blade] = []
         for k, s in enumerate(systems):
@@ -421,6 +480,92 @@ class RotorRuntime:
         for b in self._blades:
             b._inputs_changed = True
 
+    # ------------------------------------------------------------------ hub motion
+    def _hub_vector(self, value, what: str, limit: float, unit: str) -> tuple[float, float, float]:
+        try:
+            x, y, z = (float(v) for v in value)
+        except (TypeError, ValueError):
+            self._reject(f"hub {what} must be three numbers", "non_finite", hub=True)
+        if not all(map(math.isfinite, (x, y, z))):
+            self._reject(f"hub {what} has non-finite components", "non_finite", hub=True)
+        if math.hypot(x, y, z) > limit:
+            self._reject(f"hub {what} |{math.hypot(x, y, z):g}| {unit} exceeds the limit {limit:g} {unit}",
+                         "out_of_range", hub=True)
+        return (x, y, z)
+
+    def set_hub_twist(self, linear, angular) -> None:
+        """Set the shaft's linear velocity (m/s) and angular velocity (rad/s),
+        components in the non-rotating shaft frame ``rotor_shaft``, from now
+        (module docstring); ``InputError`` (counted) if a value is not finite
+        or beyond ``max_hub_velocity`` / ``max_body_rate``."""
+        v = self._hub_vector(linear, "linear velocity", self.max_hub_velocity, "m/s")
+        w = self._hub_vector(angular, "angular velocity", self.max_body_rate, "rad/s")
+        self._hub_changed()
+        self._hub = replace(self._hub, velocity=v, rate=w, rate_time=self.time)
+        self._hub_ever = self._hub_ever or self._hub.used
+
+    def set_hub_accel(self, linear, angular) -> None:
+        """Set the shaft's linear acceleration (m/s^2, inertial, of the hub
+        origin) and angular acceleration (rad/s^2), ``rotor_shaft``
+        components, from now; the body rate follows the angular acceleration
+        from its value now.  ``InputError`` (counted) if a value is not finite
+        or beyond ``max_hub_acceleration`` / ``max_body_acceleration``."""
+        a = self._hub_vector(linear, "linear acceleration", self.max_hub_acceleration, "m/s^2")
+        al = self._hub_vector(angular, "angular acceleration", self.max_body_acceleration, "rad/s^2")
+        now = self.time
+        self._hub_changed()
+        self._hub = replace(self._hub, acceleration=a, angular_acceleration=al,
+                            rate=tuple(float(c) for c in self._hub.body_rate(now, self.max_body_rate)),
+                            rate_time=now)
+        self._hub_ever = self._hub_ever or self._hub.used
+
+    def _hub_changed(self) -> None:
+        if self._hub_before is None:
+            self._hub_before = self._hub
+        for b in self._blades:
+            b._inputs_changed = True
+
+    def hub_motion(self, t: float | None = None) -> tuple[tuple, tuple, tuple, tuple]:
+        """The hub motion in effect at ``t`` (default now), shaft frame
+        ``rotor_shaft``: (linear velocity m/s, linear acceleration m/s^2,
+        body rate rad/s, angular acceleration rad/s^2)."""
+        h = self._hub
+        t = self.time if t is None else t
+        return h.velocity, h.acceleration, tuple(h.body_rate(t, self.max_body_rate)), h.angular_acceleration
+
+    @property
+    def azimuth(self) -> float:
+        """Rotor azimuth psi = int Omega dt (rad) of blade 0's frame from the
+        shaft frame (``rotor_hub`` = ``rotor_shaft`` turned by psi about z)."""
+        return self._blades[0].integrator.azimuth
+
+    def _hub_steps(self, b: "Blade", n: int, speeds: np.ndarray):
+        """(n, 2, 3) body rate and origin acceleration in blade ``b``'s frame
+        at the end of each of the next ``n`` steps (speeds ``speeds``), or
+        None while no hub motion has ever been set (the plain stepping path;
+        once set, zeros are passed explicitly, the integrator holding none)."""
+        h = self._hub
+        if not self._hub_ever:
+            return None
+        integ, dt = b.integrator, self.dt
+        sp = np.empty(n + 1)
+        sp[0] = integ.inputs.rotor_speed
+        sp[1:] = speeds[:n]
+        psi = integ.azimuth + b.azimuth + dt * np.cumsum(0.5 * (sp[:-1] + sp[1:]))
+        t = integ.t + dt * np.arange(1, n + 1)
+        w = np.asarray(h.rate) + np.outer(t - h.rate_time, h.angular_acceleration)
+        big = np.linalg.norm(w, axis=1) > self.max_body_rate
+        if big.any():
+            w[big] *= (self.max_body_rate / np.linalg.norm(w[big], axis=1))[:, None]
+        a = np.broadcast_to(np.asarray(h.acceleration), (n, 3))
+        c, s = np.cos(psi), np.sin(psi)
+        out = np.empty((n, 2, 3))
+        for k, v in ((0, w), (1, a)):             # shaft -> blade frame: Rz(psi + psi_k)^T
+            out[:, k, 0] = c * v[:, 0] + s * v[:, 1]
+            out[:, k, 1] = c * v[:, 1] - s * v[:, 0]
+            out[:, k, 2] = v[:, 2]
+        return out
+
     def set_load(self, target: str, force, moment, blade: int = 0) -> tuple[str, int, bool]:
         """Apply (replace) the point load on a target frame id of ``blade``;
         returns ``(beam, point, follower)``.  Force in N, moment in N m; a
@@ -465,9 +610,9 @@ class RotorRuntime:
         b._set_values(parsed, (fx, fy, fz, mx, my, mz))
         return beam, point, follower
 
-    def _reject(self, why: str, reason: str, blade: Blade | None = None, speed: bool = False):
+    def _reject(self, why: str, reason: str, blade: Blade | None = None, speed: bool = False, hub: bool = False):
         if blade is None:
-            self._count_rotor(reason, speed)
+            self._count_rotor(reason, speed, hub)
         else:
             _count(blade.status, reason)
         raise InputError(why, reason)
@@ -516,15 +661,18 @@ class RotorRuntime:
             n = min(n, int(max_steps))
         if n <= 0:
             return 0
-        new_inputs = self._ramp_before is not None or any(b._pending for b in self._blades)
+        new_inputs = (self._ramp_before is not None or self._hub_before is not None
+                      or any(b._pending for b in self._blades))
         saved = [b._save() for b in self._blades] if new_inputs or len(self._blades) > 1 else None
         speeds = self._speeds(t0, n)
         m = self._lockstep(n, speeds, saved)
-        for what in ("loads", "speed"):
+        for what in ("loads", "hub", "speed"):
             if m == n or not new_inputs:
                 break
             failed = [b for b in self._blades if b.stalled]
             if what == "loads" and not any(b._pending for b in failed):
+                continue
+            if what == "hub" and self._hub_before is None:
                 continue
             if what == "speed" and self._ramp_before is None:
                 break
@@ -539,6 +687,12 @@ class RotorRuntime:
                 done = [(b, b._reject_pending()) for b in failed if b._pending]
                 names = ", ".join(self.blade_prefix(b.index) + self._frame(b, key) for b, keys in done for key in keys)
                 why = f"load(s) on {names} rejected (the loads before them are back in effect)"
+            elif what == "hub":
+                self._hub, self._hub_before = self._hub_before, None
+                self._count_rotor("diverged", hub=True)
+                for b in self._blades:
+                    b._inputs_changed = True
+                why = "hub twist/accel rejected (the hub motion before it is back in effect)"
             else:
                 rejected = self.ramp.target
                 self.ramp, self._ramp_before = self._ramp_before, None
@@ -561,6 +715,7 @@ class RotorRuntime:
                                 f"speed ramp to {rejected:g} rad/s stopped at {w:g} rad/s")
         if m > 0:
             self._ramp_before = None
+            self._hub_before = None
         return m
 
     def ramp_done(self, t: float) -> bool:
@@ -577,8 +732,9 @@ class RotorRuntime:
         at the start, which are replaced by fresh copies) and step again to
         the common time.  Returns the steps all blades took."""
         if len(self._blades) == 1:
-            return self._blades[0]._run(n, speeds, self.dt)
-        counts = self._map(lambda b: b._run(n, speeds, self.dt), self._blades)
+            b = self._blades[0]
+            return b._run(n, speeds, self.dt, self._hub_steps(b, n, speeds))
+        counts = self._map(lambda b: b._run(n, speeds, self.dt, self._hub_steps(b, n, speeds)), self._blades)
         while True:                       # lock-step: set blades that got further back
             m = min(counts)
             ahead = [k for k, c in enumerate(counts) if c > m]
@@ -588,7 +744,7 @@ class RotorRuntime:
                 b = self._blades[k]
                 b._restore(saved[k])
                 saved[k] = b._save()      # a fresh copy in case this blade must go back once more
-                counts[k] = b._run(m, speeds, self.dt)
+                counts[k] = b._run(m, speeds, self.dt, self._hub_steps(b, m, speeds))
 
     def _frame(self, b: Blade, key: tuple[str, int, bool]) -> str:
         beam, point, follower = key
@@ -596,12 +752,14 @@ class RotorRuntime:
         node = "root" if point == 0 else "tip" if point == n else f"node_{point}"
         return f"{beam}/{node}" + ("" if follower else "/hub_aligned")
 
-    def _count_rotor(self, reason: str, speed: bool = True) -> None:
+    def _count_rotor(self, reason: str, speed: bool = True, hub: bool = False) -> None:
         """Count a rotor-level rejection (a speed command, or a load for a
         blade that does not exist)."""
         self._rejected += 1
         self._rejected_by[reason] = self._rejected_by.get(reason, 0) + 1
-        if speed:
+        if hub:
+            self._rejected_hub[reason] = self._rejected_hub.get(reason, 0) + 1
+        elif speed:
             self._rejected_speed[reason] = self._rejected_speed.get(reason, 0) + 1
 
     def _note_recovery(self, errors, t: float, what: str) -> None:
@@ -637,6 +795,7 @@ class RotorRuntime:
             st.rejected_inputs += self._rejected
             st.rejected_by_reason = by_reason
             st.rejected_rotor_speed = dict(self._rejected_speed)
+            st.rejected_hub_motion = dict(self._rejected_hub)
             st.last_recovery = self._last_recovery
             if self._recovered:
                 st.level, st.message = "ERROR", self._recovered
@@ -663,7 +822,7 @@ class RotorRuntime:
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
             substeps=max(b.status.substeps for b in blades),
             rejected_by_reason=by_reason, rejected_rotor_speed=dict(self._rejected_speed),
-            last_recovery=self._last_recovery)
+            rejected_hub_motion=dict(self._rejected_hub), last_recovery=self._last_recovery)
 
     @property
     def pending_inputs(self) -> int:

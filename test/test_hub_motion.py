@@ -5,6 +5,7 @@ and rotate beyond the spin: origin acceleration (acts as gravity ``-a``),
 body angular velocity and angular acceleration (``Inputs``; element.py "Hub
 motion").
 """
+import math
 from pathlib import Path
 
 import numpy as np
@@ -278,3 +279,85 @@ def test_static_cli_takes_hub_motion(tmp_path, capsys):
     assert ex.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("bearingless-rotor static: error: argument --body-rate")
+
+
+def test_runtime_hub_twist_gives_the_gyroscopic_moment_on_every_blade():
+    """Reference as the steady gyroscopic test: with a hub twist of pitch
+    rate q in the shaft frame, the root flap moment of blade k at azimuth
+    ``psi + psi_k`` is ``-2 Omega q I_beta sin(psi + psi_k)`` within 1 %
+    (cos part and mean below 1 %), for both blades of a two-bladed rotor
+    (``RotorRuntime``, the node's solver API), over the second revolution
+    after the twist was set (a step from rest: the first one settles)."""
+    from bearingless_ros.runtime import RotorRuntime
+    R, mu, Om, q = 5.0, 10.0, 40.0, 0.2
+    T = 2 * np.pi / Om
+    rt = RotorRuntime([_spinning_blade(R, mu, elements=16) for _ in range(2)], T / 100, initial_speed=Om,
+                      max_rotor_speed=100.0, options=TimeOptions(rho_inf=0.5), workers=1)
+    rt.set_hub_twist((0.0, 0.0, 0.0), (0.0, q, 0.0))
+    psi, my = [], [[], []]
+    for k in range(200):                     # the twist starts as a step: one revolution to settle
+        rt.advance((k + 1) * T / 100)
+        if k >= 100:
+            psi.append(rt.azimuth)
+            for b in range(2):
+                my[b].append(rt.snapshot(b).hub["blade"].moment)
+    psi = np.array(psi)
+    assert rt.azimuth == pytest.approx(Om * 2 * T, rel=1e-12)
+    ref = 2 * Om * q * mu * R**3 / 3
+    for b in range(2):
+        m = np.array(my[b])
+        # the snapshot is in rotor_hub: blade k's own flap moment is about its own y axis (turned by psi_k)
+        pk = np.pi * b
+        m_flap = -np.sin(pk) * m[:, 0] + np.cos(pk) * m[:, 1]
+        c0, c, s = _one_per_rev(psi + pk, m_flap)
+        assert -s == pytest.approx(ref, rel=1e-2)
+        assert abs(c) < 1e-2 * ref and abs(c0) < 1e-2 * ref
+    rt.close()
+
+
+def test_runtime_rejects_and_counts_bad_hub_motion():
+    """Reference: docs/ros.md input rules: a non-finite or out-of-range hub
+    twist/accel is refused with ``InputError`` (reason ``non_finite`` /
+    ``out_of_range``), counted by reason, and changes nothing."""
+    from bearingless_ros.runtime import InputError, RotorRuntime
+    rt = RotorRuntime(_spinning_blade(elements=4), 1e-3, initial_speed=10.0, max_body_rate=1.0,
+                      max_hub_acceleration=50.0)
+    for call, args, reason in ((rt.set_hub_twist, ((0, 0, 0), (0, math.nan, 0)), "non_finite"),
+                               (rt.set_hub_twist, ((0, 0, 0), (0, 1.5, 0)), "out_of_range"),
+                               (rt.set_hub_accel, ((60.0, 0, 0), (0, 0, 0)), "out_of_range"),
+                               (rt.set_hub_accel, (("a", 0, 0), (0, 0, 0)), "non_finite")):
+        with pytest.raises(InputError) as err:
+            call(*args)
+        assert err.value.reason == reason
+    st = rt.status
+    assert st.rejected_hub_motion == {"non_finite": 2, "out_of_range": 2}
+    assert st.rejected_inputs == 4
+    assert rt.hub_motion() == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    # the body rate follows the last angular acceleration, limited to max_body_rate
+    rt.set_hub_accel((0.0, 0.0, 0.0), (0.0, 0.5, 0.0))
+    assert rt.hub_motion(1.0)[2] == pytest.approx((0.0, 0.5, 0.0))
+    assert rt.hub_motion(10.0)[2] == pytest.approx((0.0, 1.0, 0.0))
+    rt.close()
+
+
+def test_runtime_steps_equal_the_integrator_with_the_same_hub_motion():
+    """Reference: an ``Integrator`` run with the per-step body rate and
+    acceleration turned into the blade frame by hand (``Inputs.from_shaft``
+    at the trapezoidal azimuth); the runtime's state equals it exactly."""
+    from bearingless_ros.runtime import RotorRuntime
+    Om, dt, n = 20.0, 2e-3, 30
+    rt = RotorRuntime(_spinning_blade(elements=6), dt, initial_speed=Om)
+    rt.set_hub_twist((1.0, 0.0, 0.0), (0.05, 0.0, 0.02))
+    rt.set_hub_accel((0.0, 3.0, -2.0), (0.0, 0.4, 0.0))
+    rt.advance(n * dt)
+    system = _spinning_blade(elements=6)
+    integ = Integrator.from_steady(system, Inputs(rotor_speed=Om))
+    rows = []
+    for k in range(1, n + 1):
+        w = np.array([0.05, 0.4 * k * dt, 0.02])
+        i = Inputs.from_shaft(Om, Om * k * dt, angular_velocity=w, acceleration=(0.0, 3.0, -2.0))
+        rows.append([i.body_rate, i.hub_acceleration])
+    integ.run(dt, n, np.full(n, Om), hub_motion=np.array(rows))
+    assert np.allclose(rt.integrator.x, integ.x, rtol=0, atol=1e-12 * np.abs(integ.x).max())
+    assert rt.integrator.azimuth == pytest.approx(Om * n * dt, rel=1e-12)
+    rt.close()

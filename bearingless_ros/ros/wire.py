@@ -32,9 +32,11 @@ __all__ = [
     "HUB_FRAME", "SECTION_FIELDS", "COLOURS", "ENCAPSULATION", "stamp_ns", "split_stamp", "section_table",
     "diagnostic_value", "pose_array", "wrench_stamped", "section_loads", "float64", "clock", "marker_array",
     "diagnostics", "WireError", "read_wrench_stamped", "read_float64", "node_frame",
+    "read_twist_stamped", "read_accel_stamped", "twist_stamped", "accel_stamped", "SHAFT_FRAME",
 ]
 
 HUB_FRAME = "rotor_hub"
+SHAFT_FRAME = "rotor_shaft"      # the non-rotating shaft frame of hub/twist and hub/accel
 #: fields of the section-load point cloud, all float64, in this order (8 bytes apart)
 SECTION_FIELDS = ("x", "y", "z", "s", "fx", "fy", "fz", "mx", "my", "mz")
 #: RGB line colours of the beams' markers, cycled in beam order
@@ -343,22 +345,46 @@ def _order(data: bytes, what: str) -> str:
     return order
 
 
-def read_wrench_stamped(data: bytes) -> tuple[int, str, tuple, tuple]:
+def read_wrench_stamped(data: bytes, what: str = "WrenchStamped") -> tuple[int, str, tuple, tuple]:
     """``(stamp ns, frame_id, force (3,) N, torque (3,) N m)`` of the CDR bytes
     of a ``geometry_msgs/WrenchStamped`` (either byte order); ``WireError``
-    for truncated or malformed bytes."""
-    o = _order(data, "WrenchStamped")
+    for truncated or malformed bytes.  ``TwistStamped`` and ``AccelStamped``
+    have the same layout (header, two Vector3): ``read_twist_stamped``,
+    ``read_accel_stamped``."""
+    o = _order(data, what)
     try:
         sec, nsec, n = struct.unpack_from(o + "iII", data, 4)
         end = 16 + n
         if n < 1 or end > len(data) or data[end - 1] != 0:
-            raise WireError("WrenchStamped: bad frame_id string")
+            raise WireError(f"{what}: bad frame_id string")
         frame = bytes(data[16:end - 1]).decode("utf-8")
         off = 4 + ((end - 4 + 7) & ~7)
         v = struct.unpack_from(o + "6d", data, off)
     except (struct.error, UnicodeDecodeError) as exc:
-        raise WireError(f"WrenchStamped: malformed bytes ({exc})") from None
+        raise WireError(f"{what}: malformed bytes ({exc})") from None
     return sec * _NS + nsec, frame, v[0:3], v[3:6]
+
+
+def read_twist_stamped(data: bytes) -> tuple[int, str, tuple, tuple]:
+    """``(stamp ns, frame_id, linear (3,) m/s, angular (3,) rad/s)`` of a
+    ``geometry_msgs/TwistStamped``."""
+    return read_wrench_stamped(data, "TwistStamped")
+
+
+def read_accel_stamped(data: bytes) -> tuple[int, str, tuple, tuple]:
+    """``(stamp ns, frame_id, linear (3,) m/s^2, angular (3,) rad/s^2)`` of a
+    ``geometry_msgs/AccelStamped``."""
+    return read_wrench_stamped(data, "AccelStamped")
+
+
+def twist_stamped(stamp: int, frame_id: str, linear, angular) -> bytes:
+    """CDR bytes of a ``geometry_msgs/TwistStamped`` (the WrenchStamped layout)."""
+    return wrench_stamped(stamp, frame_id, linear, angular)
+
+
+def accel_stamped(stamp: int, frame_id: str, linear, angular) -> bytes:
+    """CDR bytes of a ``geometry_msgs/AccelStamped`` (the WrenchStamped layout)."""
+    return wrench_stamped(stamp, frame_id, linear, angular)
 
 
 def read_float64(data: bytes) -> float:
