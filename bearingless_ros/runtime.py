@@ -68,6 +68,7 @@ __all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "RuntimeStatus", "I
            "HubMotionState",
            "blade_prefix", "REJECT_REASONS"]
 
+SHAFT_FRAME = "rotor_shaft"        # the non-rotating shaft frame of hub motion inputs
 _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(?P<k>\d+))(?P<hub>/hub_aligned)?$")
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
 
@@ -185,7 +186,7 @@ class RuntimeStatus:
     substeps: int = 0                 # steps of the last advance, cut-back halves counted
     rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
     rejected_rotor_speed: dict = field(default_factory=dict)  # the speed commands among them, by reason
-    rejected_hub_motion: dict = field(default_factory=dict)   # the hub twist/accel inputs among them, by reason
+    rejected_hub_motion: dict = field(default_factory=dict)   # the hub inputs among them: {"twist"|"accel": {reason: n}}
     last_recovery: str = ""           # what was done about the last solver failure
 
 
@@ -385,7 +386,8 @@ class RotorRuntime:
         # hub motion, shaft frame: velocity, acceleration, body rate w_k at t_k, angular acceleration
         self._hub = HubMotionState()
         self._hub_before: HubMotionState | None = None   # the hub motion before an input no step has used yet
-        self._rejected_hub: dict[str, int] = {}
+        self._rejected_hub: dict[str, dict[str, int]] = {"twist": {}, "accel": {}}
+        self._hub_pending: set[str] = set()              # hub inputs no step has used yet ("twist", "accel")
         self._hub_ever = False                            # some hub motion was set (then always the hub path)
         n = len(systems)
         self._blades: list[Blade] = []
@@ -481,47 +483,56 @@ class RotorRuntime:
             b._inputs_changed = True
 
     # ------------------------------------------------------------------ hub motion
-    def _hub_vector(self, value, what: str, limit: float, unit: str) -> tuple[float, float, float]:
+    def _hub_vector(self, value, what: str, limit: float, unit: str, kind: str) -> tuple[float, float, float]:
         try:
             x, y, z = (float(v) for v in value)
         except (TypeError, ValueError):
-            self._reject(f"hub {what} must be three numbers", "non_finite", hub=True)
+            self._reject(f"hub {what} must be three numbers", "non_finite", hub=kind)
         if not all(map(math.isfinite, (x, y, z))):
-            self._reject(f"hub {what} has non-finite components", "non_finite", hub=True)
+            self._reject(f"hub {what} has non-finite components", "non_finite", hub=kind)
         if math.hypot(x, y, z) > limit:
             self._reject(f"hub {what} |{math.hypot(x, y, z):g}| {unit} exceeds the limit {limit:g} {unit}",
-                         "out_of_range", hub=True)
+                         "out_of_range", hub=kind)
         return (x, y, z)
 
-    def set_hub_twist(self, linear, angular) -> None:
+    def _hub_frame(self, frame_id: str, kind: str) -> None:
+        if frame_id != SHAFT_FRAME:
+            self._reject(f"hub {kind} in frame {frame_id!r}; it must be given in {SHAFT_FRAME!r} (the non-rotating "
+                         "shaft frame)", "wrong_frame", hub=kind)
+
+    def set_hub_twist(self, linear, angular, frame_id: str = "rotor_shaft") -> None:
         """Set the shaft's linear velocity (m/s) and angular velocity (rad/s),
         components in the non-rotating shaft frame ``rotor_shaft``, from now
-        (module docstring); ``InputError`` (counted) if a value is not finite
-        or beyond ``max_hub_velocity`` / ``max_body_rate``."""
-        v = self._hub_vector(linear, "linear velocity", self.max_hub_velocity, "m/s")
-        w = self._hub_vector(angular, "angular velocity", self.max_body_rate, "rad/s")
-        self._hub_changed()
+        (module docstring); ``InputError`` (counted) if ``frame_id`` is not
+        ``rotor_shaft`` or a value is not finite or beyond
+        ``max_hub_velocity`` / ``max_body_rate``."""
+        self._hub_frame(frame_id, "twist")
+        v = self._hub_vector(linear, "linear velocity", self.max_hub_velocity, "m/s", "twist")
+        w = self._hub_vector(angular, "angular velocity", self.max_body_rate, "rad/s", "twist")
+        self._hub_changed("twist")
         self._hub = replace(self._hub, velocity=v, rate=w, rate_time=self.time)
         self._hub_ever = self._hub_ever or self._hub.used
 
-    def set_hub_accel(self, linear, angular) -> None:
+    def set_hub_accel(self, linear, angular, frame_id: str = "rotor_shaft") -> None:
         """Set the shaft's linear acceleration (m/s^2, inertial, of the hub
         origin) and angular acceleration (rad/s^2), ``rotor_shaft``
         components, from now; the body rate follows the angular acceleration
-        from its value now.  ``InputError`` (counted) if a value is not finite
-        or beyond ``max_hub_acceleration`` / ``max_body_acceleration``."""
-        a = self._hub_vector(linear, "linear acceleration", self.max_hub_acceleration, "m/s^2")
-        al = self._hub_vector(angular, "angular acceleration", self.max_body_acceleration, "rad/s^2")
+        from its value now.  ``InputError`` (counted) as ``set_hub_twist``,
+        limits ``max_hub_acceleration`` / ``max_body_acceleration``."""
+        self._hub_frame(frame_id, "accel")
+        a = self._hub_vector(linear, "linear acceleration", self.max_hub_acceleration, "m/s^2", "accel")
+        al = self._hub_vector(angular, "angular acceleration", self.max_body_acceleration, "rad/s^2", "accel")
         now = self.time
-        self._hub_changed()
+        self._hub_changed("accel")
         self._hub = replace(self._hub, acceleration=a, angular_acceleration=al,
                             rate=tuple(float(c) for c in self._hub.body_rate(now, self.max_body_rate)),
                             rate_time=now)
         self._hub_ever = self._hub_ever or self._hub.used
 
-    def _hub_changed(self) -> None:
+    def _hub_changed(self, kind: str) -> None:
         if self._hub_before is None:
             self._hub_before = self._hub
+        self._hub_pending.add(kind)
         for b in self._blades:
             b._inputs_changed = True
 
@@ -610,7 +621,7 @@ class RotorRuntime:
         b._set_values(parsed, (fx, fy, fz, mx, my, mz))
         return beam, point, follower
 
-    def _reject(self, why: str, reason: str, blade: Blade | None = None, speed: bool = False, hub: bool = False):
+    def _reject(self, why: str, reason: str, blade: Blade | None = None, speed: bool = False, hub: str = ""):
         if blade is None:
             self._count_rotor(reason, speed, hub)
         else:
@@ -689,7 +700,9 @@ class RotorRuntime:
                 why = f"load(s) on {names} rejected (the loads before them are back in effect)"
             elif what == "hub":
                 self._hub, self._hub_before = self._hub_before, None
-                self._count_rotor("diverged", hub=True)
+                for kind in sorted(self._hub_pending):
+                    self._count_rotor("diverged", hub=kind)
+                self._hub_pending.clear()
                 for b in self._blades:
                     b._inputs_changed = True
                 why = "hub twist/accel rejected (the hub motion before it is back in effect)"
@@ -716,6 +729,7 @@ class RotorRuntime:
         if m > 0:
             self._ramp_before = None
             self._hub_before = None
+            self._hub_pending.clear()
         return m
 
     def ramp_done(self, t: float) -> bool:
@@ -752,13 +766,14 @@ class RotorRuntime:
         node = "root" if point == 0 else "tip" if point == n else f"node_{point}"
         return f"{beam}/{node}" + ("" if follower else "/hub_aligned")
 
-    def _count_rotor(self, reason: str, speed: bool = True, hub: bool = False) -> None:
+    def _count_rotor(self, reason: str, speed: bool = True, hub: str = "") -> None:
         """Count a rotor-level rejection (a speed command, or a load for a
         blade that does not exist)."""
         self._rejected += 1
         self._rejected_by[reason] = self._rejected_by.get(reason, 0) + 1
         if hub:
-            self._rejected_hub[reason] = self._rejected_hub.get(reason, 0) + 1
+            d = self._rejected_hub[hub]
+            d[reason] = d.get(reason, 0) + 1
         elif speed:
             self._rejected_speed[reason] = self._rejected_speed.get(reason, 0) + 1
 
@@ -795,7 +810,7 @@ class RotorRuntime:
             st.rejected_inputs += self._rejected
             st.rejected_by_reason = by_reason
             st.rejected_rotor_speed = dict(self._rejected_speed)
-            st.rejected_hub_motion = dict(self._rejected_hub)
+            st.rejected_hub_motion = {k: dict(v) for k, v in self._rejected_hub.items()}
             st.last_recovery = self._last_recovery
             if self._recovered:
                 st.level, st.message = "ERROR", self._recovered
@@ -822,7 +837,8 @@ class RotorRuntime:
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
             substeps=max(b.status.substeps for b in blades),
             rejected_by_reason=by_reason, rejected_rotor_speed=dict(self._rejected_speed),
-            rejected_hub_motion=dict(self._rejected_hub), last_recovery=self._last_recovery)
+            rejected_hub_motion={k: dict(v) for k, v in self._rejected_hub.items()},
+            last_recovery=self._last_recovery)
 
     @property
     def pending_inputs(self) -> int:

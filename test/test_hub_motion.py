@@ -318,7 +318,9 @@ def test_runtime_hub_twist_gives_the_gyroscopic_moment_on_every_blade():
 def test_runtime_rejects_and_counts_bad_hub_motion():
     """Reference: docs/ros.md input rules: a non-finite or out-of-range hub
     twist/accel is refused with ``InputError`` (reason ``non_finite`` /
-    ``out_of_range``), counted by reason, and changes nothing."""
+    ``out_of_range``), as is one in another frame than ``rotor_shaft``
+    (``wrong_frame``); each is counted by input and reason and changes
+    nothing."""
     from bearingless_ros.runtime import InputError, RotorRuntime
     rt = RotorRuntime(_spinning_blade(elements=4), 1e-3, initial_speed=10.0, max_body_rate=1.0,
                       max_hub_acceleration=50.0)
@@ -329,9 +331,13 @@ def test_runtime_rejects_and_counts_bad_hub_motion():
         with pytest.raises(InputError) as err:
             call(*args)
         assert err.value.reason == reason
+    with pytest.raises(InputError) as err:
+        rt.set_hub_twist((0, 0, 0), (0, 0.1, 0), frame_id="rotor_hub")
+    assert err.value.reason == "wrong_frame"
     st = rt.status
-    assert st.rejected_hub_motion == {"non_finite": 2, "out_of_range": 2}
-    assert st.rejected_inputs == 4
+    assert st.rejected_hub_motion == {"twist": {"non_finite": 1, "out_of_range": 1, "wrong_frame": 1},
+                                      "accel": {"non_finite": 1, "out_of_range": 1}}
+    assert st.rejected_inputs == 5
     assert rt.hub_motion() == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     # the body rate follows the last angular acceleration, limited to max_body_rate
     rt.set_hub_accel((0.0, 0.0, 0.0), (0.0, 0.5, 0.0))

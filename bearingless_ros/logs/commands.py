@@ -82,8 +82,16 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
     if d.rotor_speed is not None:
         mn, mx, rms = _stats(d.rotor_speed.values)
         lines.append(f"  rotor speed (rad/s)  {mn: .5e} {mx: .5e} {rms: .5e}")
+    for label, sr, units in (("hub twist", d.hub_twist, ("m/s", "rad/s")), ("hub accel", d.hub_accel,
+                                                                            ("m/s^2", "rad/s^2"))):
+        if sr is not None and len(sr):
+            for i, c in enumerate(sr.columns):
+                mn, mx, rms = _stats(sr.values[:, i])
+                lines.append(f"  {label} {c:7s} ({units[i // 3]}) {mn: .5e} {mx: .5e} {rms: .5e}")
     lines.append(f"inputs: {len(d.loads)} load messages, "
-                 f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands")
+                 f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands, "
+                 f"{0 if d.hub_twist is None else len(d.hub_twist)} hub twist, "
+                 f"{0 if d.hub_accel is None else len(d.hub_accel)} hub accel")
     if d.diagnostics is not None and len(d.diagnostic_levels):
         worst = int(d.diagnostic_levels.max())
         lines.append(f"diagnostics: {len(d.diagnostic_levels)} messages, worst level "

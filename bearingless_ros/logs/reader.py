@@ -17,6 +17,8 @@ N > 1 blades with the blade prefix ``<b>`` = ``/blade_<k>``, ``blades.py``)::
     <ns><b>/load                   geometry_msgs/msg/WrenchStamped  load inputs
     <ns>/hub/rotor_speed           std_msgs/msg/Float64             actual rotor speed
     <ns>/rotor_speed               std_msgs/msg/Float64             speed commands (inputs)
+    <ns>/hub/twist                 geometry_msgs/msg/TwistStamped   hub motion inputs: shaft velocities
+    <ns>/hub/accel                 geometry_msgs/msg/AccelStamped   hub motion inputs: shaft accelerations
     /diagnostics                   diagnostic_msgs/msg/DiagnosticArray
 
 Per-blade series are keyed by the topic-relative name of the beam: ``blade``
@@ -115,6 +117,11 @@ class RunData:
     rotor_speed_command : Series (k,) commands received, rad/s
     loads : list of ``LoadInput`` (time, frame_id, force (3,), moment (3,),
         blade) inputs received
+    hub_twist : Series (k, 6) hub twist inputs received: linear velocity
+        (m/s) and angular velocity (rad/s), in ``hub_twist_frames`` (k,)
+        (``rotor_shaft`` for the node's accepted inputs)
+    hub_accel : Series (k, 6) hub accel inputs: linear (m/s^2) and angular
+        (rad/s^2) acceleration, frames in ``hub_accel_frames``
     blades : {k: psi_k} azimuth (rad) of every blade, ``{0: 0.0}`` for one
     diagnostics : Series (k, m) numeric diagnostic values, ``columns`` their keys;
         ``diagnostic_levels`` (k,) 0 OK, 1 WARN, 2 ERROR, ``diagnostic_messages``
@@ -136,6 +143,10 @@ class RunData:
     messages: int = 0
     truncated: bool = False
     blades: dict = field(default_factory=lambda: {0: 0.0})
+    hub_twist: Series | None = None
+    hub_accel: Series | None = None
+    hub_twist_frames: list = field(default_factory=list)
+    hub_accel_frames: list = field(default_factory=list)
 
     @property
     def beams(self) -> list[str]:
@@ -148,8 +159,8 @@ class RunData:
 
     def to_frame(self, quantity: str):
         """A tidy pandas DataFrame of one quantity (columns in docs/logs.md):
-        ``tip``, ``nodes``, ``clevis``, ``hub``, ``rotor_speed``, ``loads`` or
-        ``diagnostics``."""
+        ``tip``, ``nodes``, ``clevis``, ``hub``, ``rotor_speed``, ``loads``,
+        ``hub_motion`` or ``diagnostics``."""
         try:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - pandas is in the test venv
@@ -574,7 +585,7 @@ class RunLog:
                     want[t] = (kind, None if kind == "load" else prefix + m.group("beam"),
                                0 if k is None else int(k))
         for name, kind in ((f"{ns}/hub/rotor_speed", "speed"), (f"{ns}/rotor_speed", "command"),
-                           ("/diagnostics", "diag")):
+                           (f"{ns}/hub/twist", "twist"), (f"{ns}/hub/accel", "accel"), ("/diagnostics", "diag")):
             if name in self.topics:
                 want[name] = (kind, None, 0)
         t0 = self._first_stamp(want)
@@ -609,6 +620,12 @@ class RunLog:
                 rec = acc.setdefault((kind, None), ([], []))
                 rec[0].append(tr)
                 rec[1].append(float(msg.data))
+            elif kind in ("twist", "accel"):
+                v = msg.twist if kind == "twist" else msg.accel
+                rec = acc.setdefault((kind, None), ([], [], []))
+                rec[0].append(tr)
+                rec[1].append((v.linear.x, v.linear.y, v.linear.z, v.angular.x, v.angular.y, v.angular.z))
+                rec[2].append(msg.header.frame_id)
             elif kind == "load":
                 w = msg.wrench
                 data.loads.append(LoadInput(tr, msg.header.frame_id, np.array([w.force.x, w.force.y, w.force.z]),
@@ -659,6 +676,13 @@ class RunLog:
                 data.rotor_speed = Series(t, np.array(rec[1]), (), "rad/s")
             elif kind == "command":
                 data.rotor_speed_command = Series(t, np.array(rec[1]), (), "rad/s")
+            elif kind == "twist":
+                data.hub_twist = Series(t, np.array(rec[1]), ("vx", "vy", "vz", "wx", "wy", "wz"), "m/s, rad/s")
+                data.hub_twist_frames = list(rec[2])
+            elif kind == "accel":
+                data.hub_accel = Series(t, np.array(rec[1]), ("ax", "ay", "az", "alphax", "alphay", "alphaz"),
+                                        "m/s^2, rad/s^2")
+                data.hub_accel_frames = list(rec[2])
             elif kind == "diag":
                 keys = sorted({k for d in rec[1] for k in d})
                 vals = np.array([[d.get(k, np.nan) for k in keys] for d in rec[1]])

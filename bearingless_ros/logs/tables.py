@@ -41,6 +41,15 @@ COLUMNS: dict[str, tuple[str, list[tuple[str, str]]]] = {
               "components)", [
         _T, _B,
         ("frame_id", "target frame (`<beam>/<node>` follower, `.../hub_aligned` dead)")] + _W),
+    "hub_motion": ("hub (fuselage) motion inputs received on `hub/twist` (TwistStamped: velocities) and "
+                   "`hub/accel` (AccelStamped: accelerations), as sent (components in `frame_id`, `rotor_shaft` "
+                   "for the node's accepted inputs)", [
+        ("time_s", "time since the start of the run, s"), ("source", "`twist` or `accel`"),
+        ("frame_id", "frame of the components"),
+        ("linear_x", "linear velocity (m/s, twist) or acceleration (m/s^2, accel) x"),
+        ("linear_y", "linear y, as linear_x"), ("linear_z", "linear z, as linear_x"),
+        ("angular_x", "angular velocity (rad/s, twist) or acceleration (rad/s^2, accel) x"),
+        ("angular_y", "angular y, as angular_x"), ("angular_z", "angular z, as angular_x")]),
     "diagnostics": ("solver diagnostics from `/diagnostics`, the node's rotor-level status (name ending in "
                     "`solver`; numeric values; one column per key, "
                     "e.g. `newton_iterations`, `residual`, `real_time_factor`, `rejected_inputs`)", [
@@ -91,6 +100,14 @@ def build_tables(data) -> dict[str, dict]:
         "blade": np.array([ld.blade for ld in data.loads], dtype=np.int64),
         "frame_id": np.array([ld[1] for ld in data.loads], dtype=object),
         **{c: np.array([np.concatenate([ld[2], ld[3]])[i] for ld in data.loads]) for i, (c, _) in enumerate(_W)}}
+    parts = []
+    for src, sr, frames in (("twist", data.hub_twist, data.hub_twist_frames),
+                            ("accel", data.hub_accel, data.hub_accel_frames)):
+        if sr is not None:
+            k = len(sr.time)
+            parts.append([sr.time, np.full(k, src, dtype=object), np.array(frames, dtype=object)]
+                         + [sr.values[:, i] for i in range(6)])
+    out["hub_motion"] = stack(parts, [c for c, _ in COLUMNS["hub_motion"][1]])
     diag = {"time_s": np.zeros(0), "level": np.zeros(0, dtype=int), "message": np.zeros(0, dtype=object)}
     if data.diagnostics is not None:
         diag = {"time_s": data.diagnostics.time, "level": data.diagnostic_levels,

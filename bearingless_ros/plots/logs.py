@@ -80,6 +80,27 @@ def _speed_figure(runs, title):
     return fig
 
 
+def _hub_motion_figure(d, title):
+    """The hub motion inputs received: velocities (twist) and accelerations
+    (accel), linear and angular, as sent (shaft frame)."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), dpi=110, sharex=True)
+    for col, (sr, what) in enumerate(((d.hub_twist, ("velocity (m/s)", "angular velocity (rad/s)")),
+                                      (d.hub_accel, ("acceleration (m/s^2)", "angular acceleration (rad/s^2)")))):
+        for row in range(2):
+            ax = axes[row, col]
+            if sr is not None and len(sr):
+                for i, c in enumerate("xyz"):
+                    ax.step(sr.time, sr.values[:, 3 * row + i], where="post", lw=1.2, label=c)
+                ax.legend(fontsize=7)
+            ax.set_ylabel(what[row])
+            ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle(title)
+    return fig
+
+
 def _shape_figure(d, times, title):
     """Side view (blade k in its own frame, i.e. turned back by psi_k, so the
     blades lie on top of each other) and top view (hub frame)."""
@@ -109,7 +130,7 @@ def _shape_figure(d, times, title):
 
 
 def plot_run(d, out: str | Path, name: str, times=None) -> list[Path]:
-    """Tip displacement, clevis loads, hub reactions, rotor speed against time
+    """Tip displacement, clevis loads, hub reactions, rotor speed, hub motion inputs against time
     and the deformed shape of every beam at ``times`` (default: start, middle,
     end).  Returns the PNG paths."""
     out = Path(out)
@@ -123,6 +144,9 @@ def plot_run(d, out: str | Path, name: str, times=None) -> list[Path]:
         paths.append(_save(_wrench_figure(runs, "hub", f"{name}: hub reactions"), out / f"{name}_hub.png"))
     if d.rotor_speed is not None:
         paths.append(_save(_speed_figure(runs, f"{name}: rotor speed"), out / f"{name}_rotor_speed.png"))
+    if d.hub_twist is not None or d.hub_accel is not None:
+        paths.append(_save(_hub_motion_figure(d, f"{name}: hub motion inputs (rotor_shaft)"),
+                           out / f"{name}_hub_motion.png"))
     if d.nodes:
         s = next(iter(d.nodes.values()))
         if times is None:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseArray, WrenchStamped
+from geometry_msgs.msg import AccelStamped, PoseArray, TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
@@ -42,6 +42,7 @@ from . import wire
 __all__ = ["RotorNode", "main", "default_config"]
 
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
+_INPUTS = ("load", "rotor_speed", "hub_twist", "hub_accel")      # input kinds, as counted
 
 
 def default_config() -> str:
@@ -111,6 +112,13 @@ PARAMETERS = {
                                     "(or 100 rad/s)", 0.0, 1e4)),
     "max_load_force": (1e5, _float("largest accepted |force| on the load topic (N)", 0.0, 1e9)),
     "max_load_moment": (1e5, _float("largest accepted |moment| on the load topic (N m)", 0.0, 1e9)),
+    "max_hub_velocity": (100.0, _float("largest accepted |linear| velocity on hub/twist (m/s)", 0.0, 1e4)),
+    "max_body_rate": (2.0, _float("largest accepted |angular| velocity on hub/twist (rad/s); also the limit of "
+                                  "the body rate extrapolated with the hub/accel angular acceleration", 0.0, 100.0)),
+    "max_hub_acceleration": (100.0, _float("largest accepted |linear| acceleration on hub/accel (m/s^2)",
+                                           0.0, 1e5)),
+    "max_body_acceleration": (50.0, _float("largest accepted |angular| acceleration on hub/accel (rad/s^2)",
+                                           0.0, 1e5)),
     "rho_inf": (0.5, _float("numerical dissipation of the integrator (spectral radius at infinity); "
                             "0.5 damps the high-frequency content that large transients excite", 0.0, 1.0)),
     "newton_tolerance": (1e-6, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
@@ -138,6 +146,8 @@ class RotorNode(Node):
         self.runtime = RotorRuntime.from_config(
             cfg, p["time_step"], rotor_acceleration=accel, max_rotor_speed=max_speed,
             max_force=p["max_load_force"], max_moment=p["max_load_moment"], initial_speed=p["initial_rotor_speed"],
+            max_hub_velocity=p["max_hub_velocity"], max_body_rate=p["max_body_rate"],
+            max_hub_acceleration=p["max_hub_acceleration"], max_body_acceleration=p["max_body_acceleration"],
             options=TimeOptions(rho_inf=p["rho_inf"], tolerance=p["newton_tolerance"], convergence=p["convergence"]))
         system = self.runtime.system
         self.n_blades = self.runtime.n_blades
@@ -182,13 +192,17 @@ class RotorNode(Node):
                                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self._inputs = []
         self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
+        self._sub("hub/twist", TwistStamped, "geometry_msgs/msg/TwistStamped",
+                  lambda data: self._on_hub(data, "hub_twist"))
+        self._sub("hub/accel", AccelStamped, "geometry_msgs/msg/AccelStamped",
+                  lambda data: self._on_hub(data, "hub_accel"))
         for k, pre in enumerate(self._prefixes):
             self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
                       lambda data, k=k: self._on_load(data, k))
         # rejected at arrival, per input and reason (REJECT_REASONS, and `malformed`: bytes that are not the type)
-        self._rejected_at = {(k, r): 0 for k in ("load", "rotor_speed") for r in (*REJECT_REASONS, "malformed")}
+        self._rejected_at = {(k, r): 0 for k in _INPUTS for r in (*REJECT_REASONS, "malformed")}
         self._warned: dict[tuple[str, str], list] = {}      # (input, reason) -> [last warning, suppressed since]
-        self.received = {"rotor_speed": 0, "load": 0}
+        self.received = {k: 0 for k in _INPUTS}
         self._failures_reported = 0
         self._overloads = 0                                   # batches that left inputs waiting (input_budget)
         self._intake_t0, self._intake_wall, self._intake_share = time.monotonic(), 0.0, 0.0
@@ -382,6 +396,25 @@ class RotorNode(Node):
             self._rejected("rotor_speed", exc.reason, exc)
         return True
 
+    def _on_hub(self, data: bytes, kind: str) -> bool:
+        """Apply a hub twist or accel (``rotor_shaft`` components); False if
+        the bytes are not a TwistStamped/AccelStamped."""
+        self.received[kind] += 1
+        twist = kind == "hub_twist"
+        try:
+            _, frame, lin, ang = wire.read_twist_stamped(data) if twist else wire.read_accel_stamped(data)
+        except wire.WireError as exc:
+            self._rejected(kind, "malformed", exc)
+            return False
+        try:
+            if twist:
+                self.runtime.set_hub_twist(lin, ang, frame)
+            else:
+                self.runtime.set_hub_accel(lin, ang, frame)
+        except InputError as exc:
+            self._rejected(kind, exc.reason, exc)
+        return True
+
     def _on_load(self, data: bytes, blade: int = 0) -> bool:
         """Apply a load; False if the bytes are not a WrenchStamped."""
         self.received["load"] += 1
@@ -418,19 +451,26 @@ class RotorNode(Node):
         """Rejected input messages per input: at arrival, and accepted ones
         rejected later because the solver diverged with them."""
         st = self.runtime.status
-        speed_div = st.rejected_rotor_speed.get("diverged", 0)
-        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k) for k in ("load", "rotor_speed")}
-        out["load"] += st.rejected_by_reason.get("diverged", 0) - speed_div
-        out["rotor_speed"] += speed_div
+        div = self._diverged(st)
+        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k) for k in _INPUTS}
+        for k in _INPUTS:
+            out[k] += div[k]
         return out
+
+    @staticmethod
+    def _diverged(st) -> dict:
+        """Accepted inputs rejected later (the solver diverged with them), per input."""
+        hub = {k: st.rejected_hub_motion.get(k[4:], {}).get("diverged", 0) for k in ("hub_twist", "hub_accel")}
+        speed = st.rejected_rotor_speed.get("diverged", 0)
+        return {"load": st.rejected_by_reason.get("diverged", 0) - speed - sum(hub.values()), "rotor_speed": speed,
+                **hub}
 
     def rejected_by_reason(self) -> dict:
         """``{(input, reason): count}`` of every rejection (zeros included)."""
         st = self.runtime.status
         out = dict(self._rejected_at)
-        speed_div = st.rejected_rotor_speed.get("diverged", 0)
-        out[("load", "diverged")] += st.rejected_by_reason.get("diverged", 0) - speed_div
-        out[("rotor_speed", "diverged")] += speed_div
+        for k, n in self._diverged(st).items():
+            out[(k, "diverged")] += n
         return out
 
     # ------------------------------------------------------------------ stepping
@@ -648,6 +688,9 @@ class RotorNode(Node):
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
             "rejected_inputs": rej, "rejected_rotor_speed": rejected["rotor_speed"],
             "rejected_load": rejected["load"],
+            "received_hub_twist": self.received["hub_twist"], "received_hub_accel": self.received["hub_accel"],
+            "rejected_hub_twist": rejected["hub_twist"], "rejected_hub_accel": rejected["hub_accel"],
+            **self._hub_values(),
             **{f"rejected_{kind}_{reason}": n for (kind, reason), n in sorted(by_reason.items())},
             "last_error": st.last_error, "last_recovery": st.last_recovery,
             "duplicate_nodes": self._duplicates,
@@ -662,6 +705,16 @@ class RotorNode(Node):
         self._stamp_ns = wire.stamp_ns(self._stamp_seconds())
         self._publish("/diagnostics", wire.diagnostics(f"{self.get_fully_qualified_name()}: solver", self.model_name,
                                                        level, message, values, self._stamp_ns))
+
+    def _hub_values(self) -> dict:
+        """The hub motion in effect (``rotor_shaft`` components) and the rotor
+        azimuth, for /diagnostics."""
+        v, a, w, al = self.runtime.hub_motion()
+        out = {"rotor_azimuth_rad": float(self.runtime.azimuth % (2.0 * math.pi))}
+        for name, vec in (("hub_velocity", v), ("hub_acceleration", a), ("hub_body_rate", w),
+                          ("hub_body_acceleration", al)):
+            out[name] = "[" + ", ".join(f"{float(c):.6g}" for c in vec) + "]"
+        return out
 
     def summary(self) -> str:
         snap = getattr(self, "last_snapshot", None) or self.runtime.snapshot()
@@ -679,7 +732,8 @@ class RotorNode(Node):
                              f"M [{m[0]: .4e}, {m[1]: .4e}, {m[2]: .4e}] N m")
         st = self.runtime.status
         lines.append(f"  inputs: {sum(self.received.values())} received ({self.received['load']} load, "
-                     f"{self.received['rotor_speed']} rotor_speed), {st.applied_inputs} loads applied, "
+                     f"{self.received['rotor_speed']} rotor_speed, {self.received['hub_twist']} hub/twist, "
+                     f"{self.received['hub_accel']} hub/accel), {st.applied_inputs} loads applied, "
                      f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
                      f"{self.runtime.pending_inputs} pending, {sum(self.rejected.values())} rejected")
         for k, pre in enumerate(self._prefixes):
