@@ -26,7 +26,7 @@ rclpy = pytest.importorskip("rclpy", reason="the ROS 2 Python wheels are part of
 
 from builtin_interfaces.msg import Time  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402
+from geometry_msgs.msg import AccelStamped, PoseArray, TwistStamped, WrenchStamped  # noqa: E402
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -283,10 +283,18 @@ STATE_TOPICS = ([f"/beams/{b}/{k}" for b in ("flexbeam_1", "flexbeam_2", "torque
                 + [f"/hub/{b}/wrench" for b in ("flexbeam_1", "flexbeam_2")])
 
 
+# hub motion of the batch-equivalence test, rotor_shaft components: (linear, angular)
+HUB_TWIST = ((5.0, 0.0, -1.0), (0.1, 0.3, 0.0))          # m/s, rad/s
+HUB_ACCEL = ((0.0, 2.0, -6.0), (0.0, 1.5, 0.0))          # m/s^2, rad/s^2
+
+
 def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
     """Driven by /clock from this process, the node applies an injected dead
     tip load, a follower load (force and moment in the section frame of
-    blade/node_3, turning with it) and a speed command.  Every publication
+    blade/node_3, turning with it), a speed command and hub motion (a
+    hub/twist and a hub/accel in the non-rotating shaft frame: fuselage
+    velocity, pitch/roll rate, acceleration and pitch acceleration, turned
+    into the rotating hub frame at the rotor azimuth).  Every publication
     (10 ms ticks over 0.1 s) of every state topic -- poses with
     orientations, section_loads decoded, all clevis and hub wrenches with
     moments, markers, hub/rotor_speed -- equals a batch integration of the
@@ -298,6 +306,8 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
     rt.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
     rt.set_load("blade/node_3", follower_f, follower_m)
     rt.command_rotor_speed(22.0)
+    rt.set_hub_twist(HUB_TWIST[0], HUB_TWIST[1])
+    rt.set_hub_accel(HUB_ACCEL[0], HUB_ACCEL[1])
     snaps = []
     for k in range(1, 11):
         rt.advance(0.01 * k)
@@ -321,8 +331,11 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
         clock = peer.pub("/clock", Clock)
         load = peer.pub("/load", WrenchStamped)
         speed = peer.pub("/rotor_speed", Float64)
+        twist = peer.pub("/hub/twist", TwistStamped)
+        accel = peer.pub("/hub/accel", AccelStamped)
         peer.wait_for_node(proc, "/load")
         assert peer.wait_for_subscribers("/clock")
+        assert peer.wait_for_subscribers("/hub/twist") and peer.wait_for_subscribers("/hub/accel")
         # sim time 0 = the first clock value the node sees: repeat it until the
         # node reports (diagnostics are published in wall time while waiting)
         # at that stamp, so that a clock message lost to discovery cannot shift it
@@ -337,7 +350,17 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
         w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = follower_m
         load.publish(w)
         speed.publish(Float64(data=22.0))
-        assert peer.spin(30.0, lambda: (_diag_values(peer) or {}).get("received_inputs") == "3"), \
+        tw = TwistStamped()
+        tw.header.frame_id = "rotor_shaft"
+        (tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z), (tw.twist.angular.x, tw.twist.angular.y,
+                                                                    tw.twist.angular.z) = HUB_TWIST
+        twist.publish(tw)
+        ac = AccelStamped()
+        ac.header.frame_id = "rotor_shaft"
+        (ac.accel.linear.x, ac.accel.linear.y, ac.accel.linear.z), (ac.accel.angular.x, ac.accel.angular.y,
+                                                                    ac.accel.angular.z) = HUB_ACCEL
+        accel.publish(ac)
+        assert peer.spin(30.0, lambda: (_diag_values(peer) or {}).get("received_inputs") == "5"), \
             _diag_values(peer)
 
         def seen(t):
@@ -373,22 +396,39 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
     speeds = [snap.rotor_speed for snap in snaps]
     got = [m.data for m in peer.msgs["/hub/rotor_speed"][-10:]]
     assert np.allclose(got, speeds, rtol=0, atol=1e-12) and speeds[-1] > 20.0
-    # the loads did act: the follower moment twists the tip, the dead load lifts it
-    blade = next(m for m in peer.msgs["/beams/blade/poses"] if _ns(m.header.stamp) == ticks[0])
+    # the loads did act: the dead load lifts the tip (against a twin without it)
     last = next(m for m in peer.msgs["/beams/blade/poses"] if _ns(m.header.stamp) == ticks[-1])
-    assert last.poses[-1].position.z - blade.poses[-1].position.z > 1e-3
+    unloaded = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
+    unloaded.set_load("blade/node_3", follower_f, follower_m)
+    unloaded.command_rotor_speed(22.0)
+    unloaded.set_hub_twist(HUB_TWIST[0], HUB_TWIST[1])
+    unloaded.set_hub_accel(HUB_ACCEL[0], HUB_ACCEL[1])
+    unloaded.advance(0.1)
+    assert last.poses[-1].position.z - unloaded.snapshot().beams["blade"].points[-1, 2] > 1e-3
     # a follower load is not the same as the dead load of the same components
     other = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
     other.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
     other.set_load("blade/node_3/hub_aligned", follower_f, follower_m)
     other.command_rotor_speed(22.0)
+    other.set_hub_twist(HUB_TWIST[0], HUB_TWIST[1])
+    other.set_hub_accel(HUB_ACCEL[0], HUB_ACCEL[1])
     other.advance(0.1)
     pts = np.array([[p.position.x, p.position.y, p.position.z] for p in last.poses])
     assert np.abs(pts - other.snapshot().beams["blade"].points).max() > 1e-6
+    # and the hub motion did act: without it the tip is elsewhere
+    still = _small_runtime(20.0, None, tolerance=1e-10, convergence="checked", rho_inf=0.6)
+    still.set_load("blade/tip/hub_aligned", (0, 0, 40.0), (0, 0, 0))
+    still.set_load("blade/node_3", follower_f, follower_m)
+    still.command_rotor_speed(22.0)
+    still.advance(0.1)
+    assert np.abs(pts - still.snapshot().beams["blade"].points).max() > 1e-4
     # the recording has the inputs and outputs, readable by rosbags
     msgs, topics = _mcap_messages(rec)
     assert topics["/load"] == "geometry_msgs/msg/WrenchStamped"
     assert len(msgs["/load"]) == 2 and len(msgs["/rotor_speed"]) == 1
+    assert topics["/hub/twist"] == "geometry_msgs/msg/TwistStamped" and len(msgs["/hub/twist"]) == 1
+    assert topics["/hub/accel"] == "geometry_msgs/msg/AccelStamped" and len(msgs["/hub/accel"]) == 1
+    assert _vec(msgs["/hub/accel"][0][1].accel.angular).tolist() == list(HUB_ACCEL[1])
     assert len(msgs["/beams/blade/poses"]) == 11        # the initial state and ten ticks
 
 
