@@ -16,7 +16,7 @@ rotor_node:
     record_max_bytes: 0          # split the recording into files of at most this many bytes; 0 = no limit
     record_max_duration: 0.0     # ... of at most this much recorded time (s); 0 = no limit
     qos_depth: 10                # history depth of every publisher
-    input_queue_depth: 1000      # history depth of the load / rotor_speed subscriptions (drained every batch)
+    input_queue_depth: 1000      # history depth of the input subscriptions (drained every batch)
     input_budget: 0.5            # behind the pacing in a flood: share of the time spent taking inputs
     initial_rotor_speed: 0.0     # rad/s of the initial steady state
     rotor_speed_command: -1.0    # rad/s; -1 = spin up to the model's nominal speed
@@ -24,6 +24,10 @@ rotor_node:
     max_rotor_speed: 0.0         # rad/s; 0 = 1.5 x nominal
     max_load_force: 1.0e5        # N
     max_load_moment: 1.0e5       # N m
+    max_hub_velocity: 100.0      # m/s: largest |linear velocity| on hub/twist (rotor_shaft frame)
+    max_body_rate: 2.0           # rad/s: largest |angular velocity| on hub/twist
+    max_hub_acceleration: 100.0  # m/s^2: largest |linear acceleration| on hub/accel
+    max_body_acceleration: 50.0  # rad/s^2: largest |angular acceleration| on hub/accel
     rho_inf: 0.5
     newton_tolerance: 1.0e-6
     convergence: predicted       # checked | predicted

@@ -96,7 +96,7 @@ PARAMETERS = {
     "record_max_duration": (0.0, _float("split the recording into files of at most this much recorded "
                                         "(simulated) time (s); 0 = no limit", 0.0, 1e7)),
     "qos_depth": (10, _int("history depth of every publisher", 1, 10000)),
-    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed): what "
+    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed, hub/twist, hub/accel): what "
                                      "arrives while the node steps waits here, and every message is applied",
                                      1, 100000)),
     "input_budget": (0.5, _float("share of wall time the node may spend taking input messages when it is behind "
