@@ -59,6 +59,21 @@ def test_uniform_hub_acceleration_equals_gravity_minus_a():
     assert _rel(integ.x, fixed.x) < 1e-9
 
 
+def test_global_balance_counts_the_hub_acceleration_as_a_load():
+    """Reference: static equilibrium of the whole model: ground reactions
+    plus applied loads, with the d'Alembert load ``-mu a`` of a hub
+    acceleration, sum to zero (``global_balance``) within 1e-9 of the load
+    scale (BO-105 at rest, a = (4, -3, 20) m/s^2)."""
+    from bearingless_ros.analyses.results import global_balance
+    system, options = _bo105()
+    inp = Inputs(hub_acceleration=(4.0, -3.0, 20.0))
+    sol = solve_static(system, inp, options)
+    total, scale = global_balance(system, sol.x, sol.q_ref, sol.inputs)
+    assert np.abs(total).max() < 1e-9 * scale
+    wrong, _ = global_balance(system, sol.x, sol.q_ref, Inputs())
+    assert np.abs(wrong).max() > 1e-3 * scale
+
+
 def test_cantilever_under_hub_acceleration_matches_beam_theory():
     """Reference: Euler-Bernoulli cantilever under the uniform inertial load
     ``q = -mu a`` of a hub acceleration ``a`` along z: tip deflection
@@ -258,7 +273,8 @@ def test_pitch_rate_scenario_file_loads_for_the_bo105():
 def test_static_cli_takes_hub_motion(tmp_path, capsys):
     """Reference: the static CLI with ``--hub-acceleration a`` writes the
     solution of ``solve_static`` with that input (JSON tip displacement
-    equal to 1e-12, the inputs echoed); a bad vector is one line, exit 2."""
+    equal to 1e-12, the inputs echoed); a bad vector exits 2 with one error
+    line after argparse's usage."""
     import json
     from bearingless_ros.cli import main
     cfg = ROOT / "config" / "table1_cantilever.yaml"

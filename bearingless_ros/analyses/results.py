@@ -252,7 +252,9 @@ def applied_point_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarr
 
     Point loads (dead, and follower turned with the section) plus the
     distributed loads and gravity lumped half to each element end exactly as
-    the element equations lump them (formulation F1: fbar, mbar).
+    the element equations lump them (formulation F1: fbar, mbar); a hub
+    acceleration ``a`` (``inputs.hub_acceleration``) counts as the gravity
+    ``-a`` it is (element.py "Hub motion").
     """
     lf = float(inputs.load_factor)
     states = system.point_states(x, q_ref)
@@ -265,7 +267,7 @@ def applied_point_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarr
             fm = np.concatenate([A @ fm[0:3], A @ fm[3:6]])
         out[ld.beam][ld.point] += fm
     fd, md, ff, mf = system.dist_loads
-    g = lf * system.gravity
+    g = lf * (system.gravity - np.asarray(inputs.hub_acceleration, dtype=float))
     for lay in system.layouts:
         sl = lay.elem_slice
         xe = x[lay.elem_cols]
