@@ -542,7 +542,8 @@ class RotorRuntime:
         body rate rad/s, angular acceleration rad/s^2)."""
         h = self._hub
         t = self.time if t is None else t
-        return h.velocity, h.acceleration, tuple(h.body_rate(t, self.max_body_rate)), h.angular_acceleration
+        return (h.velocity, h.acceleration, tuple(float(c) for c in h.body_rate(t, self.max_body_rate)),
+                h.angular_acceleration)
 
     @property
     def azimuth(self) -> float:

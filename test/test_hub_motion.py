@@ -383,3 +383,25 @@ def test_runtime_steps_equal_the_integrator_with_the_same_hub_motion():
     assert np.allclose(rt.integrator.x, integ.x, rtol=0, atol=1e-12 * np.abs(integ.x).max())
     assert rt.integrator.azimuth == pytest.approx(Om * n * dt, rel=1e-12)
     rt.close()
+
+
+def test_hub_motion_the_solver_diverges_with_is_rejected_and_the_run_goes_on():
+    """Reference: docs/ros.md "Solver trouble": an accepted hub accel that
+    the solver cannot follow (1e8 m/s^2 with the limit raised) is rejected
+    after the fact (``diverged``, counted for ``accel``), the hub motion
+    before it is back in effect and the batch is taken again: every step of
+    the advance is done."""
+    from bearingless_ros.runtime import RotorRuntime
+    system, _, so = br.build_system(br.load_config(ROOT / "test" / "data" / "small_rotor.yaml"))
+    rt = RotorRuntime(system, 0.001, initial_speed=20.0, max_rotor_speed=30.0, static_options=so,
+                      options=TimeOptions(rho_inf=0.5, tolerance=1e-7), max_hub_acceleration=1e12)
+    rt.set_hub_twist((0.0, 0.0, 0.0), (0.0, 0.1, 0.0))
+    assert rt.advance(0.01) == 10
+    rt.set_hub_accel((0.0, 0.0, 1e8), (0.0, 0.0, 0.0))
+    assert rt.advance(0.02) == 10
+    st = rt.status
+    assert st.rejected_hub_motion["accel"] == {"diverged": 1} and st.rejected_hub_motion["twist"] == {}
+    assert st.level == "ERROR" and "hub twist/accel rejected" in st.message
+    assert rt.hub_motion() == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.1, 0.0), (0.0, 0.0, 0.0))
+    assert rt.time == pytest.approx(0.02)
+    rt.close()
