@@ -186,7 +186,7 @@ class RuntimeStatus:
     substeps: int = 0                 # steps of the last advance, cut-back halves counted
     rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
     rejected_rotor_speed: dict = field(default_factory=dict)  # the speed commands among them, by reason
-    rejected_hub_motion: dict = field(default_factory=dict)   # the hub inputs among them: {"twist"|"accel": {reason: n}}
+    rejected_hub_motion: dict = field(default_factory=dict)   # hub inputs among them: {"twist"|"accel": {reason: n}}
     last_recovery: str = ""           # what was done about the last solver failure
 
 
@@ -382,7 +382,8 @@ class RotorRuntime:
         self.max_rotor_speed = float(max_rotor_speed)
         self.max_force, self.max_moment = float(max_force), float(max_moment)
         self.max_hub_velocity, self.max_body_rate = float(max_hub_velocity), float(max_body_rate)
-        self.max_hub_acceleration, self.max_body_acceleration = float(max_hub_acceleration), float(max_body_acceleration)
+        self.max_hub_acceleration = float(max_hub_acceleration)
+        self.max_body_acceleration = float(max_body_acceleration)
         # hub motion, shaft frame: velocity, acceleration, body rate w_k at t_k, angular acceleration
         self._hub = HubMotionState()
         self._hub_before: HubMotionState | None = None   # the hub motion before an input no step has used yet

@@ -91,7 +91,8 @@ def test_bad_hub_motion_is_rejected_counted_and_the_run_goes_on(tmp_path):
         code, out, err = _finish(proc)
     assert code == 0, err
     assert "rejected hub_twist (wrong_frame)" in err and "rotor_shaft" in err
-    assert "7 hub/twist, 5 hub/accel" in out
+    assert "hub motion: 7 hub/twist, 5 hub/accel received" in out
+    assert "body rate [0.0, 0.25, 0.0] rad/s" in out
     # the recording: every well-formed message as sent, and the log tools show the series
     with RunLog(rec) as log:
         d = log.load()

@@ -306,8 +306,9 @@ def _hub_motion(d: dict | None, p: str) -> HubMotion | None:
         if np.any(tab[:, 0] < 0) or np.any(tab[:, 0] > MAX_TIME):
             raise ConfigError(p, field_, f"times must be within 0..{MAX_TIME:g} s")
         lim = limits[1] if is_acc else limits[0]
+        unit = {("linear", False): "m/s", ("linear", True): "m/s^2", ("angular", False): "rad/s",
+                ("angular", True): "rad/s^2"}[(kind, is_acc)]
         if np.any(np.abs(tab[:, 1:]) > lim):
-            raise ConfigError(p, field_, f"components must be within +/-{lim:g} "
-                                         f"{('m/s^2' if is_acc else 'm/s') if kind == 'linear' else ('rad/s^2' if is_acc else 'rad/s')}")
+            raise ConfigError(p, field_, f"components must be within +/-{lim:g} {unit}")
         levels[kind] = (VectorSchedule(tab[:, 0], tab[:, 1:].copy()), is_acc)
     return HubMotion(d["frame"], levels["linear"][0], levels["linear"][1], levels["angular"][0], levels["angular"][1])

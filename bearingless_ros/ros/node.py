@@ -96,7 +96,8 @@ PARAMETERS = {
     "record_max_duration": (0.0, _float("split the recording into files of at most this much recorded "
                                         "(simulated) time (s); 0 = no limit", 0.0, 1e7)),
     "qos_depth": (10, _int("history depth of every publisher", 1, 10000)),
-    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed, hub/twist, hub/accel): what "
+    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed, hub/twist, "
+                                     "hub/accel): what "
                                      "arrives while the node steps waits here, and every message is applied",
                                      1, 100000)),
     "input_budget": (0.5, _float("share of wall time the node may spend taking input messages when it is behind "
@@ -732,10 +733,14 @@ class RotorNode(Node):
                              f"M [{m[0]: .4e}, {m[1]: .4e}, {m[2]: .4e}] N m")
         st = self.runtime.status
         lines.append(f"  inputs: {sum(self.received.values())} received ({self.received['load']} load, "
-                     f"{self.received['rotor_speed']} rotor_speed, {self.received['hub_twist']} hub/twist, "
-                     f"{self.received['hub_accel']} hub/accel), {st.applied_inputs} loads applied, "
+                     f"{self.received['rotor_speed']} rotor_speed), {st.applied_inputs} loads applied, "
                      f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
                      f"{self.runtime.pending_inputs} pending, {sum(self.rejected.values())} rejected")
+        if self.received["hub_twist"] or self.received["hub_accel"]:
+            v, a, w, al = self.runtime.hub_motion()
+            lines.append(f"  hub motion: {self.received['hub_twist']} hub/twist, {self.received['hub_accel']} "
+                         f"hub/accel received; in effect (rotor_shaft): velocity {list(v)!r} m/s, acceleration "
+                         f"{list(a)!r} m/s^2, body rate {list(w)!r} rad/s, angular acceleration {list(al)!r} rad/s^2")
         for k, pre in enumerate(self._prefixes):
             blade = self.runtime.blades[k]
             for (beam, point, follower), ld in sorted(blade._loads.items()):
