@@ -405,3 +405,25 @@ def test_hub_motion_the_solver_diverges_with_is_rejected_and_the_run_goes_on():
     assert rt.hub_motion() == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.1, 0.0), (0.0, 0.0, 0.0))
     assert rt.time == pytest.approx(0.02)
     rt.close()
+
+
+def test_modes_cli_takes_hub_motion(tmp_path):
+    """Reference: ``speed_sweep`` with the same constant hub motion (a body
+    rate of 2 rad/s about hub x): the CLI's fan table equals it (1e-7, the
+    CSV's precision), and it
+    differs from the sweep without hub motion."""
+    import csv
+    from bearingless_ros.analyses.modal import speed_sweep
+    from bearingless_ros.cli import main
+    cfg = ROOT / "config" / "table1_cantilever.yaml"
+    assert main(["modes", str(cfg), "--rpm", "0,300", "--modes", "3", "--body-rate", "2", "0", "0",
+                 "--out", str(tmp_path)]) == 0
+    rows = list(csv.DictReader(open(next(tmp_path.glob("*_modes.csv")))))
+    got = np.array([float(r["frequency_hz"]) for r in rows])
+    system, _, options = br.build_system(br.load_config(cfg))
+    speeds = np.array([0.0, 300.0]) * 2 * np.pi / 60
+    ref = speed_sweep(system, speeds, n_modes=3, options=options, hub_motion=Inputs(body_rate=(2.0, 0.0, 0.0)))
+    want = np.array([m.frequency_hz for r in ref for m in r.modes])
+    assert np.allclose(np.sort(got), np.sort(want), rtol=1e-7, atol=0)          # the CSV keeps 8 digits
+    plain = speed_sweep(system, speeds, n_modes=3, options=options)
+    assert np.abs(np.sort(want) - np.sort([m.frequency_hz for r in plain for m in r.modes])).max() > 1e-6
