@@ -207,8 +207,15 @@ class Scenario:
 
     def azimuth(self, t: float) -> float:
         """Rotor azimuth ``int_0^t Omega dt`` (rad; exact for the
-        piecewise-linear speed schedule)."""
-        return float(VectorSchedule(self.speed_times, np.repeat(self.speed_values[:, None], 3, 1)).integral(t)[0])
+        piecewise-linear speed schedule; the azimuth at the knots is kept)."""
+        if getattr(self, "_azimuth_knots", None) is None:
+            kt = np.concatenate([[0.0], self.speed_times[self.speed_times > 0.0]])
+            kv = np.interp(kt, self.speed_times, self.speed_values)
+            cum = np.concatenate([[0.0], np.cumsum(0.5 * (kv[1:] + kv[:-1]) * np.diff(kt))])
+            self._azimuth_knots = (kt, kv, cum)
+        kt, kv, cum = self._azimuth_knots
+        i = max(int(np.searchsorted(kt, t, side="right")) - 1, 0)
+        return float(cum[i] + 0.5 * (kv[i] + self.rotor_speed(t)) * (t - kt[i]))
 
     def inputs_at(self, t: float) -> Inputs:
         """Operating inputs at ``t``: rotor speed and hub motion in frame a
