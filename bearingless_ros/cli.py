@@ -46,10 +46,9 @@ def _static(args) -> int:
     _one_blade_note(cfg)
     if args.rotor_speed is not None:
         inputs = Inputs(rotor_speed=args.rotor_speed, load_factor=inputs.load_factor)
-    pitch = _pitch_inputs(args, system)
-    if pitch is None:
+    inputs = _steady_inputs(args, system, inputs)
+    if inputs is None:
         return EXIT_BAD_INPUT
-    inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=inputs.load_factor, **pitch)
     t0 = time.perf_counter()
     sol = solve_static(system, inputs, options)
     wall = time.perf_counter() - t0
@@ -63,6 +62,10 @@ def _static(args) -> int:
               if next(jj for jj in system.joints if jj.name == n).role not in ("hub", "clevis")}
     print(f"model {cfg.name!r}: {system.n} unknowns, {system.n_elements} elements, "
           f"rotor speed {sol.inputs.rotor_speed:g} rad/s")
+    if inputs.has_hub_motion:
+        i = sol.inputs
+        print(f"hub motion (hub frame): acceleration {_vec(i.hub_acceleration, 'g')} m/s^2, body rate "
+              f"{_vec(i.body_rate, 'g')} rad/s, body acceleration {_vec(i.body_acceleration, 'g')} rad/s^2")
     print(rep.summary() + f" in {wall * 1e3:.1f} ms")
     print("tip displacement (m) and rotation (rad), hub frame:")
     for name, b in beams.items():
@@ -92,6 +95,20 @@ def _static(args) -> int:
             return EXIT_BAD_INPUT
         print(f"wrote {path}")
     return EXIT_OK
+
+
+def _steady_inputs(args, system, inputs):
+    """``inputs`` with the pitch flags (``_pitch_inputs``) and the hub-motion
+    flags of ``static``/``modes``; None (after one error line) for pitch
+    flags on a model without pitch links."""
+    from dataclasses import replace
+
+    pitch = _pitch_inputs(args, system)
+    if pitch is None:
+        return None
+    given = {k: tuple(getattr(args, k)) for k in ("hub_velocity", "hub_acceleration", "body_rate",
+                                                   "body_acceleration") if getattr(args, k) is not None}
+    return replace(inputs, **pitch, **given)
 
 
 def _pitch_inputs(args, system) -> dict | None:
@@ -132,6 +149,21 @@ def _add_pitch_arguments(parser) -> None:
                         help="rotor azimuth psi (deg) at which the cyclic pitch is frozen (default 0)")
 
 
+def _hub_motion_flags(sp) -> None:
+    """Hub (fuselage) motion flags of a steady analysis: constant inputs,
+    hub-frame components (formulation note F4)."""
+    for flag, unit, what in (("--hub-velocity", "M_S", "linear velocity of the hub origin (m/s; reported, "
+                              "does not load the structure)"),
+                             ("--hub-acceleration", "M_S2", "inertial acceleration of the hub origin (m/s^2; "
+                              "acts as gravity -a)"),
+                             ("--body-rate", "RAD_S", "angular velocity of the shaft/fuselage beyond the spin "
+                              "(rad/s)"),
+                             ("--body-acceleration", "RAD_S2", "angular acceleration of the shaft/fuselage "
+                              "(rad/s^2)")):
+        sp.add_argument(flag, nargs=3, type=_finite_float, metavar=(f"X_{unit}", "Y", "Z"), default=None,
+                        help=f"{what}, hub-frame components; default 0")
+
+
 def _not_converged(rep) -> str:
     """What a failed static solve reached, and what to try."""
     return (f"reached load factor {rep.load_factor:.4g} of 1 after {rep.iterations} Newton iterations and "
@@ -160,6 +192,7 @@ def _rpm_range(text: str) -> np.ndarray:
 def _modes(args) -> int:
     from .analyses.modal import speed_sweep
     from .configuration.model_config import build_system, load_config
+    from .mechanics.system import Inputs
     from .plots.fan import fan_table, plot_fan, write_fan_csv, write_fan_json
 
     cfg = load_config(args.config)
@@ -167,12 +200,12 @@ def _modes(args) -> int:
     _one_blade_note(cfg)
     if args.unloaded:
         system.set_point_loads([])
-    pitch = _pitch_inputs(args, system)
-    if pitch is None:
+    steady = _steady_inputs(args, system, Inputs())
+    if steady is None:
         return EXIT_BAD_INPUT
     t0 = time.perf_counter()
     try:
-        results = speed_sweep(system, args.rpm, n_modes=args.modes, options=options, pitch=pitch)
+        results = speed_sweep(system, args.rpm, n_modes=args.modes, options=options, inputs=steady)
     except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:   # steady state or eigensolver
         print(f"bearingless-rotor: modes of {cfg.name!r} failed: {exc}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
@@ -334,6 +367,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--rotor-speed", metavar="RAD_S", type=_finite_float, default=None,
                     help="rotor speed (rad/s) of a steady rotating solve; default: the model's rotor.rotor_speed")
     _add_pitch_arguments(st)
+    _hub_motion_flags(st)
     st.set_defaults(func=_static)
     md = sub.add_parser("modes", help="modal analysis about the steady state over a rotor-speed sweep (fan plot)")
     md.add_argument("config", help="model YAML file")
@@ -344,6 +378,7 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("--unloaded", action="store_true",
                     help="linearise about the steady state without the model's point loads")
     _add_pitch_arguments(md)
+    _hub_motion_flags(md)
     md.set_defaults(func=_modes)
     sm = sub.add_parser("simulate", help="time-domain simulation (generalized-alpha) of a scenario")
     sm.add_argument("config", help="model YAML file")

@@ -13,6 +13,20 @@ state is held and stepping is retried once the inputs change (or when the
 caller asks for a retry).  Every rejected input is counted by reason
 (``REJECT_REASONS``) in ``status``.
 
+Hub (fuselage) motion (formulation note F4): ``set_hub_twist`` and
+``set_hub_accel`` take the shaft's linear and angular velocity and
+acceleration in the non-rotating shaft frame ``rotor_shaft`` (z along the
+rotor axis; it coincides with ``rotor_hub`` at azimuth 0, t = 0).  They hold
+until replaced, except that the body rate follows the last angular
+acceleration from the time it was given (``w(t) = w_k + alpha (t - t_k)``,
+limited to ``max_body_rate``), so that a stack publishing both messages gets
+a rate history consistent with its accelerations.  Each step turns them into
+each blade's frame at the rotor azimuth ``psi = int Omega dt`` plus the
+blade's ``psi_k``; the integrator gets the body rate and the origin's
+acceleration (the angular acceleration acts through the rate history: the
+integrator differentiates the momenta).  The linear velocity does not load
+the structure (only its rate does); it is kept for reporting.
+
 Blades (``rotor.blades`` = N in the model file, docs/config.md): N identical
 blades at azimuths ``psi_k = 2 pi k / N`` about hub z in the same rotating
 hub frame (``blades.py``).  Each is solved in its own blade-aligned frame,
@@ -51,8 +65,9 @@ from .mechanics.beam import PointLoad
 from .mechanics.system import Inputs, StructuralSystem
 
 __all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "PitchRamp", "RuntimeStatus", "InputError",
-           "parse_target", "blade_prefix", "REJECT_REASONS"]
+           "parse_target", "HubMotionState", "blade_prefix", "REJECT_REASONS"]
 
+SHAFT_FRAME = "rotor_shaft"        # the non-rotating shaft frame of hub motion inputs
 _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(?P<k>\d+))(?P<hub>/hub_aligned)?$")
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
 
@@ -68,14 +83,42 @@ def _cores() -> int:
 # why an input is refused (``InputError.reason``, ``RuntimeStatus.rejected_by_reason``)
 REJECT_REASONS = {
     "non_finite": "NaN, inf or not a number",
-    "out_of_range": "rotor speed command below 0 or above max_rotor_speed, or a pitch command beyond max_pitch "
-                    "(or for a model without pitch links)",
+    "out_of_range": "rotor speed command below 0 or above max_rotor_speed, a pitch command beyond max_pitch "
+                    "(or for a model without pitch links); hub twist/accel beyond max_hub_velocity, "
+                    "max_body_rate, max_hub_acceleration or max_body_acceleration",
+    "wrong_frame": "hub twist/accel not in the non-rotating shaft frame rotor_shaft",
     "over_limit": "load with |F| above max_force or |M| above max_moment",
     "unknown_target": "load on a frame that is not a beam node",
     "no_such_blade": "input for a blade the rotor does not have",
     "diverged": "accepted, but the solver diverged with it: rejected after the fact, the input before it "
                 "is back in effect",
 }
+
+
+@dataclass(frozen=True)
+class HubMotionState:
+    """Hub motion inputs in the shaft frame ``rotor_shaft``: linear velocity
+    (m/s), origin acceleration (m/s^2), the body rate ``rate`` (rad/s) given
+    at ``rate_time`` (s) and the angular acceleration (rad/s^2) it follows."""
+
+    velocity: tuple = (0.0, 0.0, 0.0)
+    acceleration: tuple = (0.0, 0.0, 0.0)
+    rate: tuple = (0.0, 0.0, 0.0)
+    rate_time: float = 0.0
+    angular_acceleration: tuple = (0.0, 0.0, 0.0)
+
+    @property
+    def used(self) -> bool:
+        """Whether any of it is non-zero (else the plain stepping path)."""
+        return any(v != 0.0 for f in (self.velocity, self.acceleration, self.rate, self.angular_acceleration)
+                   for v in f)
+
+    def body_rate(self, t: float, limit: float) -> np.ndarray:
+        """Body rate at ``t``: ``rate + angular_acceleration (t - rate_time)``,
+        its magnitude limited to ``limit``."""
+        w = np.asarray(self.rate, dtype=float) + (t - self.rate_time) * np.asarray(self.angular_acceleration)
+        m = float(np.linalg.norm(w))
+        return w * (limit / m) if m > limit else w
 
 
 class InputError(ValueError):
@@ -165,6 +208,7 @@ class RuntimeStatus:
     rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
     rejected_rotor_speed: dict = field(default_factory=dict)  # the speed commands among them, by reason
     rejected_pitch: dict = field(default_factory=dict)        # the pitch (swashplate) commands among them
+    rejected_hub_motion: dict = field(default_factory=dict)   # hub inputs among them: {"twist"|"accel": {reason: n}}
     last_recovery: str = ""           # what was done about the last solver failure
 
 
@@ -176,7 +220,8 @@ def _count(st: RuntimeStatus, reason: str, n: int = 1) -> None:
 
 
 def _copy_status(st: RuntimeStatus) -> RuntimeStatus:
-    return replace(st, rejected_by_reason=dict(st.rejected_by_reason), rejected_pitch=dict(st.rejected_pitch))
+    return replace(st, rejected_by_reason=dict(st.rejected_by_reason), rejected_pitch=dict(st.rejected_pitch),
+                   rejected_hub_motion={k: dict(v) for k, v in st.rejected_hub_motion.items()})
 
 
 class Blade:
@@ -233,12 +278,13 @@ class Blade:
             self._keys = tuple(self._values)
         self._inputs_changed = True
 
-    def _run(self, n: int, speeds: np.ndarray, dt: float, controls: np.ndarray | None = None) -> int:
+    def _run(self, n: int, speeds: np.ndarray, dt: float, controls: np.ndarray | None = None, hub=None) -> int:
         """Take ``n`` steps of ``dt`` (s; rotor speed ``speeds[k]`` and pitch
         controls ``controls[k]`` (None: held) at the end of step k)
         in one compiled run (``Integrator.run``: the GIL is released
         throughout), stopping at a failed step; returns the steps taken.
-        Runs on a pool thread when the rotor has several blades."""
+        Runs on a pool thread when the rotor has several blades.
+        ``hub``: ``RotorRuntime._hub_steps`` of this blade (None: no hub motion)."""
         integ, st = self.integrator, self.status
         if n <= 0:
             return 0
@@ -246,7 +292,8 @@ class Blade:
         speeds = speeds[:n]
         loads = (self._keys, np.array(list(self._values.values()), dtype=float).reshape(len(self._keys), 6))
         try:
-            rep = integ.run(dt, n, speeds, loads, controls=None if controls is None else controls[:n])
+            rep = integ.run(dt, n, speeds, loads, controls=None if controls is None else controls[:n],
+                            hub_motion=None if hub is None else hub[:n])
         except IntegrationError as exc:
             st.level = "ERROR"
             st.message = "solver diverged; holding the last good state"
@@ -328,6 +375,11 @@ class RotorRuntime:
     rotor_acceleration : peak angular acceleration of speed changes (rad/s^2)
     max_rotor_speed : largest accepted speed command (rad/s)
     max_force, max_moment : largest accepted load magnitudes (N, N m)
+    max_hub_velocity, max_body_rate : largest accepted |linear| (m/s) and
+        |angular| (rad/s) hub velocity (``set_hub_twist``)
+    max_hub_acceleration, max_body_acceleration : largest accepted
+        |linear| (m/s^2) and |angular| (rad/s^2) hub acceleration
+        (``set_hub_accel``)
     initial_speed : rotor speed of the initial steady state (rad/s)
     pitch_rate : peak rate of pitch-control changes (rad/s; cosine ramps
         like the speed's)
@@ -340,7 +392,9 @@ class RotorRuntime:
                  rotor_acceleration: float = 20.0, max_rotor_speed: float = 100.0, max_force: float = 1e5,
                  max_moment: float = 1e5, initial_speed: float = 0.0, options: TimeOptions = TimeOptions(),
                  static_options: StaticOptions = StaticOptions(), workers: int | None = None,
-                 pitch_rate: float = 1.0, max_pitch: float = math.radians(20.0)) -> None:
+                 pitch_rate: float = 1.0, max_pitch: float = math.radians(20.0),
+                 max_hub_velocity: float = 100.0, max_body_rate: float = 2.0, max_hub_acceleration: float = 100.0,
+                 max_body_acceleration: float = 50.0) -> None:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be positive, got {dt}")
         systems = [system] if isinstance(system, StructuralSystem) else list(system)
@@ -359,6 +413,14 @@ class RotorRuntime:
         if not (pitch_rate > 0 and math.isfinite(pitch_rate)) or not (0 <= max_pitch <= math.pi / 4):
             raise ValueError("pitch_rate must be > 0 and max_pitch within 0..pi/4 rad")
         self.pitch_rate, self.max_pitch = float(pitch_rate), float(max_pitch)
+        self.max_hub_velocity, self.max_body_rate = float(max_hub_velocity), float(max_body_rate)
+        self.max_hub_acceleration = float(max_hub_acceleration)
+        self.max_body_acceleration = float(max_body_acceleration)
+        # hub motion, shaft frame: velocity, acceleration, body rate w_k at t_k, angular acceleration
+        self._hub = HubMotionState()
+        self._hub_before: HubMotionState | None = None   # the hub motion before an input no step has used yet
+        self._hub_pending: set[str] = set()              # hub inputs no step has used yet ("twist", "accel")
+        self._hub_ever = False                            # some hub motion was set (then always the hub path)
         n = len(systems)
         self._blades: list[Blade] = []
         for k, s in enumerate(systems):
@@ -373,10 +435,10 @@ class RotorRuntime:
         self._ramp_before: SpeedRamp | None = None     # the ramp before a command no step has used yet
         self.pitch_ramp = PitchRamp((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, 0.0)
         self._pitch_before: PitchRamp | None = None
-        self._rejected_pitch: dict[str, int] = {}
         self._rejected = 0                # rotor-level rejections (speed commands, blade indices)
         self._rejected_by: dict[str, int] = {}
-        self._rejected_speed: dict[str, int] = {}
+        # rotor-level rejections per input ("speed", "pitch", hub "twist"/"accel"): {reason: n}
+        self._rejected_for: dict[str, dict[str, int]] = {k: {} for k in ("speed", "pitch", "twist", "accel")}
         self._last_recovery = ""
         self._recovered = ""              # what the last advance did about a failed batch
         self.workers = max(1, min(n, _cores()) if workers is None else min(int(workers), n))
@@ -443,10 +505,10 @@ class RotorRuntime:
     def command_rotor_speed(self, value: float) -> None:
         """Ramp the hub speed to ``value`` (rad/s) from now (all blades)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self._reject(f"rotor speed command {value!r} is not a finite number", "non_finite", speed=True)
+            self._reject(f"rotor speed command {value!r} is not a finite number", "non_finite", what="speed")
         if value < 0.0 or value > self.max_rotor_speed:
             self._reject(f"rotor speed command {value:g} rad/s is outside [0, {self.max_rotor_speed:g}] rad/s",
-                         "out_of_range", speed=True)
+                         "out_of_range", what="speed")
         now = self.time
         current = self.ramp(now)
         duration = 0.5 * math.pi * abs(value - current) / self.rotor_acceleration
@@ -465,24 +527,20 @@ class RotorRuntime:
         """Pitch controls ``(theta0, theta1c, theta1s)`` (rad) now."""
         return self._blades[0].integrator.inputs.pitch_controls
 
-    @property
-    def azimuth(self) -> float:
-        """Rotor azimuth (rad) now (blade 0's; blade k's is this + psi_k)."""
-        return self._blades[0].integrator.azimuth
-
     def command_pitch(self, theta0: float, theta1c: float, theta1s: float) -> None:
         """Ramp the pitch controls (rad; swashplate: theta = theta0 + theta1c
         cos psi + theta1s sin psi at each blade's azimuth psi) to the given
         values from now, along a cosine ramp of peak rate ``pitch_rate``."""
         vals = (theta0, theta1c, theta1s)
         if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in vals):
-            self._reject_pitch(f"pitch command {vals!r} has components that are not finite numbers", "non_finite")
+            self._reject(f"pitch command {vals!r} has components that are not finite numbers", "non_finite",
+                         what="pitch")
         if not self.has_pitch_links:
-            self._reject_pitch("pitch command for a model without pitch links (pitch_links in the model file)",
-                               "out_of_range")
+            self._reject("pitch command for a model without pitch links (pitch_links in the model file)",
+                         "out_of_range", what="pitch")
         if max(abs(v) for v in vals) > self.max_pitch:
-            self._reject_pitch(f"pitch command ({', '.join(f'{v:.4g}' for v in vals)}) rad exceeds "
-                               f"max_pitch = {self.max_pitch:.4g} rad", "out_of_range")
+            self._reject(f"pitch command ({', '.join(f'{v:.4g}' for v in vals)}) rad exceeds "
+                         f"max_pitch = {self.max_pitch:.4g} rad", "out_of_range", what="pitch")
         now = self.time
         current = self.pitch_ramp(now)
         target = tuple(float(v) for v in vals)
@@ -493,10 +551,102 @@ class RotorRuntime:
         for b in self._blades:
             b._inputs_changed = True
 
-    def _reject_pitch(self, why: str, reason: str):
-        self._count_rotor(reason, speed=False)
-        self._rejected_pitch[reason] = self._rejected_pitch.get(reason, 0) + 1
-        raise InputError(why, reason)
+    # ------------------------------------------------------------------ hub motion
+    def _hub_vector(self, value, what: str, limit: float, unit: str, kind: str) -> tuple[float, float, float]:
+        try:
+            x, y, z = (float(v) for v in value)
+        except (TypeError, ValueError):
+            self._reject(f"hub {what} must be three numbers", "non_finite", what=kind)
+        if not all(map(math.isfinite, (x, y, z))):
+            self._reject(f"hub {what} has non-finite components", "non_finite", what=kind)
+        if math.hypot(x, y, z) > limit:
+            self._reject(f"hub {what} |{math.hypot(x, y, z):g}| {unit} exceeds the limit {limit:g} {unit}",
+                         "out_of_range", what=kind)
+        return (x, y, z)
+
+    def _hub_frame(self, frame_id: str, kind: str) -> None:
+        if frame_id != SHAFT_FRAME:
+            self._reject(f"hub {kind} in frame {frame_id!r}; it must be given in {SHAFT_FRAME!r} (the non-rotating "
+                         "shaft frame)", "wrong_frame", what=kind)
+
+    def set_hub_twist(self, linear, angular, frame_id: str = "rotor_shaft") -> None:
+        """Set the shaft's linear velocity (m/s) and angular velocity (rad/s),
+        components in the non-rotating shaft frame ``rotor_shaft``, from now
+        (module docstring); ``InputError`` (counted) if ``frame_id`` is not
+        ``rotor_shaft`` or a value is not finite or beyond
+        ``max_hub_velocity`` / ``max_body_rate``."""
+        self._hub_frame(frame_id, "twist")
+        v = self._hub_vector(linear, "linear velocity", self.max_hub_velocity, "m/s", "twist")
+        w = self._hub_vector(angular, "angular velocity", self.max_body_rate, "rad/s", "twist")
+        self._hub_changed("twist")
+        self._hub = replace(self._hub, velocity=v, rate=w, rate_time=self.time)
+        self._hub_ever = self._hub_ever or self._hub.used
+
+    def set_hub_accel(self, linear, angular, frame_id: str = "rotor_shaft") -> None:
+        """Set the shaft's linear acceleration (m/s^2, inertial, of the hub
+        origin) and angular acceleration (rad/s^2), ``rotor_shaft``
+        components, from now; the body rate follows the angular acceleration
+        from its value now.  ``InputError`` (counted) as ``set_hub_twist``,
+        limits ``max_hub_acceleration`` / ``max_body_acceleration``."""
+        self._hub_frame(frame_id, "accel")
+        a = self._hub_vector(linear, "linear acceleration", self.max_hub_acceleration, "m/s^2", "accel")
+        al = self._hub_vector(angular, "angular acceleration", self.max_body_acceleration, "rad/s^2", "accel")
+        now = self.time
+        self._hub_changed("accel")
+        self._hub = replace(self._hub, acceleration=a, angular_acceleration=al,
+                            rate=tuple(float(c) for c in self._hub.body_rate(now, self.max_body_rate)),
+                            rate_time=now)
+        self._hub_ever = self._hub_ever or self._hub.used
+
+    def _hub_changed(self, kind: str) -> None:
+        if self._hub_before is None:
+            self._hub_before = self._hub
+        self._hub_pending.add(kind)
+        for b in self._blades:
+            b._inputs_changed = True
+
+    def hub_motion(self, t: float | None = None) -> tuple[tuple, tuple, tuple, tuple]:
+        """The hub motion in effect at ``t`` (default now), shaft frame
+        ``rotor_shaft``: (linear velocity m/s, linear acceleration m/s^2,
+        body rate rad/s, angular acceleration rad/s^2)."""
+        h = self._hub
+        t = self.time if t is None else t
+        return (h.velocity, h.acceleration, tuple(float(c) for c in h.body_rate(t, self.max_body_rate)),
+                h.angular_acceleration)
+
+    @property
+    def azimuth(self) -> float:
+        """Rotor azimuth psi = int Omega dt (rad) of blade 0's frame from the
+        shaft frame (``rotor_hub`` = ``rotor_shaft`` turned by psi about z);
+        blade k's frame (and its integrator's azimuth) is at psi + psi_k."""
+        return self._blades[0].integrator.azimuth
+
+    def _hub_steps(self, b: "Blade", n: int, speeds: np.ndarray):
+        """(n, 2, 3) body rate and origin acceleration in blade ``b``'s frame
+        at the end of each of the next ``n`` steps (speeds ``speeds``), or
+        None while no hub motion has ever been set (the plain stepping path;
+        once set, zeros are passed explicitly, the integrator holding none)."""
+        h = self._hub
+        if not self._hub_ever:
+            return None
+        integ, dt = b.integrator, self.dt
+        sp = np.empty(n + 1)
+        sp[0] = integ.inputs.rotor_speed
+        sp[1:] = speeds[:n]
+        psi = integ.azimuth + dt * np.cumsum(0.5 * (sp[:-1] + sp[1:]))     # (it starts at psi_k)
+        t = integ.t + dt * np.arange(1, n + 1)
+        w = np.asarray(h.rate) + np.outer(t - h.rate_time, h.angular_acceleration)
+        big = np.linalg.norm(w, axis=1) > self.max_body_rate
+        if big.any():
+            w[big] *= (self.max_body_rate / np.linalg.norm(w[big], axis=1))[:, None]
+        a = np.broadcast_to(np.asarray(h.acceleration), (n, 3))
+        c, s = np.cos(psi), np.sin(psi)
+        out = np.empty((n, 2, 3))
+        for k, v in ((0, w), (1, a)):             # shaft -> blade frame: Rz(psi + psi_k)^T
+            out[:, k, 0] = c * v[:, 0] + s * v[:, 1]
+            out[:, k, 1] = c * v[:, 1] - s * v[:, 0]
+            out[:, k, 2] = v[:, 2]
+        return out
 
     def set_load(self, target: str, force, moment, blade: int = 0) -> tuple[str, int, bool]:
         """Apply (replace) the point load on a target frame id of ``blade``;
@@ -542,9 +692,10 @@ class RotorRuntime:
         b._set_values(parsed, (fx, fy, fz, mx, my, mz))
         return beam, point, follower
 
-    def _reject(self, why: str, reason: str, blade: Blade | None = None, speed: bool = False):
+    def _reject(self, why: str, reason: str, blade: Blade | None = None, what: str = ""):
+        """Count (``_count_rotor``, or on ``blade``) and raise ``InputError``."""
         if blade is None:
-            self._count_rotor(reason, speed)
+            self._count_rotor(reason, what)
         else:
             _count(blade.status, reason)
         raise InputError(why, reason)
@@ -594,16 +745,18 @@ class RotorRuntime:
         if n <= 0:
             return 0
         new_inputs = (self._ramp_before is not None or self._pitch_before is not None
-                      or any(b._pending for b in self._blades))
+                      or self._hub_before is not None or any(b._pending for b in self._blades))
         saved = [b._save() for b in self._blades] if new_inputs or len(self._blades) > 1 else None
         speeds = self._speeds(t0, n)
         controls = self._controls(t0, n)
         m = self._lockstep(n, speeds, saved, controls)
-        for what in ("loads", "speed", "pitch"):
+        for what in ("loads", "hub", "speed", "pitch"):
             if m == n or not new_inputs:
                 break
             failed = [b for b in self._blades if b.stalled]
             if what == "loads" and not any(b._pending for b in failed):
+                continue
+            if what == "hub" and self._hub_before is None:
                 continue
             if what == "speed" and self._ramp_before is None:
                 continue
@@ -623,17 +776,24 @@ class RotorRuntime:
             elif what == "pitch":
                 rejected = self.pitch_ramp.target
                 self.pitch_ramp, self._pitch_before = self._pitch_before, None
-                self._count_rotor("diverged", speed=False)
-                self._rejected_pitch["diverged"] = self._rejected_pitch.get("diverged", 0) + 1
+                self._count_rotor("diverged", "pitch")
                 for b in self._blades:
                     b._inputs_changed = True
                 controls = self._controls(t0, n)
                 why = (f"pitch command ({', '.join(f'{v:.4g}' for v in rejected)}) rad rejected (the pitch "
                        "programme before it goes on)")
+            elif what == "hub":
+                self._hub, self._hub_before = self._hub_before, None
+                for kind in sorted(self._hub_pending):
+                    self._count_rotor("diverged", kind)
+                self._hub_pending.clear()
+                for b in self._blades:
+                    b._inputs_changed = True
+                why = "hub twist/accel rejected (the hub motion before it is back in effect)"
             else:
                 rejected = self.ramp.target
                 self.ramp, self._ramp_before = self._ramp_before, None
-                self._count_rotor("diverged")
+                self._count_rotor("diverged", "speed")
                 for b in self._blades:
                     b._inputs_changed = True
                 speeds = self._speeds(t0, n)
@@ -645,7 +805,7 @@ class RotorRuntime:
             w = self.rotor_speed
             rejected = self.ramp.target
             self.ramp, self._ramp_before = SpeedRamp(w, w, self.time, 0.0), None
-            self._count_rotor("diverged")
+            self._count_rotor("diverged", "speed")
             for b in failed:
                 b._inputs_changed = True          # the next advance tries the held speed
             self._note_recovery([(b, b.status.last_error, b.status.last_residual) for b in failed], self.time,
@@ -655,8 +815,7 @@ class RotorRuntime:
             now = tuple(float(v) for v in self.pitch_ramp(self.time))
             rejected = self.pitch_ramp.target
             self.pitch_ramp, self._pitch_before = PitchRamp(now, now, self.time, 0.0), None
-            self._count_rotor("diverged", speed=False)
-            self._rejected_pitch["diverged"] = self._rejected_pitch.get("diverged", 0) + 1
+            self._count_rotor("diverged", "pitch")
             for b in failed:
                 b._inputs_changed = True
             self._note_recovery([(b, b.status.last_error, b.status.last_residual) for b in failed], self.time,
@@ -665,6 +824,8 @@ class RotorRuntime:
         if m > 0:
             self._ramp_before = None
             self._pitch_before = None
+            self._hub_before = None
+            self._hub_pending.clear()
         return m
 
     def pitch_done(self, t: float) -> bool:
@@ -693,8 +854,10 @@ class RotorRuntime:
         at the start, which are replaced by fresh copies) and step again to
         the common time.  Returns the steps all blades took."""
         if len(self._blades) == 1:
-            return self._blades[0]._run(n, speeds, self.dt, controls)
-        counts = self._map(lambda b: b._run(n, speeds, self.dt, controls), self._blades)
+            b = self._blades[0]
+            return b._run(n, speeds, self.dt, controls, self._hub_steps(b, n, speeds))
+        counts = self._map(lambda b: b._run(n, speeds, self.dt, controls, self._hub_steps(b, n, speeds)),
+                           self._blades)
         while True:                       # lock-step: set blades that got further back
             m = min(counts)
             ahead = [k for k, c in enumerate(counts) if c > m]
@@ -704,7 +867,7 @@ class RotorRuntime:
                 b = self._blades[k]
                 b._restore(saved[k])
                 saved[k] = b._save()      # a fresh copy in case this blade must go back once more
-                counts[k] = b._run(m, speeds, self.dt, controls)
+                counts[k] = b._run(m, speeds, self.dt, controls, self._hub_steps(b, m, speeds))
 
     def _frame(self, b: Blade, key: tuple[str, int, bool]) -> str:
         beam, point, follower = key
@@ -712,13 +875,22 @@ class RotorRuntime:
         node = "root" if point == 0 else "tip" if point == n else f"node_{point}"
         return f"{beam}/{node}" + ("" if follower else "/hub_aligned")
 
-    def _count_rotor(self, reason: str, speed: bool = True) -> None:
-        """Count a rotor-level rejection (a speed command, or a load for a
-        blade that does not exist)."""
+    def _count_rotor(self, reason: str, what: str = "") -> None:
+        """Count a rotor-level rejection: a command for input ``what``
+        (``speed``, ``pitch``, hub ``twist``/``accel``), or a load for a blade
+        that does not exist (``what`` empty)."""
         self._rejected += 1
         self._rejected_by[reason] = self._rejected_by.get(reason, 0) + 1
-        if speed:
-            self._rejected_speed[reason] = self._rejected_speed.get(reason, 0) + 1
+        if what:
+            d = self._rejected_for[what]
+            d[reason] = d.get(reason, 0) + 1
+
+    def _rotor_rejections(self, st: RuntimeStatus) -> None:
+        """The per-input rotor-level rejection counts into ``st``."""
+        f = self._rejected_for
+        st.rejected_rotor_speed = dict(f["speed"])
+        st.rejected_pitch = dict(f["pitch"])
+        st.rejected_hub_motion = {"twist": dict(f["twist"]), "accel": dict(f["accel"])}
 
     def _note_recovery(self, errors, t: float, what: str) -> None:
         """Report a recovery from a failed batch (``status`` of this advance)."""
@@ -752,8 +924,7 @@ class RotorRuntime:
             st = _copy_status(blades[0].status)
             st.rejected_inputs += self._rejected
             st.rejected_by_reason = by_reason
-            st.rejected_rotor_speed = dict(self._rejected_speed)
-            st.rejected_pitch = dict(self._rejected_pitch)
+            self._rotor_rejections(st)
             st.last_recovery = self._last_recovery
             if self._recovered:
                 st.level, st.message = "ERROR", self._recovered
@@ -767,7 +938,7 @@ class RotorRuntime:
             level, message = "ERROR", self._recovered
         else:
             level, message = w.level, (w.message if w.level == "OK" else f"{tag}: {w.message}")
-        return RuntimeStatus(
+        st = RuntimeStatus(
             level=level, message=message,
             last_iterations=max(b.status.last_iterations for b in blades),
             last_residual=max(b.status.last_residual for b in blades),
@@ -779,8 +950,9 @@ class RotorRuntime:
             cutbacks=sum(b.status.cutbacks for b in blades),
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
             substeps=max(b.status.substeps for b in blades),
-            rejected_by_reason=by_reason, rejected_rotor_speed=dict(self._rejected_speed),
-            rejected_pitch=dict(self._rejected_pitch), last_recovery=self._last_recovery)
+            rejected_by_reason=by_reason, last_recovery=self._last_recovery)
+        self._rotor_rejections(st)
+        return st
 
     @property
     def pending_inputs(self) -> int:

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import weakref
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -159,6 +159,16 @@ _ORDERINGS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 # Status codes of the compiled runner ``_ga_run``
 _DONE, _REFRESH, _FAILED, _ADVISE = 0, 1, 2, 3
 
+# Columns of the per-step boundary values (``Integrator`` docstring): rotor speed (rad/s), pitch
+# controls (collective, cyclic_cos, cyclic_sin; rad), hub body rate (rad/s) and origin
+# acceleration (m/s^2), frame-a components; ``_set_alpha_boundary`` reads them by these offsets
+BOUNDARY_SPEED = 0
+BOUNDARY_PITCH = slice(1, 4)
+BOUNDARY_BODY_RATE = slice(4, 7)
+BOUNDARY_ACCELERATION = slice(7, 10)
+BOUNDARY_HUB = slice(4, 10)
+N_BOUNDARY = 10
+
 
 class Integrator:
     """Generalized-alpha integrator of a ``StructuralSystem``.
@@ -170,8 +180,27 @@ class Integrator:
     q_ref : rotation charts of the state (one quaternion (4,), or one per
         element and point, ``system.n_charts`` x 4); ``self.q_ref`` is always
         the per-chart array
-    inputs : operating inputs at ``t0`` (rotor speed, rad/s)
+    inputs : operating inputs at ``t0`` (rotor speed, rad/s; hub motion:
+        body rate and origin acceleration, frame-a components)
     loads : point loads acting at ``t0``
+
+    Hub motion (formulation note F4, ``mechanics/element.py``): the body
+    rate and the origin's acceleration are boundary values of each step like
+    the rotor speed (linear within a step).  The frame's angular
+    acceleration is *not* an input here: the momenta carry ``omega(t)``
+    through the centre equations and the integrator differentiates them, so
+    ``Inputs.body_acceleration`` is ignored (it is the rate of the body-rate
+    history the caller gives).  ``azimuth`` (rad) is the azimuth of frame a
+    from the non-rotating shaft frame: ``inputs.azimuth`` at ``t0`` plus
+    ``int Omega dt`` (trapezoidal per step: exact for the linear speed within
+    a step); it drives the cyclic pitch of the pitch links and a caller needs
+    it to turn shaft-frame hub motion into frame a.
+
+    Per-step inputs: the boundary values of every step are one array
+    ``(m+1, N_BOUNDARY)`` (``BOUNDARY_*`` columns: rotor speed, pitch
+    controls, body rate, origin acceleration), built by ``run`` from its
+    arguments, halved with a failing step as one and read by the compiled
+    loop (``_ga_run``), all linear within a step.
 
     Stepping runs in one compiled loop (``_ga_run``) over as many steps as
     the caller gives (``run``); ``step`` is one of them.  Each step starts
@@ -210,9 +239,9 @@ class Integrator:
         self.xdot = np.array(xdot0, dtype=float)
         self.q_ref = system.full_chart(q_ref).copy()
         self.recentrings = 0
-        self.inputs = Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0, collective=inputs.collective,
-                             cyclic_cos=inputs.cyclic_cos, cyclic_sin=inputs.cyclic_sin, azimuth=inputs.azimuth)
-        self._azimuth = np.array([float(inputs.azimuth)])    # rotor azimuth (rad), integrated from the speed
+        self.inputs = replace(inputs, load_factor=1.0)
+        self._azimuth = np.array([float(inputs.azimuth)])    # azimuth (rad), integrated from the speed
+        self._hub_support = False          # Jacobian support for hub body rates (sticky once used)
         self._cache = FactorCache()
         self._targets: tuple = ()
         self.loads = _load_list(loads)
@@ -255,9 +284,7 @@ class Integrator:
                     static_options: StaticOptions = StaticOptions()) -> "Integrator":
         """Start from the steady state at ``inputs`` (speed stepping from rest)."""
         system.set_point_loads(_load_list(loads))
-        sol = solve_static(system, Inputs(rotor_speed=inputs.rotor_speed, load_factor=1.0,
-                                          collective=inputs.collective, cyclic_cos=inputs.cyclic_cos,
-                                          cyclic_sin=inputs.cyclic_sin, azimuth=inputs.azimuth), static_options)
+        sol = solve_static(system, replace(inputs, load_factor=1.0), static_options)
         if not sol.report.converged:
             raise IntegrationError(0.0, sol.report.residual_norm,
                                    f"initial steady state did not converge ({sol.report.reason})")
@@ -306,22 +333,27 @@ class Integrator:
     # ------------------------------------------------------------------ stepping
     @property
     def azimuth(self) -> float:
-        """Rotor azimuth (rad) now: the start's plus the integral of the
-        rotor speed (linear within a step); drives the cyclic pitch."""
+        """Azimuth of frame a (rad) now: the start's plus the integral of the
+        rotor speed (linear within a step); drives the cyclic pitch and turns
+        shaft-frame hub motion into frame a (class docstring)."""
         return float(self._azimuth[0])
 
     def step(self, dt: float, inputs: Inputs | None = None, loads=None) -> StepReport:
         """Advance by ``dt`` (s) to the inputs/loads given for the end of the
         step (default: unchanged); both vary linearly over the step (the
-        rotor speed and pitch controls of ``inputs``; its azimuth is not
-        used: the integrator integrates its own)."""
+        rotor speed, pitch controls, body rate and origin acceleration of
+        ``inputs``; its azimuth is not used: the integrator integrates its
+        own, and its body acceleration neither: class docstring)."""
         if inputs is None:
             return self.run(dt, 1, None, loads)
+        hub = None
+        if inputs.has_hub_motion or self.inputs.has_hub_motion:
+            hub = np.array([[inputs.body_rate, inputs.hub_acceleration]], dtype=float)
         return self.run(dt, 1, np.array([float(inputs.rotor_speed)]), loads,
-                        controls=inputs.pitch_controls.reshape(1, 3))
+                        controls=inputs.pitch_controls.reshape(1, 3), hub_motion=hub)
 
     def run(self, dt: float, n_steps: int, rotor_speeds=None, loads=None, load_values=None,
-            controls=None) -> StepReport:
+            controls=None, hub_motion=None) -> StepReport:
         """Take ``n_steps`` steps of ``dt`` (s) in one compiled loop.
 
         rotor_speeds : (n_steps,) rotor speed (rad/s) at the end of each step;
@@ -338,6 +370,9 @@ class Integrator:
         controls : (n_steps, 3) pitch controls (collective, cyclic_cos,
             cyclic_sin; rad) at the end of each step, linear within a step
             (``Inputs``, ``connections.PitchLink``); default: held
+        hub_motion : (n_steps, 2, 3) hub body rate (rad/s) and origin
+            acceleration (m/s^2), frame-a components, at the end of each
+            step; default: the current ones, held (class docstring)
         Returns the report of the whole run (iterations and substeps summed,
         the last residual).  A step that fails is halved and retried (up to
         ``max_cutbacks`` times); if it still fails ``IntegrationError`` is
@@ -349,12 +384,18 @@ class Integrator:
         if n_steps < 1:
             raise ValueError(f"n_steps must be >= 1, got {n_steps}")
         self._recentre()
-        speeds = np.empty(n_steps + 1)
-        speeds[0] = self.inputs.rotor_speed
-        speeds[1:] = speeds[0] if rotor_speeds is None else np.asarray(rotor_speeds, dtype=float).reshape(n_steps)
-        ctl = np.empty((n_steps + 1, 3))
-        ctl[0] = self.inputs.pitch_controls
-        ctl[1:] = ctl[0] if controls is None else np.asarray(controls, dtype=float).reshape(n_steps, 3)
+        bv = np.empty((n_steps + 1, N_BOUNDARY))       # boundary values of the steps (class docstring)
+        bv[0] = self._boundary_now()
+        bv[1:] = bv[0]
+        if rotor_speeds is not None:
+            bv[1:, BOUNDARY_SPEED] = np.asarray(rotor_speeds, dtype=float).reshape(n_steps)
+        if controls is not None:
+            bv[1:, BOUNDARY_PITCH] = np.asarray(controls, dtype=float).reshape(n_steps, 3)
+        if hub_motion is not None:
+            bv[1:, BOUNDARY_HUB] = np.asarray(hub_motion, dtype=float).reshape(n_steps, 6)
+        if not self._hub_support and bv[:, BOUNDARY_HUB].any():
+            self._hub_support = True       # the Newton matrix needs the entries body rates fill
+            self._cache.clear()
         if loads is None:
             new_targets, vals = self._loads_now
         elif isinstance(loads, tuple) and len(loads) == 2 and isinstance(loads[0], tuple):
@@ -387,7 +428,7 @@ class Integrator:
                 np.add.at(fm, (slice(1, None), rows), np.broadcast_to(vals, (n_steps, len(rows), 6)))
         t0 = self.t
         try:
-            rep = self._segment(dt, speeds, fm, ctl, 0)
+            rep = self._segment(dt, bv, fm, 0)
         finally:                               # also after a failure: the steps taken stand
             done = int(round((self.t - t0) / dt))
             if done:
@@ -434,16 +475,34 @@ class Integrator:
             self._P_key = (self._targets, sys_.pattern_version)
         return self._P
 
-    def _segment(self, dt, speeds, fm, ctl, depth) -> StepReport:
-        """Steps of ``dt`` between the boundary values ``speeds`` (m+1,),
-        ``fm`` (m+1, n_targets, 6) and pitch controls ``ctl`` (m+1, 3); a
-        failing step is halved recursively."""
-        m = len(speeds) - 1
+    def _boundary_now(self) -> np.ndarray:
+        """The boundary values (N_BOUNDARY,) of ``self.inputs``."""
+        b = np.empty(N_BOUNDARY)
+        inp = self.inputs
+        b[BOUNDARY_SPEED] = inp.rotor_speed
+        b[BOUNDARY_PITCH] = inp.pitch_controls
+        b[BOUNDARY_BODY_RATE] = inp.body_rate
+        b[BOUNDARY_ACCELERATION] = inp.hub_acceleration
+        return b
+
+    def _inputs_at(self, b: np.ndarray) -> Inputs:
+        """``Inputs`` of the boundary values ``b`` at the current azimuth."""
+        kw = {}
+        if self._hub_support:
+            kw = dict(body_rate=tuple(b[BOUNDARY_BODY_RATE]), hub_acceleration=tuple(b[BOUNDARY_ACCELERATION]))
+        return Inputs(rotor_speed=float(b[BOUNDARY_SPEED]), load_factor=1.0, collective=float(b[1]),
+                      cyclic_cos=float(b[2]), cyclic_sin=float(b[3]), azimuth=float(self._azimuth[0]), **kw)
+
+    def _segment(self, dt, bv, fm, depth) -> StepReport:
+        """Steps of ``dt`` between the boundary values ``bv`` (m+1,
+        N_BOUNDARY) and ``fm`` (m+1, n_targets, 6); a failing step is
+        halved recursively."""
+        m = len(bv) - 1
         k0 = 0
         iters = subs = nfact = cuts = 0
         norm = 0.0
         while k0 < m:
-            done, status, its, norm, nf = self._compiled(dt, speeds[k0:], fm[k0:], ctl[k0:])
+            done, status, its, norm, nf = self._compiled(dt, bv[k0:], fm[k0:])
             k0 += done
             iters += its
             nfact += nf
@@ -456,13 +515,11 @@ class Integrator:
             if depth >= self.options.max_cutbacks:
                 raise IntegrationError(self.t, norm, self._why)
             self._cache.clear()
-            w0, w1 = speeds[k0], speeds[k0 + 1]
-            sp = np.array([w0, 0.5 * (w0 + w1), w1])
+            b2 = np.stack([bv[k0], 0.5 * (bv[k0] + bv[k0 + 1]), bv[k0 + 1]])
             f2 = np.stack([fm[k0], 0.5 * (fm[k0] + fm[k0 + 1]), fm[k0 + 1]])
-            c2 = np.stack([ctl[k0], 0.5 * (ctl[k0] + ctl[k0 + 1]), ctl[k0 + 1]])
             saved = self._saved()
             try:
-                rep = self._segment(0.5 * dt, sp, f2, c2, depth + 1)
+                rep = self._segment(0.5 * dt, b2, f2, depth + 1)
             except IntegrationError:
                 self._restore(saved)
                 raise
@@ -475,14 +532,14 @@ class Integrator:
             k0 += 1
         return StepReport(self.t, iters, norm, subs, nfact, cuts)
 
-    def _compiled(self, dt, speeds, fm, ctl):
+    def _compiled(self, dt, bv, fm):
         """Run ``_ga_run`` over the boundary values, refreshing the Newton
         matrix when it asks; returns (steps done, status, iterations,
         residual, factorisations).  Leaves ``why`` in ``self._why``."""
         sys_, opt = self.system, self.options
         am, af, g = self.am, self.af, self.gamma
         P = self._packed()
-        key = (dt, sys_.pattern_version, opt.rho_inf)
+        key = (dt, sys_.pattern_version, opt.rho_inf, self._hub_support)
         cache = self._cache
         if cache.key != key:
             cache.clear()
@@ -491,7 +548,7 @@ class Integrator:
         R0 = sys_.chart_matrix(self.q_ref)
         res, jx, jxd, xe, xde = sys_.work_arrays()
         xa, xda, r, dx, z, base, xd_new = self._buf
-        m = len(speeds) - 1
+        m = len(bv) - 1
         done = iters = nfact = 0
         resume = False
         norm = 0.0
@@ -502,8 +559,8 @@ class Integrator:
                     self._why = "Newton matrix refreshed 3 times without convergence"
                     return done, _FAILED, iters, norm, nfact
                 try:
-                    self._refresh(dt, speeds[done], speeds[done + 1], fm[done], fm[done + 1],
-                                  self._xp if resume else None, R0, P, ctl[done], ctl[done + 1])
+                    self._refresh(dt, bv[done], bv[done + 1], fm[done], fm[done + 1],
+                                  self._xp if resume else None, R0, P)
                 except RuntimeError as exc:
                     cache.clear()
                     self._why = f"singular Newton matrix ({exc})"
@@ -515,23 +572,21 @@ class Integrator:
                 self._state[3] = 0.0
             k, status, its, norm, hist = _ga_run(
                 self.x, self.xdot, self._d1, self._d2, self._xp, self._hist, resume, dt, am, af, g,
-                speeds[done:], fm[done:], self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w,
+                bv[done:], fm[done:], self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w,
                 self._fol_w, R0, self.q_ref, P, res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
                 sys_.row_scale, sys_.col_scale, opt.tolerance, opt.max_iterations, *cache.lu.arrays,
                 sys_._vals_x, sys_._vals_xd, sys_._coo_to_csc, sys_._entry_scale, cache.lu.b_from_a,
                 self._csc_work(), *cache.lu.b_pattern, cache.lu.b_data, cache.lu.work,
                 predicted, opt.verify_every, not opt.modified_newton, float(opt.refresh_cost),
-                2 if opt.predictor == "extrapolated" else 0, self._state, ctl[done:], self._azimuth, P[-1])
+                2 if opt.predictor == "extrapolated" else 0, self._state, self._azimuth, P[-1])
             self._hist = hist
             nfact += int(self._state[4])
             self._state[4] = 0.0
             self.t += k * dt
             done += k
             iters += its
-            if k:
-                c = ctl[done]
-                self.inputs = Inputs(rotor_speed=float(speeds[done]), load_factor=1.0, collective=float(c[0]),
-                                     cyclic_cos=float(c[1]), cyclic_sin=float(c[2]), azimuth=float(self._azimuth[0]))
+            if k:                              # (the azimuth was advanced per step by _ga_run)
+                self.inputs = self._inputs_at(bv[done])
             if status == _DONE:
                 return done, _DONE, iters, norm, nfact
             if status == _ADVISE:              # factor anew (pivoting) at the start of the next step
@@ -552,23 +607,24 @@ class Integrator:
             self._cw = np.zeros(self.system.nnz)
         return self._cw
 
-    def _refresh(self, dt, w0, w1, f0, f1, xp, R0, P, c0, c1) -> None:
+    def _refresh(self, dt, b0, b1, f0, f1, xp, R0, P) -> None:
         """Factor the Newton matrix ``a_f J_x + a_m/(gamma dt) J_xdot`` of the
-        step from ``(w0, f0)`` to ``(w1, f1)`` at the iterate ``xp`` (default:
-        the start of the step)."""
+        step from ``(b0, f0)`` to ``(b1, f1)`` (boundary values, loads) at the
+        iterate ``xp`` (default: the start of the step)."""
         sys_, am, af, g = self.system, self.am, self.af, self.gamma
         c = am / (g * dt)
         xn, xdn = self.x, self.xdot
         x1 = xn + dt * xdn if xp is None else xp
         xa = xn + af * (x1 - xn)
         xda = xdn * (1.0 - am / g) - c * xn + c * x1
-        keep = sys_.jacobian_support()           # (uses the system's work arrays: before the assembly)
+        keep = sys_.jacobian_support(self._hub_support)   # (uses the system's work arrays: before the assembly)
         _set_alpha_loads(f0, f1, af, self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w, self._fol_w)
-        _set_alpha_controls(P[-1], self._azimuth[0], dt, af, w0, w1, c0, c1)
+        hub = np.zeros((3, 3))
+        omega_a = _set_alpha_boundary(b0, b1, af, dt, self._azimuth[0], P[-1], hub)
         res, jx, jxd, xe, xde = sys_.work_arrays()
         r = np.empty(sys_.n)
-        asm.assemble(xa, xda, w0 + af * (w1 - w0), 1.0, R0, self.q_ref, True, P, res, jx, jxd, xe, xde, r,
-                     sys_._vals_x, sys_._vals_xd)
+        asm.assemble(xa, xda, omega_a, 1.0, R0, self.q_ref, True, P, res, jx, jxd, xe, xde, r,
+                     sys_._vals_x, sys_._vals_xd, hub)
         # without the model's identically zero entries, in the ordering (momenta first or not,
         # COLAMD or minimum degree) that gives the sparsest factors, chosen once per system:
         # a third fewer entries than COLAMD on the whole pattern for the BO-105 (docs/performance.md).
@@ -601,28 +657,40 @@ def _set_alpha_loads(f0, f1, af, dead_idx, dead_rows, fol_idx, dead_w, fol_w):
 
 
 @njit(cache=True, nogil=True)
-def _set_alpha_controls(ctl_now, psi_n, dt, af, w0, w1, c0, c1):
-    """Pitch-control array (``connections.swashplate_height``) at
-    t_{n+af}: azimuth ``psi_n + int Omega dt`` (Omega linear over the
-    step), speed and controls interpolated, control rates ``(c1 - c0)/dt``."""
+def _set_alpha_boundary(b0, b1, af, dt, psi_n, ctl_now, hub):
+    """The step's inputs at t_{n+af} from its boundary values ``b0, b1``
+    (``BOUNDARY_*`` columns), each linear over the step: the pitch-control
+    array ``ctl_now`` (``connections.swashplate_height``: azimuth ``psi_n +
+    int Omega dt``, speed, controls and their rates ``(c1 - c0)/dt``), the
+    hub rows ``hub`` (3, 3) of ``assembly.assemble`` (body rate, no frame
+    angular acceleration: the rates carry it, origin acceleration).
+    Returns the rotor speed at t_{n+af} (rad/s)."""
+    w0 = b0[0]
+    w1 = b1[0]
     ctl_now[0] = psi_n + dt * af * (w0 + 0.5 * af * (w1 - w0))
     ctl_now[1] = w0 + af * (w1 - w0)
     for a in range(3):
-        ctl_now[2 + a] = c0[a] + af * (c1[a] - c0[a])
-        ctl_now[5 + a] = (c1[a] - c0[a]) / dt
+        ctl_now[2 + a] = b0[1 + a] + af * (b1[1 + a] - b0[1 + a])
+        ctl_now[5 + a] = (b1[1 + a] - b0[1 + a]) / dt
+        hub[0, a] = b0[4 + a] + af * (b1[4 + a] - b0[4 + a])
+        hub[1, a] = 0.0
+        hub[2, a] = b0[7 + a] + af * (b1[7 + a] - b0[7 + a])
+    return w0 + af * (w1 - w0)
 
 
 @njit(cache=True, nogil=True)
-def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_idx, dead_rows, fol_idx,
+def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, bv, fm, dead_idx, dead_rows, fol_idx,
             dead_w, fol_w, R0, q_ref, P, res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
             row_scale, col_scale, tol, max_iterations, Lp, Li, Lx, Up, Ui, Ux, Udiag, perm_r, perm_c,
             vx, vxd, coo_to_csc, entry_scale, b_from_a, csc_work, Bp, Bi, Bx, lu_work,
-            predicted, verify_every, full_newton, refresh_cost, max_hist, state, ctl, azimuth, ctl_now):
+            predicted, verify_every, full_newton, refresh_cost, max_hist, state, azimuth, ctl_now):
     """Generalized-alpha steps by simplified Newton on the factored matrix.
 
-    Steps ``k = 0..m-1`` go from the boundary values ``speeds[k], fm[k]`` to
-    ``speeds[k+1], fm[k+1]``; ``x, xdot`` (the state), ``d1, d2`` (the
-    predictor history) are updated in place after each accepted step.
+    Steps ``k = 0..m-1`` go from the boundary values ``bv[k], fm[k]`` to
+    ``bv[k+1], fm[k+1]`` (``bv``: rotor speed, pitch controls, hub body rate
+    and origin acceleration, ``Integrator``; no frame angular acceleration:
+    the rates carry it); ``x, xdot`` (the state), ``d1, d2`` (the predictor
+    history) are updated in place after each accepted step.
     ``state = [contraction rate (-1 unknown), steps since verification,
     excess corrections since the last refresh, steps since the last
     refresh, refreshes done]`` persists across calls.
@@ -637,9 +705,9 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
     since the last refresh have cost about ``refresh_cost`` corrections
     (cost/benefit rule).
 
-    ``ctl`` (m+1, 3) are the pitch controls at the step boundaries,
-    ``azimuth`` (1,) the rotor azimuth (advanced per accepted step) and
-    ``ctl_now`` the packed model's control array, written per step.
+    ``azimuth`` (1,) is the azimuth of frame a (advanced per accepted step)
+    and ``ctl_now`` the packed model's control array, written per step
+    (``_set_alpha_boundary``).
 
     Returns ``(steps done, status, corrections, scaled residual, history)``
     with status 0 all done; 1 the in-place refactorisation failed (pivot too
@@ -647,7 +715,7 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
     2 the step failed; 3 as 1 but at the start of the next step.
     """
     n = x.shape[0]
-    m = speeds.shape[0] - 1
+    m = bv.shape[0] - 1
     empty = np.zeros(0)
     # runtime bools, not literals: a literal True/False is its own numba type
     # and would compile ``assemble`` (and the element kernel) once more
@@ -657,12 +725,14 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
     total = 0
     norm = 0.0
     k = 0
+    hub = np.zeros((3, 3))
 
     def residual_at(omega_a):
         for i in range(n):
             xa[i] = x[i] + af * (xp[i] - x[i])
             xda[i] = base[i] + c * xp[i]
-        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, no_jacobian, P, res, jx, jxd, xe, xde, r, empty, empty)
+        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, no_jacobian, P, res, jx, jxd, xe, xde, r, empty, empty,
+                     hub)
         nrm = 0.0
         for i in range(n):
             r[i] /= row_scale[i]
@@ -675,7 +745,7 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
         for i in range(n):
             xa[i] = x[i] + af * (xp[i] - x[i])
             xda[i] = base[i] + c * xp[i]
-        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, jacobian, P, res, jx, jxd, xe, xde, r, vx, vxd)
+        asm.assemble(xa, xda, omega_a, 1.0, R0, q_ref, jacobian, P, res, jx, jxd, xe, xde, r, vx, vxd, hub)
         coo_to_permuted(vx, vxd, af, c, coo_to_csc, entry_scale, b_from_a, csc_work, Bx)
         ok = refactor(Bp, Bi, Bx, Lp, Li, Lx, Up, Ui, Ux, Udiag, lu_work, 1e-12)
         if ok:
@@ -686,9 +756,8 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
         return ok
 
     while k < m:
-        omega_a = speeds[k] + af * (speeds[k + 1] - speeds[k])
+        omega_a = _set_alpha_boundary(bv[k], bv[k + 1], af, dt, azimuth[0], ctl_now, hub)
         _set_alpha_loads(fm[k], fm[k + 1], af, dead_idx, dead_rows, fol_idx, dead_w, fol_w)
-        _set_alpha_controls(ctl_now, azimuth[0], dt, af, speeds[k], speeds[k + 1], ctl[k], ctl[k + 1])
         for i in range(n):
             base[i] = xdot[i] * (1.0 - am / g) - c * x[i]
         if not resume:
@@ -748,7 +817,7 @@ def _ga_run(x, xdot, d1, d2, xp, hist, resume, dt, am, af, g, speeds, fm, dead_i
             d1[i] = xp[i] - (x[i] + dt * xdot[i])
             x[i] = xp[i]
             xdot[i] = xd_new[i]
-        azimuth[0] += 0.5 * dt * (speeds[k] + speeds[k + 1])
+        azimuth[0] += 0.5 * dt * (bv[k, 0] + bv[k + 1, 0])
         if hist < max_hist:
             hist += 1
         if not verify:

@@ -138,6 +138,11 @@ class StaticSolution:
             "report": dict(rep.__dict__),
             "rotor_speed": self.inputs.rotor_speed,
             "load_factor": self.inputs.load_factor,
+            "hub_motion": {"velocity": list(self.inputs.hub_velocity),
+                           "acceleration": list(self.inputs.hub_acceleration),
+                           "body_rate": list(self.inputs.body_rate),
+                           "body_acceleration": list(self.inputs.body_acceleration),
+                           "frame": "rotor_hub"},
             "units": {"length": "m", "angle": "rad", "force": "N", "moment": "N m"},
             "beams": {name: {**b.to_dict(), "converged": rep.converged, "iterations": rep.iterations}
                       for name, b in self.beams.items()},
@@ -259,11 +264,7 @@ def _continuation(system, inputs, options, x0, q_ref, start) -> StaticSolution:
     b = inputs
 
     def inputs_at(tau: float) -> Inputs:
-        def lerp(f):
-            return getattr(a, f) + tau * (getattr(b, f) - getattr(a, f))
-        return Inputs(rotor_speed=lerp("rotor_speed"), load_factor=lerp("load_factor"),
-                      collective=lerp("collective"), cyclic_cos=lerp("cyclic_cos"), cyclic_sin=lerp("cyclic_sin"),
-                      azimuth=b.azimuth)
+        return a.scaled_towards(b, tau)
 
     def guard(xi: np.ndarray) -> str | None:
         return DEEP if chart_angle(system, xi) > options.max_chart_angle else None

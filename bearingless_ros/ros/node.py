@@ -20,7 +20,7 @@ from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseArray, Vector3Stamped, WrenchStamped
+from geometry_msgs.msg import AccelStamped, PoseArray, TwistStamped, Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
@@ -42,6 +42,7 @@ from . import wire
 __all__ = ["RotorNode", "main", "default_config"]
 
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
+_INPUTS = ("load", "rotor_speed", "swashplate", "hub_twist", "hub_accel")      # input kinds, as counted
 
 
 def default_config() -> str:
@@ -95,7 +96,8 @@ PARAMETERS = {
     "record_max_duration": (0.0, _float("split the recording into files of at most this much recorded "
                                         "(simulated) time (s); 0 = no limit", 0.0, 1e7)),
     "qos_depth": (10, _int("history depth of every publisher", 1, 10000)),
-    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed): what "
+    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed, swashplate, "
+                                     "hub/twist, hub/accel): what "
                                      "arrives while the node steps waits here, and every message is applied",
                                      1, 100000)),
     "input_budget": (0.5, _float("share of wall time the node may spend taking input messages when it is behind "
@@ -114,6 +116,13 @@ PARAMETERS = {
     "max_pitch": (0.35, _float("largest accepted |theta0|, |theta1c|, |theta1s| on the swashplate topic (rad)",
                                0.0, 0.785)),
     "pitch_rate": (1.0, _float("peak rate of the pitch ramps towards a swashplate command (rad/s)", 1e-3, 100.0)),
+    "max_hub_velocity": (100.0, _float("largest accepted |linear| velocity on hub/twist (m/s)", 0.0, 1e4)),
+    "max_body_rate": (2.0, _float("largest accepted |angular| velocity on hub/twist (rad/s); also the limit of "
+                                  "the body rate extrapolated with the hub/accel angular acceleration", 0.0, 100.0)),
+    "max_hub_acceleration": (100.0, _float("largest accepted |linear| acceleration on hub/accel (m/s^2)",
+                                           0.0, 1e5)),
+    "max_body_acceleration": (50.0, _float("largest accepted |angular| acceleration on hub/accel (rad/s^2)",
+                                           0.0, 1e5)),
     "rho_inf": (0.5, _float("numerical dissipation of the integrator (spectral radius at infinity); "
                             "0.5 damps the high-frequency content that large transients excite", 0.0, 1.0)),
     "newton_tolerance": (1e-6, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
@@ -142,6 +151,8 @@ class RotorNode(Node):
             cfg, p["time_step"], rotor_acceleration=accel, max_rotor_speed=max_speed,
             max_force=p["max_load_force"], max_moment=p["max_load_moment"], initial_speed=p["initial_rotor_speed"],
             max_pitch=p["max_pitch"], pitch_rate=p["pitch_rate"],
+            max_hub_velocity=p["max_hub_velocity"], max_body_rate=p["max_body_rate"],
+            max_hub_acceleration=p["max_hub_acceleration"], max_body_acceleration=p["max_body_acceleration"],
             options=TimeOptions(rho_inf=p["rho_inf"], tolerance=p["newton_tolerance"], convergence=p["convergence"]))
         system = self.runtime.system
         self.n_blades = self.runtime.n_blades
@@ -195,14 +206,17 @@ class RotorNode(Node):
         self._inputs = []
         self._sub("rotor_speed", Float64, "std_msgs/msg/Float64", self._on_rotor_speed)
         self._sub("swashplate", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped", self._on_swashplate)
+        self._sub("hub/twist", TwistStamped, "geometry_msgs/msg/TwistStamped",
+                  lambda data: self._on_hub(data, "hub_twist"))
+        self._sub("hub/accel", AccelStamped, "geometry_msgs/msg/AccelStamped",
+                  lambda data: self._on_hub(data, "hub_accel"))
         for k, pre in enumerate(self._prefixes):
             self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
                       lambda data, k=k: self._on_load(data, k))
         # rejected at arrival, per input and reason (REJECT_REASONS, and `malformed`: bytes that are not the type)
-        self._rejected_at = {(k, r): 0 for k in ("load", "rotor_speed", "swashplate")
-                             for r in (*REJECT_REASONS, "malformed")}
+        self._rejected_at = {(k, r): 0 for k in _INPUTS for r in (*REJECT_REASONS, "malformed")}
         self._warned: dict[tuple[str, str], list] = {}      # (input, reason) -> [last warning, suppressed since]
-        self.received = {"rotor_speed": 0, "load": 0, "swashplate": 0}
+        self.received = {k: 0 for k in _INPUTS}
         self._failures_reported = 0
         self._overloads = 0                                   # batches that left inputs waiting (input_budget)
         self._intake_t0, self._intake_wall, self._intake_share = time.monotonic(), 0.0, 0.0
@@ -418,6 +432,25 @@ class RotorNode(Node):
             self._rejected("swashplate", exc.reason, exc)
         return True
 
+    def _on_hub(self, data: bytes, kind: str) -> bool:
+        """Apply a hub twist or accel (``rotor_shaft`` components); False if
+        the bytes are not a TwistStamped/AccelStamped."""
+        self.received[kind] += 1
+        twist = kind == "hub_twist"
+        try:
+            _, frame, lin, ang = wire.read_twist_stamped(data) if twist else wire.read_accel_stamped(data)
+        except wire.WireError as exc:
+            self._rejected(kind, "malformed", exc)
+            return False
+        try:
+            if twist:
+                self.runtime.set_hub_twist(lin, ang, frame)
+            else:
+                self.runtime.set_hub_accel(lin, ang, frame)
+        except InputError as exc:
+            self._rejected(kind, exc.reason, exc)
+        return True
+
     def _on_load(self, data: bytes, blade: int = 0) -> bool:
         """Apply a load; False if the bytes are not a WrenchStamped."""
         self.received["load"] += 1
@@ -454,24 +487,26 @@ class RotorNode(Node):
         """Rejected input messages per input: at arrival, and accepted ones
         rejected later because the solver diverged with them."""
         st = self.runtime.status
-        speed_div = st.rejected_rotor_speed.get("diverged", 0)
-        pitch_div = st.rejected_pitch.get("diverged", 0)
-        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k)
-               for k in ("load", "rotor_speed", "swashplate")}
-        out["load"] += st.rejected_by_reason.get("diverged", 0) - speed_div - pitch_div
-        out["rotor_speed"] += speed_div
-        out["swashplate"] += pitch_div
+        div = self._diverged(st)
+        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k) for k in _INPUTS}
+        for k in _INPUTS:
+            out[k] += div[k]
         return out
+
+    @staticmethod
+    def _diverged(st) -> dict:
+        """Accepted inputs rejected later (the solver diverged with them), per input."""
+        rotor = {k: st.rejected_hub_motion.get(k[4:], {}).get("diverged", 0) for k in ("hub_twist", "hub_accel")}
+        rotor["rotor_speed"] = st.rejected_rotor_speed.get("diverged", 0)
+        rotor["swashplate"] = st.rejected_pitch.get("diverged", 0)
+        return {"load": st.rejected_by_reason.get("diverged", 0) - sum(rotor.values()), **rotor}
 
     def rejected_by_reason(self) -> dict:
         """``{(input, reason): count}`` of every rejection (zeros included)."""
         st = self.runtime.status
         out = dict(self._rejected_at)
-        speed_div = st.rejected_rotor_speed.get("diverged", 0)
-        pitch_div = st.rejected_pitch.get("diverged", 0)
-        out[("load", "diverged")] += st.rejected_by_reason.get("diverged", 0) - speed_div - pitch_div
-        out[("rotor_speed", "diverged")] += speed_div
-        out[("swashplate", "diverged")] += pitch_div
+        for k, n in self._diverged(st).items():
+            out[(k, "diverged")] += n
         return out
 
     # ------------------------------------------------------------------ stepping
@@ -733,6 +768,9 @@ class RotorNode(Node):
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
             "rejected_inputs": rej, "rejected_rotor_speed": rejected["rotor_speed"],
             "rejected_load": rejected["load"],
+            "received_hub_twist": self.received["hub_twist"], "received_hub_accel": self.received["hub_accel"],
+            "rejected_hub_twist": rejected["hub_twist"], "rejected_hub_accel": rejected["hub_accel"],
+            **self._hub_values(),
             **{f"rejected_{kind}_{reason}": n for (kind, reason), n in sorted(by_reason.items())},
             "last_error": st.last_error, "last_recovery": st.last_recovery,
             "duplicate_nodes": self._duplicates,
@@ -747,6 +785,16 @@ class RotorNode(Node):
         self._stamp_ns = wire.stamp_ns(self._stamp_seconds())
         self._publish("/diagnostics", wire.diagnostics(f"{self.get_fully_qualified_name()}: solver", self.model_name,
                                                        level, message, values, self._stamp_ns))
+
+    def _hub_values(self) -> dict:
+        """The hub motion in effect (``rotor_shaft`` components) and the rotor
+        azimuth, for /diagnostics."""
+        v, a, w, al = self.runtime.hub_motion()
+        out = {"rotor_azimuth_rad": float(self.runtime.azimuth % (2.0 * math.pi))}
+        for name, vec in (("hub_velocity", v), ("hub_acceleration", a), ("hub_body_rate", w),
+                          ("hub_body_acceleration", al)):
+            out[name] = "[" + ", ".join(f"{float(c):.6g}" for c in vec) + "]"
+        return out
 
     def summary(self) -> str:
         snap = getattr(self, "last_snapshot", None) or self.runtime.snapshot()
@@ -772,11 +820,18 @@ class RotorNode(Node):
         if self.received["swashplate"] or self._link_frames:
             lines.append(f"  swashplate: {self.received['swashplate']} commands received, "
                          f"{self.rejected['swashplate']} rejected")
-        lines.append(f"  inputs: {sum(self.received.values()) - self.received['swashplate']} received "
+        # swashplate and hub motion inputs are counted on lines of their own
+        others = sum(n for k, n in self.received.items() if k not in ("swashplate", "hub_twist", "hub_accel"))
+        lines.append(f"  inputs: {others} received "
                      f"({self.received['load']} load, {self.received['rotor_speed']} rotor_speed), "
                      f"{st.applied_inputs} loads applied, "
                      f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
                      f"{self.runtime.pending_inputs} pending, {sum(self.rejected.values())} rejected")
+        if self.received["hub_twist"] or self.received["hub_accel"]:
+            v, a, w, al = self.runtime.hub_motion()
+            lines.append(f"  hub motion: {self.received['hub_twist']} hub/twist, {self.received['hub_accel']} "
+                         f"hub/accel received; in effect (rotor_shaft): velocity {list(v)!r} m/s, acceleration "
+                         f"{list(a)!r} m/s^2, body rate {list(w)!r} rad/s, angular acceleration {list(al)!r} rad/s^2")
         for k, pre in enumerate(self._prefixes):
             blade = self.runtime.blades[k]
             for (beam, point, follower), ld in sorted(blade._loads.items()):
