@@ -590,7 +590,10 @@ def _one_line(text) -> str:
 
 def _short_path(p: str) -> str:
     """A path for a one-line message: a very long one (e.g. an `extends`
-    value of thousands of characters) keeps its start and end."""
+    value of thousands of characters) keeps its start and end; control
+    characters (a newline in an `extends` value) are shown escaped."""
+    if not p.isprintable():
+        p = "".join(c if c.isprintable() else repr(c)[1:-1] for c in p)
     return p if len(p) <= 300 else f"{p[:120]}...({len(p)} characters)...{p[-120:]}"
 
 
