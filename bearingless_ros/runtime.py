@@ -29,6 +29,16 @@ the target's own frame is a follower load (it turns with the section); in
 ``<target>/hub_aligned`` it is a dead load with hub-frame (``rotor_hub``)
 components.  Both act at the point.
 
+Airloads (``set_airloads``): a distributed load per unit length on one beam
+of a blade, given at arc-length stations and interpolated linearly onto the
+elements (``mechanics.beam.element_means``: each element gets the exact
+mean of the piecewise-linear load over it), in ``rotor_hub`` components
+(dead) or in the section frame ``<beam>/section`` (follower).  It is added to
+the model file's distributed loads; a new distribution on a beam replaces
+the previous one, an empty one removes it.  It acts from the start of the
+next step and is held (constant over each step, unlike point loads, which
+change linearly within the step they are set for).
+
 Not thread-safe: call the input methods between ``advance`` calls, from the
 thread that calls ``advance``.
 """
@@ -47,11 +57,11 @@ from .analyses.dynamics import IntegrationError, Integrator, TimeOptions
 from .analyses.results import BeamResult, ConnectionLoad, Probe, beam_results, clevis_loads, hub_reactions
 from .analyses.static import StaticOptions
 from .blades import azimuth_matrix, blade_azimuth, blade_prefix, rotate_quaternions
-from .mechanics.beam import PointLoad
+from .mechanics.beam import PointLoad, element_means
 from .mechanics.system import Inputs, StructuralSystem
 
 __all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "RuntimeStatus", "InputError", "parse_target",
-           "blade_prefix", "REJECT_REASONS"]
+           "blade_prefix", "REJECT_REASONS", "AirloadDistribution", "AIRLOAD_HUB_FRAME"]
 
 _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(?P<k>\d+))(?P<hub>/hub_aligned)?$")
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
@@ -68,10 +78,15 @@ def _cores() -> int:
 # why an input is refused (``InputError.reason``, ``RuntimeStatus.rejected_by_reason``)
 REJECT_REASONS = {
     "non_finite": "NaN, inf or not a number",
-    "out_of_range": "rotor speed command below 0 or above max_rotor_speed",
-    "over_limit": "load with |F| above max_force or |M| above max_moment",
-    "unknown_target": "load on a frame that is not a beam node",
+    "out_of_range": "rotor speed command below 0 or above max_rotor_speed; airload stations s not "
+                    "non-decreasing, outside the beam, or a single station",
+    "over_limit": "load with |F| above max_force or |M| above max_moment; airloads with |f| above "
+                  "max_airload_force, |m| above max_airload_moment or more than max_airload_points points",
+    "unknown_target": "load on a frame that is not a beam node; airloads on a beam the model does not have",
     "no_such_blade": "input for a blade the rotor does not have",
+    "unknown_frame": "airloads in a frame other than rotor_hub or <beam>/section",
+    "bad_layout": "airloads whose point cloud (fields, datatypes, offsets, steps, size) or arrays do not "
+                  "describe the airload table",
     "diverged": "accepted, but the solver diverged with it: rejected after the fact, the input before it "
                 "is back in effect",
 }
@@ -143,6 +158,9 @@ class RuntimeStatus:
     rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
     rejected_rotor_speed: dict = field(default_factory=dict)  # the speed commands among them, by reason
     last_recovery: str = ""           # what was done about the last solver failure
+    applied_airloads: int = 0         # airload distributions that a step has used
+    superseded_airloads: int = 0      # replaced on their beam before a step used them
+    rejected_airloads: dict = field(default_factory=dict)     # airload rejections counted here, by reason
 
 
 def _count(st: RuntimeStatus, reason: str, n: int = 1) -> None:
@@ -152,8 +170,39 @@ def _count(st: RuntimeStatus, reason: str, n: int = 1) -> None:
         st.rejected_by_reason[reason] = st.rejected_by_reason.get(reason, 0) + n
 
 
+def _sum_counts(dicts) -> dict:
+    out: dict = {}
+    for d in dicts:
+        for k, v in d.items():
+            out[k] = out.get(k, 0) + v
+    return out
+
+
 def _copy_status(st: RuntimeStatus) -> RuntimeStatus:
-    return replace(st, rejected_by_reason=dict(st.rejected_by_reason))
+    return replace(st, rejected_by_reason=dict(st.rejected_by_reason), rejected_airloads=dict(st.rejected_airloads))
+
+
+#: frame id of airloads with ``rotor_hub`` components (dead loads); ``<beam>/section`` = follower
+AIRLOAD_HUB_FRAME = "rotor_hub"
+
+
+@dataclass(frozen=True)
+class AirloadDistribution:
+    """An airload distribution in effect on one beam of a blade, as given:
+    ``frame`` (``rotor_hub`` or ``<beam>/section``), stations ``s`` (n,) m,
+    ``force`` (n, 3) N/m and ``moment`` (n, 3) N m/m; ``element_values``
+    (n_elem, 6) the element means (force, moment) that the elements receive,
+    in the blade's own frame (dead loads turned by Rz(-psi_k) for blade k)."""
+
+    frame: str
+    s: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+    element_values: np.ndarray
+
+    @property
+    def follower(self) -> bool:
+        return self.frame != AIRLOAD_HUB_FRAME
 
 
 class Blade:
@@ -183,6 +232,46 @@ class Blade:
         self._inputs_changed = False
         self._targets: dict[str, tuple[str, int, bool]] = {}     # parsed load frame ids
         self._to_blade = (math.cos(self.azimuth), math.sin(self.azimuth))   # hub -> blade: Rz(-psi_k)
+        # airloads in effect by beam, their pending set and what was in effect before (None: none)
+        self._air: dict[str, AirloadDistribution] = {}
+        self._air_pending: set = set()
+        self._air_before: dict = {}
+        self._air_written: set = set()    # beams whose system arrays hold airloads
+        self._air_dirty = False           # the system's arrays differ from ``_air``
+
+    @property
+    def has_pending(self) -> bool:
+        """Inputs (point loads or airloads) set since this blade's last step."""
+        return bool(self._pending or self._air_pending)
+
+    def _set_airloads(self, beam: str, dist: AirloadDistribution | None) -> None:
+        """Replace the airloads of ``beam`` (None: remove them)."""
+        if beam in self._air_pending:
+            self.status.superseded_airloads += 1
+        else:
+            self._air_before[beam] = self._air.get(beam)
+        self._air_pending.add(beam)
+        if dist is None:
+            self._air.pop(beam, None)
+        else:
+            self._air[beam] = dist
+        self._air_dirty = True
+        self._inputs_changed = True
+
+    def _write_airloads(self) -> None:
+        """The airloads in effect into the system's distributed-load arrays."""
+        if not self._air_dirty:
+            return
+        for beam in self._air_written - set(self._air):
+            self.system.set_airloads(beam, None)
+        for beam, d in self._air.items():
+            v = d.element_values
+            full = np.zeros((len(v), 12))             # dead force, moment | follower force, moment
+            k = 6 if d.follower else 0
+            full[:, k:k + 6] = v
+            self.system.set_airloads(beam, full)
+        self._air_written = set(self._air)
+        self._air_dirty = False
 
     @property
     def _loads(self) -> dict[tuple[str, int, bool], PointLoad]:
@@ -218,6 +307,7 @@ class Blade:
         integ, st = self.integrator, self.status
         if n <= 0:
             return 0
+        self._write_airloads()
         t0 = integ.t
         speeds = speeds[:n]
         loads = (self._keys, np.array(list(self._values.values()), dtype=float).reshape(len(self._keys), 6))
@@ -257,6 +347,10 @@ class Blade:
             self.status.applied_inputs += len(self._pending)
             self._pending.clear()
             self._before.clear()
+        if steps > 0 and self._air_pending:
+            self.status.applied_airloads += len(self._air_pending)
+            self._air_pending.clear()
+            self._air_before.clear()
 
     def _reject_pending(self) -> list[tuple[str, int, bool]]:
         """Put back the loads in effect before the pending ones (which a
@@ -273,22 +367,36 @@ class Blade:
         self._pending.clear()
         self._before.clear()
         _count(self.status, "diverged", len(keys))
+        beams = sorted(self._air_pending)
+        for beam in beams:
+            old = self._air_before.get(beam)
+            if old is None:
+                self._air.pop(beam, None)
+            else:
+                self._air[beam] = old
+        self._air_pending.clear()
+        self._air_before.clear()
+        if beams:
+            _count(self.status, "diverged", len(beams))
+            self.status.rejected_airloads["diverged"] = self.status.rejected_airloads.get("diverged", 0) + len(beams)
+            self._air_dirty = True
         self._inputs_changed = True
-        return keys
+        return keys, beams
 
     def _save(self) -> tuple:
         """What ``_restore`` needs to set the blade back to now (the
         integrator's own state copy, and the blade's bookkeeping)."""
         return (self.integrator._saved(), _copy_status(self.status), set(self._pending), dict(self._before),
-                self._stalled_since, self._inputs_changed)
+                self._stalled_since, self._inputs_changed, set(self._air_pending), dict(self._air_before))
 
     def _restore(self, saved: tuple) -> None:
         """Back to ``saved``; ``saved`` must not be used again (the
         integrator takes over its arrays)."""
-        integ, status, pending, before, stalled, changed = saved
+        integ, status, pending, before, stalled, changed, air_pending, air_before = saved
         self.integrator._restore(integ)
         self.status, self._pending, self._before = status, pending, before
         self._stalled_since, self._inputs_changed = stalled, changed
+        self._air_pending, self._air_before = air_pending, air_before
 
 
 class RotorRuntime:
@@ -307,12 +415,17 @@ class RotorRuntime:
     initial_speed : rotor speed of the initial steady state (rad/s)
     workers : threads stepping the blades (default: one per core, at most
         one per blade; 1 steps them one after the other in the caller)
+    max_airload_force, max_airload_moment : largest accepted |f| (N/m) and
+        |m| (N m/m) at any station of an airload distribution
+    max_airload_points : most stations accepted in one distribution
     """
 
     def __init__(self, system: StructuralSystem | Sequence[StructuralSystem], dt: float,
                  rotor_acceleration: float = 20.0, max_rotor_speed: float = 100.0, max_force: float = 1e5,
                  max_moment: float = 1e5, initial_speed: float = 0.0, options: TimeOptions = TimeOptions(),
-                 static_options: StaticOptions = StaticOptions(), workers: int | None = None) -> None:
+                 static_options: StaticOptions = StaticOptions(), workers: int | None = None,
+                 max_airload_force: float = 1e5, max_airload_moment: float = 1e5,
+                 max_airload_points: int = 10000) -> None:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be positive, got {dt}")
         systems = [system] if isinstance(system, StructuralSystem) else list(system)
@@ -328,6 +441,8 @@ class RotorRuntime:
         self.rotor_acceleration = float(rotor_acceleration)
         self.max_rotor_speed = float(max_rotor_speed)
         self.max_force, self.max_moment = float(max_force), float(max_moment)
+        self.max_airload_force, self.max_airload_moment = float(max_airload_force), float(max_airload_moment)
+        self.max_airload_points = int(max_airload_points)
         n = len(systems)
         self._blades: list[Blade] = []
         for k, s in enumerate(systems):
@@ -465,11 +580,95 @@ class RotorRuntime:
         b._set_values(parsed, (fx, fy, fz, mx, my, mz))
         return beam, point, follower
 
-    def _reject(self, why: str, reason: str, blade: Blade | None = None, speed: bool = False):
+    def set_airloads(self, beam: str, s, force, moment, frame: str = AIRLOAD_HUB_FRAME, blade: int = 0) -> int:
+        """Replace the distributed airloads on ``beam`` of ``blade``; returns
+        the number of stations (0: the airloads of that beam are removed).
+
+        s : (n,) arc length from the beam's first point (m), non-decreasing
+            (two equal stations make a jump), within [0, beam length]
+        force, moment : (n, 3) force per length (N/m) and moment per length
+            (N m/m) at the stations
+        frame : ``rotor_hub`` - dead loads with hub-frame components (turned
+            into blade k's frame here); ``<beam>/section`` - follower loads in
+            the deformed section frame (they turn with the section)
+
+        The load is linear between the stations and zero outside ``[s[0],
+        s[-1]]``; each element gets its exact mean over the element
+        (``element_means``) added to the model file's distributed loads.  It
+        acts from the start of the next step, held.  ``InputError`` (counted
+        by reason) for: a blade or beam the rotor does not have
+        (``no_such_blade``, ``unknown_target``), another frame
+        (``unknown_frame``), arrays of other shapes (``bad_layout``), NaN or
+        inf (``non_finite``), stations not non-decreasing, outside the beam or
+        a single one (``out_of_range``), more than ``max_airload_points``
+        stations or any |f| > ``max_airload_force``, |m| >
+        ``max_airload_moment`` (``over_limit``; at the limit is accepted)."""
+        try:
+            b = self._blade(blade)
+        except InputError as exc:
+            self._reject(str(exc), exc.reason)
+        if beam not in b.system.beam_index:
+            self._reject(f"airloads on beam {beam!r}: the model has beams {', '.join(b.system.beam_index)}",
+                         "unknown_target", b, air=True)
+        if frame == AIRLOAD_HUB_FRAME:
+            follower = False
+        elif frame == f"{beam}/section":
+            follower = True
+        else:
+            self._reject(f"airloads on beam {beam!r} in frame {frame!r}: use {AIRLOAD_HUB_FRAME!r} (dead, hub-frame "
+                         f"components) or '{beam}/section' (follower, section-frame components)", "unknown_frame",
+                         b, air=True)
+        try:
+            s = np.asarray(s, dtype=float)
+            f = np.asarray(force, dtype=float)
+            m = np.asarray(moment, dtype=float)
+        except (TypeError, ValueError):
+            self._reject(f"airloads on beam {beam!r}: s, force and moment must be numbers", "non_finite", b, air=True)
+        n = s.shape[0] if s.ndim == 1 else -1
+        if n < 0 or f.shape != (n, 3) or m.shape != (n, 3):
+            self._reject(f"airloads on beam {beam!r}: s must be (n,), force and moment (n, 3); got {s.shape}, "
+                         f"{f.shape}, {m.shape}", "bad_layout", b, air=True)
+        if n == 0:
+            b._set_airloads(beam, None)
+            return 0
+        if n > self.max_airload_points:
+            self._reject(f"airloads on beam {beam!r}: {n} stations, more than max_airload_points = "
+                         f"{self.max_airload_points}", "over_limit", b, air=True)
+        if not (np.isfinite(s).all() and np.isfinite(f).all() and np.isfinite(m).all()):
+            self._reject(f"airloads on beam {beam!r} have non-finite values", "non_finite", b, air=True)
+        mesh = b.system.beams[b.system.beam_index[beam]].mesh
+        length = float(mesh.s_points[-1])
+        tol = 1e-9 * max(length, 1.0)
+        if n < 2 or np.any(np.diff(s) < 0.0) or s[0] < -tol or s[-1] > length + tol:
+            self._reject(f"airloads on beam {beam!r}: stations s must be at least two, non-decreasing and within "
+                         f"[0, {length:.9g}] m (got {n} from {s[0]:.9g} to {s[-1]:.9g} m)", "out_of_range", b,
+                         air=True)
+        fmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", f, f))))
+        mmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", m, m))))
+        if not (fmax <= self.max_airload_force and mmax <= self.max_airload_moment):
+            self._reject(f"airloads on beam {beam!r} exceed the limits |f| <= {self.max_airload_force:g} N/m, "
+                         f"|m| <= {self.max_airload_moment:g} N m/m (largest {fmax:.6g}, {mmax:.6g})", "over_limit",
+                         b, air=True)
+        vals = element_means(mesh.s_points, s, np.hstack([f, m]))
+        if not follower and b.azimuth != 0.0:
+            c, sn = b._to_blade                               # hub -> blade frame: Rz(-psi_k)
+            v = vals.reshape(-1, 2, 3)
+            x, y = v[:, :, 0].copy(), v[:, :, 1].copy()
+            v[:, :, 0], v[:, :, 1] = c * x + sn * y, c * y - sn * x
+        b._set_airloads(beam, AirloadDistribution(frame, s.copy(), f.copy(), m.copy(), vals))
+        return n
+
+    def airloads(self, beam: str, blade: int = 0) -> AirloadDistribution | None:
+        """The airload distribution in effect on ``beam`` of ``blade`` (None: none)."""
+        return self._blade(blade)._air.get(beam)
+
+    def _reject(self, why: str, reason: str, blade: Blade | None = None, speed: bool = False, air: bool = False):
         if blade is None:
             self._count_rotor(reason, speed)
         else:
             _count(blade.status, reason)
+            if air:
+                blade.status.rejected_airloads[reason] = blade.status.rejected_airloads.get(reason, 0) + 1
         raise InputError(why, reason)
 
     @property
@@ -516,7 +715,7 @@ class RotorRuntime:
             n = min(n, int(max_steps))
         if n <= 0:
             return 0
-        new_inputs = self._ramp_before is not None or any(b._pending for b in self._blades)
+        new_inputs = self._ramp_before is not None or any(b.has_pending for b in self._blades)
         saved = [b._save() for b in self._blades] if new_inputs or len(self._blades) > 1 else None
         speeds = self._speeds(t0, n)
         m = self._lockstep(n, speeds, saved)
@@ -524,7 +723,7 @@ class RotorRuntime:
             if m == n or not new_inputs:
                 break
             failed = [b for b in self._blades if b.stalled]
-            if what == "loads" and not any(b._pending for b in failed):
+            if what == "loads" and not any(b.has_pending for b in failed):
                 continue
             if what == "speed" and self._ramp_before is None:
                 break
@@ -536,8 +735,10 @@ class RotorRuntime:
                 b.status.failures += 1
                 b.status.last_error, b.status.last_residual = err, res
             if what == "loads":
-                done = [(b, b._reject_pending()) for b in failed if b._pending]
-                names = ", ".join(self.blade_prefix(b.index) + self._frame(b, key) for b, keys in done for key in keys)
+                done = [(b, b._reject_pending()) for b in failed if b.has_pending]
+                names = ", ".join([self.blade_prefix(b.index) + self._frame(b, key) for b, (keys, _) in done
+                                   for key in keys] + [f"{self.blade_prefix(b.index)}beams/{beam}/airloads"
+                                                       for b, (_, beams) in done for beam in beams])
                 why = f"load(s) on {names} rejected (the loads before them are back in effect)"
             else:
                 rejected = self.ramp.target
@@ -659,6 +860,9 @@ class RotorRuntime:
             rejected_inputs=self._rejected + sum(b.status.rejected_inputs for b in blades),
             superseded_inputs=sum(b.status.superseded_inputs for b in blades),
             applied_inputs=sum(b.status.applied_inputs for b in blades),
+            applied_airloads=sum(b.status.applied_airloads for b in blades),
+            superseded_airloads=sum(b.status.superseded_airloads for b in blades),
+            rejected_airloads=_sum_counts(b.status.rejected_airloads for b in blades),
             cutbacks=sum(b.status.cutbacks for b in blades),
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
             substeps=max(b.status.substeps for b in blades),
@@ -669,6 +873,11 @@ class RotorRuntime:
     def pending_inputs(self) -> int:
         """Load inputs set since the last step of their blade (not yet applied)."""
         return sum(len(b._pending) for b in self._blades)
+
+    @property
+    def pending_airloads(self) -> int:
+        """Airload distributions set since the last step of their blade."""
+        return sum(len(b._air_pending) for b in self._blades)
 
     @property
     def _loads(self) -> dict:

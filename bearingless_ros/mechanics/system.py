@@ -305,6 +305,8 @@ class StructuralSystem:
         self.centres = np.ascontiguousarray(np.concatenate(centres))
         self.damping = np.ascontiguousarray(np.concatenate(damp))     # (n_elements, 6) mu, s
         self.dist_loads = [np.ascontiguousarray(np.concatenate(a)) for a in loads]
+        # the model file's distributed loads; ``set_airloads`` adds to these in place
+        self._model_dist_loads = np.stack(self.dist_loads, axis=1).reshape(-1, 12).copy()
         m12 = self.mass[:, 0:3, 3:6]
         self.first_mass_moment = np.ascontiguousarray(
             np.stack([m12[:, 1, 2], m12[:, 2, 0], m12[:, 0, 1]], axis=1))
@@ -574,6 +576,28 @@ class StructuralSystem:
         if ld.point == 0:
             return e0, +1
         return e0 + ld.point - 1, -1
+
+    def set_airloads(self, beam: str, values) -> None:
+        """Distributed loads of ``beam`` added to its model-file loads,
+        per element (n_elem, 12): dead force (N/m) and moment (N m/m) in
+        hub-frame *a* components, then follower force and moment in the
+        deformed section frame *B* (the order of ``dist_loads``); ``None``
+        removes them.  Written in place into ``dist_loads`` (the arrays the
+        packed model and every integrator hold), so it acts from the next
+        evaluation on; the loads enter the element residual as every
+        distributed load does (formulation F1, ``fbar``, ``mbar``; follower
+        ones with their Jacobian through ``A``)."""
+        sl = self.layout(beam).elem_slice
+        base = self._model_dist_loads[sl]
+        if values is None:
+            total = base
+        else:
+            values = np.asarray(values, dtype=float)
+            if values.shape != base.shape:
+                raise ValueError(f"airloads of beam {beam!r}: expected shape {base.shape}, got {values.shape}")
+            total = base + values
+        for k in range(4):
+            self.dist_loads[k][sl] = total[:, 3 * k:3 * k + 3]
 
     # ------------------------------------------------------------------ pattern
     def _build_pattern(self) -> None:
