@@ -715,7 +715,10 @@ class RotorRuntime:
             n = min(n, int(max_steps))
         if n <= 0:
             return 0
-        new_inputs = self._ramp_before is not None or any(b.has_pending for b in self._blades)
+        # which blades have inputs for this batch (steps that succeed before a failing one count them
+        # as applied, so ask now)
+        had_inputs = {b.index for b in self._blades if b.has_pending}
+        new_inputs = self._ramp_before is not None or bool(had_inputs)
         saved = [b._save() for b in self._blades] if new_inputs or len(self._blades) > 1 else None
         speeds = self._speeds(t0, n)
         m = self._lockstep(n, speeds, saved)
@@ -723,7 +726,7 @@ class RotorRuntime:
             if m == n or not new_inputs:
                 break
             failed = [b for b in self._blades if b.stalled]
-            if what == "loads" and not any(b.has_pending for b in failed):
+            if what == "loads" and not any(b.index in had_inputs for b in failed):
                 continue
             if what == "speed" and self._ramp_before is None:
                 break

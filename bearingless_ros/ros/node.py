@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, WrenchStamped
@@ -42,6 +43,7 @@ from . import wire
 __all__ = ["RotorNode", "main", "default_config"]
 
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
+_INPUTS = ("load", "rotor_speed", "airloads")       # input kinds, as counted on /diagnostics
 
 
 def default_config() -> str:
@@ -95,7 +97,7 @@ PARAMETERS = {
     "record_max_duration": (0.0, _float("split the recording into files of at most this much recorded "
                                         "(simulated) time (s); 0 = no limit", 0.0, 1e7)),
     "qos_depth": (10, _int("history depth of every publisher", 1, 10000)),
-    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed): what "
+    "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed, airloads): what "
                                      "arrives while the node steps waits here, and every message is applied",
                                      1, 100000)),
     "input_budget": (0.5, _float("share of wall time the node may spend taking input messages when it is behind "
@@ -111,6 +113,10 @@ PARAMETERS = {
                                     "(or 100 rad/s)", 0.0, 1e4)),
     "max_load_force": (1e5, _float("largest accepted |force| on the load topic (N)", 0.0, 1e9)),
     "max_load_moment": (1e5, _float("largest accepted |moment| on the load topic (N m)", 0.0, 1e9)),
+    "max_airload_force": (1e5, _float("largest accepted |f| at any station of an airload cloud (N/m)", 0.0, 1e9)),
+    "max_airload_moment": (1e5, _float("largest accepted |m| at any station of an airload cloud (N m/m)",
+                                       0.0, 1e9)),
+    "max_airload_points": (10000, _int("most points accepted in one airload cloud", 2, 1000000)),
     "rho_inf": (0.5, _float("numerical dissipation of the integrator (spectral radius at infinity); "
                             "0.5 damps the high-frequency content that large transients excite", 0.0, 1.0)),
     "newton_tolerance": (1e-6, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
@@ -138,6 +144,8 @@ class RotorNode(Node):
         self.runtime = RotorRuntime.from_config(
             cfg, p["time_step"], rotor_acceleration=accel, max_rotor_speed=max_speed,
             max_force=p["max_load_force"], max_moment=p["max_load_moment"], initial_speed=p["initial_rotor_speed"],
+            max_airload_force=p["max_airload_force"], max_airload_moment=p["max_airload_moment"],
+            max_airload_points=p["max_airload_points"],
             options=TimeOptions(rho_inf=p["rho_inf"], tolerance=p["newton_tolerance"], convergence=p["convergence"]))
         system = self.runtime.system
         self.n_blades = self.runtime.n_blades
@@ -185,10 +193,13 @@ class RotorNode(Node):
         for k, pre in enumerate(self._prefixes):
             self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
                       lambda data, k=k: self._on_load(data, k))
+            for b in system.beams:
+                self._sub(f"{pre}beams/{b.name}/airloads", PointCloud2, "sensor_msgs/msg/PointCloud2",
+                          lambda data, k=k, beam=b.name: self._on_airloads(data, k, beam))
         # rejected at arrival, per input and reason (REJECT_REASONS, and `malformed`: bytes that are not the type)
-        self._rejected_at = {(k, r): 0 for k in ("load", "rotor_speed") for r in (*REJECT_REASONS, "malformed")}
+        self._rejected_at = {(k, r): 0 for k in _INPUTS for r in (*REJECT_REASONS, "malformed")}
         self._warned: dict[tuple[str, str], list] = {}      # (input, reason) -> [last warning, suppressed since]
-        self.received = {"rotor_speed": 0, "load": 0}
+        self.received = {k: 0 for k in _INPUTS}
         self._failures_reported = 0
         self._overloads = 0                                   # batches that left inputs waiting (input_budget)
         self._intake_t0, self._intake_wall, self._intake_share = time.monotonic(), 0.0, 0.0
@@ -396,6 +407,25 @@ class RotorNode(Node):
             self._rejected("load", exc.reason, exc)
         return True
 
+    def _on_airloads(self, data: bytes, blade: int, beam: str) -> bool:
+        """Replace the airloads of ``beam`` on ``blade``; False if the bytes
+        are not a PointCloud2 (a PointCloud2 that is not an airload table is
+        rejected as ``bad_layout`` but recorded)."""
+        self.received["airloads"] += 1
+        try:
+            _, frame, s, f, m = wire.read_airloads(data)
+        except wire.LayoutError as exc:
+            self._rejected("airloads", "bad_layout", exc)
+            return True
+        except wire.WireError as exc:
+            self._rejected("airloads", "malformed", exc)
+            return False
+        try:
+            self.runtime.set_airloads(beam, s, f, m, frame, blade=blade)
+        except InputError as exc:
+            self._rejected("airloads", exc.reason, exc)
+        return True
+
     def _rejected(self, kind: str, reason: str, exc: Exception) -> None:
         """Count a rejected input and warn at most once per second per input
         and reason (a flood of one bad input neither floods the log nor hides
@@ -419,9 +449,11 @@ class RotorNode(Node):
         rejected later because the solver diverged with them."""
         st = self.runtime.status
         speed_div = st.rejected_rotor_speed.get("diverged", 0)
-        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k) for k in ("load", "rotor_speed")}
-        out["load"] += st.rejected_by_reason.get("diverged", 0) - speed_div
+        air_div = st.rejected_airloads.get("diverged", 0)
+        out = {k: sum(n for (kk, _), n in self._rejected_at.items() if kk == k) for k in _INPUTS}
+        out["load"] += st.rejected_by_reason.get("diverged", 0) - speed_div - air_div
         out["rotor_speed"] += speed_div
+        out["airloads"] += air_div
         return out
 
     def rejected_by_reason(self) -> dict:
@@ -429,8 +461,10 @@ class RotorNode(Node):
         st = self.runtime.status
         out = dict(self._rejected_at)
         speed_div = st.rejected_rotor_speed.get("diverged", 0)
-        out[("load", "diverged")] += st.rejected_by_reason.get("diverged", 0) - speed_div
+        air_div = st.rejected_airloads.get("diverged", 0)
+        out[("load", "diverged")] += st.rejected_by_reason.get("diverged", 0) - speed_div - air_div
         out[("rotor_speed", "diverged")] += speed_div
+        out[("airloads", "diverged")] += air_div
         return out
 
     # ------------------------------------------------------------------ stepping
@@ -646,8 +680,10 @@ class RotorNode(Node):
             "received_inputs": received, "received_load": self.received["load"],
             "received_rotor_speed": self.received["rotor_speed"], "input_overload_batches": self._overloads,
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
+            "received_airloads": self.received["airloads"], "applied_airloads": st.applied_airloads,
+            "superseded_airloads": st.superseded_airloads, "pending_airloads": self.runtime.pending_airloads,
             "rejected_inputs": rej, "rejected_rotor_speed": rejected["rotor_speed"],
-            "rejected_load": rejected["load"],
+            "rejected_load": rejected["load"], "rejected_airloads": rejected["airloads"],
             **{f"rejected_{kind}_{reason}": n for (kind, reason), n in sorted(by_reason.items())},
             "last_error": st.last_error, "last_recovery": st.last_recovery,
             "duplicate_nodes": self._duplicates,
@@ -682,6 +718,9 @@ class RotorNode(Node):
                      f"{self.received['rotor_speed']} rotor_speed), {st.applied_inputs} loads applied, "
                      f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
                      f"{self.runtime.pending_inputs} pending, {sum(self.rejected.values())} rejected")
+        lines.append(f"  airloads: {self.received['airloads']} received, {st.applied_airloads} applied, "
+                     f"{st.superseded_airloads} superseded, {self.runtime.pending_airloads} pending, "
+                     f"{self.rejected['airloads']} rejected")
         for k, pre in enumerate(self._prefixes):
             blade = self.runtime.blades[k]
             for (beam, point, follower), ld in sorted(blade._loads.items()):
@@ -690,6 +729,15 @@ class RotorNode(Node):
                 lines.append(f"  load {pre}{conv.node_frame(beam, point, n, not follower)} F "
                              f"{[float(v) for v in f]!r} N  M {[float(v) for v in m]!r} N m"
                              + (" (blade frame)" if blade.azimuth != 0.0 and not follower else ""))
+        for k, pre in enumerate(self._prefixes):
+            for beam in self.runtime.system.beam_index:
+                d = self.runtime.airloads(beam, k)
+                if d is not None:
+                    ds = np.diff(d.s)[:, None]
+                    f = np.sum(0.5 * ds * (d.force[:-1] + d.force[1:]), axis=0)
+                    lines.append(f"  airloads {pre}beams/{beam}/airloads in {d.frame}: {len(d.s)} points on s "
+                                 f"[{d.s[0]:.6g}, {d.s[-1]:.6g}] m, integral of f "
+                                 f"{[float(v) for v in f]!r} N")
         rec = self.recorder
         if rec is not None:
             files = ", ".join(str(f) for f in rec.files) or "none"

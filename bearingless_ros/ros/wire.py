@@ -31,12 +31,15 @@ import numpy as np
 __all__ = [
     "HUB_FRAME", "SECTION_FIELDS", "COLOURS", "ENCAPSULATION", "stamp_ns", "split_stamp", "section_table",
     "diagnostic_value", "pose_array", "wrench_stamped", "section_loads", "float64", "clock", "marker_array",
-    "diagnostics", "WireError", "read_wrench_stamped", "read_float64", "node_frame",
+    "diagnostics", "WireError", "LayoutError", "read_wrench_stamped", "read_float64", "node_frame",
+    "AIRLOAD_FIELDS", "read_airloads",
 ]
 
 HUB_FRAME = "rotor_hub"
 #: fields of the section-load point cloud, all float64, in this order (8 bytes apart)
 SECTION_FIELDS = ("x", "y", "z", "s", "fx", "fy", "fz", "mx", "my", "mz")
+#: fields an airload cloud must have, each float64 with count 1 (any offsets, more fields allowed)
+AIRLOAD_FIELDS = ("s", "fx", "fy", "fz", "mx", "my", "mz")
 #: RGB line colours of the beams' markers, cycled in beam order
 COLOURS = ((0.12, 0.47, 0.71), (0.84, 0.15, 0.16), (0.17, 0.63, 0.17), (1.0, 0.5, 0.05),
            (0.58, 0.4, 0.74), (0.55, 0.34, 0.29))
@@ -359,6 +362,102 @@ def read_wrench_stamped(data: bytes) -> tuple[int, str, tuple, tuple]:
     except (struct.error, UnicodeDecodeError) as exc:
         raise WireError(f"WrenchStamped: malformed bytes ({exc})") from None
     return sec * _NS + nsec, frame, v[0:3], v[3:6]
+
+
+class LayoutError(WireError):
+    """A well-formed message whose content does not have the layout the
+    input needs (a point cloud without the airload fields, inconsistent
+    steps): unlike other ``WireError``s it can be recorded."""
+
+
+def _cdr_string(data, off: int, o: str, what: str) -> tuple[str, int]:
+    off = 4 + ((off - 4 + 3) & ~3)
+    (n,) = struct.unpack_from(o + "I", data, off)
+    end = off + 4 + n
+    if n < 1 or end > len(data) or data[end - 1] != 0:
+        raise WireError(f"{what}: bad string at byte {off}")
+    return bytes(data[off + 4:end - 1]).decode("utf-8"), end
+
+
+def read_airloads(data: bytes) -> tuple[int, str, np.ndarray, np.ndarray, np.ndarray]:
+    """``(stamp ns, frame_id, s (n,) m, force (n, 3) N/m, moment (n, 3) N m/m)``
+    of the CDR bytes of a ``sensor_msgs/PointCloud2`` airload cloud (docs/ros.md):
+    float64 fields ``s fx fy fz mx my mz`` (count 1, any offsets that fit in
+    ``point_step`` without overlapping; other fields are ignored), the points
+    ``height x width`` in rows of ``row_step`` bytes (``row_step >= width
+    point_step``, ``data`` exactly ``height row_step`` bytes), in the byte order
+    ``is_bigendian`` says.  A cloud without points (``height`` or ``width`` 0)
+    gives empty arrays whatever its fields.  ``WireError`` for bytes that are not
+    a PointCloud2, ``LayoutError`` for a PointCloud2 that is not an airload
+    table."""
+    o = _order(data, "PointCloud2")
+    try:
+        sec, nsec = struct.unpack_from(o + "iI", data, 4)
+        frame, off = _cdr_string(data, 12, o, "PointCloud2 frame_id")
+        off = 4 + ((off - 4 + 3) & ~3)
+        height, width, n_fields = struct.unpack_from(o + "III", data, off)
+        off += 12
+        if n_fields > 10000 or n_fields * 13 > len(data):
+            raise WireError(f"PointCloud2: {n_fields} fields in {len(data)} bytes")
+        fields = {}
+        duplicate = None
+        for _ in range(n_fields):
+            name, off = _cdr_string(data, off, o, "PointField name")
+            off = 4 + ((off - 4 + 3) & ~3)
+            f_off, f_type = struct.unpack_from(o + "IB", data, off)
+            off = 4 + ((off + 5 - 4 + 3) & ~3)
+            (f_count,) = struct.unpack_from(o + "I", data, off)
+            off += 4
+            if name in fields:
+                duplicate = name
+            fields[name] = (f_off, f_type, f_count)
+        big = data[off]
+        off = 4 + ((off + 1 - 4 + 3) & ~3)
+        point_step, row_step, n_data = struct.unpack_from(o + "III", data, off)
+        off += 12
+        if big > 1 or off + n_data + 1 > len(data) or data[off + n_data] > 1:
+            raise WireError("PointCloud2: bad is_bigendian, data or is_dense")
+        payload = memoryview(data)[off:off + n_data]
+    except (struct.error, UnicodeDecodeError, IndexError) as exc:
+        raise WireError(f"PointCloud2: malformed bytes ({exc})") from None
+    stamp = sec * _NS + nsec
+    n = height * width
+    if n == 0:
+        if n_data:
+            raise LayoutError(f"airload cloud without points has {n_data} data bytes")
+        return stamp, frame, np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
+    if duplicate is not None:
+        raise LayoutError(f"airload cloud has the field {duplicate!r} twice")
+    missing = [k for k in AIRLOAD_FIELDS if k not in fields]
+    if missing:
+        raise LayoutError(f"airload cloud lacks the field(s) {', '.join(missing)} (needs float64 "
+                          f"{' '.join(AIRLOAD_FIELDS)}; has {' '.join(fields) or 'none'})")
+    spans = []
+    for k in AIRLOAD_FIELDS:
+        f_off, f_type, f_count = fields[k]
+        if f_type != _FLOAT64_DATATYPE or f_count != 1:
+            raise LayoutError(f"airload field {k!r} must be FLOAT64 ({_FLOAT64_DATATYPE}) with count 1, "
+                              f"got datatype {f_type}, count {f_count}")
+        if f_off + 8 > point_step:
+            raise LayoutError(f"airload field {k!r} at offset {f_off} does not fit in point_step {point_step}")
+        spans.append((f_off, k))
+    spans.sort()
+    for (a, ka), (b, kb) in zip(spans, spans[1:]):
+        if b < a + 8:
+            raise LayoutError(f"airload fields {ka!r} (offset {a}) and {kb!r} (offset {b}) overlap")
+    if row_step < width * point_step or n_data != height * row_step:
+        raise LayoutError(f"airload cloud steps are inconsistent: {height} x {width} points of point_step "
+                          f"{point_step}, row_step {row_step} (at least width x point_step = {width * point_step}), "
+                          f"{n_data} data bytes (must be height x row_step = {height * row_step})")
+    e = ">" if big else "<"
+    dt = np.dtype({"names": list(AIRLOAD_FIELDS), "formats": [e + "f8"] * len(AIRLOAD_FIELDS),
+                   "offsets": [fields[k][0] for k in AIRLOAD_FIELDS], "itemsize": point_step})
+    if row_step == width * point_step:
+        rows = np.frombuffer(payload, dtype=dt, count=n)
+    else:
+        rows = np.ndarray((height, width), dtype=dt, buffer=payload, strides=(row_step, point_step)).ravel()
+    table = rows.astype(np.dtype([(k, "=f8") for k in AIRLOAD_FIELDS])).view("=f8").reshape(n, 7)
+    return stamp, frame, table[:, 0], table[:, 1:4], table[:, 4:7]
 
 
 def read_float64(data: bytes) -> float:
