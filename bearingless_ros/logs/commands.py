@@ -82,8 +82,10 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
     if d.rotor_speed is not None:
         mn, mx, rms = _stats(d.rotor_speed.values)
         lines.append(f"  rotor speed (rad/s)  {mn: .5e} {mx: .5e} {rms: .5e}")
+    airloads = sum(t.count for t in log.topics.values() if t.name.endswith("/airloads"))
     lines.append(f"inputs: {len(d.loads)} load messages, "
-                 f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands")
+                 f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands, "
+                 f"{airloads} airload messages")
     if d.diagnostics is not None and len(d.diagnostic_levels):
         worst = int(d.diagnostic_levels.max())
         lines.append(f"diagnostics: {len(d.diagnostic_levels)} messages, worst level "
