@@ -5,7 +5,7 @@ and the ROS node run them, on a tiny model that has every kind of part (two
 clamped flexbeams, a free torque tube, clevis, snubber, a ground joint, dead,
 follower and distributed loads, gravity, pretwist): static and steady solves,
 a modal sweep, the node's runtime (steady start, warm-up, speed ramp, loads,
-snapshots) and a batch time simulation.  Every kernel these reach is compiled
+airloads, snapshots) and a batch time simulation.  Every kernel these reach is compiled
 with the argument types real runs pass, whatever kernels the modules define;
 there is no list of function names to keep up to date.  ``make venv`` and
 the package's install step (``setup.py``) run it.
@@ -141,6 +141,8 @@ def _modes_phase() -> None:
 
 def _runtime_phase(dt: float) -> None:
     """The node's path: ``RotorRuntime`` with the node's default options."""
+    import numpy as np
+
     from .analyses.dynamics import TimeOptions
     from .runtime import RotorRuntime
 
@@ -151,6 +153,10 @@ def _runtime_phase(dt: float) -> None:
     rt.command_rotor_speed(30.0)
     rt.set_load("blade/tip", (0.0, 0.0, 10.0), (0.0, 0.0, 0.0))            # follower
     rt.set_load("blade/node_1/hub_aligned", (0.0, 5.0, 0.0), (0.0, 0.0, 1.0))  # dead
+    s = np.array([0.0, 0.5, 1.1])                                              # airloads, both frames
+    f = np.array([[0.0, 1.0, 5.0], [0.0, 2.0, 8.0], [0.0, 0.0, 3.0]])
+    rt.set_airloads("blade", s, f, 0.1 * f, "blade/section")
+    rt.set_airloads("flexbeam_1", s[:2], f[:2], 0.0 * f[:2], "rotor_hub")
     rt.snapshot()
     rt.advance(20 * dt)
     _check(not rt.stalled, f"runtime stalled ({rt.status.last_error})")

@@ -31,7 +31,7 @@ components.  Both act at the point.
 
 Airloads (``set_airloads``): a distributed load per unit length on one beam
 of a blade, given at arc-length stations and interpolated linearly onto the
-elements (``mechanics.beam.element_means``: each element gets the exact
+elements (``mechanics.distributed``: each element gets the exact
 mean of the piecewise-linear load over it), in ``rotor_hub`` components
 (dead) or in the section frame ``<beam>/section`` (follower).  It is added to
 the model file's distributed loads; a new distribution on a beam replaces
@@ -57,7 +57,8 @@ from .analyses.dynamics import IntegrationError, Integrator, TimeOptions
 from .analyses.results import BeamResult, ConnectionLoad, Probe, beam_results, clevis_loads, hub_reactions
 from .analyses.static import StaticOptions
 from .blades import azimuth_matrix, blade_azimuth, blade_prefix, rotate_quaternions
-from .mechanics.beam import PointLoad, element_means
+from .mechanics.beam import PointLoad
+from .mechanics.distributed import element_means, scan_distribution
 from .mechanics.system import Inputs, StructuralSystem
 
 __all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "RuntimeStatus", "InputError", "parse_target",
@@ -619,9 +620,9 @@ class RotorRuntime:
                          f"components) or '{beam}/section' (follower, section-frame components)", "unknown_frame",
                          b, air=True)
         try:
-            s = np.asarray(s, dtype=float)
-            f = np.asarray(force, dtype=float)
-            m = np.asarray(moment, dtype=float)
+            s = np.ascontiguousarray(s, dtype=np.float64)
+            f = np.ascontiguousarray(force, dtype=np.float64)
+            m = np.ascontiguousarray(moment, dtype=np.float64)
         except (TypeError, ValueError):
             self._reject(f"airloads on beam {beam!r}: s, force and moment must be numbers", "non_finite", b, air=True)
         n = s.shape[0] if s.ndim == 1 else -1
@@ -634,22 +635,21 @@ class RotorRuntime:
         if n > self.max_airload_points:
             self._reject(f"airloads on beam {beam!r}: {n} stations, more than max_airload_points = "
                          f"{self.max_airload_points}", "over_limit", b, air=True)
-        if not (np.isfinite(s).all() and np.isfinite(f).all() and np.isfinite(m).all()):
+        finite, increasing, fmax, mmax = scan_distribution(s, f, m)
+        if not finite:
             self._reject(f"airloads on beam {beam!r} have non-finite values", "non_finite", b, air=True)
         mesh = b.system.beams[b.system.beam_index[beam]].mesh
         length = float(mesh.s_points[-1])
         tol = 1e-9 * max(length, 1.0)
-        if n < 2 or np.any(np.diff(s) < 0.0) or s[0] < -tol or s[-1] > length + tol:
+        if n < 2 or not increasing or s[0] < -tol or s[-1] > length + tol:
             self._reject(f"airloads on beam {beam!r}: stations s must be at least two, non-decreasing and within "
                          f"[0, {length:.9g}] m (got {n} from {s[0]:.9g} to {s[-1]:.9g} m)", "out_of_range", b,
                          air=True)
-        fmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", f, f))))
-        mmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", m, m))))
         if not (fmax <= self.max_airload_force and mmax <= self.max_airload_moment):
             self._reject(f"airloads on beam {beam!r} exceed the limits |f| <= {self.max_airload_force:g} N/m, "
                          f"|m| <= {self.max_airload_moment:g} N m/m (largest {fmax:.6g}, {mmax:.6g})", "over_limit",
                          b, air=True)
-        vals = element_means(mesh.s_points, s, np.hstack([f, m]))
+        vals = element_means(mesh.s_points, s, f, m)
         if not follower and b.azimuth != 0.0:
             c, sn = b._to_blade                               # hub -> blade frame: Rz(-psi_k)
             v = vals.reshape(-1, 2, 3)

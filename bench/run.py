@@ -1,4 +1,5 @@
 """Run every benchmark and print its figures (``make bench``)."""
+import airload_bench
 import common
 import publish_bench
 import static_bench
@@ -18,3 +19,5 @@ if __name__ == "__main__":
     for label, values in publish_bench.run().items():
         print(label)
         common.print_values(values)
+    print("\n== airloads over topics (decode, interpolate) ==")
+    common.print_values(airload_bench.run())

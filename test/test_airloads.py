@@ -21,7 +21,7 @@ from conftest import ROOT
 
 from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
 from bearingless_ros.configuration.model_config import build_system, load_config
-from bearingless_ros.mechanics.beam import element_means
+from bearingless_ros.mechanics.distributed import element_means
 from bearingless_ros.mechanics.system import Inputs
 from bearingless_ros.runtime import InputError, RotorRuntime
 
@@ -29,44 +29,50 @@ SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 
 
 def _reference_means(s_nodes, s, v):
-    """Element means by summing, per element and per segment of the
-    distribution, the overlap length times the mean of the linear function's
-    values at the overlap ends (exact for a linear function)."""
+    """Element means by adaptive quadrature (scipy ``quad``, the stations as
+    breakpoints) of the distribution evaluated point by point: linear
+    between the stations, zero outside, the right-hand value at a jump."""
+    from scipy.integrate import quad
+
+    def at(x, c):
+        if x < s[0] or x > s[-1]:
+            return 0.0
+        j = min(int(np.searchsorted(s, x, side="right")) - 1, len(s) - 2)
+        while s[j + 1] == s[j]:
+            j += 1
+        return v[j, c] + (v[j + 1, c] - v[j, c]) * (x - s[j]) / (s[j + 1] - s[j])
     out = np.zeros((len(s_nodes) - 1, v.shape[1]))
     for i in range(len(s_nodes) - 1):
         a, b = s_nodes[i], s_nodes[i + 1]
-        for j in range(len(s) - 1):
-            lo, hi = max(a, s[j]), min(b, s[j + 1])
-            if hi <= lo:
-                continue
-
-            def at(x):
-                return v[j] + (v[j + 1] - v[j]) * (x - s[j]) / (s[j + 1] - s[j])
-            out[i] += (hi - lo) * 0.5 * (at(lo) + at(hi))
-        out[i] /= b - a
+        inside = [x for x in s if a < x < b]
+        for c in range(v.shape[1]):
+            out[i, c] = quad(at, a, b, args=(c,), points=inside or None, epsabs=1e-14, epsrel=1e-13,
+                             limit=200)[0] / (b - a)
     return out
 
 
 def test_element_means_are_the_exact_means_of_the_piecewise_linear_load(rng):
     """Random stations (with a jump: two equal stations, and partial cover of
     the beam: zero outside the stations), random values: the element means
-    equal the per-segment trapezoid reference to 1e-12 (relative), and the
-    beam's resultant sum(mean * element length) equals the integral of the
-    distribution to 1e-12."""
+    equal adaptive quadrature of the distribution to 1e-10 (relative to the
+    largest value), and the beam's resultant sum(mean * element length)
+    equals the integral of the distribution (trapezoids) to 1e-12."""
     s_nodes = np.concatenate([[0.0], np.cumsum(rng.uniform(0.05, 0.3, 12))])
     L = s_nodes[-1]
     s = np.sort(rng.uniform(0.1 * L, 0.9 * L, 15))
     s = np.insert(s, 7, s[7])                      # a jump at s[7]
     v = rng.normal(size=(len(s), 6))
-    got = element_means(s_nodes, s, v)
+    got = element_means(s_nodes, s, v[:, :3], v[:, 3:])
     ref = _reference_means(s_nodes, s, v)
-    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+    assert np.abs(got - ref).max() <= 1e-10 * np.abs(v).max()
     total = np.sum(got * np.diff(s_nodes)[:, None], axis=0)
     integral = np.sum(0.5 * np.diff(s)[:, None] * (v[:-1] + v[1:]), axis=0)
     assert np.abs(total - integral).max() <= 1e-12 * np.abs(integral).max()
     # a linear load over the whole beam: each element gets its centre value
-    lin = element_means(s_nodes, np.array([0.0, L]), np.array([[1.0], [1.0 + 2.0 * L]]))
+    lin = element_means(s_nodes, np.array([0.0, L]), np.array([[1.0, 0, 0], [1.0 + 2.0 * L, 0, 0]]), np.zeros((2, 3)))
     assert np.allclose(lin[:, 0], 1.0 + 2.0 * 0.5 * (s_nodes[:-1] + s_nodes[1:]), rtol=0, atol=1e-13)
+    # fewer than two stations: no load
+    assert not element_means(s_nodes, [0.5], np.ones((1, 3)), np.ones((1, 3))).any()
 
 
 # the airloads of the equivalence tests, in both frames, and their model-file twin

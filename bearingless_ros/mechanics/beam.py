@@ -8,39 +8,7 @@ import numpy as np
 from .geometry import Mesh, ReferenceLine, mesh_reference_line
 from .section import Section
 
-__all__ = ["Beam", "PointLoad", "DistributedLoad", "element_means"]
-
-
-def element_means(s_nodes: np.ndarray, s: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Mean over each element of a piecewise-linear distribution (n_elem, k).
-
-    ``s_nodes`` (n_elem + 1,) are the element ends (arc length, m, increasing),
-    ``s`` (n,) the stations of the distribution (non-decreasing; two equal
-    stations make a jump) and ``values`` (n, k) its values there.  The
-    distribution is the linear interpolant between the stations and zero
-    outside ``[s[0], s[-1]]``; element i receives its exact integral over
-    ``[s_nodes[i], s_nodes[i+1]]`` divided by the element length, so the
-    resultant force of each element (and of the beam) is exact under the
-    element's one-point integration (formulation F1, ``fbar = h f``).
-    Fewer than two stations are no load (zeros).
-    """
-    s_nodes = np.asarray(s_nodes, dtype=float)
-    s = np.asarray(s, dtype=float)
-    v = np.asarray(values, dtype=float).reshape(len(s), -1)
-    n_el, k = len(s_nodes) - 1, v.shape[1]
-    if len(s) < 2:
-        return np.zeros((n_el, k))
-    ds = np.diff(s)
-    # cumulative integral I(s_j) of the interpolant at the stations (trapezoids are exact for linear segments)
-    cum = np.concatenate([np.zeros((1, k)), np.cumsum(0.5 * ds[:, None] * (v[:-1] + v[1:]), axis=0)])
-    x = np.clip(s_nodes, s[0], s[-1])
-    # segment j of each element end: s[j] <= x < s[j+1] (the last segment for x = s[-1]); skips zero-width ones
-    j = np.clip(np.searchsorted(s, x, side="right") - 1, 0, len(s) - 2)
-    t = x - s[j]
-    width = ds[j]
-    slope = np.divide(v[j + 1] - v[j], width[:, None], out=np.zeros((len(x), k)), where=width[:, None] > 0)
-    integral = cum[j] + t[:, None] * v[j] + 0.5 * t[:, None] ** 2 * slope
-    return np.diff(integral, axis=0) / np.diff(s_nodes)[:, None]
+__all__ = ["Beam", "PointLoad", "DistributedLoad"]
 
 
 @dataclass(frozen=True)

@@ -389,75 +389,119 @@ def read_airloads(data: bytes) -> tuple[int, str, np.ndarray, np.ndarray, np.nda
     ``is_bigendian`` says.  A cloud without points (``height`` or ``width`` 0)
     gives empty arrays whatever its fields.  ``WireError`` for bytes that are not
     a PointCloud2, ``LayoutError`` for a PointCloud2 that is not an airload
-    table."""
+    table.  The arrays are contiguous copies.
+
+    The run of bytes from ``fields`` through ``point_step`` (the layout) is
+    parsed and checked once per layout: a stack sends the same one every time."""
     o = _order(data, "PointCloud2")
     try:
         sec, nsec = struct.unpack_from(o + "iI", data, 4)
         frame, off = _cdr_string(data, 12, o, "PointCloud2 frame_id")
         off = 4 + ((off - 4 + 3) & ~3)
-        height, width, n_fields = struct.unpack_from(o + "III", data, off)
-        off += 12
-        if n_fields > 10000 or n_fields * 13 > len(data):
-            raise WireError(f"PointCloud2: {n_fields} fields in {len(data)} bytes")
-        fields = {}
-        duplicate = None
-        for _ in range(n_fields):
-            name, off = _cdr_string(data, off, o, "PointField name")
-            off = 4 + ((off - 4 + 3) & ~3)
-            f_off, f_type = struct.unpack_from(o + "IB", data, off)
-            off = 4 + ((off + 5 - 4 + 3) & ~3)
-            (f_count,) = struct.unpack_from(o + "I", data, off)
-            off += 4
-            if name in fields:
-                duplicate = name
-            fields[name] = (f_off, f_type, f_count)
-        big = data[off]
-        off = 4 + ((off + 1 - 4 + 3) & ~3)
-        point_step, row_step, n_data = struct.unpack_from(o + "III", data, off)
-        off += 12
-        if big > 1 or off + n_data + 1 > len(data) or data[off + n_data] > 1:
-            raise WireError("PointCloud2: bad is_bigendian, data or is_dense")
-        payload = memoryview(data)[off:off + n_data]
+        height, width = struct.unpack_from(o + "II", data, off)
+        off += 8
+        layout = None
+        view = memoryview(data)
+        for block, known in _LAYOUTS:
+            if view[off:off + len(block)] == block:
+                layout = known
+                off += len(block)
+                break
+        if layout is None:
+            layout, end = _parse_layout(data, off, o)
+            if len(_LAYOUTS) >= 8:
+                _LAYOUTS.pop()
+            _LAYOUTS.insert(0, (bytes(data[off:end]), layout))
+            off = end
+        row_step, n_data = struct.unpack_from(o + "II", data, off)
+        off += 8
+        if off + n_data + 1 > len(data) or data[off + n_data] > 1:
+            raise WireError("PointCloud2: bad data or is_dense")
+        payload = view[off:off + n_data]
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
         raise WireError(f"PointCloud2: malformed bytes ({exc})") from None
+    dt, point_step, problem = layout
     stamp = sec * _NS + nsec
     n = height * width
     if n == 0:
         if n_data:
             raise LayoutError(f"airload cloud without points has {n_data} data bytes")
         return stamp, frame, np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
-    if duplicate is not None:
-        raise LayoutError(f"airload cloud has the field {duplicate!r} twice")
-    missing = [k for k in AIRLOAD_FIELDS if k not in fields]
-    if missing:
-        raise LayoutError(f"airload cloud lacks the field(s) {', '.join(missing)} (needs float64 "
-                          f"{' '.join(AIRLOAD_FIELDS)}; has {' '.join(fields) or 'none'})")
-    spans = []
-    for k in AIRLOAD_FIELDS:
-        f_off, f_type, f_count = fields[k]
-        if f_type != _FLOAT64_DATATYPE or f_count != 1:
-            raise LayoutError(f"airload field {k!r} must be FLOAT64 ({_FLOAT64_DATATYPE}) with count 1, "
-                              f"got datatype {f_type}, count {f_count}")
-        if f_off + 8 > point_step:
-            raise LayoutError(f"airload field {k!r} at offset {f_off} does not fit in point_step {point_step}")
-        spans.append((f_off, k))
-    spans.sort()
-    for (a, ka), (b, kb) in zip(spans, spans[1:]):
-        if b < a + 8:
-            raise LayoutError(f"airload fields {ka!r} (offset {a}) and {kb!r} (offset {b}) overlap")
+    if problem:
+        raise LayoutError(problem)
     if row_step < width * point_step or n_data != height * row_step:
         raise LayoutError(f"airload cloud steps are inconsistent: {height} x {width} points of point_step "
                           f"{point_step}, row_step {row_step} (at least width x point_step = {width * point_step}), "
                           f"{n_data} data bytes (must be height x row_step = {height * row_step})")
-    e = ">" if big else "<"
-    dt = np.dtype({"names": list(AIRLOAD_FIELDS), "formats": [e + "f8"] * len(AIRLOAD_FIELDS),
-                   "offsets": [fields[k][0] for k in AIRLOAD_FIELDS], "itemsize": point_step})
     if row_step == width * point_step:
         rows = np.frombuffer(payload, dtype=dt, count=n)
     else:
         rows = np.ndarray((height, width), dtype=dt, buffer=payload, strides=(row_step, point_step)).ravel()
-    table = rows.astype(np.dtype([(k, "=f8") for k in AIRLOAD_FIELDS])).view("=f8").reshape(n, 7)
-    return stamp, frame, table[:, 0], table[:, 1:4], table[:, 4:7]
+    table = rows.astype(_AIRLOAD_PACKED).view("=f8").reshape(n, 7)
+    return stamp, frame, table[:, 0].copy(), table[:, 1:4].copy(), table[:, 4:7].copy()
+
+
+_AIRLOAD_PACKED = np.dtype([(k, "=f8") for k in AIRLOAD_FIELDS])
+_LAYOUTS: list = []          # (layout bytes, (dtype, point_step, problem)), most recent first
+
+
+def _parse_layout(data, off: int, o: str) -> tuple[tuple, int]:
+    """``((dtype or None, point_step, problem), end)`` of the layout run of a
+    PointCloud2 from ``fields`` through ``point_step`` at ``off``; ``problem``
+    says why it is not an airload table ("" if it is).  The run starts
+    4-aligned and holds nothing wider than 4 bytes, so its meaning does not
+    depend on what precedes it."""
+    (n_fields,) = struct.unpack_from(o + "I", data, off)
+    off += 4
+    if n_fields > 10000 or n_fields * 13 > len(data):
+        raise WireError(f"PointCloud2: {n_fields} fields in {len(data)} bytes")
+    fields = {}
+    duplicate = None
+    for _ in range(n_fields):
+        name, off = _cdr_string(data, off, o, "PointField name")
+        off = 4 + ((off - 4 + 3) & ~3)
+        f_off, f_type = struct.unpack_from(o + "IB", data, off)
+        off = 4 + ((off + 5 - 4 + 3) & ~3)
+        (f_count,) = struct.unpack_from(o + "I", data, off)
+        off += 4
+        if name in fields:
+            duplicate = name
+        fields[name] = (f_off, f_type, f_count)
+    big = data[off]
+    off = 4 + ((off + 1 - 4 + 3) & ~3)
+    (point_step,) = struct.unpack_from(o + "I", data, off)
+    off += 4
+    if big > 1:
+        raise WireError(f"PointCloud2: is_bigendian byte {big}")
+    return _check_layout(fields, duplicate, point_step, bool(big)), off
+
+
+def _check_layout(fields: dict, duplicate, point_step: int, big: bool) -> tuple:
+    """``(dtype, point_step, "")`` of an airload table's point, or ``(None,
+    point_step, why not)``."""
+    if duplicate is not None:
+        return None, point_step, f"airload cloud has the field {duplicate!r} twice"
+    missing = [k for k in AIRLOAD_FIELDS if k not in fields]
+    if missing:
+        return None, point_step, (f"airload cloud lacks the field(s) {', '.join(missing)} (needs float64 "
+                                  f"{' '.join(AIRLOAD_FIELDS)}; has {' '.join(fields) or 'none'})")
+    spans = []
+    for k in AIRLOAD_FIELDS:
+        f_off, f_type, f_count = fields[k]
+        if f_type != _FLOAT64_DATATYPE or f_count != 1:
+            return None, point_step, (f"airload field {k!r} must be FLOAT64 ({_FLOAT64_DATATYPE}) with count 1, "
+                                      f"got datatype {f_type}, count {f_count}")
+        if f_off + 8 > point_step:
+            return None, point_step, f"airload field {k!r} at offset {f_off} does not fit in point_step {point_step}"
+        spans.append((f_off, k))
+    spans.sort()
+    for (a, ka), (b, kb) in zip(spans, spans[1:]):
+        if b < a + 8:
+            return None, point_step, f"airload fields {ka!r} (offset {a}) and {kb!r} (offset {b}) overlap"
+    e = ">" if big else "<"
+    dt = np.dtype({"names": list(AIRLOAD_FIELDS), "formats": [e + "f8"] * len(AIRLOAD_FIELDS),
+                   "offsets": [fields[k][0] for k in AIRLOAD_FIELDS], "itemsize": point_step})
+    return dt, point_step, ""
 
 
 def read_float64(data: bytes) -> float:

@@ -1,0 +1,90 @@
+"""Airloads over topics (issue 13): decoding and interpolating what a stack sends.
+
+``config/bo105_rotor.yaml`` (four blades of four beams: 13, 13, 12 and 20
+elements) at 425 RPM.  One frame is what a stack with its own aerodynamics
+sends at 100 Hz: one ``sensor_msgs/PointCloud2`` of 50 stations per beam per
+blade, 16 clouds, half of them dead (``rotor_hub``) and half follower
+(``<beam>/section``), serialised by rclpy.  Per frame: decoding the CDR bytes
+(``wire.read_airloads``, what the node's subscription callback does first),
+``RotorRuntime.set_airloads`` (checks, element means, the blade rotation of
+dead loads), and writing the element values into the four blades' systems
+(``Blade._write_airloads``, once per batch of steps when airloads changed).
+For scale: one batch of 25 steps (a 100 Hz publish period at 1 degree) of
+one blade with and without airloads in effect.  Median over 200 frames
+after 20 warm-up frames, one core.
+"""
+from __future__ import annotations
+
+import common
+import numpy as np
+
+CFG = common.ROOT / "config" / "bo105_rotor.yaml"
+OMEGA = 44.506
+DT = 2 * np.pi / OMEGA / 360
+STATIONS = 50
+
+
+def _clouds(rt):
+    from rclpy.serialization import serialize_message
+    from test_airloads import airload_cloud
+    out = []
+    for k in range(rt.n_blades):
+        for b in rt.system.beams:
+            s = np.linspace(0.0, b.length, STATIONS)
+            f = np.column_stack([0.0 * s, 5.0 * s, 200.0 + 100.0 * s])
+            m = np.column_stack([10.0 - s, 0.0 * s, 0.0 * s])
+            frame = f"{b.name}/section" if (k + len(out)) % 2 else "rotor_hub"
+            out.append((k, b.name, serialize_message(airload_cloud(s, f, m, frame))))
+    return out
+
+
+def run() -> dict:
+    from bearingless_ros.analyses.dynamics import TimeOptions
+    from bearingless_ros.configuration.model_config import load_config
+    from bearingless_ros.ros import wire
+    from bearingless_ros.runtime import RotorRuntime
+    rt = RotorRuntime.from_config(load_config(CFG), DT, initial_speed=OMEGA, workers=1,
+                                  options=TimeOptions(rho_inf=0.5, tolerance=1e-6, convergence="predicted"))
+    clouds = _clouds(rt)
+    decoded = [(k, beam, wire.read_airloads(data)) for k, beam, data in clouds]
+
+    def decode():
+        for _, _, data in clouds:
+            wire.read_airloads(data)
+
+    def apply():
+        for k, beam, (_, frame, s, f, m) in decoded:
+            rt.set_airloads(beam, s, f, m, frame, blade=k)
+
+    def write():
+        for b in rt.blades:
+            b._air_dirty = True
+            b._write_airloads()
+    t_dec = common.timeit(decode, repeat=200, warmup=20)["median"]
+    t_set = common.timeit(apply, repeat=200, warmup=20)["median"]
+    t_wr = common.timeit(write, repeat=200, warmup=20)["median"]
+    blade = rt.blades[0]
+    speeds = np.full(25, OMEGA)
+
+    def batch():
+        blade._run(25, speeds, DT)
+    t_with = common.timeit(batch, repeat=20, warmup=3)["median"]
+    for beam in rt.system.beam_index:
+        rt.set_airloads(beam, [], np.zeros((0, 3)), np.zeros((0, 3)))
+    blade._write_airloads()
+    t_without = common.timeit(batch, repeat=20, warmup=3)["median"]
+    rt.close()
+    frame = t_dec + t_set + t_wr
+    return {"clouds per frame": len(clouds), "stations per cloud": STATIONS,
+            "decode per frame (us)": 1e6 * t_dec, "set_airloads per frame (us)": 1e6 * t_set,
+            "write 4 blades (us)": 1e6 * t_wr, "frame total (us)": 1e6 * frame,
+            "share of a 10 ms frame (%)": 100.0 * frame / 0.01,
+            "per cloud (us)": 1e6 * (t_dec + t_set) / len(clouds),
+            "25 steps of one blade with airloads (ms)": 1e3 * t_with,
+            "25 steps of one blade without (ms)": 1e3 * t_without}
+
+
+if __name__ == "__main__":
+    common.pin_to_one_core()
+    print(common.machine())
+    common.print_values(run())
