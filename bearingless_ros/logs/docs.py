@@ -29,6 +29,10 @@ run.clevis["flexbeam_1"].values                  # (k, 6) fx, fy, fz (N), mx, my
 run.to_frame("clevis")                           # tidy pandas DataFrame (tables below)
 ```
 
+Airload inputs (`beams/<beam>/airloads`, PointCloud2, docs/ros.md "Airloads") are recorded as received;
+`log info` lists their topics and counts them on its `inputs:` line.  They are not made into tables;
+`RunLog.messages(topics=[...])` yields them decoded (fields `s`, `fx` ... `mz` in the point data).
+
 ## Rotors of several blades
 
 A recording of a rotor with `rotor.blades: N > 1` has every per-blade topic under the blade prefix
