@@ -353,10 +353,10 @@ class Blade:
             self._air_pending.clear()
             self._air_before.clear()
 
-    def _reject_pending(self) -> list[tuple[str, int, bool]]:
-        """Put back the loads in effect before the pending ones (which a
-        failed batch was to use) and count those as rejected (``diverged``);
-        returns their targets."""
+    def _reject_pending(self) -> tuple[list[tuple[str, int, bool]], list[str]]:
+        """Put back the loads and airloads in effect before the pending ones
+        (which a failed batch was to use) and count those as rejected
+        (``diverged``); returns the load targets and the airload beams."""
         keys = sorted(self._pending)
         for key in keys:
             old = self._before.get(key)
