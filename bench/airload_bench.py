@@ -12,6 +12,14 @@ dead loads), and writing the element values into the four blades' systems
 For scale: one batch of 25 steps (a 100 Hz publish period at 1 degree) of
 one blade with and without airloads in effect.  Median over 200 frames
 after 20 warm-up frames, one core.
+
+``--spin``: what the 16 subscriptions cost with no message arriving.  A node
+with a 2 ms steady timer (the node's stepping tick) spun by
+``rclpy.spin_once`` as ``main`` does, with 5 raw subscriptions (one rotor
+speed and four load topics), and 16 more either on the same node (in the
+executor's wait set) or on a second node that is not spun and whose
+subscriptions the timer takes from (the node's intake node); process CPU
+share over 4 s, each case in its own process.
 """
 from __future__ import annotations
 
@@ -84,7 +92,52 @@ def run() -> dict:
             "25 steps of one blade without (ms)": 1e3 * t_without}
 
 
+def _spin_case(spun: int, intake: int, seconds: float = 4.0) -> float:
+    """CPU share (%) of the idle tick loop (module docstring, ``--spin``)."""
+    import time
+
+    import rclpy
+    from rclpy.clock import Clock, ClockType
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import PointCloud2
+    rclpy.init()
+    node = rclpy.create_node("airload_bench")
+    for i in range(spun):
+        node.create_subscription(PointCloud2, f"spun_{i}", lambda m: None, QoSProfile(depth=10), raw=True)
+    quiet = rclpy.create_node("_airload_bench_intake")
+    subs = [quiet.create_subscription(PointCloud2, f"intake_{i}", lambda m: None, QoSProfile(depth=10), raw=True)
+            for i in range(intake)]
+    node.create_timer(0.002, lambda: [s.handle.take_message(PointCloud2, True) for s in subs],
+                      clock=Clock(clock_type=ClockType.STEADY_TIME))
+    for _ in range(100):
+        rclpy.spin_once(node, timeout_sec=0.05)
+    c0, t0 = time.process_time(), time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    share = 100.0 * (time.process_time() - c0) / (time.perf_counter() - t0)
+    rclpy.shutdown()
+    return share
+
+
+def run_spin() -> dict:
+    import os
+    import subprocess
+    import sys
+    out = {}
+    for label, spun, intake in (("5 subscriptions", 5, 0), ("5 + 16 in the wait set", 21, 0),
+                                ("5 + 16 on the intake node", 5, 16)):
+        env = {**os.environ, "ROS_DOMAIN_ID": str(90 + spun + intake), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+        r = subprocess.run([sys.executable, __file__, "--spin-case", str(spun), str(intake)], env=env,
+                           capture_output=True, text=True, timeout=120)
+        out[f"{label}: CPU (%)"] = float(r.stdout.split()[-1])
+    return out
+
+
 if __name__ == "__main__":
+    import sys
+    if sys.argv[1:2] == ["--spin-case"]:
+        print(_spin_case(int(sys.argv[2]), int(sys.argv[3])))
+        sys.exit(0)
     common.pin_to_one_core()
     print(common.machine())
-    common.print_values(run())
+    common.print_values(run_spin() if sys.argv[1:2] == ["--spin"] else run())

@@ -195,7 +195,7 @@ class RotorNode(Node):
                       lambda data, k=k: self._on_load(data, k))
             for b in system.beams:
                 self._sub(f"{pre}beams/{b.name}/airloads", PointCloud2, "sensor_msgs/msg/PointCloud2",
-                          lambda data, k=k, beam=b.name: self._on_airloads(data, k, beam))
+                          lambda data, k=k, beam=b.name: self._on_airloads(data, k, beam), wake=False)
         # rejected at arrival, per input and reason (REJECT_REASONS, and `malformed`: bytes that are not the type)
         self._rejected_at = {(k, r): 0 for k in _INPUTS for r in (*REJECT_REASONS, "malformed")}
         self._warned: dict[tuple[str, str], list] = {}      # (input, reason) -> [last warning, suppressed since]
@@ -254,7 +254,7 @@ class RotorNode(Node):
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos.depth))
 
-    def _sub(self, name, msg_type, type_name, handler):
+    def _sub(self, name, msg_type, type_name, handler, wake: bool = True):
         """A raw (CDR bytes) input subscription: the bytes are recorded as
         they arrived and decoded by ``wire``.  ``_drain`` takes everything
         that is waiting before each batch of steps (every timer tick); when
@@ -262,7 +262,15 @@ class RotorNode(Node):
         hands it over and the same drain takes everything else waiting, so
         that a burst costs one executor round trip, not one per message, and
         the subscription's queue (``input_queue_depth``) is emptied as the
-        messages come, not once per publish period."""
+        messages come, not once per publish period.
+
+        ``wake=False``: the subscription belongs to the hidden intake node
+        that no executor waits on, so it is only taken by the drain of each
+        timer tick (at most 2 ms later).  rclpy rebuilds the wait set of
+        every subscription at every executor round trip (500 per second with
+        the 2 ms tick): 16 more subscriptions in it cost 10 - 15 % of a core
+        with no message arriving (docs/performance.md, "Airloads over
+        topics"); in the intake node they cost 1 - 3 %."""
         full = self._resolved(name)
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos_in.depth))
@@ -276,8 +284,28 @@ class RotorNode(Node):
             on_bytes(data)
             self._drain(self._arrival_budget())
 
-        sub = self.create_subscription(msg_type, name, on_arrival, self.qos_in, raw=True)
+        if wake:
+            sub = self.create_subscription(msg_type, name, on_arrival, self.qos_in, raw=True)
+        else:
+            sub = self._intake_node().create_subscription(msg_type, full, on_arrival, self.qos_in, raw=True)
         self._inputs.append((sub, on_bytes))
+
+    def _intake_node(self) -> Node:
+        """The hidden node (``_<name>_intake``, same namespace, not spun)
+        holding the subscriptions that only the timer's drain takes; it takes
+        the resolved topic names and no command-line arguments."""
+        if getattr(self, "_intake", None) is None:
+            self._intake = rclpy.create_node(f"_{self.get_name()}_intake", namespace=self.get_namespace(),
+                                             context=self.context, use_global_arguments=False,
+                                             enable_rosout=False, start_parameter_services=False)
+        return self._intake
+
+    def destroy_node(self) -> None:
+        intake = getattr(self, "_intake", None)
+        if intake is not None:
+            self._intake = None
+            intake.destroy_node()
+        super().destroy_node()
 
     def _stamp_seconds(self) -> float:
         return self._epoch + self.runtime.time
