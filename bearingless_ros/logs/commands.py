@@ -90,9 +90,11 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
         for k, c in enumerate(("theta0", "theta1c", "theta1s")):
             mn, mx, rms = _stats(d.pitch.values[:, k])
             lines.append(f"  pitch {c} (rad)  {mn: .5e} {mx: .5e} {rms: .5e}")
+    airloads = sum(t.count for t in log.topics.values() if t.name.endswith("/airloads"))
     lines.append(f"inputs: {len(d.loads)} load messages, "
                  f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands"
-                 + (f", {len(d.pitch_command)} swashplate commands" if d.pitch_command is not None else ""))
+                 + (f", {len(d.pitch_command)} swashplate commands" if d.pitch_command is not None else "")
+                 + f", {airloads} airload messages")
     if d.diagnostics is not None and len(d.diagnostic_levels):
         worst = int(d.diagnostic_levels.max())
         lines.append(f"diagnostics: {len(d.diagnostic_levels)} messages, worst level "
