@@ -62,7 +62,7 @@ from .mechanics.distributed import element_means, scan_distribution
 from .mechanics.system import Inputs, StructuralSystem
 
 __all__ = ["RotorRuntime", "Blade", "Snapshot", "SpeedRamp", "PitchRamp", "RuntimeStatus", "InputError",
-           "parse_target", "blade_prefix", "REJECT_REASONS", "AirloadDistribution", "AIRLOAD_HUB_FRAME"]
+           "parse_target", "blade_prefix", "REJECT_REASONS", "AirloadDistribution", "AIRLOAD_HUB_FRAME", "DamperState"]
 
 _TARGET = re.compile(r"^(?P<beam>[A-Za-z][A-Za-z0-9_]*)/(?P<node>root|tip|node_(?P<k>\d+))(?P<hub>/hub_aligned)?$")
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
@@ -1023,7 +1023,7 @@ class RotorRuntime:
                         beam_results(b.system, integ.x, integ.q_ref, states),
                         clevis_loads(b.system, integ.x, integ.q_ref, states),
                         hub_reactions(b.system, integ.x, integ.q_ref, states), b.index, b.azimuth,
-                        _pitch_link_loads(b.system, integ, states))
+                        _pitch_link_loads(b.system, integ, states), _damper_states(b.system, integ))
         return _to_hub_frame(snap) if b.azimuth != 0.0 else snap
 
 
@@ -1040,6 +1040,40 @@ class Snapshot:
     blade: int = 0
     azimuth: float = 0.0
     pitch_links: dict = field(default_factory=dict)   # name -> ConnectionLoad: the link's load on its horn point
+    dampers: dict = field(default_factory=dict)       # name -> DamperState
+
+
+@dataclass(frozen=True)
+class DamperState:
+    """An axial damper's state (``mechanics.connections.Damper``): ``stroke``
+    s (m, elongation from the undeformed length), ``rate`` s_dot (m/s),
+    ``tension`` T = K s + c s_dot (N, positive pulls the points together),
+    and ``load`` its load on its first point ``a`` (``ConnectionLoad``: force
+    T n towards the other point, N; no moment)."""
+
+    stroke: float
+    rate: float
+    tension: float
+    load: ConnectionLoad
+
+
+def _damper_states(system: StructuralSystem, integ: Integrator) -> dict:
+    """Per axial damper: its ``DamperState`` at the integrator's state and
+    rates (blade frame)."""
+    if not system.dampers:
+        return {}
+    st = system.damper_states(integ.x, integ.xdot)
+    out = {}
+    for i, dp in enumerate(system.dampers):
+        stroke, rate, tension = st[dp.name]
+        xa, xb = system.damper_points(i, integ.x)
+        n = xb - xa
+        n = n / np.linalg.norm(n)
+        cab = system.layout(dp.a.beam).beam.mesh.point_frames[dp.a.point]
+        f = tension * n
+        out[dp.name] = DamperState(stroke, rate, tension,
+                                   ConnectionLoad(dp.a.beam, dp.a.point, xa, f, np.zeros(3), cab.T @ f, np.zeros(3)))
+    return out
 
 
 def _pitch_link_loads(system: StructuralSystem, integ: Integrator, states: dict) -> dict:
@@ -1084,4 +1118,5 @@ def _to_hub_frame(snap: Snapshot) -> Snapshot:
     clevis = {c: {beam: conn(ld) for beam, ld in loads.items()} for c, loads in snap.clevis.items()}
     hub = {beam: conn(ld) for beam, ld in snap.hub.items()}
     links = {name: conn(ld) for name, ld in snap.pitch_links.items()}
-    return replace(snap, beams=beams, clevis=clevis, hub=hub, pitch_links=links)
+    dampers = {name: replace(d, load=conn(d.load)) for name, d in snap.dampers.items()}
+    return replace(snap, beams=beams, clevis=clevis, hub=hub, pitch_links=links, dampers=dampers)

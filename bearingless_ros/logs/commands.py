@@ -86,6 +86,10 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
         for k, c in enumerate(("fx (N)", "fy (N)", "fz (N)", "mx (N m)", "my (N m)", "mz (N m)")):
             mn, mx, rms = _stats(s.values[:, k])
             lines.append(f"  pitch_link {b} {c:8s} {mn: .5e} {mx: .5e} {rms: .5e}")
+    for b, s in d.damper.items():
+        for k, c in enumerate(("stroke (m)", "rate (m/s)", "tension (N)")):
+            mn, mx, rms = _stats(s.values[:, k])
+            lines.append(f"  damper {b} {c:11s} {mn: .5e} {mx: .5e} {rms: .5e}")
     if d.pitch is not None:
         for k, c in enumerate(("theta0", "theta1c", "theta1s")):
             mn, mx, rms = _stats(d.pitch.values[:, k])

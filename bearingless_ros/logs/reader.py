@@ -16,6 +16,7 @@ N > 1 blades with the blade prefix ``<b>`` = ``/blade_<k>``, ``blades.py``)::
     <ns><b>/hub/<beam>/wrench      geometry_msgs/msg/WrenchStamped  hub reaction on the beam
     <ns><b>/load                   geometry_msgs/msg/WrenchStamped  load inputs
     <ns><b>/pitch_link/<name>/wrench  geometry_msgs/msg/WrenchStamped  pitch link's load on its horn
+    <ns><b>/dampers/<name>/state   geometry_msgs/msg/Vector3Stamped axial damper: stroke m, rate m/s, tension N
     <ns>/hub/rotor_speed           std_msgs/msg/Float64             actual rotor speed
     <ns>/rotor_speed               std_msgs/msg/Float64             speed commands (inputs)
     <ns>/hub/swashplate            geometry_msgs/msg/Vector3Stamped actual pitch controls (rad)
@@ -58,6 +59,7 @@ _CLEVIS = re.compile(rf"^(?P<ns>.*?){_BLADE}/clevis/(?P<beam>[^/]+)/wrench$")
 _HUB = re.compile(rf"^(?P<ns>.*?){_BLADE}/hub/(?P<beam>[^/]+)/wrench$")
 _LOAD = re.compile(rf"^(?P<ns>.*?){_BLADE}/load$")
 _LINK = re.compile(rf"^(?P<ns>.*?){_BLADE}/pitch_link/(?P<beam>[^/]+)/wrench$")
+_DAMPER = re.compile(rf"^(?P<ns>.*?){_BLADE}/dampers/(?P<beam>[^/]+)/state$")
 _WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
 
 
@@ -120,6 +122,8 @@ class RunData:
     pitch_link[key] : Series (k, 6) the pitch link's load on its horn node
         (fx, fy, fz N, mx, my, mz N m; hub-frame axes), key
         ``[blade_<k>/]<link name>``
+    damper[key] : Series (k, 3) an axial damper's stroke (m), rate (m/s) and
+        tension (N), key ``[blade_<k>/]<damper name>``
     pitch, pitch_command : Series (k, 3) theta0, theta1c, theta1s (rad):
         the actual (ramped) pitch controls and the commands received
     loads : list of ``LoadInput`` (time, frame_id, force (3,), moment (3,),
@@ -139,6 +143,7 @@ class RunData:
     rotor_speed: Series | None = None
     rotor_speed_command: Series | None = None
     pitch_link: dict = field(default_factory=dict)
+    damper: dict = field(default_factory=dict)
     pitch: Series | None = None
     pitch_command: Series | None = None
     loads: list = field(default_factory=list)
@@ -579,7 +584,7 @@ class RunLog:
         want = {}
         for t in self.topics:
             for kind, rx in (("poses", _POSES), ("clevis", _CLEVIS), ("hub", _HUB), ("load", _LOAD),
-                             ("pitch_link", _LINK)):
+                             ("pitch_link", _LINK), ("damper", _DAMPER)):
                 m = rx.match(t)
                 if m and m.group("ns") == ns:
                     k = m.group("blade")
@@ -604,7 +609,7 @@ class RunLog:
             if (start is not None and tr < start) or (end is not None and tr > end):
                 continue
             data.messages += 1
-            if kind in ("poses", "clevis", "hub", "pitch_link"):
+            if kind in ("poses", "clevis", "hub", "pitch_link", "damper"):
                 k = seen.get(topic, 0)
                 seen[topic] = k + 1
                 if k % every:
@@ -623,6 +628,10 @@ class RunLog:
                 rec = acc.setdefault((kind, None), ([], []))
                 rec[0].append(tr)
                 rec[1].append(float(msg.data))
+            elif kind == "damper":
+                rec = acc.setdefault((kind, beam), ([], []))
+                rec[0].append(tr)
+                rec[1].append((float(msg.vector.x), float(msg.vector.y), float(msg.vector.z)))
             elif kind in ("pitch", "pitch_command"):
                 rec = acc.setdefault((kind, None), ([], []))
                 rec[0].append(tr)
@@ -673,6 +682,9 @@ class RunLog:
                 data.tip_displacement[beam] = Series(t, tip - ref_tip, ("x", "y", "z"), "m")
             elif kind in ("clevis", "hub", "pitch_link"):
                 getattr(data, kind)[beam] = Series(t, np.array(rec[1]), _WRENCH, "N, N m")
+            elif kind == "damper":
+                data.damper[beam] = Series(t, np.array(rec[1]).reshape(-1, 3), ("stroke", "rate", "tension"),
+                                           "m, m/s, N")
             elif kind in ("pitch", "pitch_command"):
                 setattr(data, kind, Series(t, np.array(rec[1]).reshape(-1, 3), ("theta0", "theta1c", "theta1s"),
                                            "rad"))

@@ -39,6 +39,10 @@ COLUMNS: dict[str, tuple[str, list[tuple[str, str]]]] = {
         ("rotor_speed_rad_s", "rotor speed, rad/s")]),
     "pitch_link": ("each pitch link's load on its horn node, from `[blade_<k>/]pitch_link/<name>/wrench` "
                    "(hub-frame axes, at the horn's beam node)", [_T, _B, ("link", "pitch link name")] + _W),
+    "damper": ("each axial damper's state, from `[blade_<k>/]dampers/<name>/state`", [
+        _T, _B, ("damper", "damper name"), ("stroke_m", "stroke (elongation from the undeformed length), m"),
+        ("rate_m_s", "stroke rate, m/s"), ("tension_n", "tension K s + c s_dot, N (positive pulls the points "
+                                                        "together)")]),
     "pitch": ("pitch controls: the actual (ramped) values (`hub/swashplate`) and the commands received "
               "(`swashplate`)", [
         ("time_s", "time since the start of the run, s"), ("source", "`actual` or `command`"),
@@ -97,6 +101,10 @@ def build_tables(data) -> dict[str, dict]:
         k = len(s.time)
         parts.append([s.time, *keys(k, key)] + [s.values[:, i] for i in range(6)])
     out["pitch_link"] = stack(parts, [c for c, _ in COLUMNS["pitch_link"][1]])
+    parts = []
+    for key, s in data.damper.items():
+        parts.append([s.time, *keys(len(s.time), key)] + [s.values[:, i] for i in range(3)])
+    out["damper"] = stack(parts, [c for c, _ in COLUMNS["damper"][1]])
     parts = []
     for src, s in (("actual", data.pitch), ("command", data.pitch_command)):
         if s is not None:

@@ -1040,6 +1040,13 @@ class StructuralSystem:
         return out
 
     # ------------------------------------------------------------------ dampers
+    def damper_points(self, i: int, x) -> tuple[np.ndarray, np.ndarray]:
+        """Deformed positions ``x = X + u`` (m, frame a) of damper ``i``'s two
+        points (the second one the fixed hub point when it has no beam point)."""
+        xa = self._d_Xa[i] + x[self._d_a[i]]
+        xb = self._d_Xb[i].copy() if self._d_b[i, 0] < 0 else self._d_Xb[i] + x[self._d_b[i]]
+        return xa, xb
+
     def damper_states(self, x, xdot=None) -> dict[str, tuple[float, float, float]]:
         """Per axial damper: ``(stroke m, rate m/s, force N)`` at state ``x``
         and rates ``xdot`` (zero if omitted).  Stroke is the elongation from
@@ -1050,12 +1057,9 @@ class StructuralSystem:
         out = {}
         loads, G, Gd = np.empty(6), np.empty((3, 3)), np.empty((3, 3))
         for i, dp in enumerate(self.dampers):
-            xa = self._d_Xa[i] + x[self._d_a[i]]
+            xa, xb = self.damper_points(i, x)
             va = xdot[self._d_a[i]]
-            if self._d_b[i, 0] < 0:
-                xb, vb = self._d_Xb[i].copy(), np.zeros(3)
-            else:
-                xb, vb = self._d_Xb[i] + x[self._d_b[i]], xdot[self._d_b[i]]
+            vb = np.zeros(3) if self._d_b[i, 0] < 0 else xdot[self._d_b[i]]
             s, v, t = damper_equations(xa, xb, va, vb, self._d_L0[i], self._d_K[i], self._d_C[i], loads, G, Gd)
             out[dp.name] = (float(s), float(v), float(t))
         return out

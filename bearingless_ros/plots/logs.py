@@ -62,6 +62,20 @@ def _wrench_figure(runs, kind, title):
     return fig
 
 
+def _damper_figure(d, title):
+    plt = _plt()
+    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True, dpi=110)
+    for k, label in enumerate(("stroke (m)", "rate (m/s)", "tension (N)")):
+        for name, s in sorted(d.damper.items()):
+            axes[k].plot(s.time, s.values[:, k], lw=0.9, label=name)
+        axes[k].set_ylabel(label)
+        axes[k].grid(alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title)
+    return fig
+
+
 def _pitch_figure(d, title):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 3.5), dpi=110)
@@ -146,6 +160,8 @@ def plot_run(d, out: str | Path, name: str, times=None) -> list[Path]:
     if d.pitch_link:
         paths.append(_save(_wrench_figure(runs, "pitch_link", f"{name}: pitch-link loads on the horns"),
                            out / f"{name}_pitch_link.png"))
+    if d.damper:
+        paths.append(_save(_damper_figure(d, f"{name}: dampers"), out / f"{name}_dampers.png"))
     if d.pitch is not None or d.pitch_command is not None:
         paths.append(_save(_pitch_figure(d, f"{name}: pitch controls"), out / f"{name}_pitch.png"))
     if d.nodes:

@@ -187,10 +187,18 @@ class RotorNode(Node):
                 self._publisher(f"{pre}hub/{ref.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
             for pl in system.pitch_links:
                 self._publisher(f"{pre}pitch_link/{pl.name}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+            for dp in system.dampers:
+                self._publisher(f"{pre}dampers/{dp.name}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+                self._publisher(f"{pre}dampers/{dp.name}/state", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped")
         # each pitch link's wrench: its load on the horn's beam node, in that node's hub-aligned frame
         self._link_frames = [(pl.name, conv.node_frame(pl.horn.beam, pl.horn.point,
                                                        system.layout(pl.horn.beam).beam.n_points, True))
                              for pl in system.pitch_links]
+        # each axial damper: its load on its first point (that node's hub-aligned frame), and
+        # (stroke m, rate m/s, tension N) as a Vector3Stamped in the same frame
+        self._damper_frames = [(dp.name, conv.node_frame(dp.a.beam, dp.a.point,
+                                                         system.layout(dp.a.beam).beam.n_points, True))
+                               for dp in system.dampers]
         self._publisher("hub/rotor_speed", Float64, "std_msgs/msg/Float64")
         if system.pitch_links:
             self._publisher("hub/swashplate", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped")
@@ -703,6 +711,11 @@ class RotorNode(Node):
             for name, frame in self._link_frames:
                 ld = snap.pitch_links[name]
                 self._publish(f"{pre}pitch_link/{name}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
+            for name, frame in self._damper_frames:
+                d = snap.dampers[name]
+                self._publish(f"{pre}dampers/{name}/wrench", wire.wrench_stamped(ns, frame, d.load.force, d.load.moment))
+                self._publish(f"{pre}dampers/{name}/state",
+                              wire.vector3_stamped(ns, frame, (d.stroke, d.rate, d.tension)))
             if k == 0:
                 self.last_snapshot = snap
         self._publish("hub/rotor_speed", wire.float64(float(self.runtime.rotor_speed)))
