@@ -109,7 +109,9 @@ def test_paced_node_releases_each_state_at_its_time():
     from geometry_msgs.msg import PoseArray
 
     domain = next(_DOMAINS)
-    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "duration:=6.0", "time_step:=0.001",
+    # 8 s: the node paces from its first tick (about 1.5 s after its start), the subscription
+    # below matches after discovery (2 - 3 s here): what comes before is not received
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "duration:=8.0", "time_step:=0.001",
                       "publish_rate:=100.0", "initial_rotor_speed:=20.0", "rotor_speed_command:=20.0")
     peer = Peer(domain)
     got = []
@@ -122,7 +124,7 @@ def test_paced_node_releases_each_state_at_its_time():
         peer.close()
         code, out, err = _finish(proc)
     assert code == 0, err
-    assert len(got) > 400, f"{len(got)} poses in a 6 s run at 100 Hz"
+    assert len(got) > 400, f"{len(got)} poses in an 8 s run at 100 Hz"
     a = np.array(got)
     a = a[a[:, 1] >= a[0, 1] + 1.0]             # after discovery and the first second
     assert len(a) > 300
