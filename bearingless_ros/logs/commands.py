@@ -86,6 +86,10 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
         for k, c in enumerate(("fx (N)", "fy (N)", "fz (N)", "mx (N m)", "my (N m)", "mz (N m)")):
             mn, mx, rms = _stats(s.values[:, k])
             lines.append(f"  pitch_link {b} {c:8s} {mn: .5e} {mx: .5e} {rms: .5e}")
+    for b, s in d.damper.items():
+        for k, c in enumerate(("stroke (m)", "rate (m/s)", "tension (N)")):
+            mn, mx, rms = _stats(s.values[:, k])
+            lines.append(f"  damper {b} {c:11s} {mn: .5e} {mx: .5e} {rms: .5e}")
     if d.pitch is not None:
         for k, c in enumerate(("theta0", "theta1c", "theta1s")):
             mn, mx, rms = _stats(d.pitch.values[:, k])
@@ -96,11 +100,13 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
             for i, c in enumerate(sr.columns):
                 mn, mx, rms = _stats(sr.values[:, i])
                 lines.append(f"  {label} {c:7s} ({units[i // 3]}) {mn: .5e} {mx: .5e} {rms: .5e}")
+    airloads = sum(t.count for t in log.topics.values() if t.name.endswith("/airloads"))
     lines.append(f"inputs: {len(d.loads)} load messages, "
                  f"{0 if d.rotor_speed_command is None else len(d.rotor_speed_command)} speed commands, "
                  f"{0 if d.hub_twist is None else len(d.hub_twist)} hub twist, "
                  f"{0 if d.hub_accel is None else len(d.hub_accel)} hub accel"
-                 + (f", {len(d.pitch_command)} swashplate commands" if d.pitch_command is not None else ""))
+                 + (f", {len(d.pitch_command)} swashplate commands" if d.pitch_command is not None else "")
+                 + f", {airloads} airload messages")
     if d.diagnostics is not None and len(d.diagnostic_levels):
         worst = int(d.diagnostic_levels.max())
         lines.append(f"diagnostics: {len(d.diagnostic_levels)} messages, worst level "

@@ -455,6 +455,8 @@ class StructuralSystem:
         self.centres = np.ascontiguousarray(np.concatenate(centres))
         self.damping = np.ascontiguousarray(np.concatenate(damp))     # (n_elements, 6) mu, s
         self.dist_loads = [np.ascontiguousarray(np.concatenate(a)) for a in loads]
+        # the model file's distributed loads; ``set_airloads`` adds to these in place
+        self._model_dist_loads = np.stack(self.dist_loads, axis=1).reshape(-1, 12).copy()
         m12 = self.mass[:, 0:3, 3:6]
         self.first_mass_moment = np.ascontiguousarray(
             np.stack([m12[:, 1, 2], m12[:, 2, 0], m12[:, 0, 1]], axis=1))
@@ -809,6 +811,28 @@ class StructuralSystem:
             return e0, +1
         return e0 + ld.point - 1, -1
 
+    def set_airloads(self, beam: str, values) -> None:
+        """Distributed loads of ``beam`` added to its model-file loads,
+        per element (n_elem, 12): dead force (N/m) and moment (N m/m) in
+        hub-frame *a* components, then follower force and moment in the
+        deformed section frame *B* (the order of ``dist_loads``); ``None``
+        removes them.  Written in place into ``dist_loads`` (the arrays the
+        packed model and every integrator hold), so it acts from the next
+        evaluation on; the loads enter the element residual as every
+        distributed load does (formulation F1, ``fbar``, ``mbar``; follower
+        ones with their Jacobian through ``A``)."""
+        sl = self.layout(beam).elem_slice
+        base = self._model_dist_loads[sl]
+        if values is None:
+            total = base
+        else:
+            values = np.asarray(values, dtype=float)
+            if values.shape != base.shape:
+                raise ValueError(f"airloads of beam {beam!r}: expected shape {base.shape}, got {values.shape}")
+            total = base + values
+        for k in range(4):
+            self.dist_loads[k][sl] = total[:, 3 * k:3 * k + 3]
+
     # ------------------------------------------------------------------ pattern
     def _build_pattern(self) -> None:
         # the element block of a frame angular acceleration (hub motion in a steady
@@ -1142,6 +1166,13 @@ class StructuralSystem:
         return out
 
     # ------------------------------------------------------------------ dampers
+    def damper_points(self, i: int, x) -> tuple[np.ndarray, np.ndarray]:
+        """Deformed positions ``x = X + u`` (m, frame a) of damper ``i``'s two
+        points (the second one the fixed hub point when it has no beam point)."""
+        xa = self._d_Xa[i] + x[self._d_a[i]]
+        xb = self._d_Xb[i].copy() if self._d_b[i, 0] < 0 else self._d_Xb[i] + x[self._d_b[i]]
+        return xa, xb
+
     def damper_states(self, x, xdot=None) -> dict[str, tuple[float, float, float]]:
         """Per axial damper: ``(stroke m, rate m/s, force N)`` at state ``x``
         and rates ``xdot`` (zero if omitted).  Stroke is the elongation from
@@ -1152,12 +1183,9 @@ class StructuralSystem:
         out = {}
         loads, G, Gd = np.empty(6), np.empty((3, 3)), np.empty((3, 3))
         for i, dp in enumerate(self.dampers):
-            xa = self._d_Xa[i] + x[self._d_a[i]]
+            xa, xb = self.damper_points(i, x)
             va = xdot[self._d_a[i]]
-            if self._d_b[i, 0] < 0:
-                xb, vb = self._d_Xb[i].copy(), np.zeros(3)
-            else:
-                xb, vb = self._d_Xb[i] + x[self._d_b[i]], xdot[self._d_b[i]]
+            vb = np.zeros(3) if self._d_b[i, 0] < 0 else xdot[self._d_b[i]]
             s, v, t = damper_equations(xa, xb, va, vb, self._d_L0[i], self._d_K[i], self._d_C[i], loads, G, Gd)
             out[dp.name] = (float(s), float(v), float(t))
         return out

@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, PoseArray, TwistStamped, Vector3Stamped, WrenchStamped
@@ -42,7 +43,7 @@ from . import wire
 __all__ = ["RotorNode", "main", "default_config"]
 
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
-_INPUTS = ("load", "rotor_speed", "swashplate", "hub_twist", "hub_accel")      # input kinds, as counted
+_INPUTS = ("load", "rotor_speed", "swashplate", "hub_twist", "hub_accel", "airloads")   # input kinds, as counted
 
 
 def default_config() -> str:
@@ -97,7 +98,7 @@ PARAMETERS = {
                                         "(simulated) time (s); 0 = no limit", 0.0, 1e7)),
     "qos_depth": (10, _int("history depth of every publisher", 1, 10000)),
     "input_queue_depth": (1000, _int("history depth of the input subscriptions (load, rotor_speed, swashplate, "
-                                     "hub/twist, hub/accel): what "
+                                     "hub/twist, hub/accel, airloads): what "
                                      "arrives while the node steps waits here, and every message is applied",
                                      1, 100000)),
     "input_budget": (0.5, _float("share of wall time the node may spend taking input messages when it is behind "
@@ -123,6 +124,10 @@ PARAMETERS = {
                                            0.0, 1e5)),
     "max_body_acceleration": (50.0, _float("largest accepted |angular| acceleration on hub/accel (rad/s^2)",
                                            0.0, 1e5)),
+    "max_airload_force": (1e5, _float("largest accepted |f| at any station of an airload cloud (N/m)", 0.0, 1e9)),
+    "max_airload_moment": (1e5, _float("largest accepted |m| at any station of an airload cloud (N m/m)",
+                                       0.0, 1e9)),
+    "max_airload_points": (10000, _int("most points accepted in one airload cloud", 2, 1000000)),
     "rho_inf": (0.5, _float("numerical dissipation of the integrator (spectral radius at infinity); "
                             "0.5 damps the high-frequency content that large transients excite", 0.0, 1.0)),
     "newton_tolerance": (1e-6, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
@@ -153,6 +158,8 @@ class RotorNode(Node):
             max_pitch=p["max_pitch"], pitch_rate=p["pitch_rate"],
             max_hub_velocity=p["max_hub_velocity"], max_body_rate=p["max_body_rate"],
             max_hub_acceleration=p["max_hub_acceleration"], max_body_acceleration=p["max_body_acceleration"],
+            max_airload_force=p["max_airload_force"], max_airload_moment=p["max_airload_moment"],
+            max_airload_points=p["max_airload_points"],
             options=TimeOptions(rho_inf=p["rho_inf"], tolerance=p["newton_tolerance"], convergence=p["convergence"]))
         system = self.runtime.system
         self.n_blades = self.runtime.n_blades
@@ -190,10 +197,18 @@ class RotorNode(Node):
                 self._publisher(f"{pre}hub/{ref.beam}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
             for pl in system.pitch_links:
                 self._publisher(f"{pre}pitch_link/{pl.name}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+            for dp in system.dampers:
+                self._publisher(f"{pre}dampers/{dp.name}/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+                self._publisher(f"{pre}dampers/{dp.name}/state", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped")
         # each pitch link's wrench: its load on the horn's beam node, in that node's hub-aligned frame
         self._link_frames = [(pl.name, conv.node_frame(pl.horn.beam, pl.horn.point,
                                                        system.layout(pl.horn.beam).beam.n_points, True))
                              for pl in system.pitch_links]
+        # each axial damper: its load on its first point (that node's hub-aligned frame), and
+        # (stroke m, rate m/s, tension N) as a Vector3Stamped in the same frame
+        self._damper_frames = [(dp.name, conv.node_frame(dp.a.beam, dp.a.point,
+                                                         system.layout(dp.a.beam).beam.n_points, True))
+                               for dp in system.dampers]
         self._publisher("hub/rotor_speed", Float64, "std_msgs/msg/Float64")
         if system.pitch_links:
             self._publisher("hub/swashplate", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped")
@@ -213,6 +228,9 @@ class RotorNode(Node):
         for k, pre in enumerate(self._prefixes):
             self._sub(f"{pre}load", WrenchStamped, "geometry_msgs/msg/WrenchStamped",
                       lambda data, k=k: self._on_load(data, k))
+            for b in system.beams:
+                self._sub(f"{pre}beams/{b.name}/airloads", PointCloud2, "sensor_msgs/msg/PointCloud2",
+                          lambda data, k=k, beam=b.name: self._on_airloads(data, k, beam), wake=False)
         # rejected at arrival, per input and reason (REJECT_REASONS, and `malformed`: bytes that are not the type)
         self._rejected_at = {(k, r): 0 for k in _INPUTS for r in (*REJECT_REASONS, "malformed")}
         self._warned: dict[tuple[str, str], list] = {}      # (input, reason) -> [last warning, suppressed since]
@@ -276,7 +294,7 @@ class RotorNode(Node):
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos.depth))
 
-    def _sub(self, name, msg_type, type_name, handler):
+    def _sub(self, name, msg_type, type_name, handler, wake: bool = True):
         """A raw (CDR bytes) input subscription: the bytes are recorded as
         they arrived and decoded by ``wire``.  ``_drain`` takes everything
         that is waiting before each batch of steps (every timer tick); when
@@ -284,7 +302,15 @@ class RotorNode(Node):
         hands it over and the same drain takes everything else waiting, so
         that a burst costs one executor round trip, not one per message, and
         the subscription's queue (``input_queue_depth``) is emptied as the
-        messages come, not once per publish period."""
+        messages come, not once per publish period.
+
+        ``wake=False``: the subscription belongs to the hidden intake node
+        that no executor waits on, so it is only taken by the drain of each
+        timer tick (at most 2 ms later).  rclpy rebuilds the wait set of
+        every subscription at every executor round trip (500 per second with
+        the 2 ms tick): 16 more subscriptions in it cost 10 - 15 % of a core
+        with no message arriving (docs/performance.md, "Airloads over
+        topics"); in the intake node they cost 1 - 3 %."""
         full = self._resolved(name)
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos_in.depth))
@@ -300,8 +326,28 @@ class RotorNode(Node):
             self._drain(self._arrival_budget())
             self._between += time.monotonic() - w0
 
-        sub = self.create_subscription(msg_type, name, on_arrival, self.qos_in, raw=True)
+        if wake:
+            sub = self.create_subscription(msg_type, name, on_arrival, self.qos_in, raw=True)
+        else:
+            sub = self._intake_node().create_subscription(msg_type, full, on_arrival, self.qos_in, raw=True)
         self._inputs.append((sub, on_bytes))
+
+    def _intake_node(self) -> Node:
+        """The hidden node (``_<name>_intake``, same namespace, not spun)
+        holding the subscriptions that only the timer's drain takes; it takes
+        the resolved topic names and no command-line arguments."""
+        if getattr(self, "_intake", None) is None:
+            self._intake = rclpy.create_node(f"_{self.get_name()}_intake", namespace=self.get_namespace(),
+                                             context=self.context, use_global_arguments=False,
+                                             enable_rosout=False, start_parameter_services=False)
+        return self._intake
+
+    def destroy_node(self) -> None:
+        intake = getattr(self, "_intake", None)
+        if intake is not None:
+            self._intake = None
+            intake.destroy_node()
+        super().destroy_node()
 
     def _stamp_seconds(self) -> float:
         return self._epoch + self.runtime.time
@@ -465,6 +511,25 @@ class RotorNode(Node):
             self._rejected("load", exc.reason, exc)
         return True
 
+    def _on_airloads(self, data: bytes, blade: int, beam: str) -> bool:
+        """Replace the airloads of ``beam`` on ``blade``; False if the bytes
+        are not a PointCloud2 (a PointCloud2 that is not an airload table is
+        rejected as ``bad_layout`` but recorded)."""
+        self.received["airloads"] += 1
+        try:
+            _, frame, s, f, m = wire.read_airloads(data)
+        except wire.LayoutError as exc:
+            self._rejected("airloads", "bad_layout", exc)
+            return True
+        except wire.WireError as exc:
+            self._rejected("airloads", "malformed", exc)
+            return False
+        try:
+            self.runtime.set_airloads(beam, s, f, m, frame, blade=blade)
+        except InputError as exc:
+            self._rejected("airloads", exc.reason, exc)
+        return True
+
     def _rejected(self, kind: str, reason: str, exc: Exception) -> None:
         """Count a rejected input and warn at most once per second per input
         and reason (a flood of one bad input neither floods the log nor hides
@@ -495,11 +560,13 @@ class RotorNode(Node):
 
     @staticmethod
     def _diverged(st) -> dict:
-        """Accepted inputs rejected later (the solver diverged with them), per input."""
-        rotor = {k: st.rejected_hub_motion.get(k[4:], {}).get("diverged", 0) for k in ("hub_twist", "hub_accel")}
-        rotor["rotor_speed"] = st.rejected_rotor_speed.get("diverged", 0)
-        rotor["swashplate"] = st.rejected_pitch.get("diverged", 0)
-        return {"load": st.rejected_by_reason.get("diverged", 0) - sum(rotor.values()), **rotor}
+        """Accepted inputs rejected later (the solver diverged with them), per
+        input: the loads are what is left of the ``diverged`` count."""
+        out = {k: st.rejected_hub_motion.get(k[4:], {}).get("diverged", 0) for k in ("hub_twist", "hub_accel")}
+        out["rotor_speed"] = st.rejected_rotor_speed.get("diverged", 0)
+        out["swashplate"] = st.rejected_pitch.get("diverged", 0)
+        out["airloads"] = st.rejected_airloads.get("diverged", 0)
+        return {"load": st.rejected_by_reason.get("diverged", 0) - sum(out.values()), **out}
 
     def rejected_by_reason(self) -> dict:
         """``{(input, reason): count}`` of every rejection (zeros included)."""
@@ -678,6 +745,11 @@ class RotorNode(Node):
             for name, frame in self._link_frames:
                 ld = snap.pitch_links[name]
                 self._publish(f"{pre}pitch_link/{name}/wrench", wire.wrench_stamped(ns, frame, ld.force, ld.moment))
+            for name, frame in self._damper_frames:
+                d = snap.dampers[name]
+                self._publish(f"{pre}dampers/{name}/wrench", wire.wrench_stamped(ns, frame, d.load.force, d.load.moment))
+                self._publish(f"{pre}dampers/{name}/state",
+                              wire.vector3_stamped(ns, frame, (d.stroke, d.rate, d.tension)))
             if k == 0:
                 self.last_snapshot = snap
         self._publish("hub/rotor_speed", wire.float64(float(self.runtime.rotor_speed)))
@@ -766,8 +838,10 @@ class RotorNode(Node):
             **({f"pitch_{k}_rad": float(v) for k, v in zip(("theta0", "theta1c", "theta1s"), self.runtime.pitch)}
                if self._link_frames else {}),
             "applied_load": st.applied_inputs, "superseded_load": st.superseded_inputs, "pending_load": pending,
+            "received_airloads": self.received["airloads"], "applied_airloads": st.applied_airloads,
+            "superseded_airloads": st.superseded_airloads, "pending_airloads": self.runtime.pending_airloads,
             "rejected_inputs": rej, "rejected_rotor_speed": rejected["rotor_speed"],
-            "rejected_load": rejected["load"],
+            "rejected_load": rejected["load"], "rejected_airloads": rejected["airloads"],
             "received_hub_twist": self.received["hub_twist"], "received_hub_accel": self.received["hub_accel"],
             "rejected_hub_twist": rejected["hub_twist"], "rejected_hub_accel": rejected["hub_accel"],
             **self._hub_values(),
@@ -820,8 +894,8 @@ class RotorNode(Node):
         if self.received["swashplate"] or self._link_frames:
             lines.append(f"  swashplate: {self.received['swashplate']} commands received, "
                          f"{self.rejected['swashplate']} rejected")
-        # swashplate and hub motion inputs are counted on lines of their own
-        others = sum(n for k, n in self.received.items() if k not in ("swashplate", "hub_twist", "hub_accel"))
+        # swashplate, hub motion and airload inputs are counted on lines of their own
+        others = self.received["load"] + self.received["rotor_speed"]
         lines.append(f"  inputs: {others} received "
                      f"({self.received['load']} load, {self.received['rotor_speed']} rotor_speed), "
                      f"{st.applied_inputs} loads applied, "
@@ -832,6 +906,9 @@ class RotorNode(Node):
             lines.append(f"  hub motion: {self.received['hub_twist']} hub/twist, {self.received['hub_accel']} "
                          f"hub/accel received; in effect (rotor_shaft): velocity {list(v)!r} m/s, acceleration "
                          f"{list(a)!r} m/s^2, body rate {list(w)!r} rad/s, angular acceleration {list(al)!r} rad/s^2")
+        lines.append(f"  airloads: {self.received['airloads']} received, {st.applied_airloads} applied, "
+                     f"{st.superseded_airloads} superseded, {self.runtime.pending_airloads} pending, "
+                     f"{self.rejected['airloads']} rejected")
         for k, pre in enumerate(self._prefixes):
             blade = self.runtime.blades[k]
             for (beam, point, follower), ld in sorted(blade._loads.items()):
@@ -840,6 +917,15 @@ class RotorNode(Node):
                 lines.append(f"  load {pre}{conv.node_frame(beam, point, n, not follower)} F "
                              f"{[float(v) for v in f]!r} N  M {[float(v) for v in m]!r} N m"
                              + (" (blade frame)" if blade.azimuth != 0.0 and not follower else ""))
+        for k, pre in enumerate(self._prefixes):
+            for beam in self.runtime.system.beam_index:
+                d = self.runtime.airloads(beam, k)
+                if d is not None:
+                    ds = np.diff(d.s)[:, None]
+                    f = np.sum(0.5 * ds * (d.force[:-1] + d.force[1:]), axis=0)
+                    lines.append(f"  airloads {pre}beams/{beam}/airloads in {d.frame}: {len(d.s)} points on s "
+                                 f"[{d.s[0]:.6g}, {d.s[-1]:.6g}] m, integral of f "
+                                 f"{[float(v) for v in f]!r} N")
         rec = self.recorder
         if rec is not None:
             files = ", ".join(str(f) for f in rec.files) or "none"

@@ -31,14 +31,17 @@ import numpy as np
 __all__ = [
     "HUB_FRAME", "SECTION_FIELDS", "COLOURS", "ENCAPSULATION", "stamp_ns", "split_stamp", "section_table",
     "diagnostic_value", "pose_array", "wrench_stamped", "section_loads", "float64", "clock", "marker_array",
-    "diagnostics", "WireError", "read_wrench_stamped", "read_float64", "node_frame",
+    "diagnostics", "WireError", "LayoutError", "read_wrench_stamped", "read_float64", "node_frame",
     "read_twist_stamped", "read_accel_stamped", "twist_stamped", "accel_stamped", "SHAFT_FRAME",
+    "AIRLOAD_FIELDS", "read_airloads",
 ]
 
 HUB_FRAME = "rotor_hub"
 SHAFT_FRAME = "rotor_shaft"      # the non-rotating shaft frame of hub/twist and hub/accel
 #: fields of the section-load point cloud, all float64, in this order (8 bytes apart)
 SECTION_FIELDS = ("x", "y", "z", "s", "fx", "fy", "fz", "mx", "my", "mz")
+#: fields an airload cloud must have, each float64 with count 1 (any offsets, more fields allowed)
+AIRLOAD_FIELDS = ("s", "fx", "fy", "fz", "mx", "my", "mz")
 #: RGB line colours of the beams' markers, cycled in beam order
 COLOURS = ((0.12, 0.47, 0.71), (0.84, 0.15, 0.16), (0.17, 0.63, 0.17), (1.0, 0.5, 0.05),
            (0.58, 0.4, 0.74), (0.55, 0.34, 0.29))
@@ -389,6 +392,144 @@ def vector3_stamped(stamp: int, frame_id: str, v) -> bytes:
     _align(b, 8)
     b += struct.pack("<3d", *_vector3(v, "vector"))
     return bytes(b)
+class LayoutError(WireError):
+    """A well-formed message whose content does not have the layout the
+    input needs (a point cloud without the airload fields, inconsistent
+    steps): unlike other ``WireError``s it can be recorded."""
+
+
+def _cdr_string(data, off: int, o: str, what: str) -> tuple[str, int]:
+    off = 4 + ((off - 4 + 3) & ~3)
+    (n,) = struct.unpack_from(o + "I", data, off)
+    end = off + 4 + n
+    if n < 1 or end > len(data) or data[end - 1] != 0:
+        raise WireError(f"{what}: bad string at byte {off}")
+    return bytes(data[off + 4:end - 1]).decode("utf-8"), end
+
+
+def read_airloads(data: bytes) -> tuple[int, str, np.ndarray, np.ndarray, np.ndarray]:
+    """``(stamp ns, frame_id, s (n,) m, force (n, 3) N/m, moment (n, 3) N m/m)``
+    of the CDR bytes of a ``sensor_msgs/PointCloud2`` airload cloud (docs/ros.md):
+    float64 fields ``s fx fy fz mx my mz`` (count 1, any offsets that fit in
+    ``point_step`` without overlapping; other fields are ignored), the points
+    ``height x width`` in rows of ``row_step`` bytes (``row_step >= width
+    point_step``, ``data`` exactly ``height row_step`` bytes), in the byte order
+    ``is_bigendian`` says.  A cloud without points (``height`` or ``width`` 0)
+    gives empty arrays whatever its fields.  ``WireError`` for bytes that are not
+    a PointCloud2, ``LayoutError`` for a PointCloud2 that is not an airload
+    table.  The arrays are contiguous copies.
+
+    The run of bytes from ``fields`` through ``point_step`` (the layout) is
+    parsed and checked once per layout: a stack sends the same one every time."""
+    o = _order(data, "PointCloud2")
+    try:
+        sec, nsec = struct.unpack_from(o + "iI", data, 4)
+        frame, off = _cdr_string(data, 12, o, "PointCloud2 frame_id")
+        off = 4 + ((off - 4 + 3) & ~3)
+        height, width = struct.unpack_from(o + "II", data, off)
+        off += 8
+        layout = None
+        view = memoryview(data)
+        for block, known in _LAYOUTS:
+            if view[off:off + len(block)] == block:
+                layout = known
+                off += len(block)
+                break
+        if layout is None:
+            layout, end = _parse_layout(data, off, o)
+            if len(_LAYOUTS) >= 8:
+                _LAYOUTS.pop()
+            _LAYOUTS.insert(0, (bytes(data[off:end]), layout))
+            off = end
+        row_step, n_data = struct.unpack_from(o + "II", data, off)
+        off += 8
+        if off + n_data + 1 > len(data) or data[off + n_data] > 1:
+            raise WireError("PointCloud2: bad data or is_dense")
+        payload = view[off:off + n_data]
+    except (struct.error, UnicodeDecodeError, IndexError) as exc:
+        raise WireError(f"PointCloud2: malformed bytes ({exc})") from None
+    dt, point_step, problem = layout
+    stamp = sec * _NS + nsec
+    n = height * width
+    if n == 0:
+        if n_data:
+            raise LayoutError(f"airload cloud without points has {n_data} data bytes")
+        return stamp, frame, np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
+    if problem:
+        raise LayoutError(problem)
+    if row_step < width * point_step or n_data != height * row_step:
+        raise LayoutError(f"airload cloud steps are inconsistent: {height} x {width} points of point_step "
+                          f"{point_step}, row_step {row_step} (at least width x point_step = {width * point_step}), "
+                          f"{n_data} data bytes (must be height x row_step = {height * row_step})")
+    if row_step == width * point_step:
+        rows = np.frombuffer(payload, dtype=dt, count=n)
+    else:
+        rows = np.ndarray((height, width), dtype=dt, buffer=payload, strides=(row_step, point_step)).ravel()
+    table = rows.astype(_AIRLOAD_PACKED).view("=f8").reshape(n, 7)
+    return stamp, frame, table[:, 0].copy(), table[:, 1:4].copy(), table[:, 4:7].copy()
+
+
+_AIRLOAD_PACKED = np.dtype([(k, "=f8") for k in AIRLOAD_FIELDS])
+_LAYOUTS: list = []          # (layout bytes, (dtype, point_step, problem)), most recent first
+
+
+def _parse_layout(data, off: int, o: str) -> tuple[tuple, int]:
+    """``((dtype or None, point_step, problem), end)`` of the layout run of a
+    PointCloud2 from ``fields`` through ``point_step`` at ``off``; ``problem``
+    says why it is not an airload table ("" if it is).  The run starts
+    4-aligned and holds nothing wider than 4 bytes, so its meaning does not
+    depend on what precedes it."""
+    (n_fields,) = struct.unpack_from(o + "I", data, off)
+    off += 4
+    if n_fields > 10000 or n_fields * 13 > len(data):
+        raise WireError(f"PointCloud2: {n_fields} fields in {len(data)} bytes")
+    fields = {}
+    duplicate = None
+    for _ in range(n_fields):
+        name, off = _cdr_string(data, off, o, "PointField name")
+        off = 4 + ((off - 4 + 3) & ~3)
+        f_off, f_type = struct.unpack_from(o + "IB", data, off)
+        off = 4 + ((off + 5 - 4 + 3) & ~3)
+        (f_count,) = struct.unpack_from(o + "I", data, off)
+        off += 4
+        if name in fields:
+            duplicate = name
+        fields[name] = (f_off, f_type, f_count)
+    big = data[off]
+    off = 4 + ((off + 1 - 4 + 3) & ~3)
+    (point_step,) = struct.unpack_from(o + "I", data, off)
+    off += 4
+    if big > 1:
+        raise WireError(f"PointCloud2: is_bigendian byte {big}")
+    return _check_layout(fields, duplicate, point_step, bool(big)), off
+
+
+def _check_layout(fields: dict, duplicate, point_step: int, big: bool) -> tuple:
+    """``(dtype, point_step, "")`` of an airload table's point, or ``(None,
+    point_step, why not)``."""
+    if duplicate is not None:
+        return None, point_step, f"airload cloud has the field {duplicate!r} twice"
+    missing = [k for k in AIRLOAD_FIELDS if k not in fields]
+    if missing:
+        return None, point_step, (f"airload cloud lacks the field(s) {', '.join(missing)} (needs float64 "
+                                  f"{' '.join(AIRLOAD_FIELDS)}; has {' '.join(fields) or 'none'})")
+    spans = []
+    for k in AIRLOAD_FIELDS:
+        f_off, f_type, f_count = fields[k]
+        if f_type != _FLOAT64_DATATYPE or f_count != 1:
+            return None, point_step, (f"airload field {k!r} must be FLOAT64 ({_FLOAT64_DATATYPE}) with count 1, "
+                                      f"got datatype {f_type}, count {f_count}")
+        if f_off + 8 > point_step:
+            return None, point_step, f"airload field {k!r} at offset {f_off} does not fit in point_step {point_step}"
+        spans.append((f_off, k))
+    spans.sort()
+    for (a, ka), (b, kb) in zip(spans, spans[1:]):
+        if b < a + 8:
+            return None, point_step, f"airload fields {ka!r} (offset {a}) and {kb!r} (offset {b}) overlap"
+    e = ">" if big else "<"
+    dt = np.dtype({"names": list(AIRLOAD_FIELDS), "formats": [e + "f8"] * len(AIRLOAD_FIELDS),
+                   "offsets": [fields[k][0] for k in AIRLOAD_FIELDS], "itemsize": point_step})
+    return dt, point_step, ""
 
 
 def read_twist_stamped(data: bytes) -> tuple[int, str, tuple, tuple]:
