@@ -506,6 +506,7 @@ class RotorRuntime:
                  rotor_acceleration: float = 20.0, max_rotor_speed: float = 100.0, max_force: float = 1e5,
                  max_moment: float = 1e5, initial_speed: float = 0.0, options: TimeOptions = TimeOptions(),
                  static_options: StaticOptions = StaticOptions(), workers: int | None = None,
+                 pitch_rate: float = 1.0, max_pitch: float = math.radians(20.0),
                  max_hub_velocity: float = 100.0, max_body_rate: float = 2.0, max_hub_acceleration: float = 100.0,
                  max_body_acceleration: float = 50.0, max_airload_force: float = 1e5,
                  max_airload_moment: float = 1e5, max_airload_points: int = 10000) -> None:
