@@ -30,6 +30,9 @@ rotor_node:
     max_body_rate: 2.0           # rad/s: largest |angular velocity| on hub/twist
     max_hub_acceleration: 100.0  # m/s^2: largest |linear acceleration| on hub/accel
     max_body_acceleration: 50.0  # rad/s^2: largest |angular acceleration| on hub/accel
+    max_airload_force: 1.0e5     # N/m: largest |f| at any point of an airload cloud
+    max_airload_moment: 1.0e5    # N m/m: largest |m| at any point of an airload cloud
+    max_airload_points: 10000    # most points accepted in one airload cloud
     rho_inf: 0.5
     newton_tolerance: 1.0e-6
     convergence: predicted       # checked | predicted
