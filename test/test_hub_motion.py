@@ -110,8 +110,8 @@ def test_pitch_rate_gives_the_gyroscopic_one_per_rev_flap_moment_steady():
     flap moment).  Quasi-steady solves at 8 azimuths (rates zero, the
     frame's angular acceleration ``Omega w_b x e3`` as an input) give this
     1/rev within 1 % (the cos part and the mean below 1 % of it).  A stiff
-    cantilever stands in for the issue's hinged rigid blade (e = 0), which
-    can be added once hinges land."""
+    cantilever; the hinged rigid blade (e = 0) of the issue is
+    ``test_hinged_blade_in_a_pitch_rate_carries_the_gyroscopic_moment_on_its_hinge_spring``."""
     R, mu, Om, q = 5.0, 10.0, 40.0, 0.2
     system = _spinning_blade(R, mu)
     I_beta = mu * R**3 / 3
@@ -429,3 +429,45 @@ def test_modes_cli_takes_hub_motion(tmp_path):
     assert np.allclose(np.sort(got), np.sort(want), rtol=1e-7, atol=0)          # the CSV keeps 8 digits
     plain = speed_sweep(system, speeds, n_modes=3, options=options)
     assert np.abs(np.sort(want) - np.sort([m.frequency_hz for r in plain for m in r.modes])).max() > 1e-6
+
+
+def test_hinged_blade_in_a_pitch_rate_carries_the_gyroscopic_moment_on_its_hinge_spring():
+    """The issue's hinged version: a rigid blade (R = 5 m, 10 kg/m) on a flap
+    hinge at the rotor axis (e = 0) with a hinge spring k = I_beta Omega^2 and
+    damper c (zeta 0.4 of the hinged flap mode, nu = sqrt(2)/rev), spinning at
+    Omega in a hub pitching at a steady rate q.  Reference: the flap equation
+    I_beta (beta'' + Omega^2 beta) + c beta' + k beta = M_g with the gyroscopic
+    moment M_g = 2 Omega q I_beta sin(psi) (Johnson, Rotorcraft Aeromechanics,
+    gyroscopic flap moment; the sign is the hinge axis'): in the periodic
+    state the 1/rev inertia and centrifugal terms cancel (beta'' = -Omega^2
+    beta), so the spring-damper moment k beta + c beta' equals M_g exactly,
+    whatever k and c.  From a time run (dt = T/100, the start transient damped
+    over three revolutions, the fourth measured): amplitude 2 Omega q I_beta
+    within 1 %, in phase with sin(psi) (cos part and mean below 1 % of it)."""
+    from bearingless_ros.mechanics.connections import Hinge, PointRef
+    from bearingless_ros.mechanics.system import StructuralSystem
+    R, mu, Om, q = 5.0, 10.0, 40.0, 0.2
+    I_beta = mu * R**3 / 3
+    k = I_beta * Om**2
+    c = 2 * 0.4 * I_beta * math.sqrt(2.0) * Om
+    beam = straight_beam("blade", length=R, elements=16, EI=1e9, EI_lag=1e9, GJ=1e8, mass=mu)
+    system = StructuralSystem([beam], hinges=[Hinge("flap", PointRef("blade", 0), None, axis=np.array([0.0, 1.0, 0.0]),
+                                                    stiffness=k, damping=c)])
+    T = 2 * np.pi / Om
+    n = 100
+    dt = T / n
+    integ = Integrator.from_steady(system, Inputs.from_shaft(Om, 0.0, angular_velocity=(0.0, q, 0.0)),
+                                   options=TimeOptions(rho_inf=0.8))
+    psi, mh = [], []
+    for j in range(1, 4 * n + 1):
+        body = Inputs.from_shaft(Om, Om * j * dt, angular_velocity=(0.0, q, 0.0)).body_rate
+        integ.run(dt, 1, [Om], hub_motion=[[body, (0.0, 0.0, 0.0)]])
+        if j > 3 * n:
+            psi.append(integ.azimuth)
+            mh.append(system.hinge_states(integ.x, integ.xdot, integ.q_ref)["flap"][2])
+    c0, cc, s = _one_per_rev(np.array(psi), np.array(mh))
+    ref = 2 * Om * q * I_beta
+    assert abs(s) == pytest.approx(ref, rel=1e-2)
+    assert abs(cc) < 1e-2 * ref and abs(c0) < 1e-2 * ref
+    angle = np.array([system.hinge_states(integ.x, integ.xdot, integ.q_ref)["flap"][0]])
+    assert np.all(np.abs(angle) < 0.05)          # small flapping: the linear reference holds
