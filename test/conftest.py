@@ -44,3 +44,23 @@ def cantilever(beam, tip_force=(0, 0, 0), tip_moment=(0, 0, 0), follower=False, 
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def assert_jacobians_match_fd(system, x, xd, inputs, q, eps: float = 1e-6, tol: float = 1e-6) -> None:
+    """The exact Jacobians d r / d x and d r / d xdot of ``system.residual``
+    at ``(x, xd, inputs, q)`` equal central finite differences (step
+    ``eps``) to ``tol`` of the largest entry of d r / d x."""
+    import numpy as np
+    _, vx, vxd = system.residual(x, xd, inputs, q, True)
+    Jx = system.csc(vx.copy(), scaled=False).toarray()
+    Jxd = system.csc(vxd.copy(), scaled=False).toarray()
+    fdx = np.zeros_like(Jx)
+    fdxd = np.zeros_like(Jx)
+    for c in range(system.n):
+        e = np.zeros(system.n)
+        e[c] = eps
+        fdx[:, c] = (system.residual(x + e, xd, inputs, q)[0] - system.residual(x - e, xd, inputs, q)[0]) / (2 * eps)
+        fdxd[:, c] = (system.residual(x, xd + e, inputs, q)[0] - system.residual(x, xd - e, inputs, q)[0]) / (2 * eps)
+    scale = np.abs(Jx).max()
+    assert np.abs(Jx - fdx).max() < tol * scale
+    assert np.abs(Jxd - fdxd).max() < tol * scale

@@ -12,7 +12,7 @@ from bearingless_ros.mechanics.connections import Hinge, Joint, PitchLink, Point
 from bearingless_ros.mechanics.rotations import rotation_vector_to_wm, wm_to_quaternion
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
-from conftest import straight_beam
+from conftest import assert_jacobians_match_fd, straight_beam
 from test_system import _check_jacobian, _rescaled
 
 
@@ -53,20 +53,7 @@ def test_jacobian_in_per_element_and_point_charts(rng):
     sys_ = _fd_model()
     x, xd, q = _rescaled(sys_, rng)
     inp = Inputs(rotor_speed=2.0, load_factor=0.6, collective=-0.1, cyclic_cos=0.2, cyclic_sin=0.1, azimuth=1.0)
-    r, vx, vxd = sys_.residual(x, xd, inp, q, True)
-    Jx = sys_.csc(vx.copy(), scaled=False).toarray()
-    Jxd = sys_.csc(vxd.copy(), scaled=False).toarray()
-    eps = 1e-6
-    fdx = np.zeros_like(Jx)
-    fdxd = np.zeros_like(Jx)
-    for c in range(sys_.n):
-        e = np.zeros(sys_.n)
-        e[c] = eps
-        fdx[:, c] = (sys_.residual(x + e, xd, inp, q)[0] - sys_.residual(x - e, xd, inp, q)[0]) / (2 * eps)
-        fdxd[:, c] = (sys_.residual(x, xd + e, inp, q)[0] - sys_.residual(x, xd - e, inp, q)[0]) / (2 * eps)
-    scale = np.abs(Jx).max()
-    assert np.abs(Jx - fdx).max() < 1e-6 * scale
-    assert np.abs(Jxd - fdxd).max() < 1e-6 * scale
+    assert_jacobians_match_fd(sys_, x, xd, inp, q)
 
 
 # ----------------------------------------------------------------- hinge validation

@@ -16,7 +16,7 @@ from bearingless_ros.mechanics.connections import Damper, Joint, PointRef, Snubb
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 from bearingless_ros.mechanics.rotations import rotation_vector_to_wm, wm_to_quaternion
 
-from conftest import straight_beam
+from conftest import assert_jacobians_match_fd, straight_beam
 
 
 def _model(damped=False):
@@ -168,20 +168,7 @@ def test_assembled_jacobian_is_exact_in_per_element_and_point_charts(rng):
     assert q.shape == (sys_.n_charts, 4)
     assert len({tuple(np.round(r, 12)) for r in q}) > 0.8 * sys_.n_charts   # (nearly) all charts differ
     inp = Inputs(rotor_speed=3.0, load_factor=0.7)
-    r, vx, vxd = sys_.residual(x, xd, inp, q, True)
-    Jx = sys_.csc(vx.copy(), scaled=False).toarray()
-    Jxd = sys_.csc(vxd.copy(), scaled=False).toarray()
-    eps = 1e-6
-    fdx = np.zeros_like(Jx)
-    fdxd = np.zeros_like(Jx)
-    for c in range(sys_.n):
-        e = np.zeros(sys_.n)
-        e[c] = eps
-        fdx[:, c] = (sys_.residual(x + e, xd, inp, q)[0] - sys_.residual(x - e, xd, inp, q)[0]) / (2 * eps)
-        fdxd[:, c] = (sys_.residual(x, xd + e, inp, q)[0] - sys_.residual(x, xd - e, inp, q)[0]) / (2 * eps)
-    scale = np.abs(Jx).max()
-    assert np.abs(Jx - fdx).max() < 1e-6 * scale
-    assert np.abs(Jxd - fdxd).max() < 1e-6 * scale
+    assert_jacobians_match_fd(sys_, x, xd, inp, q)
 
 
 def test_point_charts_do_not_change_the_solution():
