@@ -228,8 +228,9 @@ def test_a_new_follower_target_keeps_the_ordering():
     new pattern once in the ordering chosen for the system (SparseLU is
     built once, not once per candidate ordering: the search cost 1.9 s per
     blade of the BO-105 in the node), and the steps after it equal those of
-    an integrator that had the target from the start (1e-9 relative on the
-    state; both meet the 1e-10 tolerance)."""
+    an integrator on a system that had the target (at zero) from its start,
+    whose ordering was searched with the target's entries (1e-9 relative on
+    the state; both meet the 1e-10 tolerance)."""
     import bearingless_ros.analyses.dynamics as dyn
 
     system, _, so = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
@@ -257,9 +258,11 @@ def test_a_new_follower_target_keeps_the_ordering():
     assert system.pattern_version != version               # the target did change the pattern
     assert len(built) == it.last_report.factorizations >= 1 and dyn._ORDERINGS[system][1] == ordering
     assert built[0] == ordering[1]
-    # the same steps by an integrator built with the new target from the start of them
+    # the same steps by an integrator on a system that had the target (at zero) from the start: its
+    # ordering was searched on the pattern with the target's entries
     ref_sys, _, _ = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
-    ref = Integrator(ref_sys, base.x, base.xdot, base.q_ref, base.inputs, loads=start, options=opts)
+    zero = start + [PointLoad("flexbeam_1", 6, np.zeros(3), follower=True)]
+    ref = Integrator(ref_sys, base.x, base.xdot, base.q_ref, base.inputs, loads=zero, options=opts)
     ref.run(DT, 3)
     ref.run(DT, 5, loads=new)
     assert np.abs(it.x - ref.x).max() <= 1e-9 * np.abs(ref.x).max()

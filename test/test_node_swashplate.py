@@ -92,8 +92,9 @@ def test_swashplate_commands_reach_the_solver_and_bad_ones_are_counted(tmp_path)
         for k in range(1, 11):
             clock.publish(_clock(1.0 + 0.01 * k))
             assert peer.spin(60.0, lambda: seen(1.0 + 0.01 * k)), k
-        assert peer.spin(10.0, lambda: any(_diag_values(peer, 1_000_000_000 + 10_000_000 * k) for k in (10,)) or True)
-        diag = _diag_values(peer)
+        # the diagnostics of the last tick (20 Hz of simulated time: one at t = 0.1 s)
+        assert peer.spin(10.0, lambda: _diag_values(peer, 1_100_000_000) is not None)
+        diag = _diag_values(peer, 1_100_000_000)
     except AssertionError as exc:
         peer.close()
         code, out, err = _finish(proc)

@@ -308,9 +308,9 @@ class RotorNode(Node):
         that no executor waits on, so it is only taken by the drain of each
         timer tick (at most 2 ms later).  rclpy rebuilds the wait set of
         every subscription at every executor round trip (500 per second with
-        the 2 ms tick): 16 more subscriptions in it cost 10 - 15 % of a core
+        the 2 ms tick): 16 more subscriptions in it cost 15 - 24 % of a core
         with no message arriving (docs/performance.md, "Airloads over
-        topics"); in the intake node they cost 1 - 3 %."""
+        topics"); in the intake node they cost 1 - 5 %."""
         full = self._resolved(name)
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos_in.depth))
@@ -900,7 +900,8 @@ class RotorNode(Node):
                      f"({self.received['load']} load, {self.received['rotor_speed']} rotor_speed), "
                      f"{st.applied_inputs} loads applied, "
                      f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
-                     f"{self.runtime.pending_inputs} pending, {sum(self.rejected.values())} rejected")
+                     f"{self.runtime.pending_inputs} pending, "
+                     f"{self.rejected['load'] + self.rejected['rotor_speed']} rejected")
         if self.received["hub_twist"] or self.received["hub_accel"]:
             v, a, w, al = self.runtime.hub_motion()
             lines.append(f"  hub motion: {self.received['hub_twist']} hub/twist, {self.received['hub_accel']} "
