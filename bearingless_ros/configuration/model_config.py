@@ -328,6 +328,12 @@ POINT_REF = Record(
     one_required=(("at", "s"),),
 )
 
+def _optional_point(doc: str) -> Record:
+    """``POINT_REF`` as an optional field (default None) with its own doc."""
+    return Record(title=POINT_REF.title, fields=POINT_REF.fields, one_required=POINT_REF.one_required,
+                  default=None, doc=doc)
+
+
 CLEVIS = Record(
     title="rigid clevis (paper Sec. 2.2, Eqs. 7-8)",
     doc="The blade root (`master`) and the outboard ends of the flexbeams and the torque tube "
@@ -349,8 +355,7 @@ JOINT = Record(
     fields={
         "name": Text(doc="unique joint name", pattern=r"[A-Za-z][A-Za-z0-9_/]*"),
         "slave": POINT_REF,
-        "master": Record(title=POINT_REF.title, fields=POINT_REF.fields, one_required=POINT_REF.one_required,
-                         default=None, doc="omit for a joint to the ground"),
+        "master": _optional_point("omit for a joint to the ground"),
         "axes": ListOf(doc="unit vectors (hub frame) of the constrained translations; `[]` for none",
                        item=Vector(nonzero=True), default=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
                        max_items=3),
@@ -410,8 +415,7 @@ DAMPER = Record(
     fields={
         "name": Text(doc="unique damper name used in results", pattern=NAME),
         "point_a": POINT_REF,
-        "point_b": Record(title=POINT_REF.title, fields=POINT_REF.fields, one_required=POINT_REF.one_required,
-                          default=None, doc="second beam point (or give hub_point)"),
+        "point_b": _optional_point("second beam point (or give hub_point)"),
         "hub_point": Vector(doc="fixed attachment point in the hub frame (instead of point_b)", unit="m",
                             default=None),
         "stiffness": Number(doc="linear stiffness K", unit="N/m", minimum=0.0, maximum=1e12, default=None),
@@ -433,8 +437,7 @@ HINGE = Record(
     fields={
         "name": Text(doc="unique hinge name used in results", pattern=NAME),
         "slave": POINT_REF,
-        "master": Record(title=POINT_REF.title, fields=POINT_REF.fields, one_required=POINT_REF.one_required,
-                         default=None, doc="omit for a hinge to the hub"),
+        "master": _optional_point("omit for a hinge to the hub"),
         "axis": Vector(doc="hinge axis (normalised), e.g. [0, 1, 0] flap, [0, 0, 1] lag, [1, 0, 0] feathering "
                            "for a blade along hub x", nonzero=True, limit=1e6),
         "axis_frame": Text(doc="components of `axis`: `hub` (hub frame) or `section` (the undeformed section "
