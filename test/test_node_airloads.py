@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from test_ros_node import (SMALL, STATE_TOPICS, Peer, _DOMAINS, _clock, _diag_values, _finish, _mcap_messages, _ns,
-                           _small_runtime, check_outputs_against_snapshot, decode_cloud, start_node)
+from test_ros_node import (SMALL, STATE_TOPICS, Peer, _DOMAINS, _clock, _diag_values, _fail_with_node_output, _finish,
+                           _mcap_messages, _ns, _small_runtime, check_outputs_against_snapshot, decode_cloud, start_node)
 
 rclpy = pytest.importorskip("rclpy")
 
@@ -116,9 +116,7 @@ def test_topic_airloads_equal_model_file_distributed_loads(tmp_path):
             assert peer.spin(60.0, lambda: seen(1.0 + 0.01 * k)), k
         vals = _diag_values(peer)
     except AssertionError as exc:
-        peer.close()
-        code, out, err = _finish(proc)
-        raise AssertionError(f"{exc}\nnode exit {code}\nstdout: {out[-3000:]}\nstderr: {err[-3000:]}") from None
+        _fail_with_node_output(peer, proc, exc)
     peer.close()
     code, out, err = _finish(proc)
     assert code == 0, err

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from test_ros_node import _DOMAINS, Peer, _clock, _diag_values, _finish, _ns, start_node
+from test_ros_node import _fail_with_node_output, _DOMAINS, Peer, _clock, _diag_values, _finish, _ns, start_node
 
 rclpy = pytest.importorskip("rclpy")
 
@@ -96,9 +96,7 @@ def test_swashplate_commands_reach_the_solver_and_bad_ones_are_counted(tmp_path)
         assert peer.spin(10.0, lambda: _diag_values(peer, 1_100_000_000) is not None)
         diag = _diag_values(peer, 1_100_000_000)
     except AssertionError as exc:
-        peer.close()
-        code, out, err = _finish(proc)
-        raise AssertionError(f"{exc}\nnode exit {code}\nstdout: {out[-3000:]}\nstderr: {err[-3000:]}") from None
+        _fail_with_node_output(peer, proc, exc)
     peer.close()
     code, out, err = _finish(proc)
     assert code == 0, err

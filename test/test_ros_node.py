@@ -157,6 +157,14 @@ def _finish(proc: subprocess.Popen, sig=signal.SIGINT, timeout=30.0) -> tuple[in
     return proc.returncode, out, err
 
 
+def _fail_with_node_output(peer, proc, exc: AssertionError):
+    """Close the peer, end the node and raise ``exc`` again with the node's
+    exit code and the tails of its output (what a failing node test needs)."""
+    peer.close()
+    code, out, err = _finish(proc)
+    raise AssertionError(f"{exc}\nnode exit {code}\nstdout: {out[-3000:]}\nstderr: {err[-3000:]}") from None
+
+
 def _mcap_messages(path: Path):
     """All messages of a recording through rosbags (independent reader)."""
     from rosbags.highlevel import AnyReader
@@ -375,9 +383,7 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
                          and any(_ns(m.markers[0].header.stamp) == 1_100_000_000 for m in peer.msgs["/markers"])), \
             ([m.data for m in peer.msgs["/hub/rotor_speed"]], snaps[-1].rotor_speed)
     except AssertionError as exc:
-        peer.close()
-        code, out, err = _finish(proc)
-        raise AssertionError(f"{exc}\nnode exit {code}\nstdout: {out[-3000:]}\nstderr: {err[-3000:]}") from None
+        _fail_with_node_output(peer, proc, exc)
     peer.close()
     code, out, err = _finish(proc)
     assert code == 0, err
