@@ -38,7 +38,9 @@ def _eval(x, xd, args, jac=False):
                       args["centres"], args["f_dead"], args["m_dead"], args["f_follower"],
                       args["m_follower"], args["first_mass_moment"], args["R0"], args["omega"],
                       args["gravity"], args.get("load_factor", 0.7), jac, res, J, Jd,
-                      args.get("damping", np.zeros((n, 6))), args.get("alpha", np.zeros(3)))
+                      args.get("damping", np.zeros((n, 6))), args.get("alpha", np.zeros(3)),
+                      args.get("aero_sec", np.zeros((n, 8))), args.get("air_w", np.zeros(4)),
+                      np.zeros((n, 25)))
     return res, J, Jd
 
 
@@ -120,3 +122,46 @@ def test_undeformed_curved_twisted_beam_is_at_rest():
                 first_mass_moment=z, R0=np.repeat(np.eye(3)[None], n, 0), omega=np.zeros(3), gravity=np.zeros(3))
     res, _, _ = _eval(np.zeros((n, 18)), np.zeros((n, 18)), args)
     assert np.max(np.abs(res)) < 1e-15
+
+
+def _aero_case(rng):
+    """The random element case with air loads on all but the first element:
+    random chord, twist, aerodynamic-centre offset, airfoil constants and
+    air velocity (the state's random V, Omega make every angle of attack)."""
+    x, xd, args = _random_case(rng)
+    n = x.shape[0]
+    sec = np.zeros((n, 8))
+    sec[:, 0] = 1.0
+    sec[0, 0] = 0.0                                     # one element without air (the skipped path)
+    sec[:, 1] = rng.uniform(0.1, 0.5, n)                # chord m
+    sec[:, 2] = rng.uniform(-0.3, 0.3, n)               # twist rad
+    sec[:, 3] = rng.uniform(-0.05, 0.1, n)              # aerodynamic-centre offset m
+    sec[:, 4] = rng.uniform(5.0, 6.5, n)                # lift slope 1/rad
+    sec[:, 5] = rng.uniform(-0.05, 0.05, n)             # alpha_0 rad
+    sec[:, 6] = rng.uniform(0.005, 0.02, n)             # c_d0
+    sec[:, 7] = rng.uniform(-0.02, 0.02, n)             # c_m0
+    args["aero_sec"] = sec
+    args["air_w"] = np.array([1.2, *rng.normal(scale=2.0, size=3)])
+    return x, xd, args
+
+
+def test_air_load_jacobian_matches_finite_differences(rng):
+    """Air loads (aerodynamics.py, F5) in the element rows: the exact
+    Jacobians d res/d x and d res/d xdot equal central differences (step
+    1e-6) to 1e-6 absolute (entries O(1)), and the air loads are not zero."""
+    x, xd, args = _aero_case(rng)
+    res, J, Jd = _eval(x, xd, args, True)
+    noair = _eval(x, xd, dict(args, aero_sec=np.zeros_like(args["aero_sec"])))[0]
+    assert np.abs(res - noair)[1:].max() > 1e-2
+    assert np.array_equal(res[0], noair[0])
+    eps = 1e-6
+    for c in range(18):
+        e = np.zeros_like(x)
+        e[:, c] = eps
+        fd_x = (_eval(x + e, xd, args)[0] - _eval(x - e, xd, args)[0]) / (2 * eps)
+        fd_xd = (_eval(x, xd + e, args)[0] - _eval(x, xd - e, args)[0]) / (2 * eps)
+        assert np.max(np.abs(J[:, :, c] - fd_x)) < 1e-6, f"d res / d x[{c}]"
+        assert np.max(np.abs(Jd[:, :, c] - fd_xd)) < 1e-6, f"d res / d xdot[{c}]"
+    pat = jacobian_pattern(True, aerodynamic=True)
+    assert np.all(J[:, ~pat] == 0.0) and np.all(Jd[:, ~pat] == 0.0)
+    assert np.any(J[:, ~jacobian_pattern(False)] != 0.0)       # air loads need the u block of the force rows

@@ -5,7 +5,8 @@ add each contribution into the residual ``r`` and write its Jacobian entries
 into the COO value arrays ``vx`` (d/dx) and ``vxd`` (d/dxdot) *in the order of
 the pattern* built by ``StructuralSystem._build_pattern`` (one block after
 another: elements, point identities, follower loads, joints, snubbers,
-axial dampers, hinges, pitch links).
+axial dampers, hinges, pitch links, the momentum inflow of the built-in
+aerodynamics).
 Each returns the next free position in the value arrays.
 
 Rotation charts (``R0`` (k, 3, 3), ``q_ref`` (k, 4), one row per chart,
@@ -24,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from . import element as el
+from .aerodynamics import air_velocity, inflow_equation
 from .connections import (PITCH_LINK_WORK, damper_equations, hinge_equations, joint_equations,
                           pitch_link_equations, snubber_equations, swashplate_height)
 from .rotations import (
@@ -415,7 +417,8 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
      chart_s, chart_e, fol_chart, j_chart, s_chart,
      damping, d_a, d_b, d_eq_a, d_eq_b, d_Xa, d_Xb, d_L0, d_K, d_C,
      h_s, h_m, h_lam, h_rows, h_eq_s, h_eq_m, h_frame, h_k, h_c, h_chart,
-     p_cols, p_eq, p_X, p_arm, p_Xb, p_L0, p_K, p_C, p_kappa, p_az, p_chart, ctl) = P
+     p_cols, p_eq, p_X, p_arm, p_Xb, p_L0, p_K, p_C, p_kappa, p_az, p_chart,
+     aero_sec, air, aero_out, aero_elems, inflow_row, ctl) = P
     ne = elem_cols.shape[0]
     for e in range(ne):
         for a in range(el.N_ELEMENT_UNKNOWNS):
@@ -428,8 +431,11 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
         omega[a] = hub[0, a]
         g_eff[a] = gravity[a] - hub[2, a]
     omega[2] += rotor_speed
+    air_w = np.empty(4)                 # air density and the uniform air velocity (a), aerodynamics.py
+    air_w[0] = air[0]
+    vi = air_velocity(air, ctl, x, air_w[1:4])
     el.element_residuals(xe, xde, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, R0, omega,
-                         g_eff, lf, want, res, jx, jxd, damping, hub[1])
+                         g_eff, lf, want, res, jx, jxd, damping, hub[1], aero_sec, air_w, aero_out)
     chart_transfers(res, jx, q_ref, chart_s, chart_e, want)
     for i in range(r.shape[0]):
         r[i] = lf * dead[i]
@@ -445,4 +451,6 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
     k = hinges(x, xdot, R0, h_s, h_m, h_lam, h_rows, h_eq_s, h_eq_m, h_frame, h_k, h_c, h_chart, r, vx, vxd, k, want)
     k = pitch_links(x, xdot, R0, p_cols, p_eq, p_X, p_arm, p_Xb, p_L0, p_K, p_C, p_kappa, p_az, p_chart, ctl,
                     r, vx, vxd, k, want)
+    if inflow_row[0] >= 0:
+        k = inflow_equation(x, air, vi, aero_out, aero_elems, elem_cols, r, vx, vxd, k, want, inflow_row[0])
     return k

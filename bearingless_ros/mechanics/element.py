@@ -114,6 +114,7 @@ from .linalg3 import cross as _cross
 from .linalg3 import mm as _mm
 from .linalg3 import mtv as _mtv
 from .linalg3 import mv as _mv
+from .aerodynamics import section_airloads
 from .rotations import q_into, q_inverse_into, rotation_into
 
 __all__ = [
@@ -188,7 +189,7 @@ def _mass_times(Ms, Vv, Ov, outP, outH):
 def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                       f_dead, m_dead, f_follower, m_follower, first_mass_moment,
                       R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot, damping,
-                      alpha):
+                      alpha, aero_sec, air_w, aero_out):
     """Residuals (n, 30) and, if ``want_jacobian``, ``d res / d x`` and
     ``d res / d xdot`` (n, 30, 18) of ``n`` elements (formulation F1).
 
@@ -214,6 +215,12 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     alpha : (3,) angular acceleration of frame a (rad/s^2), a components,
         for analyses whose rates do not carry it (static/steady: see "Hub
         motion" in the module docstring); zeros skip the term.
+    aero_sec : (n, AERO_SECTION_N) aerodynamic section data per element
+        (``aerodynamics.py``; column 0 zero: no air loads on the element).
+    air_w : (4,) air density (kg/m^3) and the uniform air velocity w (a, m/s).
+    aero_out : (n, AERO_OUT_N) output: per aerodynamic element the air
+        load's resultant force and moment (a) and the derivatives the
+        inflow equation needs (``aerodynamics.inflow_equation``).
     """
     n = x.shape[0]
     if want_jacobian:
@@ -274,6 +281,24 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     Pe = np.empty(3)           # explicit momentum rates M (dVa, dOa), B
     He = np.empty(3)
     zero3 = np.zeros(3)
+    # built-in aerodynamics (formulation F5, aerodynamics.py)
+    rho = air_w[0]
+    wair = air_w[1:4]
+    dch = np.empty(3)          # chord direction (B)
+    r34 = np.empty(3)          # 3/4-chord point (B)
+    AtW = np.empty(3)
+    Wv = np.empty(3)           # air velocity relative to the 3/4-chord point (B)
+    dWv = np.empty(3)
+    fB = np.empty(3)
+    mB = np.empty(3)
+    dfW = np.empty((3, 3))
+    dmW = np.empty((3, 3))
+    fa = np.empty(3)           # A f_B, A m_B (a)
+    ma = np.empty(3)
+    dfa = np.empty(3)
+    dma = np.empty(3)
+    s5 = np.empty(3)
+    s6 = np.empty(3)
 
     for i in range(n):
         u = x[i, 0:3]
@@ -380,6 +405,28 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
         for a in range(3):
             fl[a] = hl * (f_dead[i, a] + mu * gravity[a] + t1[a])
             ml[a] = hl * (m_dead[i, a] + t2[a] + t3[a])
+
+        # --- air loads (F5): follower loads from the section's motion --------
+        aero_on = aero_sec[i, 0] != 0.0
+        if aero_on:
+            dch[0] = 0.0
+            dch[1] = np.cos(aero_sec[i, 2])
+            dch[2] = np.sin(aero_sec[i, 2])
+            off = aero_sec[i, 3] - 0.5 * aero_sec[i, 1]
+            for a in range(3):
+                r34[a] = off * dch[a]
+            _cross(Om, r34, t1)
+            _mtv(A, wair, AtW)
+            for a in range(3):
+                Wv[a] = AtW[a] - V[a] - t1[a]
+            section_airloads(Wv, aero_sec[i], rho, fB, mB, dfW, dmW)
+            _mv(A, fB, fa)
+            _mv(A, mB, ma)
+            for a in range(3):
+                fl[a] += h * fa[a]
+                ml[a] += h * ma[a]
+                aero_out[i, a] = 2.0 * h * fa[a]
+                aero_out[i, 3 + a] = 2.0 * h * ma[a]
 
         # --- residual ----------------------------------------------------------
         for a in range(3):
@@ -647,7 +694,59 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                     J[ROW_FPSI_E + a, col] -= h * ej[a]
 
 
-def jacobian_pattern(frame_acceleration: bool = False) -> np.ndarray:
+        # --- air loads (F5): W = A^T w - V - Omega x r_34 through A, V, Omega --
+        if aero_on:
+            for cc in range(13):
+                # dW/d(column cc): theta_k (0..2), u_j (3..5), u_dot_j (6..8), theta_dot_j (9..11), w_z (12)
+                if cc < 3:
+                    for a in range(3):
+                        s5[a] = dOm[a, cc]
+                    _cross(s5, r34, s6)
+                    for a in range(3):
+                        dWv[a] = (dA[cc, 0, a] * wair[0] + dA[cc, 1, a] * wair[1] + dA[cc, 2, a] * wair[2]
+                                  - dV[a, cc] - s6[a])
+                elif cc < 6:
+                    for a in range(3):
+                        dWv[a] = -dVu[a, cc - 3]
+                elif cc < 9:
+                    for a in range(3):
+                        dWv[a] = -A[cc - 6, a]
+                elif cc < 12:
+                    for a in range(3):
+                        s6[a] = Q[a, cc - 9]
+                    _mtv(Cab, s6, s5)            # dOmega/dtheta_dot_j
+                    _cross(s5, r34, s6)
+                    for a in range(3):
+                        dWv[a] = -s6[a]
+                else:
+                    for a in range(3):
+                        dWv[a] = A[2, a]
+                _mv(dfW, dWv, s5)
+                _mv(A, s5, dfa)
+                _mv(dmW, dWv, s5)
+                _mv(A, s5, dma)
+                if cc < 3:
+                    _mv(dA[cc], fB, s5)
+                    _mv(dA[cc], mB, s6)
+                    for a in range(3):
+                        dfa[a] += s5[a]
+                        dma[a] += s6[a]
+                aero_out[i, 6 + cc] = 2.0 * h * dfa[2]
+                if cc == 12:
+                    for a in range(3):
+                        aero_out[i, 19 + a] = h * dfa[a]
+                        aero_out[i, 22 + a] = h * dma[a]
+                    continue
+                Jt = J if cc < 6 else Jd
+                col = THETA + cc if cc < 3 else (U + cc - 3 if cc < 6 else (U + cc - 6 if cc < 9 else THETA + cc - 9))
+                for a in range(3):
+                    Jt[ROW_FU_S + a, col] += h * dfa[a]
+                    Jt[ROW_FU_E + a, col] += h * dfa[a]
+                    Jt[ROW_FPSI_S + a, col] += h * dma[a]
+                    Jt[ROW_FPSI_E + a, col] += h * dma[a]
+
+
+def jacobian_pattern(frame_acceleration: bool = False, aerodynamic: bool = False) -> np.ndarray:
     """Structural non-zeros (30, 18) of ``d res/d x`` union ``d res/d xdot``.
 
     Derived from the equations above (which unknowns each row can depend on);
@@ -655,12 +754,15 @@ def jacobian_pattern(frame_acceleration: bool = False) -> np.ndarray:
     force rows depend on ``u`` only through an explicit frame angular
     acceleration ``alpha`` (hub motion in a steady analysis): with
     ``frame_acceleration`` False that block is left out, so that models
-    without it keep the pattern (and the factorisations) they had.
+    without it keep the pattern (and the factorisations) they had.  Air
+    loads (``aerodynamic``) make the force rows depend on ``u`` and ``u_dot``
+    too (through the section velocity).
     """
     pat = np.zeros((N_ELEMENT_ROWS, N_ELEMENT_UNKNOWNS), dtype=bool)
     blk = {"u": U, "theta": THETA, "F": F, "M": M, "P": P, "H": H}
     deps = {
-        (ROW_FU_S, ROW_FU_E): ("u", "theta", "F", "P") if frame_acceleration else ("theta", "F", "P"),
+        (ROW_FU_S, ROW_FU_E): (("u", "theta", "F", "P") if frame_acceleration or aerodynamic
+                               else ("theta", "F", "P")),
         (ROW_FPSI_S, ROW_FPSI_E): ("u", "theta", "F", "M", "P", "H"),
         (ROW_FF_S, ROW_FF_E): ("u", "theta", "F", "M"),
         (ROW_FM_S, ROW_FM_E): ("theta", "F", "M"),

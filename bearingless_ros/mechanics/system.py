@@ -57,6 +57,7 @@ import scipy.sparse as sp
 
 from . import assembly as asm
 from . import element as el
+from .aerodynamics import AERO_OUT_N, AIR_N, Aerodynamics, element_aero_sections
 from .beam import Beam, PointLoad
 from .connections import (PITCH_LINK_WORK, Clevis, Damper, Hinge, Joint, PitchLink, PointRef, Snubber,
                           damper_equations,
@@ -75,10 +76,11 @@ from .rotations import (
     wm_to_quaternion,
 )
 
-__all__ = ["Inputs", "StructuralSystem", "BeamLayout"]
+__all__ = ["Inputs", "StructuralSystem", "BeamLayout", "AeroState"]
 
 
 _ZERO3 = (0.0, 0.0, 0.0)
+INFLOW_VELOCITY_SCALE = 10.0     # m/s: column scale of the induced velocity (Newton's scaled variables)
 
 
 @dataclass(frozen=True)
@@ -220,6 +222,46 @@ class Inputs:
 
 
 @dataclass
+class AeroState:
+    """Built-in aerodynamics at one state (``StructuralSystem.aero_state``).
+
+    thrust, torque, power : this blade's air-load thrust along hub z (N),
+        the torque about hub z it takes to turn it against the air (N m)
+        and that torque times the rotor speed (W)
+    rotor_thrust, rotor_torque, rotor_power : the same for the rotor
+        (``blades`` times the blade's)
+    induced_velocity : v_i (m/s, down through the disc; 0 without momentum inflow)
+    inflow_ratio, advance_ratio : lambda = (v_i + V_z) / (Omega R), mu = V_xy / (Omega R)
+    thrust_coefficient, torque_coefficient : C_T = T / (rho pi R^2 (Omega R)^2),
+        C_Q = Q / (rho pi R^2 (Omega R)^2 R) of the rotor
+    elements : global indices of the aerodynamic elements
+    force, moment : (k, 3) air-load resultant of each (N, N m about its
+        reference-line centre), hub-frame components
+    """
+
+    thrust: float
+    torque: float
+    power: float
+    rotor_thrust: float
+    rotor_torque: float
+    rotor_power: float
+    induced_velocity: float
+    inflow_ratio: float
+    advance_ratio: float
+    thrust_coefficient: float
+    torque_coefficient: float
+    elements: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+
+    def to_dict(self) -> dict:
+        """The scalars (SI) as a plain dict."""
+        return {k: float(getattr(self, k)) for k in (
+            "thrust", "torque", "power", "rotor_thrust", "rotor_torque", "rotor_power", "induced_velocity",
+            "inflow_ratio", "advance_ratio", "thrust_coefficient", "torque_coefficient")}
+
+
+@dataclass
 class BeamLayout:
     """Global indices of one beam's unknowns and equations."""
 
@@ -249,14 +291,21 @@ class StructuralSystem:
         (role ``hinge``, in ``joints``) and two rotation rows
     pitch_links : pitch links to the swashplate (``connections.PitchLink``),
         driven by the pitch controls of ``Inputs``
+    aerodynamics : built-in blade-element aerodynamics and inflow
+        (``aerodynamics.Aerodynamics``; None = no air): air loads on the
+        aerodynamic beams' elements and, for ``inflow="momentum"``, one more
+        unknown (the induced velocity ``v_i``, m/s, column ``inflow_col``)
+        with its momentum equation (row ``inflow_row``)
     """
 
     def __init__(self, beams: list[Beam], joints: list[Joint] = (),
                  snubbers: list[Snubber] = (), point_loads: list[PointLoad] = (),
                  gravity=(0.0, 0.0, 0.0), name: str = "model",
                  clevises: list[Clevis] = (), dampers: list[Damper] = (),
-                 hinges: list[Hinge] = (), pitch_links: list[PitchLink] = ()) -> None:
+                 hinges: list[Hinge] = (), pitch_links: list[PitchLink] = (),
+                 aerodynamics: Aerodynamics | None = None) -> None:
         self.name = name
+        self.aerodynamics = aerodynamics
         self.beams = list(beams)
         self.beam_index = {b.name: i for i, b in enumerate(self.beams)}
         if len(self.beam_index) != len(self.beams):
@@ -294,6 +343,7 @@ class StructuralSystem:
             self._check_ref(ref)
         self._build_layout()
         self._stack_element_data()
+        self._pack_aerodynamics()
         self._build_scaling()
         self._pack_connections()
         self._build_charts()
@@ -408,6 +458,12 @@ class StructuralSystem:
             self.hinge_rows.append(np.arange(row, row + 2))
             col += 2
             row += 2
+        # induced velocity of the momentum inflow (aerodynamics.py): one unknown, one row
+        self.inflow_col = self.inflow_row = -1
+        if self.aerodynamics is not None and self.aerodynamics.inflow == "momentum":
+            self.inflow_col, self.inflow_row = col, row
+            col += 1
+            row += 1
         self.n = col
         self._ident_rows = np.concatenate(ident_rows)
         self._ident_cols = np.concatenate(ident_cols)
@@ -498,8 +554,62 @@ class StructuralSystem:
         for cols, rows in zip(self.hinge_cols, self.hinge_rows):
             col[cols] = Fs * L
             row[rows] = 1.0
+        if self.inflow_col >= 0:
+            col[self.inflow_col] = INFLOW_VELOCITY_SCALE
+            row[self.inflow_row] = Fs
         self.col_scale = col
         self.row_scale = row
+
+    def _pack_aerodynamics(self) -> None:
+        """Per-element aerodynamic section data, the air parameters and the
+        output array of the compiled kernels (aerodynamics.py)."""
+        ne = self.n_elements
+        self._air = np.zeros(AIR_N)
+        self._air[4] = -1.0
+        self._aero_out = np.zeros((ne, AERO_OUT_N))
+        self._inflow_rc = np.array([self.inflow_row], dtype=np.int64)
+        aero = self.aerodynamics
+        if aero is None:
+            self._aero_sec = np.zeros((ne, 8))
+            self._aero_elems = np.zeros(0, dtype=np.int64)
+            self.rotor_radius = 0.0
+            return
+        if not (np.isfinite(aero.air_density) and aero.air_density > 0):
+            raise ValueError("aerodynamics: air density must be finite and > 0")
+        if aero.inflow not in ("momentum", "none"):
+            raise ValueError(f"aerodynamics: inflow must be momentum or none, got {aero.inflow!r}")
+        self._aero_sec, self.rotor_radius = element_aero_sections(aero, self.beams)
+        self._aero_elems = np.flatnonzero(self._aero_sec[:, 0] != 0.0).astype(np.int64)
+        if self._aero_elems.size == 0:
+            raise ValueError("aerodynamics: no element of the aerodynamic beams lies within their stations")
+        if not self.rotor_radius > 0:
+            raise ValueError("aerodynamics: the rotor radius must be > 0 (give radius)")
+        self._air[0] = aero.air_density
+        self._air[4] = float(self.inflow_col)
+        self._air[5] = 2.0 * aero.air_density * math.pi * self.rotor_radius ** 2 / int(aero.blades)
+        self._air[6] = float(aero.inflow_epsilon) ** 2
+        self._air[7] = 1.0
+
+    @property
+    def has_aerodynamics(self) -> bool:
+        """Whether the model has built-in aerodynamics."""
+        return self.aerodynamics is not None
+
+    def set_air(self, inputs: "Inputs", air: np.ndarray | None = None) -> np.ndarray:
+        """Write the freestream of ``inputs`` (its hub velocity, turned from
+        frame a at ``inputs.azimuth`` into the shaft frame) into the air
+        parameters ``air`` (default: the system's own, which the packed
+        model holds); returns them."""
+        air = self._air if air is None else air
+        c, s = math.cos(inputs.azimuth), math.sin(inputs.azimuth)
+        vx, vy, vz = inputs.hub_velocity
+        air[1] = c * vx - s * vy
+        air[2] = s * vx + c * vy
+        air[3] = vz
+        return air
+
+    #: position of the air parameters in ``packed`` (an integrator holds its own copy)
+    PACKED_AIR_SLOT = -5
 
     def _pack_connections(self) -> None:
         """Joint and snubber data as arrays for the compiled assembly."""
@@ -838,7 +948,7 @@ class StructuralSystem:
         # the element block of a frame angular acceleration (hub motion in a steady
         # analysis) only once one was asked for (``residual``): the pattern of every
         # other model stays as it was
-        pat = el.jacobian_pattern(getattr(self, "_accel_pattern", False))
+        pat = el.jacobian_pattern(getattr(self, "_accel_pattern", False), self.aerodynamics is not None)
         lr, lc = np.nonzero(pat)
         self._elem_lr, self._elem_lc = lr, lc
         rows = [self.elem_rows[:, lr].ravel(), self._ident_rows]
@@ -890,6 +1000,17 @@ class StructuralSystem:
         for i in range(len(self.pitch_links)):
             rows.append(np.repeat(self._p_eq[i], 6))
             cols.append(np.tile(self._p_cols[i], 6))
+        # momentum inflow (aerodynamics.inflow_equation): air-load rows x v_i, inflow row x (u, theta), x v_i
+        if self.inflow_col >= 0:
+            side = np.r_[el.ROW_FU_S:el.ROW_FPSI_S + 3, el.ROW_FU_E:el.ROW_FPSI_E + 3]
+            for e in self._aero_elems:
+                rows.append(self.elem_rows[e, side])
+                cols.append(np.full(12, self.inflow_col))
+            for e in self._aero_elems:
+                rows.append(np.full(6, self.inflow_row))
+                cols.append(self.elem_cols[e, el.U:el.THETA + 3])
+            rows.append(np.array([self.inflow_row]))
+            cols.append(np.array([self.inflow_col]))
         self._coo_rows = np.concatenate(rows).astype(np.int64)
         self._coo_cols = np.concatenate(cols).astype(np.int64)
         nnz_coo = len(self._coo_rows)
@@ -1035,7 +1156,8 @@ class StructuralSystem:
                 self._h_s, self._h_m, self._h_lam, self._h_rows, self._h_eq_s, self._h_eq_m, self._h_frame,
                 self._h_k, self._h_c, self._h_chart,
                 self._p_cols, self._p_eq, self._p_X, self._p_arm, self._p_Xb, self._p_L0, self._p_K, self._p_C,
-                self._p_kappa, self._p_az, self._p_chart, self._ctl)
+                self._p_kappa, self._p_az, self._p_chart,
+                self._aero_sec, self._air, self._aero_out, self._aero_elems, self._inflow_rc, self._ctl)
             self._packed_key = key
         return self._packed
 
@@ -1053,8 +1175,10 @@ class StructuralSystem:
         arrays are views into buffers reused by the next call.
         """
         q_full, R0 = self._charts(q_ref)
-        if self.pitch_links:
+        if self.pitch_links or self.aerodynamics is not None:
             self.set_pitch_controls(inputs)
+        if self.aerodynamics is not None:
+            self.set_air(inputs)
         hub = inputs.hub_motion(steady)
         if want_jacobian and not getattr(self, "_accel_pattern", False) and hub[1].any():
             self._accel_pattern = True
@@ -1189,6 +1313,39 @@ class StructuralSystem:
             s, v, t = damper_equations(xa, xb, va, vb, self._d_L0[i], self._d_K[i], self._d_C[i], loads, G, Gd)
             out[dp.name] = (float(s), float(v), float(t))
         return out
+
+    # ------------------------------------------------------------------ aerodynamics
+    def aero_state(self, x, xdot=None, inputs: "Inputs" = None, q_ref=None) -> "AeroState | None":
+        """The built-in aerodynamics at state ``x`` (rates ``xdot``, zero if
+        omitted) and ``inputs`` (``AeroState``: thrust, torque, power, inflow
+        and the air loads per element); None without aerodynamics."""
+        if self.aerodynamics is None:
+            return None
+        x = np.asarray(x, dtype=float)
+        xdot = np.zeros_like(x) if xdot is None else np.asarray(xdot, dtype=float)
+        inputs = Inputs() if inputs is None else inputs
+        self.residual(x, xdot, inputs, np.array([1.0, 0, 0, 0]) if q_ref is None else q_ref)
+        out = self._aero_out[self._aero_elems]
+        force, moment = out[:, 0:3].copy(), out[:, 3:6].copy()
+        pos = self.centres[self._aero_elems] + x[self.elem_cols[self._aero_elems, el.U:el.U + 3]]
+        torque = -float(np.sum(np.cross(pos, force)[:, 2] + moment[:, 2]))
+        vi = float(x[self.inflow_col]) if self.inflow_col >= 0 else 0.0
+        nb = int(self.aerodynamics.blades)
+        om = float(inputs.rotor_speed)
+        R = self.rotor_radius
+        tip = abs(om) * R
+        area = math.pi * R ** 2
+        rho = self.aerodynamics.air_density
+        T = float(force[:, 2].sum())
+        vxy = math.hypot(inputs.hub_velocity[0], inputs.hub_velocity[1])
+        return AeroState(
+            thrust=T, torque=torque, power=torque * om, rotor_thrust=nb * T, rotor_torque=nb * torque,
+            rotor_power=nb * torque * om, induced_velocity=vi,
+            inflow_ratio=(vi + inputs.hub_velocity[2]) / tip if tip > 0 else 0.0,
+            advance_ratio=vxy / tip if tip > 0 else 0.0,
+            thrust_coefficient=nb * T / (rho * area * tip ** 2) if tip > 0 else 0.0,
+            torque_coefficient=nb * torque / (rho * area * tip ** 2 * R) if tip > 0 else 0.0,
+            elements=self._aero_elems.copy(), force=force, moment=moment)
 
     # ------------------------------------------------------------------ hinges and pitch links
     def hinge_states(self, x, xdot=None, q_ref=None) -> dict[str, tuple[float, float, float]]:

@@ -1,0 +1,282 @@
+"""Built-in aerodynamics: quasi-steady blade-element (strip) theory and uniform
+momentum inflow, solved with the structure (formulation note F5).
+
+Section loads (``section_airloads``, called by the element kernel, so that
+static, steady, modal and time analyses all see them).  Per aerodynamic
+element, in the deformed section frame B (e1 along the beam, e2 towards the
+leading edge, e3 normal to the chord, suction side: the section frame of
+``configuration`` with the leading edge along +e2, i.e. a blade along hub x
+spinning with Omega > 0 about hub z)::
+
+    d = (0, cos tau, sin tau)       chord direction (to the leading edge), twist tau (nose up +)
+    n = (0, -sin tau, cos tau)      chord normal
+    r_34 = (x_ac - c / 2) d         three-quarter-chord point (x_ac: aerodynamic centre from
+                                    the reference line along d)
+    W = A^T w - (V + Omega x r_34)  air velocity relative to the 3/4-chord point (B)
+    W_t = W . d,  W_n = W . n,  U^2 = W_t^2 + W_n^2   (the spanwise part is left out)
+    alpha = atan2(W_n, -W_t) (taken into [-pi/2, pi/2]),  c_l = a (alpha - alpha_0),  c_d = c_d0,  c_m = c_m0
+    f_B = (rho c / 2) U [c_l (W_n d - W_t n) + c_d (W_t d + W_n n)]     lift normal to W, drag along it
+    m_B = ((rho c^2 / 2) U^2 c_m + x_ac f_n) e1                          about the reference line
+
+(in reverse flow, ``W_t > 0``, the angle is that of the airfoil seen from its
+trailing edge, so the lift changes sign as for a reversed airfoil; the
+linear lift jumps where the flow is exactly sideways, ``W_t = 0``, at the
+edge of the reverse-flow region), with ``V, Omega`` the section's velocity and angular velocity from the
+solution (element.py: ``V = A^T (omega x (r + u) + u_dot)``, ``Omega = A^T
+omega + C^abT Q theta_dot``) and ``w`` the uniform air velocity in frame a
+(freestream ``-v_O`` minus the induced velocity ``v_i`` along hub z).  The
+angle of attack taken at the 3/4 chord carries the pitch-rate term; the loads
+act at the aerodynamic centre as follower loads (per unit length, N/m and N
+m/m).  ``section_airloads`` also returns their exact derivatives with
+respect to W, which the element kernel chains through A, V and Omega to
+the element unknowns and their rates: aerodynamic stiffness and damping are
+in the one Jacobian.
+
+Inflow (``inflow_equation``).  Uniform momentum inflow with Glauert's
+forward-flight form, one extra unknown ``v_i`` (m/s, along -hub z through
+the disc) with its own residual row::
+
+    r_inflow = K v_i sqrt(V_xy^2 + (V_z + v_i)^2 + eps^2) - T_blade,   K = 2 rho pi R^2 / N_b
+
+(``T = 2 rho A v_i V'``, i.e. ``C_T = 2 lambda_i sqrt(mu^2 + lambda^2)``;
+``V_xy, V_z`` the hub velocity's in-plane and axial parts, the rotor's thrust
+``N_b`` times this blade's).  ``eps`` (a small velocity, default 0.01 m/s)
+keeps the row regular at zero thrust (at rest ``v_i = 0`` is a double root
+without it); it changes a hover inflow of a few m/s by ~1e-5 relatively.
+Everything here is compiled; ``Aerodynamics`` (plain data) describes the
+model-file block.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+__all__ = ["Airfoil", "AeroBeam", "Aerodynamics", "section_airloads", "inflow_equation",
+           "AERO_SECTION_N", "AIR_N", "AERO_OUT_N", "element_aero_sections"]
+
+# per-element section data: on, chord m, twist rad, x_ac m, lift slope 1/rad, alpha_0 rad, c_d0, c_m0
+AERO_SECTION_N = 8
+# air parameters: rho, hub velocity (shaft frame, 3) m/s, inflow column (-1: none), K = 2 rho A / N_b,
+# eps^2 (m^2/s^2), aerodynamics on (1/0)
+AIR_N = 8
+# per-element outputs (aero_out): force (a, N), moment about the reference line (a, N m),
+# d F_z / d (theta, u, u_dot, theta_dot) (12), d F_z / d w_z, d (h A f_B) / d w_z (3), d (h A m_B) / d w_z (3)
+AERO_OUT_N = 25
+
+
+@dataclass(frozen=True)
+class Airfoil:
+    """Linear airfoil data: lift-curve slope ``lift_slope`` (1/rad),
+    zero-lift angle ``alpha_0`` (rad), drag ``drag_coefficient`` (c_d0) and
+    pitching-moment ``moment_coefficient`` (c_m0, about the aerodynamic
+    centre, nose up positive)."""
+
+    lift_slope: float = 2 * math.pi
+    alpha_0: float = 0.0
+    drag_coefficient: float = 0.0
+    moment_coefficient: float = 0.0
+
+
+@dataclass(frozen=True)
+class AeroBeam:
+    """Aerodynamic stations of one beam: arc lengths ``s`` (m, increasing),
+    ``chord`` (m), aerodynamic ``twist`` (rad, nose up, added to the
+    section's pitch from the deformed frame) and ``ac_offset`` (m, from the
+    reference line towards the leading edge) at each, interpolated linearly
+    at the element centres; elements whose centre lies outside ``[s[0],
+    s[-1]]`` carry no air load (root cut-out)."""
+
+    beam: str
+    s: tuple
+    chord: tuple
+    twist: tuple
+    ac_offset: tuple
+    airfoil: Airfoil = field(default_factory=Airfoil)
+
+
+@dataclass(frozen=True)
+class Aerodynamics:
+    """The model's aerodynamics: air density (kg/m^3), the aerodynamic
+    beams, the inflow model (``momentum``: uniform momentum inflow solved
+    with the structure; ``none``: freestream only), the number of blades
+    ``blades`` whose thrust the inflow carries, the rotor radius ``radius``
+    (m; None = the largest radius of an aerodynamic beam's points from hub
+    z) and the regularising velocity ``inflow_epsilon`` (m/s)."""
+
+    air_density: float
+    beams: tuple
+    inflow: str = "momentum"
+    blades: int = 1
+    radius: float | None = None
+    inflow_epsilon: float = 0.01
+
+
+def element_aero_sections(aero: Aerodynamics, beams) -> tuple[np.ndarray, float]:
+    """Per-element section data (n_elements, AERO_SECTION_N) of all
+    ``beams`` (in their order) and the rotor radius (m)."""
+    by_name = {b.name: b for b in beams}
+    rows = []
+    r_max = 0.0
+    spec = {ab.beam: ab for ab in aero.beams}
+    for name in spec:
+        if name not in by_name:
+            raise ValueError(f"aerodynamics: unknown beam {name!r} (beams: {', '.join(by_name)})")
+    for b in beams:
+        out = np.zeros((b.n_elements, AERO_SECTION_N))
+        ab = spec.get(b.name)
+        if ab is not None:
+            s = np.asarray(ab.s, dtype=float)
+            if len(s) < 1 or np.any(np.diff(s) <= 0):
+                raise ValueError(f"aerodynamics: beam {b.name!r}: stations s must be increasing")
+            sc = b.mesh.s_centres
+            on = (sc >= s[0] - 1e-12) & (sc <= s[-1] + 1e-12)
+            if len(s) == 1:
+                on = np.ones(b.n_elements, dtype=bool)
+            af = ab.airfoil
+            out[:, 0] = on
+            for col, vals in ((1, ab.chord), (2, ab.twist), (3, ab.ac_offset)):
+                out[:, col] = np.interp(sc, s, np.asarray(vals, dtype=float))
+            out[:, 4:8] = (af.lift_slope, af.alpha_0, af.drag_coefficient, af.moment_coefficient)
+            out[~on] = 0.0
+            if on.any():
+                r_max = max(r_max, float(np.hypot(b.mesh.x_points[:, 0], b.mesh.x_points[:, 1]).max()))
+        rows.append(out)
+    radius = aero.radius if aero.radius is not None else r_max
+    return np.ascontiguousarray(np.concatenate(rows)), float(radius)
+
+
+@njit(cache=True, inline="always")
+def section_airloads(W, sec, rho, fB, mB, dfW, dmW):
+    """Loads per length ``fB`` (3,) N/m and ``mB`` (3,) N m/m (B, about the
+    reference line) of a section in the relative air velocity ``W`` (3,)
+    (B, m/s, at the 3/4-chord point), section data ``sec``
+    (``AERO_SECTION_N``), and their derivatives ``dfW``, ``dmW`` (3, 3)
+    with respect to ``W`` (module docstring).  Zero at ``U = 0``."""
+    chord = sec[1]
+    ct = math.cos(sec[2])
+    st = math.sin(sec[2])
+    xac = sec[3]
+    slope = sec[4]
+    cd = sec[6]
+    cm = sec[7]
+    wt = W[1] * ct + W[2] * st
+    wn = -W[1] * st + W[2] * ct
+    u2 = wt * wt + wn * wn
+    for a in range(3):
+        fB[a] = 0.0
+        mB[a] = 0.0
+        for b in range(3):
+            dfW[a, b] = 0.0
+            dmW[a, b] = 0.0
+    if u2 <= 1e-24:
+        return
+    u = math.sqrt(u2)
+    al = math.atan2(wn, -wt)
+    if al > 0.5 * math.pi:               # reverse flow: the airfoil seen from its trailing edge
+        al -= math.pi
+    elif al < -0.5 * math.pi:
+        al += math.pi
+    cl = slope * (al - sec[5])
+    k = 0.5 * rho * chord
+    pd = cl * wn + cd * wt
+    pn = -cl * wt + cd * wn
+    fd = k * u * pd
+    fn = k * u * pn
+    dal_t = wn / u2
+    dal_n = -wt / u2
+    du_t = wt / u
+    du_n = wn / u
+    dfd_t = k * (du_t * pd + u * (slope * dal_t * wn + cd))
+    dfd_n = k * (du_n * pd + u * (slope * dal_n * wn + cl))
+    dfn_t = k * (du_t * pn + u * (-slope * dal_t * wt - cl))
+    dfn_n = k * (du_n * pn + u * (-slope * dal_n * wt + cd))
+    m1 = k * chord * u2 * cm + xac * fn
+    dm_t = 2.0 * k * chord * cm * wt + xac * dfn_t
+    dm_n = 2.0 * k * chord * cm * wn + xac * dfn_n
+    # d = (0, ct, st), n = (0, -st, ct); dW_t/dW = d, dW_n/dW = n
+    fB[1] = fd * ct - fn * st
+    fB[2] = fd * st + fn * ct
+    mB[0] = m1
+    gd1 = dfd_t * ct - dfd_n * st        # d f_d / d W_1 (component e2 of the gradient)
+    gd2 = dfd_t * st + dfd_n * ct
+    gn1 = dfn_t * ct - dfn_n * st
+    gn2 = dfn_t * st + dfn_n * ct
+    dfW[1, 1] = ct * gd1 - st * gn1
+    dfW[1, 2] = ct * gd2 - st * gn2
+    dfW[2, 1] = st * gd1 + ct * gn1
+    dfW[2, 2] = st * gd2 + ct * gn2
+    dmW[0, 1] = dm_t * ct - dm_n * st
+    dmW[0, 2] = dm_t * st + dm_n * ct
+
+
+@njit(cache=True, inline="always")
+def air_velocity(air, ctl, x, out):
+    """Uniform air velocity ``w`` (3,) in frame a (m/s): the freestream
+    ``-v_O`` (hub velocity ``air[1:4]`` in the shaft frame, turned into frame
+    a at the rotor azimuth ``ctl[0]``) minus the induced velocity ``v_i``
+    (``x[air[4]]``) along hub z.  Returns ``v_i``."""
+    c = math.cos(ctl[0])
+    s = math.sin(ctl[0])
+    vx = air[1]
+    vy = air[2]
+    out[0] = -(c * vx + s * vy)
+    out[1] = -(c * vy - s * vx)
+    out[2] = -air[3]
+    vi = 0.0
+    col = int(air[4])
+    if col >= 0:
+        vi = x[col]
+        out[2] -= vi
+    return vi
+
+
+@njit(cache=True)
+def inflow_equation(x, air, vi, aero_out, aero_elems, elem_cols, r, vx, vxd, k, want, row):
+    """The momentum-inflow row ``row`` (module docstring) into ``r`` and its
+    Jacobian, and the induced velocity's column in the aerodynamic elements'
+    force and moment rows.  Pattern order: per aerodynamic element its 12
+    rows (f_u^s, f_psi^s, f_u^e, f_psi^e) x v_i; then the inflow row x each
+    element's (u, theta) (and their rates); then the inflow row x v_i.  ``aero_out`` holds the
+    element kernel's outputs (``AERO_OUT_N``)."""
+    K = air[5]
+    eps2 = air[6]
+    vxy2 = air[1] * air[1] + air[2] * air[2]
+    vz = air[3] + vi
+    S = math.sqrt(vxy2 + vz * vz + eps2)
+    thrust = 0.0
+    dT_dvi = 0.0
+    ne = aero_elems.shape[0]
+    for m in range(ne):
+        e = aero_elems[m]
+        thrust += aero_out[e, 2]
+        dT_dvi -= aero_out[e, 18]
+    r[row] += K * vi * S - thrust
+    if want:
+        for m in range(ne):
+            e = aero_elems[m]
+            for side in range(2):
+                for a in range(3):
+                    vx[k] = -aero_out[e, 19 + a]
+                    vxd[k] = 0.0
+                    k += 1
+                for a in range(3):
+                    vx[k] = -aero_out[e, 22 + a]
+                    vxd[k] = 0.0
+                    k += 1
+        for m in range(ne):
+            e = aero_elems[m]
+            for j in range(3):                  # u_j: d/du at 9 + j, d/du_dot at 12 + j
+                vx[k] = -aero_out[e, 9 + j]
+                vxd[k] = -aero_out[e, 12 + j]
+                k += 1
+            for j in range(3):                  # theta_j: d/dtheta at 6 + j, d/dtheta_dot at 15 + j
+                vx[k] = -aero_out[e, 6 + j]
+                vxd[k] = -aero_out[e, 15 + j]
+                k += 1
+        vx[k] = K * (S + vi * vz / S) - dT_dvi
+        vxd[k] = 0.0
+        k += 1
+    return k

@@ -1,0 +1,206 @@
+"""Built-in aerodynamics (issue 13, formulation F5): blade-element air loads
+and uniform momentum inflow inside the solve, validated against blade-element
+momentum theory and hinged-blade flap dynamics.
+
+References: W. Johnson, *Helicopter Theory* (Dover 1994) Secs. 2.4-2.6
+(hover thrust and power of an untwisted blade, uniform inflow), 4.1 (forward
+flight thrust of a non-flapping rotor), 5.1-5.2 (flap equation of a hinged
+rigid blade: damping gamma/8 Omega, coning); J. G. Leishman, *Principles of
+Helicopter Aerodynamics* (2006) Secs. 3.3, 4.4.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import assert_jacobians_match_fd, straight_beam
+
+from bearingless_ros.analyses.modal import modal_analysis
+from bearingless_ros.analyses.static import solve_static
+from bearingless_ros.mechanics.aerodynamics import AeroBeam, Aerodynamics, Airfoil
+from bearingless_ros.mechanics.beam import PointLoad
+from bearingless_ros.mechanics.connections import Hinge, Joint, PointRef
+from bearingless_ros.mechanics.system import Inputs, StructuralSystem
+
+RHO = 1.225          # kg/m^3
+R = 5.0              # m
+CHORD = 0.3          # m
+SLOPE = 5.73         # 1/rad
+CD0 = 0.01
+OMEGA = 40.0         # rad/s
+MASS = 10.0          # kg/m
+STIFF = dict(EI=1e9, EA=1e12, GA=1e12, GJ=1e9)     # practically rigid (first bending mode ~500/rev)
+
+
+def _aero(theta, cd0=CD0, inflow="momentum", blades=4, elements=20, ac_offset=0.0, cm0=0.0, twist_tip=None):
+    tw_tip = theta if twist_tip is None else twist_tip
+    return Aerodynamics(RHO, (AeroBeam("blade", (0.0, R), (CHORD, CHORD), (theta, tw_tip), (ac_offset, ac_offset),
+                                       Airfoil(SLOPE, 0.0, cd0, cm0)),), inflow=inflow, blades=blades)
+
+
+def _clamped_blade(aero, elements=20, **section):
+    sec = dict(STIFF, mass=MASS)
+    sec.update(section)
+    b = straight_beam("blade", length=R, elements=elements, **sec)
+    return StructuralSystem([b], [Joint("hub/blade", PointRef("blade", 0), role="hub")], aerodynamics=aero)
+
+
+def _hinged_blade(aero, elements=20):
+    """Rigid uniform blade (MASS kg/m, no rotary inertia) from the hub axis
+    (e = 0) to R on a flap hinge about hub y."""
+    b = straight_beam("blade", length=R, elements=elements, mass=MASS, **STIFF)
+    return StructuralSystem([b], hinges=[Hinge("flap", PointRef("blade", 0), None, axis=np.array([0.0, 1.0, 0.0]))],
+                            aerodynamics=aero)
+
+
+def _lock_number():
+    """gamma = rho a c R^4 / I_beta, I_beta = m R^3 / 3 (uniform blade, e = 0)."""
+    return RHO * SLOPE * CHORD * R ** 4 / (MASS * R ** 3 / 3.0)
+
+
+# ----------------------------------------------------------------- Jacobian
+def test_air_load_and_inflow_jacobian_matches_finite_differences(rng):
+    """The system Jacobians d r/d x and d r/d xdot (air loads with twist,
+    aerodynamic-centre offset, c_m0, c_d0, forward and climbing hub velocity,
+    the momentum-inflow row and column) equal central differences (step
+    1e-6) to 1e-6 of the largest entry, at a random state and rates."""
+    aero = _aero(0.1, ac_offset=0.03, cm0=-0.02, twist_tip=-0.05)
+    sys_ = _clamped_blade(aero, elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1, i33=0.2)
+    x = rng.normal(scale=0.02, size=sys_.n)
+    x[sys_.inflow_col] = 8.0
+    xd = rng.normal(scale=0.5, size=sys_.n)
+    inp = Inputs(rotor_speed=OMEGA, hub_velocity=(20.0, -5.0, 2.0), azimuth=0.4, collective=0.1)
+    r, _, _ = sys_.residual(x, xd, inp, np.array([1.0, 0, 0, 0]))
+    assert abs(r[sys_.inflow_row]) > 1.0
+    assert_jacobians_match_fd(sys_, x, xd, inp, np.array([1.0, 0, 0, 0]))
+
+
+# ----------------------------------------------------------------- hover
+@pytest.fixture(scope="module")
+def hover():
+    theta0 = math.radians(8.0)
+    sys_ = _clamped_blade(_aero(theta0))
+    sol = solve_static(sys_, Inputs(rotor_speed=OMEGA))
+    assert sol.report.converged
+    return theta0, sys_, sol, sys_.aero_state(sol.x, inputs=sol.inputs, q_ref=sol.q_ref)
+
+
+def test_hover_thrust_and_inflow_match_blade_element_momentum_theory(hover):
+    """Hover, stiff untwisted blade at collective 8 deg (the aerodynamic
+    pitch of every station), uniform momentum inflow, linear lift, 4 blades:
+    C_T = (sigma a / 2)(theta0 / 3 - lambda / 2) and lambda = sqrt(C_T / 2)
+    (Johnson 2.5, Leishman 3.3), sigma = N c / (pi R); within 1 %.  The
+    reference is evaluated at the solved lambda and, independently, solved
+    for C_T by fixed-point iteration."""
+    theta0, sys_, sol, st = hover
+    sigma = 4 * CHORD / (math.pi * R)
+    assert st.thrust_coefficient == pytest.approx(sigma * SLOPE / 2 * (theta0 / 3 - st.inflow_ratio / 2), rel=1e-2)
+    assert st.inflow_ratio == pytest.approx(math.sqrt(st.thrust_coefficient / 2), rel=1e-2)
+    ct = 0.005
+    for _ in range(100):
+        ct = sigma * SLOPE / 2 * (theta0 / 3 - math.sqrt(ct / 2) / 2)
+    assert st.thrust_coefficient == pytest.approx(ct, rel=1e-2)
+    assert st.rotor_thrust == pytest.approx(4 * st.thrust, rel=1e-12)
+
+
+def test_hover_torque_matches_blade_element_momentum_theory(hover):
+    """Hover torque: C_Q = sigma c_d0 / 8 + lambda C_T (profile plus induced
+    power, Johnson 2.6), within 2 %; the power is the torque times Omega and
+    the hub reaction carries the air load (steady: the hub's moment about z
+    is the aerodynamic torque, 1e-6)."""
+    theta0, sys_, sol, st = hover
+    sigma = 4 * CHORD / (math.pi * R)
+    assert st.torque_coefficient == pytest.approx(sigma * CD0 / 8 + st.inflow_ratio * st.thrust_coefficient, rel=2e-2)
+    assert st.power == pytest.approx(st.torque * OMEGA, rel=1e-12)
+    hub = sol.hub_reactions["blade"]
+    assert hub.moment[2] == pytest.approx(st.torque, rel=1e-6)
+    assert -hub.force[2] == pytest.approx(st.thrust, rel=1e-6)
+
+
+def test_forward_flight_thrust_matches_the_non_flapping_rotor(hover):
+    """Forward flight at mu = 0.1 with a prescribed uniform inflow lambda =
+    0.04 (inflow `none`, the hub climbing at lambda Omega R), stiff
+    untwisted blade at 8 deg: the thrust averaged over 8 azimuths of steady
+    solves equals C_T = (sigma a / 2)(theta0 / 3 (1 + 3 mu^2 / 2) - lambda / 2)
+    (Johnson 4.1, no flapping, no reverse-flow correction) within 1 %."""
+    theta0 = math.radians(8.0)
+    sys_ = _clamped_blade(_aero(theta0, inflow="none"))
+    mu, lam = 0.1, 0.04
+    tip = OMEGA * R
+    cts = []
+    x = None
+    for psi in np.arange(8) * math.pi / 4:
+        inp = Inputs.from_shaft(OMEGA, psi, velocity=(-mu * tip, 0.0, lam * tip))
+        sol = solve_static(sys_, inp)
+        assert sol.report.converged
+        st = sys_.aero_state(sol.x, inputs=inp, q_ref=sol.q_ref)
+        assert st.advance_ratio == pytest.approx(mu, rel=1e-12)
+        cts.append(st.thrust_coefficient)
+    sigma = 4 * CHORD / (math.pi * R)
+    ref = sigma * SLOPE / 2 * (theta0 / 3 * (1 + 1.5 * mu ** 2) - lam / 2)
+    assert np.mean(cts) == pytest.approx(ref, rel=1e-2)
+    assert np.ptp(cts) > 0.1 * ref              # the 1P (advancing/retreating) variation is there
+
+
+# ----------------------------------------------------------------- hinged blade
+def test_hinged_blade_steady_coning(hover):
+    """Hinged rigid blade (e = 0), hover, collective 8 deg, uniform momentum
+    inflow, no drag: steady coning beta0 = gamma (theta0 / 8 - lambda / 6)
+    (Johnson 5.2; lambda the solved inflow), within 2 %.  The aerodynamic
+    centre sits c/2 ahead of the reference line, i.e. the three-quarter chord
+    on it: the coned blade turns about its own span at Omega sin beta0, which
+    moves an off-axis 3/4-chord point (+1.6 % coning here) and which the
+    classical formula leaves out."""
+    theta0 = math.radians(8.0)
+    sys_ = _hinged_blade(_aero(theta0, cd0=0.0, ac_offset=CHORD / 2))
+    sol = solve_static(sys_, Inputs(rotor_speed=OMEGA))
+    assert sol.report.converged
+    st = sys_.aero_state(sol.x, inputs=sol.inputs, q_ref=sol.q_ref)
+    tip_z = sol.beams["blade"].points[-1, 2]
+    beta0 = math.asin(tip_z / R)
+    assert beta0 == pytest.approx(_lock_number() * (theta0 / 8 - st.inflow_ratio / 6), rel=2e-2)
+
+
+def test_hinged_blade_flap_damping_from_the_modal_analysis():
+    """Hinged rigid blade (e = 0), hover at zero collective, frozen inflow
+    (`none`: the classical assumption), no drag: the flap mode's damping
+    ratio is gamma / 16 (flap equation beta'' + gamma/8 Omega beta' + Omega^2
+    beta = 0, Johnson 5.1) within 3 %, at the rotating natural frequency
+    Omega (nu = 1), 1 %."""
+    sys_ = _hinged_blade(_aero(0.0, cd0=0.0, inflow="none"))
+    steady = solve_static(sys_, Inputs(rotor_speed=OMEGA))
+    mode = modal_analysis(sys_, steady, n_modes=2).modes[0]
+    assert mode.kind == "flap"
+    assert mode.damping_ratio == pytest.approx(_lock_number() / 16, rel=3e-2)
+    assert mode.natural_frequency_hz * 2 * math.pi == pytest.approx(OMEGA, rel=1e-2)
+
+
+def test_hinged_blade_flap_damping_from_a_free_decay():
+    """The same blade released from a flap deflection (a 200 N tip force
+    removed over the first step) in a time run (200 steps per rev, rho_inf
+    = 1): the logarithmic decrement of successive flap maxima gives zeta =
+    gamma / 16 within 3 %."""
+    from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
+    sys_ = _hinged_blade(_aero(0.0, cd0=0.0, inflow="none"))
+    tip = PointLoad("blade", 20, np.array([0.0, 0.0, 200.0]), np.zeros(3), False)
+    integ = Integrator.from_steady(sys_, Inputs(rotor_speed=OMEGA), [tip], TimeOptions(rho_inf=1.0))
+    dt = 2 * math.pi / OMEGA / 200
+    integ.step(dt, loads=[PointLoad("blade", 20, np.zeros(3), np.zeros(3), False)])
+    beta = []
+    for _ in range(3 * 200):
+        integ.step(dt)
+        beta.append(sys_.hinge_states(integ.x, integ.xdot, integ.q_ref)["flap"][0])
+    beta = np.array(beta)
+    zeros = np.where(np.sign(beta[1:]) != np.sign(beta[:-1]))[0]
+    peaks = []
+    for k0, k1 in zip(zeros[:-1], zeros[1:]):       # the extreme between two zero crossings, by a parabola
+        j = k0 + 1 + int(np.argmax(np.abs(beta[k0 + 1:k1 + 1])))
+        a, b, c = np.abs(beta[j - 1:j + 2])
+        peaks.append(b + 0.125 * (a - c) ** 2 / (2 * b - a - c))
+    assert len(peaks) >= 4
+    # |beta| maxima are half a damped period apart: ratio exp(-zeta omega T_d / 2)
+    delta = 2 * np.mean(np.log(np.array(peaks[:-1]) / np.array(peaks[1:])))
+    zeta = delta / math.sqrt(4 * math.pi ** 2 + delta ** 2)
+    assert zeta == pytest.approx(_lock_number() / 16, rel=3e-2)
