@@ -85,6 +85,7 @@ def _static(args) -> int:
     for name, st in system.pitch_link_states(sol.x, inputs=sol.inputs, q_ref=sol.q_ref).items():
         print(f"pitch link {name}: command {np.degrees(st['pitch_command']):.4g} deg, tension {st['tension']:.5g} N "
               f"(stroke {st['stroke']:.4e} m), force on the horn {_vec(st['force'])} N")
+    _print_aero(sol.aero)
     if args.json:
         out = {"model": cfg.name, "config": str(cfg.path), **sol.to_dict()}
         path = Path(args.json)
@@ -95,6 +96,16 @@ def _static(args) -> int:
             return EXIT_BAD_INPUT
         print(f"wrote {path}")
     return EXIT_OK
+
+
+def _print_aero(air) -> None:
+    """The built-in aerodynamics' outputs (``AeroState``), if the model has them."""
+    if air is None:
+        return
+    print(f"aerodynamics (one blade): thrust {air.thrust:.5g} N, torque {air.torque:.5g} N m, "
+          f"power {air.power / 1e3:.5g} kW; rotor: thrust {air.rotor_thrust:.5g} N, power "
+          f"{air.rotor_power / 1e3:.5g} kW, C_T {air.thrust_coefficient:.4e}, C_Q {air.torque_coefficient:.4e}; "
+          f"inflow v_i {air.induced_velocity:.4g} m/s (lambda {air.inflow_ratio:.4g}, mu {air.advance_ratio:.4g})")
 
 
 def _steady_inputs(args, system, inputs):
@@ -275,6 +286,10 @@ def _simulate(args) -> int:
             f = np.array([hist.series(f"{c.name}/{m.beam}/f{k}") for k in "xyz"])
             peak = np.abs(f).max(axis=1)
             print(f"  {c.name}/{m.beam:10s} peak |F| per axis {_vec(peak)} N")
+    if system.has_aerodynamics:
+        print(f"  aerodynamics at the end (one blade): thrust {hist.series('aero/thrust')[-1]:.5g} N, torque "
+              f"{hist.series('aero/torque')[-1]:.5g} N m, power {hist.series('aero/power')[-1] / 1e3:.5g} kW, "
+              f"inflow v_i {hist.series('aero/induced_velocity')[-1]:.4g} m/s")
     try:
         if args.json:
             hist.write_json(args.json)

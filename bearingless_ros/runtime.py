@@ -1198,7 +1198,8 @@ class RotorRuntime:
                         beam_results(b.system, integ.x, integ.q_ref, states),
                         clevis_loads(b.system, integ.x, integ.q_ref, states),
                         hub_reactions(b.system, integ.x, integ.q_ref, states), b.index, b.azimuth,
-                        _pitch_link_loads(b.system, integ, states), _damper_states(b.system, integ))
+                        _pitch_link_loads(b.system, integ, states), _damper_states(b.system, integ),
+                        integ.aero_state())
         return _to_hub_frame(snap) if b.azimuth != 0.0 else snap
 
 
@@ -1216,6 +1217,7 @@ class Snapshot:
     azimuth: float = 0.0
     pitch_links: dict = field(default_factory=dict)   # name -> ConnectionLoad: the link's load on its horn point
     dampers: dict = field(default_factory=dict)       # name -> DamperState
+    aero: object = None     # built-in aerodynamics (mechanics.system.AeroState; its per-element arrays in the blade frame)
 
 
 @dataclass(frozen=True)

@@ -84,5 +84,23 @@ pitch_links:
     horn_arm: [0.0, 0.10, 0.0]           # m, hub frame
     swashplate: {radius: 0.31623, phase: 0.32175, height: -0.25}   # m, rad, m: below the horn end
     stiffness: 2.0e6                     # N/m
+# Built-in aerodynamics (REPRESENTATIVE, not BO-105 data): NACA 23012-like linear airfoil
+# (lift slope 5.73 /rad, zero-lift angle -1.2 deg, c_d0 0.008, c_m0 -0.01), chord 0.27 m from the
+# blade root (r = 0.9 m, the root cut-out) to the tip, aerodynamic centre on the reference line.  The
+# -8 deg linear twist is the geometry's (the section frames carry it, so the air sees it).  The
+# blade's pitch is set here: a fixed 11.5 deg (0.20 rad) rigging pitch at every station, because
+# this file's pitch link passes only ~0.19 of a swashplate command to the blade (see above); with it
+# the hovering rotor makes about 17 kN (C_T ~ 0.004) at 425 RPM.  Uniform momentum inflow for the
+# BO-105's four blades (this file models one of them).
+aerodynamics:
+  air_density: 1.225          # kg/m^3, sea level
+  inflow: momentum
+  blades: 4
+  beams:
+    - beam: blade
+      stations:
+        - {s: 0.0,   chord: 0.27, twist: 0.20}     # m, m, rad (fixed pitch; the -8 deg twist is the geometry's)
+        - {s: 4.012, chord: 0.27, twist: 0.20}
+      airfoil: {lift_slope: 5.73, alpha_0: -0.0209, drag_coefficient: 0.008, moment_coefficient: -0.01}
 solver:
   load_steps: 2

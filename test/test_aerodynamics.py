@@ -34,10 +34,15 @@ MASS = 10.0          # kg/m
 STIFF = dict(EI=1e9, EA=1e12, GA=1e12, GJ=1e9)     # practically rigid (first bending mode ~500/rev)
 
 
-def _aero(theta, cd0=CD0, inflow="momentum", blades=4, elements=20, ac_offset=0.0, cm0=0.0, twist_tip=None):
+def _aero(theta, cd0=CD0, inflow="momentum", blades=4, elements=20, ac_offset=0.0, cm0=0.0, twist_tip=None,
+          stall=1.5):
+    """Air on the whole blade at pitch ``theta`` (rad).  Linear lift: the
+    stall angle 1.5 rad keeps c_l = a alpha at every angle the blade sees
+    (the small-angle theory of the references has no stall; with the
+    default 0.25 rad the stalled root, r < 0.6 m, adds 0.6 % thrust)."""
     tw_tip = theta if twist_tip is None else twist_tip
     return Aerodynamics(RHO, (AeroBeam("blade", (0.0, R), (CHORD, CHORD), (theta, tw_tip), (ac_offset, ac_offset),
-                                       Airfoil(SLOPE, 0.0, cd0, cm0)),), inflow=inflow, blades=blades)
+                                       Airfoil(SLOPE, 0.0, cd0, cm0, stall)),), inflow=inflow, blades=blades)
 
 
 def _clamped_blade(aero, elements=20, **section):
@@ -204,3 +209,115 @@ def test_hinged_blade_flap_damping_from_a_free_decay():
     delta = 2 * np.mean(np.log(np.array(peaks[:-1]) / np.array(peaks[1:])))
     zeta = delta / math.sqrt(4 * math.pi ** 2 + delta ** 2)
     assert zeta == pytest.approx(_lock_number() / 16, rel=3e-2)
+
+
+# ----------------------------------------------------------------- model files, CLI
+HOVER_YAML = f"""
+name: hover_blade
+rotor: {{rotor_speed: {OMEGA}, blades: 4}}
+beams:
+  - name: blade
+    geometry: {{keypoints: [[0.0, 0.0, 0.0], [{R}, 0.0, 0.0]], elements: 20}}
+    section: {{EA: 1.0e12, GJ: 1.0e9, EI_flap: 1.0e9, EI_lag: 1.0e9, mass_per_length: {MASS}}}
+    start: clamped
+aerodynamics:
+  air_density: {RHO}
+  beams:
+    - beam: blade
+      stations: [{{s: 0.0, chord: {CHORD}, twist: 0.13962634015954636}}, {{s: {R}, chord: {CHORD},
+                  twist: 0.13962634015954636}}]
+      airfoil: {{lift_slope: {SLOPE}, drag_coefficient: {CD0}, stall_angle: 1.5}}
+"""
+
+
+def test_model_file_aerodynamics_match_the_api(tmp_path, hover):
+    """The `aerodynamics:` block of a model file builds the same model as
+    the Python API (`blades` defaults to `rotor.blades`): the same thrust,
+    torque and inflow to 1e-10."""
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    p = tmp_path / "hover.yaml"
+    p.write_text(HOVER_YAML)
+    system, inputs, options = build_system(load_config(p))
+    assert system.aerodynamics.blades == 4 and system.inflow_col >= 0
+    sol = solve_static(system, inputs, options)
+    ref = hover[3]
+    got = sol.aero
+    for k in ("thrust", "torque", "induced_velocity"):
+        assert getattr(got, k) == pytest.approx(getattr(ref, k), rel=1e-10)
+
+
+@pytest.mark.parametrize("edit,field", [
+    (lambda a: a.update(air_density=0.0), "aerodynamics.air_density"),
+    (lambda a: a.update(inflow="pitt_peters"), "aerodynamics.inflow"),
+    (lambda a: a["beams"][0].update(beam="rotor"), "aerodynamics.beams[0].beam"),
+    (lambda a: a["beams"][0]["stations"][1].update(s=4.0 * R), "aerodynamics.beams[0].stations[1].s"),
+    (lambda a: a["beams"][0]["stations"][1].update(s=0.0), "aerodynamics.beams[0].stations[1].s"),
+    (lambda a: a["beams"][0]["stations"][0].update(chord=-0.1), "aerodynamics.beams[0].stations[0].chord"),
+    (lambda a: a["beams"][0]["stations"][0].update(twist=2.0), "aerodynamics.beams[0].stations[0].twist"),
+    (lambda a: a["beams"][0]["airfoil"].update(lift_slope=-5.0), "aerodynamics.beams[0].airfoil.lift_slope"),
+    (lambda a: a["beams"][0].update(chord=0.3), "aerodynamics.beams[0].chord"),
+])
+def test_bad_aerodynamics_is_one_config_error(tmp_path, edit, field):
+    """Bad `aerodynamics:` entries give one ConfigError line naming the file
+    and the field."""
+    import yaml
+    from bearingless_ros.configuration.model_config import ConfigError, build_system, load_config
+    d = yaml.safe_load(HOVER_YAML)
+    edit(d["aerodynamics"])
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(ConfigError) as err:
+        build_system(load_config(p))
+    assert field in str(err.value) and "bad.yaml" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_cli_static_reports_the_aerodynamics(tmp_path):
+    """`static` on the shipped BO-105 (representative air block, 425 RPM)
+    prints thrust, torque, power and inflow and writes them to the JSON: a
+    positive thrust and power, the rotor's four times the blade's, and the
+    momentum balance T = 2 rho A v_i^2 of hover (1e-6)."""
+    import json
+    import subprocess
+    import sys
+    from conftest import ROOT
+    out = tmp_path / "s.json"
+    proc = subprocess.run([sys.executable, "-m", "bearingless_ros", "static", "config/bo105_bmr.yaml",
+                           "--rotor-speed", "44.506", "--json", str(out)], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    assert "aerodynamics (one blade): thrust" in proc.stdout
+    a = json.loads(out.read_text())["aerodynamics"]
+    assert a["thrust"] > 1e3 and a["power"] > 0 and a["rotor_thrust"] == pytest.approx(4 * a["thrust"])
+    area = math.pi * 4.912 ** 2
+    vi = a["induced_velocity"]
+    assert a["rotor_thrust"] == pytest.approx(2 * 1.225 * area * vi * math.sqrt(vi ** 2 + 1e-4), rel=1e-6)
+
+
+def test_lift_curve_is_linear_to_stall_and_continuous_all_round():
+    """The default lift curve: c_l = a (alpha - alpha_0) up to the stall
+    angle (exact), zero at +-90 deg, the reversed airfoil's slope a near 180
+    deg, and continuous all round (largest jump between samples 1e-4 rad
+    apart below 1e-3), its derivative the slope of each piece (central
+    differences, 1e-6)."""
+    from bearingless_ros.mechanics.aerodynamics import lift_coefficient
+    a, stall = 5.73, 0.25
+    for b in (-0.2, 0.0, 0.1, 0.25):
+        assert lift_coefficient(b, a, stall)[0] == pytest.approx(a * b, abs=1e-15)
+    assert abs(lift_coefficient(math.pi / 2, a, stall)[0]) < 1e-12
+    assert lift_coefficient(math.pi - 0.1, a, stall)[0] == pytest.approx(-0.1 * a, rel=1e-12)
+    beta = np.arange(-2 * math.pi, 2 * math.pi, 1e-4)
+    cl = np.array([lift_coefficient(b, a, stall)[0] for b in beta])
+    assert np.abs(np.diff(cl)).max() < 1e-3
+    for b in (0.1, 0.5, 1.2, 2.0, 3.0, -0.7, -2.5):
+        fd = (lift_coefficient(b + 1e-6, a, stall)[0] - lift_coefficient(b - 1e-6, a, stall)[0]) / 2e-6
+        assert lift_coefficient(b, a, stall)[1] == pytest.approx(fd, rel=1e-6)
+
+
+def test_extending_file_can_switch_the_air_off(tmp_path):
+    """`aerodynamics: {enabled: false}` in a file that extends one with air
+    builds the model without it (no inflow unknown)."""
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    (tmp_path / "hover.yaml").write_text(HOVER_YAML)
+    p = tmp_path / "off.yaml"
+    p.write_text("extends: hover.yaml\naerodynamics: {enabled: false}\n")
+    system, _, _ = build_system(load_config(p))
+    assert system.aerodynamics is None and system.inflow_col == -1

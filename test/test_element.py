@@ -39,7 +39,7 @@ def _eval(x, xd, args, jac=False):
                       args["m_follower"], args["first_mass_moment"], args["R0"], args["omega"],
                       args["gravity"], args.get("load_factor", 0.7), jac, res, J, Jd,
                       args.get("damping", np.zeros((n, 6))), args.get("alpha", np.zeros(3)),
-                      args.get("aero_sec", np.zeros((n, 8))), args.get("air_w", np.zeros(4)),
+                      args.get("aero_sec", np.zeros((n, 9))), args.get("air_w", np.zeros(4)),
                       np.zeros((n, 25)))
     return res, J, Jd
 
@@ -130,7 +130,7 @@ def _aero_case(rng):
     air velocity (the state's random V, Omega make every angle of attack)."""
     x, xd, args = _random_case(rng)
     n = x.shape[0]
-    sec = np.zeros((n, 8))
+    sec = np.zeros((n, 9))
     sec[:, 0] = 1.0
     sec[0, 0] = 0.0                                     # one element without air (the skipped path)
     sec[:, 1] = rng.uniform(0.1, 0.5, n)                # chord m
@@ -140,6 +140,7 @@ def _aero_case(rng):
     sec[:, 5] = rng.uniform(-0.05, 0.05, n)             # alpha_0 rad
     sec[:, 6] = rng.uniform(0.005, 0.02, n)             # c_d0
     sec[:, 7] = rng.uniform(-0.02, 0.02, n)             # c_m0
+    sec[:, 8] = 0.25                                    # stall angle rad
     args["aero_sec"] = sec
     args["air_w"] = np.array([1.2, *rng.normal(scale=2.0, size=3)])
     return x, xd, args

@@ -29,6 +29,7 @@ good state.
 """
 from __future__ import annotations
 
+import math
 import weakref
 
 from dataclasses import dataclass, field, replace
@@ -240,6 +241,7 @@ class Integrator:
         self.q_ref = system.full_chart(q_ref).copy()
         self.recentrings = 0
         self.inputs = replace(inputs, load_factor=1.0)
+        self._freestream = self.inputs     # its hub velocity is the air's freestream (built-in aerodynamics)
         self._azimuth = np.array([float(inputs.azimuth)])    # azimuth (rad), integrated from the speed
         self._hub_support = False          # Jacobian support for hub body rates (sticky once used)
         self._cache = FactorCache()
@@ -346,11 +348,43 @@ class Integrator:
         own, and its body acceleration neither: class docstring)."""
         if inputs is None:
             return self.run(dt, 1, None, loads)
+        if self.system.has_aerodynamics:
+            self.set_freestream(inputs)
         hub = None
         if inputs.has_hub_motion or self.inputs.has_hub_motion:
             hub = np.array([[inputs.body_rate, inputs.hub_acceleration]], dtype=float)
         return self.run(dt, 1, np.array([float(inputs.rotor_speed)]), loads,
                         controls=inputs.pitch_controls.reshape(1, 3), hub_motion=hub)
+
+    def set_freestream(self, inputs: Inputs) -> None:
+        """The air's freestream for the next steps: minus the hub velocity of
+        ``inputs`` (frame a at ``inputs.azimuth``, held in the shaft frame
+        and turned with the integrated azimuth; built-in aerodynamics only,
+        mechanics/aerodynamics.py).  It is held, not ramped, over a step."""
+        self._freestream = replace(inputs, load_factor=1.0)
+        if getattr(self, "_air", None) is not None:
+            self.system.set_air(self._freestream, self._air)
+
+    @property
+    def air_inputs(self) -> Inputs:
+        """``inputs`` with the air's freestream (``set_freestream``) as the hub
+        velocity, in frame a at the current azimuth."""
+        fs = self._freestream
+        if not any(fs.hub_velocity):
+            return self.inputs
+        c, s = math.cos(fs.azimuth), math.sin(fs.azimuth)
+        vx, vy, vz = fs.hub_velocity
+        shaft = (c * vx - s * vy, s * vx + c * vy)          # frame a at the freestream's azimuth -> shaft
+        c, s = math.cos(self.inputs.azimuth), math.sin(self.inputs.azimuth)
+        return replace(self.inputs, hub_velocity=(c * shaft[0] + s * shaft[1], c * shaft[1] - s * shaft[0], vz))
+
+    def aero_state(self):
+        """The built-in aerodynamics at the current state and rates
+        (``StructuralSystem.aero_state``: thrust, torque, power, inflow) with
+        the freestream of ``set_freestream``; None without aerodynamics."""
+        if not self.system.has_aerodynamics:
+            return None
+        return self.system.aero_state(self.x, self.xdot, self.air_inputs, self.q_ref)
 
     def run(self, dt: float, n_steps: int, rotor_speeds=None, loads=None, load_values=None,
             controls=None, hub_motion=None) -> StepReport:
@@ -470,6 +504,12 @@ class Integrator:
             self._dead_w = np.zeros(sys_.n)
             self._fol_w = np.zeros((len(sys_._fol_idx), 6))
             self._P = P[:18] + (self._dead_w,) + P[19:23] + (self._fol_w,) + P[24:]
+            if sys_.has_aerodynamics:
+                # the integrator's own freestream (its start inputs' hub velocity, shaft frame): the
+                # system's residual() calls (results, snapshots) write the system's copy
+                k = len(P) + sys_.PACKED_AIR_SLOT
+                self._air = sys_.set_air(self._freestream, sys_.packed[k].copy())
+                self._P = self._P[:k] + (self._air,) + self._P[k + 1:]
             self._dead_idx, self._dead_rows = sys_._dead_idx, sys_._dead_rows
             self._fol_idx = sys_._fol_idx
             self._P_key = (self._targets, sys_.pattern_version)

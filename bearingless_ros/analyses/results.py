@@ -251,8 +251,9 @@ def applied_point_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarr
     """External loads per beam point (N+1, 6) = (force, moment) in frame a.
 
     Point loads (dead, and follower turned with the section) plus the
-    distributed loads and gravity lumped half to each element end exactly as
-    the element equations lump them (formulation F1: fbar, mbar); a hub
+    distributed loads, gravity and the built-in air loads (at zero rates)
+    lumped half to each element end exactly as the element equations lump
+    them (formulation F1: fbar, mbar); a hub
     acceleration ``a`` (``inputs.hub_acceleration``) counts as the gravity
     ``-a`` it is (element.py "Hub motion").
     """
@@ -281,6 +282,14 @@ def applied_point_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarr
             out[lay.beam.name][i, 3:6] += m
             out[lay.beam.name][i + 1, 0:3] += f
             out[lay.beam.name][i + 1, 3:6] += m
+    air = system.aero_state(x, None, inputs, q_ref)        # built-in air loads (at rest: no rates), half per end
+    if air is not None:
+        for e, f, m in zip(air.elements, air.force, air.moment):
+            lay = next(lay for lay in system.layouts if lay.elem_slice.start <= e < lay.elem_slice.stop)
+            i = e - lay.elem_slice.start
+            for j in (i, i + 1):
+                out[lay.beam.name][j, 0:3] += 0.5 * f
+                out[lay.beam.name][j, 3:6] += 0.5 * m
     return out
 
 
@@ -337,7 +346,9 @@ class Probe:
     ``hub/<beam>/{fx,..,mz}`` (hub reaction on the beam), and for models
     with them ``hinge/<name>/angle`` (rad, ``StructuralSystem.hinge_states``)
     and ``pitch_link/<name>/{tension,command}`` (N; rad, the commanded pitch
-    at the blade's azimuth), which need the rates and inputs (``sample``).
+    at the blade's azimuth), which need the rates and inputs (``sample``),
+    and with built-in aerodynamics ``aero/{thrust,torque,power,induced_velocity}``
+    (N, N m, W, m/s; one blade, ``StructuralSystem.aero_state``).
     """
 
     def __init__(self, system: StructuralSystem) -> None:
@@ -364,6 +375,8 @@ class Probe:
         names += [f"hub/{j.slave.beam}/{k}" for _, j in self._hub for k in comps]
         names += [f"hinge/{h.name}/angle" for h in system.hinges]
         names += [f"pitch_link/{p.name}/{k}" for p in system.pitch_links for k in ("tension", "command")]
+        if system.has_aerodynamics:
+            names += [f"aero/{k}" for k in ("thrust", "torque", "power", "induced_velocity")]
         self.names = names
 
     def sample(self, x: np.ndarray, xdot: np.ndarray | None = None, inputs: Inputs | None = None,
@@ -394,4 +407,7 @@ class Probe:
         if sys_.pitch_links:
             st = sys_.pitch_link_states(x, xdot, inputs, q_ref)
             out.append(np.array([v for s in st.values() for v in (s["tension"], s["pitch_command"])]))
+        if sys_.has_aerodynamics:
+            air = sys_.aero_state(x, xdot, inputs, q_ref)
+            out.append(np.array([air.thrust, air.torque, air.power, air.induced_velocity]))
         return np.concatenate(out) if out else np.zeros(0)

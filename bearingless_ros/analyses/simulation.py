@@ -69,12 +69,15 @@ class TimeHistory:
 
 
 _UNITS = {"time": "s", "rotor_speed": "rad/s", "tip": "m", "fx..fz": "N", "mx..mz": "N m", "hinge angle": "rad",
-          "pitch_link tension": "N", "pitch_link command": "rad"}
+          "pitch_link tension": "N", "pitch_link command": "rad", "aero thrust": "N", "aero torque": "N m",
+          "aero power": "W", "aero induced_velocity": "m/s"}
 
 
 def _csv_name(name: str) -> str:
     last = name.rsplit("/", 1)[1]
-    if name.startswith("tip/"):
+    if name.startswith("aero/"):
+        unit = {"thrust": "N", "torque": "N_m", "power": "W", "induced_velocity": "m_per_s"}[last]
+    elif name.startswith("tip/"):
         unit = "m"
     elif last in ("angle", "command"):
         unit = "rad"
@@ -103,7 +106,7 @@ def simulate(system: StructuralSystem, scenario: Scenario, duration: float, dt: 
                                    options, static_options)
     probe = Probe(system)
     times, speeds, iters, vals = [0.0], [integ.inputs.rotor_speed], [0], [
-        probe.sample(integ.x, integ.xdot, integ.inputs, integ.q_ref)]
+        probe.sample(integ.x, integ.xdot, integ.air_inputs, integ.q_ref)]
     wall = 0.0
     if observe is not None:
         observe(integ)
@@ -117,7 +120,7 @@ def simulate(system: StructuralSystem, scenario: Scenario, duration: float, dt: 
                 times.append(integ.t)
                 speeds.append(integ.inputs.rotor_speed)
                 iters.append(rep.iterations)
-                vals.append(probe.sample(integ.x, integ.xdot, integ.inputs, integ.q_ref))
+                vals.append(probe.sample(integ.x, integ.xdot, integ.air_inputs, integ.q_ref))
             if progress is not None:
                 progress(integ.t, rep)
             if observe is not None:

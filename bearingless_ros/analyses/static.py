@@ -126,12 +126,19 @@ class StaticSolution:
         """Per cantilevered beam: reaction of the hub on the beam root."""
         return hub_reactions(self.system, self.x, self.q_ref)
 
+    @property
+    def aero(self):
+        """The built-in aerodynamics at this state (``AeroState``: thrust,
+        torque, power, inflow); None without aerodynamics."""
+        return self.system.aero_state(self.x, None, self.inputs, self.q_ref)
+
     def to_dict(self) -> dict:
         """The solution as plain JSON-ready data (``static --json``): the
         report, operating point (with the pitch controls, rad), units,
         per-beam arrays, clevis loads, hub reactions, every joint's load,
-        hinge states and pitch-link states (arrays as lists)."""
+        hinge states, pitch-link states and the aerodynamics (arrays as lists)."""
         rep = self.report
+        air = self.aero
         return {
             "converged": rep.converged,
             "iterations": rep.iterations,
@@ -156,6 +163,8 @@ class StaticSolution:
             "pitch_links": {name: {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in st.items()}
                             for name, st in self.system.pitch_link_states(self.x, inputs=self.inputs,
                                                                           q_ref=self.q_ref).items()},
+            "aerodynamics": None if air is None else {
+                **air.to_dict(), "units": {"thrust": "N", "torque": "N m", "power": "W", "induced_velocity": "m/s"}},
         }
 
 

@@ -18,6 +18,7 @@ import yaml
 
 from ..analyses.newton import NewtonOptions
 from ..analyses.static import StaticOptions
+from ..mechanics.aerodynamics import AeroBeam, Aerodynamics, Airfoil
 from ..mechanics.beam import Beam, DistributedLoad, PointLoad
 from ..mechanics.connections import Clevis, Damper, Hinge, Joint, PitchLink, PointRef, Snubber
 from ..mechanics.geometry import Arc, Polyline
@@ -488,6 +489,90 @@ PITCH_LINK = Record(
 )
 
 
+AERO_STATION = Record(
+    title="aerodynamic station",
+    fields={
+        "s": Number(doc="arc length of the station from the beam start", unit="m", minimum=0.0, maximum=MAX_LENGTH),
+        "chord": _pos("chord c", "m", maximum=MAX_LENGTH),
+        "twist": Number(doc="aerodynamic pitch of the chord, nose up positive (built-in twist plus any fixed "
+                            "pitch), added to the deformed section's own pitch; the shipped BO-105 files use "
+                            "-8 deg of linear twist = -0.13963 rad", unit="rad", default=0.0,
+                        minimum=-0.5 * math.pi, maximum=0.5 * math.pi),
+        "ac_offset": Number(doc="aerodynamic centre (quarter chord) ahead of the reference line along the chord "
+                                "(towards the leading edge, +e2); the three-quarter chord is c/2 behind it",
+                            unit="m", default=0.0, minimum=-MAX_LENGTH, maximum=MAX_LENGTH),
+    },
+)
+
+AIRFOIL = Record(
+    title="airfoil (linear)",
+    doc="Linear airfoil data: c_l = a (alpha - alpha_0) up to the stall angle (then falling linearly to zero "
+        "at 90 deg; in reverse flow linear again, the airfoil seen from its trailing edge), c_d = c_d0, "
+        "c_m = c_m0.",
+    fields={
+        "lift_slope": Number(doc="lift-curve slope a", unit="1/rad", default=2 * math.pi, minimum=0.0,
+                             maximum=20.0),
+        "alpha_0": Number(doc="zero-lift angle of attack", unit="rad", default=0.0, minimum=-0.5, maximum=0.5),
+        "drag_coefficient": Number(doc="profile drag coefficient c_d0", default=0.0, minimum=0.0, maximum=2.0),
+        "moment_coefficient": Number(doc="pitching-moment coefficient c_m0 about the aerodynamic centre, nose up "
+                                         "positive", default=0.0, minimum=-1.0, maximum=1.0),
+        "stall_angle": Number(doc="angle of attack (from alpha_0) up to which the lift is linear; beyond it c_l "
+                                  "falls linearly to zero at 90 deg (and on, continuously, to the reversed airfoil's "
+                                  "linear range in reverse flow)", unit="rad", default=0.25, minimum=0.02,
+                              maximum=1.5),
+    },
+)
+
+
+def _check_aero_beam(b: dict) -> None:
+    s = [st["s"] for st in b["stations"]]
+    for i in range(1, len(s)):
+        if s[i] <= s[i - 1]:
+            raise ValueError(f"stations[{i}].s", f"stations must have increasing s (got {s[i]:g} after {s[i - 1]:g})")
+
+
+AERO_BEAM = Record(
+    title="aerodynamic beam",
+    doc="Air loads act on the elements of `beam` whose centre lies between the first and the last station "
+        "(a root cut-out is where the stations start; one station: the whole beam, uniform); chord, twist and aerodynamic-centre offset are "
+        "interpolated linearly in s at the element centres. The section's leading edge is along +e2 of the "
+        "section frame (a blade along hub x spinning with positive rotor speed).",
+    fields={
+        "beam": Text(doc="beam name", pattern=NAME),
+        "stations": ListOf(doc="stations along the beam", item=AERO_STATION, min_items=1),
+        "airfoil": AIRFOIL,
+    },
+    check=_check_aero_beam,
+)
+
+AERODYNAMICS = Record(
+    title="built-in aerodynamics (quasi-steady blade elements and inflow)",
+    doc="Off unless given. Quasi-steady blade-element (strip) theory on the aerodynamic beams: the air "
+        "velocity at the three-quarter chord from the section's motion, the freestream (minus the hub "
+        "velocity) and the inflow; lift, drag and moment per length as follower loads, solved with the "
+        "structure (exact Jacobian: aerodynamic stiffness and damping are in every analysis). Inflow "
+        "`momentum`: uniform momentum inflow (Glauert, forward flight from the hub velocity) with the "
+        "rotor's thrust (`rotor.blades` times this blade's), one extra unknown; `none`: freestream only.",
+    default=None,
+    fields={
+        "enabled": Flag(doc="false switches the block off (e.g. in a file that `extends` one with air)",
+                        default=True),
+        "air_density": _pos("air density rho", "kg/m^3", maximum=100.0),
+        "inflow": Text(doc="inflow model", choices=("momentum", "none"), default="momentum"),
+        "blades": Number(doc="number of blades whose thrust the momentum inflow carries (a one-blade model of an "
+                             "N-bladed rotor gives N); default `rotor.blades`", integer=True, minimum=1,
+                         maximum=MAX_BLADES, default=None),
+        "radius": Number(doc="rotor radius R of the inflow's disc area and of the coefficients; default the "
+                             "largest distance of an aerodynamic beam's point from hub z", unit="m", default=None,
+                         minimum=0.0, exclusive_minimum=True, maximum=MAX_LENGTH),
+        "inflow_epsilon": Number(doc="small velocity that keeps the inflow equation regular at zero thrust "
+                                     "(T = 2 rho A v_i sqrt(V_xy^2 + (V_z + v_i)^2 + eps^2))", unit="m/s",
+                                 default=0.01, minimum=0.0, exclusive_minimum=True, maximum=10.0),
+        "beams": ListOf(doc="the aerodynamic beams (the blade; optionally others)", item=AERO_BEAM, min_items=1),
+    },
+)
+
+
 def _check_model(m: dict) -> None:
     names = [b["name"] for b in m["beams"]]
     for i, n in enumerate(names):
@@ -515,6 +600,7 @@ MODEL_SCHEMA = Record(
         "dampers": ListOf(doc="axial spring-dampers (lag dampers)", item=DAMPER, default=[]),
         "hinges": ListOf(doc="hinges (one free rotation, optional spring and damper)", item=HINGE, default=[]),
         "pitch_links": ListOf(doc="pitch links to the swashplate (pitch control)", item=PITCH_LINK, default=[]),
+        "aerodynamics": AERODYNAMICS,
         "solver": SOLVER,
     },
     check=_check_model,
@@ -831,6 +917,29 @@ def _check_supported(beams, joints, snubbers, file: str) -> None:
                                                   "prescribed end, or connect it to a supported beam")
 
 
+def _aerodynamics(a: dict, by_name: dict, blades: int, file: str) -> Aerodynamics:
+    """The ``aerodynamics:`` block as ``mechanics.aerodynamics.Aerodynamics``."""
+    beams = []
+    for k, ab in enumerate(a["beams"]):
+        path = f"aerodynamics.beams[{k}]"
+        if ab["beam"] not in by_name:
+            raise ConfigError(file, f"{path}.beam", f"unknown beam {ab['beam']!r} (beams: {', '.join(by_name)})")
+        if ab["beam"] in [b.beam for b in beams]:
+            raise ConfigError(file, f"{path}.beam", f"beam {ab['beam']!r} is listed twice")
+        st = ab["stations"]
+        length = by_name[ab["beam"]].length
+        if st[-1]["s"] > length * (1 + 1e-9):
+            raise ConfigError(file, f"{path}.stations[{len(st) - 1}].s",
+                              f"must be <= the beam's length {length:g} m, got {st[-1]['s']:g}")
+        af = ab["airfoil"]
+        beams.append(AeroBeam(ab["beam"], tuple(x["s"] for x in st), tuple(x["chord"] for x in st),
+                              tuple(x["twist"] for x in st), tuple(x["ac_offset"] for x in st),
+                              Airfoil(af["lift_slope"], af["alpha_0"], af["drag_coefficient"],
+                                      af["moment_coefficient"], af["stall_angle"])))
+    return Aerodynamics(a["air_density"], tuple(beams), inflow=a["inflow"], blades=int(blades), radius=a["radius"],
+                        inflow_epsilon=a["inflow_epsilon"])
+
+
 def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticOptions]:
     """The structural system, its operating inputs and static solver options."""
     d, file = config.data, config.path
@@ -948,10 +1057,12 @@ def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticO
                                                           "swashplate moves its lower end along hub z")
         links.append(PitchLink(pl["name"], horn, np.array(pl["horn_arm"], dtype=float), xb, pl["stiffness"],
                                pl["damping"], ep / np.linalg.norm(ep)))
+    aero = None if d["aerodynamics"] is None or not d["aerodynamics"]["enabled"] else _aerodynamics(
+        d["aerodynamics"], by_name, d["aerodynamics"]["blades"] or d["rotor"]["blades"], file)
     try:
         system = StructuralSystem(beams, joints, snubbers, loads, gravity=d["rotor"]["gravity"],
                                   name=d["name"], clevises=clevises, dampers=dampers, hinges=hinges,
-                                  pitch_links=links)
+                                  pitch_links=links, aerodynamics=aero)
     except ValueError as exc:
         raise ConfigError(file, "", str(exc)) from None
     sv = d["solver"]

@@ -14,14 +14,18 @@ spinning with Omega > 0 about hub z)::
                                     the reference line along d)
     W = A^T w - (V + Omega x r_34)  air velocity relative to the 3/4-chord point (B)
     W_t = W . d,  W_n = W . n,  U^2 = W_t^2 + W_n^2   (the spanwise part is left out)
-    alpha = atan2(W_n, -W_t) (taken into [-pi/2, pi/2]),  c_l = a (alpha - alpha_0),  c_d = c_d0,  c_m = c_m0
+    alpha = atan2(W_n, -W_t),  c_l = c_l(alpha - alpha_0),  c_d = c_d0,  c_m = c_m0
     f_B = (rho c / 2) U [c_l (W_n d - W_t n) + c_d (W_t d + W_n n)]     lift normal to W, drag along it
     m_B = ((rho c^2 / 2) U^2 c_m + x_ac f_n) e1                          about the reference line
 
-(in reverse flow, ``W_t > 0``, the angle is that of the airfoil seen from its
-trailing edge, so the lift changes sign as for a reversed airfoil; the
-linear lift jumps where the flow is exactly sideways, ``W_t = 0``, at the
-edge of the reverse-flow region), with ``V, Omega`` the section's velocity and angular velocity from the
+with the lift curve (``lift_coefficient``) linear, ``c_l = a beta`` (``beta =
+alpha - alpha_0`` in (-pi, pi]), up to the stall angle ``beta_s``, then falling
+linearly to zero at 90 deg and on to ``-a beta_s`` at ``pi - beta_s``, and
+linear again, ``a (beta -/+ pi)``, in reverse flow (the airfoil seen from its
+trailing edge): continuous all round, so that a blade at rest or in reverse
+flow, whose sections see the air from any side, keeps a continuous residual
+(a lift curve linear all round would jump where the flow is sideways).  With
+``V, Omega`` the section's velocity and angular velocity from the
 solution (element.py: ``V = A^T (omega x (r + u) + u_dot)``, ``Omega = A^T
 omega + C^abT Q theta_dot``) and ``w`` the uniform air velocity in frame a
 (freestream ``-v_O`` minus the induced velocity ``v_i`` along hub z).  The
@@ -34,15 +38,18 @@ in the one Jacobian.
 
 Inflow (``inflow_equation``).  Uniform momentum inflow with Glauert's
 forward-flight form, one extra unknown ``v_i`` (m/s, along -hub z through
-the disc) with its own residual row::
+the disc) with its own residual row, the momentum balance
+``N_b T_blade = 2 rho pi R^2 v_i V'`` divided by ``2 rho pi R^2 V'``::
 
-    r_inflow = K v_i sqrt(V_xy^2 + (V_z + v_i)^2 + eps^2) - T_blade,   K = 2 rho pi R^2 / N_b
+    r_inflow = v_i - T_blade / (K S),   K = 2 rho pi R^2 / N_b,
+    S = sqrt(V_xy^2 + (V_z + v_i)^2 + eps^2)
 
-(``T = 2 rho A v_i V'``, i.e. ``C_T = 2 lambda_i sqrt(mu^2 + lambda^2)``;
-``V_xy, V_z`` the hub velocity's in-plane and axial parts, the rotor's thrust
-``N_b`` times this blade's).  ``eps`` (a small velocity, default 0.01 m/s)
-keeps the row regular at zero thrust (at rest ``v_i = 0`` is a double root
-without it); it changes a hover inflow of a few m/s by ~1e-5 relatively.
+(``C_T = 2 lambda_i sqrt(mu^2 + lambda^2)``; ``V_xy, V_z`` the hub velocity's
+in-plane and axial parts, the rotor's thrust ``N_b`` times this blade's).
+Written so, the row stays well conditioned at zero thrust (d r/d v_i = 1
+at rest, about 2 in hover), where the product form ``K v_i S - T`` has a
+double root; ``eps`` (a small velocity, default 0.01 m/s) keeps ``S > 0``
+at rest and changes a hover inflow of a few m/s by ~1e-6 relatively.
 Everything here is compiled; ``Aerodynamics`` (plain data) describes the
 model-file block.
 """
@@ -57,8 +64,9 @@ from numba import njit
 __all__ = ["Airfoil", "AeroBeam", "Aerodynamics", "section_airloads", "inflow_equation",
            "AERO_SECTION_N", "AIR_N", "AERO_OUT_N", "element_aero_sections"]
 
-# per-element section data: on, chord m, twist rad, x_ac m, lift slope 1/rad, alpha_0 rad, c_d0, c_m0
-AERO_SECTION_N = 8
+# per-element section data: on, chord m, twist rad, x_ac m, lift slope 1/rad, alpha_0 rad, c_d0, c_m0,
+# stall angle rad
+AERO_SECTION_N = 9
 # air parameters: rho, hub velocity (shaft frame, 3) m/s, inflow column (-1: none), K = 2 rho A / N_b,
 # eps^2 (m^2/s^2), aerodynamics on (1/0)
 AIR_N = 8
@@ -72,12 +80,15 @@ class Airfoil:
     """Linear airfoil data: lift-curve slope ``lift_slope`` (1/rad),
     zero-lift angle ``alpha_0`` (rad), drag ``drag_coefficient`` (c_d0) and
     pitching-moment ``moment_coefficient`` (c_m0, about the aerodynamic
-    centre, nose up positive)."""
+    centre, nose up positive); the lift is linear up to ``stall_angle``
+    (rad, of ``alpha - alpha_0``) and falls linearly to zero at 90 deg
+    beyond it (``lift_coefficient``)."""
 
     lift_slope: float = 2 * math.pi
     alpha_0: float = 0.0
     drag_coefficient: float = 0.0
     moment_coefficient: float = 0.0
+    stall_angle: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -139,13 +150,30 @@ def element_aero_sections(aero: Aerodynamics, beams) -> tuple[np.ndarray, float]
             out[:, 0] = on
             for col, vals in ((1, ab.chord), (2, ab.twist), (3, ab.ac_offset)):
                 out[:, col] = np.interp(sc, s, np.asarray(vals, dtype=float))
-            out[:, 4:8] = (af.lift_slope, af.alpha_0, af.drag_coefficient, af.moment_coefficient)
+            out[:, 4:9] = (af.lift_slope, af.alpha_0, af.drag_coefficient, af.moment_coefficient, af.stall_angle)
             out[~on] = 0.0
             if on.any():
                 r_max = max(r_max, float(np.hypot(b.mesh.x_points[:, 0], b.mesh.x_points[:, 1]).max()))
         rows.append(out)
     radius = aero.radius if aero.radius is not None else r_max
     return np.ascontiguousarray(np.concatenate(rows)), float(radius)
+
+
+@njit(cache=True, inline="always")
+def lift_coefficient(beta, slope, stall):
+    """``(c_l, d c_l / d beta)`` at ``beta = alpha - alpha_0`` (rad, any
+    value): linear up to the stall angle, a linear fall through zero at
+    +-90 deg to the reversed airfoil's linear range near +-180 deg (module
+    docstring)."""
+    b = math.atan2(math.sin(beta), math.cos(beta))          # into (-pi, pi]
+    sg = 1.0 if b >= 0.0 else -1.0
+    m = abs(b)
+    if m <= stall:
+        return slope * b, slope
+    if m >= math.pi - stall:
+        return slope * (b - sg * math.pi), slope
+    k = -2.0 * slope * stall / (math.pi - 2.0 * stall)
+    return sg * (slope * stall + k * (m - stall)), k
 
 
 @njit(cache=True, inline="always")
@@ -159,7 +187,6 @@ def section_airloads(W, sec, rho, fB, mB, dfW, dmW):
     ct = math.cos(sec[2])
     st = math.sin(sec[2])
     xac = sec[3]
-    slope = sec[4]
     cd = sec[6]
     cm = sec[7]
     wt = W[1] * ct + W[2] * st
@@ -174,12 +201,7 @@ def section_airloads(W, sec, rho, fB, mB, dfW, dmW):
     if u2 <= 1e-24:
         return
     u = math.sqrt(u2)
-    al = math.atan2(wn, -wt)
-    if al > 0.5 * math.pi:               # reverse flow: the airfoil seen from its trailing edge
-        al -= math.pi
-    elif al < -0.5 * math.pi:
-        al += math.pi
-    cl = slope * (al - sec[5])
+    cl, slope = lift_coefficient(math.atan2(wn, -wt) - sec[5], sec[4], sec[8])
     k = 0.5 * rho * chord
     pd = cl * wn + cd * wt
     pn = -cl * wt + cd * wn
@@ -239,8 +261,8 @@ def inflow_equation(x, air, vi, aero_out, aero_elems, elem_cols, r, vx, vxd, k, 
     Jacobian, and the induced velocity's column in the aerodynamic elements'
     force and moment rows.  Pattern order: per aerodynamic element its 12
     rows (f_u^s, f_psi^s, f_u^e, f_psi^e) x v_i; then the inflow row x each
-    element's (u, theta) (and their rates); then the inflow row x v_i.  ``aero_out`` holds the
-    element kernel's outputs (``AERO_OUT_N``)."""
+    element's (u, theta) (and their rates); then the inflow row x v_i.
+    ``aero_out`` holds the element kernel's outputs (``AERO_OUT_N``)."""
     K = air[5]
     eps2 = air[6]
     vxy2 = air[1] * air[1] + air[2] * air[2]
@@ -253,7 +275,8 @@ def inflow_equation(x, air, vi, aero_out, aero_elems, elem_cols, r, vx, vxd, k, 
         e = aero_elems[m]
         thrust += aero_out[e, 2]
         dT_dvi -= aero_out[e, 18]
-    r[row] += K * vi * S - thrust
+    inv = 1.0 / (K * S)
+    r[row] += vi - thrust * inv
     if want:
         for m in range(ne):
             e = aero_elems[m]
@@ -269,14 +292,14 @@ def inflow_equation(x, air, vi, aero_out, aero_elems, elem_cols, r, vx, vxd, k, 
         for m in range(ne):
             e = aero_elems[m]
             for j in range(3):                  # u_j: d/du at 9 + j, d/du_dot at 12 + j
-                vx[k] = -aero_out[e, 9 + j]
-                vxd[k] = -aero_out[e, 12 + j]
+                vx[k] = -aero_out[e, 9 + j] * inv
+                vxd[k] = -aero_out[e, 12 + j] * inv
                 k += 1
             for j in range(3):                  # theta_j: d/dtheta at 6 + j, d/dtheta_dot at 15 + j
-                vx[k] = -aero_out[e, 6 + j]
-                vxd[k] = -aero_out[e, 15 + j]
+                vx[k] = -aero_out[e, 6 + j] * inv
+                vxd[k] = -aero_out[e, 15 + j] * inv
                 k += 1
-        vx[k] = K * (S + vi * vz / S) - dT_dvi
+        vx[k] = 1.0 + thrust * inv * vz / (S * S) - dT_dvi * inv
         vxd[k] = 0.0
         k += 1
     return k

@@ -57,7 +57,7 @@ import scipy.sparse as sp
 
 from . import assembly as asm
 from . import element as el
-from .aerodynamics import AERO_OUT_N, AIR_N, Aerodynamics, element_aero_sections
+from .aerodynamics import AERO_OUT_N, AERO_SECTION_N, AIR_N, Aerodynamics, element_aero_sections
 from .beam import Beam, PointLoad
 from .connections import (PITCH_LINK_WORK, Clevis, Damper, Hinge, Joint, PitchLink, PointRef, Snubber,
                           damper_equations,
@@ -80,7 +80,7 @@ __all__ = ["Inputs", "StructuralSystem", "BeamLayout", "AeroState"]
 
 
 _ZERO3 = (0.0, 0.0, 0.0)
-INFLOW_VELOCITY_SCALE = 10.0     # m/s: column scale of the induced velocity (Newton's scaled variables)
+INFLOW_VELOCITY_SCALE = 10.0     # m/s: scale of the induced velocity and its row (Newton's scaled variables)
 
 
 @dataclass(frozen=True)
@@ -556,7 +556,7 @@ class StructuralSystem:
             row[rows] = 1.0
         if self.inflow_col >= 0:
             col[self.inflow_col] = INFLOW_VELOCITY_SCALE
-            row[self.inflow_row] = Fs
+            row[self.inflow_row] = INFLOW_VELOCITY_SCALE
         self.col_scale = col
         self.row_scale = row
 
@@ -570,7 +570,7 @@ class StructuralSystem:
         self._inflow_rc = np.array([self.inflow_row], dtype=np.int64)
         aero = self.aerodynamics
         if aero is None:
-            self._aero_sec = np.zeros((ne, 8))
+            self._aero_sec = np.zeros((ne, AERO_SECTION_N))
             self._aero_elems = np.zeros(0, dtype=np.int64)
             self.rotor_radius = 0.0
             return
