@@ -41,6 +41,15 @@ def cantilever(beam, tip_force=(0, 0, 0), tip_moment=(0, 0, 0), follower=False, 
     return StructuralSystem([beam], [Joint(f"hub/{beam.name}", PointRef(beam.name, 0))], [], loads)
 
 
+def without_air(cfg):
+    """A loaded model file (``ModelConfig``) with its built-in aerodynamics
+    switched off (``aerodynamics: {enabled: false}``): for tests of other
+    physics whose references predate the shipped files' air blocks."""
+    if cfg.data.get("aerodynamics") is not None:
+        cfg.data["aerodynamics"]["enabled"] = False
+    return cfg
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

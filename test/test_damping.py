@@ -215,6 +215,7 @@ def test_zero_damping_reproduces_the_undamped_model():
 def _bo105_with_lag_damper(tmp_path, c):
     import yaml
     m = {"extends": str(ROOT / "config" / "bo105_bmr.yaml"),
+         "aerodynamics": {"enabled": False},          # the undamped modes the perturbation starts from
          "dampers": [{"name": "lag_damper", "point_a": {"beam": "blade", "at": "start"},
                       "hub_point": [0.6, 0.3, 0.0], "damping": float(c)}]}
     p = tmp_path / f"lag_{c:g}.yaml"

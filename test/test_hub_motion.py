@@ -28,7 +28,9 @@ BO105_SPEED = 44.506
 
 
 def _bo105():
-    system, _, options = br.build_system(br.load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    """The BO-105 without its air block (the references predate it)."""
+    from conftest import without_air
+    system, _, options = br.build_system(without_air(br.load_config(ROOT / "config" / "bo105_bmr.yaml")))
     return system, options
 
 

@@ -121,8 +121,9 @@ def test_rotating_global_balance_from_the_inputs(path, omega):
     w = Omega e_z and A the section frame (mean of the end orientations).
     To 1e-8 of the largest term (the element-centre frame is an
     approximation of order (h kappa)^2 in a term ~1e-3 of the total)."""
+    from conftest import without_air
     cfg = read_yaml(ROOT / path)
-    system, _, options = build_system(load_config(ROOT / path))
+    system, _, options = build_system(without_air(load_config(ROOT / path)))     # the inertial and applied loads
     sol = solve_static(system, Inputs(rotor_speed=omega), options)
     assert sol.report.converged, sol.report.summary()
     beams = sol.beams

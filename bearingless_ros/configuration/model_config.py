@@ -534,7 +534,8 @@ def _check_aero_beam(b: dict) -> None:
 AERO_BEAM = Record(
     title="aerodynamic beam",
     doc="Air loads act on the elements of `beam` whose centre lies between the first and the last station "
-        "(a root cut-out is where the stations start; one station: the whole beam, uniform); chord, twist and aerodynamic-centre offset are "
+        "(a root cut-out is where the stations start; one station: the whole beam, uniform); chord, twist and "
+        "aerodynamic-centre offset are "
         "interpolated linearly in s at the element centres. The section's leading edge is along +e2 of the "
         "section frame (a blade along hub x spinning with positive rotor speed).",
     fields={

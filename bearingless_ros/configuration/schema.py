@@ -140,9 +140,9 @@ class Text(Spec):
         if not isinstance(value, str):
             raise ConfigError(file, path, f"must be a string, got {_describe(value)}")
         if self.choices and value not in self.choices:
-            raise ConfigError(file, path, f"must be one of {', '.join(self.choices)}; got {value!r}")
+            raise ConfigError(file, path, f"must be one of {', '.join(self.choices)}; got {_describe(value)}")
         if self.pattern and not re.fullmatch(self.pattern, value):
-            raise ConfigError(file, path, f"must match {self.pattern}; got {value!r}")
+            raise ConfigError(file, path, f"must match {self.pattern}; got {_describe(value)}")
         return value
 
 
