@@ -23,7 +23,7 @@ import re
 import numpy as np
 
 __all__ = ["blade_azimuth", "blade_prefix", "split_blade", "azimuth_matrix", "azimuth_quaternion",
-           "rotate_quaternions", "BLADE_SEGMENT"]
+           "BLADE_SEGMENT"]
 
 BLADE_SEGMENT = re.compile(r"blade_(?P<k>0|[1-9][0-9]*)")
 _PREFIXED = re.compile(r"^/?blade_(?P<k>0|[1-9][0-9]*)/(?P<rest>.+)$")
@@ -63,12 +63,3 @@ def azimuth_matrix(psi: float) -> np.ndarray:
 def azimuth_quaternion(psi: float) -> np.ndarray:
     """Unit quaternion (w, x, y, z) of Rz(psi)."""
     return np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
-
-
-def rotate_quaternions(psi: float, q: np.ndarray) -> np.ndarray:
-    """``qz(psi) * q`` for quaternions q (..., 4) (w, x, y, z): the
-    orientation q of a blade-frame body seen from the hub frame."""
-    c, s = math.cos(0.5 * psi), math.sin(0.5 * psi)
-    q = np.asarray(q, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w], axis=-1)

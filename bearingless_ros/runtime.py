@@ -68,9 +68,9 @@ from typing import Sequence
 import numpy as np
 
 from .analyses.dynamics import IntegrationError, Integrator, TimeOptions
-from .analyses.results import BeamResult, ConnectionLoad, Probe, beam_results, clevis_loads, hub_reactions
+from .analyses.results import ConnectionLoad, Probe, beam_results, clevis_loads, hub_reactions
 from .analyses.static import StaticOptions
-from .blades import azimuth_matrix, blade_azimuth, blade_prefix, rotate_quaternions
+from .blades import azimuth_matrix, blade_azimuth, blade_prefix
 from .mechanics.beam import PointLoad
 from .mechanics.distributed import element_means, scan_distribution
 from .mechanics.system import Inputs, StructuralSystem
@@ -1190,15 +1190,20 @@ class RotorRuntime:
     # ------------------------------------------------------------------ outputs
     def snapshot(self, blade: int = 0) -> "Snapshot":
         """Blade ``blade``'s per-beam arrays, clevis loads and hub reactions of
-        the current state, in the hub frame ``rotor_hub``."""
+        the current state, in the hub frame ``rotor_hub``: one residual
+        evaluation for the point kinematics, the beams in one compiled pass
+        seen from the blade's azimuth (``beam_results``), the connection
+        loads rotated after (``_to_hub_frame``)."""
         b = self._blade(blade)
         integ = b.integrator
-        states = b.system.point_states(integ.x, integ.q_ref)
+        sys_ = b.system
+        res = sys_.element_values(integ.x, q_ref=integ.q_ref)
+        states = sys_.point_states(integ.x, integ.q_ref, res=res)
         snap = Snapshot(integ.t, integ.inputs.rotor_speed,
-                        beam_results(b.system, integ.x, integ.q_ref, states),
-                        clevis_loads(b.system, integ.x, integ.q_ref, states),
-                        hub_reactions(b.system, integ.x, integ.q_ref, states), b.index, b.azimuth,
-                        _pitch_link_loads(b.system, integ, states), _damper_states(b.system, integ))
+                        beam_results(sys_, integ.x, integ.q_ref, azimuth=b.azimuth, res=res),
+                        clevis_loads(sys_, integ.x, integ.q_ref, states),
+                        hub_reactions(sys_, integ.x, integ.q_ref, states), b.index, b.azimuth,
+                        _pitch_link_loads(sys_, integ, states), _damper_states(sys_, integ))
         return _to_hub_frame(snap) if b.azimuth != 0.0 else snap
 
 
@@ -1272,10 +1277,11 @@ def _pitch_link_loads(system: StructuralSystem, integ: Integrator, states: dict)
 
 
 def _to_hub_frame(snap: Snapshot) -> Snapshot:
-    """A blade-frame snapshot seen from the hub frame: every hub-frame vector
-    rotated by Rz(psi), every orientation left-multiplied by qz(psi); values
-    in section or connection frames turn with the blade and stay as they are.
-    The one place where a blade's results are rotated."""
+    """The connection loads of a snapshot whose beams are already seen from
+    the hub frame (``beam_results(azimuth=psi)``) rotated the same way: every
+    hub-frame vector by Rz(psi); values in section or connection frames turn
+    with the blade and stay as they are.  With ``beam_results`` the one place
+    where a blade's results are rotated."""
     RT = azimuth_matrix(snap.azimuth).T
 
     def vec(v):                           # row vectors (..., 3): v Rz^T = (Rz v^T)^T
@@ -1285,13 +1291,8 @@ def _to_hub_frame(snap: Snapshot) -> Snapshot:
         return ConnectionLoad(c.beam, c.point, vec(c.position), vec(c.force), vec(c.moment), c.force_local,
                               c.moment_local)
 
-    beams = {name: BeamResult(name=b.name, s=b.s, points=vec(b.points), displacements=vec(b.displacements),
-                              rotations=vec(b.rotations), orientations=rotate_quaternions(snap.azimuth, b.orientations),
-                              s_elements=b.s_elements, forces=b.forces, moments=b.moments,
-                              forces_hub=vec(b.forces_hub), moments_hub=vec(b.moments_hub))
-             for name, b in snap.beams.items()}
     clevis = {c: {beam: conn(ld) for beam, ld in loads.items()} for c, loads in snap.clevis.items()}
     hub = {beam: conn(ld) for beam, ld in snap.hub.items()}
     links = {name: conn(ld) for name, ld in snap.pitch_links.items()}
     dampers = {name: replace(d, load=conn(d.load)) for name, d in snap.dampers.items()}
-    return replace(snap, beams=beams, clevis=clevis, hub=hub, pitch_links=links, dampers=dampers)
+    return replace(snap, clevis=clevis, hub=hub, pitch_links=links, dampers=dampers)

@@ -166,6 +166,7 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20) ->
         "node_cpu_cores": float((node_cpu1 - node_cpu0) / span),
         "stack_cpu_cores": float((stack_cpu1 - stack_cpu0) / span),
         "send_span_s": float(span),
+        "cycle_costs": next((ln.strip() for ln in out.splitlines() if "per publish cycle" in ln), ""),
     }
     if code != 0:
         print(err[-3000:], file=sys.stderr)
@@ -180,5 +181,6 @@ if __name__ == "__main__":
     a = ap.parse_args()
     print(common.machine().replace(", 1 core", ", 2 cores (node and stack share them)"))
     r = run(a.config, a.duration, n_targets=max(1, min(20, a.targets)))
-    common.print_values({k: v for k, v in r.items() if k != "worst_late_cycle"})
+    common.print_values({k: v for k, v in r.items() if k not in ("worst_late_cycle", "cycle_costs")})
     print(f"worst late cycle: {r['worst_late_cycle'] or 'none'}")
+    print(f"node: {r['cycle_costs'] or 'no cycle costs reported'}")

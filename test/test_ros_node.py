@@ -823,3 +823,14 @@ def test_a_node_that_cannot_keep_up_says_so_and_where_the_time_went(tmp_path):
         assert before["inputs"] + before["stepping"] + before["publishing"] <= before["total"] + 0.3
     assert max(before.get("stepping", 0.0), stepping) > 0.5, line       # a BO-105 batch takes milliseconds
     assert "late publish cycle(s); the latest published" in out
+    # the mean cost of a publish cycle: its parts are the node's own sums (no recorder here: recording 0)
+    m = re.search(r"per publish cycle \(mean of (\d+)\): inputs ([\d.]+) ms, stepping ([\d.]+) ms, publishing "
+                  r"([\d.]+) ms \(snapshots ([\d.]+) ms, serialising (-?[\d.]+) ms, DDS ([\d.]+) ms, recording "
+                  r"([\d.]+) ms\); main thread CPU ([\d.]+) ms", out)
+    assert m, out[-3000:]
+    cycles = int(m.group(1))
+    inputs, stepping, publishing, snapshots, serialising, dds, recording, cpu = (float(v) for v in m.groups()[1:])
+    assert 1 <= cycles <= 20.0 * 100 + 2, out[-2000:]
+    assert stepping > 0.5 and snapshots > 0.0 and dds > 0.0 and recording == 0.0, m.group(0)
+    assert serialising >= -0.01 and abs(snapshots + serialising + dds + recording - publishing) <= 0.02, m.group(0)
+    assert 0.0 < cpu, m.group(0)

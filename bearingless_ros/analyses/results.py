@@ -10,12 +10,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from numba import njit
+
+from ..blades import azimuth_matrix, azimuth_quaternion
 from ..mechanics import element as el
 from ..mechanics.rotations import (
-    principal_rotation_vectors,
+    matrix_to_quaternion,
     quaternion_multiply,
     quaternion_to_matrix,
-    section_frames,
     wm_to_quaternion,
 )
 from ..mechanics.system import Inputs, StructuralSystem
@@ -98,36 +100,162 @@ class JointLoad(_Plain):
 
 
 
+def _beam_plan(system: StructuralSystem) -> tuple:
+    """Index arrays of ``_beam_arrays`` for all beams at once (cached on the
+    system: layouts, meshes and charts are fixed): per beam its first point
+    and element in the concatenated arrays, each element's unknown columns,
+    the undeformed points and the undeformed section frames of points and
+    elements, and the chart row of every point and element."""
+    plan = getattr(system, "_beam_plan_cache", None)
+    if plan is None:
+        p_off, e_off = [0], [0]
+        cols, xp, pf, ef, pch, ech, erow = [], [], [], [], [], [], []
+        for lay in system.layouts:
+            b = lay.beam
+            erows, prows = system.chart_rows(b.name)
+            cols.append(lay.elem_cols)
+            xp.append(b.mesh.x_points)
+            pf.append(b.mesh.point_frames)
+            ef.append(b.mesh.frames)
+            pch.append(prows)
+            ech.append(erows)
+            erow.append(np.arange(lay.elem_slice.start, lay.elem_slice.stop))
+            p_off.append(p_off[-1] + b.n_points)
+            e_off.append(e_off[-1] + b.n_elements)
+        cat = np.concatenate
+        plan = (np.asarray(p_off, dtype=np.int64), np.asarray(e_off, dtype=np.int64),
+                np.ascontiguousarray(cat(cols)).astype(np.int64), np.ascontiguousarray(cat(xp), dtype=float),
+                np.ascontiguousarray(cat(pf), dtype=float), np.ascontiguousarray(cat(ef), dtype=float),
+                cat(pch).astype(np.int64), cat(ech).astype(np.int64), cat(erow).astype(np.int64))
+        system._beam_plan_cache = plan
+    return plan
+
+
+@njit(cache=True)
+def _frame(qc, p, C, A):
+    """``A = R(qc q(p)) C`` (3, 3): the section frame of chart ``qc`` (4,),
+    WM parameters ``p`` (3,) and undeformed frame ``C`` (3, 3) (the
+    rotations.py products written out: no temporaries, no BLAS call)."""
+    s = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) / 16.0
+    d = 1.0 / (1.0 + s)
+    b0, b1, b2, b3 = (1.0 - s) * d, 0.5 * p[0] * d, 0.5 * p[1] * d, 0.5 * p[2] * d
+    w = qc[0] * b0 - qc[1] * b1 - qc[2] * b2 - qc[3] * b3
+    x = qc[0] * b1 + qc[1] * b0 + qc[2] * b3 - qc[3] * b2
+    y = qc[0] * b2 - qc[1] * b3 + qc[2] * b0 + qc[3] * b1
+    z = qc[0] * b3 + qc[1] * b2 - qc[2] * b1 + qc[3] * b0
+    r00, r01, r02 = w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)
+    r10, r11, r12 = 2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)
+    r20, r21, r22 = 2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z
+    for c in range(3):
+        A[0, c] = r00 * C[0, c] + r01 * C[1, c] + r02 * C[2, c]
+        A[1, c] = r10 * C[0, c] + r11 * C[1, c] + r12 * C[2, c]
+        A[2, c] = r20 * C[0, c] + r21 * C[1, c] + r22 * C[2, c]
+    return w, x, y, z
+
+
+@njit(cache=True)
+def _beam_arrays(x, res, charts, p_off, e_off, cols, x_points, point_frames, elem_frames, p_chart, e_chart,
+                 e_row, R, qz, disp, theta, points, rot, orient, forces, moments, forces_hub, moments_hub):
+    """All beams' result arrays in one pass (``beam_results``; the arrays are
+    the concatenation of the beams in layout order).
+
+    Point kinematics by the half-element extrapolation of the element rows
+    ``res`` (``StructuralSystem.point_states``): point 0 of a beam from the
+    start rows of its first element, point j >= 1 from the end rows of
+    element j-1 (``u = -f_F^e``, ``theta = -f_M^e``); ``disp``/``theta`` get
+    them in the blade frame and the point's chart.  The section frames
+    ``A = R0 R(theta) C^ab`` (formulation F1) give ``orient`` (quaternions with
+    w >= 0 before the azimuth, ``rotations.matrix_to_quaternion``), ``rot``
+    (rotation vectors b to B, angle <= pi) and the element loads in frame a.
+    Hub-frame outputs are those of a blade at azimuth psi: vectors times
+    ``R`` = Rz(psi), orientations ``qz(psi) q`` (``blades.azimuth_quaternion``);
+    psi = 0 gives the blade frame."""
+    A = np.empty((3, 3))
+    th = np.empty(3)
+    nb = p_off.shape[0] - 1
+    for b in range(nb):
+        e0 = e_off[b]
+        for j in range(p_off[b + 1] - p_off[b]):
+            i = p_off[b] + j
+            if j == 0:
+                r = e_row[e0]
+                for c in range(3):
+                    disp[i, c] = res[r, 6 + c]            # ROW_FF_S
+                    theta[i, c] = res[r, 9 + c]           # ROW_FM_S
+            else:
+                r = e_row[e0 + j - 1]
+                for c in range(3):
+                    disp[i, c] = -res[r, 18 + c]          # ROW_FF_E
+                    theta[i, c] = -res[r, 21 + c]         # ROW_FM_E
+            w, qx, qy, qzz = _frame(charts[p_chart[i]], theta[i], point_frames[i], A)
+            if w < 0.0:
+                w, qx, qy, qzz = -w, -qx, -qy, -qzz
+            sn = np.sqrt(qx * qx + qy * qy + qzz * qzz)
+            f = 2.0 if sn < 1e-15 else 2.0 * np.arctan2(sn, w) / sn
+            qa = matrix_to_quaternion(A)
+            orient[i, 0] = qz[0] * qa[0] - qz[3] * qa[3]
+            orient[i, 1] = qz[0] * qa[1] - qz[3] * qa[2]
+            orient[i, 2] = qz[0] * qa[2] + qz[3] * qa[1]
+            orient[i, 3] = qz[0] * qa[3] + qz[3] * qa[0]
+            y0, y1, y2 = x_points[i, 0] + disp[i, 0], x_points[i, 1] + disp[i, 1], x_points[i, 2] + disp[i, 2]
+            v0, v1, v2 = f * qx, f * qy, f * qzz
+            for c in range(3):
+                points[i, c] = R[c, 0] * y0 + R[c, 1] * y1 + R[c, 2] * y2
+                rot[i, c] = R[c, 0] * v0 + R[c, 1] * v1 + R[c, 2] * v2
+        for j in range(e_off[b + 1] - e_off[b]):
+            i = e0 + j
+            for c in range(3):
+                th[c] = x[cols[i, 3 + c]]                 # THETA
+                forces[i, c] = x[cols[i, 6 + c]]          # F
+                moments[i, c] = x[cols[i, 9 + c]]         # M
+            _frame(charts[e_chart[i]], th, elem_frames[i], A)
+            f0 = A[0, 0] * forces[i, 0] + A[0, 1] * forces[i, 1] + A[0, 2] * forces[i, 2]
+            f1 = A[1, 0] * forces[i, 0] + A[1, 1] * forces[i, 1] + A[1, 2] * forces[i, 2]
+            f2 = A[2, 0] * forces[i, 0] + A[2, 1] * forces[i, 1] + A[2, 2] * forces[i, 2]
+            m0 = A[0, 0] * moments[i, 0] + A[0, 1] * moments[i, 1] + A[0, 2] * moments[i, 2]
+            m1 = A[1, 0] * moments[i, 0] + A[1, 1] * moments[i, 1] + A[1, 2] * moments[i, 2]
+            m2 = A[2, 0] * moments[i, 0] + A[2, 1] * moments[i, 1] + A[2, 2] * moments[i, 2]
+            for c in range(3):
+                forces_hub[i, c] = R[c, 0] * f0 + R[c, 1] * f1 + R[c, 2] * f2
+                moments_hub[i, c] = R[c, 0] * m0 + R[c, 1] * m1 + R[c, 2] * m2
+
+
 def beam_results(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
-                 states: dict | None = None) -> dict[str, BeamResult]:
-    """Per-beam result arrays of state ``x`` in the charts ``q_ref`` (``states``:
-    precomputed ``system.point_states``)."""
-    states = system.point_states(x, q_ref) if states is None else states
+                 states: dict | None = None, azimuth: float = 0.0, res: np.ndarray | None = None
+                 ) -> dict[str, BeamResult]:
+    """Per-beam result arrays of state ``x`` in the charts ``q_ref``, seen
+    from the hub frame of a blade at ``azimuth`` psi (rad; 0: the blade
+    frame): vectors rotated by Rz(psi), orientations by qz(psi), element
+    loads in frame B unchanged (``runtime`` rotates a blade's snapshot this
+    way).  One compiled pass over all beams (``_beam_arrays``); ``res``: the
+    element rows ``system.element_values(x, q_ref=q_ref)`` when the caller
+    has them.  ``states`` (``system.point_states``) is accepted for the
+    callers that have it and otherwise unused: the kernel extrapolates the
+    point kinematics from the same rows."""
+    del states
+    res = system.element_values(x, q_ref=q_ref) if res is None else res
+    p_off, e_off, cols, xp, pf, ef, pch, ech, erow = _beam_plan(system)
     charts = system.full_chart(q_ref)
+    n_p, n_e = int(p_off[-1]), int(e_off[-1])
+    R = azimuth_matrix(azimuth)
+    qz = azimuth_quaternion(azimuth)
+    pts = np.empty((7, n_p, 3))
+    orient = np.empty((n_p, 4))
+    ele = np.empty((4, n_e, 3))
+    disp, theta, points, rot = pts[0], pts[1], pts[2], pts[3]
+    _beam_arrays(np.ascontiguousarray(x, dtype=float), res, charts, p_off, e_off, cols, xp, pf, ef, pch, ech,
+                 erow, R, qz, disp, theta, points, rot, orient, ele[0], ele[1], ele[2], ele[3])
+    if azimuth != 0.0:
+        np.matmul(disp, R.T, out=pts[4])
+        disp = pts[4]
     out = {}
-    for lay in system.layouts:
+    for k, lay in enumerate(system.layouts):
         b = lay.beam
-        u, th = states[b.name]
-        erows, prows = system.chart_rows(b.name)
-        qt, _, orient = section_frames(charts[prows], np.ascontiguousarray(th), b.mesh.point_frames)
-        xe = x[lay.elem_cols]
-        F = xe[:, el.F:el.F + 3]
-        M = xe[:, el.M:el.M + 3]
-        _, A, _ = section_frames(charts[erows], np.ascontiguousarray(xe[:, el.THETA:el.THETA + 3]),
-                                 b.mesh.frames)
-        out[b.name] = BeamResult(
-            name=b.name,
-            s=b.mesh.s_points.copy(),
-            points=b.mesh.x_points + u,
-            displacements=u,
-            rotations=principal_rotation_vectors(qt),
-            orientations=orient,
-            s_elements=b.mesh.s_centres.copy(),
-            forces=F.copy(),
-            moments=M.copy(),
-            forces_hub=np.einsum("nij,nj->ni", A, F),
-            moments_hub=np.einsum("nij,nj->ni", A, M),
-        )
+        ps, es = slice(p_off[k], p_off[k + 1]), slice(e_off[k], e_off[k + 1])
+        out[b.name] = BeamResult(name=b.name, s=b.mesh.s_points.copy(), points=points[ps],
+                                 displacements=disp[ps], rotations=rot[ps], orientations=orient[ps],
+                                 s_elements=b.mesh.s_centres.copy(), forces=ele[0][es], moments=ele[1][es],
+                                 forces_hub=ele[2][es], moments_hub=ele[3][es])
     return out
 
 

@@ -62,8 +62,6 @@ __all__ = [
     "wm_to_rotation_vector",
     "wm_angle",
     "wm_scale_angle",
-    "section_frames",
-    "principal_rotation_vectors",
     "chart_transfer",
     "quaternion_rows_multiply",
     "quaternion_rows_to_matrices",
@@ -406,43 +404,6 @@ def wm_scale_angle(p, factor):
         return p * factor
     ang = 4.0 * np.arctan(n / 4.0)
     return (4.0 * np.tan(factor * ang / 4.0) / n) * p
-
-
-@njit(cache=True)
-def section_frames(q_ref, params, frames):
-    """Deformed section frames of many sections at once.
-
-    ``q_ref`` (k, 4) the chart of each section, ``params`` (k, 3) chart
-    parameters, ``frames`` (k, 3, 3) undeformed ``C^{ab}``.  Returns the
-    total rotation quaternions ``q_ref q(p)`` (k, 4), the matrices
-    ``A = R0 R(p) C^{ab}`` (k, 3, 3) and their quaternions with ``w >= 0``
-    (k, 4).
-    """
-    k = params.shape[0]
-    qt = np.empty((k, 4))
-    A = np.empty((k, 3, 3))
-    qa = np.empty((k, 4))
-    for i in range(k):
-        q = quaternion_multiply(q_ref[i], wm_to_quaternion(params[i]))
-        qt[i] = q
-        A[i] = quaternion_to_matrix(q) @ frames[i]
-        qa[i] = matrix_to_quaternion(A[i])
-    return qt, A, qa
-
-
-@njit(cache=True)
-def principal_rotation_vectors(quats):
-    """Rotation vectors (k, 3) with angle <= pi of unit quaternions (k, 4)."""
-    k = quats.shape[0]
-    out = np.empty((k, 3))
-    for i in range(k):
-        q = quats[i] if quats[i, 0] >= 0 else -quats[i]
-        s = np.sqrt(q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
-        f = 2.0 if s < 1e-15 else 2.0 * np.arctan2(s, q[0]) / s
-        out[i, 0] = f * q[1]
-        out[i, 1] = f * q[2]
-        out[i, 2] = f * q[3]
-    return out
 
 
 @njit(cache=True)

@@ -1146,15 +1146,16 @@ class StructuralSystem:
         return {name: quaternion_rows_multiply(q[self.chart_rows(name)[1]], wm_rows_to_quaternions(th))
                 for name, (_, th) in states.items()}
 
-    def point_states(self, x, q_ref):
+    def point_states(self, x, q_ref, res=None):
         """Per beam: point displacements (N+1, 3) and rotation parameters
         (N+1, 3), each point's in its own chart (``chart_rows``).
 
         Point ``j >= 1`` from the end side of element ``j-1`` (``u = -f_F^e``,
         ``theta = -f_M^e``), point 0 from the start side of element 0; these
-        equal the point unknowns where a point is exposed.
+        equal the point unknowns where a point is exposed.  ``res``: the
+        rows ``element_values(x, q_ref=q_ref)`` when the caller has them.
         """
-        res = self.element_values(x, q_ref=q_ref)
+        res = self.element_values(x, q_ref=q_ref) if res is None else res
         out = {}
         for lay in self.layouts:
             e = res[lay.elem_slice]

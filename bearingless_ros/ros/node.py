@@ -258,6 +258,11 @@ class RotorNode(Node):
         self._next_markers = 0.0
         self._last_diag_wall = time.monotonic()
         self._stepping_wall = 0.0
+        # where the wall time of the publish cycles goes (s, summed): the exit summary's "per cycle" line
+        self._cost = {"inputs": 0.0, "stepping": 0.0, "publishing": 0.0, "snapshots": 0.0, "messages": 0.0,
+                      "recording": 0.0}
+        self._cycles = 0
+        self._cpu0 = time.thread_time()
         self._last_retry = time.monotonic()
         self.done = False
         self._publish_all()                      # the initial (steady) state at t = 0
@@ -383,9 +388,14 @@ class RotorNode(Node):
     def _publish(self, name, data: bytes):
         """Publish CDR bytes (``wire``) and record the same bytes."""
         pub, full = self._pubs[name]
+        w0 = time.perf_counter()
         pub.publish(data)
+        w1 = time.perf_counter()
+        cost = self._cost
+        cost["messages"] += w1 - w0
         if self.recorder:
             self._record(full, data, self._stamp_ns)
+            cost["recording"] += time.perf_counter() - w1
 
     def _record(self, full: str, data: bytes, stamp_ns: int) -> None:
         """Record (a recorder fault is handled inside ``SplitRecorder``:
@@ -702,6 +712,10 @@ class RotorNode(Node):
             self.done = True
         self._tick_end = time.monotonic()
         parts["total"] = self._tick_end - tick0
+        cost = self._cost
+        cost["inputs"] += parts["inputs"] + between
+        cost["stepping"] += parts["stepping"]
+        cost["publishing"] += parts["publishing"]
         self._prev_parts = parts
 
     def worst_late_cycle(self) -> str:
@@ -722,6 +736,23 @@ class RotorNode(Node):
                 f"between the timer tick before and this one ({ms(w['between_s'])} of it taking inputs); "
                 f"this tick until then: {tick(w['tick'])}; the tick before: {tick(w['previous'])}")
 
+    def cycle_costs(self) -> str:
+        """Where the wall time of a publish cycle went, on average over the
+        run: taking inputs (at the ticks and between them, recording them
+        included), stepping, and publishing (computing the snapshots,
+        serialising, handing the bytes to DDS, recording them); and the CPU
+        time of the node's main thread (the one that holds the GIL for all of
+        it; the blades step on other threads when there are several)."""
+        c, n = self._cost, max(self._cycles, 1)
+
+        def ms(v):
+            return f"{v / n * 1e3:.2f} ms"
+        serialising = c["publishing"] - c["snapshots"] - c["messages"] - c["recording"]
+        cpu = time.thread_time() - self._cpu0
+        return (f"per publish cycle (mean of {self._cycles}): inputs {ms(c['inputs'])}, stepping {ms(c['stepping'])}, "
+                f"publishing {ms(c['publishing'])} (snapshots {ms(c['snapshots'])}, serialising {ms(serialising)}, "
+                f"DDS {ms(c['messages'])}, recording {ms(c['recording'])}); main thread CPU {ms(cpu)}")
+
     # ------------------------------------------------------------------ outputs
     def _publish_all(self) -> None:
         self._published_at = self.runtime.time
@@ -729,8 +760,11 @@ class RotorNode(Node):
         ns = self._stamp_ns = wire.stamp_ns(t)
         hub = wire.HUB_FRAME
         all_beams = {}
+        self._cycles += 1
         for k, pre in enumerate(self._prefixes):
+            w0 = time.perf_counter()
             snap = self.runtime.snapshot(k)
+            self._cost["snapshots"] += time.perf_counter() - w0
             for name, b in snap.beams.items():
                 self._publish(f"{pre}beams/{name}/poses", wire.pose_array(ns, hub, b.points, b.orientations))
                 self._publish(f"{pre}beams/{name}/section_loads", wire.section_loads(ns, hub, wire.section_table(b)))
@@ -886,6 +920,8 @@ class RotorNode(Node):
                              f"M [{m[0]: .4e}, {m[1]: .4e}, {m[2]: .4e}] N m")
         if self._worst_late is not None:
             lines.append(f"  {self._late_cycles} late publish cycle(s); the latest {self.worst_late_cycle()}")
+        if self._cycles:
+            lines.append("  " + self.cycle_costs())
         st = self.runtime.status
         for name, ld in snap.pitch_links.items():
             f = ld.force
