@@ -112,18 +112,22 @@ def run(rate: float, seconds: float, domain: int) -> dict:
             "input_overload_batches": int(last["input_overload_batches"]),
             "loads_sent": sent["load"], "loads_received": int(last["received_load"]),
             "speeds_sent": sent["rotor_speed"], "speeds_received": int(last["received_rotor_speed"]),
-            "rejected_inputs": int(last["rejected_inputs"]), "rss_growth_in_flood_MB": rss1 - rss0}
+            "rejected_inputs": int(last["rejected_inputs"]), "rss_growth_in_flood_MB": rss1 - rss0,
+            "cycle_costs": next((ln.strip() for ln in out.splitlines() if "per publish cycle" in ln), "")}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rate", type=float, default=10000.0, help="messages per second per topic (default 10000)")
     ap.add_argument("--seconds", type=float, default=10.0, help="length of the flood (default 10 s)")
+    ap.add_argument("--flood-only", action="store_true", help="skip the 100 Hz baseline run")
     args = ap.parse_args(argv)
     print(common.machine().replace(", 1 core", "") + "; node and this process share the machine's cores")
-    print("baseline (100 Hz per topic):")
-    base = run(100.0, args.seconds, 95)
-    common.print_values(base)
+    base = {"node_exit_code": 0}
+    if not args.flood_only:
+        print("baseline (100 Hz per topic):")
+        base = run(100.0, args.seconds, 95)
+        common.print_values(base)
     print(f"flood ({args.rate:g} Hz per topic for {args.seconds:g} s):")
     flood = run(args.rate, args.seconds, 96)
     common.print_values(flood)

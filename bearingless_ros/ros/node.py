@@ -656,11 +656,16 @@ class RotorNode(Node):
         ahead = math.isfinite(target) and not self.use_sim_time
         half = 0.5 * self.runtime.dt
         while time.monotonic() < budget_end:
-            w0 = time.monotonic()
-            self._drain(self._input_budget(target, period))   # every input that arrived is used by the next step
-            parts["inputs"] += time.monotonic() - w0
             target = self._refresh_target(target, duration)
-            if self.runtime.time + half >= self._next_pub:          # the state of the next slot is there
+            # the state of the next slot is there and its time has come: publish it
+            # first (what arrived meanwhile acts on the next batch, and taking it
+            # must not delay this release)
+            due = self.runtime.time + half >= self._next_pub
+            if not due or (ahead and target + half < self._next_pub):
+                w0 = time.monotonic()
+                self._drain(self._input_budget(target, period))   # every input that arrived is used by the next step
+                parts["inputs"] += time.monotonic() - w0
+            if due:
                 if ahead and target + half < self._next_pub:
                     break                                # hold it until its time
                 w0 = time.monotonic()
