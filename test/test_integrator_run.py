@@ -201,6 +201,42 @@ def test_momenta_first_and_zero_free_factors_solve_exactly(config):
         SparseLU(A0, keep=keep[:-1])
 
 
+def test_factors_in_the_orders_of_others():
+    """``SparseLU.with_orders_of``: a matrix whose pattern has a few more
+    entries than another's, factored in the other's row and column orders,
+    solves it to round-off (reference: the residual A x - b, 1e-10 relative)
+    with those orders; a pivot that is zero in that order raises (the
+    integrator then orders anew); a matrix of another size is refused."""
+    rng = np.random.default_rng(11)
+    n = 60
+    A = sp.random(n, n, density=0.05, random_state=4, format="csc") + sp.diags(4.0 + rng.uniform(size=n))
+    A = A.tocsc()
+    A.sort_indices()
+    lu0 = SparseLU(A, permc_spec="MMD_AT_PLUS_A")
+    lu0.ordering = (False, "MMD_AT_PLUS_A")
+    extra = sp.csc_matrix((rng.normal(size=6), (rng.integers(0, n, 6), rng.integers(0, n, 6))), shape=(n, n))
+    B = (A + extra).tocsc()
+    B.sort_indices()
+    lu = SparseLU.with_orders_of(B, lu0)
+    assert all(np.array_equal(a, b) for a, b in zip(lu.arrays[7:9], lu0.arrays[7:9]))
+    assert lu.ordering == lu0.ordering
+    b = rng.normal(size=n)
+    x = lu.solve(b)
+    assert np.abs(B @ x - b).max() <= 1e-10 * np.abs(b).max()
+    # the first pivot of that order made zero: raises
+    r0 = int(np.flatnonzero(lu0.arrays[7] == 0)[0])
+    c0 = int(np.flatnonzero(lu0.arrays[8] == 0)[0])
+    Z = B.tolil()
+    Z[r0, c0] = 0.0
+    Z = Z.tocsc()
+    Z.eliminate_zeros()
+    Zc = Z.tocsr().tocsc()
+    with pytest.raises(RuntimeError):
+        SparseLU.with_orders_of(Zc, lu0)
+    with pytest.raises(ValueError):
+        SparseLU.with_orders_of(sp.identity(n + 1, format="csc"), lu0)
+
+
 def test_block_inverse_of_the_momenta_is_exact():
     """``D^-1`` of a permuted block-diagonal matrix (the element momenta's
     6 x 6 blocks) from its dense blocks: ``D^-1 D = I`` to 1e-12
@@ -225,12 +261,14 @@ def test_block_inverse_of_the_momenta_is_exact():
 def test_a_new_follower_target_keeps_the_ordering():
     """A stack's first load on a new follower target changes the Jacobian's
     pattern (the load turns with its section): the integrator factors the
-    new pattern once in the ordering chosen for the system (SparseLU is
-    built once, not once per candidate ordering: the search cost 1.9 s per
-    blade of the BO-105 in the node), and the steps after it equal those of
-    an integrator on a system that had the target (at zero) from its start,
-    whose ordering was searched with the target's entries (1e-9 relative on
-    the state; both meet the 1e-10 tolerance)."""
+    new pattern once, in the row and column orders of the system's last
+    factors (SparseLU built once with those orders: no ordering search, no
+    Schur complement, no SuperLU call; the search cost 1.9 s per blade of
+    the BO-105 in the node, a search in the kept ordering still ~16 ms), and
+    the steps after it equal those of an integrator on a system that had the
+    target (at zero) from its start, whose ordering was searched with the
+    target's entries (1e-9 relative on the state; both meet the 1e-10
+    tolerance)."""
     import bearingless_ros.analyses.dynamics as dyn
 
     system, _, so = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
@@ -241,13 +279,13 @@ def test_a_new_follower_target_keeps_the_ordering():
     base = Integrator.from_steady(system, Inputs(OMEGA), loads=start, static_options=so)
     it = Integrator(system, base.x, base.xdot, base.q_ref, base.inputs, loads=start, options=opts)
     it.run(DT, 3)
-    ordering = dyn._ORDERINGS[system][1]
-    version = system.pattern_version
+    version, ordering, last, _ = dyn._ORDERINGS[system]
+    old_orders = [a.copy() for a in last.arrays[7:9]]
     built = []
     init = SparseLU.__init__
 
     def counting(self, *a, **k):
-        built.append(k.get("permc_spec", a[2] if len(a) > 2 else "COLAMD"))
+        built.append(k.get("orders"))
         init(self, *a, **k)
 
     SparseLU.__init__ = counting
@@ -256,8 +294,11 @@ def test_a_new_follower_target_keeps_the_ordering():
     finally:
         SparseLU.__init__ = init
     assert system.pattern_version != version               # the target did change the pattern
-    assert len(built) == it.last_report.factorizations >= 1 and dyn._ORDERINGS[system][1] == ordering
-    assert built[0] == ordering[1]
+    assert len(built) == it.last_report.factorizations == 1 and built[0] is not None, built
+    assert all(np.array_equal(a, b) for a, b in zip(built[0][:2], old_orders))
+    now = dyn._ORDERINGS[system]
+    assert now[0] == system.pattern_version and now[1] == ordering and now[2] is it._cache.lu
+    assert now[2].nnz <= 1.1 * now[3]
     # the same steps by an integrator on a system that had the target (at zero) from the start: its
     # ordering was searched on the pattern with the target's entries
     ref_sys, _, _ = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))

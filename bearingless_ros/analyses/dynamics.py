@@ -153,7 +153,7 @@ def _values(ld: PointLoad) -> np.ndarray:
 
 
 # The factor ordering chosen for a system (``SparseLU.sparsest``, on its first pattern), shared by all
-# its integrators: system -> (pattern version, ordering)
+# its integrators: system -> (pattern version, ordering, last factors, entries of the last searched factors)
 _ORDERINGS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 # Status codes of the compiled runner ``_ga_run``
@@ -631,11 +631,25 @@ class Integrator:
         # A later pattern of the same system (a stack's first load on a new follower target adds
         # a few entries) keeps the choice: the search is four factorisations, ~0.1 s on the BO-105,
         # that a running node must not spend per new target
+        # and a new pattern of a system already factored (a few new entries) is first factored in the
+        # orders of its last factors (no search, no Schur complement: 3 - 4 times cheaper), unless a
+        # pivot is too small in that order or the factors grow by more than a tenth
         known = _ORDERINGS.get(sys_)
         ordering = known[1] if known is not None else None
-        lu = SparseLU.sparsest(sys_.csc(af * sys_._vals_x + c * sys_._vals_xd), first=sys_.momentum_pairs,
-                               keep=keep, ordering=ordering)
-        _ORDERINGS[sys_] = (sys_.pattern_version, lu.ordering)
+        matrix = sys_.csc(af * sys_._vals_x + c * sys_._vals_xd)
+        lu = None
+        if known is not None and known[0] != sys_.pattern_version and known[2].n == sys_.n:
+            try:
+                lu = SparseLU.with_orders_of(matrix, known[2], keep=keep)
+            except RuntimeError:
+                lu = None
+            if lu is not None and lu.nnz > 1.1 * known[3]:
+                lu = None
+        base = known[3] if lu is not None else None
+        if lu is None:
+            lu = SparseLU.sparsest(matrix, first=sys_.momentum_pairs, keep=keep, ordering=ordering)
+            base = lu.nnz
+        _ORDERINGS[sys_] = (sys_.pattern_version, lu.ordering, lu, base)
         self._cache.lu = lu
 
 

@@ -60,7 +60,8 @@ class SparseLU:
     """
 
     def __init__(self, matrix, first: tuple[np.ndarray, np.ndarray] | None = None,
-                 permc_spec: str = "COLAMD", keep: np.ndarray | None = None, _schur=None) -> None:
+                 permc_spec: str = "COLAMD", keep: np.ndarray | None = None, _schur=None,
+                 orders: tuple | None = None) -> None:
         A = matrix.tocsc()
         if keep is not None and not A.has_sorted_indices:
             raise ValueError("keep refers to a CSC matrix with sorted indices")
@@ -70,9 +71,12 @@ class SparseLU:
         elif len(keep) != A.nnz:
             raise ValueError(f"keep has {len(keep)} entries for a matrix of {A.nnz} stored entries")
         n = self.n = matrix.shape[0]
-        if first is not None and _schur is None:
-            _schur = _schur_complement(A, first)
-        orders = _order_with_schur(n, _schur, permc_spec, A.nnz) if first is not None else None
+        if orders is not None:                  # given row and column orders (``with_orders_of``)
+            pass
+        elif first is not None:
+            if _schur is None:
+                _schur = _schur_complement(A, first)
+            orders = _order_with_schur(n, _schur, permc_spec, A.nnz)
         if orders is None:
             lu = splu(A, permc_spec=permc_spec)
             perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
@@ -104,6 +108,22 @@ class SparseLU:
             raise RuntimeError("singular factor")
         self.arrays = (Lp, Li, Lx, Up, Ui, Ux, udiag, perm_r, perm_c)
         self.nnz = len(Li) + len(Ui)
+
+    @classmethod
+    def with_orders_of(cls, matrix, other: "SparseLU", keep: np.ndarray | None = None) -> "SparseLU":
+        """The factors of ``matrix`` in the row and column orders (pivot
+        sequence included) of ``other``, the factors of a matrix of the same
+        size: no ordering search, no Schur complement, no SuperLU call, only
+        the factors' structure and values (``RuntimeError`` if a pivot is too
+        small in that order: then order anew).  For a pattern that grew by a
+        few entries (a new follower-load target), where the search costs
+        several times the factorisation."""
+        _, _, _, _, _, _, _, perm_r, perm_c = other.arrays
+        if matrix.shape[0] != other.n:
+            raise ValueError(f"orders of a {other.n} x {other.n} matrix for one of size {matrix.shape[0]}")
+        lu = cls(matrix, keep=keep, orders=(perm_r, perm_c, 2 * other.nnz + other.n))
+        lu.ordering = getattr(other, "ordering", None)
+        return lu
 
     @classmethod
     def sparsest(cls, matrix, first: tuple[np.ndarray, np.ndarray] | None = None,
