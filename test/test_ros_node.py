@@ -811,13 +811,19 @@ def test_a_node_that_cannot_keep_up_says_so_and_where_the_time_went(tmp_path):
     assert int(values["late_publish_cycles"]) > 0 and float(values["max_lag_s"]) > 0.01
     line = values["worst_late_cycle"]
     m = re.match(r"published ([\d.]+) ms after its time \(t = [\d.e+-]+ s\): ([\d.]+) ms of wall time between the "
-                 r"timer tick before and this one \(([\d.]+) ms of it taking inputs\); this tick until then: "
-                 r"inputs ([\d.]+) ms, stepping ([\d.]+) ms, publishing ([\d.]+) ms; the tick before: (.*)$", line)
+                 r"timer tick before and this one \(([\d.]+) ms of it taking inputs, (-?[\d.]+) ms waiting for a CPU, "
+                 r"([\d.]+) ms collecting garbage\); this tick until then: "
+                 r"inputs ([\d.]+) ms, stepping ([\d.]+) ms, publishing ([\d.]+) ms \((-?[\d.]+) ms of it waiting "
+                 r"for a CPU, ([\d.]+) ms collecting garbage\); the tick before: (.*)$", line)
     assert m, line
-    lag, gap, between, inputs, stepping, publishing = (float(v) for v in m.groups()[:6])
+    lag, gap, between, gap_wait, gap_gc, inputs, stepping, publishing, tick_wait, tick_gc = (
+        float(v) for v in m.groups()[:10])
     assert lag <= float(values["max_lag_s"]) * 1e3 + 0.1, (line, values["max_lag_s"])
     assert 0.0 <= between <= gap + 0.1, line
-    before = {k: float(v) for k, v in re.findall(r"(\w+) ([\d.]+) ms", m.group(7))}
+    # waits and collections are parts of the wall time they are reported in (schedstat counts in ns)
+    assert 0.0 <= gap_wait <= gap + 0.1 and 0.0 <= gap_gc <= gap + 0.1, line
+    assert 0.0 <= tick_wait and 0.0 <= tick_gc, line
+    before = {k: float(v) for k, v in re.findall(r"(\w+) ([\d.]+) ms", m.group(11))}
     if before:                                   # "none" when the late cycle was the first tick's
         assert set(before) == {"inputs", "stepping", "publishing", "total"}, m.group(7)
         assert before["inputs"] + before["stepping"] + before["publishing"] <= before["total"] + 0.3
@@ -834,3 +840,8 @@ def test_a_node_that_cannot_keep_up_says_so_and_where_the_time_went(tmp_path):
     assert stepping > 0.5 and snapshots > 0.0 and dds > 0.0 and recording == 0.0, m.group(0)
     assert serialising >= -0.01 and abs(snapshots + serialising + dds + recording - publishing) <= 0.02, m.group(0)
     assert 0.0 < cpu, m.group(0)
+    m = re.search(r"outside the node's work: (\d+) garbage collections \(longest ([\d.]+) ms, ([\d.]+) ms in all\); "
+                  r"the main thread waited ([\d.]+) s for a CPU", out)
+    assert m, out[-3000:]
+    assert float(m.group(2)) <= float(m.group(3)) + 0.01 and (int(m.group(1)) > 0 or float(m.group(3)) == 0.0)
+    assert float(m.group(4)) > 0.0          # paced at 30 x on a machine whose other vCPU is busy too

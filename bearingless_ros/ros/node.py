@@ -46,6 +46,61 @@ _RANK = {"OK": 0, "WARN": 1, "ERROR": 2}
 _INPUTS = ("load", "rotor_speed", "swashplate", "hub_twist", "hub_accel", "airloads")   # input kinds, as counted
 
 
+class _Pauses:
+    """Time the node's main thread spent off its work between two timer
+    ticks for reasons outside its callbacks (forensics of a late cycle):
+    waiting for a CPU while runnable (the scheduler's run-queue wait of the
+    thread, ``/proc/thread-self/schedstat``, Linux; 0 elsewhere) and in
+    Python's cyclic garbage collector (``gc.callbacks``, every thread)."""
+
+    def __init__(self) -> None:
+        try:
+            self._sched = open("/proc/thread-self/schedstat", "rb", buffering=0)   # noqa: SIM115 (kept open)
+            self._sched.read()
+        except OSError:
+            self._sched = None
+        self.gc_s = 0.0                     # seconds in collections so far
+        self.gc_max_s = 0.0
+        self.gc_count = 0
+        self._gc_t0 = 0.0
+        self._wait0 = 0.0
+        gc.callbacks.append(self._on_gc)
+
+    def _on_gc(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._gc_t0 = time.perf_counter()
+        elif self._gc_t0:
+            d = time.perf_counter() - self._gc_t0
+            self._gc_t0 = 0.0
+            self.gc_s += d
+            self.gc_count += 1
+            self.gc_max_s = max(self.gc_max_s, d)
+
+    def reset(self) -> None:
+        """Count from now on (the run, not the start-up before it)."""
+        self.gc_s = self.gc_max_s = 0.0
+        self.gc_count = 0
+        self._wait0 = 0.0
+        self._wait0 = self.cpu_wait_s()
+
+    def cpu_wait_s(self) -> float:
+        """Run-queue wait of this thread so far (s; 0 without schedstat)."""
+        if self._sched is None:
+            return 0.0
+        try:
+            self._sched.seek(0)
+            return int(self._sched.read().split()[1]) * 1e-9 - self._wait0
+        except (OSError, ValueError, IndexError):
+            return 0.0
+
+    def close(self) -> None:
+        if self._on_gc in gc.callbacks:
+            gc.callbacks.remove(self._on_gc)
+        if self._sched is not None:
+            self._sched.close()
+            self._sched = None
+
+
 def default_config() -> str:
     """The shipped BO-105/BMR model, from the package share (or the source tree)."""
     try:
@@ -249,6 +304,8 @@ class RotorNode(Node):
         self._tick_end: float | None = None                  # wall time the previous timer tick ended
         self._prev_parts: dict = {}
         self._between = 0.0                                  # wall s taking inputs between ticks
+        self._pauses = _Pauses()                             # CPU waits and collections, for the forensics
+        self._paused_at_end = (0.0, 0.0)                     # (CPU wait s, collection s) when the last tick ended
         self._wall0 = time.monotonic()
         self._spinning = False
         self._epoch = 0.0 if (p["publish_clock"] or self.use_sim_time) else time.time()
@@ -266,6 +323,8 @@ class RotorNode(Node):
         self._last_retry = time.monotonic()
         self.done = False
         self._publish_all()                      # the initial (steady) state at t = 0
+        self._cost = dict.fromkeys(self._cost, 0.0)   # the cycle costs are those of the run's ticks
+        self._cycles = 0
         self._next_pub = 1.0 / p["publish_rate"]
         # the stepping timer runs on the steady wall clock; simulated time is
         # read inside (a ROS-time timer would only fire as /clock advances)
@@ -634,6 +693,7 @@ class RotorNode(Node):
         if not self._spinning:               # pacing starts with the first tick, not at construction
             self._spinning = True
             self._wall0 = time.monotonic()
+            self._pauses.reset()             # what start-up took (model, compile, gc.freeze) is not the run's
         target = self._target_time()
         if target is None:
             return
@@ -643,6 +703,10 @@ class RotorNode(Node):
         tick0 = time.monotonic()
         parts = {"inputs": 0.0, "stepping": 0.0, "publishing": 0.0}
         gap = tick0 - self._tick_end if self._tick_end is not None else 0.0
+        pauses = self._pauses
+        wait0, gc0 = pauses.cpu_wait_s(), pauses.gc_s
+        gap_wait, gap_gc = ((wait0 - self._paused_at_end[0], gc0 - self._paused_at_end[1])
+                            if self._tick_end is not None else (0.0, 0.0))
         between, self._between = self._between, 0.0
         budget_end = tick0 + 0.02                       # stay responsive to callbacks
         retry = time.monotonic() - self._last_retry > 0.5
@@ -678,7 +742,9 @@ class RotorNode(Node):
                         self._late_cycles += 1          # published more than a period after its time
                         if self._worst_late is None or behind > self._worst_late["lag_s"]:
                             self._worst_late = {"lag_s": behind, "at_s": self.runtime.time, "gap_s": gap,
-                                                "between_s": between, "tick": dict(parts),
+                                                "between_s": between, "gap_wait_s": gap_wait, "gap_gc_s": gap_gc,
+                                                "tick_wait_s": pauses.cpu_wait_s() - wait0,
+                                                "tick_gc_s": pauses.gc_s - gc0, "tick": dict(parts),
                                                 "tick_s": time.monotonic() - tick0, "previous": self._prev_parts}
                 self._next_pub = self._next_slot(self._next_pub, period)
                 continue
@@ -716,6 +782,7 @@ class RotorNode(Node):
             self._publish_diagnostics()
             self.done = True
         self._tick_end = time.monotonic()
+        self._paused_at_end = (pauses.cpu_wait_s(), pauses.gc_s)
         parts["total"] = self._tick_end - tick0
         cost = self._cost
         cost["inputs"] += parts["inputs"] + between
@@ -738,8 +805,10 @@ class RotorNode(Node):
         def tick(d):
             return ", ".join(f"{k} {ms(v)}" for k, v in d.items()) or "none"
         return (f"published {ms(w['lag_s'])} after its time (t = {w['at_s']:.6g} s): {ms(w['gap_s'])} of wall time "
-                f"between the timer tick before and this one ({ms(w['between_s'])} of it taking inputs); "
-                f"this tick until then: {tick(w['tick'])}; the tick before: {tick(w['previous'])}")
+                f"between the timer tick before and this one ({ms(w['between_s'])} of it taking inputs, "
+                f"{ms(w['gap_wait_s'])} waiting for a CPU, {ms(w['gap_gc_s'])} collecting garbage); "
+                f"this tick until then: {tick(w['tick'])} ({ms(w['tick_wait_s'])} of it waiting for a CPU, "
+                f"{ms(w['tick_gc_s'])} collecting garbage); the tick before: {tick(w['previous'])}")
 
     def cycle_costs(self) -> str:
         """Where the wall time of a publish cycle went, on average over the
@@ -871,6 +940,8 @@ class RotorNode(Node):
             "lag_s": float(self._lag), "max_lag_s": float(self._max_lag),
             "max_lag_at_simulated_s": float(self._max_lag_at), "late_publish_cycles": self._late_cycles,
             "worst_late_cycle": self.worst_late_cycle(),
+            "cpu_wait_s": float(self._pauses.cpu_wait_s()), "gc_collections": self._pauses.gc_count,
+            "gc_longest_s": float(self._pauses.gc_max_s),
             "received_inputs": received, "received_load": self.received["load"],
             "received_rotor_speed": self.received["rotor_speed"], "input_overload_batches": self._overloads,
             "received_swashplate": self.received["swashplate"], "rejected_swashplate": rejected["swashplate"],
@@ -927,6 +998,12 @@ class RotorNode(Node):
             lines.append(f"  {self._late_cycles} late publish cycle(s); the latest {self.worst_late_cycle()}")
         if self._cycles:
             lines.append("  " + self.cycle_costs())
+        pz = self._pauses
+        wait = getattr(self, "_cpu_wait_total", None)
+        wait = pz.cpu_wait_s() if wait is None else wait
+        lines.append(f"  outside the node's work: {pz.gc_count} garbage collections (longest "
+                     f"{pz.gc_max_s * 1e3:.2f} ms, {pz.gc_s * 1e3:.1f} ms in all); the main thread waited "
+                     f"{wait:.3f} s for a CPU")
         st = self.runtime.status
         for name, ld in snap.pitch_links.items():
             f = ld.force
@@ -987,6 +1064,8 @@ class RotorNode(Node):
             if err:
                 self.get_logger().error(err)
         self.runtime.close()
+        self._cpu_wait_total = self._pauses.cpu_wait_s()
+        self._pauses.close()
 
 
 def main(args: list[str] | None = None) -> int:
