@@ -37,7 +37,10 @@ def _systems():
     with tempfile.TemporaryDirectory() as d:
         off = Path(d) / "noair.yaml"
         off.write_text(f"extends: {cfg}\naerodynamics: {{enabled: false}}\n")
-        return {"with air": build_system(load_config(cfg)), "without air": build_system(load_config(off))}
+        frozen = Path(d) / "frozen.yaml"
+        frozen.write_text(f"extends: {cfg}\naerodynamics: {{inflow: none}}\n")
+        return {"with air": build_system(load_config(cfg)), "without air": build_system(load_config(off)),
+                "air, no inflow unknown": build_system(load_config(frozen))}
 
 
 def _assembly_us(system, base, want: bool) -> float:
@@ -88,7 +91,7 @@ def main() -> None:
                      "assemble_jacobian_us": _assembly_us(system, base, True),
                      "assemble_residual_us": _assembly_us(system, base, False)}
     for name, row in out.items():
-        print(f"{name:12s} " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+        print(f"{name:22s} " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
                                           for k, v in row.items()))
     a, b = out["with air"], out["without air"]
     for k in ("assemble_jacobian_us", "assemble_residual_us"):
