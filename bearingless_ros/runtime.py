@@ -742,8 +742,12 @@ class RotorRuntime:
         """(n, 2, 3) body rate and origin acceleration in blade ``b``'s frame
         at the end of each of the next ``n`` steps (speeds ``speeds``), or
         None while no hub motion has ever been set (the plain stepping path;
-        once set, zeros are passed explicitly, the integrator holding none)."""
+        once set, zeros are passed explicitly, the integrator holding none).
+        With built-in aerodynamics it also hands the hub velocity to the
+        integrator as the air's freestream (held over the batch)."""
         h = self._hub
+        if b.system.has_aerodynamics:
+            b.integrator.set_freestream(Inputs(hub_velocity=h.velocity))        # shaft frame = frame a at psi 0
         if not self._hub_ever:
             return None
         integ, dt = b.integrator, self.dt

@@ -321,3 +321,78 @@ def test_extending_file_can_switch_the_air_off(tmp_path):
     p.write_text("extends: hover.yaml\naerodynamics: {enabled: false}\n")
     system, _, _ = build_system(load_config(p))
     assert system.aerodynamics is None and system.inflow_col == -1
+
+
+def test_bo105_one_per_rev_flap_response_matches_the_linearised_prediction():
+    """The shipped BO-105 with air at 425 RPM under a 1/rev tip force
+    F_z = 100 + 50 sin(Omega t) N: the tip's 1/rev flap amplitude of a time
+    run (8 revolutions, 360 steps per rev, checked convergence 1e-8,
+    least-squares fit of each revolution from the third on) equals the damped
+    forced response of the system linearised at the steady state (the modal
+    analysis' matrices: (J_x + i Omega J_xdot) X = -b, all modes, aerodynamic
+    damping and stiffness and the inflow included) within 5 %.  The run
+    starts on that linear response (x = x_s + F Im X, x_dot = F Omega Re X),
+    so no start transient (the lag mode is barely damped) blurs the fit.
+    Without air the same prediction is over twice as large (the flap mode
+    near 1/rev is undamped)."""
+    import scipy.sparse.linalg as spla
+    from conftest import ROOT, without_air
+    from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    om, f1 = 44.506, 50.0
+
+    def linear_response(system, options):
+        lay = system.layout("blade")
+        n = lay.beam.n_elements
+        sol = solve_static(system, Inputs(rotor_speed=om), options)
+        _, vx, vxd = system.residual(sol.x, np.zeros(system.n), sol.inputs, sol.q_ref, True)
+        A = system.csc(vx.copy(), scaled=False)
+        B = system.csc(vxd.copy(), scaled=False)
+        b = np.zeros(system.n, dtype=complex)
+        b[lay.eq_rows[n][2]] = 1.0                     # d r / d F_z of the dead tip load
+        return sol, spla.spsolve((A + 1j * om * B).tocsc(), -b), lay.point_cols[n][2], n
+
+    system, _, options = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    sol, X, col, n = linear_response(system, options)
+    pred = f1 * abs(X[col])
+    integ = Integrator(system, sol.x + f1 * X.imag, f1 * om * X.real, sol.q_ref, sol.inputs, system.point_loads,
+                       options=TimeOptions(tolerance=1e-8))
+    dt = 2 * math.pi / om / 360
+    t, z = [], []
+    for _ in range(8 * 360):
+        integ.step(dt, loads=[PointLoad("blade", n, np.array([0.0, 0.0, 100.0 + f1 * math.sin(om * (integ.t + dt))]))])
+        t.append(integ.t)
+        z.append(integ.x[col])
+    t, z = np.array(t), np.array(z)
+    period = 2 * math.pi / om
+    for rev in range(2, 8):
+        sel = (t > rev * period) & (t <= (rev + 1) * period)
+        M = np.column_stack([np.ones(sel.sum()), np.sin(om * t[sel]), np.cos(om * t[sel])])
+        c = np.linalg.lstsq(M, z[sel], rcond=None)[0]
+        assert math.hypot(c[1], c[2]) == pytest.approx(pred, rel=5e-2)
+    noair, _, options = build_system(without_air(load_config(ROOT / "config" / "bo105_bmr.yaml")))
+    _, Xn, coln, _ = linear_response(noair, options)
+    assert f1 * abs(Xn[coln]) > 2 * pred
+
+
+def test_runtime_takes_the_hub_velocity_as_the_freestream():
+    """`RotorRuntime` (the node's engine) on the stiff hover blade at 40
+    rad/s: its snapshot reports the air (`Snapshot.aero`: the steady thrust
+    of the static solve, 1e-6 after ten steps at constant speed), and a hub
+    velocity set with `set_hub_twist` (20 m/s along shaft x) becomes the
+    freestream: advance ratio 20 / (Omega R) (1e-9) and a thrust that changes."""
+    from bearingless_ros.analyses.dynamics import TimeOptions
+    from bearingless_ros.runtime import RotorRuntime
+    sys_ = _clamped_blade(_aero(math.radians(8.0)))
+    dt = 2 * math.pi / OMEGA / 360
+    rt = RotorRuntime(sys_, dt, initial_speed=OMEGA, options=TimeOptions(tolerance=1e-10))
+    rt.command_rotor_speed(OMEGA)
+    rt.advance(10 * dt)
+    hover = solve_static(_clamped_blade(_aero(math.radians(8.0))), Inputs(rotor_speed=OMEGA)).aero
+    a0 = rt.snapshot().aero
+    assert a0.thrust == pytest.approx(hover.thrust, rel=1e-6) and a0.advance_ratio == 0.0
+    rt.set_hub_twist((20.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    rt.advance(rt.time + 30 * dt)
+    a1 = rt.snapshot().aero
+    assert a1.advance_ratio == pytest.approx(20.0 / (OMEGA * R), rel=1e-9)
+    assert abs(a1.thrust - a0.thrust) > 1e-3 * a0.thrust
