@@ -1201,14 +1201,16 @@ class RotorRuntime:
         b = self._blade(blade)
         integ = b.integrator
         sys_ = b.system
-        res = sys_.element_values(integ.x, q_ref=integ.q_ref)
+        air = sys_.has_aerodynamics     # then at the state's rates and inputs: the air loads of Snapshot.aero
+        res = sys_.element_values(integ.x, integ.xdot if air else None, integ.air_inputs if air else Inputs(),
+                                  integ.q_ref)
         states = sys_.point_states(integ.x, integ.q_ref, res=res)
         snap = Snapshot(integ.t, integ.inputs.rotor_speed,
                         beam_results(sys_, integ.x, integ.q_ref, azimuth=b.azimuth, res=res),
                         clevis_loads(sys_, integ.x, integ.q_ref, states),
                         hub_reactions(sys_, integ.x, integ.q_ref, states), b.index, b.azimuth,
                         _pitch_link_loads(sys_, integ, states), _damper_states(sys_, integ),
-                        integ.aero_state())
+                        integ.aero_state(evaluate=False))
         return _to_hub_frame(snap) if b.azimuth != 0.0 else snap
 
 

@@ -396,3 +396,28 @@ def test_runtime_takes_the_hub_velocity_as_the_freestream():
     a1 = rt.snapshot().aero
     assert a1.advance_ratio == pytest.approx(20.0 / (OMEGA * R), rel=1e-9)
     assert abs(a1.thrust - a0.thrust) > 1e-3 * a0.thrust
+
+
+def test_the_inflow_row_and_column_are_factored_last():
+    """The time integrator's sparse factors eliminate the momentum inflow's
+    dense row and column last (`SparseLU(last=system.last_pairs)`): on the
+    BO-105's Newton matrix at 425 RPM the factors solve it to round-off
+    (relative residual 1e-10) and are sparser than the sparsest ordering
+    without (which spreads the dense row's fill: 32.5 k against 24.8 k
+    entries; 24.4 k without air)."""
+    from conftest import ROOT
+    from bearingless_ros.analyses.dynamics import generalized_alpha
+    from bearingless_ros.analyses.sparse_lu import SparseLU
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    system, _, options = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    sol = solve_static(system, Inputs(rotor_speed=44.506), options)
+    _, vx, vxd = system.residual(sol.x, np.zeros(system.n), sol.inputs, sol.q_ref, True)
+    am, af, g = generalized_alpha(0.5)
+    M = system.csc(af * vx + am / (g * 3.92e-4) * vxd)
+    keep = system.jacobian_support(False)
+    last = SparseLU.sparsest(M, first=system.momentum_pairs, keep=keep, last=system.last_pairs)
+    plain = SparseLU.sparsest(M, first=system.momentum_pairs, keep=keep)
+    assert last.ordering[2:] == ("last",) and last.nnz < 0.9 * plain.nnz
+    b = np.random.default_rng(3).normal(size=system.n)
+    for lu in (last, plain):
+        assert np.linalg.norm(M @ lu.solve(b) - b) < 1e-10 * np.linalg.norm(b)

@@ -378,13 +378,15 @@ class Integrator:
         c, s = math.cos(self.inputs.azimuth), math.sin(self.inputs.azimuth)
         return replace(self.inputs, hub_velocity=(c * shaft[0] + s * shaft[1], c * shaft[1] - s * shaft[0], vz))
 
-    def aero_state(self):
+    def aero_state(self, evaluate: bool = True):
         """The built-in aerodynamics at the current state and rates
         (``StructuralSystem.aero_state``: thrust, torque, power, inflow) with
-        the freestream of ``set_freestream``; None without aerodynamics."""
+        the freestream of ``set_freestream``; None without aerodynamics.
+        ``evaluate`` False: the system's last residual evaluation was made at
+        this state, rates and ``air_inputs`` (the runtime's snapshot)."""
         if not self.system.has_aerodynamics:
             return None
-        return self.system.aero_state(self.x, self.xdot, self.air_inputs, self.q_ref)
+        return self.system.aero_state(self.x, self.xdot, self.air_inputs, self.q_ref, evaluate)
 
     def run(self, dt: float, n_steps: int, rotor_speeds=None, loads=None, load_values=None,
             controls=None, hub_motion=None) -> StepReport:
@@ -687,7 +689,8 @@ class Integrator:
                 lu = None
         base = known[3] if lu is not None else None
         if lu is None:
-            lu = SparseLU.sparsest(matrix, first=sys_.momentum_pairs, keep=keep, ordering=ordering)
+            lu = SparseLU.sparsest(matrix, first=sys_.momentum_pairs, keep=keep, ordering=ordering,
+                                   last=sys_.last_pairs)
             base = lu.nnz
         _ORDERINGS[sys_] = (sys_.pattern_version, lu.ordering, lu, base)
         self._cache.lu = lu

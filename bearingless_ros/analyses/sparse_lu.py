@@ -56,12 +56,15 @@ class SparseLU:
     Schur complement only (``permc_spec``).  ``keep`` (bool per stored entry
     of ``A``, in its sorted CSC order): entries known to be identically zero
     (False) are left out of the factors' structure; their values are ignored
-    on refactorisation (``StructuralSystem.jacobian_support``).
+    on refactorisation (``StructuralSystem.jacobian_support``).  ``last``
+    (rows, columns), paired: unknowns moved to the end of the orders (a dense
+    row and column, e.g. the momentum inflow's, ``StructuralSystem.last_pairs``,
+    which anywhere else spreads fill through the factors).
     """
 
     def __init__(self, matrix, first: tuple[np.ndarray, np.ndarray] | None = None,
                  permc_spec: str = "COLAMD", keep: np.ndarray | None = None, _schur=None,
-                 orders: tuple | None = None) -> None:
+                 orders: tuple | None = None, last: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         A = matrix.tocsc()
         if keep is not None and not A.has_sorted_indices:
             raise ValueError("keep refers to a CSC matrix with sorted indices")
@@ -76,11 +79,14 @@ class SparseLU:
         elif first is not None:
             if _schur is None:
                 _schur = _schur_complement(A, first)
-            orders = _order_with_schur(n, _schur, permc_spec, A.nnz)
+            orders = _order_with_schur(n, _schur, permc_spec, A.nnz, last)
         if orders is None:
-            lu = splu(A, permc_spec=permc_spec)
-            perm_r, perm_c = lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64)
-            cap = 2 * (lu.L.nnz + lu.U.nnz) + n
+            # ``last``: the rest ordered and pivoted by SuperLU without them, they follow
+            rows, cols = (np.arange(n), np.arange(n)) if last is None else _without(n, last)
+            sub = A if last is None else A[rows][:, cols].tocsc()
+            lu = splu(sub, permc_spec=permc_spec)
+            perm_r, perm_c = _with_last(n, rows, lu.perm_r, last, 0), _with_last(n, cols, lu.perm_c, last, 1)
+            cap = 2 * (lu.L.nnz + lu.U.nnz) + 5 * n
         else:
             perm_r, perm_c, cap = orders
         # entries of A's pattern that are identically zero (``keep`` False) stay out of B and the factors
@@ -127,39 +133,48 @@ class SparseLU:
 
     @classmethod
     def sparsest(cls, matrix, first: tuple[np.ndarray, np.ndarray] | None = None,
-                 keep: np.ndarray | None = None, ordering: tuple | None = None, _only=None) -> "SparseLU":
+                 keep: np.ndarray | None = None, ordering: tuple | None = None, _only=None,
+                 last: tuple[np.ndarray, np.ndarray] | None = None) -> "SparseLU":
         """The factors with the fewest entries among the orderings
         (momenta-first or not) x (COLAMD, minimum degree on A + A^T): which
         one wins depends on the model (the BO-105 wants the momenta first,
         a small rotor or the three-beam frame do not; docs/performance.md).
         ``ordering`` (``.ordering`` of an earlier result) skips the search
-        (which is made after all if that ordering fails on this matrix)."""
-        every = [(f, spec) for f in ((False, True) if first is not None else (False,))
+        (which is made after all if that ordering fails on this matrix).
+        ``last`` (``__init__``): every candidate with those unknowns moved to
+        the end (``ordering`` then ends in ``"last"``); if none of them
+        factors, the search is made without."""
+        tail = ("last",) if last is not None else ()
+        every = [(f, spec, *tail) for f in ((False, True) if first is not None else (False,))
                  for spec in ("COLAMD", "MMD_AT_PLUS_A")]
         if ordering is not None:
             try:
-                return cls.sparsest(matrix, first if ordering[0] else None, keep, None, _only=[tuple(ordering)])
+                return cls.sparsest(matrix, first if ordering[0] else None, keep, None, _only=[tuple(ordering)],
+                                    last=last if tuple(ordering)[2:] == ("last",) else None)
             except RuntimeError:
                 pass
         candidates = _only if _only is not None else every
         best = None
         error = None
         schur = None
-        if first is not None and any(f for f, _ in candidates):
+        if first is not None and any(c[0] for c in candidates):
             A = matrix.tocsc()
             A.sort_indices()
             schur = _schur_complement(A, first)        # once for both orderings of it
-        for use_first, spec in candidates:
+        for cand in candidates:
+            use_first, spec = cand[0], cand[1]
             try:
                 lu = cls(matrix, first=first if use_first else None, permc_spec=spec, keep=keep,
-                         _schur=schur if use_first else None)
+                         _schur=schur if use_first else None, last=last if cand[2:] == ("last",) else None)
             except RuntimeError as exc:          # a singular candidate: the others may do
                 error = exc
                 continue
-            lu.ordering = (use_first, spec)
+            lu.ordering = tuple(cand)
             if best is None or lu.nnz < best.nnz:
                 best = lu
         if best is None:
+            if last is not None and _only is None:
+                return cls.sparsest(matrix, first, keep)
             raise error
         return best
 
@@ -174,6 +189,28 @@ class SparseLU:
         out = np.empty(self.n)
         lu_solve(*self.arrays, np.ascontiguousarray(b, dtype=float), out, np.empty(self.n))
         return out
+
+
+def _without(n, last):
+    """Rows and columns (sorted) of an n x n matrix other than the paired
+    ``last`` (rows, columns)."""
+    keep_r = np.ones(n, dtype=bool)
+    keep_c = np.ones(n, dtype=bool)
+    keep_r[np.asarray(last[0])] = False
+    keep_c[np.asarray(last[1])] = False
+    return np.flatnonzero(keep_r), np.flatnonzero(keep_c)
+
+
+def _with_last(n, kept, perm_kept, last, side, offset=0):
+    """The order (original index -> position) of all n indices: ``kept``
+    (indices) at ``offset + perm_kept`` (their order among themselves), then
+    ``last[side]`` at the last positions."""
+    perm = np.empty(n, np.int64)
+    perm[kept] = offset + np.asarray(perm_kept, dtype=np.int64)
+    if last is not None:
+        idx = np.asarray(last[side], dtype=np.int64)
+        perm[idx] = n - idx.size + np.arange(idx.size)
+    return perm
 
 
 def _schur_complement(A, first):
@@ -209,7 +246,7 @@ def _schur_complement(A, first):
     return rE, cE, R, C, S
 
 
-def _order_with_schur(n, schur, permc_spec, nnz_a):
+def _order_with_schur(n, schur, permc_spec, nnz_a, last=None):
     """Row and column orders (original index -> position) that eliminate
     the paired rows/columns first (``_schur_complement``), the rest in
     SuperLU's order for the Schur complement: factoring ``A`` in that order
@@ -221,17 +258,20 @@ def _order_with_schur(n, schur, permc_spec, nnz_a):
         return None
     rE, cE, R, C, S = schur
     nE = len(rE)
+    kr, kc = np.arange(len(R)), np.arange(len(C))
+    if last is not None:                       # ``last`` out of the Schur complement's ordering; they follow
+        kr = np.flatnonzero(~np.isin(R, last[0]))
+        kc = np.flatnonzero(~np.isin(C, last[1]))
+        S = S.tocsr()[kr][:, kc].tocsc()
     try:
         lus = splu(S, permc_spec=permc_spec)
     except RuntimeError:
         return None
-    perm_r = np.empty(n, np.int64)
-    perm_c = np.empty(n, np.int64)
+    perm_r = _with_last(n, R[kr], lus.perm_r, last, 0, nE)
+    perm_c = _with_last(n, C[kc], lus.perm_c, last, 1, nE)
     perm_r[rE] = np.arange(nE)
     perm_c[cE] = np.arange(nE)
-    perm_r[R] = nE + lus.perm_r
-    perm_c[C] = nE + lus.perm_c
-    return perm_r, perm_c, 2 * (lus.L.nnz + lus.U.nnz + 2 * nnz_a) + n
+    return perm_r, perm_c, 2 * (lus.L.nnz + lus.U.nnz + 2 * nnz_a) + 5 * n
 
 
 def _block_inverse(D, largest: int = 64):

@@ -487,6 +487,16 @@ class StructuralSystem:
         cols = self.elem_cols[:, el.P:el.H + 3].ravel()
         return rows, cols
 
+    @property
+    def last_pairs(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Row and column of the momentum inflow (a dense row and column: the
+        thrust depends on every aerodynamic element, every element's air load
+        on the inflow), for the sparse factorisation to eliminate last
+        (``sparse_lu.SparseLU(last=...)``); None without it."""
+        if self.inflow_col < 0:
+            return None
+        return np.array([self.inflow_row], dtype=np.int64), np.array([self.inflow_col], dtype=np.int64)
+
     def point_columns(self, ref: PointRef) -> np.ndarray:
         """Columns (6,) of an exposed point's (u_hat, theta_hat)."""
         return self.layout(ref.beam).point_cols[ref.point]
@@ -1316,16 +1326,20 @@ class StructuralSystem:
         return out
 
     # ------------------------------------------------------------------ aerodynamics
-    def aero_state(self, x, xdot=None, inputs: "Inputs" = None, q_ref=None) -> "AeroState | None":
+    def aero_state(self, x, xdot=None, inputs: "Inputs" = None, q_ref=None,
+                   evaluate: bool = True) -> "AeroState | None":
         """The built-in aerodynamics at state ``x`` (rates ``xdot``, zero if
         omitted) and ``inputs`` (``AeroState``: thrust, torque, power, inflow
-        and the air loads per element); None without aerodynamics."""
+        and the air loads per element); None without aerodynamics.
+        ``evaluate`` False reads the air loads of the last residual
+        evaluation, which the caller made at these ``x, xdot, inputs``."""
         if self.aerodynamics is None:
             return None
         x = np.asarray(x, dtype=float)
-        xdot = np.zeros_like(x) if xdot is None else np.asarray(xdot, dtype=float)
         inputs = Inputs() if inputs is None else inputs
-        self.residual(x, xdot, inputs, np.array([1.0, 0, 0, 0]) if q_ref is None else q_ref)
+        if evaluate:
+            xdot = np.zeros_like(x) if xdot is None else np.asarray(xdot, dtype=float)
+            self.residual(x, xdot, inputs, np.array([1.0, 0, 0, 0]) if q_ref is None else q_ref)
         out = self._aero_out[self._aero_elems]
         force, moment = out[:, 0:3].copy(), out[:, 3:6].copy()
         pos = self.centres[self._aero_elems] + x[self.elem_cols[self._aero_elems, el.U:el.U + 3]]
