@@ -1002,7 +1002,7 @@ class RotorNode(Node):
         wait = getattr(self, "_cpu_wait_total", None)
         wait = pz.cpu_wait_s() if wait is None else wait
         lines.append(f"  outside the node's work: {pz.gc_count} garbage collections (longest "
-                     f"{pz.gc_max_s * 1e3:.2f} ms, {pz.gc_s * 1e3:.1f} ms in all); the main thread waited "
+                     f"{pz.gc_max_s * 1e3:.2f} ms, {pz.gc_s * 1e3:.2f} ms in all); the main thread waited "
                      f"{wait:.3f} s for a CPU")
         st = self.runtime.status
         for name, ld in snap.pitch_links.items():
