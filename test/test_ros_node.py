@@ -36,7 +36,36 @@ from std_msgs.msg import Float64  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
-_DOMAINS = itertools.count(10 + os.getpid() % 40)   # ROS 2 on Linux: keep domain ids <= 101
+def _free_domains():
+    """ROS domain ids (10 .. 101: on Linux keep them <= 101) that no other
+    process on this machine holds: each is claimed with an exclusive lock
+    on a file in the temporary directory, held while this process lives, so
+    that test runs going on side by side (two worktrees, a benchmark) never
+    share a domain and see each other's nodes.  Starts at an offset of the
+    pid so that runs rarely probe the same ids."""
+    import fcntl
+    import tempfile
+
+    held = {}
+    start = os.getpid() % 92
+    for i in itertools.count():
+        d = 10 + (start + i) % 92
+        if d in held:                       # ours from a round before (its nodes are long gone)
+            yield d
+            continue
+        if i and i % 92 == 0 and not held:
+            time.sleep(0.5)                 # every id is another run's: wait for one to be freed
+        f = open(os.path.join(tempfile.gettempdir(), f"bearingless_ros_test_domain_{d}.lock"), "a")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        held[d] = f                         # released when the process exits
+        yield d
+
+
+_DOMAINS = _free_domains()
 
 
 def _env(domain: int) -> dict:
