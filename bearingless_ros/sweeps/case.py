@@ -38,7 +38,7 @@ import numpy as np
 
 from .. import compile_cache
 
-__all__ = ["run_case", "prepare_worker", "series_statistics", "harmonic_amplitudes", "steady_scalars",
+__all__ = ["run_case", "run_case_into", "prepare_worker", "series_statistics", "harmonic_amplitudes", "steady_scalars",
            "mode_scalars", "quantity_name", "COLUMNS", "STATISTICS"]
 
 STATISTICS = ("min", "max", "mean", "rms")
@@ -411,6 +411,26 @@ def run_case(task: dict) -> dict:
                 "cpu_time_s": time.process_time() - c0, "thread_cpu_s": time.thread_time() - h0,
                 "kernel_compiles": len(new),
                 "kernel_compile_s": sum(s for _, s in new)})
+    return out
+
+
+def run_case_into(task: dict, case_dir: str) -> dict:
+    """``run_case``, then write the case's result files into ``case_dir``
+    (the case's directory of the sweep's output, on a disk this process
+    shares with the driver: the local cluster's workers) and return the
+    outcome with their sizes (``written``) instead of their contents: a
+    small record crosses to the driver, which checks the sizes and writes
+    the record.  Never raises: a file that cannot be written fails the case."""
+    from .store import write_case_files
+
+    out = run_case(task)
+    files = out.pop("files")
+    try:
+        out["written"] = write_case_files(Path(case_dir), files)
+    except OSError as exc:
+        out.update(status="failed", error=f"cannot write the result files to {case_dir}: {exc.strerror or exc}",
+                   written={}, results={k: v for k, v in out["results"].items() if k in _PROGRESS})
+    out["files"] = {}
     return out
 
 

@@ -25,9 +25,11 @@ from __future__ import annotations
 import logging
 import os
 import platform
+import queue
 import signal
 import socket
 import sys
+import threading
 import time
 import uuid
 from contextlib import contextmanager
@@ -228,8 +230,29 @@ def _close(client, cluster) -> None:
                 pass
 
 
-class _Stop(Exception):
-    pass
+def _completions(futures, client) -> "queue.Queue":
+    """A queue of ``(future, outcome, error)`` in the order the tasks end
+    (``error``: the exception when the task or the fetch of its result
+    failed -- a worker lost, cancelled, a comm error), fed by a helper thread
+    that fetches each result as its task ends: the driver's thread sleeps
+    until one is there, and spends no time waiting on the round trip."""
+    from distributed import as_completed
+
+    out: queue.Queue = queue.Queue()
+    ac = as_completed(list(futures), loop=client.loop)
+
+    def feed():
+        try:
+            for fut in ac:
+                try:
+                    out.put((fut, fut.result(), None))
+                except Exception as exc:  # noqa: BLE001 - the case is recorded as failed with it
+                    out.put((fut, None, exc))
+        except Exception as exc:  # noqa: BLE001 - the client closed under it: nothing more will come
+            out.put((None, None, exc))
+
+    threading.Thread(target=feed, name="sweep-completions", daemon=True).start()
+    return out
 
 
 def _environment() -> dict:
@@ -335,40 +358,48 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
         res.workers = [{"address": a, **i} for a, i in sorted(infos.items())]
         run_info["workers"] = res.workers
         threads = sum(client.nthreads().values()) or 1
-        from distributed import as_completed
+        local = cluster is not None
 
-        from .case import run_case
+        from .case import run_case, run_case_into
         say(f"sweep {sweep.name!r}: {len(todo)} case(s) to run on {len(infos)} worker(s) "
             f"({'scheduler ' + scheduler if scheduler else 'local cluster'})")
         bar = _Progress(len(sweep.cases), res.skipped, len(todo), enabled=progress)
         t0 = time.perf_counter()
         futures = {}
         for c in todo:
-            fut = client.submit(run_case, c.task(sweep), key=f"case-{c.name}-{c.key[:12]}", pure=False)
+            if local:                                 # the worker writes the case's files itself
+                store.clear_partial(c.key)
+                fut = client.submit(run_case_into, c.task(sweep), str(store.case_dir(c.key).resolve()),
+                                    key=f"case-{c.name}-{c.key[:12]}", pure=False)
+            else:                                     # the files come back with the result
+                fut = client.submit(run_case, c.task(sweep), key=f"case-{c.name}-{c.key[:12]}", pure=False)
             futures[fut] = c
-        pending = set(futures)
-        ac = as_completed(list(futures), loop=client.loop)
-        while pending:
-            if not ac.has_ready():
-                bar.update(min(threads, len(pending)))
-                time.sleep(0.05)
+        done = _completions(futures, client)
+        tick = 0.25 if bar.enabled and bar.tty else max(store.sync_interval_s, 0.05)
+        left = len(futures)
+        while left:
+            try:
+                fut, outcome, exc = done.get(timeout=tick)
+            except queue.Empty:
+                store.sync()
+                bar.update(min(threads, left))
                 continue
-            for fut in ac.next_batch(block=False):
-                c = futures[fut]
-                pending.discard(fut)
-                try:
-                    outcome = fut.result()
-                except Exception as exc:  # noqa: BLE001 - worker lost (KilledWorker), cancelled, comm error
-                    msg = str(exc).splitlines()[0] if str(exc) else ""
-                    outcome = {"case": c.name, "key": c.key, "status": "failed",
-                               "error": f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__,
-                               "results": {}, "files": {}, "wall_time_s": None}
-                fut.release()
-                rec = store.save(c, outcome, run_info["run_id"], records.get(c.key))
-                records[c.key] = rec
-                res.computed += 1
-                res.failed_now += rec["status"] != "ok"
-                bar.finished(rec, min(threads, len(pending)))
+            if fut is None:
+                raise ClusterError(f"lost the Dask client while waiting for cases ({type(exc).__name__}: {exc}); "
+                                   "rerun the same command to continue")
+            c = futures[fut]
+            left -= 1
+            if exc is not None:     # worker lost (KilledWorker), cancelled, comm error: run_case itself never raises
+                msg = str(exc).splitlines()[0] if str(exc) else ""
+                outcome = {"case": c.name, "key": c.key, "status": "failed",
+                           "error": f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__,
+                           "results": {}, "files": {}, "wall_time_s": None}
+            fut.release()
+            rec = store.save(c, outcome, run_info["run_id"], records.get(c.key))
+            records[c.key] = rec
+            res.computed += 1
+            res.failed_now += rec["status"] != "ok"
+            bar.finished(rec, min(threads, left))
         res.case_phase_s = time.perf_counter() - t0
         bar.close()
         return False

@@ -11,10 +11,20 @@ Layout of ``DIR``::
 A case directory is named by the first 16 hex digits of the case's key (the
 hash of its merged model text, scenario text and analysis settings).  Its
 ``record.json`` is written last and atomically (temporary file, then
-rename), after the result files: a record that exists is complete, and a
-case killed half-way has none and is run again.  ``cases.parquet`` and
-``sweep.json`` are rewritten (atomically too) from the records; they can
-always be rebuilt from them, which a rerun does.
+rename), after the result files, and names them with their sizes: a record
+whose files are all there at those sizes is a complete case; a case killed
+half-way has no record, or one whose files do not match, and is run again.
+``cases.parquet`` and ``sweep.json`` are rewritten (atomically too) from the
+records; they can always be rebuilt from them, which a rerun does.
+
+Durability.  Every file is in the kernel (``write`` + ``rename``) before the
+case is counted as finished, so a driver that is killed (SIGKILL, a crash)
+loses no finished case.  ``fsync`` (to survive a crash of the machine or a
+power cut) is batched: ``sync`` flushes every file and directory written
+since the last one when ``sync_interval_s`` has passed (1 s by default), and
+``close`` flushes the rest.  A machine crash can lose the cases of the last
+interval; their records are then missing or do not match their files, and a
+rerun computes them again.
 """
 from __future__ import annotations
 
@@ -24,7 +34,7 @@ import os
 import time
 from pathlib import Path
 
-__all__ = ["SweepStore", "StoreError", "table_rows", "override_columns"]
+__all__ = ["SweepStore", "StoreError", "table_rows", "override_columns", "write_case_files"]
 
 RECORD = "record.json"
 
@@ -33,13 +43,35 @@ class StoreError(OSError):
     """The output directory cannot be used (unwritable, in use); one line."""
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+def _atomic_write(path: Path, data: bytes, sync: bool = True) -> int:
+    """Write ``data`` to ``path`` through a temporary file and a rename (a
+    reader sees the old file or the whole new one); ``fsync`` first when
+    ``sync``.  Returns the size in bytes."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "wb") as fh:
         fh.write(data)
         fh.flush()
-        os.fsync(fh.fileno())
+        if sync:
+            os.fsync(fh.fileno())
     os.replace(tmp, path)
+    return len(data)
+
+
+def write_case_files(case_dir: Path, files: dict[str, bytes]) -> dict[str, int]:
+    """Write a case's result files into ``case_dir`` (atomically, not yet
+    fsynced: ``SweepStore.save`` does that in its batches); returns each
+    file's size.  The driver runs it for results shipped back; a local
+    worker runs it itself (``case.run_case_into``)."""
+    case_dir.mkdir(parents=True, exist_ok=True)
+    return {name: _atomic_write(case_dir / name, data, sync=False) for name, data in files.items()}
+
+
+def _fsync_path(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _jsonable(v):
@@ -54,10 +86,15 @@ def _jsonable(v):
 
 class SweepStore:
     """The output directory ``out`` of one sweep, locked while open (a second
-    driver on the same directory gets a ``StoreError``)."""
+    driver on the same directory gets a ``StoreError``).  ``sync_interval_s``:
+    the longest time a finished case stays un-fsynced (0: every case at once)."""
 
-    def __init__(self, out: str | Path) -> None:
+    def __init__(self, out: str | Path, sync_interval_s: float = 1.0) -> None:
         self.out = Path(out)
+        self.sync_interval_s = float(sync_interval_s)
+        self._unsynced: list[Path] = []            # files, then their directories, to fsync
+        self._last_sync = time.monotonic()
+        self.syncs = 0
         try:
             (self.out / "cases").mkdir(parents=True, exist_ok=True)
             self._lock = open(self.out / ".lock", "a+")
@@ -71,6 +108,7 @@ class SweepStore:
 
     def close(self) -> None:
         if not self._lock.closed:
+            self.sync(force=True)
             fcntl.flock(self._lock.fileno(), fcntl.LOCK_UN)
             self._lock.close()
 
@@ -85,32 +123,83 @@ class SweepStore:
         return self.out / "cases" / key[:16]
 
     def records(self) -> dict[str, dict]:
-        """Every complete record in the directory, by case key."""
+        """Every complete record in the directory, by case key: readable, and
+        every file it names there at the size it names (a record that does
+        not match its files, as a machine crash can leave one, is as if
+        absent: the case runs again)."""
         out = {}
         for f in sorted((self.out / "cases").glob(f"*/{RECORD}")):
             try:
                 rec = json.loads(f.read_text())
             except (OSError, ValueError):
                 continue                        # unreadable: as if absent, the case runs again
-            if isinstance(rec, dict) and isinstance(rec.get("key"), str):
+            if isinstance(rec, dict) and isinstance(rec.get("key"), str) and self._files_match(rec):
                 out[rec["key"]] = rec
         return out
 
+    def _files_match(self, rec: dict) -> bool:
+        sizes = rec.get("file_sizes")
+        if not isinstance(sizes, dict):         # a record of an older version: its files must exist
+            return all((self.out / n).is_file() for n in rec.get("files") or [] if isinstance(n, str))
+        for name, size in sizes.items():
+            try:
+                if (self.out / name).stat().st_size != size:
+                    return False
+            except OSError:
+                return False
+        return True
+
+    def clear_partial(self, key: str) -> None:
+        """Remove temporary files a killed writer left in the case's directory."""
+        for f in self.case_dir(key).glob(".*.tmp"):
+            f.unlink(missing_ok=True)
+
     def save(self, case, outcome: dict, run_id: str, previous: dict | None) -> dict:
-        """Write the case's result files, then its record (atomically);
-        returns the record."""
+        """Write the case's result files (``outcome["files"]``: contents
+        shipped back; ``outcome["written"]``: sizes of the files its worker
+        wrote into the case's directory itself, checked here), then its
+        record, atomically; fsynced in batches (``sync``).  Returns the
+        record."""
         d = self.case_dir(case.key)
         d.mkdir(parents=True, exist_ok=True)
-        names = []
-        for name, data in (outcome.get("files") or {}).items():
-            _atomic_write(d / name, data)
-            names.append(f"cases/{d.name}/{name}")
-        rec = {k: v for k, v in outcome.items() if k != "files"}
+        sizes = write_case_files(d, outcome.get("files") or {})
+        error = ""
+        for name, size in (outcome.get("written") or {}).items():
+            try:
+                found = (d / name).stat().st_size
+            except OSError:
+                found = None
+            if found != size:
+                error = f"result file {name} written by the worker is {'missing' if found is None else f'{found} bytes, not {size}'}"
+            sizes[name] = size
+        rec = {k: v for k, v in outcome.items() if k not in ("files", "written")}
+        if error and rec.get("status") == "ok":
+            rec.update(status="failed", error=error)
         rec.update({"case": case.name, "key": case.key, "analysis": case.analysis["type"],
-                    "overrides": case.overrides, "files": names, "run": run_id,
+                    "overrides": case.overrides, "files": [f"cases/{d.name}/{n}" for n in sizes],
+                    "file_sizes": {f"cases/{d.name}/{n}": s for n, s in sizes.items()}, "run": run_id,
                     "attempts": int((previous or {}).get("attempts", 0)) + 1, "finished": time.time()})
-        _atomic_write(d / RECORD, json.dumps(rec, indent=1, default=_jsonable, allow_nan=True).encode())
+        _atomic_write(d / RECORD, json.dumps(rec, indent=1, default=_jsonable, allow_nan=True).encode(), sync=False)
+        self._unsynced.extend([*(d / n for n in sizes), d / RECORD, d])
+        self.sync()
         return rec
+
+    def sync(self, force: bool = False) -> bool:
+        """fsync every file and directory written since the last sync (then
+        ``cases/``), when ``sync_interval_s`` has passed or ``force``; True
+        when it did."""
+        if not self._unsynced or not (force or time.monotonic() - self._last_sync >= self.sync_interval_s):
+            return False
+        for path in dict.fromkeys(self._unsynced):
+            try:
+                _fsync_path(path)
+            except FileNotFoundError:           # replaced since (a rerun of the case): its successor is listed
+                pass
+        _fsync_path(self.out / "cases")
+        self._unsynced.clear()
+        self._last_sync = time.monotonic()
+        self.syncs += 1
+        return True
 
     # ------------------------------------------------------------ table and manifest
     def write_table(self, sweep, records: dict[str, dict]) -> Path:
