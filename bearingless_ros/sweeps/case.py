@@ -414,24 +414,22 @@ def run_case(task: dict) -> dict:
     return out
 
 
-def run_case_into(task: dict, case_dir: str) -> dict:
-    """``run_case``, then write the case's result files into ``case_dir``
-    (the case's directory of the sweep's output, on a disk this process
-    shares with the driver: the local cluster's workers) and return the
-    outcome with their sizes (``written``) instead of their contents: a
-    small record crosses to the driver, which checks the sizes and writes
-    the record.  Never raises: a file that cannot be written fails the case."""
-    from .store import write_case_files
+def run_case_into(task: dict, case_dir: str, run_id: str, attempts: int) -> dict:
+    """``run_case``, then write the case's result files and its record into
+    ``case_dir`` (the case's directory of the sweep's output, on a disk this
+    process shares with the driver: the local cluster's workers;
+    ``store.write_case``).  Returns only the status: the driver reads the
+    record from the disk, and nothing large crosses the cluster.  Never
+    raises: files that cannot be written fail the case (the driver then
+    records it)."""
+    from .store import write_case
 
     out = run_case(task)
-    files = out.pop("files")
     try:
-        out["written"] = write_case_files(Path(case_dir), files)
+        rec = write_case(Path(case_dir), task, out, run_id, attempts)
     except OSError as exc:
-        out.update(status="failed", error=f"cannot write the result files to {case_dir}: {exc.strerror or exc}",
-                   written={}, results={k: v for k, v in out["results"].items() if k in _PROGRESS})
-    out["files"] = {}
-    return out
+        return {"status": "failed", "error": f"cannot write the case's files to {case_dir}: {exc.strerror or exc}"}
+    return {"status": rec["status"]}
 
 
 def prepare_worker(analyses=("static", "modes", "simulate")) -> dict:

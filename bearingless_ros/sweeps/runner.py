@@ -157,6 +157,17 @@ def _quiet_dask() -> None:
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
+#: Dask settings of the runner's client, scheduler and local workers.  Besides the profiler (below):
+#: Dask's periodic housekeeping, idle, cost the driver's event loop (scheduler, nannies, client) 40 ms of
+#: CPU per second and each worker 20 ms/s on these two vCPUs; most of it is the 20 ms event-loop tick
+#: (a responsiveness monitor, nothing else uses it), the 100 ms memory monitor (a worker over its memory
+#: limit is still paused/restarted, within 1 s) and the 0.5 s system monitor (dashboard statistics):
+#: with these intervals, 5 and 2.5-5 ms/s (docs/performance.md)
+_CLUSTER_CONFIG = {"distributed.admin.tick.limit": "30s", "distributed.admin.tick.interval": "1s",
+                   "distributed.worker.memory.monitor-interval": "1s", "distributed.admin.system-monitor.interval": "2s",
+                   "distributed.worker.profile.enabled": False}
+
+
 def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...], say):
     """(client, cluster or None, worker infos)."""
     try:
@@ -172,8 +183,7 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
     # and no MALLOC_TRIM_THRESHOLD_ in the workers we start: Dask's nannies set it (to hand freed
     # memory back), which also switches off glibc's adaptive mmap threshold, so every large numpy
     # array of a case is a fresh mmap: 5 400 page faults per BO-105 modes case instead of 700
-    with dask.config.set({"distributed.admin.tick.limit": "30s", "distributed.worker.profile.enabled": False,
-                          "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+    with dask.config.set({**_CLUSTER_CONFIG, "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
         if scheduler:
             try:
                 client = Client(scheduler, timeout="10s", set_as_default=False)
@@ -230,12 +240,13 @@ def _close(client, cluster) -> None:
                 pass
 
 
-def _completions(futures, client) -> "queue.Queue":
+def _completions(futures, client, fetch: bool) -> "queue.Queue":
     """A queue of ``(future, outcome, error)`` in the order the tasks end
     (``error``: the exception when the task or the fetch of its result
     failed -- a worker lost, cancelled, a comm error), fed by a helper thread
-    that fetches each result as its task ends: the driver's thread sleeps
-    until one is there, and spends no time waiting on the round trip."""
+    that fetches each result as its task ends (``fetch``; else ``outcome`` is
+    None: the worker wrote it to the disk): the driver's thread sleeps until
+    one is there, and spends no time waiting on a round trip."""
     from distributed import as_completed
 
     out: queue.Queue = queue.Queue()
@@ -245,6 +256,9 @@ def _completions(futures, client) -> "queue.Queue":
         try:
             for fut in ac:
                 try:
+                    if not fetch and fut.status == "finished":
+                        out.put((fut, None, None))
+                        continue
                     out.put((fut, fut.result(), None))
                 except Exception as exc:  # noqa: BLE001 - the case is recorded as failed with it
                     out.put((fut, None, exc))
@@ -321,6 +335,13 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
         if todo:
             interrupted = _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, say,
                                      run_info)
+            for c in todo:     # a local worker that finished a case as the run was stopped wrote its record
+                if (records.get(c.key) or {}).get("run") != run_id:
+                    rec = store.adopt(c, run_id)
+                    if rec is not None:
+                        records[c.key] = rec
+                        res.computed += 1
+                        res.failed_now += rec["status"] != "ok"
         res.interrupted = interrupted
         res.wall_s = time.time() - t_start
         run_info.update({"finished": time.time(), "computed": res.computed, "failed": res.failed_now,
@@ -365,16 +386,18 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
             f"({'scheduler ' + scheduler if scheduler else 'local cluster'})")
         bar = _Progress(len(sweep.cases), res.skipped, len(todo), enabled=progress)
         t0 = time.perf_counter()
-        futures = {}
-        for c in todo:
-            if local:                                 # the worker writes the case's files itself
+        keys = [f"case-{c.name}-{c.key[:12]}" for c in todo]
+        tasks = [c.task(sweep) for c in todo]
+        if local:         # the workers write each case's files and record themselves (same disk)
+            for c in todo:
                 store.clear_partial(c.key)
-                fut = client.submit(run_case_into, c.task(sweep), str(store.case_dir(c.key).resolve()),
-                                    key=f"case-{c.name}-{c.key[:12]}", pure=False)
-            else:                                     # the files come back with the result
-                fut = client.submit(run_case, c.task(sweep), key=f"case-{c.name}-{c.key[:12]}", pure=False)
-            futures[fut] = c
-        done = _completions(futures, client)
+            futs = client.map(run_case_into, tasks, [str(store.case_dir(c.key).resolve()) for c in todo],
+                              [run_info["run_id"]] * len(todo), [store.attempts(records.get(c.key)) for c in todo],
+                              key=keys, pure=False)
+        else:             # the files come back with the result, the driver writes them
+            futs = client.map(run_case, tasks, key=keys, pure=False)
+        futures = dict(zip(futs, todo))
+        done = _completions(futures, client, fetch=not local)
         tick = 0.25 if bar.enabled and bar.tty else max(store.sync_interval_s, 0.05)
         left = len(futures)
         while left:
@@ -389,13 +412,23 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
                                    "rerun the same command to continue")
             c = futures[fut]
             left -= 1
+            rec = None
+            if exc is None and local:
+                rec = store.adopt(c, run_info["run_id"])
+                if rec is None:          # it could not write them (its status says why)
+                    try:
+                        why = fut.result().get("error")
+                    except Exception as err:  # noqa: BLE001
+                        why = f"{type(err).__name__}: {err}"
+                    exc = RuntimeError(why or "the worker wrote no record of the case")
             if exc is not None:     # worker lost (KilledWorker), cancelled, comm error: run_case itself never raises
                 msg = str(exc).splitlines()[0] if str(exc) else ""
                 outcome = {"case": c.name, "key": c.key, "status": "failed",
                            "error": f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__,
                            "results": {}, "files": {}, "wall_time_s": None}
             fut.release()
-            rec = store.save(c, outcome, run_info["run_id"], records.get(c.key))
+            if rec is None:
+                rec = store.save(c, outcome, run_info["run_id"], records.get(c.key))
             records[c.key] = rec
             res.computed += 1
             res.failed_now += rec["status"] != "ok"

@@ -34,7 +34,7 @@ import os
 import time
 from pathlib import Path
 
-__all__ = ["SweepStore", "StoreError", "table_rows", "override_columns", "write_case_files"]
+__all__ = ["SweepStore", "StoreError", "table_rows", "override_columns", "write_case"]
 
 RECORD = "record.json"
 
@@ -57,13 +57,25 @@ def _atomic_write(path: Path, data: bytes, sync: bool = True) -> int:
     return len(data)
 
 
-def write_case_files(case_dir: Path, files: dict[str, bytes]) -> dict[str, int]:
-    """Write a case's result files into ``case_dir`` (atomically, not yet
-    fsynced: ``SweepStore.save`` does that in its batches); returns each
-    file's size.  The driver runs it for results shipped back; a local
-    worker runs it itself (``case.run_case_into``)."""
+def write_case(case_dir: Path, task: dict, outcome: dict, run_id: str, attempts: int) -> dict:
+    """Write a finished case into its directory: the result files
+    (``outcome["files"]``), then the record naming them with their sizes,
+    each atomically and not yet fsynced (``SweepStore`` does that in its
+    batches).  ``task``: the case's task (``Case.task``: case, key,
+    analysis, overrides).  Returns the record.  The driver runs it for
+    results shipped back; a local worker runs it itself
+    (``case.run_case_into``), so that only the fact that the case ended
+    crosses to the driver."""
     case_dir.mkdir(parents=True, exist_ok=True)
-    return {name: _atomic_write(case_dir / name, data, sync=False) for name, data in files.items()}
+    rel = f"cases/{case_dir.name}"
+    sizes = {f"{rel}/{name}": _atomic_write(case_dir / name, data, sync=False)
+             for name, data in (outcome.get("files") or {}).items()}
+    rec = {k: v for k, v in outcome.items() if k != "files"}
+    rec.update({"case": task["case"], "key": task["key"], "analysis": task["analysis"]["type"],
+                "overrides": task["overrides"], "files": list(sizes), "file_sizes": sizes, "run": run_id,
+                "attempts": attempts, "finished": time.time()})
+    _atomic_write(case_dir / RECORD, json.dumps(rec, indent=1, default=_jsonable, allow_nan=True).encode(), sync=False)
+    return rec
 
 
 def _fsync_path(path: Path) -> None:
@@ -155,34 +167,39 @@ class SweepStore:
             f.unlink(missing_ok=True)
 
     def save(self, case, outcome: dict, run_id: str, previous: dict | None) -> dict:
-        """Write the case's result files (``outcome["files"]``: contents
-        shipped back; ``outcome["written"]``: sizes of the files its worker
-        wrote into the case's directory itself, checked here), then its
-        record, atomically; fsynced in batches (``sync``).  Returns the
-        record."""
+        """Write the case's result files and record (``write_case``) from an
+        outcome shipped back to the driver; fsynced in batches (``sync``).
+        Returns the record."""
         d = self.case_dir(case.key)
-        d.mkdir(parents=True, exist_ok=True)
-        sizes = write_case_files(d, outcome.get("files") or {})
-        error = ""
-        for name, size in (outcome.get("written") or {}).items():
-            try:
-                found = (d / name).stat().st_size
-            except OSError:
-                found = None
-            if found != size:
-                error = f"result file {name} written by the worker is {'missing' if found is None else f'{found} bytes, not {size}'}"
-            sizes[name] = size
-        rec = {k: v for k, v in outcome.items() if k not in ("files", "written")}
-        if error and rec.get("status") == "ok":
-            rec.update(status="failed", error=error)
-        rec.update({"case": case.name, "key": case.key, "analysis": case.analysis["type"],
-                    "overrides": case.overrides, "files": [f"cases/{d.name}/{n}" for n in sizes],
-                    "file_sizes": {f"cases/{d.name}/{n}": s for n, s in sizes.items()}, "run": run_id,
-                    "attempts": int((previous or {}).get("attempts", 0)) + 1, "finished": time.time()})
-        _atomic_write(d / RECORD, json.dumps(rec, indent=1, default=_jsonable, allow_nan=True).encode(), sync=False)
-        self._unsynced.extend([*(d / n for n in sizes), d / RECORD, d])
-        self.sync()
+        rec = write_case(d, {"case": case.name, "key": case.key, "analysis": case.analysis,
+                             "overrides": case.overrides}, outcome, run_id, self.attempts(previous))
+        self._written(d, rec)
         return rec
+
+    def adopt(self, case, run_id: str) -> dict | None:
+        """The record a local worker wrote for ``case`` in run ``run_id``
+        (``case.run_case_into``), complete with its files; None when there
+        is none (the caller records the case as failed).  Queued for the
+        next fsync batch."""
+        d = self.case_dir(case.key)
+        try:
+            rec = json.loads((d / RECORD).read_text())
+        except (OSError, ValueError):
+            return None
+        if not (isinstance(rec, dict) and rec.get("key") == case.key and rec.get("run") == run_id
+                and self._files_match(rec)):
+            return None
+        self._written(d, rec)
+        return rec
+
+    @staticmethod
+    def attempts(previous: dict | None) -> int:
+        """The attempt number of a case's next run."""
+        return int((previous or {}).get("attempts", 0)) + 1
+
+    def _written(self, d: Path, rec: dict) -> None:
+        self._unsynced.extend([*(self.out / n for n in rec.get("file_sizes", {})), d / RECORD, d])
+        self.sync()
 
     def sync(self, force: bool = False) -> bool:
         """fsync every file and directory written since the last sync (then
