@@ -314,6 +314,31 @@ def _wait_records(out: Path, n: int, proc, timeout: float = 120.0) -> None:
         time.sleep(0.05)
 
 
+def _wait_reported(proc, n: int, timeout: float = 120.0) -> list[str]:
+    """Read the driver's progress lines (stderr, not a terminal: one line per
+    finished case, `... | <case> ok (...)`) until ``n`` distinct cases are
+    reported; their names."""
+    import re
+    import threading
+
+    names: list[str] = []
+    seen = threading.Event()
+
+    def read():
+        for line in proc.stderr:
+            m = re.search(r"\| (\S+) ok \(", line)
+            if m and m.group(1) not in names:
+                names.append(m.group(1))
+                if len(names) >= n:
+                    seen.set()
+        seen.set()
+
+    threading.Thread(target=read, daemon=True).start()
+    assert seen.wait(timeout), "the sweep reported nothing"
+    assert len(names) >= n, "the driver ended before it reported enough cases"
+    return list(names)
+
+
 def _children(pid: int) -> list[int]:
     import psutil
     try:
@@ -370,7 +395,7 @@ grid:
 
     p2 = _start(cmd, cwd=ROOT)
     try:
-        _wait_records(out, len(first) + 1, p2)
+        reported = _wait_reported(p2, 2)            # killed the moment it has said two cases are finished
         kids = _children(p2.pid)
         p2.kill()
         p2.wait(10)
@@ -379,6 +404,13 @@ grid:
     assert _all_gone(kids), "worker processes outlived the SIGKILLed driver"
     second = _records(out)
     assert len(second) < 12, "run 2 finished before it was killed"
+    # nothing the killed driver reported as finished is lost: each such case has a complete record
+    # (its files there at the sizes it names) of run 2
+    from bearingless_ros.sweeps.store import SweepStore
+    with SweepStore(out) as st:
+        complete = {r["case"]: r for r in st.records().values()}
+    assert len(reported) >= 2 and set(reported) <= set(complete), (reported, sorted(complete))
+    assert all(complete[n]["run"] != first.get(n, {}).get("run") and complete[n]["status"] == "ok" for n in reported)
 
     p3 = _cli(*cmd[3:])
     assert p3.returncode == 0, p3.stderr
@@ -393,6 +425,49 @@ grid:
     assert len({r["run"] for r in final.values()}) == 3
     man = json.loads((out / "sweep.json").read_text())
     assert [r.get("interrupted") for r in man["runs"]] == [True, False]     # the killed run wrote nothing
+
+
+def test_durable_writes_batched_and_torn_cases_rerun(tmp_path, monkeypatch):
+    """Durability of the output directory (store.py): every result file,
+    record and case directory written in a run is fsynced by the time the
+    run returns, in batches (fewer syncs than cases) -- a machine crash can
+    lose only the last batch; and a record that does not match its files (a
+    result file truncated or missing, a torn record: what such a crash
+    leaves) counts as not finished, so the rerun computes exactly those
+    cases and leaves the others alone."""
+    from bearingless_ros.sweeps import store as store_mod
+    from bearingless_ros.sweeps.runner import run_sweep
+
+    synced: list[Path] = []
+    real = store_mod._fsync_path
+    monkeypatch.setattr(store_mod, "_fsync_path", lambda p: (synced.append(Path(p)), real(p)))
+    f = _write(tmp_path / "s.yaml", f"model: {SMALL}\nanalysis: {{type: static}}\n"
+                                     "grid:\n  rotor.rotor_speed: [0.0, 5.0, 10.0, 15.0, 20.0, 25.0]\n")
+    out = tmp_path / "out"
+    run = run_sweep(load_sweep(f), out, workers=1, progress=False, say=lambda line: None)
+    assert run.counts["ok"] == 6
+    written = [p for p in (out / "cases").rglob("*") if not p.name.startswith(".")]
+    assert len(written) == 6 * 3                      # per case: its directory, result.json, record.json
+    assert set(written) <= set(synced) and out / "cases" in synced
+    assert 1 <= synced.count(out / "cases") < 6                 # one per batch
+    first = _records(out)
+    assert all(r["file_sizes"] == {n: (out / n).stat().st_size for n in r["files"]} for r in first.values())
+
+    # what a crash before the batch's fsync can leave behind
+    res1 = out / first["grid_0001"]["files"][0]
+    res1.write_bytes(res1.read_bytes()[: res1.stat().st_size // 2])          # truncated result
+    (out / first["grid_0002"]["files"][0]).unlink()                          # result never written
+    rec3 = out / "cases" / first["grid_0003"]["key"][:16] / "record.json"
+    rec3.write_text(rec3.read_text()[:200])                                  # torn record
+    run2 = run_sweep(load_sweep(f), out, workers=1, progress=False, say=lambda line: None)
+    assert run2.skipped == 3 and run2.computed == 3 and run2.counts["ok"] == 6
+    again = _records(out)
+    assert {n for n in again if again[n]["run"] != first[n]["run"]} == {"grid_0001", "grid_0002", "grid_0003"}
+    for n in ("grid_0000", "grid_0004", "grid_0005"):
+        assert again[n] == first[n]
+    df = pd.read_parquet(out / "cases.parquet")
+    assert (df.status == "ok").all() and len(df) == 6
+    np.testing.assert_allclose(df.tip_blade_uz_m[1], first["grid_0001"]["results"]["tip_blade_uz_m"], rtol=1e-12)
 
 
 BAD = {
