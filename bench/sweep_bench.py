@@ -86,7 +86,7 @@ def run_dask(sweep, out: Path, workers: int) -> dict:
     wall, driver_cpu = time.perf_counter() - t0, time.process_time() - c0
     assert res.counts["ok"] == len(sweep.cases), res.counts
     recs = [json.loads(f.read_text()) for f in out.glob("cases/*/record.json")]
-    return {"case_phase_s": res.case_phase_s, "overhead_s": wall - res.case_phase_s,
+    return {"case_phase_s": res.case_phase_s, "overhead_s": wall - res.case_phase_s, "phase_cpu_s": res.case_phase_cpu_s,
             "case_cpu_s": sum(r["cpu_time_s"] for r in recs), "case_thread_cpu_s": sum(r["thread_cpu_s"] for r in recs),
             "process_cpu_s": driver_cpu}
 
@@ -134,6 +134,9 @@ def main() -> None:
                   f"(its own thread {statistics.median(f['case_thread_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms), "
                   f"driver process CPU per case {statistics.median(f['process_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms "
                   "(loop: the cases themselves; Dask: client, scheduler and file writes, with start-up)")
+        for k in ("dask 1", "dask 2"):
+            print(f"  {k:7s} driver CPU per case in the case phase only (client, scheduler, nannies, records): "
+                  f"{statistics.median(f['phase_cpu_s'] for f in rows[k]) / n * 1e3:5.1f} ms")
         print(f"  cluster start + stop: {statistics.median(f['overhead_s'] for f in rows['dask 1']):.2f} s (1 worker), "
               f"{statistics.median(f['overhead_s'] for f in rows['dask 2']):.2f} s (2 workers)")
     finally:

@@ -105,13 +105,18 @@ cases.
   (one worker process per core: `--nworkers N`), with this package installed in the workers'
   environment (same version: the driver checks that every worker can run a case before the first
   one).  The model is shipped to the workers as the merged YAML text of each case, and results come
-  back to the driver, which writes every file: workers need no disk shared with the driver.
+  back to the driver, which writes every file: workers need no disk shared with the driver.  (The
+  local cluster's workers, on the driver's disk, write each case's files and record into the output
+  directory themselves, and only the end of the task crosses to the driver: no result is shipped.)
   A nanny (the default of `dask worker`) sets `MALLOC_TRIM_THRESHOLD_` in its worker, which turns
   off glibc's adaptive mmap threshold: every large array of a case is then a fresh mmap (about
   8 x the page faults, 5-20 % more CPU per case here); the driver names such workers.  Start them
   with `--no-nanny`, or give the worker machines a Dask config file with
   `distributed: {nanny: {pre-spawn-environ: {MALLOC_TRIM_THRESHOLD_: null}}}`.  The local cluster
-  does the latter itself.
+  does the latter itself.  It also lengthens Dask's periodic housekeeping, which otherwise costs each
+  idle worker about 20 ms of CPU per second and the scheduler with its nannies 40 ms/s here
+  (docs/performance.md): `distributed: {admin: {tick: {interval: 1s}, system-monitor: {interval: 2s}},
+  worker: {memory: {monitor-interval: 1s}}}` does the same for a cluster of your own.
 - Numba kernels: every worker loads them from its machine's package cache
   (`~/.cache/bearingless_ros/numba/`, docs/performance.md "Cold start") before the first case, so
   no case compiles anything; a machine with a cold cache compiles once (about a minute), and the
@@ -127,6 +132,12 @@ cases.
   local cluster is shut down, and the table and `sweep.json` are written with everything finished so
   far.  A driver killed outright (SIGKILL) loses only the cases that were running; the rerun rebuilds
   the table.  One driver at a time per output directory (a lock).
+- **Durable**: a case's files and record are written (to a temporary name, then renamed) before the
+  case is counted or shown as finished, so a killed driver or worker loses no finished case.  They
+  are fsynced (to survive a crash of the machine or a power cut) in batches, at most one second
+  after the case finished, and all of them before the command returns.  A machine crash can lose
+  the cases of that last second: their records are then missing, torn, or do not match their files
+  (each record names its files with their sizes), and a rerun computes them again.
 - Exit codes: 0 every case ok, 1 some case failed, 2 bad input (sweep file, arguments, output
   directory, cluster), 130 interrupted.
 
@@ -135,13 +146,13 @@ cases.
 | path | content |
 |---|---|
 | `cases.parquet` | one row per case (columns below); `pandas.read_parquet` |
-| `cases/<key16>/record.json` | the case's outcome: status, error and traceback, results, worker, attempts, run id |
+| `cases/<key16>/record.json` | the case's outcome: status, error and traceback, results, worker, attempts, run id, its files and their sizes |
 | `cases/<key16>/result.json` | `static`, `modes`: full results (per-beam arrays, clevis loads, hub reactions, joints; the modes with shapes), as `static --json` |
 | `cases/<key16>/run.mcap` | `simulate`: the run in the rotor node's recording layout (topics, frames, metadata; docs/ros.md) at `record_rate`, readable by `log info/plot/export/compare` (docs/logs.md) |
 | `sweep.json` | the sweep file (path, text, parsed analysis, override paths), package version and source digest, environment (Python, platform, library versions, cores, numba cache), counts, every case's key and status, and one entry per run (command, workers, times) |
 
-`<key16>`: the first 16 hex digits of the case key.  Each record is written last and atomically, so
-a record on disk is a complete case.
+`<key16>`: the first 16 hex digits of the case key.  Each record is written last and atomically and
+names its files with their sizes, so a record on disk whose files match is a complete case.
 
 ## Report
 

@@ -12,9 +12,15 @@ worker loads the kernels from its numba cache (``compile_cache``: the
 package's shared cache, so nothing compiles per case; a cold cache compiles
 once per machine).
 
-A task's result comes back to the driver, which writes the case's files and
-record (``store``) as each finishes, so that workers need no shared disk.  A
-case that fails (solver divergence, an error, a worker lost even after
+On a cluster given by ``scheduler``, a task's result comes back to the
+driver, which writes the case's files and record (``store``) as each
+finishes, so that workers need no shared disk.  The local cluster's workers
+share the driver's disk: they write each case's files and record themselves
+(``case.run_case_into``) and return only a status, so that no result crosses
+the cluster and the driver, woken once per finished case, reads the record
+back (it costs the driver about 4 ms of CPU per case instead of 8,
+docs/performance.md).  Either way a case is counted finished only once its
+record is on disk; fsyncs come in batches (``store``).  A case that fails (solver divergence, an error, a worker lost even after
 Dask's retries) is recorded with its error; the others go on.  Ctrl-C (or
 SIGTERM) stops cleanly: pending tasks are cancelled, the local cluster is
 shut down, ``cases.parquet`` and ``sweep.json`` are written with everything
@@ -57,7 +63,9 @@ def local_cores() -> int:
 @dataclass
 class SweepRun:
     """What one invocation did (``counts``: ok, failed, pending over the
-    whole sweep; ``computed``/``skipped`` this run)."""
+    whole sweep; ``computed``/``skipped`` this run; ``case_phase_s``: first
+    submit to last record, ``case_phase_cpu_s``: this driver process's CPU
+    time in it -- client, the local cluster's scheduler and nannies, records)."""
 
     out: Path
     run_id: str
@@ -68,6 +76,7 @@ class SweepRun:
     interrupted: bool = False
     counts: dict = field(default_factory=dict)
     case_phase_s: float = 0.0
+    case_phase_cpu_s: float = 0.0
     wall_s: float = 0.0
     workers: list = field(default_factory=list)
 
@@ -345,7 +354,8 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
         res.interrupted = interrupted
         res.wall_s = time.time() - t_start
         run_info.update({"finished": time.time(), "computed": res.computed, "failed": res.failed_now,
-                         "interrupted": interrupted, "case_phase_s": res.case_phase_s, "wall_s": res.wall_s})
+                         "interrupted": interrupted, "case_phase_s": res.case_phase_s,
+                         "case_phase_cpu_s": res.case_phase_cpu_s, "wall_s": res.wall_s})
         with _sigint_ignored():                      # the summary files are written whatever happens
             store.write_table(sweep, records)
             store.write_manifest(_manifest(sweep, store, records, run_info))
@@ -385,7 +395,7 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
         say(f"sweep {sweep.name!r}: {len(todo)} case(s) to run on {len(infos)} worker(s) "
             f"({'scheduler ' + scheduler if scheduler else 'local cluster'})")
         bar = _Progress(len(sweep.cases), res.skipped, len(todo), enabled=progress)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         keys = [f"case-{c.name}-{c.key[:12]}" for c in todo]
         tasks = [c.task(sweep) for c in todo]
         if local:         # the workers write each case's files and record themselves (same disk)
@@ -434,6 +444,7 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
             res.failed_now += rec["status"] != "ok"
             bar.finished(rec, min(threads, left))
         res.case_phase_s = time.perf_counter() - t0
+        res.case_phase_cpu_s = time.process_time() - c0
         bar.close()
         return False
     except KeyboardInterrupt:
