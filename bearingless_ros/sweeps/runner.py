@@ -20,8 +20,9 @@ share the driver's disk: they write each case's files and record themselves
 the cluster and the driver, woken once per finished case, reads the record
 back (it costs the driver about 4 ms of CPU per case instead of 8,
 docs/performance.md).  Either way a case is counted finished only once its
-record is on disk; fsyncs come in batches (``store``).  A case that fails (solver divergence, an error, a worker lost even after
-Dask's retries) is recorded with its error; the others go on.  Ctrl-C (or
+record is on disk; fsyncs come in batches (``store``).  A case that fails
+(solver divergence, an error, a worker lost even after Dask's retries) is
+recorded with its error; the others go on.  Ctrl-C (or
 SIGTERM) stops cleanly: pending tasks are cancelled, the local cluster is
 shut down, ``cases.parquet`` and ``sweep.json`` are written with everything
 finished so far, and a rerun of the same command continues.
@@ -430,7 +431,8 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
                         why = fut.result().get("error")
                     except Exception as err:  # noqa: BLE001
                         why = f"{type(err).__name__}: {err}"
-                    exc = RuntimeError(why or "the worker wrote no record of the case")
+                    outcome = {"case": c.name, "key": c.key, "status": "failed", "results": {}, "files": {},
+                               "error": why or "the worker wrote no record of the case", "wall_time_s": None}
             if exc is not None:     # worker lost (KilledWorker), cancelled, comm error: run_case itself never raises
                 msg = str(exc).splitlines()[0] if str(exc) else ""
                 outcome = {"case": c.name, "key": c.key, "status": "failed",
