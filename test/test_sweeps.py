@@ -470,6 +470,29 @@ def test_durable_writes_batched_and_torn_cases_rerun(tmp_path, monkeypatch):
     np.testing.assert_allclose(df.tip_blade_uz_m[1], first["grid_0001"]["results"]["tip_blade_uz_m"], rtol=1e-12)
 
 
+def test_local_worker_writes_case_and_fails_cleanly(tmp_path):
+    """`case.run_case_into` (what a local worker runs): the case's result
+    file and record land in its directory, the record names the file with
+    its size and equals what `run_case` computes (same results, 0
+    tolerance: same code, same process); a directory that cannot be
+    created fails the case with one line naming it, and never raises."""
+    from bearingless_ros.sweeps.case import run_case, run_case_into
+
+    f = _write(tmp_path / "s.yaml", f"model: {SMALL}\nanalysis: {{type: static}}\ngrid: {{rotor.rotor_speed: [10.0]}}\n")
+    sweep = load_sweep(f)
+    task = sweep.cases[0].task(sweep)
+    d = tmp_path / "cases" / "abc"
+    assert run_case_into(task, str(d), "r1", 3) == {"status": "ok"}
+    rec = json.loads((d / "record.json").read_text())
+    assert rec["run"] == "r1" and rec["attempts"] == 3 and rec["files"] == ["cases/abc/result.json"]
+    assert rec["file_sizes"] == {"cases/abc/result.json": (d / "result.json").stat().st_size}
+    assert rec["results"] == run_case(task)["results"]
+    (tmp_path / "file").write_text("")
+    bad = run_case_into(task, str(tmp_path / "file" / "abc"), "r1", 1)
+    assert bad["status"] == "failed" and "cannot write the case's files to" in bad["error"], bad
+    assert "\n" not in bad["error"]
+
+
 BAD = {
     "unknown path": ("grid:\n  rotor.rotor_sped: [1.0, 2.0]\n", ["grid: rotor.rotor_sped", "unknown field"]),
     "unknown case path": ("cases:\n  - name: tipload\n    set:\n      beams[name=blad].point_loads[0].force: [0, 0, 1]\n",
