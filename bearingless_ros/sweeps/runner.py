@@ -168,11 +168,11 @@ def _quiet_dask() -> None:
 
 
 #: Dask settings of the runner's client, scheduler and local workers.  Besides the profiler (below):
-#: Dask's periodic housekeeping, idle, cost the driver's event loop (scheduler, nannies, client) 40 ms of
-#: CPU per second and each worker 20 ms/s on these two vCPUs; most of it is the 20 ms event-loop tick
-#: (a responsiveness monitor, nothing else uses it), the 100 ms memory monitor (a worker over its memory
-#: limit is still paused/restarted, within 1 s) and the 0.5 s system monitor (dashboard statistics):
-#: with these intervals, 5 and 2.5-5 ms/s (docs/performance.md)
+#: Dask's periodic housekeeping, idle, cost the driver's event loop (scheduler, nannies, client) 30-40 ms
+#: of CPU per second and each worker 17-22 ms/s on these two vCPUs; most of it is the 20 ms event-loop
+#: tick (a responsiveness monitor, nothing else uses it), the 100 ms memory monitor (a worker over its
+#: memory limit is still paused/restarted, within 1 s) and the 0.5 s system monitor (dashboard
+#: statistics): with these intervals, 10 and 5 ms/s (docs/performance.md)
 _CLUSTER_CONFIG = {"distributed.admin.tick.limit": "30s", "distributed.admin.tick.interval": "1s",
                    "distributed.worker.memory.monitor-interval": "1s", "distributed.admin.system-monitor.interval": "2s",
                    "distributed.worker.profile.enabled": False}
