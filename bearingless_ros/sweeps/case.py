@@ -38,7 +38,7 @@ import numpy as np
 
 from .. import compile_cache
 
-__all__ = ["run_case", "prepare_worker", "series_statistics", "harmonic_amplitudes", "steady_scalars",
+__all__ = ["run_case", "run_case_into", "prepare_worker", "series_statistics", "harmonic_amplitudes", "steady_scalars",
            "mode_scalars", "quantity_name", "COLUMNS", "STATISTICS"]
 
 STATISTICS = ("min", "max", "mean", "rms")
@@ -412,6 +412,24 @@ def run_case(task: dict) -> dict:
                 "kernel_compiles": len(new),
                 "kernel_compile_s": sum(s for _, s in new)})
     return out
+
+
+def run_case_into(task: dict, case_dir: str, run_id: str, attempts: int) -> dict:
+    """``run_case``, then write the case's result files and its record into
+    ``case_dir`` (the case's directory of the sweep's output, on a disk this
+    process shares with the driver: the local cluster's workers;
+    ``store.write_case``).  Returns only the status: the driver reads the
+    record from the disk, and nothing large crosses the cluster.  Never
+    raises: files that cannot be written fail the case (the driver then
+    records it)."""
+    from .store import write_case
+
+    out = run_case(task)
+    try:
+        rec = write_case(Path(case_dir), task, out, run_id, attempts)
+    except OSError as exc:
+        return {"status": "failed", "error": f"cannot write the case's files to {case_dir}: {exc.strerror or exc}"}
+    return {"status": rec["status"]}
 
 
 def prepare_worker(analyses=("static", "modes", "simulate")) -> dict:
