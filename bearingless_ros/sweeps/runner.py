@@ -12,10 +12,17 @@ worker loads the kernels from its numba cache (``compile_cache``: the
 package's shared cache, so nothing compiles per case; a cold cache compiles
 once per machine).
 
-A task's result comes back to the driver, which writes the case's files and
-record (``store``) as each finishes, so that workers need no shared disk.  A
-case that fails (solver divergence, an error, a worker lost even after
-Dask's retries) is recorded with its error; the others go on.  Ctrl-C (or
+On a cluster given by ``scheduler``, a task's result comes back to the
+driver, which writes the case's files and record (``store``) as each
+finishes, so that workers need no shared disk.  The local cluster's workers
+share the driver's disk: they write each case's files and record themselves
+(``case.run_case_into``) and return only a status, so that no result crosses
+the cluster and the driver, woken once per finished case, reads the record
+back (it costs the driver about 4 ms of CPU per case instead of 8,
+docs/performance.md).  Either way a case is counted finished only once its
+record is on disk; fsyncs come in batches (``store``).  A case that fails
+(solver divergence, an error, a worker lost even after Dask's retries) is
+recorded with its error; the others go on.  Ctrl-C (or
 SIGTERM) stops cleanly: pending tasks are cancelled, the local cluster is
 shut down, ``cases.parquet`` and ``sweep.json`` are written with everything
 finished so far, and a rerun of the same command continues.
@@ -25,9 +32,11 @@ from __future__ import annotations
 import logging
 import os
 import platform
+import queue
 import signal
 import socket
 import sys
+import threading
 import time
 import uuid
 from contextlib import contextmanager
@@ -55,7 +64,9 @@ def local_cores() -> int:
 @dataclass
 class SweepRun:
     """What one invocation did (``counts``: ok, failed, pending over the
-    whole sweep; ``computed``/``skipped`` this run)."""
+    whole sweep; ``computed``/``skipped`` this run; ``case_phase_s``: first
+    submit to last record, ``case_phase_cpu_s``: this driver process's CPU
+    time in it -- client, the local cluster's scheduler and nannies, records)."""
 
     out: Path
     run_id: str
@@ -66,6 +77,7 @@ class SweepRun:
     interrupted: bool = False
     counts: dict = field(default_factory=dict)
     case_phase_s: float = 0.0
+    case_phase_cpu_s: float = 0.0
     wall_s: float = 0.0
     workers: list = field(default_factory=list)
 
@@ -155,6 +167,17 @@ def _quiet_dask() -> None:
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
+#: Dask settings of the runner's client, scheduler and local workers.  Besides the profiler (below):
+#: Dask's periodic housekeeping, idle, cost the driver's event loop (scheduler, nannies, client) 30-40 ms
+#: of CPU per second and each worker 17-22 ms/s on these two vCPUs; most of it is the 20 ms event-loop
+#: tick (a responsiveness monitor, nothing else uses it), the 100 ms memory monitor (a worker over its
+#: memory limit is still paused/restarted, within 1 s) and the 0.5 s system monitor (dashboard
+#: statistics): with these intervals, 10 and 5 ms/s (docs/performance.md)
+_CLUSTER_CONFIG = {"distributed.admin.tick.limit": "30s", "distributed.admin.tick.interval": "1s",
+                   "distributed.worker.memory.monitor-interval": "1s", "distributed.admin.system-monitor.interval": "2s",
+                   "distributed.worker.profile.enabled": False}
+
+
 def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...], say):
     """(client, cluster or None, worker infos)."""
     try:
@@ -170,8 +193,7 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
     # and no MALLOC_TRIM_THRESHOLD_ in the workers we start: Dask's nannies set it (to hand freed
     # memory back), which also switches off glibc's adaptive mmap threshold, so every large numpy
     # array of a case is a fresh mmap: 5 400 page faults per BO-105 modes case instead of 700
-    with dask.config.set({"distributed.admin.tick.limit": "30s", "distributed.worker.profile.enabled": False,
-                          "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+    with dask.config.set({**_CLUSTER_CONFIG, "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
         if scheduler:
             try:
                 client = Client(scheduler, timeout="10s", set_as_default=False)
@@ -228,8 +250,33 @@ def _close(client, cluster) -> None:
                 pass
 
 
-class _Stop(Exception):
-    pass
+def _completions(futures, client, fetch: bool) -> "queue.Queue":
+    """A queue of ``(future, outcome, error)`` in the order the tasks end
+    (``error``: the exception when the task or the fetch of its result
+    failed -- a worker lost, cancelled, a comm error), fed by a helper thread
+    that fetches each result as its task ends (``fetch``; else ``outcome`` is
+    None: the worker wrote it to the disk): the driver's thread sleeps until
+    one is there, and spends no time waiting on a round trip."""
+    from distributed import as_completed
+
+    out: queue.Queue = queue.Queue()
+    ac = as_completed(list(futures), loop=client.loop)
+
+    def feed():
+        try:
+            for fut in ac:
+                try:
+                    if not fetch and fut.status == "finished":
+                        out.put((fut, None, None))
+                        continue
+                    out.put((fut, fut.result(), None))
+                except Exception as exc:  # noqa: BLE001 - the case is recorded as failed with it
+                    out.put((fut, None, exc))
+        except Exception as exc:  # noqa: BLE001 - the client closed under it: nothing more will come
+            out.put((None, None, exc))
+
+    threading.Thread(target=feed, name="sweep-completions", daemon=True).start()
+    return out
 
 
 def _environment() -> dict:
@@ -298,10 +345,18 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
         if todo:
             interrupted = _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, say,
                                      run_info)
+            for c in todo:     # a local worker that finished a case as the run was stopped wrote its record
+                if (records.get(c.key) or {}).get("run") != run_id:
+                    rec = store.adopt(c, run_id)
+                    if rec is not None:
+                        records[c.key] = rec
+                        res.computed += 1
+                        res.failed_now += rec["status"] != "ok"
         res.interrupted = interrupted
         res.wall_s = time.time() - t_start
         run_info.update({"finished": time.time(), "computed": res.computed, "failed": res.failed_now,
-                         "interrupted": interrupted, "case_phase_s": res.case_phase_s, "wall_s": res.wall_s})
+                         "interrupted": interrupted, "case_phase_s": res.case_phase_s,
+                         "case_phase_cpu_s": res.case_phase_cpu_s, "wall_s": res.wall_s})
         with _sigint_ignored():                      # the summary files are written whatever happens
             store.write_table(sweep, records)
             store.write_manifest(_manifest(sweep, store, records, run_info))
@@ -335,41 +390,63 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
         res.workers = [{"address": a, **i} for a, i in sorted(infos.items())]
         run_info["workers"] = res.workers
         threads = sum(client.nthreads().values()) or 1
-        from distributed import as_completed
+        local = cluster is not None
 
-        from .case import run_case
+        from .case import run_case, run_case_into
         say(f"sweep {sweep.name!r}: {len(todo)} case(s) to run on {len(infos)} worker(s) "
             f"({'scheduler ' + scheduler if scheduler else 'local cluster'})")
         bar = _Progress(len(sweep.cases), res.skipped, len(todo), enabled=progress)
-        t0 = time.perf_counter()
-        futures = {}
-        for c in todo:
-            fut = client.submit(run_case, c.task(sweep), key=f"case-{c.name}-{c.key[:12]}", pure=False)
-            futures[fut] = c
-        pending = set(futures)
-        ac = as_completed(list(futures), loop=client.loop)
-        while pending:
-            if not ac.has_ready():
-                bar.update(min(threads, len(pending)))
-                time.sleep(0.05)
+        t0, c0 = time.perf_counter(), time.process_time()
+        keys = [f"case-{c.name}-{c.key[:12]}" for c in todo]
+        tasks = [c.task(sweep) for c in todo]
+        if local:         # the workers write each case's files and record themselves (same disk)
+            for c in todo:
+                store.clear_partial(c.key)
+            futs = client.map(run_case_into, tasks, [str(store.case_dir(c.key).resolve()) for c in todo],
+                              [run_info["run_id"]] * len(todo), [store.attempts(records.get(c.key)) for c in todo],
+                              key=keys, pure=False)
+        else:             # the files come back with the result, the driver writes them
+            futs = client.map(run_case, tasks, key=keys, pure=False)
+        futures = dict(zip(futs, todo))
+        done = _completions(futures, client, fetch=not local)
+        tick = 0.25 if bar.enabled and bar.tty else max(store.sync_interval_s, 0.05)
+        left = len(futures)
+        while left:
+            try:
+                fut, outcome, exc = done.get(timeout=tick)
+            except queue.Empty:
+                store.sync()
+                bar.update(min(threads, left))
                 continue
-            for fut in ac.next_batch(block=False):
-                c = futures[fut]
-                pending.discard(fut)
-                try:
-                    outcome = fut.result()
-                except Exception as exc:  # noqa: BLE001 - worker lost (KilledWorker), cancelled, comm error
-                    msg = str(exc).splitlines()[0] if str(exc) else ""
-                    outcome = {"case": c.name, "key": c.key, "status": "failed",
-                               "error": f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__,
-                               "results": {}, "files": {}, "wall_time_s": None}
-                fut.release()
+            if fut is None:
+                raise ClusterError(f"lost the Dask client while waiting for cases ({type(exc).__name__}: {exc}); "
+                                   "rerun the same command to continue")
+            c = futures[fut]
+            left -= 1
+            rec = None
+            if exc is None and local:
+                rec = store.adopt(c, run_info["run_id"])
+                if rec is None:          # it could not write them (its status says why)
+                    try:
+                        why = fut.result().get("error")
+                    except Exception as err:  # noqa: BLE001
+                        why = f"{type(err).__name__}: {err}"
+                    outcome = {"case": c.name, "key": c.key, "status": "failed", "results": {}, "files": {},
+                               "error": why or "the worker wrote no record of the case", "wall_time_s": None}
+            if exc is not None:     # worker lost (KilledWorker), cancelled, comm error: run_case itself never raises
+                msg = str(exc).splitlines()[0] if str(exc) else ""
+                outcome = {"case": c.name, "key": c.key, "status": "failed",
+                           "error": f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__,
+                           "results": {}, "files": {}, "wall_time_s": None}
+            fut.release()
+            if rec is None:
                 rec = store.save(c, outcome, run_info["run_id"], records.get(c.key))
-                records[c.key] = rec
-                res.computed += 1
-                res.failed_now += rec["status"] != "ok"
-                bar.finished(rec, min(threads, len(pending)))
+            records[c.key] = rec
+            res.computed += 1
+            res.failed_now += rec["status"] != "ok"
+            bar.finished(rec, min(threads, left))
         res.case_phase_s = time.perf_counter() - t0
+        res.case_phase_cpu_s = time.process_time() - c0
         bar.close()
         return False
     except KeyboardInterrupt:
