@@ -787,7 +787,6 @@ class RotorNode(Node):
         cost = self._cost
         cost["inputs"] += parts["inputs"] + between
         cost["stepping"] += parts["stepping"]
-        cost["publishing"] += parts["publishing"]
         self._prev_parts = parts
 
     def worst_late_cycle(self) -> str:
@@ -829,6 +828,7 @@ class RotorNode(Node):
 
     # ------------------------------------------------------------------ outputs
     def _publish_all(self) -> None:
+        p0 = time.perf_counter()
         self._published_at = self.runtime.time
         t = self._stamp_seconds()
         ns = self._stamp_ns = wire.stamp_ns(t)
@@ -868,6 +868,7 @@ class RotorNode(Node):
             self._next_markers = self._next_slot(self._next_markers, 1.0 / self.p["markers_rate"])
         if self.p["publish_clock"]:
             self._publish("/clock", wire.clock(ns))
+        self._cost["publishing"] += time.perf_counter() - p0     # the parts above are inside this span
 
     def real_time_factor(self) -> float:
         wall = time.monotonic() - self._wall0
