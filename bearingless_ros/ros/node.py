@@ -705,6 +705,7 @@ class RotorNode(Node):
         gap = tick0 - self._tick_end if self._tick_end is not None else 0.0
         pauses = self._pauses
         wait0, gc0 = pauses.cpu_wait_s(), pauses.gc_s
+        cost0 = dict(self._cost)                        # this tick's share of the cycle costs, for the forensics
         gap_wait, gap_gc = ((wait0 - self._paused_at_end[0], gc0 - self._paused_at_end[1])
                             if self._tick_end is not None else (0.0, 0.0))
         between, self._between = self._between, 0.0
@@ -745,6 +746,8 @@ class RotorNode(Node):
                                                 "between_s": between, "gap_wait_s": gap_wait, "gap_gc_s": gap_gc,
                                                 "tick_wait_s": pauses.cpu_wait_s() - wait0,
                                                 "tick_gc_s": pauses.gc_s - gc0, "tick": dict(parts),
+                                                "tick_publishing": {k: self._cost[k] - cost0[k] for k in
+                                                                    ("snapshots", "messages", "recording")},
                                                 "tick_s": time.monotonic() - tick0, "previous": self._prev_parts}
                 self._next_pub = self._next_slot(self._next_pub, period)
                 continue
@@ -801,13 +804,17 @@ class RotorNode(Node):
         def ms(v):
             return f"{v * 1e3:.1f} ms"
 
+        tp = w["tick_publishing"]
+
         def tick(d):
             return ", ".join(f"{k} {ms(v)}" for k, v in d.items()) or "none"
         return (f"published {ms(w['lag_s'])} after its time (t = {w['at_s']:.6g} s): {ms(w['gap_s'])} of wall time "
                 f"between the timer tick before and this one ({ms(w['between_s'])} of it taking inputs, "
                 f"{ms(w['gap_wait_s'])} waiting for a CPU, {ms(w['gap_gc_s'])} collecting garbage); "
                 f"this tick until then: {tick(w['tick'])} ({ms(w['tick_wait_s'])} of it waiting for a CPU, "
-                f"{ms(w['tick_gc_s'])} collecting garbage); the tick before: {tick(w['previous'])}")
+                f"{ms(w['tick_gc_s'])} collecting garbage; of the publishing, snapshots "
+                f"{ms(tp['snapshots'])}, DDS {ms(tp['messages'])}, recording {ms(tp['recording'])}); "
+                f"the tick before: {tick(w['previous'])}")
 
     def cycle_costs(self) -> str:
         """Where the wall time of a publish cycle went, on average over the
