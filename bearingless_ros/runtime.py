@@ -220,6 +220,7 @@ class RuntimeStatus:
     superseded_inputs: int = 0        # replaced by a newer input on the same target before a step used them
     applied_inputs: int = 0           # load inputs that a step has used
     cutbacks: int = 0                 # steps halved to converge (all time)
+    factorizations: int = 0           # Newton-matrix factorisations and in-place refreshes (all time)
     last_error: str = ""
     substeps: int = 0                 # steps of the last advance, cut-back halves counted
     rejected_by_reason: dict = field(default_factory=dict)    # REJECT_REASONS key -> count
@@ -408,6 +409,7 @@ class Blade:
         st.last_residual = rep.residual_norm
         st.substeps = rep.substeps
         st.cutbacks += rep.cutbacks
+        st.factorizations += rep.factorizations
         if rep.cutbacks:
             st.level = "WARN"
             st.message = f"{rep.cutbacks} step(s) cut back (halved) to converge"
@@ -1162,6 +1164,7 @@ class RotorRuntime:
             superseded_airloads=sum(b.status.superseded_airloads for b in blades),
             rejected_airloads=_sum_counts(b.status.rejected_airloads for b in blades),
             cutbacks=sum(b.status.cutbacks for b in blades),
+            factorizations=sum(b.status.factorizations for b in blades),
             last_error="" if err is None else f"{self.blade_prefix(err.index).rstrip('/')}: {err.status.last_error}",
             substeps=max(b.status.substeps for b in blades),
             rejected_by_reason=by_reason, last_recovery=self._last_recovery)

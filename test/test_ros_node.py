@@ -844,7 +844,8 @@ def test_a_node_that_cannot_keep_up_says_so_and_where_the_time_went(tmp_path):
                  r"([\d.]+) ms collecting garbage\); this tick until then: "
                  r"inputs ([\d.]+) ms, stepping ([\d.]+) ms, publishing ([\d.]+) ms \((-?[\d.]+) ms of it waiting "
                  r"for a CPU, ([\d.]+) ms collecting garbage; of the publishing, snapshots ([\d.]+) ms, DDS ([\d.]+) "
-                 r"ms, recording ([\d.]+) ms\); the tick before: (.*)$", line)
+                 r"ms, recording ([\d.]+) ms; its batches factored the Newton matrix (\d+) times and cut back "
+                 r"(\d+) steps\); the tick before: (.*)$", line)
     assert m, line
     lag, gap, between, gap_wait, gap_gc, inputs, stepping, publishing, tick_wait, tick_gc, t_snap, t_dds, t_rec = (
         float(v) for v in m.groups()[:13])
@@ -854,7 +855,7 @@ def test_a_node_that_cannot_keep_up_says_so_and_where_the_time_went(tmp_path):
     # waits and collections are parts of the wall time they are reported in (schedstat counts in ns)
     assert 0.0 <= gap_wait <= gap + 0.1 and 0.0 <= gap_gc <= gap + 0.1, line
     assert 0.0 <= tick_wait and 0.0 <= tick_gc, line
-    before = {k: float(v) for k, v in re.findall(r"(\w+) ([\d.]+) ms", m.group(14))}
+    before = {k: float(v) for k, v in re.findall(r"(\w+) ([\d.]+) ms", m.group(16))}
     if before:                                   # "none" when the late cycle was the first tick's
         assert set(before) == {"inputs", "stepping", "publishing", "total"}, m.group(7)
         assert before["inputs"] + before["stepping"] + before["publishing"] <= before["total"] + 0.3

@@ -706,6 +706,7 @@ class RotorNode(Node):
         pauses = self._pauses
         wait0, gc0 = pauses.cpu_wait_s(), pauses.gc_s
         cost0 = dict(self._cost)                        # this tick's share of the cycle costs, for the forensics
+        solver0 = self._solver_counts()
         gap_wait, gap_gc = ((wait0 - self._paused_at_end[0], gc0 - self._paused_at_end[1])
                             if self._tick_end is not None else (0.0, 0.0))
         between, self._between = self._between, 0.0
@@ -748,6 +749,8 @@ class RotorNode(Node):
                                                 "tick_gc_s": pauses.gc_s - gc0, "tick": dict(parts),
                                                 "tick_publishing": {k: self._cost[k] - cost0[k] for k in
                                                                     ("snapshots", "messages", "recording")},
+                                                "tick_solver": tuple(a - b for a, b in
+                                                                     zip(self._solver_counts(), solver0)),
                                                 "tick_s": time.monotonic() - tick0, "previous": self._prev_parts}
                 self._next_pub = self._next_slot(self._next_pub, period)
                 continue
@@ -792,6 +795,11 @@ class RotorNode(Node):
         cost["stepping"] += parts["stepping"]
         self._prev_parts = parts
 
+    def _solver_counts(self) -> tuple[int, int]:
+        """Factorisations and cut-back steps of all blades so far."""
+        blades = self.runtime.blades
+        return (sum(b.status.factorizations for b in blades), sum(b.status.cutbacks for b in blades))
+
     def worst_late_cycle(self) -> str:
         """Where the wall time went around the cycle published latest after
         its time (empty when none was late): the wall time since the timer
@@ -813,8 +821,9 @@ class RotorNode(Node):
                 f"{ms(w['gap_wait_s'])} waiting for a CPU, {ms(w['gap_gc_s'])} collecting garbage); "
                 f"this tick until then: {tick(w['tick'])} ({ms(w['tick_wait_s'])} of it waiting for a CPU, "
                 f"{ms(w['tick_gc_s'])} collecting garbage; of the publishing, snapshots "
-                f"{ms(tp['snapshots'])}, DDS {ms(tp['messages'])}, recording {ms(tp['recording'])}); "
-                f"the tick before: {tick(w['previous'])}")
+                f"{ms(tp['snapshots'])}, DDS {ms(tp['messages'])}, recording {ms(tp['recording'])}; its "
+                f"batches factored the Newton matrix {w['tick_solver'][0]} times and cut back "
+                f"{w['tick_solver'][1]} steps); the tick before: {tick(w['previous'])}")
 
     def cycle_costs(self) -> str:
         """Where the wall time of a publish cycle went, on average over the
