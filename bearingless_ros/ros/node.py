@@ -444,13 +444,15 @@ class RotorNode(Node):
             max_bytes=p["record_max_bytes"], max_duration=p["record_max_duration"], resume=p["record_split"],
             notify=notify)
 
-    def _publish(self, name, data: bytes):
-        """Publish CDR bytes (``wire``) and record the same bytes."""
+    def _publish(self, name, data: bytes, cost: dict | None = None):
+        """Publish CDR bytes (``wire``) and record the same bytes; the time
+        goes into the publish cycle's costs (``cycle_costs``) unless ``cost``
+        is given (another sink: /diagnostics is not part of the cycle)."""
         pub, full = self._pubs[name]
         w0 = time.perf_counter()
         pub.publish(data)
         w1 = time.perf_counter()
-        cost = self._cost
+        cost = self._cost if cost is None else cost
         cost["messages"] += w1 - w0
         if self.recorder:
             self._record(full, data, self._stamp_ns)
@@ -985,7 +987,8 @@ class RotorNode(Node):
         }
         self._stamp_ns = wire.stamp_ns(self._stamp_seconds())
         self._publish("/diagnostics", wire.diagnostics(f"{self.get_fully_qualified_name()}: solver", self.model_name,
-                                                       level, message, values, self._stamp_ns))
+                                                       level, message, values, self._stamp_ns),
+                      cost={"messages": 0.0, "recording": 0.0})
 
     def _hub_values(self) -> dict:
         """The hub motion in effect (``rotor_shaft`` components) and the rotor
