@@ -44,17 +44,23 @@ def _eval(x, xd, args, jac=False):
     return res, J, Jd
 
 
-def test_jacobian_matches_finite_differences(rng):
-    x, xd, args = _random_case(rng)
-    res, J, Jd = _eval(x, xd, args, True)
-    eps = 1e-6
+def _assert_fd(x, xd, args, J, Jd, tol, eps=1e-6):
+    """The exact Jacobians ``J`` (d res/d x) and ``Jd`` (d res/d xdot) of the
+    element rows equal central differences of step ``eps``, column by
+    column, to ``tol`` absolute."""
     for c in range(18):
         e = np.zeros_like(x)
         e[:, c] = eps
         fd_x = (_eval(x + e, xd, args)[0] - _eval(x - e, xd, args)[0]) / (2 * eps)
         fd_xd = (_eval(x, xd + e, args)[0] - _eval(x, xd - e, args)[0]) / (2 * eps)
-        assert np.max(np.abs(J[:, :, c] - fd_x)) < 1e-7, f"d res / d x[{c}]"
-        assert np.max(np.abs(Jd[:, :, c] - fd_xd)) < 1e-7, f"d res / d xdot[{c}]"
+        assert np.max(np.abs(J[:, :, c] - fd_x)) < tol, f"d res / d x[{c}]"
+        assert np.max(np.abs(Jd[:, :, c] - fd_xd)) < tol, f"d res / d xdot[{c}]"
+
+
+def test_jacobian_matches_finite_differences(rng):
+    x, xd, args = _random_case(rng)
+    res, J, Jd = _eval(x, xd, args, True)
+    _assert_fd(x, xd, args, J, Jd, 1e-7)
     # the residual-only path gives the same residual
     assert np.array_equal(_eval(x, xd, args)[0], res)
 
@@ -155,14 +161,7 @@ def test_air_load_jacobian_matches_finite_differences(rng):
     noair = _eval(x, xd, dict(args, aero_sec=np.zeros_like(args["aero_sec"])))[0]
     assert np.abs(res - noair)[1:].max() > 1e-2
     assert np.array_equal(res[0], noair[0])
-    eps = 1e-6
-    for c in range(18):
-        e = np.zeros_like(x)
-        e[:, c] = eps
-        fd_x = (_eval(x + e, xd, args)[0] - _eval(x - e, xd, args)[0]) / (2 * eps)
-        fd_xd = (_eval(x, xd + e, args)[0] - _eval(x, xd - e, args)[0]) / (2 * eps)
-        assert np.max(np.abs(J[:, :, c] - fd_x)) < 1e-6, f"d res / d x[{c}]"
-        assert np.max(np.abs(Jd[:, :, c] - fd_xd)) < 1e-6, f"d res / d xdot[{c}]"
+    _assert_fd(x, xd, args, J, Jd, 1e-6)
     pat = jacobian_pattern(True, aerodynamic=True)
     assert np.all(J[:, ~pat] == 0.0) and np.all(Jd[:, ~pat] == 0.0)
     assert np.any(J[:, ~jacobian_pattern(False)] != 0.0)       # air loads need the u block of the force rows
