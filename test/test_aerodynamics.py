@@ -421,3 +421,172 @@ def test_the_inflow_row_and_column_are_factored_last():
     b = np.random.default_rng(3).normal(size=system.n)
     for lu in (last, plain):
         assert np.linalg.norm(M @ lu.solve(b) - b) < 1e-10 * np.linalg.norm(b)
+
+
+# ----------------------------------------------------------------- airfoil tables
+def _law_table(alpha_0, stall, cd0, cm0, slope=SLOPE):
+    """The linear law (``lift_coefficient``) sampled as an airfoil table at
+    its breakpoints (alpha_0 +- stall, alpha_0 +- (pi - stall), wrapped into
+    [-pi, pi]) and at +-pi: piecewise linear between them, so the table's
+    interpolation is the law itself."""
+    from bearingless_ros.mechanics.aerodynamics import AirfoilTable, lift_coefficient
+    kinks = [alpha_0 + d for d in (stall, -stall, math.pi - stall, -(math.pi - stall))]
+    kinks = [math.atan2(math.sin(k), math.cos(k)) for k in kinks]
+    alpha = sorted(set([-math.pi, math.pi] + kinks))
+    cl = [lift_coefficient(a - alpha_0, slope, stall)[0] for a in alpha]
+    return AirfoilTable(tuple(alpha), tuple(cl), (cd0,) * len(alpha), (cm0,) * len(alpha))
+
+
+def _smooth_table(n=73):
+    """A table with c_l, c_d and c_m all varying with alpha (continuous at +-pi)."""
+    from bearingless_ros.mechanics.aerodynamics import AirfoilTable
+    a = np.linspace(-math.pi, math.pi, n)
+    return AirfoilTable(tuple(a), tuple(1.1 * np.sin(2 * a) + 0.2 * np.sin(a)), tuple(0.01 + 1.2 * np.sin(a) ** 2),
+                        tuple(-0.05 * np.sin(a) - 0.02 * np.sin(2 * a)))
+
+
+def _with_airfoil(aero, airfoil):
+    from dataclasses import replace
+    return replace(aero, beams=tuple(replace(b, airfoil=airfoil) for b in aero.beams))
+
+
+def test_airfoil_table_jacobian_matches_finite_differences(rng):
+    """With an airfoil table (c_l, c_d, c_m all varying with alpha, 73
+    points) the system Jacobians d r/d x and d r/d xdot (twist, offset,
+    forward and climbing flight, momentum inflow) equal central differences
+    (step 1e-6) to 1e-6 of the largest entry, at a random state."""
+    aero = _with_airfoil(_aero(0.1, ac_offset=0.03, twist_tip=-0.05), Airfoil(table=_smooth_table()))
+    sys_ = _clamped_blade(aero, elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1, i33=0.2)
+    x = rng.normal(scale=0.02, size=sys_.n)
+    x[sys_.inflow_col] = 8.0
+    xd = rng.normal(scale=0.5, size=sys_.n)
+    inp = Inputs(rotor_speed=OMEGA, hub_velocity=(20.0, -5.0, 2.0), azimuth=0.4, collective=0.1)
+    r, _, _ = sys_.residual(x, xd, inp, np.array([1.0, 0, 0, 0]))
+    assert abs(r[sys_.inflow_row]) > 1.0
+    assert_jacobians_match_fd(sys_, x, xd, inp, np.array([1.0, 0, 0, 0]))
+
+
+def test_airfoil_table_interpolates_linearly_with_its_slope():
+    """`table_coefficients`: at the table's angles its values (exact), in
+    between the linear interpolation of np.interp (1e-14), the derivative
+    each segment's slope (central differences, 1e-7), the end values at the
+    ends."""
+    from bearingless_ros.mechanics.aerodynamics import table_coefficients
+    t = _smooth_table(37)
+    tab = t.rows()
+    for j in (0, 5, 36):
+        got = table_coefficients(tab, 0, 37, tab[j, 0])
+        assert (got[0], got[2], got[4]) == (tab[j, 1], tab[j, 2], tab[j, 3])
+    for a in np.random.default_rng(5).uniform(-math.pi, math.pi, 50):
+        got = table_coefficients(tab, 0, 37, a)
+        for c in range(3):
+            assert got[2 * c] == pytest.approx(np.interp(a, tab[:, 0], tab[:, 1 + c]), abs=1e-14)
+            fd = (np.interp(a + 1e-7, tab[:, 0], tab[:, 1 + c]) - np.interp(a - 1e-7, tab[:, 0], tab[:, 1 + c])) / 2e-7
+            assert got[2 * c + 1] == pytest.approx(fd, rel=1e-6, abs=1e-9)
+    assert table_coefficients(tab, 0, 37, -4.0)[:1] == (tab[0, 1],)
+
+
+@pytest.mark.parametrize("case", ["hover", "reverse_flow"])
+def test_airfoil_table_sampled_from_the_linear_law_reproduces_it(case):
+    """A table sampled from the linear law (alpha_0 = 0.03 rad, stall 0.25
+    rad so that the root stalls, c_d0, c_m0, a.c. offset) at its breakpoints
+    gives the linear law's steady solution to round-off (thrust, torque,
+    inflow, 1e-10): hover with momentum inflow at 8 deg collective, and mu
+    = 0.4 on the retreating side (azimuth 270 deg, prescribed inflow), where
+    the inboard 40 % of the blade is in reverse flow."""
+    theta0 = math.radians(8.0)
+    law = Airfoil(SLOPE, 0.03, CD0, -0.01, 0.25)
+    table = Airfoil(table=_law_table(0.03, 0.25, CD0, -0.01))
+    out = []
+    for af in (law, table):
+        if case == "hover":
+            sys_ = _clamped_blade(_with_airfoil(_aero(theta0, ac_offset=0.05), af))
+            inp = Inputs(rotor_speed=OMEGA)
+        else:
+            sys_ = _clamped_blade(_with_airfoil(_aero(theta0, inflow="none", ac_offset=0.05), af))
+            inp = Inputs.from_shaft(OMEGA, 1.5 * math.pi, velocity=(-0.4 * OMEGA * R, 0.0, 0.04 * OMEGA * R))
+        sol = solve_static(sys_, inp)
+        assert sol.report.converged
+        out.append(sys_.aero_state(sol.x, inputs=inp, q_ref=sol.q_ref))
+    for k in ("thrust", "torque", "induced_velocity"):
+        assert getattr(out[1], k) == pytest.approx(getattr(out[0], k), rel=1e-10, abs=1e-12)
+    assert out[0].thrust > 0 if case == "hover" else abs(out[0].torque) > 0
+
+
+TABLE_YAML = HOVER_YAML.replace(
+    f"airfoil: {{lift_slope: {SLOPE}, drag_coefficient: {CD0}, stall_angle: 1.5}}",
+    "airfoil: {table: {alpha: [-3.141592653589793, -0.2, 0.2, 3.141592653589793], c_l: [0.0, -1.1, 1.1, 0.0], "
+    "c_d: [0.02, 0.01, 0.01, 0.02], c_m: [0.0, 0.01, -0.01, 0.0]}}")
+
+
+def test_model_file_airfoil_table_matches_the_api(tmp_path):
+    """An airfoil `table` in the model file builds the same model as the
+    API's `AirfoilTable` (thrust, torque, inflow to 1e-10), and `c_m`
+    defaults to zeros."""
+    import yaml
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    from bearingless_ros.mechanics.aerodynamics import AirfoilTable
+    p = tmp_path / "t.yaml"
+    p.write_text(TABLE_YAML)
+    system, inputs, options = build_system(load_config(p))
+    got = solve_static(system, inputs, options).aero
+    tab = AirfoilTable((-math.pi, -0.2, 0.2, math.pi), (0.0, -1.1, 1.1, 0.0), (0.02, 0.01, 0.01, 0.02),
+                       (0.0, 0.01, -0.01, 0.0))
+    api = _clamped_blade(_with_airfoil(_aero(math.radians(8.0)), Airfoil(table=tab)))
+    ref = solve_static(api, Inputs(rotor_speed=OMEGA)).aero
+    for k in ("thrust", "torque", "induced_velocity"):
+        assert getattr(got, k) == pytest.approx(getattr(ref, k), rel=1e-10)
+    d = yaml.safe_load(TABLE_YAML)
+    del d["aerodynamics"]["beams"][0]["airfoil"]["table"]["c_m"]
+    p.write_text(yaml.safe_dump(d))
+    system, _, _ = build_system(load_config(p))
+    assert system.aerodynamics.beams[0].airfoil.table.c_m == (0.0,) * 4
+
+
+@pytest.mark.parametrize("edit,field,words", [
+    (lambda t: t.update(alpha=[-3.2, 0.3, 0.2, 3.2]), "table.alpha[2]", "increase"),
+    (lambda t: t.update(alpha=[-3.0, -0.2, 0.2, 3.2]), "table.alpha", "span -pi..pi"),
+    (lambda t: t.update(c_d=[0.02, 0.01, 0.02]), "table.c_d", "one value per angle"),
+    (lambda t: t.update(c_l=[0.0, -1.1, float("nan"), 0.0]), "table.c_l[2]", "finite"),
+    (lambda t: t.update(c_d=[0.02, 0.01, 0.01, 0.03]), "table.c_d", "-pi and pi"),
+    (lambda t: t.update(alpha=[-3.2, 3.2], c_l=[0, 0], c_d=[0, 0], c_m=[0, 0, 0]), "table.c_m", "per angle"),
+])
+def test_bad_airfoil_table_is_one_config_error(tmp_path, edit, field, words):
+    """A bad airfoil table (angles not increasing, not spanning -pi..pi,
+    lengths that differ, a non-finite value, different values at -pi and pi)
+    and a table given with the linear law's fields give one ConfigError line
+    naming the file and the field."""
+    import yaml
+    from bearingless_ros.configuration.model_config import ConfigError, build_system, load_config
+    d = yaml.safe_load(TABLE_YAML)
+    edit(d["aerodynamics"]["beams"][0]["airfoil"]["table"])
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(ConfigError) as err:
+        build_system(load_config(p))
+    msg = str(err.value)
+    assert f"aerodynamics.beams[0].airfoil.{field}" in msg and "bad.yaml" in msg and "\n" not in msg
+    assert words in msg
+
+
+def test_airfoil_table_with_the_linear_law_is_one_config_error(tmp_path):
+    """`table` replaces the linear law: giving `lift_slope` beside it is one
+    ConfigError naming the field."""
+    import yaml
+    from bearingless_ros.configuration.model_config import ConfigError, load_config
+    d = yaml.safe_load(TABLE_YAML)
+    d["aerodynamics"]["beams"][0]["airfoil"]["lift_slope"] = 6.0
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(ConfigError) as err:
+        load_config(p)
+    assert "aerodynamics.beams[0].airfoil.lift_slope" in str(err.value) and "table" in str(err.value)
+
+
+def test_api_airfoil_table_is_validated():
+    """The API checks a table too (the model file's check): one ValueError
+    naming the beam and the field."""
+    from bearingless_ros.mechanics.aerodynamics import AirfoilTable
+    bad = AirfoilTable((-math.pi, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3)
+    with pytest.raises(ValueError, match="blade.*table alpha.*span"):
+        _clamped_blade(_with_airfoil(_aero(0.1), Airfoil(table=bad)))

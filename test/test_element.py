@@ -39,7 +39,8 @@ def _eval(x, xd, args, jac=False):
                       args["m_follower"], args["first_mass_moment"], args["R0"], args["omega"],
                       args["gravity"], args.get("load_factor", 0.7), jac, res, J, Jd,
                       args.get("damping", np.zeros((n, 6))), args.get("alpha", np.zeros(3)),
-                      args.get("aero_sec", np.zeros((n, 9))), args.get("air_w", np.zeros(4)),
+                      args.get("aero_sec", np.zeros((n, 11))), args.get("aero_tab", np.zeros((1, 4))),
+                      args.get("air_w", np.zeros(4)),
                       np.zeros((n, 25)))
     return res, J, Jd
 
@@ -130,7 +131,7 @@ def _aero_case(rng):
     air velocity (the state's random V, Omega make every angle of attack)."""
     x, xd, args = _random_case(rng)
     n = x.shape[0]
-    sec = np.zeros((n, 9))
+    sec = np.zeros((n, 11))
     sec[:, 0] = 1.0
     sec[0, 0] = 0.0                                     # one element without air (the skipped path)
     sec[:, 1] = rng.uniform(0.1, 0.5, n)                # chord m

@@ -18,7 +18,7 @@ import yaml
 
 from ..analyses.newton import NewtonOptions
 from ..analyses.static import StaticOptions
-from ..mechanics.aerodynamics import AeroBeam, Aerodynamics, Airfoil
+from ..mechanics.aerodynamics import TABLE_SPAN_TOLERANCE, AeroBeam, Aerodynamics, Airfoil, AirfoilTable
 from ..mechanics.beam import Beam, DistributedLoad, PointLoad
 from ..mechanics.connections import Clevis, Damper, Hinge, Joint, PitchLink, PointRef, Snubber
 from ..mechanics.geometry import Arc, Polyline
@@ -504,11 +504,41 @@ AERO_STATION = Record(
     },
 )
 
+def _check_airfoil_table(t: dict) -> None:
+    if t["c_m"] is None:
+        t["c_m"] = [0.0] * len(t["alpha"])
+    bad = AirfoilTable(tuple(t["alpha"]), tuple(t["c_l"]), tuple(t["c_d"]), tuple(t["c_m"])).check()
+    if bad is not None:
+        raise ValueError(*bad)
+
+
+AIRFOIL_TABLE = Record(
+    title="airfoil table",
+    doc="Airfoil coefficients against the angle of attack alpha (between the chord and the air velocity at the "
+        "three-quarter chord), interpolated linearly in alpha (the Jacobian carries each segment's slope). The "
+        f"angles increase strictly and span -pi..pi (to {TABLE_SPAN_TOLERANCE:g} rad; beyond the ends the end "
+        "values hold), since a section can see the air from any side (at rest, in reverse flow); the values at "
+        "-pi and pi (the same flow) agree to 1e-6, so that the loads are continuous all round.",
+    fields={
+        "alpha": ListOf(doc="angles of attack", item=Number(unit="rad", minimum=-4.0, maximum=4.0), min_items=2,
+                        max_items=2000),
+        "c_l": ListOf(doc="lift coefficient at each angle", item=Number(minimum=-10.0, maximum=10.0), min_items=2,
+                      max_items=2000),
+        "c_d": ListOf(doc="drag coefficient at each angle", item=Number(minimum=-1.0, maximum=10.0), min_items=2,
+                      max_items=2000),
+        "c_m": ListOf(doc="pitching-moment coefficient about the aerodynamic centre at each angle, nose up "
+                          "positive; default zeros", item=Number(minimum=-10.0, maximum=10.0), default=None,
+                      max_items=2000),
+    },
+    default=None,
+    check=_check_airfoil_table,
+)
+
 AIRFOIL = Record(
-    title="airfoil (linear)",
-    doc="Linear airfoil data: c_l = a (alpha - alpha_0) up to the stall angle (then falling linearly to zero "
-        "at 90 deg; in reverse flow linear again, the airfoil seen from its trailing edge), c_d = c_d0, "
-        "c_m = c_m0.",
+    title="airfoil",
+    doc="Airfoil data: the linear law c_l = a (alpha - alpha_0) up to the stall angle (then falling linearly to "
+        "zero at 90 deg; in reverse flow linear again, the airfoil seen from its trailing edge), c_d = c_d0, "
+        "c_m = c_m0; or a `table` of c_l, c_d, c_m against alpha, which replaces it.",
     fields={
         "lift_slope": Number(doc="lift-curve slope a", unit="1/rad", default=2 * math.pi, minimum=0.0,
                              maximum=20.0),
@@ -520,7 +550,9 @@ AIRFOIL = Record(
                                   "falls linearly to zero at 90 deg (and on, continuously, to the reversed airfoil's "
                                   "linear range in reverse flow)", unit="rad", default=0.25, minimum=0.02,
                               maximum=1.5),
+        "table": AIRFOIL_TABLE,
     },
+    replaces=(("table", ("lift_slope", "alpha_0", "drag_coefficient", "moment_coefficient", "stall_angle")),),
 )
 
 
@@ -933,10 +965,13 @@ def _aerodynamics(a: dict, by_name: dict, blades: int, file: str) -> Aerodynamic
             raise ConfigError(file, f"{path}.stations[{len(st) - 1}].s",
                               f"must be <= the beam's length {length:g} m, got {st[-1]['s']:g}")
         af = ab["airfoil"]
+        t = af["table"]
+        table = None if t is None else AirfoilTable(tuple(t["alpha"]), tuple(t["c_l"]), tuple(t["c_d"]),
+                                                    tuple(t["c_m"]))
         beams.append(AeroBeam(ab["beam"], tuple(x["s"] for x in st), tuple(x["chord"] for x in st),
                               tuple(x["twist"] for x in st), tuple(x["ac_offset"] for x in st),
                               Airfoil(af["lift_slope"], af["alpha_0"], af["drag_coefficient"],
-                                      af["moment_coefficient"], af["stall_angle"])))
+                                      af["moment_coefficient"], af["stall_angle"], table)))
     return Aerodynamics(a["air_density"], tuple(beams), inflow=a["inflow"], blades=int(blades), radius=a["radius"],
                         inflow_epsilon=a["inflow_epsilon"])
 

@@ -229,12 +229,16 @@ class Record(Spec):
     """Mapping with known fields; unknown keys are errors.
 
     ``exclusive``: groups of field names of which at most one may be given
-    (``one_required`` groups: exactly one).  ``check``: extra validation on
-    the filled mapping, raising ``ValueError(field, message)``.
+    (``one_required`` groups: exactly one).  ``replaces``: pairs ``(name,
+    others)``: the field ``name``, when given, replaces the fields
+    ``others`` (which keep their defaults otherwise), so that none of them
+    may be given with it.  ``check``: extra validation on the filled
+    mapping, raising ``ValueError(field, message)``.
     """
 
     fields: dict[str, Spec] = field(default_factory=dict)
     exclusive: tuple[tuple[str, ...], ...] = ()
+    replaces: tuple[tuple[str, tuple[str, ...]], ...] = ()
     one_required: tuple[tuple[str, ...], ...] = ()
     check: Callable[[dict], None] | None = None
     title: str = ""
@@ -265,6 +269,11 @@ class Record(Spec):
         for group in self.one_required:
             if not any(g in value for g in group):
                 raise ConfigError(file, path, f"one of {', '.join(group)} is required")
+        for name, others in self.replaces:
+            given = [o for o in others if o in value]
+            if name in value and given:
+                raise ConfigError(file, _join(path, given[0]),
+                                  f"not used with `{name}`, which replaces {', '.join(others)}: give one or the other")
         out = {}
         optional_groups = {g for grp in self.exclusive + self.one_required for g in grp}
         for name, spec in self.fields.items():
@@ -390,6 +399,9 @@ def render_markdown(spec: Record, root: str = "") -> str:
             extra.append(f"Exactly one of {', '.join(f'`{g}`' for g in grp)} is required.")
         for grp in rec.exclusive:
             extra.append(f"At most one of {', '.join(f'`{g}`' for g in grp)} may be given.")
+        for name, others in rec.replaces:
+            extra.append(f"`{name}`, when given, replaces {', '.join(f'`{o}`' for o in others)}, which may then "
+                         "not be given.")
         head = f"### `{path or 'top level'}`"
         if rec.title:
             head += f" — {rec.title}"

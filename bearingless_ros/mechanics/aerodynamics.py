@@ -14,7 +14,8 @@ spinning with Omega > 0 about hub z)::
                                     the reference line along d)
     W = A^T w - (V + Omega x r_34)  air velocity relative to the 3/4-chord point (B)
     W_t = W . d,  W_n = W . n,  U^2 = W_t^2 + W_n^2   (the spanwise part is left out)
-    alpha = atan2(W_n, -W_t),  c_l = c_l(alpha - alpha_0),  c_d = c_d0,  c_m = c_m0
+    alpha = atan2(W_n, -W_t),  c_l = c_l(alpha - alpha_0),  c_d = c_d0,  c_m = c_m0   (linear law)
+                               or c_l, c_d, c_m (alpha) from the airfoil table
     f_B = (rho c / 2) U [c_l (W_n d - W_t n) + c_d (W_t d + W_n n)]     lift normal to W, drag along it
     m_B = ((rho c^2 / 2) U^2 c_m + x_ac f_n) e1                          about the reference line
 
@@ -22,7 +23,9 @@ with the lift curve (``lift_coefficient``) linear, ``c_l = a beta`` (``beta =
 alpha - alpha_0`` in (-pi, pi]), up to the stall angle ``beta_s``, then falling
 linearly to zero at 90 deg and on to ``-a beta_s`` at ``pi - beta_s``, and
 linear again, ``a (beta -/+ pi)``, in reverse flow (the airfoil seen from its
-trailing edge): continuous all round, so that a blade at rest or in reverse
+trailing edge), unless an airfoil table (``AirfoilTable``: c_l, c_d, c_m
+against alpha over [-pi, pi], interpolated linearly, ``table_coefficients``)
+replaces it.  Either is continuous all round, so that a blade at rest or in reverse
 flow, whose sections see the air from any side, keeps a continuous residual
 (a lift curve linear all round would jump where the flow is sideways).  With
 ``V, Omega`` the section's velocity and angular velocity from the
@@ -61,12 +64,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-__all__ = ["Airfoil", "AeroBeam", "Aerodynamics", "section_airloads", "inflow_equation",
-           "AERO_SECTION_N", "AIR_N", "AERO_OUT_N", "element_aero_sections"]
+__all__ = ["Airfoil", "AirfoilTable", "AeroBeam", "Aerodynamics", "section_airloads", "inflow_equation",
+           "AERO_SECTION_N", "AIR_N", "AERO_OUT_N", "TABLE_SPAN_TOLERANCE", "element_aero_sections",
+           "table_coefficients"]
 
 # per-element section data: on, chord m, twist rad, x_ac m, lift slope 1/rad, alpha_0 rad, c_d0, c_m0,
-# stall angle rad
-AERO_SECTION_N = 9
+# stall angle rad, airfoil table's first row, its row count (0: the linear law)
+AERO_SECTION_N = 11
+# an airfoil table must span [-pi, pi] to this much (rad); beyond its ends its end values hold
+TABLE_SPAN_TOLERANCE = 1e-4
 # air parameters: rho, hub velocity (shaft frame, 3) m/s, inflow column (-1: none), K = 2 rho A / N_b,
 # eps^2 (m^2/s^2), aerodynamics on (1/0)
 AIR_N = 8
@@ -76,19 +82,71 @@ AERO_OUT_N = 25
 
 
 @dataclass(frozen=True)
+class AirfoilTable:
+    """Airfoil coefficients against the angle of attack: ``alpha`` (rad,
+    strictly increasing, spanning [-pi, pi] to ``TABLE_SPAN_TOLERANCE``),
+    lift ``c_l``, drag ``c_d`` and pitching moment ``c_m`` (about the
+    aerodynamic centre, nose up positive) at each, interpolated linearly in
+    alpha (``table_coefficients``).  The values at -pi and pi are the same
+    flow direction and must agree (``check``), so that the loads are
+    continuous all round."""
+
+    alpha: tuple
+    c_l: tuple
+    c_d: tuple
+    c_m: tuple
+
+    def rows(self) -> np.ndarray:
+        """The table (n, 4): alpha, c_l, c_d, c_m."""
+        return np.column_stack([np.asarray(v, dtype=float) for v in (self.alpha, self.c_l, self.c_d, self.c_m)])
+
+    def check(self) -> tuple[str, str] | None:
+        """``None`` if the table is valid, else ``(field, reason)``."""
+        n = len(self.alpha)
+        if n < 2:
+            return "alpha", f"needs at least 2 angles, got {n}"
+        for name in ("c_l", "c_d", "c_m"):
+            if len(getattr(self, name)) != n:
+                return name, f"needs one value per angle ({n}), got {len(getattr(self, name))}"
+        t = self.rows()
+        for j, name in enumerate(("alpha", "c_l", "c_d", "c_m")):
+            bad = np.flatnonzero(~np.isfinite(t[:, j]))
+            if bad.size:
+                return f"{name}[{bad[0]}]", "must be finite"
+        a = t[:, 0]
+        step = np.flatnonzero(np.diff(a) <= 0)
+        if step.size:
+            i = int(step[0]) + 1
+            return f"alpha[{i}]", f"angles must increase strictly (got {a[i]:g} after {a[i - 1]:g})"
+        if a[0] > -math.pi + TABLE_SPAN_TOLERANCE or a[-1] < math.pi - TABLE_SPAN_TOLERANCE:
+            return "alpha", (f"must span -pi..pi rad (to {TABLE_SPAN_TOLERANCE:g}: the section may see the air "
+                             f"from any side), got {a[0]:g}..{a[-1]:g}")
+        for j, name in ((1, "c_l"), (2, "c_d"), (3, "c_m")):
+            lo = float(np.interp(-math.pi, a, t[:, j]))
+            hi = float(np.interp(math.pi, a, t[:, j]))
+            if abs(hi - lo) > 1e-6 * max(1.0, abs(lo), abs(hi)):
+                return name, (f"values at alpha = -pi and pi (the same flow) must agree to 1e-6, "
+                              f"got {lo:g} and {hi:g}")
+        return None
+
+
+@dataclass(frozen=True)
 class Airfoil:
-    """Linear airfoil data: lift-curve slope ``lift_slope`` (1/rad),
-    zero-lift angle ``alpha_0`` (rad), drag ``drag_coefficient`` (c_d0) and
-    pitching-moment ``moment_coefficient`` (c_m0, about the aerodynamic
-    centre, nose up positive); the lift is linear up to ``stall_angle``
-    (rad, of ``alpha - alpha_0``) and falls linearly to zero at 90 deg
-    beyond it (``lift_coefficient``)."""
+    """Airfoil data.  The linear law: lift-curve slope ``lift_slope``
+    (1/rad), zero-lift angle ``alpha_0`` (rad), drag ``drag_coefficient``
+    (c_d0) and pitching-moment ``moment_coefficient`` (c_m0, about the
+    aerodynamic centre, nose up positive); the lift is linear up to
+    ``stall_angle`` (rad, of ``alpha - alpha_0``) and falls linearly to zero
+    at 90 deg beyond it (``lift_coefficient``).  A ``table``
+    (``AirfoilTable``) replaces the linear law (its fields are then not
+    used)."""
 
     lift_slope: float = 2 * math.pi
     alpha_0: float = 0.0
     drag_coefficient: float = 0.0
     moment_coefficient: float = 0.0
     stall_angle: float = 0.25
+    table: AirfoilTable | None = None
 
 
 @dataclass(frozen=True)
@@ -125,11 +183,14 @@ class Aerodynamics:
     inflow_epsilon: float = 0.01
 
 
-def element_aero_sections(aero: Aerodynamics, beams) -> tuple[np.ndarray, float]:
+def element_aero_sections(aero: Aerodynamics, beams) -> tuple[np.ndarray, np.ndarray, float]:
     """Per-element section data (n_elements, AERO_SECTION_N) of all
-    ``beams`` (in their order) and the rotor radius (m)."""
+    ``beams`` (in their order), the airfoil tables (m, 4; rows alpha, c_l,
+    c_d, c_m, one row of zeros if there are none) and the rotor radius (m)."""
     by_name = {b.name: b for b in beams}
     rows = []
+    tables = []
+    n_tab = 0
     r_max = 0.0
     spec = {ab.beam: ab for ab in aero.beams}
     for name in spec:
@@ -151,12 +212,23 @@ def element_aero_sections(aero: Aerodynamics, beams) -> tuple[np.ndarray, float]
             for col, vals in ((1, ab.chord), (2, ab.twist), (3, ab.ac_offset)):
                 out[:, col] = np.interp(sc, s, np.asarray(vals, dtype=float))
             out[:, 4:9] = (af.lift_slope, af.alpha_0, af.drag_coefficient, af.moment_coefficient, af.stall_angle)
+            if af.table is not None:
+                bad = af.table.check()
+                if bad is not None:
+                    raise ValueError(f"aerodynamics: beam {b.name!r}: airfoil table {bad[0]}: {bad[1]}")
+                t = af.table.rows()
+                out[:, 4:9] = 0.0
+                out[:, 9] = n_tab
+                out[:, 10] = t.shape[0]
+                tables.append(t)
+                n_tab += t.shape[0]
             out[~on] = 0.0
             if on.any():
                 r_max = max(r_max, float(np.hypot(b.mesh.x_points[:, 0], b.mesh.x_points[:, 1]).max()))
         rows.append(out)
     radius = aero.radius if aero.radius is not None else r_max
-    return np.ascontiguousarray(np.concatenate(rows)), float(radius)
+    tab = np.ascontiguousarray(np.concatenate(tables)) if tables else np.zeros((1, 4))
+    return np.ascontiguousarray(np.concatenate(rows)), tab, float(radius)
 
 
 @njit(cache=True, inline="always")
@@ -177,18 +249,47 @@ def lift_coefficient(beta, slope, stall):
 
 
 @njit(cache=True, inline="always")
-def section_airloads(W, sec, rho, fB, mB, dfW, dmW):
+def table_coefficients(tab, start, count, alpha):
+    """``(c_l, d c_l / d alpha, c_d, d c_d / d alpha, c_m, d c_m / d alpha)``
+    of the airfoil table ``tab[start:start + count]`` (rows ``alpha, c_l,
+    c_d, c_m``, alpha increasing, spanning [-pi, pi]) at ``alpha`` (rad):
+    piecewise-linear interpolation, the derivative the slope of the segment
+    (the right-hand one at a breakpoint); beyond the table's ends (at most
+    ``TABLE_SPAN_TOLERANCE``) the end values hold, slope 0."""
+    lo = start
+    hi = start + count - 1
+    if alpha <= tab[lo, 0]:
+        return tab[lo, 1], 0.0, tab[lo, 2], 0.0, tab[lo, 3], 0.0
+    if alpha >= tab[hi, 0]:
+        return tab[hi, 1], 0.0, tab[hi, 2], 0.0, tab[hi, 3], 0.0
+    while hi - lo > 1:                       # tab[lo, 0] <= alpha < tab[hi, 0]
+        mid = (lo + hi) // 2
+        if tab[mid, 0] <= alpha:
+            lo = mid
+        else:
+            hi = mid
+    inv = 1.0 / (tab[hi, 0] - tab[lo, 0])
+    t = (alpha - tab[lo, 0]) * inv
+    gl = (tab[hi, 1] - tab[lo, 1]) * inv
+    gd = (tab[hi, 2] - tab[lo, 2]) * inv
+    gm = (tab[hi, 3] - tab[lo, 3]) * inv
+    return (tab[lo, 1] + t * (tab[hi, 1] - tab[lo, 1]), gl, tab[lo, 2] + t * (tab[hi, 2] - tab[lo, 2]), gd,
+            tab[lo, 3] + t * (tab[hi, 3] - tab[lo, 3]), gm)
+
+
+@njit(cache=True, inline="always")
+def section_airloads(W, sec, tab, rho, fB, mB, dfW, dmW):
     """Loads per length ``fB`` (3,) N/m and ``mB`` (3,) N m/m (B, about the
     reference line) of a section in the relative air velocity ``W`` (3,)
     (B, m/s, at the 3/4-chord point), section data ``sec``
-    (``AERO_SECTION_N``), and their derivatives ``dfW``, ``dmW`` (3, 3)
-    with respect to ``W`` (module docstring).  Zero at ``U = 0``."""
+    (``AERO_SECTION_N``; columns 9, 10: the airfoil table's first row in
+    ``tab`` and its row count, 0 = the linear law), and their derivatives
+    ``dfW``, ``dmW`` (3, 3) with respect to ``W`` (module docstring).  Zero
+    at ``U = 0``."""
     chord = sec[1]
     ct = math.cos(sec[2])
     st = math.sin(sec[2])
     xac = sec[3]
-    cd = sec[6]
-    cm = sec[7]
     wt = W[1] * ct + W[2] * st
     wn = -W[1] * st + W[2] * ct
     u2 = wt * wt + wn * wn
@@ -201,7 +302,16 @@ def section_airloads(W, sec, rho, fB, mB, dfW, dmW):
     if u2 <= 1e-24:
         return
     u = math.sqrt(u2)
-    cl, slope = lift_coefficient(math.atan2(wn, -wt) - sec[5], sec[4], sec[8])
+    alpha = math.atan2(wn, -wt)
+    count = int(sec[10])
+    if count > 0:
+        cl, slope, cd, dcd, cm, dcm = table_coefficients(tab, int(sec[9]), count, alpha)
+    else:
+        cl, slope = lift_coefficient(alpha - sec[5], sec[4], sec[8])
+        cd = sec[6]
+        dcd = 0.0
+        cm = sec[7]
+        dcm = 0.0
     k = 0.5 * rho * chord
     pd = cl * wn + cd * wt
     pn = -cl * wt + cd * wn
@@ -211,13 +321,13 @@ def section_airloads(W, sec, rho, fB, mB, dfW, dmW):
     dal_n = -wt / u2
     du_t = wt / u
     du_n = wn / u
-    dfd_t = k * (du_t * pd + u * (slope * dal_t * wn + cd))
-    dfd_n = k * (du_n * pd + u * (slope * dal_n * wn + cl))
-    dfn_t = k * (du_t * pn + u * (-slope * dal_t * wt - cl))
-    dfn_n = k * (du_n * pn + u * (-slope * dal_n * wt + cd))
+    dfd_t = k * (du_t * pd + u * ((slope * wn + dcd * wt) * dal_t + cd))
+    dfd_n = k * (du_n * pd + u * ((slope * wn + dcd * wt) * dal_n + cl))
+    dfn_t = k * (du_t * pn + u * ((-slope * wt + dcd * wn) * dal_t - cl))
+    dfn_n = k * (du_n * pn + u * ((-slope * wt + dcd * wn) * dal_n + cd))
     m1 = k * chord * u2 * cm + xac * fn
-    dm_t = 2.0 * k * chord * cm * wt + xac * dfn_t
-    dm_n = 2.0 * k * chord * cm * wn + xac * dfn_n
+    dm_t = k * chord * (2.0 * cm * wt + u2 * dcm * dal_t) + xac * dfn_t
+    dm_n = k * chord * (2.0 * cm * wn + u2 * dcm * dal_n) + xac * dfn_n
     # d = (0, ct, st), n = (0, -st, ct); dW_t/dW = d, dW_n/dW = n
     fB[1] = fd * ct - fn * st
     fB[2] = fd * st + fn * ct

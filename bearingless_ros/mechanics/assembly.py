@@ -418,7 +418,7 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
      damping, d_a, d_b, d_eq_a, d_eq_b, d_Xa, d_Xb, d_L0, d_K, d_C,
      h_s, h_m, h_lam, h_rows, h_eq_s, h_eq_m, h_frame, h_k, h_c, h_chart,
      p_cols, p_eq, p_X, p_arm, p_Xb, p_L0, p_K, p_C, p_kappa, p_az, p_chart,
-     aero_sec, air, aero_out, aero_elems, inflow_row, ctl) = P
+     aero_sec, aero_tab, air, aero_out, aero_elems, inflow_row, ctl) = P
     ne = elem_cols.shape[0]
     for e in range(ne):
         for a in range(el.N_ELEMENT_UNKNOWNS):
@@ -435,7 +435,8 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, P, res, jx, jxd, xe, xde
     air_w[0] = air[0]
     vi = air_velocity(air, ctl, x, air_w[1:4])
     el.element_residuals(xe, xde, frames, compliance, mass, h, centres, fd, md, ff, mf, mxi, R0, omega,
-                         g_eff, lf, want, res, jx, jxd, damping, hub[1], aero_sec, air_w, aero_out)
+                         g_eff, lf, want, res, jx, jxd, damping, hub[1], aero_sec, aero_tab, air_w,
+                         aero_out)
     chart_transfers(res, jx, q_ref, chart_s, chart_e, want)
     for i in range(r.shape[0]):
         r[i] = lf * dead[i]

@@ -189,7 +189,7 @@ def _mass_times(Ms, Vv, Ov, outP, outH):
 def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                       f_dead, m_dead, f_follower, m_follower, first_mass_moment,
                       R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot, damping,
-                      alpha, aero_sec, air_w, aero_out):
+                      alpha, aero_sec, aero_tab, air_w, aero_out):
     """Residuals (n, 30) and, if ``want_jacobian``, ``d res / d x`` and
     ``d res / d xdot`` (n, 30, 18) of ``n`` elements (formulation F1).
 
@@ -217,6 +217,8 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
         motion" in the module docstring); zeros skip the term.
     aero_sec : (n, AERO_SECTION_N) aerodynamic section data per element
         (``aerodynamics.py``; column 0 zero: no air loads on the element).
+    aero_tab : (m, 4) airfoil tables (alpha, c_l, c_d, c_m rows) the section
+        data point into (columns 9, 10; ``aerodynamics.section_airloads``).
     air_w : (4,) air density (kg/m^3) and the uniform air velocity w (a, m/s).
     aero_out : (n, AERO_OUT_N) output: per aerodynamic element the air
         load's resultant force and moment (a) and the derivatives the
@@ -419,7 +421,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             _mtv(A, wair, AtW)
             for a in range(3):
                 Wv[a] = AtW[a] - V[a] - t1[a]
-            section_airloads(Wv, aero_sec[i], rho, fB, mB, dfW, dmW)
+            section_airloads(Wv, aero_sec[i], aero_tab, rho, fB, mB, dfW, dmW)
             _mv(A, fB, fa)
             _mv(A, mB, ma)
             for a in range(3):

@@ -581,6 +581,7 @@ class StructuralSystem:
         aero = self.aerodynamics
         if aero is None:
             self._aero_sec = np.zeros((ne, AERO_SECTION_N))
+            self._aero_tab = np.zeros((1, 4))
             self._aero_elems = np.zeros(0, dtype=np.int64)
             self.rotor_radius = 0.0
             return
@@ -588,7 +589,7 @@ class StructuralSystem:
             raise ValueError("aerodynamics: air density must be finite and > 0")
         if aero.inflow not in ("momentum", "none"):
             raise ValueError(f"aerodynamics: inflow must be momentum or none, got {aero.inflow!r}")
-        self._aero_sec, self.rotor_radius = element_aero_sections(aero, self.beams)
+        self._aero_sec, self._aero_tab, self.rotor_radius = element_aero_sections(aero, self.beams)
         self._aero_elems = np.flatnonzero(self._aero_sec[:, 0] != 0.0).astype(np.int64)
         if self._aero_elems.size == 0:
             raise ValueError("aerodynamics: no element of the aerodynamic beams lies within their stations")
@@ -1167,7 +1168,7 @@ class StructuralSystem:
                 self._h_k, self._h_c, self._h_chart,
                 self._p_cols, self._p_eq, self._p_X, self._p_arm, self._p_Xb, self._p_L0, self._p_K, self._p_C,
                 self._p_kappa, self._p_az, self._p_chart,
-                self._aero_sec, self._air, self._aero_out, self._aero_elems, self._inflow_rc, self._ctl)
+                self._aero_sec, self._aero_tab, self._air, self._aero_out, self._aero_elems, self._inflow_rc, self._ctl)
             self._packed_key = key
         return self._packed
 
