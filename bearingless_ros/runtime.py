@@ -1228,7 +1228,8 @@ class Snapshot:
     azimuth: float = 0.0
     pitch_links: dict = field(default_factory=dict)   # name -> ConnectionLoad: the link's load on its horn point
     dampers: dict = field(default_factory=dict)       # name -> DamperState
-    aero: object = None     # built-in aerodynamics (mechanics.system.AeroState; its per-element arrays in the blade frame)
+    aero: object = None     # built-in aerodynamics (mechanics.system.AeroState; its per-element arrays in the blade
+    #                         frame, its resultant hub_force, hub_moment in rotor_hub)
 
 
 @dataclass(frozen=True)
@@ -1303,4 +1304,6 @@ def _to_hub_frame(snap: Snapshot) -> Snapshot:
     hub = {beam: conn(ld) for beam, ld in snap.hub.items()}
     links = {name: conn(ld) for name, ld in snap.pitch_links.items()}
     dampers = {name: replace(d, load=conn(d.load)) for name, d in snap.dampers.items()}
-    return replace(snap, clevis=clevis, hub=hub, pitch_links=links, dampers=dampers)
+    aero = snap.aero if snap.aero is None else replace(snap.aero, hub_force=vec(snap.aero.hub_force),
+                                                       hub_moment=vec(snap.aero.hub_moment))
+    return replace(snap, clevis=clevis, hub=hub, pitch_links=links, dampers=dampers, aero=aero)

@@ -237,6 +237,10 @@ class AeroState:
     elements : global indices of the aerodynamic elements
     force, moment : (k, 3) air-load resultant of each (N, N m about its
         reference-line centre), hub-frame components
+    hub_force, hub_moment : (3,) the blade's air-load resultant: the sum of
+        the element forces (N) and their moment about the hub centre (the
+        origin of frame a; N m), hub-frame components (thrust = hub_force z,
+        torque = -hub_moment z)
     """
 
     thrust: float
@@ -253,6 +257,8 @@ class AeroState:
     elements: np.ndarray
     force: np.ndarray
     moment: np.ndarray
+    hub_force: np.ndarray = None
+    hub_moment: np.ndarray = None
 
     def to_dict(self) -> dict:
         """The scalars (SI) as a plain dict."""
@@ -1344,7 +1350,8 @@ class StructuralSystem:
         out = self._aero_out[self._aero_elems]
         force, moment = out[:, 0:3].copy(), out[:, 3:6].copy()
         pos = self.centres[self._aero_elems] + x[self.elem_cols[self._aero_elems, el.U:el.U + 3]]
-        torque = -float(np.sum(np.cross(pos, force)[:, 2] + moment[:, 2]))
+        hub_moment = (np.cross(pos, force) + moment).sum(axis=0)
+        torque = -float(hub_moment[2])
         vi = float(x[self.inflow_col]) if self.inflow_col >= 0 else 0.0
         nb = int(self.aerodynamics.blades)
         om = float(inputs.rotor_speed)
@@ -1361,7 +1368,8 @@ class StructuralSystem:
             advance_ratio=vxy / tip if tip > 0 else 0.0,
             thrust_coefficient=nb * T / (rho * area * tip ** 2) if tip > 0 else 0.0,
             torque_coefficient=nb * torque / (rho * area * tip ** 2 * R) if tip > 0 else 0.0,
-            elements=self._aero_elems.copy(), force=force, moment=moment)
+            elements=self._aero_elems.copy(), force=force, moment=moment, hub_force=force.sum(axis=0),
+            hub_moment=hub_moment)
 
     # ------------------------------------------------------------------ hinges and pitch links
     def hinge_states(self, x, xdot=None, q_ref=None) -> dict[str, tuple[float, float, float]]:

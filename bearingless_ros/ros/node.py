@@ -264,6 +264,13 @@ class RotorNode(Node):
         self._damper_frames = [(dp.name, conv.node_frame(dp.a.beam, dp.a.point,
                                                          system.layout(dp.a.beam).beam.n_points, True))
                                for dp in system.dampers]
+        # built-in aerodynamics: each blade's air-load resultant and inflow, the rotor's thrust, torque, power
+        self._aero = system.has_aerodynamics
+        if self._aero:
+            for pre in self._prefixes:
+                self._publisher(f"{pre}aero/wrench", WrenchStamped, "geometry_msgs/msg/WrenchStamped")
+                self._publisher(f"{pre}aero/inflow", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped")
+            self._publisher("aero/rotor", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped")
         self._publisher("hub/rotor_speed", Float64, "std_msgs/msg/Float64")
         if system.pitch_links:
             self._publisher("hub/swashplate", Vector3Stamped, "geometry_msgs/msg/Vector3Stamped")
@@ -834,6 +841,7 @@ class RotorNode(Node):
         ns = self._stamp_ns = wire.stamp_ns(t)
         hub = wire.HUB_FRAME
         all_beams = {}
+        rotor = [0.0, 0.0, 0.0]         # aero/rotor: the blades' mean of the rotor values (N blades: their sum)
         self._cycles += 1
         for k, pre in enumerate(self._prefixes):
             w0 = time.perf_counter()
@@ -858,8 +866,17 @@ class RotorNode(Node):
                 self._publish(f"{pre}dampers/{name}/wrench", wire.wrench_stamped(ns, frame, d.load.force, d.load.moment))
                 self._publish(f"{pre}dampers/{name}/state",
                               wire.vector3_stamped(ns, frame, (d.stroke, d.rate, d.tension)))
+            if self._aero:
+                a = snap.aero
+                self._publish(f"{pre}aero/wrench", wire.wrench_stamped(ns, hub, a.hub_force, a.hub_moment))
+                self._publish(f"{pre}aero/inflow", wire.vector3_stamped(ns, hub, (a.induced_velocity, a.inflow_ratio,
+                                                                                  a.advance_ratio)))
+                for j, v in enumerate((a.rotor_thrust, a.rotor_torque, a.rotor_power)):
+                    rotor[j] += v / len(self._prefixes)
             if k == 0:
                 self.last_snapshot = snap
+        if self._aero:
+            self._publish("aero/rotor", wire.vector3_stamped(ns, hub, rotor))
         self._publish("hub/rotor_speed", wire.float64(float(self.runtime.rotor_speed)))
         if self._link_frames:
             self._publish("hub/swashplate", wire.vector3_stamped(ns, hub, self.runtime.pitch))
