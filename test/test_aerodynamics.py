@@ -249,6 +249,7 @@ def test_model_file_aerodynamics_match_the_api(tmp_path, hover):
 @pytest.mark.parametrize("edit,field", [
     (lambda a: a.update(air_density=0.0), "aerodynamics.air_density"),
     (lambda a: a.update(inflow="pitt_peters"), "aerodynamics.inflow"),
+    (lambda a: a.update(tip_loss="yes"), "aerodynamics.tip_loss"),
     (lambda a: a["beams"][0].update(beam="rotor"), "aerodynamics.beams[0].beam"),
     (lambda a: a["beams"][0]["stations"][1].update(s=4.0 * R), "aerodynamics.beams[0].stations[1].s"),
     (lambda a: a["beams"][0]["stations"][1].update(s=0.0), "aerodynamics.beams[0].stations[1].s"),
@@ -590,3 +591,101 @@ def test_api_airfoil_table_is_validated():
     bad = AirfoilTable((-math.pi, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3)
     with pytest.raises(ValueError, match="blade.*table alpha.*span"):
         _clamped_blade(_with_airfoil(_aero(0.1), Airfoil(table=bad)))
+
+
+# ----------------------------------------------------------------- Prandtl tip loss
+def _prandtl(r, phi, blades=4):
+    """F = (2/pi) acos(exp(-N (1 - r) / (2 r phi))), r = r/R (Prandtl; Leishman 3.3.9)."""
+    return 2.0 / math.pi * np.arccos(np.exp(-blades * (1.0 - r) / (2.0 * r * phi)))
+
+
+def test_tip_loss_jacobian_matches_finite_differences(rng):
+    """With Prandtl's tip loss (`tip_loss: true`) the system Jacobians (the
+    factor's dependence on the air velocity, hence on the state, its rates,
+    the inflow and the section rotation) equal central differences (step
+    1e-6) to 1e-6 of the largest entry, at a random state in climbing
+    forward flight with a large inflow (F ~ 0.9 on the outer element, so
+    the factor matters: the residual differs from the one without by > 1 N)."""
+    from dataclasses import replace
+    aero = replace(_aero(0.1, ac_offset=0.03, cm0=-0.02, twist_tip=-0.05), tip_loss=True)
+    sys_ = _clamped_blade(aero, elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1, i33=0.2)
+    off = _clamped_blade(replace(aero, tip_loss=False), elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1,
+                         i33=0.2)
+    x = rng.normal(scale=0.02, size=sys_.n)
+    x[sys_.inflow_col] = 25.0
+    xd = rng.normal(scale=0.5, size=sys_.n)
+    inp = Inputs(rotor_speed=OMEGA, hub_velocity=(20.0, -5.0, 2.0), azimuth=0.4, collective=0.1)
+    q = np.array([1.0, 0, 0, 0])
+    assert np.abs(sys_.residual(x, xd, inp, q)[0] - off.residual(x, xd, inp, q)[0]).max() > 1.0
+    assert_jacobians_match_fd(sys_, x, xd, inp, q)
+
+
+def test_tip_loss_factor_is_prandtls():
+    """`tip_loss_factor` against the formula evaluated here (1e-12), its
+    gradient against central differences (1e-6), F = 1 without inflow
+    angle and 0 at the tip."""
+    from bearingless_ros.mechanics.aerodynamics import tip_loss_factor
+    g = np.empty(3)
+    centre = np.array([3.0, 0.0, 0.0])
+    Wa = np.array([0.5, -120.0, -15.0])         # air from ahead (blade moving +y) and from above
+    F = tip_loss_factor(Wa, centre, 4.0, 0.95, g)
+    assert F == pytest.approx(_prandtl(0.95, math.atan2(15.0, 120.0)), rel=1e-12) and F < 0.8
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = 1e-6
+        fd = (tip_loss_factor(Wa + d, centre, 4.0, 0.95, np.empty(3))
+              - tip_loss_factor(Wa - d, centre, 4.0, 0.95, np.empty(3))) / 2e-6
+        assert g[j] == pytest.approx(fd, rel=1e-6, abs=1e-9)
+    assert tip_loss_factor(np.array([0.0, -120.0, 0.0]), centre, 4.0, 0.6, g) == 1.0
+    assert tip_loss_factor(Wa, centre, 4.0, 1.0, g) == 0.0
+
+
+def test_hover_thrust_with_tip_loss_matches_the_strip_theory_and_bemt():
+    """Hover, stiff untwisted blade at 8 deg collective, 4 blades, uniform
+    momentum inflow, 40 elements, Prandtl tip loss on the lift.  (1) The
+    thrust equals the blade-element integral at the solved v_i evaluated
+    here (fine quadrature: dT = F (rho c / 2) U^2 (c_l cos phi - c_d0 sin
+    phi) dr, U^2 = (Omega r)^2 + v_i^2, phi = atan(v_i / (Omega r)), c_l = a
+    (theta0 - phi), F from `_prandtl`) within 1 % (the elements' one-point
+    quadrature of the steep F near the tip is 0.6 % high: the same sum at
+    the element centres agrees to 0.004 %, 0.1 % allowed), and the rotor
+    thrust is the momentum balance 2 rho A v_i^2 (1e-6).  (2) The thrust
+    reduction by the tip loss, T_F / T, equals that of blade-element
+    momentum theory with the tip loss in each annulus (Leishman 3.3.9:
+    lambda(r) = sigma a / (16 F) (sqrt(1 + 32 F theta r / (sigma a)) - 1),
+    F at phi = lambda / r, iterated; computed here) within 1.5 % (uniform
+    inflow against annular: 3.8 % against 3.3 % reduction here, the ratios
+    0.6 % apart)."""
+    from dataclasses import replace
+    theta0 = math.radians(8.0)
+    out = {}
+    for tl in (False, True):
+        sys_ = _clamped_blade(replace(_aero(theta0), tip_loss=tl), elements=40)
+        sol = solve_static(sys_, Inputs(rotor_speed=OMEGA))
+        assert sol.report.converged
+        out[tl] = sys_.aero_state(sol.x, inputs=sol.inputs, q_ref=sol.q_ref)
+    st = out[True]
+    vi = st.induced_velocity
+
+    def strip(r):
+        phi = np.arctan2(vi, OMEGA * r)
+        return _prandtl(r / R, phi) * 0.5 * RHO * CHORD * ((OMEGA * r) ** 2 + vi ** 2) * (
+            SLOPE * (theta0 - phi) * np.cos(phi) - CD0 * np.sin(phi))
+    r = np.linspace(0.0, R, 200001)[1:]
+    assert st.thrust == pytest.approx(np.trapezoid(strip(r), r), rel=1e-2)
+    centres = (np.arange(40) + 0.5) * R / 40
+    assert st.thrust == pytest.approx(strip(centres).sum() * R / 40, rel=1e-3)
+    assert st.rotor_thrust == pytest.approx(2 * RHO * math.pi * R ** 2 * vi * math.sqrt(vi ** 2 + 1e-4), rel=1e-6)
+    assert st.thrust < 0.97 * out[False].thrust
+
+    sigma = 4 * CHORD / (math.pi * R)
+    x = np.linspace(1e-4, 1.0 - 1e-6, 20001)
+
+    def bemt(tip):
+        F = np.ones_like(x)
+        for _ in range(200):
+            lam = sigma * SLOPE / (16 * F) * (np.sqrt(1 + 32 * F * theta0 * x / (sigma * SLOPE)) - 1)
+            if tip:
+                F = _prandtl(x, lam / x)
+        return np.trapezoid(sigma * SLOPE / 2 * (theta0 * x ** 2 - lam * x), x)
+    assert st.thrust / out[False].thrust == pytest.approx(bemt(True) / bemt(False), rel=1.5e-2)

@@ -601,6 +601,9 @@ AERODYNAMICS = Record(
         "inflow_epsilon": Number(doc="small velocity that keeps the inflow equation regular at zero thrust "
                                      "(T = 2 rho A v_i sqrt(V_xy^2 + (V_z + v_i)^2 + eps^2))", unit="m/s",
                                  default=0.01, minimum=0.0, exclusive_minimum=True, maximum=10.0),
+        "tip_loss": Flag(doc="Prandtl's tip-loss factor F = (2/pi) acos(exp(-N (1 - r/R) / (2 (r/R) phi))) on the "
+                             "lift of each aerodynamic element (N = `blades`, r the element centre's radius, phi "
+                             "its inflow angle from the air velocity; exact in the Jacobian)", default=False),
         "beams": ListOf(doc="the aerodynamic beams (the blade; optionally others)", item=AERO_BEAM, min_items=1),
     },
 )
@@ -973,7 +976,7 @@ def _aerodynamics(a: dict, by_name: dict, blades: int, file: str) -> Aerodynamic
                               Airfoil(af["lift_slope"], af["alpha_0"], af["drag_coefficient"],
                                       af["moment_coefficient"], af["stall_angle"], table)))
     return Aerodynamics(a["air_density"], tuple(beams), inflow=a["inflow"], blades=int(blades), radius=a["radius"],
-                        inflow_epsilon=a["inflow_epsilon"])
+                        inflow_epsilon=a["inflow_epsilon"], tip_loss=a["tip_loss"])
 
 
 def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticOptions]:

@@ -37,7 +37,10 @@ act at the aerodynamic centre as follower loads (per unit length, N/m and N
 m/m).  ``section_airloads`` also returns their exact derivatives with
 respect to W, which the element kernel chains through A, V and Omega to
 the element unknowns and their rates: aerodynamic stiffness and damping are
-in the one Jacobian.
+in the one Jacobian.  With ``tip_loss`` the lift (not drag or c_m) is
+multiplied by Prandtl's factor F (``tip_loss_factor``), a function of the
+air velocity in frame a, ``A W``; the element kernel adds F's own
+derivative (through W and through A).
 
 Inflow (``inflow_equation``).  Uniform momentum inflow with Glauert's
 forward-flight form, one extra unknown ``v_i`` (m/s, along -hub z through
@@ -65,12 +68,14 @@ import numpy as np
 from numba import njit
 
 __all__ = ["Airfoil", "AirfoilTable", "AeroBeam", "Aerodynamics", "section_airloads", "inflow_equation",
+           "tip_loss_factor",
            "AERO_SECTION_N", "AIR_N", "AERO_OUT_N", "TABLE_SPAN_TOLERANCE", "element_aero_sections",
            "table_coefficients"]
 
 # per-element section data: on, chord m, twist rad, x_ac m, lift slope 1/rad, alpha_0 rad, c_d0, c_m0,
-# stall angle rad, airfoil table's first row, its row count (0: the linear law)
-AERO_SECTION_N = 11
+# stall angle rad, airfoil table's first row, its row count (0: the linear law), Prandtl tip loss: the
+# number of blades N_b (0: off), the element centre's radius r / R
+AERO_SECTION_N = 13
 # an airfoil table must span [-pi, pi] to this much (rad); beyond its ends its end values hold
 TABLE_SPAN_TOLERANCE = 1e-4
 # air parameters: rho, hub velocity (shaft frame, 3) m/s, inflow column (-1: none), K = 2 rho A / N_b,
@@ -173,7 +178,9 @@ class Aerodynamics:
     with the structure; ``none``: freestream only), the number of blades
     ``blades`` whose thrust the inflow carries, the rotor radius ``radius``
     (m; None = the largest radius of an aerodynamic beam's points from hub
-    z) and the regularising velocity ``inflow_epsilon`` (m/s)."""
+    z), the regularising velocity ``inflow_epsilon`` (m/s) and ``tip_loss``:
+    Prandtl's tip-loss factor on the lift (``tip_loss_factor``, with
+    ``blades`` and ``radius``)."""
 
     air_density: float
     beams: tuple
@@ -181,6 +188,7 @@ class Aerodynamics:
     blades: int = 1
     radius: float | None = None
     inflow_epsilon: float = 0.01
+    tip_loss: bool = False
 
 
 def element_aero_sections(aero: Aerodynamics, beams) -> tuple[np.ndarray, np.ndarray, float]:
@@ -227,8 +235,14 @@ def element_aero_sections(aero: Aerodynamics, beams) -> tuple[np.ndarray, np.nda
                 r_max = max(r_max, float(np.hypot(b.mesh.x_points[:, 0], b.mesh.x_points[:, 1]).max()))
         rows.append(out)
     radius = aero.radius if aero.radius is not None else r_max
+    sec = np.concatenate(rows)
+    if aero.tip_loss and radius > 0:
+        centres = np.concatenate([b.mesh.x_centres for b in beams])
+        on = sec[:, 0] != 0.0
+        sec[on, 11] = float(aero.blades)
+        sec[on, 12] = np.hypot(centres[on, 0], centres[on, 1]) / radius
     tab = np.ascontiguousarray(np.concatenate(tables)) if tables else np.zeros((1, 4))
-    return np.ascontiguousarray(np.concatenate(rows)), tab, float(radius)
+    return np.ascontiguousarray(sec), tab, float(radius)
 
 
 @njit(cache=True, inline="always")
@@ -278,14 +292,17 @@ def table_coefficients(tab, start, count, alpha):
 
 
 @njit(cache=True, inline="always")
-def section_airloads(W, sec, tab, rho, fB, mB, dfW, dmW):
+def section_airloads(W, sec, tab, rho, lift_factor, fB, mB, dfW, dmW, fL, mL):
     """Loads per length ``fB`` (3,) N/m and ``mB`` (3,) N m/m (B, about the
     reference line) of a section in the relative air velocity ``W`` (3,)
     (B, m/s, at the 3/4-chord point), section data ``sec``
     (``AERO_SECTION_N``; columns 9, 10: the airfoil table's first row in
     ``tab`` and its row count, 0 = the linear law), and their derivatives
-    ``dfW``, ``dmW`` (3, 3) with respect to ``W`` (module docstring).  Zero
-    at ``U = 0``."""
+    ``dfW``, ``dmW`` (3, 3) with respect to ``W`` (module docstring).  The
+    lift is multiplied by ``lift_factor`` (the Prandtl tip-loss factor F,
+    1 without; the derivatives are at fixed F), and ``fL``, ``mL`` (3,) are
+    the lift's part of ``fB``, ``mB`` before it (for F's own derivative,
+    ``tip_loss_factor``).  Zero at ``U = 0``."""
     chord = sec[1]
     ct = math.cos(sec[2])
     st = math.sin(sec[2])
@@ -296,6 +313,8 @@ def section_airloads(W, sec, tab, rho, fB, mB, dfW, dmW):
     for a in range(3):
         fB[a] = 0.0
         mB[a] = 0.0
+        fL[a] = 0.0
+        mL[a] = 0.0
         for b in range(3):
             dfW[a, b] = 0.0
             dmW[a, b] = 0.0
@@ -313,6 +332,13 @@ def section_airloads(W, sec, tab, rho, fB, mB, dfW, dmW):
         cm = sec[7]
         dcm = 0.0
     k = 0.5 * rho * chord
+    fdl = k * u * cl * wn                # the lift's parts (before the tip-loss factor)
+    fnl = -k * u * cl * wt
+    fL[1] = fdl * ct - fnl * st
+    fL[2] = fdl * st + fnl * ct
+    mL[0] = xac * fnl
+    cl *= lift_factor
+    slope *= lift_factor
     pd = cl * wn + cd * wt
     pn = -cl * wt + cd * wn
     fd = k * u * pd
@@ -342,6 +368,53 @@ def section_airloads(W, sec, tab, rho, fB, mB, dfW, dmW):
     dfW[2, 2] = st * gd2 + ct * gn2
     dmW[0, 1] = dm_t * ct - dm_n * st
     dmW[0, 2] = dm_t * st + dm_n * ct
+
+
+@njit(cache=True, inline="always")
+def tip_loss_factor(Wa, centre, blades, r_R, grad):
+    """Prandtl's tip-loss factor ``F = (2 / pi) acos(exp(-f))``, ``f = N_b
+    (1 - r/R) / (2 (r/R) phi)``, of a section at radius ``r_R`` (r/R of its
+    undeformed centre ``centre``, frame a) in the relative air velocity
+    ``Wa`` (frame a, m/s), and ``grad`` (3,) = dF/dWa.  The inflow angle
+    ``phi = atan2(|U_P|, |U_T|)`` from the velocity through the disc ``U_P =
+    -Wa . z`` and the in-plane one ``U_T = -Wa . t``, ``t = z x r_hat``
+    (absolute values: climb or descent, forward or reverse flow alike).  F =
+    1 (gradient 0) where the section sees no inflow angle, 0 at and beyond
+    the tip."""
+    grad[0] = 0.0
+    grad[1] = 0.0
+    grad[2] = 0.0
+    if r_R >= 1.0:
+        return 0.0
+    rc = math.hypot(centre[0], centre[1])
+    if rc <= 0.0 or r_R <= 0.0:
+        return 1.0
+    tx = -centre[1] / rc
+    ty = centre[0] / rc
+    ut = -(Wa[0] * tx + Wa[1] * ty)
+    up = -Wa[2]
+    p = abs(up)
+    q = abs(ut)
+    n2 = p * p + q * q
+    if n2 <= 1e-24:
+        return 1.0
+    phi = math.atan2(p, q)
+    f = 0.5 * blades * (1.0 - r_R) / (r_R * phi) if phi > 0.0 else math.inf
+    if f > 700.0:
+        return 1.0
+    e = math.exp(-f)
+    F = 2.0 / math.pi * math.acos(e)
+    # dF/dphi = dF/df df/dphi, dF/df = (2/pi) e / sqrt(1 - e^2), df/dphi = -f / phi
+    dF = -2.0 / math.pi * e / math.sqrt(1.0 - e * e) * f / phi
+    sp = 1.0 if up >= 0.0 else -1.0
+    sq = 1.0 if ut >= 0.0 else -1.0
+    dphi_p = q / n2                      # dphi/dp, dphi/dq
+    dphi_q = -p / n2
+    # dp/dWa = -sp z, dq/dWa = -sq t
+    grad[0] = dF * dphi_q * (-sq * tx)
+    grad[1] = dF * dphi_q * (-sq * ty)
+    grad[2] = dF * dphi_p * (-sp)
+    return F
 
 
 @njit(cache=True, inline="always")

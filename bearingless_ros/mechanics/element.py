@@ -114,7 +114,7 @@ from .linalg3 import cross as _cross
 from .linalg3 import mm as _mm
 from .linalg3 import mtv as _mtv
 from .linalg3 import mv as _mv
-from .aerodynamics import section_airloads
+from .aerodynamics import section_airloads, tip_loss_factor
 from .rotations import q_into, q_inverse_into, rotation_into
 
 __all__ = [
@@ -301,6 +301,15 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     dma = np.empty(3)
     s5 = np.empty(3)
     s6 = np.empty(3)
+    fL = np.empty(3)           # the lift's part of fB, mB before the tip-loss factor (B)
+    mL = np.empty(3)
+    Wa = np.empty(3)           # A W (a)
+    gFa = np.empty(3)          # dF/dWa of the tip-loss factor
+    gFB = np.empty(3)          # A^T gFa = dF/dW
+    fLa = np.empty(3)          # A fL, A mL (a)
+    mLa = np.empty(3)
+    tipF = 1.0
+    tip = False
 
     for i in range(n):
         u = x[i, 0:3]
@@ -421,7 +430,20 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             _mtv(A, wair, AtW)
             for a in range(3):
                 Wv[a] = AtW[a] - V[a] - t1[a]
-            section_airloads(Wv, aero_sec[i], aero_tab, rho, fB, mB, dfW, dmW)
+            tipF = 1.0
+            tip = aero_sec[i, 11] != 0.0
+            if tip:
+                _mv(A, Wv, Wa)
+                tipF = tip_loss_factor(Wa, centres[i], aero_sec[i, 11], aero_sec[i, 12], gFa)
+            section_airloads(Wv, aero_sec[i], aero_tab, rho, tipF, fB, mB, dfW, dmW, fL, mL)
+            if tip:                      # F's own dependence on W: d(F f_L)/dW += f_L (A^T dF/dWa)^T
+                _mtv(A, gFa, gFB)
+                for a in range(3):
+                    for b in range(3):
+                        dfW[a, b] += fL[a] * gFB[b]
+                        dmW[a, b] += mL[a] * gFB[b]
+                _mv(A, fL, fLa)
+                _mv(A, mL, mLa)
             _mv(A, fB, fa)
             _mv(A, mB, ma)
             for a in range(3):
@@ -733,6 +755,12 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                     for a in range(3):
                         dfa[a] += s5[a]
                         dma[a] += s6[a]
+                    if tip:              # and through A at fixed W: dWa = dA W
+                        _mv(dA[cc], Wv, s5)
+                        g = gFa[0] * s5[0] + gFa[1] * s5[1] + gFa[2] * s5[2]
+                        for a in range(3):
+                            dfa[a] += fLa[a] * g
+                            dma[a] += mLa[a] * g
                 aero_out[i, 6 + cc] = 2.0 * h * dfa[2]
                 if cc == 12:
                     for a in range(3):
