@@ -9,6 +9,7 @@ order 1.
 """
 import numpy as np
 
+from bearingless_ros.mechanics.aerodynamics import AERO_SECTION_N
 from bearingless_ros.mechanics.element import element_residuals, jacobian_pattern
 from bearingless_ros.mechanics.geometry import Arc, mesh_reference_line
 from bearingless_ros.mechanics.rotations import rotation_matrix
@@ -39,7 +40,7 @@ def _eval(x, xd, args, jac=False):
                       args["m_follower"], args["first_mass_moment"], args["R0"], args["omega"],
                       args["gravity"], args.get("load_factor", 0.7), jac, res, J, Jd,
                       args.get("damping", np.zeros((n, 6))), args.get("alpha", np.zeros(3)),
-                      args.get("aero_sec", np.zeros((n, 11))), args.get("aero_tab", np.zeros((1, 4))),
+                      args.get("aero_sec", np.zeros((n, AERO_SECTION_N))), args.get("aero_tab", np.zeros((1, 4))),
                       args.get("air_w", np.zeros(4)),
                       np.zeros((n, 25)))
     return res, J, Jd
@@ -128,10 +129,11 @@ def test_undeformed_curved_twisted_beam_is_at_rest():
 def _aero_case(rng):
     """The random element case with air loads on all but the first element:
     random chord, twist, aerodynamic-centre offset, airfoil constants and
-    air velocity (the state's random V, Omega make every angle of attack)."""
+    air velocity (the state's random V, Omega make every angle of attack),
+    Prandtl tip loss on half the elements."""
     x, xd, args = _random_case(rng)
     n = x.shape[0]
-    sec = np.zeros((n, 11))
+    sec = np.zeros((n, AERO_SECTION_N))
     sec[:, 0] = 1.0
     sec[0, 0] = 0.0                                     # one element without air (the skipped path)
     sec[:, 1] = rng.uniform(0.1, 0.5, n)                # chord m
@@ -142,6 +144,8 @@ def _aero_case(rng):
     sec[:, 6] = rng.uniform(0.005, 0.02, n)             # c_d0
     sec[:, 7] = rng.uniform(-0.02, 0.02, n)             # c_m0
     sec[:, 8] = 0.25                                    # stall angle rad
+    sec[n // 2:, 11] = 4.0                              # Prandtl tip loss on the outer half: N_b,
+    sec[n // 2:, 12] = rng.uniform(0.6, 0.95, n - n // 2)   # r / R
     args["aero_sec"] = sec
     args["air_w"] = np.array([1.2, *rng.normal(scale=2.0, size=3)])
     return x, xd, args
