@@ -249,6 +249,7 @@ def test_model_file_aerodynamics_match_the_api(tmp_path, hover):
 @pytest.mark.parametrize("edit,field", [
     (lambda a: a.update(air_density=0.0), "aerodynamics.air_density"),
     (lambda a: a.update(inflow="pitt_peters"), "aerodynamics.inflow"),
+    (lambda a: a.update(tip_loss="yes"), "aerodynamics.tip_loss"),
     (lambda a: a["beams"][0].update(beam="rotor"), "aerodynamics.beams[0].beam"),
     (lambda a: a["beams"][0]["stations"][1].update(s=4.0 * R), "aerodynamics.beams[0].stations[1].s"),
     (lambda a: a["beams"][0]["stations"][1].update(s=0.0), "aerodynamics.beams[0].stations[1].s"),
@@ -421,3 +422,270 @@ def test_the_inflow_row_and_column_are_factored_last():
     b = np.random.default_rng(3).normal(size=system.n)
     for lu in (last, plain):
         assert np.linalg.norm(M @ lu.solve(b) - b) < 1e-10 * np.linalg.norm(b)
+
+
+# ----------------------------------------------------------------- airfoil tables
+def _law_table(alpha_0, stall, cd0, cm0, slope=SLOPE):
+    """The linear law (``lift_coefficient``) sampled as an airfoil table at
+    its breakpoints (alpha_0 +- stall, alpha_0 +- (pi - stall), wrapped into
+    [-pi, pi]) and at +-pi: piecewise linear between them, so the table's
+    interpolation is the law itself."""
+    from bearingless_ros.mechanics.aerodynamics import AirfoilTable, lift_coefficient
+    kinks = [alpha_0 + d for d in (stall, -stall, math.pi - stall, -(math.pi - stall))]
+    kinks = [math.atan2(math.sin(k), math.cos(k)) for k in kinks]
+    alpha = sorted(set([-math.pi, math.pi] + kinks))
+    cl = [lift_coefficient(a - alpha_0, slope, stall)[0] for a in alpha]
+    return AirfoilTable(tuple(alpha), tuple(cl), (cd0,) * len(alpha), (cm0,) * len(alpha))
+
+
+def _smooth_table(n=73):
+    """A table with c_l, c_d and c_m all varying with alpha (continuous at +-pi)."""
+    from bearingless_ros.mechanics.aerodynamics import AirfoilTable
+    a = np.linspace(-math.pi, math.pi, n)
+    return AirfoilTable(tuple(a), tuple(1.1 * np.sin(2 * a) + 0.2 * np.sin(a)), tuple(0.01 + 1.2 * np.sin(a) ** 2),
+                        tuple(-0.05 * np.sin(a) - 0.02 * np.sin(2 * a)))
+
+
+def _with_airfoil(aero, airfoil):
+    from dataclasses import replace
+    return replace(aero, beams=tuple(replace(b, airfoil=airfoil) for b in aero.beams))
+
+
+def test_airfoil_table_jacobian_matches_finite_differences(rng):
+    """With an airfoil table (c_l, c_d, c_m all varying with alpha, 73
+    points) the system Jacobians d r/d x and d r/d xdot (twist, offset,
+    forward and climbing flight, momentum inflow) equal central differences
+    (step 1e-6) to 1e-6 of the largest entry, at a random state."""
+    aero = _with_airfoil(_aero(0.1, ac_offset=0.03, twist_tip=-0.05), Airfoil(table=_smooth_table()))
+    sys_ = _clamped_blade(aero, elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1, i33=0.2)
+    x = rng.normal(scale=0.02, size=sys_.n)
+    x[sys_.inflow_col] = 8.0
+    xd = rng.normal(scale=0.5, size=sys_.n)
+    inp = Inputs(rotor_speed=OMEGA, hub_velocity=(20.0, -5.0, 2.0), azimuth=0.4, collective=0.1)
+    r, _, _ = sys_.residual(x, xd, inp, np.array([1.0, 0, 0, 0]))
+    assert abs(r[sys_.inflow_row]) > 1.0
+    assert_jacobians_match_fd(sys_, x, xd, inp, np.array([1.0, 0, 0, 0]))
+
+
+def test_airfoil_table_interpolates_linearly_with_its_slope():
+    """`table_coefficients`: at the table's angles its values (exact), in
+    between the linear interpolation of np.interp (1e-14), the derivative
+    each segment's slope (central differences, 1e-7), the end values at the
+    ends."""
+    from bearingless_ros.mechanics.aerodynamics import table_coefficients
+    t = _smooth_table(37)
+    tab = t.rows()
+    for j in (0, 5, 36):
+        got = table_coefficients(tab, 0, 37, tab[j, 0])
+        assert (got[0], got[2], got[4]) == (tab[j, 1], tab[j, 2], tab[j, 3])
+    for a in np.random.default_rng(5).uniform(-math.pi, math.pi, 50):
+        got = table_coefficients(tab, 0, 37, a)
+        for c in range(3):
+            assert got[2 * c] == pytest.approx(np.interp(a, tab[:, 0], tab[:, 1 + c]), abs=1e-14)
+            fd = (np.interp(a + 1e-7, tab[:, 0], tab[:, 1 + c]) - np.interp(a - 1e-7, tab[:, 0], tab[:, 1 + c])) / 2e-7
+            assert got[2 * c + 1] == pytest.approx(fd, rel=1e-6, abs=1e-9)
+    assert table_coefficients(tab, 0, 37, -4.0)[:1] == (tab[0, 1],)
+
+
+@pytest.mark.parametrize("case", ["hover", "reverse_flow"])
+def test_airfoil_table_sampled_from_the_linear_law_reproduces_it(case):
+    """A table sampled from the linear law (alpha_0 = 0.03 rad, stall 0.25
+    rad so that the root stalls, c_d0, c_m0, a.c. offset) at its breakpoints
+    gives the linear law's steady solution to round-off (thrust, torque,
+    inflow, 1e-10): hover with momentum inflow at 8 deg collective, and mu
+    = 0.4 on the retreating side (azimuth 270 deg, prescribed inflow), where
+    the inboard 40 % of the blade is in reverse flow."""
+    theta0 = math.radians(8.0)
+    law = Airfoil(SLOPE, 0.03, CD0, -0.01, 0.25)
+    table = Airfoil(table=_law_table(0.03, 0.25, CD0, -0.01))
+    out = []
+    for af in (law, table):
+        if case == "hover":
+            sys_ = _clamped_blade(_with_airfoil(_aero(theta0, ac_offset=0.05), af))
+            inp = Inputs(rotor_speed=OMEGA)
+        else:
+            sys_ = _clamped_blade(_with_airfoil(_aero(theta0, inflow="none", ac_offset=0.05), af))
+            inp = Inputs.from_shaft(OMEGA, 1.5 * math.pi, velocity=(-0.4 * OMEGA * R, 0.0, 0.04 * OMEGA * R))
+        sol = solve_static(sys_, inp)
+        assert sol.report.converged
+        out.append(sys_.aero_state(sol.x, inputs=inp, q_ref=sol.q_ref))
+    for k in ("thrust", "torque", "induced_velocity"):
+        assert getattr(out[1], k) == pytest.approx(getattr(out[0], k), rel=1e-10, abs=1e-12)
+    assert out[0].thrust > 0 if case == "hover" else abs(out[0].torque) > 0
+
+
+TABLE_YAML = HOVER_YAML.replace(
+    f"airfoil: {{lift_slope: {SLOPE}, drag_coefficient: {CD0}, stall_angle: 1.5}}",
+    "airfoil: {table: {alpha: [-3.141592653589793, -0.2, 0.2, 3.141592653589793], c_l: [0.0, -1.1, 1.1, 0.0], "
+    "c_d: [0.02, 0.01, 0.01, 0.02], c_m: [0.0, 0.01, -0.01, 0.0]}}")
+
+
+def test_model_file_airfoil_table_matches_the_api(tmp_path):
+    """An airfoil `table` in the model file builds the same model as the
+    API's `AirfoilTable` (thrust, torque, inflow to 1e-10), and `c_m`
+    defaults to zeros."""
+    import yaml
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    from bearingless_ros.mechanics.aerodynamics import AirfoilTable
+    p = tmp_path / "t.yaml"
+    p.write_text(TABLE_YAML)
+    system, inputs, options = build_system(load_config(p))
+    got = solve_static(system, inputs, options).aero
+    tab = AirfoilTable((-math.pi, -0.2, 0.2, math.pi), (0.0, -1.1, 1.1, 0.0), (0.02, 0.01, 0.01, 0.02),
+                       (0.0, 0.01, -0.01, 0.0))
+    api = _clamped_blade(_with_airfoil(_aero(math.radians(8.0)), Airfoil(table=tab)))
+    ref = solve_static(api, Inputs(rotor_speed=OMEGA)).aero
+    for k in ("thrust", "torque", "induced_velocity"):
+        assert getattr(got, k) == pytest.approx(getattr(ref, k), rel=1e-10)
+    d = yaml.safe_load(TABLE_YAML)
+    del d["aerodynamics"]["beams"][0]["airfoil"]["table"]["c_m"]
+    p.write_text(yaml.safe_dump(d))
+    system, _, _ = build_system(load_config(p))
+    assert system.aerodynamics.beams[0].airfoil.table.c_m == (0.0,) * 4
+
+
+@pytest.mark.parametrize("edit,field,words", [
+    (lambda t: t.update(alpha=[-3.2, 0.3, 0.2, 3.2]), "table.alpha[2]", "increase"),
+    (lambda t: t.update(alpha=[-3.0, -0.2, 0.2, 3.2]), "table.alpha", "span -pi..pi"),
+    (lambda t: t.update(c_d=[0.02, 0.01, 0.02]), "table.c_d", "one value per angle"),
+    (lambda t: t.update(c_l=[0.0, -1.1, float("nan"), 0.0]), "table.c_l[2]", "finite"),
+    (lambda t: t.update(c_d=[0.02, 0.01, 0.01, 0.03]), "table.c_d", "-pi and pi"),
+    (lambda t: t.update(alpha=[-3.2, 3.2], c_l=[0, 0], c_d=[0, 0], c_m=[0, 0, 0]), "table.c_m", "per angle"),
+])
+def test_bad_airfoil_table_is_one_config_error(tmp_path, edit, field, words):
+    """A bad airfoil table (angles not increasing, not spanning -pi..pi,
+    lengths that differ, a non-finite value, different values at -pi and pi)
+    and a table given with the linear law's fields give one ConfigError line
+    naming the file and the field."""
+    import yaml
+    from bearingless_ros.configuration.model_config import ConfigError, build_system, load_config
+    d = yaml.safe_load(TABLE_YAML)
+    edit(d["aerodynamics"]["beams"][0]["airfoil"]["table"])
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(ConfigError) as err:
+        build_system(load_config(p))
+    msg = str(err.value)
+    assert f"aerodynamics.beams[0].airfoil.{field}" in msg and "bad.yaml" in msg and "\n" not in msg
+    assert words in msg
+
+
+def test_airfoil_table_with_the_linear_law_is_one_config_error(tmp_path):
+    """`table` replaces the linear law: giving `lift_slope` beside it is one
+    ConfigError naming the field."""
+    import yaml
+    from bearingless_ros.configuration.model_config import ConfigError, load_config
+    d = yaml.safe_load(TABLE_YAML)
+    d["aerodynamics"]["beams"][0]["airfoil"]["lift_slope"] = 6.0
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(ConfigError) as err:
+        load_config(p)
+    assert "aerodynamics.beams[0].airfoil.lift_slope" in str(err.value) and "table" in str(err.value)
+
+
+def test_api_airfoil_table_is_validated():
+    """The API checks a table too (the model file's check): one ValueError
+    naming the beam and the field."""
+    from bearingless_ros.mechanics.aerodynamics import AirfoilTable
+    bad = AirfoilTable((-math.pi, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3)
+    with pytest.raises(ValueError, match="blade.*table alpha.*span"):
+        _clamped_blade(_with_airfoil(_aero(0.1), Airfoil(table=bad)))
+
+
+# ----------------------------------------------------------------- Prandtl tip loss
+def _prandtl(r, phi, blades=4):
+    """F = (2/pi) acos(exp(-N (1 - r) / (2 r phi))), r = r/R (Prandtl; Leishman 3.3.9)."""
+    return 2.0 / math.pi * np.arccos(np.exp(-blades * (1.0 - r) / (2.0 * r * phi)))
+
+
+def test_tip_loss_jacobian_matches_finite_differences(rng):
+    """With Prandtl's tip loss (`tip_loss: true`) the system Jacobians (the
+    factor's dependence on the air velocity, hence on the state, its rates,
+    the inflow and the section rotation) equal central differences (step
+    1e-6) to 1e-6 of the largest entry, at a random state in climbing
+    forward flight with a large inflow (F ~ 0.9 on the outer element, so
+    the factor matters: the residual differs from the one without by > 1 N)."""
+    from dataclasses import replace
+    aero = replace(_aero(0.1, ac_offset=0.03, cm0=-0.02, twist_tip=-0.05), tip_loss=True)
+    sys_ = _clamped_blade(aero, elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1, i33=0.2)
+    off = _clamped_blade(replace(aero, tip_loss=False), elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1,
+                         i33=0.2)
+    x = rng.normal(scale=0.02, size=sys_.n)
+    x[sys_.inflow_col] = 25.0
+    xd = rng.normal(scale=0.5, size=sys_.n)
+    inp = Inputs(rotor_speed=OMEGA, hub_velocity=(20.0, -5.0, 2.0), azimuth=0.4, collective=0.1)
+    q = np.array([1.0, 0, 0, 0])
+    assert np.abs(sys_.residual(x, xd, inp, q)[0] - off.residual(x, xd, inp, q)[0]).max() > 1.0
+    assert_jacobians_match_fd(sys_, x, xd, inp, q)
+
+
+def test_tip_loss_factor_is_prandtls():
+    """`tip_loss_factor` against the formula evaluated here (1e-12), its
+    gradient against central differences (1e-6), F = 1 without inflow
+    angle and 0 at the tip."""
+    from bearingless_ros.mechanics.aerodynamics import tip_loss_factor
+    g = np.empty(3)
+    centre = np.array([3.0, 0.0, 0.0])
+    Wa = np.array([0.5, -120.0, -15.0])         # air from ahead (blade moving +y) and from above
+    F = tip_loss_factor(Wa, centre, 4.0, 0.95, g)
+    assert F == pytest.approx(_prandtl(0.95, math.atan2(15.0, 120.0)), rel=1e-12) and F < 0.8
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = 1e-6
+        fd = (tip_loss_factor(Wa + d, centre, 4.0, 0.95, np.empty(3))
+              - tip_loss_factor(Wa - d, centre, 4.0, 0.95, np.empty(3))) / 2e-6
+        assert g[j] == pytest.approx(fd, rel=1e-6, abs=1e-9)
+    assert tip_loss_factor(np.array([0.0, -120.0, 0.0]), centre, 4.0, 0.6, g) == 1.0
+    assert tip_loss_factor(Wa, centre, 4.0, 1.0, g) == 0.0
+
+
+def test_hover_thrust_with_tip_loss_matches_the_strip_theory_and_bemt():
+    """Hover, stiff untwisted blade at 8 deg collective, 4 blades, uniform
+    momentum inflow, 40 elements, Prandtl tip loss on the lift.  (1) The
+    thrust equals the blade-element integral at the solved v_i evaluated
+    here (fine quadrature: dT = F (rho c / 2) U^2 (c_l cos phi - c_d0 sin
+    phi) dr, U^2 = (Omega r)^2 + v_i^2, phi = atan(v_i / (Omega r)), c_l = a
+    (theta0 - phi), F from `_prandtl`) within 1 % (the elements' one-point
+    quadrature of the steep F near the tip is 0.6 % high: the same sum at
+    the element centres agrees to 0.004 %, 0.1 % allowed), and the rotor
+    thrust is the momentum balance 2 rho A v_i^2 (1e-6).  (2) The thrust
+    reduction by the tip loss, T_F / T, equals that of blade-element
+    momentum theory with the tip loss in each annulus (Leishman 3.3.9:
+    lambda(r) = sigma a / (16 F) (sqrt(1 + 32 F theta r / (sigma a)) - 1),
+    F at phi = lambda / r, iterated; computed here) within 1.5 % (uniform
+    inflow against annular: 3.8 % against 3.3 % reduction here, the ratios
+    0.6 % apart)."""
+    from dataclasses import replace
+    theta0 = math.radians(8.0)
+    out = {}
+    for tl in (False, True):
+        sys_ = _clamped_blade(replace(_aero(theta0), tip_loss=tl), elements=40)
+        sol = solve_static(sys_, Inputs(rotor_speed=OMEGA))
+        assert sol.report.converged
+        out[tl] = sys_.aero_state(sol.x, inputs=sol.inputs, q_ref=sol.q_ref)
+    st = out[True]
+    vi = st.induced_velocity
+
+    def strip(r):
+        phi = np.arctan2(vi, OMEGA * r)
+        return _prandtl(r / R, phi) * 0.5 * RHO * CHORD * ((OMEGA * r) ** 2 + vi ** 2) * (
+            SLOPE * (theta0 - phi) * np.cos(phi) - CD0 * np.sin(phi))
+    r = np.linspace(0.0, R, 200001)[1:]
+    assert st.thrust == pytest.approx(np.trapezoid(strip(r), r), rel=1e-2)
+    centres = (np.arange(40) + 0.5) * R / 40
+    assert st.thrust == pytest.approx(strip(centres).sum() * R / 40, rel=1e-3)
+    assert st.rotor_thrust == pytest.approx(2 * RHO * math.pi * R ** 2 * vi * math.sqrt(vi ** 2 + 1e-4), rel=1e-6)
+    assert st.thrust < 0.97 * out[False].thrust
+
+    sigma = 4 * CHORD / (math.pi * R)
+    x = np.linspace(1e-4, 1.0 - 1e-6, 20001)
+
+    def bemt(tip):
+        F = np.ones_like(x)
+        for _ in range(200):
+            lam = sigma * SLOPE / (16 * F) * (np.sqrt(1 + 32 * F * theta0 * x / (sigma * SLOPE)) - 1)
+            if tip:
+                F = _prandtl(x, lam / x)
+        return np.trapezoid(sigma * SLOPE / 2 * (theta0 * x ** 2 - lam * x), x)
+    assert st.thrust / out[False].thrust == pytest.approx(bemt(True) / bemt(False), rel=1.5e-2)

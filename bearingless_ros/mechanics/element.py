@@ -114,7 +114,7 @@ from .linalg3 import cross as _cross
 from .linalg3 import mm as _mm
 from .linalg3 import mtv as _mtv
 from .linalg3 import mv as _mv
-from .aerodynamics import section_airloads
+from .aerodynamics import section_airloads, tip_loss_factor
 from .rotations import q_into, q_inverse_into, rotation_into
 
 __all__ = [
@@ -189,7 +189,7 @@ def _mass_times(Ms, Vv, Ov, outP, outH):
 def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                       f_dead, m_dead, f_follower, m_follower, first_mass_moment,
                       R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot, damping,
-                      alpha, aero_sec, air_w, aero_out):
+                      alpha, aero_sec, aero_tab, air_w, aero_out):
     """Residuals (n, 30) and, if ``want_jacobian``, ``d res / d x`` and
     ``d res / d xdot`` (n, 30, 18) of ``n`` elements (formulation F1).
 
@@ -217,6 +217,8 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
         motion" in the module docstring); zeros skip the term.
     aero_sec : (n, AERO_SECTION_N) aerodynamic section data per element
         (``aerodynamics.py``; column 0 zero: no air loads on the element).
+    aero_tab : (m, 4) airfoil tables (alpha, c_l, c_d, c_m rows) the section
+        data point into (columns 9, 10; ``aerodynamics.section_airloads``).
     air_w : (4,) air density (kg/m^3) and the uniform air velocity w (a, m/s).
     aero_out : (n, AERO_OUT_N) output: per aerodynamic element the air
         load's resultant force and moment (a) and the derivatives the
@@ -299,6 +301,15 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     dma = np.empty(3)
     s5 = np.empty(3)
     s6 = np.empty(3)
+    fL = np.empty(3)           # the lift's part of fB, mB before the tip-loss factor (B)
+    mL = np.empty(3)
+    Wa = np.empty(3)           # A W (a)
+    gFa = np.empty(3)          # dF/dWa of the tip-loss factor
+    gFB = np.empty(3)          # A^T gFa = dF/dW
+    fLa = np.empty(3)          # A fL, A mL (a)
+    mLa = np.empty(3)
+    tipF = 1.0
+    tip = False
 
     for i in range(n):
         u = x[i, 0:3]
@@ -419,7 +430,20 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             _mtv(A, wair, AtW)
             for a in range(3):
                 Wv[a] = AtW[a] - V[a] - t1[a]
-            section_airloads(Wv, aero_sec[i], rho, fB, mB, dfW, dmW)
+            tipF = 1.0
+            tip = aero_sec[i, 11] != 0.0
+            if tip:
+                _mv(A, Wv, Wa)
+                tipF = tip_loss_factor(Wa, centres[i], aero_sec[i, 11], aero_sec[i, 12], gFa)
+            section_airloads(Wv, aero_sec[i], aero_tab, rho, tipF, fB, mB, dfW, dmW, fL, mL)
+            if tip:                      # F's own dependence on W: d(F f_L)/dW += f_L (A^T dF/dWa)^T
+                _mtv(A, gFa, gFB)
+                for a in range(3):
+                    for b in range(3):
+                        dfW[a, b] += fL[a] * gFB[b]
+                        dmW[a, b] += mL[a] * gFB[b]
+                _mv(A, fL, fLa)
+                _mv(A, mL, mLa)
             _mv(A, fB, fa)
             _mv(A, mB, ma)
             for a in range(3):
@@ -731,6 +755,12 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                     for a in range(3):
                         dfa[a] += s5[a]
                         dma[a] += s6[a]
+                    if tip:              # and through A at fixed W: dWa = dA W
+                        _mv(dA[cc], Wv, s5)
+                        g = gFa[0] * s5[0] + gFa[1] * s5[1] + gFa[2] * s5[2]
+                        for a in range(3):
+                            dfa[a] += fLa[a] * g
+                            dma[a] += mLa[a] * g
                 aero_out[i, 6 + cc] = 2.0 * h * dfa[2]
                 if cc == 12:
                     for a in range(3):

@@ -237,6 +237,10 @@ class AeroState:
     elements : global indices of the aerodynamic elements
     force, moment : (k, 3) air-load resultant of each (N, N m about its
         reference-line centre), hub-frame components
+    hub_force, hub_moment : (3,) the blade's air-load resultant: the sum of
+        the element forces (N) and their moment about the hub centre (the
+        origin of frame a; N m), hub-frame components (thrust = hub_force z,
+        torque = -hub_moment z)
     """
 
     thrust: float
@@ -253,6 +257,8 @@ class AeroState:
     elements: np.ndarray
     force: np.ndarray
     moment: np.ndarray
+    hub_force: np.ndarray = None
+    hub_moment: np.ndarray = None
 
     def to_dict(self) -> dict:
         """The scalars (SI) as a plain dict."""
@@ -581,6 +587,7 @@ class StructuralSystem:
         aero = self.aerodynamics
         if aero is None:
             self._aero_sec = np.zeros((ne, AERO_SECTION_N))
+            self._aero_tab = np.zeros((1, 4))
             self._aero_elems = np.zeros(0, dtype=np.int64)
             self.rotor_radius = 0.0
             return
@@ -588,7 +595,7 @@ class StructuralSystem:
             raise ValueError("aerodynamics: air density must be finite and > 0")
         if aero.inflow not in ("momentum", "none"):
             raise ValueError(f"aerodynamics: inflow must be momentum or none, got {aero.inflow!r}")
-        self._aero_sec, self.rotor_radius = element_aero_sections(aero, self.beams)
+        self._aero_sec, self._aero_tab, self.rotor_radius = element_aero_sections(aero, self.beams)
         self._aero_elems = np.flatnonzero(self._aero_sec[:, 0] != 0.0).astype(np.int64)
         if self._aero_elems.size == 0:
             raise ValueError("aerodynamics: no element of the aerodynamic beams lies within their stations")
@@ -1167,7 +1174,7 @@ class StructuralSystem:
                 self._h_k, self._h_c, self._h_chart,
                 self._p_cols, self._p_eq, self._p_X, self._p_arm, self._p_Xb, self._p_L0, self._p_K, self._p_C,
                 self._p_kappa, self._p_az, self._p_chart,
-                self._aero_sec, self._air, self._aero_out, self._aero_elems, self._inflow_rc, self._ctl)
+                self._aero_sec, self._aero_tab, self._air, self._aero_out, self._aero_elems, self._inflow_rc, self._ctl)
             self._packed_key = key
         return self._packed
 
@@ -1343,7 +1350,8 @@ class StructuralSystem:
         out = self._aero_out[self._aero_elems]
         force, moment = out[:, 0:3].copy(), out[:, 3:6].copy()
         pos = self.centres[self._aero_elems] + x[self.elem_cols[self._aero_elems, el.U:el.U + 3]]
-        torque = -float(np.sum(np.cross(pos, force)[:, 2] + moment[:, 2]))
+        hub_moment = (np.cross(pos, force) + moment).sum(axis=0)
+        torque = -float(hub_moment[2])
         vi = float(x[self.inflow_col]) if self.inflow_col >= 0 else 0.0
         nb = int(self.aerodynamics.blades)
         om = float(inputs.rotor_speed)
@@ -1360,7 +1368,8 @@ class StructuralSystem:
             advance_ratio=vxy / tip if tip > 0 else 0.0,
             thrust_coefficient=nb * T / (rho * area * tip ** 2) if tip > 0 else 0.0,
             torque_coefficient=nb * torque / (rho * area * tip ** 2 * R) if tip > 0 else 0.0,
-            elements=self._aero_elems.copy(), force=force, moment=moment)
+            elements=self._aero_elems.copy(), force=force, moment=moment, hub_force=force.sum(axis=0),
+            hub_moment=hub_moment)
 
     # ------------------------------------------------------------------ hinges and pitch links
     def hinge_states(self, x, xdot=None, q_ref=None) -> dict[str, tuple[float, float, float]]:
