@@ -526,6 +526,39 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
     assert len(msgs["/load"]) == 10 and len(msgs["/rotor_speed"]) == 4
 
 
+def test_a_burst_of_signals_and_a_signal_at_start_end_cleanly(tmp_path):
+    """Signals as a supervisor sends them: SIGINT, SIGTERM and SIGINT again
+    20 ms apart while the node runs end it with exit code 0, its summary, no
+    traceback on stderr (a signal landing as an exception inside rclpy's
+    executor once left a half-built Task that printed one at exit) and a
+    finished recording; a SIGINT during start-up (before the first tick)
+    ends it without a traceback too."""
+    from bearingless_ros.logs import RunLog
+
+    domain = next(_DOMAINS)
+    rec = tmp_path / "burst.mcap"
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", f"record_path:={rec}", "time_step:=0.001")
+    peer = Peer(domain)
+    try:
+        peer.sub("/beams/blade/poses", PoseArray)
+        assert peer.spin(180.0, lambda: len(peer.msgs["/beams/blade/poses"]) >= 10)
+    finally:
+        peer.close()
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGINT):
+        if proc.poll() is None:
+            proc.send_signal(sig)
+        time.sleep(0.02)
+    code, out, err = _finish(proc)
+    assert code == 0 and "Traceback" not in err and "Exception ignored" not in err, err[-3000:]
+    assert "recorded" in out
+    with RunLog(rec) as log:
+        assert log.finished
+    early = start_node(next(_DOMAINS), f"config_file:={SMALL}")
+    time.sleep(1.0)                                  # importing and building: no tick yet
+    code, out, err = _finish(early)
+    assert "Traceback" not in err and code in (0, 2), (code, err[-3000:])
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_mid_run_leaves_a_finished_recording(tmp_path, sig):
     """SIGINT or SIGTERM while running: the node exits cleanly and the MCAP

@@ -1105,9 +1105,40 @@ class RotorNode(Node):
         self._pauses.close()
 
 
+class _Stop:
+    """SIGINT / SIGTERM while the node runs: a request that the spin loop
+    sees at its next turn (at most 50 ms later), so that the signal never
+    lands as an exception in the middle of rclpy's executor (a half-built
+    ``Task`` then printed a traceback from its ``__del__`` at exit).  Before
+    the node runs (start-up), or at a second signal, it interrupts at once;
+    while the node closes (the recording is being finished) they are
+    ignored (a close takes well under a second)."""
+
+    def __init__(self) -> None:
+        self.running = False
+        self.requested = False
+        self.closing = False
+
+    def __call__(self, signum, frame) -> None:
+        if self.closing:
+            return
+        if self.running and not self.requested:
+            self.requested = True
+            return
+        raise KeyboardInterrupt
+
+
 def main(args: list[str] | None = None) -> int:
-    """Entry point of ``rotor_node`` (SIGINT and SIGTERM end it cleanly)."""
-    rclpy.init(args=args)
+    """Entry point of ``rotor_node`` (SIGINT and SIGTERM end it cleanly; the
+    process's entry point: once it returns, the process ignores them)."""
+    import signal
+
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = _Stop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, stop)
     node = None
     status = 0
     try:
@@ -1116,8 +1147,10 @@ def main(args: list[str] | None = None) -> int:
         # of the cyclic collector's full passes (tens of ms each, a lag spike)
         gc.collect()
         gc.freeze()
-        while rclpy.ok() and not node.done:
+        stop.running = True
+        while rclpy.ok() and not node.done and not stop.requested:
             rclpy.spin_once(node, timeout_sec=0.05)
+        stop.running = False
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
@@ -1133,11 +1166,16 @@ def main(args: list[str] | None = None) -> int:
         else:
             raise
     finally:
+        stop.closing = True                  # the recording is finished whatever arrives now
         if node is not None:
             node.close()
             print(node.summary(), flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
+        # done: a signal while the interpreter exits (its finalisation drops Python's
+        # handlers) must not turn this clean exit into death by the default action
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
     return status
 
 
