@@ -66,12 +66,10 @@ def _lock_number():
 
 
 # ----------------------------------------------------------------- Jacobian
-def test_air_load_and_inflow_jacobian_matches_finite_differences(rng):
-    """The system Jacobians d r/d x and d r/d xdot (air loads with twist,
-    aerodynamic-centre offset, c_m0, c_d0, forward and climbing hub velocity,
-    the momentum-inflow row and column) equal central differences (step
-    1e-6) to 1e-6 of the largest entry, at a random state and rates."""
-    aero = _aero(0.1, ac_offset=0.03, cm0=-0.02, twist_tip=-0.05)
+def _assert_random_state_fd(aero, rng):
+    """The system Jacobian of a 4-element clamped blade with ``aero`` equals
+    central differences (``assert_jacobians_match_fd``) at a random state in
+    forward flight with a live inflow row."""
     sys_ = _clamped_blade(aero, elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1, i33=0.2)
     x = rng.normal(scale=0.02, size=sys_.n)
     x[sys_.inflow_col] = 8.0
@@ -80,6 +78,15 @@ def test_air_load_and_inflow_jacobian_matches_finite_differences(rng):
     r, _, _ = sys_.residual(x, xd, inp, np.array([1.0, 0, 0, 0]))
     assert abs(r[sys_.inflow_row]) > 1.0
     assert_jacobians_match_fd(sys_, x, xd, inp, np.array([1.0, 0, 0, 0]))
+
+
+def test_air_load_and_inflow_jacobian_matches_finite_differences(rng):
+    """The system Jacobians d r/d x and d r/d xdot (air loads with twist,
+    aerodynamic-centre offset, c_m0, c_d0, forward and climbing hub velocity,
+    the momentum-inflow row and column) equal central differences (step
+    1e-6) to 1e-6 of the largest entry, at a random state and rates."""
+    aero = _aero(0.1, ac_offset=0.03, cm0=-0.02, twist_tip=-0.05)
+    _assert_random_state_fd(aero, rng)
 
 
 # ----------------------------------------------------------------- hover
@@ -457,14 +464,7 @@ def test_airfoil_table_jacobian_matches_finite_differences(rng):
     forward and climbing flight, momentum inflow) equal central differences
     (step 1e-6) to 1e-6 of the largest entry, at a random state."""
     aero = _with_airfoil(_aero(0.1, ac_offset=0.03, twist_tip=-0.05), Airfoil(table=_smooth_table()))
-    sys_ = _clamped_blade(aero, elements=4, EI=2e4, GJ=1e4, EA=1e7, GA=1e7, i22=0.1, i33=0.2)
-    x = rng.normal(scale=0.02, size=sys_.n)
-    x[sys_.inflow_col] = 8.0
-    xd = rng.normal(scale=0.5, size=sys_.n)
-    inp = Inputs(rotor_speed=OMEGA, hub_velocity=(20.0, -5.0, 2.0), azimuth=0.4, collective=0.1)
-    r, _, _ = sys_.residual(x, xd, inp, np.array([1.0, 0, 0, 0]))
-    assert abs(r[sys_.inflow_row]) > 1.0
-    assert_jacobians_match_fd(sys_, x, xd, inp, np.array([1.0, 0, 0, 0]))
+    _assert_random_state_fd(aero, rng)
 
 
 def test_airfoil_table_interpolates_linearly_with_its_slope():
