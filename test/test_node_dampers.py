@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from test_ros_node import SMALL, Peer, _DOMAINS, _clock, _diag_values, _finish, _mcap_messages, _ns, start_node
+from test_ros_node import _clock_ticks, SMALL, Peer, _DOMAINS, _clock, _diag_values, _finish, _mcap_messages, _ns, start_node
 
 rclpy = pytest.importorskip("rclpy")
 
@@ -79,12 +79,7 @@ def test_damper_state_is_published_recorded_and_logged(tmp_path):
         w.wrench.force.y, w.wrench.force.z = 60.0, 40.0
         load.publish(w)
         assert peer.spin(30.0, lambda: (_diag_values(peer) or {}).get("received_inputs") == "1")
-
-        def seen(ns):
-            return all(any(_ns(m.header.stamp) == ns for m in peer.msgs[t]) for t in topics)
-        for k in range(1, 9):
-            clock.publish(_clock(1.0 + 0.01 * k))
-            assert peer.spin(60.0, lambda: seen(1_000_000_000 + 10_000_000 * k)), k
+        _clock_ticks(peer, clock, topics, 8)
     finally:
         peer.close()
         code, out, err = _finish(proc)

@@ -175,6 +175,16 @@ def _clock(t: float) -> Clock:
     return Clock(clock=Time(sec=ns // 10**9, nanosec=ns % 10**9))
 
 
+def _clock_ticks(peer, clock, topics, n: int) -> None:
+    """Publish /clock at 1.0 + 0.01 k s for k = 1..n and wait after each
+    until every topic in ``topics`` has a message stamped with it."""
+    def seen(ns):
+        return all(any(_ns(m.header.stamp) == ns for m in peer.msgs[t]) for t in topics)
+    for k in range(1, n + 1):
+        clock.publish(_clock(1.0 + 0.01 * k))
+        assert peer.spin(60.0, lambda: seen(1_000_000_000 + 10_000_000 * k)), k
+
+
 def _finish(proc: subprocess.Popen, sig=signal.SIGINT, timeout=30.0) -> tuple[int, str, str]:
     if proc.poll() is None:
         proc.send_signal(sig)
