@@ -49,6 +49,21 @@ def machine() -> str:
     return f"{cpu}, Python {platform.python_version()}, 1 core"
 
 
+def speed_probe() -> float:
+    """``time_bench.run_probe`` in a fresh process pinned to one core: the
+    machine's speed now, us per BO-105 blade-step at the node's settings
+    (NaN if it fails).  Quiet figures of the AMD EPYC class of the issues:
+    89 - 100 us."""
+    import subprocess
+
+    try:
+        out = subprocess.run([sys.executable, str(ROOT / "bench" / "time_bench.py"), "--probe"], capture_output=True,
+                             text=True, timeout=600).stdout
+        return float(next(ln.split()[1] for ln in out.splitlines() if ln.startswith("PROBE ")))
+    except (StopIteration, ValueError, OSError, subprocess.SubprocessError):
+        return float("nan")
+
+
 def print_rows(rows: list[dict]) -> None:
     """Each row's ``case`` line, then its figures."""
     for r in rows:

@@ -20,7 +20,13 @@ machine's cores over the run (/proc/stat).  Goal (issue 9): lag within one
 publish period throughout, >= 99 % of 100 Hz per topic, no load lost,
 >= 30 % CPU left.
 
-    python bench/realtime_bench.py [--duration 60] [--blades-config config/bo105_rotor.yaml]
+    python bench/realtime_bench.py [--duration 60] [--config config/bo105_rotor.yaml] [--param NAME:=VALUE]
+    python bench/realtime_bench.py --duration 20 --compare default --compare 'time_step:=7.843e-4' [--repeat 3]
+
+Each run is preceded by a speed probe of the machine (``common.speed_probe``,
+us per blade-step): the VM's speed moves by up to ~1.5x within minutes, so
+``--compare`` runs its variants in turns in one window and prints them side
+by side.
 """
 from __future__ import annotations
 
@@ -173,6 +179,52 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20, no
     return row
 
 
+#: the figures ``--compare`` sets side by side
+_COMPARED = ("real_time_factor", "stepping_real_time_factor", "min_rate_per_topic_hz", "max_lag_s",
+             "late_publish_cycles", "cpu_idle_fraction", "node_cpu_cores", "stack_cpu_cores", "probe_us_per_step")
+
+
+def _params(text: str) -> tuple:
+    """``NAME:=VALUE`` items of one ``--compare`` variant (spaces or commas between; ``default``: none)."""
+    items = tuple(t for t in text.replace(",", " ").split() if t != "default")
+    for t in items:
+        if ":=" not in t:
+            raise SystemExit(f"realtime_bench: --compare: {t!r} is not NAME:=VALUE")
+    return items
+
+
+def compare(config: Path, duration: float, n_targets: int, variants: list[str], repeat: int) -> None:
+    """Run each variant ``repeat`` times, taking turns (every other round
+    backwards), each run after a speed probe of the machine
+    (``common.speed_probe``); print every run, then each figure's median
+    [min .. max] per variant side by side.  On this VM the same run moves
+    by up to ~1.5x from minute to minute: only variants measured in turns
+    in the same window are compared."""
+    runs: dict[str, list[dict]] = {v: [] for v in variants}
+    for r in range(repeat):
+        order = variants if r % 2 == 0 else variants[::-1]
+        for v in order:
+            probe = common.speed_probe()
+            row = run(config, duration, n_targets=n_targets, node_params=_params(v))
+            row["probe_us_per_step"] = probe
+            runs[v].append(row)
+            lost = row["loads_sent"] - row["loads_received_by_node"]
+            print(f"round {r + 1} [{v}]: RTF {row['real_time_factor']:.3f}, {row['min_rate_per_topic_hz']:.1f} Hz "
+                  f"per topic (min), idle {100 * row['cpu_idle_fraction']:.1f} %, node {row['node_cpu_cores']:.2f} / "
+                  f"stack {row['stack_cpu_cores']:.2f} cores, loads {row['loads_sent']} sent, {lost} not received, "
+                  f"max lag {row['max_lag_s'] * 1e3:.1f} ms, probe {probe:.1f} us/step", flush=True)
+    width = max(len(v) for v in variants) + 2
+    print(f"medians [min .. max] of {repeat} runs each ({duration:g} s, in turns):")
+    print(f"  {'':<28}" + "".join(f"{v:>{max(width, 26)}}" for v in variants))
+    for key in _COMPARED:
+        cells = []
+        for v in variants:
+            vals = sorted(float(row[key]) for row in runs[v])
+            med = float(np.median(vals))
+            cells.append(f"{med:.3g} [{vals[0]:.3g} .. {vals[-1]:.3g}]")
+        print(f"  {key:<28}" + "".join(f"{c:>{max(width, 26)}}" for c in cells))
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=60.0, help="simulated (= wall) seconds")
@@ -180,9 +232,23 @@ if __name__ == "__main__":
     ap.add_argument("--targets", type=int, default=20, help="load targets per blade (1..20)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
                     help="another node parameter (e.g. overlap_stepping:=false), repeatable")
+    ap.add_argument("--compare", action="append", default=[], metavar="'NAME:=VALUE ...'",
+                    help="a variant of node parameters ('default': none), repeatable: the variants run in turns "
+                         "(--repeat times each) and their figures are printed side by side")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each --compare variant (default 3)")
     a = ap.parse_args()
     print(common.machine().replace(", 1 core", ", 2 cores (node and stack share them)"))
-    r = run(a.config, a.duration, n_targets=max(1, min(20, a.targets)), node_params=tuple(a.param))
+    n_targets = max(1, min(20, a.targets))
+    if a.compare:
+        if a.param:
+            raise SystemExit("realtime_bench: give the parameters of each variant in its --compare, not --param")
+        compare(a.config, a.duration, n_targets, a.compare, max(1, a.repeat))
+        sys.exit(0)
+    probe = common.speed_probe()
+    r = run(a.config, a.duration, n_targets=n_targets, node_params=tuple(a.param))
+    r["probe_us_per_step"] = probe
     common.print_values({k: v for k, v in r.items() if k not in ("worst_late_cycle", "cycle_costs")})
     print(f"worst late cycle: {r['worst_late_cycle'] or 'none'}")
     print(f"node: {r['cycle_costs'] or 'no cycle costs reported'}")
+    print(f"machine speed probe (time_bench --probe, before the run): {probe:.1f} us per blade-step "
+          "(quiet on the AMD EPYC class: 89 - 100)")

@@ -16,6 +16,8 @@ BO-105-like blade, 10 -> 160).
 """
 from __future__ import annotations
 
+import statistics
+import sys
 import time
 
 import common
@@ -232,8 +234,31 @@ def run_scaling() -> list[dict]:
     return rows
 
 
+def run_probe() -> float:
+    """The machine's speed now, on the node's own work: median wall time per
+    step (us) of the BO-105/BMR blade at the node's settings, ``run() x 24``,
+    five rounds of one revolution after a warm-up revolution (one core; about
+    3 s with the kernels cached).  Other benchmarks print it before and after
+    their runs (``common.speed_probe``): this VM's speed moves by up to ~1.5x
+    within minutes, and a figure is read against the probe of its own run."""
+    system, _, static_options = build_system(load_config(common.ROOT / "config" / "bo105_bmr.yaml"))
+    base = Integrator.from_steady(system, Inputs(OMEGA), loads=tip_load("blade", 20, 0.0), static_options=static_options)
+    integ = Integrator(system, base.x, base.xdot, base.q_ref, base.inputs, loads=base.loads, options=NODE)
+    times = []
+    for r in range(6):
+        t0 = time.perf_counter()
+        for _ in range(360 // 24):
+            integ.run(DT, 24, load_values=tip_values(integ.t, 24))
+        if r:
+            times.append((time.perf_counter() - t0) / 360 * 1e6)
+    return statistics.median(times)
+
+
 if __name__ == "__main__":
     common.pin_to_one_core()
+    if sys.argv[1:] == ["--probe"]:
+        print(f"PROBE {run_probe():.3f}")
+        sys.exit(0)
     print(common.machine())
     print(f"dt = {DT * 1e3:.4f} ms (1 deg azimuth at {OMEGA} rad/s)")
     common.print_rows(run_rotor())
