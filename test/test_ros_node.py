@@ -615,6 +615,46 @@ def test_a_burst_of_signals_and_a_signal_at_start_end_cleanly(tmp_path):
     assert "Traceback" not in err and code in (0, 2), (code, err[-3000:])
 
 
+def test_incompatible_endpoints_are_named_once(tmp_path):
+    """The node's publishers and subscriptions carry no rclpy event handlers
+    (each was a waitable of every executor round trip); it names another
+    node's endpoint that cannot exchange messages with it itself, once each,
+    as rclpy's default handlers did: a TRANSIENT_LOCAL subscription of a
+    VOLATILE topic, a subscription of another type, a BEST_EFFORT publisher
+    of a RELIABLE input.  A compatible subscription is not named.  Reference:
+    ``rclpy.qos.qos_check_compatible`` and the endpoints' types on the graph."""
+    from rclpy.qos import DurabilityPolicy
+    from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+
+    domain = next(_DOMAINS)
+    peer = Peer(domain)
+    quiet_sub = SubscriptionEventCallbacks(use_default_callbacks=False)    # (the peer's own warnings off)
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    peer.node.create_subscription(Float64, "/hub/rotor_speed", lambda m: None, latched, event_callbacks=quiet_sub)
+    peer.node.create_subscription(WrenchStamped, "/beams/blade/poses", lambda m: None, 10, event_callbacks=quiet_sub)
+    peer.sub("/clevis/flexbeam_1/wrench", WrenchStamped)                 # compatible
+    lossy = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    peer.node.create_publisher(Float64, "/rotor_speed", lossy,
+                               event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "time_step:=0.001")
+    try:
+        assert peer.spin(180.0, lambda: len(peer.msgs["/clevis/flexbeam_1/wrench"]) >= 5), "no state from the node"
+        peer.spin(3.0)                       # every topic checked (8 every 0.25 s) after discovery
+    finally:
+        peer.close()
+    code, out, err = _finish(proc)
+    assert code == 0 and "Traceback" not in err, err[-3000:]
+    warned = [ln for ln in err.splitlines() if "no messages pass between it and this node" in ln]
+    latched_w = [ln for ln in warned if "subscription of /hub/rotor_speed (node /test_peer)" in ln]
+    typed_w = [ln for ln in warned if "subscription of /beams/blade/poses (node /test_peer) has type "
+               "geometry_msgs/msg/WrenchStamped, not geometry_msgs/msg/PoseArray" in ln]
+    lossy_w = [ln for ln in warned if "publisher of /rotor_speed (node /test_peer)" in ln]
+    assert len(latched_w) == 1 and "QoS incompatible" in latched_w[0], warned
+    assert len(typed_w) == 1 and len(lossy_w) == 1 and "QoS incompatible" in lossy_w[0], warned
+    assert len(warned) == 3, warned                 # not the compatible one, nothing twice
+    assert "New subscription discovered" not in err and "New publisher discovered" not in err, err[-2000:]
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_mid_run_leaves_a_finished_recording(tmp_path, sig):
     """SIGINT or SIGTERM while running: the node exits cleanly and the MCAP

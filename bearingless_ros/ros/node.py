@@ -30,7 +30,8 @@ from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSCompatibility, QoSProfile, ReliabilityPolicy, qos_check_compatible
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64
@@ -135,6 +136,13 @@ def _str(desc, read_only=True, constraints=""):
 def _bool(desc, read_only=True):
     return ParameterDescriptor(type=ParameterType.PARAMETER_BOOL, description=desc, read_only=read_only)
 
+
+#: rclpy's default event handlers (incompatible QoS, incompatible type) off for the node's own publishers
+#: and subscriptions: each is a waitable of every executor round trip (``RotorNode._check_endpoints``)
+_NO_EVENTS = {"use_default_callbacks": False}
+#: topics ``RotorNode._check_endpoints`` looks at per call, and how often it is called (s of wall time)
+_ENDPOINT_BATCH = 8
+_ENDPOINT_CHECK_S = 0.25
 
 PARAMETERS = {
     # name: (default, descriptor)
@@ -261,6 +269,7 @@ class RotorNode(Node):
         if p["record_path"]:
             self.recorder = self._start_recorder(cfg, p)
         self._pubs = {}
+        self._endpoints: list = []   # (topic, type, QoS, publisher?) of every publisher and subscription
         # per-blade topics: blade_<k>/... when the rotor has more than one blade
         self._prefixes = [self.runtime.blade_prefix(k) for k in range(self.n_blades)]
         self._clevis_beams = [m for c in system.clevises for m in (*c.members, c.master)]
@@ -332,6 +341,10 @@ class RotorNode(Node):
         self._overloads = 0                                   # batches that left inputs waiting (input_budget)
         self._intake_t0, self._intake_wall, self._intake_share = time.monotonic(), 0.0, 0.0
         self._graph_check = 0.0
+        self._endpoint_check = 0.0     # ``_check_endpoints``: when it ran last, where it goes on, what it said
+        self._endpoint_next = 0
+        self._endpoint_warned: set = set()
+        self._own_qos: dict = {}
         self._duplicates = 0                                  # other nodes with this node's name
         self._lag = 0.0
         self._max_lag = 0.0
@@ -390,9 +403,12 @@ class RotorNode(Node):
         return self.resolve_topic_name(name)
 
     def _publisher(self, name, msg_type, type_name):
-        pub = self.create_publisher(msg_type, name, self.qos)
+        """A publisher without rclpy's per-endpoint event handlers (``_NO_EVENTS``;
+        ``_check_endpoints`` warns of incompatible subscriptions instead)."""
+        pub = self.create_publisher(msg_type, name, self.qos, event_callbacks=PublisherEventCallbacks(**_NO_EVENTS))
         full = self._resolved(name)
         self._pubs[name] = (pub, full)
+        self._endpoints.append((full, type_name, self.qos, True))
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos.depth))
 
@@ -428,10 +444,13 @@ class RotorNode(Node):
             self._drain(self._arrival_budget())
             self._between += time.monotonic() - w0
 
+        events = SubscriptionEventCallbacks(**_NO_EVENTS)
         if wake:
-            sub = self.create_subscription(msg_type, name, on_arrival, self.qos_in, raw=True)
+            sub = self.create_subscription(msg_type, name, on_arrival, self.qos_in, raw=True, event_callbacks=events)
         else:
-            sub = self._intake_node().create_subscription(msg_type, full, on_arrival, self.qos_in, raw=True)
+            sub = self._intake_node().create_subscription(msg_type, full, on_arrival, self.qos_in, raw=True,
+                                                          event_callbacks=events)
+        self._endpoints.append((full, type_name, self.qos_in, False))
         self._inputs.append((sub, on_bytes))
 
     def _intake_node(self) -> Node:
@@ -834,6 +853,8 @@ class RotorNode(Node):
             self.recorder.poll()                        # file deleted? resume a paused recording (record_split)
         if time.monotonic() - self._graph_check >= 2.0:
             self._check_graph()
+        if time.monotonic() - self._endpoint_check >= _ENDPOINT_CHECK_S:
+            self._check_endpoints()
         self._tick_end = time.monotonic()
         self._paused_at_end = (pauses.cpu_wait_s(), pauses.gc_s)
         parts["total"] = self._tick_end - tick0
@@ -1058,6 +1079,61 @@ class RotorNode(Node):
                                       "their topics mix with this node's (give each node its own name or "
                                       "namespace); this node goes on")
         self._duplicates = max(n, 0)
+
+    def _check_endpoints(self) -> None:
+        """Warn, once per endpoint, of another node's subscription to a topic
+        this node publishes, or publisher of a topic it takes, whose QoS
+        cannot match this node's (``qos_check_compatible``: e.g. a
+        TRANSIENT_LOCAL reader of a VOLATILE writer, a BEST_EFFORT writer to a
+        RELIABLE reader) or whose type differs: it exchanges no messages with
+        this node.  rclpy's default event handlers would say the same, but
+        every publisher and subscription would carry two of them in each
+        executor round trip (~1 ms a round trip for the 21 topics of one
+        BO-105 blade, 500 round trips a second; docs/performance.md).
+        ``_ENDPOINT_BATCH`` topics per call, round robin (every
+        ``_ENDPOINT_CHECK_S`` s from the timer)."""
+        self._endpoint_check = time.monotonic()
+        eps = self._endpoints
+        if not eps:
+            return
+        me = {(self.get_name(), self.get_namespace())}
+        if getattr(self, "_intake", None) is not None:
+            me.add((self._intake.get_name(), self._intake.get_namespace()))
+        for _ in range(min(_ENDPOINT_BATCH, len(eps))):
+            topic, type_name, _, publishing = eps[self._endpoint_next % len(eps)]
+            self._endpoint_next = (self._endpoint_next + 1) % len(eps)
+            try:
+                others = (self.get_subscriptions_info_by_topic(topic) if publishing
+                          else self.get_publishers_info_by_topic(topic))
+                own = self._own_qos.get((topic, publishing))
+                if own is None:            # this node's endpoint as the graph reports it (same representation)
+                    mine = (self.get_publishers_info_by_topic(topic) if publishing
+                            else self.get_subscriptions_info_by_topic(topic))
+                    own = next((ep.qos_profile for ep in mine if (ep.node_name, ep.node_namespace) in me), None)
+                    if own is None:
+                        continue           # not on the graph yet
+                    self._own_qos[(topic, publishing)] = own
+            except Exception:  # noqa: BLE001 - a graph query during shutdown
+                return
+            for ep in others:
+                if (ep.node_name, ep.node_namespace) in me:
+                    continue
+                key = (topic, bytes(ep.endpoint_gid))
+                if key in self._endpoint_warned:
+                    continue
+                who = f"{ep.node_namespace.rstrip('/')}/{ep.node_name}"
+                what = "subscription" if publishing else "publisher"
+                if ep.topic_type != type_name:
+                    why = f"has type {ep.topic_type}, not {type_name}"
+                else:
+                    ok, reason = (qos_check_compatible(own, ep.qos_profile) if publishing
+                                  else qos_check_compatible(ep.qos_profile, own))
+                    if ok != QoSCompatibility.ERROR:
+                        continue
+                    why = f"has a QoS incompatible with this node's ({reason.strip() or 'unknown policy'})"
+                self._endpoint_warned.add(key)
+                self.get_logger().warning(f"a {what} of {topic} (node {who}) {why}: no messages pass between it "
+                                          "and this node")
 
     def _record_status(self) -> tuple[str, str]:
         """(level, message) of the recording: ERROR while a recording that
