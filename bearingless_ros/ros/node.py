@@ -143,6 +143,9 @@ _NO_EVENTS = {"use_default_callbacks": False}
 #: topics ``RotorNode._check_endpoints`` looks at per call, and how often it is called (s of wall time)
 _ENDPOINT_BATCH = 8
 _ENDPOINT_CHECK_S = 0.25
+#: what the graph names an endpoint's node before that node's discovery information has arrived (rmw)
+_UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
+_UNKNOWN_NAMESPACE = "_NODE_NAMESPACE_UNKNOWN_"
 
 PARAMETERS = {
     # name: (default, descriptor)
@@ -1118,6 +1121,8 @@ class RotorNode(Node):
             for ep in others:
                 if (ep.node_name, ep.node_namespace) in me:
                     continue
+                if ep.node_name == _UNKNOWN_NODE or ep.node_namespace == _UNKNOWN_NAMESPACE:
+                    continue               # its node's name has not reached the graph yet: the next round
                 key = (topic, bytes(ep.endpoint_gid))
                 if key in self._endpoint_warned:
                     continue
