@@ -609,10 +609,14 @@ def test_a_burst_of_signals_and_a_signal_at_start_end_cleanly(tmp_path):
     assert "recorded" in out
     with RunLog(rec) as log:
         assert log.finished
-    early = start_node(next(_DOMAINS), f"config_file:={SMALL}")
-    time.sleep(1.0)                                  # importing and building: no tick yet
-    code, out, err = _finish(early)
-    assert "Traceback" not in err and code in (0, 2), (code, err[-3000:])
+    # during start-up: importing (quiet_start's handler), then building the node while numba loads its
+    # kernels (main's: an exception raised in the handler there could land in a ctypes callback of the
+    # code generator, which printed it, swallowed it and let the node start)
+    for wait in (0.5, 1.0, 1.5):
+        early = start_node(next(_DOMAINS), f"config_file:={SMALL}")
+        time.sleep(wait)
+        code, out, err = _finish(early)
+        assert "Traceback" not in err and "Exception ignored" not in err and code in (0, 2), (wait, code, err[-3000:])
 
 
 def test_incompatible_endpoints_are_named_once(tmp_path):

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import sys
 import threading
 import time
@@ -483,6 +484,8 @@ class RotorNode(Node):
         import yaml
         from ..configuration.model_config import read_yaml
 
+        if _ACTIVE_STOP is not None:
+            _ACTIVE_STOP.files_open = True     # a signal from here on finishes the file (``_Stop``)
         path = Path(p["record_path"])
         if path.is_dir() or not path.name:
             raise ValueError(f"parameter record_path must name a file, got {p['record_path']!r} (a directory)")
@@ -1341,6 +1344,8 @@ class _Stop:
         self.running = False
         self.requested = False
         self.closing = False
+        self.started = False       # the node is built (``main``)
+        self.files_open = False    # a recording was opened while it was being built (``_start_recorder``)
 
     def __call__(self, signum, frame) -> None:
         if self.closing:
@@ -1348,7 +1353,19 @@ class _Stop:
         if self.running and not self.requested:
             self.requested = True
             return
+        if not self.started and not self.files_open:
+            # start-up with nothing to finish: end at once, as ``_startup.quiet_start`` does before ``main``.
+            # An exception raised here can land in a ctypes callback of numba's code generator (it
+            # loads and compiles kernels while the node is built), which prints it with a traceback,
+            # swallows it and goes on starting the node (a clean-clone CI run: SIGINT 1 s after launch)
+            os.write(2, b"rotor_node: stopped while starting\n")
+            os._exit(0)
+        self.requested = True      # (also seen by the spin loop should the exception be swallowed)
         raise KeyboardInterrupt
+
+
+#: the ``_Stop`` of the running ``main`` (``_start_recorder`` tells it that a file is open)
+_ACTIVE_STOP: _Stop | None = None
 
 
 def main(args: list[str] | None = None) -> int:
@@ -1359,13 +1376,15 @@ def main(args: list[str] | None = None) -> int:
     from rclpy.signals import SignalHandlerOptions
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = _Stop()
+    global _ACTIVE_STOP
+    stop = _ACTIVE_STOP = _Stop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, stop)
     node = None
     status = 0
     try:
         node = RotorNode()
+        stop.started = True
         # the model, kernels and buffers live as long as the node: keep them out
         # of the cyclic collector's full passes (tens of ms each, a lag spike)
         gc.collect()
