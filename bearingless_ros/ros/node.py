@@ -273,7 +273,7 @@ class RotorNode(Node):
         if p["record_path"]:
             self.recorder = self._start_recorder(cfg, p)
         self._pubs = {}
-        self._endpoints: list = []   # (topic, type, QoS, publisher?) of every publisher and subscription
+        self._endpoints: list = []   # (topic, type, publisher?) of every publisher and subscription
         # per-blade topics: blade_<k>/... when the rotor has more than one blade
         self._prefixes = [self.runtime.blade_prefix(k) for k in range(self.n_blades)]
         self._clevis_beams = [m for c in system.clevises for m in (*c.members, c.master)]
@@ -412,7 +412,7 @@ class RotorNode(Node):
         pub = self.create_publisher(msg_type, name, self.qos, event_callbacks=PublisherEventCallbacks(**_NO_EVENTS))
         full = self._resolved(name)
         self._pubs[name] = (pub, full)
-        self._endpoints.append((full, type_name, self.qos, True))
+        self._endpoints.append((full, type_name, True))
         if self.recorder:
             self.recorder.topic(full, type_name, Qos(reliable=True, depth=self.qos.depth))
 
@@ -454,7 +454,7 @@ class RotorNode(Node):
         else:
             sub = self._intake_node().create_subscription(msg_type, full, on_arrival, self.qos_in, raw=True,
                                                           event_callbacks=events)
-        self._endpoints.append((full, type_name, self.qos_in, False))
+        self._endpoints.append((full, type_name, False))
         self._inputs.append((sub, on_bytes))
 
     def _intake_node(self) -> Node:
@@ -1106,7 +1106,7 @@ class RotorNode(Node):
         if getattr(self, "_intake", None) is not None:
             me.add((self._intake.get_name(), self._intake.get_namespace()))
         for _ in range(min(_ENDPOINT_BATCH, len(eps))):
-            topic, type_name, _, publishing = eps[self._endpoint_next % len(eps)]
+            topic, type_name, publishing = eps[self._endpoint_next % len(eps)]
             self._endpoint_next = (self._endpoint_next + 1) % len(eps)
             try:
                 others = (self.get_subscriptions_info_by_topic(topic) if publishing
