@@ -64,6 +64,12 @@ def speed_probe() -> float:
         return float("nan")
 
 
+def spread(values, scale: float = 1.0, fmt: str = ".3g") -> str:
+    """``median [min .. max]`` of ``values`` times ``scale``, each as ``fmt``."""
+    v = [x * scale for x in values]
+    return f"{statistics.median(v):{fmt}} [{min(v):{fmt}} .. {max(v):{fmt}}]"
+
+
 def print_rows(rows: list[dict]) -> None:
     """Each row's ``case`` line, then its figures."""
     for r in rows:

@@ -213,16 +213,12 @@ def compare(config: Path, duration: float, n_targets: int, variants: list[str], 
                   f"per topic (min), idle {100 * row['cpu_idle_fraction']:.1f} %, node {row['node_cpu_cores']:.2f} / "
                   f"stack {row['stack_cpu_cores']:.2f} cores, loads {row['loads_sent']} sent, {lost} not received, "
                   f"max lag {row['max_lag_s'] * 1e3:.1f} ms, probe {probe:.1f} us/step", flush=True)
-    width = max(len(v) for v in variants) + 2
+    width = max(26, max(len(v) for v in variants) + 2)
     print(f"medians [min .. max] of {repeat} runs each ({duration:g} s, in turns):")
-    print(f"  {'':<28}" + "".join(f"{v:>{max(width, 26)}}" for v in variants))
+    print(f"  {'':<28}" + "".join(f"{v:>{width}}" for v in variants))
     for key in _COMPARED:
-        cells = []
-        for v in variants:
-            vals = sorted(float(row[key]) for row in runs[v])
-            med = float(np.median(vals))
-            cells.append(f"{med:.3g} [{vals[0]:.3g} .. {vals[-1]:.3g}]")
-        print(f"  {key:<28}" + "".join(f"{c:>{max(width, 26)}}" for c in cells))
+        print(f"  {key:<28}" + "".join(f"{common.spread([float(row[key]) for row in runs[v]]):>{width}}"
+                                       for v in variants))
 
 
 if __name__ == "__main__":

@@ -264,9 +264,8 @@ def run_dask(sweep, out: Path, workers: int) -> dict:
 
 
 def _spread(values, scale: float = 1e3, fmt: str = "+.1f") -> str:
-    """``median [min .. max]`` of ``values`` times ``scale``."""
-    v = [x * scale for x in values]
-    return f"{statistics.median(v):{fmt}} [{min(v):{fmt}} .. {max(v):{fmt}}]"
+    """``common.spread`` in ms (``values`` in s) with a sign, unless told otherwise."""
+    return common.spread(values, scale, fmt)
 
 
 def overhead(loop: dict, dask1: dict, n: int) -> dict:
