@@ -280,14 +280,25 @@ def overhead(loop: dict, dask1: dict, n: int) -> dict:
     core); ``thread_cpu`` the CPU time of the case's own thread against the
     loop's; ``gap`` the median time between two cases on the worker against
     the loop's; ``ends`` Dask's time before the first case and after the
-    last, per case; ``case`` the loop's time per case."""
+    last, per case; ``case`` the loop's time per case; ``steady`` =
+    ``outside`` + ``inside`` - ``thread_cpu``: the overhead with the case's
+    own CPU time taken as equal in both ways (the same code; the direct
+    experiments in docs/performance.md found it so within 1 %), i.e. what
+    Dask adds around the cases plus the time a case's thread waits inside
+    the case (the GIL held by the worker's event loop, another process on
+    its core).  This VM's speed drifts by up to 1.5x within minutes and
+    moves a case's wall time and its CPU time alike (no steal time is
+    reported), so ``total`` of two runs seconds apart carries that drift
+    and ``steady`` does not."""
     out_d = dask1["case_phase_s"] - dask1["walls_s"]
     out_l = loop["case_phase_s"] - loop["walls_s"]
     return {"total": (dask1["case_phase_s"] - loop["case_phase_s"]) / n, "outside": (out_d - out_l) / n,
             "inside": (dask1["walls_s"] - loop["walls_s"]) / n,
             "thread_cpu": (dask1["case_thread_cpu_s"] - loop["case_thread_cpu_s"]) / n,
             "gap": dask1["gap_med_s"] - loop["gap_med_s"], "ends": (dask1["head_s"] + dask1["tail_s"]) / n,
-            "case": loop["case_phase_s"] / n}
+            "case": loop["case_phase_s"] / n,
+            "steady": (out_d - out_l) / n + (dask1["walls_s"] - loop["walls_s"]) / n
+            - (dask1["case_thread_cpu_s"] - loop["case_thread_cpu_s"]) / n}
 
 
 def main() -> None:
@@ -295,6 +306,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="rounds of loop / dask 1 / dask 2 / loop x2 (default 3)")
     ap.add_argument("--warmup", type=int, default=8, metavar="N",
                     help="cases of the loop run untimed in this process before the rounds (default 8; 0: none)")
+    ap.add_argument("--overhead-only", action="store_true",
+                    help="only loop and dask 1 in each round (the overhead's pair): more rounds in the same time")
     ap.add_argument("--loop-part", type=int, help=argparse.SUPPRESS)    # one process of loop x2 (loop_part)
     ap.add_argument("--sweep-file", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--out", type=Path, help=argparse.SUPPRESS)
@@ -324,7 +337,9 @@ def main() -> None:
         else:
             print("warm-up: none (--warmup 0): round 1's loop pays the first-use costs", flush=True)
         rows: dict[str, list] = {"loop": [], "dask 1": [], "dask 2": [], "loop x2": []}
-        order = list(rows)
+        order = ["loop", "dask 1"] if args.overhead_only else list(rows)
+        for k in set(rows) - set(order):
+            del rows[k]
         for r in range(args.repeat):
             # every other round backwards (loop, dask 1, dask 2, loop x2, then loop x2, dask 2, dask 1, loop): a
             # load that grows or fades over the rounds does not always favour the same way; loop and dask 1 stay
@@ -365,20 +380,21 @@ def main() -> None:
         case = statistics.median(f["case_phase_s"] for f in rows["loop"]) / n
         print(f"  a case in the loop: {case * 1e3:.1f} ms (median round, per case with its writes), its own code "
               f"{statistics.median(f['case_wall_med_s'] for f in rows['loop']) * 1e3:.1f} ms (median case)")
-        effs = [a["case_phase_s"] / (2 * b["case_phase_s"]) for a, b in zip(rows["dask 1"], rows["dask 2"])]
-        print(f"  parallel efficiency on 2 workers T(1) / (2 T(2)), per round: median [min .. max] "
-              f"{_spread(effs, 100, '.1f')} % (goal >= 85 %); from the best runs {best['dask 1'] / (2 * best['dask 2']) * 100:.1f} %, "
-              f"the median runs {med['dask 1'] / (2 * med['dask 2']) * 100:.1f} %")
-        ceil = [a["case_phase_s"] / (2 * b["case_phase_s"]) for a, b in zip(rows["loop"], rows["loop x2"])]
-        print(f"  the machine's own 2-process efficiency T(loop) / (2 T(loop x2)), per round: median [min .. max] "
-              f"{_spread(ceil, 100, '.1f')} % (the ceiling of any runner of {PARTS} single-threaded processes here); "
-              f"from the best runs {best['loop'] / (2 * best['loop x2']) * 100:.1f} %")
-        print(f"  Dask's 2-worker efficiency relative to that ceiling, (T(dask 1) / (2 T(dask 2))) / (T(loop) / "
-              f"(2 T(loop x2))), per round: median [min .. max] {_spread([e / c for e, c in zip(effs, ceil)], 100, '.1f')} %")
-        own = {k: statistics.median(f["case_wall_med_s"] for f in rows[k]) for k in rows}
-        print("  a case's own code, median case (median round): " + ", ".join(
-            f"{k} {own[k] * 1e3:.1f} ms" for k in rows) + f"; with two at a time against one: plain "
-              f"{(own['loop x2'] / own['loop'] - 1) * 100:+.1f} %, Dask {(own['dask 2'] / own['dask 1'] - 1) * 100:+.1f} %")
+        if "dask 2" in rows:
+            effs = [a["case_phase_s"] / (2 * b["case_phase_s"]) for a, b in zip(rows["dask 1"], rows["dask 2"])]
+            print(f"  parallel efficiency on 2 workers T(1) / (2 T(2)), per round: median [min .. max] "
+                  f"{_spread(effs, 100, '.1f')} % (goal >= 85 %); from the best runs {best['dask 1'] / (2 * best['dask 2']) * 100:.1f} %, "
+                  f"the median runs {med['dask 1'] / (2 * med['dask 2']) * 100:.1f} %")
+            ceil = [a["case_phase_s"] / (2 * b["case_phase_s"]) for a, b in zip(rows["loop"], rows["loop x2"])]
+            print(f"  the machine's own 2-process efficiency T(loop) / (2 T(loop x2)), per round: median [min .. max] "
+                  f"{_spread(ceil, 100, '.1f')} % (the ceiling of any runner of {PARTS} single-threaded processes here); "
+                  f"from the best runs {best['loop'] / (2 * best['loop x2']) * 100:.1f} %")
+            print(f"  Dask's 2-worker efficiency relative to that ceiling, (T(dask 1) / (2 T(dask 2))) / (T(loop) / "
+                  f"(2 T(loop x2))), per round: median [min .. max] {_spread([e / c for e, c in zip(effs, ceil)], 100, '.1f')} %")
+            own = {k: statistics.median(f["case_wall_med_s"] for f in rows[k]) for k in rows}
+            print("  a case's own code, median case (median round): " + ", ".join(
+                f"{k} {own[k] * 1e3:.1f} ms" for k in rows) + f"; with two at a time against one: plain "
+                  f"{(own['loop x2'] / own['loop'] - 1) * 100:+.1f} %, Dask {(own['dask 2'] / own['dask 1'] - 1) * 100:+.1f} %")
         ov = [overhead(a, b, n) for a, b in zip(rows["loop"], rows["dask 1"])]
         pct = [o["total"] / o["case"] for o in ov]
         print(f"  Dask overhead per case, (T(dask 1) - T(loop)) / {n} of the same round: median [min .. max] "
@@ -395,19 +411,23 @@ def main() -> None:
         print(f"    inside the cases (their wall time in the worker against the loop; no Dask code runs there): "
               f"{_spread([o['inside'] for o in ov])} ms = {_spread([o['inside'] / o['case'] for o in ov], 100)} %; "
               f"CPU of the case's own thread {_spread([o['thread_cpu'] for o in ov])} ms")
+        print(f"    the same without the VM's drift (outside + inside - the case thread's CPU: the same code taken to "
+              f"need the same CPU; overhead()): {_spread([o['steady'] for o in ov])} ms = "
+              f"{_spread([o['steady'] / o['case'] for o in ov], 100)} % (goal <= 5 %)")
         for k in rows:
             print(f"  {k:7s} CPU per case in the case {statistics.median(f['case_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms "
                   f"(its own thread {statistics.median(f['case_thread_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms), "
                   f"driver process CPU per case {statistics.median(f['process_cpu_s'] for f in rows[k]) / n * 1e3:6.1f} ms "
                   "(loop: the cases themselves; loop x2: the cases in its processes, not this one; Dask: client, "
                   "scheduler and file writes, with start-up)")
-        for k in ("dask 1", "dask 2"):
+        for k in [k for k in ("dask 1", "dask 2") if k in rows]:
             print(f"  {k:7s} Dask's own CPU per case, median [min .. max]: driver in the case phase (client, scheduler, "
                   f"nannies, records) {_spread([f['phase_cpu_s'] / n for f in rows[k]], fmt='.2f')} ms; workers outside "
                   f"the case's thread (event loop) {_spread([(f['case_cpu_s'] - f['case_thread_cpu_s']) / n for f in rows[k]], fmt='.2f')} ms")
-        print(f"  cluster start + stop: {statistics.median(f['overhead_s'] for f in rows['dask 1']):.2f} s (1 worker), "
-              f"{statistics.median(f['overhead_s'] for f in rows['dask 2']):.2f} s (2 workers); loop x2's {PARTS} "
-              f"processes' start (import, kernels, sweep file) + stop {statistics.median(f['overhead_s'] for f in rows['loop x2']):.2f} s")
+        print(f"  cluster start + stop: {statistics.median(f['overhead_s'] for f in rows['dask 1']):.2f} s (1 worker)"
+              + (f", {statistics.median(f['overhead_s'] for f in rows['dask 2']):.2f} s (2 workers); loop x2's {PARTS} "
+                 f"processes' start (import, kernels, sweep file) + stop "
+                 f"{statistics.median(f['overhead_s'] for f in rows['loop x2']):.2f} s" if "dask 2" in rows else ""))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
