@@ -2,7 +2,7 @@
 
 Installing (``colcon build``, ``setup.py install``/``develop``) ends by
 compiling the numba kernels of the installed copy into the user's cache
-(``python -m bearingless_ros compile``, about a minute on 2 cores when the
+(``python -m bearingless_ros compile``, 1 - 3 minutes on 2 cores when the
 cache is cold), so that the first ``ros2 run`` starts warm.  Staged installs
 (``--root``, e.g. building a wheel or a distribution package) skip it, and so
 does any install with ``BEARINGLESS_ROS_NO_PRECOMPILE=1``.
@@ -27,7 +27,7 @@ def _precompile(import_dir: str) -> None:
         print(f"{PACKAGE}: BEARINGLESS_ROS_NO_PRECOMPILE is set: numba kernels not precompiled", file=sys.stderr)
         return
     # stderr, so that colcon shows it with its default event handlers
-    print(f"{PACKAGE}: compiling numba kernels of {import_dir} (about a minute on 2 cores when the cache is "
+    print(f"{PACKAGE}: compiling numba kernels of {import_dir} (1 - 3 minutes on 2 cores when the cache is "
           "cold, a few seconds when warm) ...", file=sys.stderr, flush=True)
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (import_dir, env.get("PYTHONPATH")) if p)

@@ -34,14 +34,14 @@ import threading
 import time
 from pathlib import Path
 
-__all__ = ["PACKAGE_ROOT", "COLD_COMPILE_ESTIMATE_S", "source_digest", "cache_dir", "configure",
+__all__ = ["PACKAGE_ROOT", "COLD_COMPILE_ESTIMATE_S", "cold_compile_estimate", "source_digest", "cache_dir", "configure",
            "compile_events", "notice_enabled"]
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
 
-# Wall time of a cold ``python -m bearingless_ros compile`` measured on the
-# reference machine (Intel Xeon, 2 cores; docs/performance.md, "Cold start").
-COLD_COMPILE_ESTIMATE_S = 60
+# Wall time (s) of a cold ``python -m bearingless_ros compile``, the range measured on the 2-core
+# machines of docs/performance.md, "Cold start": 60 s on the Intel Xeon, 140 - 170 s on the AMD EPYC
+COLD_COMPILE_ESTIMATE_S = (60, 180)
 
 # a module-level numba import marks a module that defines kernels
 _DEFINES_KERNELS = re.compile(rb"^(from numba import|import numba\b)", re.MULTILINE)
@@ -134,6 +134,12 @@ def _make_locator():
     return PackageCacheLocator
 
 
+def cold_compile_estimate() -> str:
+    """``COLD_COMPILE_ESTIMATE_S`` for a message: ``"1 - 3 minutes"``."""
+    lo, hi = COLD_COMPILE_ESTIMATE_S
+    return f"{lo / 60:g} - {hi / 60:g} minutes"
+
+
 def _on_compile_start(name: str) -> None:
     if _state["noticed"] or not _state["notice"]:
         return
@@ -142,7 +148,7 @@ def _on_compile_start(name: str) -> None:
     sys.stderr.write(
         f"bearingless_ros: compiling numba kernels, first run after install or upgrade "
         f"(cache {where if where else 'numba default'} is cold for these sources; about "
-        f"{COLD_COMPILE_ESTIMATE_S} s on 2 cores, once; `python -m bearingless_ros compile` does it ahead) ...\n")
+        f"{cold_compile_estimate()} on 2 cores, once; `python -m bearingless_ros compile` does it ahead) ...\n")
     sys.stderr.flush()
 
 

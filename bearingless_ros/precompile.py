@@ -215,7 +215,7 @@ def precompile(out=print) -> list[PhaseReport]:
     where = compile_cache.cache_dir()
     hits0, misses0 = kernel_stats()
     out(f"bearingless_ros: compiling numba kernels into {where if where else 'the numba default cache'} "
-        f"(a cold cache takes about {compile_cache.COLD_COMPILE_ESTIMATE_S} s on 2 cores; a warm one a few s)")
+        f"(a cold cache takes about {compile_cache.cold_compile_estimate()} on 2 cores; a warm one a few s)")
     t_all = time.perf_counter()
     reports = []
     for name, fn in PHASES:
