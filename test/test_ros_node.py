@@ -619,6 +619,37 @@ def test_a_burst_of_signals_and_a_signal_at_start_end_cleanly(tmp_path):
         assert "Traceback" not in err and "Exception ignored" not in err and code in (0, 2), (wait, code, err[-3000:])
 
 
+def test_a_signal_once_the_recording_is_open_finishes_it(tmp_path):
+    """A SIGINT that arrives while the node is still being built but its
+    recording file is already open (the publishers and the first state come
+    after it) ends the node with exit code 0, no traceback, and a *finished*
+    recording (footer and summary, ``RunLog.finished``), not a file cut off
+    where the start-up stopped, and not a process killed by the signal.  A
+    burst (SIGINT, SIGTERM, SIGINT 2 ms apart) is sent as soon as the file
+    appears; the four-blade model makes the stretch after it long enough for
+    the burst to land in it (signals that come later end a running node,
+    which finishes its file too)."""
+    from bearingless_ros.logs import RunLog
+
+    rec = tmp_path / "early.mcap"
+    proc = start_node(next(_DOMAINS), f"config_file:={ROOT / 'config' / 'bo105_rotor.yaml'}",
+                      f"record_path:={rec}", "pacing:=1.0")
+    t0 = time.monotonic()
+    while not rec.exists() and proc.poll() is None and time.monotonic() - t0 < 180.0:
+        time.sleep(0.001)
+    assert rec.exists(), "the node never opened its recording"
+    for sig in (signal.SIGINT, signal.SIGTERM):           # as a supervisor's burst: more signals follow
+        proc.send_signal(sig)
+        time.sleep(0.002)
+    code, out, err = _finish(proc)
+    # (before: the second signal raised KeyboardInterrupt inside the recorder's start, which removed the
+    # file, and the process died by SIGINT after main had returned: exit -2, no recording)
+    assert code == 0 and "Traceback" not in err and "Exception ignored" not in err, (code, err[-3000:])
+    assert "recorded" in out, out[-2000:]
+    with RunLog(rec) as log:
+        assert log.finished, "the recording was left unfinished"
+
+
 def test_incompatible_endpoints_are_named_once(tmp_path):
     """The node's publishers and subscriptions carry no rclpy event handlers
     (each was a waitable of every executor round trip); it names another

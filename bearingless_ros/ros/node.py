@@ -500,13 +500,16 @@ class RotorNode(Node):
                 log.error(f"at t = {self._t:.6g} s: {text}; the simulation and publishing go on")
             else:
                 log.warning(f"at t = {self._t:.6g} s: {text}")
-        return SplitRecorder(path, metadata={
+        rec = SplitRecorder(path, metadata={
             "model": cfg.name, "config": self.config_path,
             "model_yaml": yaml.safe_dump(read_yaml(Path(self.config_path)), sort_keys=False),
             "node_parameters": yaml.safe_dump({k: v for k, v in p.items()}, sort_keys=False),
             "node": self.get_fully_qualified_name()},
             max_bytes=p["record_max_bytes"], max_duration=p["record_max_duration"], resume=p["record_split"],
             notify=notify)
+        if _ACTIVE_STOP is not None:
+            _ACTIVE_STOP.recorder = rec
+        return rec
 
     def _publish(self, name, data: bytes, cost: dict | None = None):
         """Publish CDR bytes (``wire``) and record the same bytes; the time
@@ -1335,10 +1338,20 @@ class _Stop:
     """SIGINT / SIGTERM while the node runs: a request that the spin loop
     sees at its next turn (at most 50 ms later), so that the signal never
     lands as an exception in the middle of rclpy's executor (a half-built
-    ``Task`` then printed a traceback from its ``__del__`` at exit).  Before
-    the node runs (start-up), or at a second signal, it interrupts at once;
-    while the node closes (the recording is being finished) they are
-    ignored (a close takes well under a second)."""
+    ``Task`` then printed a traceback from its ``__del__`` at exit); a
+    second one interrupts at once.  While the node closes (the recording is
+    being finished) they are ignored (a close takes well under a second).
+
+    During start-up: with nothing opened yet the process ends at once, with
+    one line (as ``_startup.quiet_start`` does before ``main``).  Once the
+    recording is open, or the node is built, every signal is a request that
+    ``main`` sees before the node runs: the rest of the build (publishers,
+    the first state) takes well under a second, and closing the node
+    finishes the file.  An exception raised there instead could cut the
+    file off mid-record (the recorder removes a file it could not even
+    start), or land where Python prints it (an import, a ctypes callback of
+    numba's code generator), which swallowed it, or let it end the process
+    by SIGINT after ``main`` had returned."""
 
     def __init__(self) -> None:
         self.running = False
@@ -1346,6 +1359,7 @@ class _Stop:
         self.closing = False
         self.started = False       # the node is built (``main``)
         self.files_open = False    # a recording was opened while it was being built (``_start_recorder``)
+        self.recorder = None       # that recording, for ``main`` to finish should the node never be built
 
     def __call__(self, signum, frame) -> None:
         if self.closing:
@@ -1353,14 +1367,15 @@ class _Stop:
         if self.running and not self.requested:
             self.requested = True
             return
-        if not self.started and not self.files_open:
-            # start-up with nothing to finish: end at once, as ``_startup.quiet_start`` does before ``main``.
-            # An exception raised here can land in a ctypes callback of numba's code generator (it
-            # loads and compiles kernels while the node is built), which prints it with a traceback,
-            # swallows it and goes on starting the node (a clean-clone CI run: SIGINT 1 s after launch)
-            os.write(2, b"rotor_node: stopped while starting\n")
-            os._exit(0)
-        self.requested = True      # (also seen by the spin loop should the exception be swallowed)
+        if not self.running:
+            if not self.started and not self.files_open:
+                # an exception raised here can land in a ctypes callback of numba's code generator (it
+                # loads and compiles kernels while the node is built), which prints it with a traceback,
+                # swallows it and goes on starting the node (a clean-clone CI run: SIGINT 1 s after launch)
+                os.write(2, b"rotor_node: stopped while starting\n")
+                os._exit(0)
+            self.requested = True
+            return
         raise KeyboardInterrupt
 
 
@@ -1413,6 +1428,10 @@ def main(args: list[str] | None = None) -> int:
             node.close()
             print(node.summary(), flush=True)
             node.destroy_node()
+        elif stop.recorder is not None:      # interrupted while being built, after its recording was opened
+            why = stop.recorder.close()
+            print(f"rotor_node: stopped while starting; recording {stop.recorder.first} "
+                  f"{'finished' if not why else why}", flush=True)
         rclpy.try_shutdown()
         # done: a signal while the interpreter exits (its finalisation drops Python's
         # handlers) must not turn this clean exit into death by the default action
