@@ -1430,7 +1430,7 @@ def main(args: list[str] | None = None) -> int:
             node.destroy_node()
         elif stop.recorder is not None:      # interrupted while being built, after its recording was opened
             why = stop.recorder.close()
-            print(f"rotor_node: stopped while starting; recording {stop.recorder.first} "
+            print(f"rotor_node: the node was not started; recording {stop.recorder.first} "
                   f"{'finished' if not why else why}", flush=True)
         rclpy.try_shutdown()
         # done: a signal while the interpreter exits (its finalisation drops Python's
