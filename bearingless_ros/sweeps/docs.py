@@ -125,7 +125,7 @@ cases.
 <<DASK_CONFIG>>  ```
 - Numba kernels: every worker loads them from its machine's package cache
   (`~/.cache/bearingless_ros/numba/`, docs/performance.md "Cold start") before the first case, so
-  no case compiles anything; a machine with a cold cache compiles once (about a minute), and the
+  no case compiles anything; a machine with a cold cache compiles once (1 – 3 minutes), and the
   driver says so.  The `kernel_compiles` column counts compiles during a case (0 when warm).
 - A progress line on the terminal: cases done (of the whole sweep), failed, running, elapsed, ETA.
 - A case that fails — the solver does not converge, a time step fails after its cut-backs, any error,
