@@ -290,15 +290,13 @@ def overhead(loop: dict, dask1: dict, n: int) -> dict:
     moves a case's wall time and its CPU time alike (no steal time is
     reported), so ``total`` of two runs seconds apart carries that drift
     and ``steady`` does not."""
-    out_d = dask1["case_phase_s"] - dask1["walls_s"]
-    out_l = loop["case_phase_s"] - loop["walls_s"]
-    return {"total": (dask1["case_phase_s"] - loop["case_phase_s"]) / n, "outside": (out_d - out_l) / n,
-            "inside": (dask1["walls_s"] - loop["walls_s"]) / n,
-            "thread_cpu": (dask1["case_thread_cpu_s"] - loop["case_thread_cpu_s"]) / n,
-            "gap": dask1["gap_med_s"] - loop["gap_med_s"], "ends": (dask1["head_s"] + dask1["tail_s"]) / n,
-            "case": loop["case_phase_s"] / n,
-            "steady": (out_d - out_l) / n + (dask1["walls_s"] - loop["walls_s"]) / n
-            - (dask1["case_thread_cpu_s"] - loop["case_thread_cpu_s"]) / n}
+    outside = ((dask1["case_phase_s"] - dask1["walls_s"]) - (loop["case_phase_s"] - loop["walls_s"])) / n
+    inside = (dask1["walls_s"] - loop["walls_s"]) / n
+    thread_cpu = (dask1["case_thread_cpu_s"] - loop["case_thread_cpu_s"]) / n
+    return {"total": (dask1["case_phase_s"] - loop["case_phase_s"]) / n, "outside": outside, "inside": inside,
+            "thread_cpu": thread_cpu, "gap": dask1["gap_med_s"] - loop["gap_med_s"],
+            "ends": (dask1["head_s"] + dask1["tail_s"]) / n, "case": loop["case_phase_s"] / n,
+            "steady": outside + inside - thread_cpu}
 
 
 def main() -> None:
