@@ -1364,16 +1364,13 @@ class _Stop:
     def __call__(self, signum, frame) -> None:
         if self.closing:
             return
-        if self.running and not self.requested:
-            self.requested = True
-            return
-        if not self.running:
-            if not self.started and not self.files_open:
-                # an exception raised here can land in a ctypes callback of numba's code generator (it
-                # loads and compiles kernels while the node is built), which prints it with a traceback,
-                # swallows it and goes on starting the node (a clean-clone CI run: SIGINT 1 s after launch)
-                os.write(2, b"rotor_node: stopped while starting\n")
-                os._exit(0)
+        if not self.running and not self.started and not self.files_open:
+            # an exception raised here can land in a ctypes callback of numba's code generator (it
+            # loads and compiles kernels while the node is built), which prints it with a traceback,
+            # swallows it and goes on starting the node (a clean-clone CI run: SIGINT 1 s after launch)
+            os.write(2, b"rotor_node: stopped while starting\n")
+            os._exit(0)
+        if not self.running or not self.requested:
             self.requested = True
             return
         raise KeyboardInterrupt
