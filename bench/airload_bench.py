@@ -100,7 +100,7 @@ def _spin_case(spun: int, intake: int, seconds: float = 4.0) -> float:
     from rclpy.clock import Clock, ClockType
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import PointCloud2
-    rclpy.init()
+    rclpy.init(args=[])
     node = rclpy.create_node("airload_bench")
     for i in range(spun):
         node.create_subscription(PointCloud2, f"spun_{i}", lambda m: None, QoSProfile(depth=10), raw=True)

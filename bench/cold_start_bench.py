@@ -49,7 +49,7 @@ def _first_pose(env: dict, workspace: Path | None) -> float:
     domain = random.randint(120, 200)
     env = {**env, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
+    rclpy.init(args=[], context=ctx, domain_id=domain)
     node = rclpy.create_node("cold_start_bench", context=ctx)
     got: list[float] = []
     node.create_subscription(PoseArray, "/beams/blade/poses", lambda m: got.append(time.perf_counter()),

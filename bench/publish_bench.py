@@ -144,7 +144,7 @@ def _publish_and_record(cycle, wrenches, snap, us) -> dict:
                    (f"beams/{b}/section_loads", PointCloud2, "sensor_msgs/msg/PointCloud2")]
     topics += [(name, WrenchStamped, "geometry_msgs/msg/WrenchStamped") for name, _, _ in wrenches]
     topics.append(("hub/rotor_speed", Float64, "std_msgs/msg/Float64"))
-    rclpy.init(domain_id=int(os.environ.get("PUBLISH_BENCH_DOMAIN", "91")))
+    rclpy.init(args=[], domain_id=int(os.environ.get("PUBLISH_BENCH_DOMAIN", "91")))
     node = rclpy.create_node("publish_bench")
     pubs = [node.create_publisher(cls, name, 10) for name, cls, _ in topics]
     with tempfile.TemporaryDirectory() as d:

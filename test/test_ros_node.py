@@ -118,7 +118,7 @@ class Peer:
         os.environ["ROS_PYTHON_CHECK_FIELDS"] = "1"
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=domain)
+        rclpy.init(args=[], context=self.ctx, domain_id=domain)   # not sys.argv: a caller's NAME:=VALUE is not a remap rule
         self.node = rclpy.create_node("test_peer", context=self.ctx)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
