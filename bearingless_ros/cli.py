@@ -321,12 +321,16 @@ def _compile(args) -> int:
 
 
 def _log_recover(args) -> int:
-    from .recording import recover
+    from .recording import RecoverError, recover
 
     try:
         info = recover(args.input, args.output)
+    except RecoverError as exc:
+        print(f"bearingless-rotor: cannot recover: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except OSError as exc:
-        print(f"bearingless-rotor: cannot recover {args.input}: {exc.strerror or exc}", file=sys.stderr)
+        print(f"bearingless-rotor: cannot recover {args.input}: {exc.filename or args.input}: "
+              f"{exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     state = "truncated (unfinished) file" if info["truncated"] else "complete file"
     print(f"{args.input}: {state}; wrote {info['messages']} messages on {info['channels']} topics to {args.output}")
@@ -505,6 +509,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("bearingless-rotor: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:            # the reader of stdout went away (`... | head`): stop quietly, as cat does
+        import os
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())      # no second error when Python flushes stdout at exit
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -390,7 +390,8 @@ def test_unfinished_file_is_read_up_to_its_last_complete_chunk(node_run, tmp_pat
     assert proc.returncode == 0 and "UNFINISHED" in proc.stdout and "warning" in proc.stderr
 
 
-@pytest.mark.parametrize("kind", ["text", "ros1", "no_topics", "empty_mcap_prefix", "missing"])
+@pytest.mark.parametrize("kind", ["text", "ros1", "no_topics", "empty_mcap_prefix", "missing", "directory",
+                                  "bad_schema"])
 def test_bad_input_is_a_one_line_error(tmp_path, kind):
     from mcap.writer import Writer
     p = tmp_path / f"{kind}.mcap"
@@ -413,6 +414,25 @@ def test_bad_input_is_a_one_line_error(tmp_path, kind):
     elif kind == "empty_mcap_prefix":
         p.write_bytes(b"\x89MCAP0\r\n")
         expect = "MCAP"
+    elif kind == "directory":
+        p.mkdir()
+        expect = "a directory, not an MCAP file"
+    elif kind == "bad_schema":                  # a schema text that is no message definition
+        with open(p, "wb") as fh:
+            w = Writer(fh)
+            w.start(profile="ros2", library="test")
+            sid = w.register_schema("geometry_msgs/msg/PoseArray", "ros2msg", b"this is not a msg definition !!!")
+            cid = w.register_channel("/beams/blade/poses", "cdr", sid)
+            w.add_message(cid, 1, b"\x00\x01\x00\x00" + bytes(16), 1)
+            w.finish()
+        with pytest.raises(LogError, match="is not a readable message definition"):
+            with RunLog(p) as log:
+                log.load()
+        proc = _cli("log", "info", str(p))
+        lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "Error processing" not in ln]
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr
+        assert len(lines) == 1 and "not a readable message definition" in lines[0], proc.stderr
+        return
     else:
         expect = "no such file"
     with pytest.raises(LogError, match=expect):
@@ -499,3 +519,112 @@ def test_air_topics_are_read_into_tables(air_run, tmp_path):
     assert proc.returncode == 0, proc.stderr
     png = (tmp_path / "plots" / "air_aero.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+
+
+def test_info_measures_the_tips_from_the_undeformed_model(node_run, tmp_path):
+    """`log info` reads only the tips (``load(nodes=False)``); its tip
+    displacements are still against the recorded model's undeformed tip,
+    as those of `export` and `compare` (docs/logs.md): the same values, not
+    displacements from the first sample (an earlier reader fell back to the
+    first sample when it kept only the last point of each PoseArray)."""
+    rec, _ = node_run
+    with RunLog(rec) as log:
+        tips = log.load(nodes=False).tip_displacement["blade"].values
+        full = log.load(nodes=True).tip_displacement["blade"].values
+    assert np.array_equal(tips, full)
+    assert np.abs(tips[0]).max() > 1e-4            # the first sample is deformed already (not the reference)
+    proc = _cli("log", "info", str(rec))
+    row = next(ln for ln in proc.stdout.splitlines() if "tip displacement blade/z" in ln)
+    assert float(row.split()[-1]) == pytest.approx(np.sqrt(np.mean(full[:, 2] ** 2)), rel=1e-5)
+
+
+def test_log_recover_refuses_its_input_as_output_and_keeps_every_channel(node_run, tmp_path):
+    """`log recover A A` would read the file while truncating it: refused,
+    the file untouched.  A file that is no MCAP is refused, not "recovered"
+    into an empty one.  Channels announced without a message are kept, and
+    a killed recorder's reserve file beside the input is removed."""
+    from mcap.reader import make_reader
+    rec, _ = node_run
+    src = tmp_path / "killed.mcap"
+    raw = rec.read_bytes()
+    src.write_bytes(raw[: int(len(raw) * 0.6)])
+    reserve = tmp_path / ".killed.mcap.reserve"
+    reserve.write_bytes(bytes(100))
+    before = src.read_bytes()
+    for out in (str(src), str(tmp_path / "." / "killed.mcap")):
+        proc = _cli("log", "recover", str(src), out)
+        assert proc.returncode == 2 and "the output is the input" in proc.stderr and "Traceback" not in proc.stderr
+        assert src.read_bytes() == before
+    text = tmp_path / "notes.mcap"
+    text.write_text("not a recording\n")
+    proc = _cli("log", "recover", str(text), str(tmp_path / "r.mcap"))
+    assert proc.returncode == 2 and "not an MCAP file" in proc.stderr and not (tmp_path / "r.mcap").exists()
+    proc = _cli("log", "recover", str(src), str(tmp_path / "no_dir" / "deeper" / "r.mcap"))
+    assert proc.returncode == 2 and "no_dir" in proc.stderr and "Traceback" not in proc.stderr
+    out = tmp_path / "recovered.mcap"
+    proc = _cli("log", "recover", str(src), str(out))
+    assert proc.returncode == 0, proc.stderr
+    with open(rec, "rb") as fh:
+        topics = {c.topic for c in make_reader(fh).get_summary().channels.values()}
+    with open(out, "rb") as fh:
+        got = {c.topic for c in make_reader(fh).get_summary().channels.values()}
+    assert got == topics                             # also those with no message (e.g. the inputs not sent)
+    assert not reserve.exists() and not list(tmp_path.glob(".*.recovering"))
+
+
+def test_a_damaged_chunk_is_an_error_not_a_value(node_run, tmp_path):
+    """A byte changed inside a chunk (here an uncompressed one, so that it
+    still decodes) fails the chunk's CRC: a one-line error that points to
+    `log recover`, never a silently different number."""
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+    rec, _ = node_run
+    plain = tmp_path / "plain.mcap"
+    with open(rec, "rb") as fin, open(plain, "wb") as fout:
+        r = make_reader(fin)
+        w = Writer(fout, compression=CompressionType.NONE)
+        w.start(profile="ros2", library="test")
+        sids, cids, payload = {}, {}, None
+        for schema, ch, msg in r.iter_messages():
+            if schema.id not in sids:
+                sids[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
+            if ch.id not in cids:
+                cids[ch.id] = w.register_channel(ch.topic, ch.message_encoding, sids[schema.id], ch.metadata)
+            w.add_message(cids[ch.id], msg.log_time, msg.data, msg.publish_time)
+            if payload is None and ch.topic == "/beams/blade/poses":
+                payload = msg.data
+        w.finish()
+    raw = bytearray(plain.read_bytes())
+    at = raw.index(payload) + len(payload) // 2        # inside a pose's doubles
+    raw[at] ^= 0x10
+    bad = tmp_path / "flipped.mcap"
+    bad.write_bytes(bytes(raw))
+    with RunLog(plain) as log:
+        log.load()                                      # the copy itself reads
+    with pytest.raises(LogError, match="damaged record.*log recover"):
+        with RunLog(bad) as log:
+            log.load()
+    proc = _cli("log", "export", str(bad), "--csv", str(tmp_path / "csv"))
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and "crc" in lines[0].lower(), proc.stderr
+
+
+def test_output_folders_that_are_files_are_one_line_errors(node_run, tmp_path):
+    rec, _ = node_run
+    f = tmp_path / "afile"
+    f.write_text("x")
+    for args in (("export", str(rec), "--csv", str(f)), ("export", str(rec), "--parquet", str(f)),
+                 ("plot", str(rec), "--out", str(f)), ("compare", str(rec), str(rec), "--out", str(f))):
+        proc = _cli("log", *args)
+        lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, (args, proc.stderr)
+        assert len(lines) == 1 and "not a folder" in lines[0], (args, proc.stderr)
+    assert f.read_text() == "x"
+
+
+def test_a_closed_pipe_ends_the_command_quietly(node_run):
+    """`log info RUN | head -1`: the reader leaves early; no traceback."""
+    rec, _ = node_run
+    proc = subprocess.run(f"{sys.executable} -m bearingless_ros log info {rec} | head -1", shell=True,
+                          capture_output=True, text=True, cwd=ROOT)
+    assert proc.stdout.count("\n") == 1 and "Traceback" not in proc.stderr and "Broken" not in proc.stderr

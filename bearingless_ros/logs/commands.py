@@ -32,6 +32,24 @@ def open_run(path: str, namespace: str | None, progress: bool, every: int = 1, n
     return log, data
 
 
+def _out_dir(path: str, option: str) -> Path:
+    """The output folder ``path`` (of ``option``), created; ``LogError``
+    naming it if it is a file or cannot be made."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise LogError(f"{option} {path}: not a folder (a file of that name exists)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise LogError(f"{option} {path}: cannot create the folder ({exc.strerror or exc})") from None
+    return out
+
+
+def _writing(option: str, path, exc: OSError) -> LogError:
+    """The error of a failed write into the folder of ``option``."""
+    return LogError(f"{option} {path}: cannot write ({exc.strerror or exc})")
+
+
 def _wants_progress(args, path: str) -> bool:
     p = Path(path)
     return args.progress or (p.is_file() and p.stat().st_size > 50e6 and sys.stderr.isatty())
@@ -68,7 +86,8 @@ def summary_lines(log: RunLog, d: RunData) -> list[str]:
     lines.append("topics:")
     dur = max(log.duration, 1e-12)
     for t in sorted(log.topics.values(), key=lambda t: t.name):
-        lines.append(f"  {t.name:40s} {t.type:36s} {t.count:8d} msgs {t.count / dur:9.2f} Hz")
+        rate = (t.count - 1) / dur if t.count > 1 else 0.0        # intervals over the span, not samples
+        lines.append(f"  {t.name:40s} {t.type:36s} {t.count:8d} msgs {rate:9.2f} Hz")
     lines.append("key quantities (min / max / RMS):")
     for b, s in d.tip_displacement.items():
         for k, c in enumerate("xyz"):
@@ -139,25 +158,31 @@ def log_export(args) -> int:
     stem = Path(args.run).stem
     written = []
     if args.csv:
-        out = Path(args.csv)
-        out.mkdir(parents=True, exist_ok=True)
-        for name, cols in tabs.items():
-            p = out / f"{stem}_{name}.csv"
-            _write_csv(p, cols)
-            written.append(p)
+        out = _out_dir(args.csv, "--csv")
+        try:
+            for name, cols in tabs.items():
+                p = out / f"{stem}_{name}.csv"
+                _write_csv(p, cols)
+                written.append(p)
+        except OSError as exc:
+            raise _writing("--csv", args.csv, exc) from None
     if args.parquet:
         try:
             import pyarrow as pa
             import pyarrow.parquet as pq
         except ImportError:
             raise LogError("--parquet needs pyarrow (pip install pyarrow)") from None
-        out = Path(args.parquet)
-        out.mkdir(parents=True, exist_ok=True)
-        for name, cols in tabs.items():
-            p = out / f"{stem}_{name}.parquet"
-            pq.write_table(pa.table({k: (list(v) if v.dtype == object else v) for k, v in cols.items()}), p)
-            written.append(p)
-    print(f"wrote {len(written)} tables ({', '.join(tabs)}) to " + ", ".join(sorted({str(p.parent) for p in written})))
+        out = _out_dir(args.parquet, "--parquet")
+        try:
+            for name, cols in tabs.items():
+                p = out / f"{stem}_{name}.parquet"
+                pq.write_table(pa.table({k: (list(v) if v.dtype == object else v) for k, v in cols.items()}), p)
+                written.append(p)
+        except OSError as exc:
+            raise _writing("--parquet", args.parquet, exc) from None
+    formats = " and ".join(f for f, on in (("CSV", args.csv), ("Parquet", args.parquet)) if on)
+    print(f"wrote {len(tabs)} tables ({', '.join(tabs)}) as {formats} ({len(written)} files) to "
+          + ", ".join(sorted({str(p.parent) for p in written})))
     return 0
 
 
@@ -182,7 +207,11 @@ def log_plot(args) -> int:
             times = [float(v) for v in args.times.split(",")]
         except ValueError:
             raise LogError(f"--times must be a comma list of seconds, got {args.times!r}") from None
-    paths = plot_run(d, args.out, Path(args.run).stem, times)
+    _out_dir(args.out, "--out")
+    try:
+        paths = plot_run(d, args.out, Path(args.run).stem, times)
+    except OSError as exc:
+        raise _writing("--out", args.out, exc) from None
     print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 
@@ -205,6 +234,15 @@ def log_compare(args) -> int:
             va = np.abs(a.clevis[beam].values[:, k]).max()
             vb = np.abs(b.clevis[beam].values[:, k]).max()
             print(f"{'peak |clevis ' + beam + ' ' + c + '|':46s} {va:16.6e} {vb:16.6e} {vb - va:12.4e}")
-    paths = plot_compare(a, b, args.out, (na, nb))
+    common = (set(a.tip_displacement) & set(b.tip_displacement)) | (set(a.clevis) & set(b.clevis))
+    if not common:
+        print(f"bearingless-rotor: warning: {args.a} and {args.b} share no beam or clevis quantity "
+              f"(A: {', '.join(sorted(a.tip_displacement)) or 'none'}; B: {', '.join(sorted(b.tip_displacement)) or 'none'});"
+              " nothing to tabulate, the figures show each run's own curves", file=sys.stderr)
+    _out_dir(args.out, "--out")
+    try:
+        paths = plot_compare(a, b, args.out, (na, nb))
+    except OSError as exc:
+        raise _writing("--out", args.out, exc) from None
     print("wrote " + ", ".join(str(p) for p in paths))
     return 0

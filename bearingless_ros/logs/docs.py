@@ -81,8 +81,15 @@ of flat messages (all fields primitives of one size, e.g. `Pose`) as numpy struc
 docs/performance.md.
 
 Bad input gives a one-line error and exit code 2: not an MCAP file, a profile other than `ros2`, no
-rotor topics (the message lists the topics found), several node namespaces without `--namespace`.  A
+rotor topics (the message lists the topics found), several node namespaces without `--namespace`, a
+schema text that is no message definition, an output folder that is a file or cannot be made.  A
 file without summary and footer (a killed run) is read up to its last complete chunk, with a warning.
+Every chunk's CRC is checked: a damaged chunk is an error that names it, never a silently changed
+value.  `log recover IN OUT` rewrites the complete, undamaged records before the first incomplete or
+damaged one into a finished file: every channel announced before the cut (also those without
+messages), the model and node metadata, and a rosbag2 metadata record with the recovered counts.  It
+writes OUT through a temporary file renamed at the end, refuses OUT = IN and an IN that is no MCAP
+file, and removes the reserve file a killed node left beside IN (`.<name>.reserve`).
 
 ## Split recordings
 

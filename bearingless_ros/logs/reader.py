@@ -211,14 +211,20 @@ def _decoder(path, schema, channel, compiled: dict):
                        f"schema {getattr(schema, 'encoding', None)!r})")
     if schema.id in compiled:
         return compiled[schema.id]
+    bad = (f"{path}: the schema {schema.name!r} of {channel.topic} is not a readable message definition")
     try:
         decode = compile_schema(schema.name, schema.data.decode("utf-8"))
     except (Unsupported, UnicodeDecodeError):
         from mcap_ros2.decoder import DecoderFactory
 
-        decode = DecoderFactory().decoder_for("cdr", schema)
+        try:
+            decode = DecoderFactory().decoder_for("cdr", schema)
+        except Exception as exc:  # noqa: BLE001 - a schema text that is no message definition
+            raise LogError(f"{bad} ({exc})") from None
         if decode is None:
             raise LogError(f"{path}: cannot decode {channel.topic} ({schema.name})") from None
+    except Exception as exc:  # noqa: BLE001 - the parser's own errors (e.g. an invalid resource name)
+        raise LogError(f"{bad} ({exc})") from None
     compiled[schema.id] = decode
     return decode
 
@@ -343,7 +349,13 @@ class RunLog:
         from mcap.exceptions import McapError
         from mcap.reader import make_reader
 
+        if not str(path):
+            raise LogError("no recording given (an empty path)")
         self.path = Path(path)
+        if self.path.is_dir():
+            raise LogError(f"{self.path}: a directory, not an MCAP file")
+        if self.path.exists() and not self.path.is_file():
+            raise LogError(f"{self.path}: not a regular file")
         if not self.path.is_file():
             raise LogError(f"{self.path}: no such file")
         with open(self.path, "rb") as fh:
@@ -547,10 +559,10 @@ class RunLog:
         fh = open(self.path, "rb")
         decoders: dict = {}
         try:
-            if self.finished:
-                reader = make_reader(fh)
+            if self.finished:                    # chunk CRCs checked: a damaged byte is an error, not a value
+                reader = make_reader(fh, validate_crcs=True)
             else:                                # no summary to seek with: read in file order
-                reader = NonSeekingReader(fh)
+                reader = NonSeekingReader(fh, validate_crcs=True)
             it = reader.iter_messages(topics=list(topics) if topics is not None else None,
                                       log_time_order=ordered and self.finished)
             last = -1.0
@@ -562,9 +574,11 @@ class RunLog:
                     break
                 except Exception as exc:  # noqa: BLE001 - the truncated tail of an unfinished file
                     if self.finished:
-                        raise LogError(f"{self.path}: damaged record after {n} messages ({exc})") from None
-                    warnings.warn(f"{self.path}: unfinished recording, read {n} messages up to the last "
-                                  "complete chunk", stacklevel=2)
+                        raise LogError(f"{self.path}: damaged record ({exc}), found after reading {n} messages; "
+                                       "`bearingless-rotor log recover` rewrites the records before it into a "
+                                       "new file") from None
+                    warnings.warn(f"{self.path}: unfinished recording, read up to its last complete chunk ({n} "
+                                  "messages of the topics read)", stacklevel=2)
                     self.truncated_at = n
                     break
                 decode = decoders.get(channel.id)
@@ -647,9 +661,10 @@ class RunLog:
                     continue
             if kind == "poses":
                 pts = _positions(msg.poses)
-                rec = acc.setdefault(("poses", beam), ([], []))
+                rec = acc.setdefault(("poses", beam), ([], [], []))
                 rec[0].append(tr)
                 rec[1].append(pts if nodes else pts[-1:])
+                rec[2].append(len(pts))            # the points per message, kept also when only the tip is
             elif kind in ("clevis", "hub", "pitch_link", "aero"):
                 w = msg.wrench
                 rec = acc.setdefault((kind, beam), ([], []))
@@ -712,7 +727,7 @@ class RunLog:
                 data.tip[beam] = Series(t, tip, ("x", "y", "z"), "m")
                 k, name = split_blade(beam)
                 ref = undeformed.get(name)
-                if ref is None or len(ref) != arr.shape[1]:
+                if ref is None or np.any(np.asarray(rec[2]) != len(ref)):
                     ref_tip = tip[0]
                 else:                          # blade k's undeformed tip: the model's, turned by psi_k
                     ref_tip = ref[-1] if k is None else azimuth_matrix(data.blades[k]) @ ref[-1]
