@@ -27,6 +27,10 @@ def _is_node_process() -> bool:
     return any(a == "-m" and b == _NODE_MODULE for a, b in zip(argv, argv[1:]))
 
 
+#: the signals that stop the node cleanly (SIGHUP: the terminal or session that started it closed)
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
 def _stop(signum, frame) -> None:
     os.write(2, b"rotor_node: stopped while starting\n")
     os._exit(0)
@@ -35,5 +39,5 @@ def _stop(signum, frame) -> None:
 def quiet_start() -> None:
     """Install the start-up handler if this process is the node."""
     if _is_node_process():
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in STOP_SIGNALS:
             signal.signal(sig, _stop)

@@ -300,6 +300,37 @@ def test_a_read_only_directory_then_a_deleted_file(tmp_path, mounts):
     assert int(last["record_faults"]) == 2 and last["recording"] == "True"
 
 
+def test_record_max_bytes_keeps_every_split_within_the_limit(tmp_path):
+    """``record_max_bytes`` 1 MiB (its smallest value) on an 8 s run of the
+    small rotor (~2.5 MB recorded): every split is a finished file of at
+    most 1 MiB, and together they hold every pose (t = 0, 0.01, ..., 8).
+    A limit below 1 MiB is a parameter error (exit 2, one line): with 64 KiB
+    the fixed part of a file (model text, schemas, summary) was larger than
+    the limit and every split overran it (111 - 115 kB)."""
+    domain = next(_DOMAINS)
+    rec = tmp_path / "run.mcap"
+    limit = 1 << 20
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=8.0", "time_step:=0.001",
+                      "rotor_speed_command:=20.0", f"record_path:={rec}", f"record_max_bytes:={limit}")
+    out, err = proc.communicate(timeout=180)       # it ends by its duration
+    code = proc.returncode
+    assert code == 0, err
+    files = sorted(tmp_path.glob("run*.mcap"))
+    assert len(files) >= 3, files
+    total = 0
+    for f in files:
+        assert _finished(f) and f.stat().st_size <= limit, (f, f.stat().st_size)
+        total += _read_all(f)["/beams/blade/poses"]
+    assert total == 801
+    proc = start_node(domain, f"config_file:={SMALL}", "duration:=0.1", f"record_path:={tmp_path / 'small.mcap'}",
+                      "record_max_bytes:=65536")
+    out, err = proc.communicate(timeout=120)       # a parameter error ends it
+    code = proc.returncode
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and "record_max_bytes must be 0 (no limit) or at least 1048576" in lines[0], err
+    assert not (tmp_path / "small.mcap").exists()
+
+
 def test_size_and_duration_limits_split_the_node_recording(tmp_path):
     """``record_max_duration`` 1 s on a 3.5 s run: rosbag2-like splits, each a
     finished file read completely by rosbags, that RunLog and ``log info``

@@ -896,6 +896,78 @@ def test_bad_config_file_and_parameters_exit_2(tmp_path):
         assert all(text in lines[0] for text in cases[k][1]), (k, lines[0])
 
 
+def test_conflicting_parameters_and_bad_ros_arguments_exit_2(tmp_path):
+    """Start-up refusals, each exit 2 with one line of the node's own and no
+    traceback (rcl may add its own log lines for ROS arguments):
+    parameters that cannot work together (the node would wait for ever:
+    use_sim_time with publish_clock, a publish period shorter than the time
+    step; a start speed above max_rotor_speed); ROS arguments rcl cannot
+    parse (a missing params file, a bad remap); a record_path that must not
+    be written: a device file (the recorder used to remove it when it could
+    not start), an existing file that is no recording (e.g. the model file),
+    a trailing slash.  Every file named there is left as it was."""
+    import stat
+
+    domain = next(_DOMAINS)
+    model = tmp_path / "model.yaml"
+    model.write_text(SMALL.read_text())
+    notes = tmp_path / "notes.txt"
+    notes.write_text("keep me\n")
+    dev = tmp_path / "dev_null"
+    os.mknod(dev, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+    base = (f"config_file:={model}", "duration:=0.05", "pacing:=0.0")
+    cases = {
+        "sim time and clock": ((*base, "use_sim_time:=true", "publish_clock:=true"), "exclude each other"),
+        "publish period": ((*base, "publish_rate:=1000.0", "time_step:=0.01"), "at most 100 Hz"),
+        "start speed": ((*base, "initial_rotor_speed:=100.0", "max_rotor_speed:=50.0"), "exceeds max_rotor_speed"),
+        "device": ((*base, f"record_path:={dev}"), "not a regular file"),
+        "model file": ((*base, f"record_path:={model}"), "is the model file"),
+        "other file": ((*base, f"record_path:={notes}"), "not an MCAP recording"),
+        "folder": ((*base, f"record_path:={tmp_path / 'newdir'}/"), "must name a file"),
+    }
+    procs = {k: start_node(domain, *params) for k, (params, _) in cases.items()}
+    cmd = [sys.executable, "-m", "bearingless_ros.ros.node", "--ros-args"]
+    for k, extra in {"params file": ["--params-file", str(tmp_path / "nope.yaml")],
+                     "remap": ["-r", "__ns:=bad//ns"]}.items():
+        procs[k] = subprocess.Popen(cmd + extra, env=_env(domain), cwd=ROOT, stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, text=True)
+        _STARTED.append(procs[k])
+        cases[k] = ((), "rotor_node: bad ROS arguments")
+    for k, proc in procs.items():
+        try:
+            out, err = proc.communicate(timeout=180.0)
+        except subprocess.TimeoutExpired:
+            code, out, err = _finish(proc)
+            raise AssertionError(f"{k}: the node did not refuse to start\n{err[-2000:]}") from None
+        own = [ln for ln in err.splitlines() if ln.startswith("rotor_node:")]
+        assert proc.returncode == 2 and "Traceback" not in err, (k, proc.returncode, err[-2000:])
+        assert len(own) == 1 and cases[k][1] in own[0], (k, err[-2000:])
+    assert stat.S_ISCHR(dev.stat().st_mode) and notes.read_text() == "keep me\n"
+    assert model.read_text() == SMALL.read_text() and not (tmp_path / "newdir").exists()
+
+
+def test_unknown_parameters_and_as_fast_as_possible_runs(tmp_path):
+    """A mistyped parameter is named with the closest one (ROS itself ignores
+    it silently).  ``pacing`` 0 with a ``duration`` runs as fast as it can:
+    no lag to report (the time left to the duration is not a lag), so no
+    late cycles and no "cannot keep up" warning.  A recording at a path
+    that holds an earlier recording replaces it, with a warning."""
+    from bearingless_ros.logs import RunLog
+
+    domain = next(_DOMAINS)
+    rec = tmp_path / "run.mcap"
+    for k in range(2):
+        proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=1.0", "time_step:=0.001",
+                          "duraton:=5.0", f"record_path:={rec}")
+        out, err = proc.communicate(timeout=180.0)
+        assert proc.returncode == 0, err
+        assert "unknown parameter 'duraton' ignored (did you mean 'duration'?)" in err, err
+        assert "late publish cycle" not in out and "cannot keep up" not in err + out, out
+        assert ("replacing the earlier recording" in err) == (k == 1), err
+        with RunLog(rec) as log:
+            assert log.finished and len(log.load().tip["blade"].time) == 101
+
+
 def test_halved_step_is_a_warning_and_the_run_goes_on(tmp_path):
     """A sudden 50 kN tip load with a 10 ms step: that step's Newton
     iteration fails and the integrator halves it, and the halves converge.
@@ -983,6 +1055,8 @@ def test_solver_trouble_never_kills_the_node(tmp_path):
     assert code == 0, stderr
     assert "Traceback" not in stderr
     assert "load blade/tip/hub_aligned F [0.0, 0.0, 20.0] N" in out, out       # the load before it, in effect
+    events = [ln for ln in stderr.splitlines() if "solver failure" in ln]       # the log's line for the event
+    assert events and "blade/tip/hub_aligned rejected" in events[0], stderr
 
 
 def test_a_node_that_cannot_keep_up_says_so_and_where_the_time_went(tmp_path):

@@ -351,6 +351,8 @@ class McapRecorder:
         self.last_ns: int | None = None               # log time of the last message written
         self._reserve_path = self.path.with_name(f".{self.path.name}.reserve") if reserve else None
         self._reserve_size = 0
+        if self.path.exists() and not self.path.is_file():     # a device, FIFO, socket or folder: never ours to
+            raise ValueError(f"{self.path}: not a regular file; a recording must be one")   # truncate or remove
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = RecordFile(self.path)
         try:

@@ -38,6 +38,7 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
+from .. import _startup
 from ..analyses.dynamics import TimeOptions
 from ..configuration.model_config import ConfigError, load_config
 from ..recording import Qos, SplitRecorder
@@ -166,7 +167,8 @@ PARAMETERS = {
     "record_split": (False, _bool("after a recorder fault (disk full, file deleted, directory not writable) go "
                                   "on recording into a new split file <name>_<k>.mcap once writing works again")),
     "record_max_bytes": (0, _int("split the recording into files of at most this many bytes "
-                                 "(<name>_<k>.mcap); 0 = no limit, else at least 65536", 0, 2**62)),
+                                 "(<name>_<k>.mcap); 0 = no limit, else at least 1048576 (1 MiB: a file holds the "
+                                 "model text, the schemas of every topic and at least one chunk)", 0, 2**62)),
     "record_max_duration": (0.0, _float("split the recording into files of at most this much recorded "
                                         "(simulated) time (s); 0 = no limit", 0.0, 1e7)),
     "qos_depth": (10, _int("history depth of every publisher", 1, 10000)),
@@ -228,14 +230,26 @@ class RotorNode(Node):
         for name, (default, desc) in PARAMETERS.items():
             self.declare_parameter(name, default, desc)
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        self._warn_unknown_parameters()
         if p["convergence"] not in ("checked", "predicted"):
             raise ValueError(f"parameter convergence must be 'checked' or 'predicted', got {p['convergence']!r}")
+        if p["publish_clock"] and bool(self.get_parameter("use_sim_time").value):
+            raise ValueError("parameters use_sim_time and publish_clock exclude each other: the node would wait "
+                             "for the /clock it is to publish itself")
+        if 1.0 / p["publish_rate"] < p["time_step"] * (1.0 - 1e-9):
+            raise ValueError(f"parameter publish_rate {p['publish_rate']:g} Hz publishes more often than the node "
+                             f"steps (time_step {p['time_step']:g} s): at most {1.0 / p['time_step']:g} Hz with "
+                             "this time_step")
         self.config_path = p["config_file"] or default_config()
         cfg = load_config(self.config_path)
         rotor = cfg.data["rotor"]
         nominal = rotor["nominal_speed"]
         accel = p["rotor_acceleration"] or (0.5 * math.pi * nominal / rotor["spin_up_time"] if nominal > 0 else 20.0)
         max_speed = p["max_rotor_speed"] or (1.5 * nominal if nominal > 0 else 100.0)
+        for name in ("initial_rotor_speed", "rotor_speed_command"):
+            if p[name] > max_speed:
+                raise ValueError(f"parameter {name} {p[name]:g} rad/s exceeds max_rotor_speed {max_speed:g} rad/s"
+                                 + ("" if p["max_rotor_speed"] else " (1.5 x the model's nominal speed)"))
         self.runtime = RotorRuntime.from_config(
             cfg, p["time_step"], rotor_acceleration=accel, max_rotor_speed=max_speed,
             max_force=p["max_load_force"], max_moment=p["max_load_moment"], initial_speed=p["initial_rotor_speed"],
@@ -354,6 +368,7 @@ class RotorNode(Node):
         self._max_lag = 0.0
         self._max_lag_at = 0.0
         self._late_cycles = 0
+        self._stall_logged = False        # a stall was logged (``_log_solver_events``)
         # forensics of the latest-published cycle: where the wall time went around it
         self._worst_late: dict | None = None
         self._tick_end: float | None = None                  # wall time the previous timer tick ended
@@ -401,6 +416,18 @@ class RotorNode(Node):
         received)."""
         self._timer = self.create_timer(min(0.002, 1.0 / self.p["publish_rate"]), self._on_timer,
                                         clock=RclClock(clock_type=ClockType.STEADY_TIME))
+
+    def _warn_unknown_parameters(self) -> None:
+        """Warn of parameters given (``-p``, a params file) that the node does
+        not have: ROS ignores them, and a mistyped ``duration`` would make a
+        run that never ends.  The closest parameter names are suggested."""
+        import difflib
+        known = set(PARAMETERS) | {"use_sim_time", "start_type_description_service"}
+        for name in sorted(set(getattr(self, "_parameter_overrides", {})) - known):
+            close = difflib.get_close_matches(name, sorted(known), n=1)
+            self.get_logger().warning(f"unknown parameter {name!r} ignored"
+                                      + (f" (did you mean {close[0]!r}?)" if close else "")
+                                      + "; the parameters are listed in docs/ros.md")
 
     # ------------------------------------------------------------------ topics
     def _resolved(self, name: str) -> str:
@@ -487,11 +514,25 @@ class RotorNode(Node):
         if _ACTIVE_STOP is not None:
             _ACTIVE_STOP.files_open = True     # a signal from here on finishes the file (``_Stop``)
         path = Path(p["record_path"])
-        if path.is_dir() or not path.name:
+        if path.is_dir() or not path.name or p["record_path"].endswith(("/", os.sep)):
             raise ValueError(f"parameter record_path must name a file, got {p['record_path']!r} (a directory)")
-        if 0 < p["record_max_bytes"] < 65536:
-            raise ValueError(f"parameter record_max_bytes must be 0 (no limit) or at least 65536, "
-                             f"got {p['record_max_bytes']}")
+        if path.exists():
+            if not path.is_file():
+                raise ValueError(f"parameter record_path {p['record_path']!r} is not a regular file (a device, "
+                                 "FIFO or socket); a recording must be a file")
+            if os.path.samefile(path, self.config_path):
+                raise ValueError(f"parameter record_path {p['record_path']!r} is the model file (config_file); "
+                                 "the recording would overwrite it")
+            with open(path, "rb") as fh:
+                head = fh.read(8)
+            if head and head != b"\x89MCAP0\r\n":
+                raise ValueError(f"parameter record_path {p['record_path']!r} is an existing file that is not an "
+                                 "MCAP recording; the node replaces only an earlier recording (remove it or "
+                                 "choose another record_path)")
+            self.get_logger().warning(f"record_path {p['record_path']!r}: replacing the earlier recording there")
+        if 0 < p["record_max_bytes"] < MIN_RECORD_BYTES:
+            raise ValueError(f"parameter record_max_bytes must be 0 (no limit) or at least {MIN_RECORD_BYTES} "
+                             f"(1 MiB), got {p['record_max_bytes']}")
         log = self.get_logger()
 
         def notify(level: str, text: str) -> None:
@@ -672,7 +713,10 @@ class RotorNode(Node):
         if now - w[0] >= 1.0:
             more = f" ({w[1]} more rejected for this reason since the last warning)" if w[1] else ""
             w[0], w[1] = now, 0
-            self.get_logger().warning(f"rejected {kind} ({reason}): {exc}{more}")
+            text = str(exc)
+            if len(text) > 400:                  # e.g. a 100 kB frame id: the log line stays a line
+                text = f"{text[:400]}... ({len(text)} characters)"
+            self.get_logger().warning(f"rejected {kind} ({reason}): {text}{more}")
         else:
             w[1] += 1
 
@@ -774,8 +818,9 @@ class RotorNode(Node):
         if target is None:
             return
         duration = self.p["duration"]
+        paced = math.isfinite(target)         # a pacing target (wall clock or /clock): a lag to report
         if duration > 0:
-            target = min(target, duration)
+            target = min(target, duration)    # (as fast as possible with a duration: no lag, only time left)
         tick0 = time.monotonic()
         parts = {"inputs": 0.0, "stepping": 0.0, "publishing": 0.0}
         gap = tick0 - self._tick_end if self._tick_end is not None else 0.0
@@ -800,7 +845,7 @@ class RotorNode(Node):
                 stalled = self._collect(parts) == 0
             target = self._refresh_target(target, duration)
             if collected:
-                if math.isfinite(target):
+                if paced:
                     self._lag = max(0.0, self._note_lag(target))
                 self._diagnostics_if_due()               # the runtime is between batches now
             due = self._t + half >= self._next_pub
@@ -825,7 +870,7 @@ class RotorNode(Node):
                 parts["publishing"] += time.monotonic() - w0
                 if not overlap and not stalled:
                     self._launch(target, duration, ahead, parts)     # the state went out at its time first
-                if math.isfinite(target):
+                if paced:
                     now = self._target_time()
                     behind = self._note_lag(min(now, duration) if duration > 0 else now)
                     if behind > period:
@@ -848,7 +893,7 @@ class RotorNode(Node):
             if stalled or not self._launch(target, duration, ahead, parts, drain=False):
                 break                                    # up to the clock (or at the end), or stalled
         if self._job is None:                           # (with overlap_stepping a batch may be in flight)
-            if math.isfinite(target):
+            if paced:
                 self._lag = max(0.0, self._note_lag(target))
             self._diagnostics_if_due()
         self._send_diagnostics()
@@ -1160,6 +1205,22 @@ class RotorNode(Node):
         return "WARN", (f"recording resumed into {rec.path} after {rec.faults} fault(s); {rec.lost} message(s) "
                         f"were not recorded (last fault: {rec.error})")
 
+    def _log_solver_events(self, st) -> None:
+        """One log line per solver event since the last report (docs/ros.md,
+        "Solver failures"): the failures and what was done about them, a
+        stall when it starts, and the first step after it."""
+        log = self.get_logger()
+        new = st.failures - self._failures_reported
+        if new > 0:
+            more = f" ({new} since the last report; the last one)" if new > 1 else ""
+            log.error(f"at t = {self._t:.6g} s: solver failure{more}: {st.last_recovery or st.last_error}")
+        stalled = st.level == "ERROR"
+        if stalled and not self._stall_logged:
+            log.error(f"at t = {self._t:.6g} s: {st.message}")
+        elif self._stall_logged and not stalled:
+            log.info(f"at t = {self._t:.6g} s: stepping again")
+        self._stall_logged = stalled
+
     def _publish_diagnostics(self, view: dict | None = None) -> None:
         """/diagnostics: the runtime's ``view`` (``_runtime_view``; default:
         taken now, between batches) and the node's own figures."""
@@ -1170,6 +1231,7 @@ class RotorNode(Node):
         rej = sum(rejected.values())
         # every condition that holds, the worst first: (level, text)
         conditions = [(st.level, st.message)] if st.level != "OK" else []
+        self._log_solver_events(st)
         if st.failures > self._failures_reported and st.level != "ERROR":
             # a failure since the last report that the runtime has recovered
             # from (input rejected, ramp stopped): report it once as ERROR
@@ -1335,7 +1397,7 @@ class RotorNode(Node):
 
 
 class _Stop:
-    """SIGINT / SIGTERM while the node runs: a request that the spin loop
+    """SIGINT / SIGTERM / SIGHUP while the node runs: a request that the spin loop
     sees at its next turn (at most 50 ms later), so that the signal never
     lands as an exception in the middle of rclpy's executor (a half-built
     ``Task`` then printed a traceback from its ``__del__`` at exit); a
@@ -1376,21 +1438,35 @@ class _Stop:
         raise KeyboardInterrupt
 
 
+#: the smallest ``record_max_bytes`` (1 MiB): every split holds the model text and node parameters
+#: (~40 kB for bo105_bmr.yaml), the schemas and channels of every topic (97 for four blades), its
+#: summary and at least one chunk (a quarter of the limit); with 64 KiB the fixed part alone was
+#: larger than the limit (files of 111 - 115 kB, a new one every few publish cycles)
+MIN_RECORD_BYTES = 1 << 20
+
+#: the signals that stop the node cleanly (SIGHUP: the terminal or session that started it closed)
+STOP_SIGNALS = _startup.STOP_SIGNALS
+
 #: the ``_Stop`` of the running ``main`` (``_start_recorder`` tells it that a file is open)
 _ACTIVE_STOP: _Stop | None = None
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point of ``rotor_node`` (SIGINT and SIGTERM end it cleanly; the
+    """Entry point of ``rotor_node`` (SIGINT, SIGTERM and SIGHUP end it cleanly; the
     process's entry point: once it returns, the process ignores them)."""
     import signal
 
     from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as exc:       # rclpy's RCLError: --ros-args it cannot parse (a params file, a remap, ...)
+        text = " ".join(str(exc).split())
+        print(f"rotor_node: bad ROS arguments: {text[:2000]}", file=sys.stderr)
+        return 2
     global _ACTIVE_STOP
     stop = _ACTIVE_STOP = _Stop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
+    for sig in STOP_SIGNALS:
         signal.signal(sig, stop)
     node = None
     status = 0
@@ -1432,7 +1508,7 @@ def main(args: list[str] | None = None) -> int:
         rclpy.try_shutdown()
         # done: a signal while the interpreter exits (its finalisation drops Python's
         # handlers) must not turn this clean exit into death by the default action
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in STOP_SIGNALS:
             signal.signal(sig, signal.SIG_IGN)
     return status
 
