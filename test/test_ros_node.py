@@ -690,9 +690,9 @@ def test_incompatible_endpoints_are_named_once(tmp_path):
     assert "New subscription discovered" not in err and "New publisher discovered" not in err, err[-2000:]
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_signal_mid_run_leaves_a_finished_recording(tmp_path, sig):
-    """SIGINT or SIGTERM while running: the node exits cleanly and the MCAP
+    """SIGINT, SIGTERM or SIGHUP while running: the node exits cleanly and the MCAP
     file is finished (summary and footer) and readable end to end, by
     rosbags and by RunLog (the same poses)."""
     from mcap.reader import make_reader
