@@ -285,7 +285,94 @@ def test_extends_chains_are_bounded(tmp_path):
     # the file whose `extends` would be the 33rd is named
     assert "more than 32 files in the extends chain" in _err(tmp_path / "c39.yaml", tmp_path / "c8.yaml")
     _write(tmp_path, "extends: /dev/zero\n", "z.yaml")
-    assert "not a regular file" in _err(tmp_path / "z.yaml", "/dev/zero")
+    assert _err(tmp_path / "z.yaml") == f"{tmp_path / 'z.yaml'}: extends: cannot read /dev/zero (not a regular file)"
+
+
+def _bad(**changes):
+    """GOOD with some of its beam's section values replaced."""
+    import copy
+    d = copy.deepcopy(GOOD)
+    d["beams"][0]["section"].update(changes)
+    return d
+
+
+def test_extends_errors_name_the_file_that_wrote_the_value(tmp_path):
+    """With `extends`, a validation error names the file of the chain in
+    which the offending value (or unknown field) is written, and, for a
+    parent, the file that extends it (and the top file of a longer chain)."""
+    base, child = tmp_path / "base.yaml", tmp_path / "child.yaml"
+    _write(tmp_path, "extends: base.yaml\nname: child\n", "child.yaml")
+    _write(tmp_path, _bad(EI_flap=-5), "base.yaml")
+    assert _err(child, base) == (f"{base} (extended by {child}): beams[0].section.EI_flap: "
+                                 "must be >= 1e-12, <= 1e+18 N m^2, got -5")
+    _write(tmp_path, _bad(EX=1.0), "base.yaml")
+    assert _err(child, base).startswith(f"{base} (extended by {child}): beams[0].section.EX: unknown field")
+    # merged mappings: the file that wrote the offending leaf is named
+    _write(tmp_path, {**GOOD, "solver": {"tolerance": 0.5}}, "base.yaml")
+    _write(tmp_path, "extends: base.yaml\nsolver: {max_iterations: 20}\n", "child.yaml")
+    assert _err(child, base).startswith(f"{base} (extended by {child}): solver.tolerance: must be")
+    _write(tmp_path, {**GOOD, "solver": {"tolerance": 1e-8}}, "base.yaml")
+    _write(tmp_path, "extends: base.yaml\nsolver: {max_iterations: 0}\n", "child.yaml")
+    assert _err(child).startswith(f"{child}: solver.max_iterations: must be >= 1")
+    # a three-file chain: the nearest child and the top file are named
+    top = tmp_path / "top.yaml"
+    _write(tmp_path, "extends: child.yaml\nname: top\n", "top.yaml")
+    _write(tmp_path, "extends: base.yaml\nrotor: {blades: 2}\n", "child.yaml")
+    _write(tmp_path, _bad(GJ=-1), "base.yaml")
+    assert _err(top, base).startswith(f"{base} (extended by {child}, in the extends chain of {top}): "
+                                      "beams[0].section.GJ: must be")
+    _write(tmp_path, "extends: base.yaml\nrotor: {blades: 17}\n", "child.yaml")
+    _write(tmp_path, GOOD, "base.yaml")
+    assert _err(top, child).startswith(f"{child} (extended by {top}): rotor.blades: must be")
+    # a required field that no file gives: the top file
+    _write(tmp_path, {"name": "no beams"}, "base.yaml")
+    _write(tmp_path, "extends: base.yaml\n", "child.yaml")
+    assert _err(top) == f"{top}: beams: required field is missing"
+    # errors found while building the system are placed the same way
+    d = _bad()
+    d["beams"][0]["point_loads"][0]["at"] = 99
+    _write(tmp_path, d, "base.yaml")
+    assert _err(top, base).startswith(f"{base} (extended by {child}, in the extends chain of {top}): "
+                                      "beams[0].point_loads[0].at: beam 'beam' has points 0..8, got 99")
+    _write(tmp_path, GOOD, "base.yaml")
+    _write(tmp_path, "extends: child.yaml\ndampers: [{name: d, point_a: {beam: rotor, at: end}, "
+                     "hub_point: [1, 1, 0], damping: 1.0}]\n", "top.yaml")
+    assert _err(top).startswith(f"{top}: dampers[0].point_a.beam: unknown beam 'rotor'")
+    # a parent that is not valid YAML
+    _write(tmp_path, "name: a\nbeams: [\n", "base.yaml")
+    assert _err(child, base).startswith(f"{base} (extended by {child}): invalid YAML")
+
+
+def test_extends_errors_name_the_file_as_reached(tmp_path):
+    """A parent is shown by the path it is reached by (relative paths stay
+    relative), as the command line shows the file it was given."""
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    _write(sub, _bad(EI_flap=-5), "neg.yaml")
+    _write(tmp_path, "extends: sub/neg.yaml\n", "m.yaml")
+    proc = _cli("static", "m.yaml", cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stderr.strip() == (
+        "bearingless-rotor: config error: sub/neg.yaml (extended by m.yaml): beams[0].section.EI_flap: "
+        "must be >= 1e-12, <= 1e+18 N m^2, got -5"), proc.stderr
+
+
+def test_extends_that_cannot_be_read_names_the_extends_field(tmp_path):
+    """A parent that is missing or not a file is an error of the `extends`
+    field that names it, in the file that has that field."""
+    m, mid = tmp_path / "m.yaml", tmp_path / "mid.yaml"
+    _write(tmp_path, "extends: nope.yaml\nname: x\n", "m.yaml")
+    assert _err(m) == f"{m}: extends: cannot read nope.yaml (no such file)"
+    (tmp_path / "sub").mkdir()
+    _write(tmp_path, f"extends: {tmp_path / 'sub'}\n", "m.yaml")
+    assert _err(m) == f"{m}: extends: cannot read {tmp_path / 'sub'} (not a regular file)"
+    _write(tmp_path, "extends: sub\n", "m.yaml")
+    assert _err(m) == f"{m}: extends: cannot read sub (not a regular file)"
+    _write(tmp_path, "extends: mid.yaml\n", "m.yaml")
+    _write(tmp_path, "extends: gone/nope.yaml\n", "mid.yaml")
+    assert _err(m, mid) == f"{mid} (extended by {m}): extends: cannot read gone/nope.yaml (no such file)"
+    # the file given on the command line itself: as before
+    with pytest.raises(ConfigError, match=r"nope\.yaml: cannot read file \(No such file"):
+        load_config(tmp_path / "nope.yaml")
 
 
 def test_model_element_total_is_bounded(tmp_path):

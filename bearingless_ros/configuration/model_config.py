@@ -10,8 +10,9 @@ from __future__ import annotations
 import math
 import re
 import stat
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -729,6 +730,7 @@ class ModelConfig:
 
     path: str
     data: dict
+    sources: Any = field(default=None, repr=False, compare=False)   # see ``read_yaml_sourced``
 
     @property
     def name(self) -> str:
@@ -740,11 +742,52 @@ class ModelConfig:
         return int(self.data["rotor"]["blades"])
 
 
-def _merge(base: dict, over: dict) -> dict:
+def _merge(base: dict, base_src, over: dict, over_src: str) -> tuple[dict, tuple]:
+    """``base`` overridden by ``over`` (mappings merge key by key, lists and
+    values replace), and where each part of the result came from.
+
+    Sources: a file's label (str) for a value written whole in that file, or
+    ``(label, {key: source})`` for a mapping merged from several files
+    (``label``: the file that did the merging).  Only the merged mappings get
+    a dict of their keys, so this costs no more than the merge itself."""
     out = dict(base)
+    keys = dict(base_src[1]) if isinstance(base_src, tuple) else dict.fromkeys(base, base_src)
     for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k], keys[k] = _merge(out[k], keys[k], v, over_src)
+        else:
+            out[k], keys[k] = v, over_src
+    return out, (over_src, keys)
+
+
+def _source_of(sources, path: str):
+    """The label of the file that wrote the value at the dotted field ``path``
+    (as in ``ConfigError.path``); for a value no file gives (a missing field),
+    the file that wrote, or merged, the nearest mapping above it."""
+    while isinstance(sources, tuple):
+        label, keys = sources
+        best = None
+        for k in keys:
+            name = str(k)
+            if path == name or path.startswith((name + ".", name + "[")):
+                if best is None or len(name) > len(str(best)):
+                    best = k
+        if best is None:
+            return label
+        path = path[len(str(best)):]
+        path = path[1:] if path.startswith(".") else path
+        sources = keys[best]
+    return sources
+
+
+def locate_error(exc: ConfigError, file: str, sources) -> ConfigError:
+    """``exc`` (raised with ``file``, the top file of an `extends` chain read
+    by ``read_yaml_sourced``) naming instead the file that wrote the
+    offending value."""
+    if sources is None or isinstance(sources, str) or exc.file != file:
+        return exc
+    label = _source_of(sources, exc.path)
+    return exc if label == file else ConfigError(label, exc.path, exc.message)
 
 
 def _one_line(text) -> str:
@@ -760,20 +803,33 @@ def _short_path(p: str) -> str:
     return p if len(p) <= 300 else f"{p[:120]}...({len(p)} characters)...{p[-120:]}"
 
 
-def _read_text(path: Path) -> str:
-    """The UTF-8 text of a regular file of at most ``MAX_FILE_BYTES``."""
-    p = _short_path(str(path))
+class _Unreadable(Exception):
+    """A file that cannot be read at all: ``reason`` (short, for the
+    `extends` that names it) and ``message`` (for the file given itself)."""
+
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason, self.message = reason, message
+
+
+def _read_text(path: Path, label: str | None = None) -> str:
+    """The UTF-8 text of a regular file of at most ``MAX_FILE_BYTES``
+    (errors name ``label``, by default the path).  Raises ``_Unreadable``
+    if it is missing, not a regular file or cannot be opened."""
+    p = _short_path(str(path)) if label is None else label
     try:
         st = path.stat()
         if not stat.S_ISREG(st.st_mode):
-            raise ConfigError(p, "", "not a regular file")
+            raise _Unreadable("not a regular file", "not a regular file")
         if st.st_size > MAX_FILE_BYTES:
             raise ConfigError(p, "", f"file is {st.st_size} bytes; model and scenario files may have at most "
                                      f"{MAX_FILE_BYTES} bytes (1 MiB)")
         with open(path, "rb") as fh:
             data = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise ConfigError(p, "", f"cannot read file ({exc.strerror or exc})") from None
+        why = exc.strerror or str(exc)
+        reason = "no such file" if isinstance(exc, FileNotFoundError) else why[:1].lower() + why[1:]
+        raise _Unreadable(reason, f"cannot read file ({why})") from None
     if len(data) > MAX_FILE_BYTES:                      # grew while we looked
         raise ConfigError(p, "", f"file has more than {MAX_FILE_BYTES} bytes (1 MiB)")
     try:
@@ -809,11 +865,17 @@ def _check_tree(root, file: str) -> None:
             stack.extend((c, depth + 1, False) for c in (node.values() if isinstance(node, dict) else node))
 
 
-def parse_yaml_file(path: Path):
+def parse_yaml_file(path: Path, label: str | None = None, text: str | None = None):
     """Parse one YAML file (no `extends`): size, encoding and structure are
-    checked, every problem is a one-line ``ConfigError`` naming the file."""
-    p = str(path)
-    text = _read_text(path)
+    checked, every problem is a one-line ``ConfigError`` naming the file
+    (as ``label``, by default its path).  ``text``: the file's text if
+    already read."""
+    p = str(path) if label is None else label
+    if text is None:
+        try:
+            text = _read_text(path, label)
+        except _Unreadable as exc:
+            raise ConfigError(_short_path(str(path)) if label is None else label, "", exc.message) from None
     try:
         raw = yaml_load(text)
     except yaml.YAMLError as exc:
@@ -829,36 +891,81 @@ def parse_yaml_file(path: Path):
     return raw
 
 
-def read_yaml(path: Path, chain: tuple[str, ...] = ()) -> dict:
-    """Parse a model file with its `extends` chain merged (not yet validated)."""
-    p = str(path)
-    raw = parse_yaml_file(path)
+def _extends_label(path: Path, via: tuple[str, ...]) -> str:
+    """How errors name a file reached through `extends`: ``via`` are the
+    files that extend it, from the top file to its direct child."""
+    shown = _short_path(str(path))
+    if not via:
+        return shown
+    if len(via) == 1:
+        return f"{shown} (extended by {via[0]})"
+    return f"{shown} (extended by {via[-1]}, in the extends chain of {via[0]})"
+
+
+def _read_chain(path: Path, real: Path, via: tuple[str, ...], chain: tuple[str, ...], text: str | None):
+    """``read_yaml_sourced`` for ``path`` (as reached, for messages; ``real``:
+    the path its `extends` is relative to), extended by the files ``via``
+    (labels, top first) whose resolved paths are ``chain``."""
+    p = str(path) if not via else _extends_label(path, via)
+    raw = parse_yaml_file(path, p if via else None, text)
     if raw is None:
         raise ConfigError(p, "", "file is empty")
     if not isinstance(raw, dict):
         raise ConfigError(p, "", "must be a mapping of fields")
     base = raw.get("extends")
     if base is None:
-        return raw
+        return raw, p
     if not isinstance(base, str):
         raise ConfigError(p, "extends", f"must be a file name, got {base!r}")
-    base_path = (path.parent / base).resolve()
-    if str(base_path) in chain + (str(path.resolve()),):
+    base_path = (real.parent / base).resolve()
+    base_shown = path.parent / base          # as reached, for messages (relative stays relative)
+    try:
+        if base_shown != base_path and base_shown.resolve() != base_path:    # e.g. `path` is a symlink elsewhere
+            base_shown = base_path
+    except (OSError, RuntimeError, ValueError):
+        base_shown = base_path
+    here = str(real.resolve())
+    if str(base_path) in chain + (here,):
         raise ConfigError(p, "extends", f"circular extends ({base})")
     if len(chain) + 1 >= MAX_EXTENDS:
         raise ConfigError(p, "extends", f"more than {MAX_EXTENDS} files in the extends chain")
-    inherited = read_yaml(base_path, chain + (str(path.resolve()),))
+    via_base = via + (_short_path(str(path)),)
+    try:
+        base_text = _read_text(base_path, _extends_label(base_shown, via_base))
+    except _Unreadable as exc:
+        raise ConfigError(p, "extends", f"cannot read {_short_path(base)} ({exc.reason})") from None
+    inherited, sources = _read_chain(base_shown, base_path, via_base, chain + (here,), base_text)
     inherited.pop("extends", None)
-    merged = _merge(inherited, {k: v for k, v in raw.items() if k != "extends"})
+    if isinstance(sources, tuple):
+        sources[1].pop("extends", None)
+    merged, sources = _merge(inherited, sources, {k: v for k, v in raw.items() if k != "extends"}, p)
     merged["extends"] = base
-    return merged
+    sources[1]["extends"] = p
+    return merged, sources
+
+
+def read_yaml_sourced(path: Path) -> tuple[dict, Any]:
+    """``read_yaml`` and where each value came from: ``locate_error`` turns
+    an error about the merged mapping into one naming the file of the chain
+    that wrote the value (a parent as ``base.yaml (extended by model.yaml)``)."""
+    return _read_chain(path, path, (), (), None)
+
+
+def read_yaml(path: Path) -> dict:
+    """Parse a model file with its `extends` chain merged (not yet validated)."""
+    return read_yaml_sourced(path)[0]
 
 
 def load_config(path: str | Path) -> ModelConfig:
-    """Read and validate a model YAML file (``ConfigError`` on any problem)."""
+    """Read and validate a model YAML file (``ConfigError`` on any problem,
+    naming the file of the `extends` chain that wrote the offending value)."""
     p = str(path)
-    raw = read_yaml(Path(path))
-    return ModelConfig(p, MODEL_SCHEMA.validate(raw, p, ""))
+    raw, sources = read_yaml_sourced(Path(path))
+    try:
+        data = MODEL_SCHEMA.validate(raw, p, "")
+    except ConfigError as exc:
+        raise locate_error(exc, p, sources) from None
+    return ModelConfig(p, data, sources)
 
 
 # --------------------------------------------------------------------- building
@@ -1017,7 +1124,16 @@ def _aerodynamics(a: dict, by_name: dict, blades: int, file: str) -> Aerodynamic
 
 
 def build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticOptions]:
-    """The structural system, its operating inputs and static solver options."""
+    """The structural system, its operating inputs and static solver options
+    (a ``ConfigError`` names the file of the `extends` chain that wrote the
+    offending value)."""
+    try:
+        return _build_system(config)
+    except ConfigError as exc:
+        raise locate_error(exc, config.path, config.sources) from None
+
+
+def _build_system(config: ModelConfig) -> tuple[StructuralSystem, Inputs, StaticOptions]:
     d, file = config.data, config.path
     beams, joints, loads = [], [], []
     for i, spec in enumerate(d["beams"]):
