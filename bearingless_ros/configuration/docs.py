@@ -26,6 +26,15 @@ the file, the field and what is allowed, e.g.
 
     config error: model.yaml: beams[0].section.EI_flap: must be >= 1e-12, <= 1e+18 N m^2, got -5
 
+With `extends`, the error names the file of the chain in which the offending
+value (or unknown field) is written and, for a file that is extended, the file
+that extends it (and the top file of a longer chain); a field that no file
+gives is reported in the top file.  An `extends` that names a missing file or
+a directory is an error of that `extends` field:
+
+    config error: base.yaml (extended by model.yaml): beams[0].section.EI_flap: must be >= 1e-12, <= 1e+18 N m^2, got -5
+    config error: model.yaml: extends: cannot read nope.yaml (no such file)
+
 Numbers may be written `1e6`, `1.0e6` or `1.0e+6`; `rigid`/`inf` is allowed
 where the table says so.  The ranges are physical (SI) and far beyond any
 rotor; they also keep every product of them finite in the solver.  This page
