@@ -147,3 +147,83 @@ def test_paced_node_releases_each_state_at_its_time():
     assert abs(slope - 1.0) < 0.01, slope
     lat = a[:, 0] - a[:, 1]
     assert np.percentile(lat, 90) - np.percentile(lat, 10) < 0.010, np.percentile(lat, [10, 50, 90])
+
+
+def test_bytes_after_a_message_are_malformed_and_not_recorded(tmp_path):
+    """On every input topic: a valid message, the same with the padding a CDR
+    serialiser may add at the end (up to a multiple of 4 bytes), with one
+    byte more and with 64 zero bytes more (an exploratory tester's
+    WrenchStamped, which the node took and recorded, leaving a file rosbags
+    could not decode).  Reference: what was sent.  The longer two are
+    rejected as ``malformed`` (exactly, per input, on /diagnostics) and not
+    recorded; the others are recorded, and rosbags decodes the whole
+    recording (exact counts).  No longer rotor_speed: Fast DDS does not
+    publish more bytes than a Float64 can hold (12).  Fast DDS itself pads
+    what it delivers from another process to a multiple of 4 bytes (the
+    cloud here, 313 bytes, arrives as 316): the padding that must pass."""
+    import numpy as np
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import PointCloud2
+    from std_msgs.msg import Float64
+
+    from test_airloads import airload_cloud
+    from test_ros_node import _diag_values, _mcap_messages
+
+    def stamped(cls, frame):
+        m = cls()
+        m.header.frame_id = frame
+        return serialize_message(m)
+    w = WrenchStamped()
+    w.header.frame_id = "blade/tip"
+    w.wrench.force.z = 1.0
+    valid = {                                   # topic: (type, diagnostics name, bytes)
+        "/load": (WrenchStamped, "load", serialize_message(w)),
+        "/rotor_speed": (Float64, "rotor_speed", serialize_message(Float64(data=20.0))),
+        "/swashplate": (Vector3Stamped, "swashplate", stamped(Vector3Stamped, "")),
+        "/hub/twist": (TwistStamped, "hub_twist", stamped(TwistStamped, "rotor_shaft")),
+        "/hub/accel": (AccelStamped, "hub_accel", stamped(AccelStamped, "rotor_shaft")),
+        "/beams/blade/airloads": (PointCloud2, "airloads", serialize_message(airload_cloud(
+            np.array([0.0, 0.8]), np.zeros((2, 3)), np.zeros((2, 3)), "blade/section"))),
+    }
+    assert len(valid["/beams/blade/airloads"][2]) % 4 != 0     # a cloud that ends off a 4-byte boundary
+    sends, too_long = {}, {}
+    for topic, (_, _, data) in valid.items():
+        padded = (len(data) + 3) & ~3
+        sends[topic] = [data, data + b"\xff" * (padded - len(data))]     # the same twice if it ends 4-aligned
+        too_long[topic] = [data + bytes(padded - len(data) + 1), data + bytes(64)]
+    # Fast DDS refuses to publish more than a bounded type's largest size (Float64: 12 bytes), so no
+    # longer rotor_speed reaches the node this way (test_wire covers read_float64 on its own)
+    too_long["/rotor_speed"] = []
+    domain = next(_DOMAINS)
+    rec = tmp_path / "trailing.mcap"
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "time_step:=0.001",
+                      "initial_rotor_speed:=20.0", "rotor_speed_command:=20.0", f"record_path:={rec}",
+                      "diagnostics_rate:=20.0")
+    peer = Peer(domain)
+    total = sum(len(v) for v in sends.values()) + sum(len(v) for v in too_long.values())
+    try:
+        peer.sub("/diagnostics", DiagnosticArray)
+        for topic, (cls, _, _) in valid.items():
+            peer.pub(topic, cls)
+        peer.wait_for_node(proc, "/load")
+        peer.wait_until_node_hears(proc)                 # every message below is sent once and counted
+        for topic, msgs in sends.items():
+            for data in msgs + too_long[topic]:
+                peer.pubs[topic].publish(data)
+        assert peer.spin(60.0, lambda: (_diag_values(peer) or {}).get("received_inputs") == str(total)), \
+            _diag_values(peer)
+        vals = _diag_values(peer)
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+    # Fast DDS delivers another process's payload padded to a multiple of 4 bytes (77 bytes sent arrive as 80)
+    assert re.search(r"rejected load \(malformed\): WrenchStamped: \d+ bytes, but the message ends at byte 76 ", err), err
+    for topic, (_, kind, _) in valid.items():
+        assert vals[f"rejected_{kind}_malformed"] == str(len(too_long[topic])), (kind, vals)
+        assert vals[f"received_{kind}"] == str(len(sends[topic]) + len(too_long[topic])), (kind, vals)
+    msgs, _ = _mcap_messages(rec)                        # rosbags decodes every recorded message
+    for topic, sent in sends.items():
+        assert len(msgs.get(topic, [])) == len(sent), topic

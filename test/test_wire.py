@@ -242,3 +242,95 @@ def test_bad_input_is_named():
 def test_empty_sequences_as_lists():
     assert wire.pose_array(5, "f", [], []) == wire.pose_array(5, "f", np.zeros((0, 3)), np.zeros((0, 4)))
     assert wire.section_loads(5, "f", []) == wire.section_loads(5, "f", np.zeros((0, 10)))
+
+
+# ---------------------------------------------------------------------- readers: where a message ends
+READ_FRAMES = ["", "a", "ab", "abc", "abcd", "abcde", "abcdef", "abcdefg", "abcdefgh", "rotor_shaft", "é/∂x"]
+
+
+def _input_messages():
+    """``(reader, rosbags type name, what a valid read raises or None, CDR bytes)`` of
+    every input type: rclpy's ``serialize_message`` (little endian) with frame ids
+    of 0 to 8 bytes and more (the header string then ends at every offset
+    modulo 8), airload clouds whose data holds every length modulo 4, a cloud
+    that is not an airload table, and the same messages big-endian (rosbags'
+    serialiser: rclpy writes little endian only)."""
+    from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped, WrenchStamped
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64
+    from test_airloads import airload_cloud
+
+    out = []
+    for frame in READ_FRAMES:
+        for reader, cls in ((wire.read_wrench_stamped, WrenchStamped), (wire.read_twist_stamped, TwistStamped),
+                            (wire.read_accel_stamped, AccelStamped), (wire.read_vector3_stamped, Vector3Stamped)):
+            m = cls()
+            m.header.frame_id = frame
+            m.header.stamp.sec, m.header.stamp.nanosec = 17, 999_999_999
+            out.append((reader, f"geometry_msgs/msg/{cls.__name__}", None, serialize_message(m)))
+        n = 3
+        s, f, mo = np.linspace(0.0, 1.0, n), np.arange(3.0 * n).reshape(n, 3), -np.arange(3.0 * n).reshape(n, 3)
+        for kw in (dict(), dict(row_pad=1), dict(row_pad=2), dict(row_pad=3), dict(big=True, row_pad=5)):
+            out.append((wire.read_airloads, "sensor_msgs/msg/PointCloud2", None,
+                        serialize_message(airload_cloud(s, f, mo, frame, **kw))))
+        out.append((wire.read_airloads, "sensor_msgs/msg/PointCloud2", None,
+                    serialize_message(airload_cloud([], np.zeros((0, 3)), np.zeros((0, 3)), frame))))
+        out.append((wire.read_airloads, "sensor_msgs/msg/PointCloud2", wire.LayoutError,
+                    serialize_message(airload_cloud(s, f, mo, frame, names=["s", "fx", "fy", "fz", "mx", "my"],
+                                                    offsets=[0, 8, 16, 24, 32, 40]))))
+    for v in (0.0, -1.5, float("inf")):
+        out.append((wire.read_float64, "std_msgs/msg/Float64", None, serialize_message(Float64(data=v))))
+    ts = _rosbags_typestore()
+    out += [(reader, name, raises, bytes(ts.serialize_cdr(ts.deserialize_cdr(data, name), name, little_endian=False)))
+            for reader, name, raises, data in list(out)]
+    return out
+
+
+def _rosbags_typestore():
+    typesys = pytest.importorskip("rosbags.typesys")
+    return typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
+
+
+def _read(reader, data):
+    """What ``reader`` makes of ``data``: its result, or the WireError class."""
+    try:
+        return reader(data)
+    except wire.LayoutError:
+        return wire.LayoutError
+    except wire.WireError:
+        return wire.WireError
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b, equal_nan=True)
+    return a == b or (a != a and b != b)
+
+
+def test_readers_end_where_the_message_ends():
+    """Every input reader takes the bytes rclpy (and rosbags, big endian)
+    serialise, and the same bytes followed by the padding a CDR serialiser may
+    add at the end — up to the next multiple of 4 bytes, of any content (XCDR
+    pads the payload to 4; Fast-CDR leaves padding as the buffer held it) —
+    with the same result; one byte more, and anything longer (64 zero bytes:
+    an exploratory tester's WrenchStamped), is a WireError (not a
+    LayoutError: such bytes are not recorded).  Reference: rosbags'
+    deserialiser (the reader a recording is checked with): whatever the
+    readers take, it takes (it allows 3 bytes after the end, aligned or not)."""
+    ts = _rosbags_typestore()
+    for reader, name, raises, data in _input_messages():
+        where = f"{reader.__name__} of {len(data)} bytes {data[:24].hex()}..."
+        want = _read(reader, data)
+        assert want is raises if raises else not isinstance(want, type), f"{where}: {want}"
+        allowed = (len(data) + 3) & ~3                 # the end, padded to a multiple of 4
+        for extra in (*range(0, 9), 64):
+            for fill in (b"\x00", b"\xff"):
+                longer = data + fill * extra
+                got = _read(reader, longer)
+                if len(longer) <= allowed:
+                    assert _same(got, want), f"{where} + {extra} x {fill.hex()}: {got}"
+                    ts.deserialize_cdr(longer, name)   # rosbags takes it too
+                else:
+                    assert got is wire.WireError, f"{where} + {extra} x {fill.hex()}: {got}"
