@@ -348,12 +348,27 @@ def _order(data: bytes, what: str) -> str:
     return order
 
 
+def _check_end(data: bytes, end: int, what: str) -> None:
+    """``WireError`` unless the message whose last field ends at byte ``end``
+    (counted from the start of ``data``, encapsulation header included) is
+    all of ``data``, or all of it but the padding a CDR serialiser may add at
+    the end: up to the next multiple of 4 bytes (XCDR pads a payload to 4;
+    the padding's content is not checked, Fast-CDR leaves it as the buffer
+    held it).  rclpy's ``serialize_message`` and rmw_fastrtps send no such
+    padding; rosbags' deserialiser allows up to 3 bytes after the end, so
+    whatever passes here, it reads (the recording stays decodable)."""
+    if not end <= len(data) <= (end + 3) & ~3:
+        raise WireError(f"{what}: {len(data)} bytes, but the message ends at byte {end}"
+                        f" (at most {(end + 3) & ~3} with padding to a multiple of 4)")
+
+
 def read_wrench_stamped(data: bytes, what: str = "WrenchStamped") -> tuple[int, str, tuple, tuple]:
     """``(stamp ns, frame_id, force (3,) N, torque (3,) N m)`` of the CDR bytes
     of a ``geometry_msgs/WrenchStamped`` (either byte order); ``WireError``
-    for truncated or malformed bytes.  ``TwistStamped`` and ``AccelStamped``
-    have the same layout (header, two Vector3): ``read_twist_stamped``,
-    ``read_accel_stamped``."""
+    for truncated or malformed bytes, and for bytes after the message's end
+    beyond its padding to a multiple of 4 (``_check_end``, every reader).
+    ``TwistStamped`` and ``AccelStamped`` have the same layout (header, two
+    Vector3): ``read_twist_stamped``, ``read_accel_stamped``."""
     o = _order(data, what)
     try:
         sec, nsec, n = struct.unpack_from(o + "iII", data, 4)
@@ -365,13 +380,14 @@ def read_wrench_stamped(data: bytes, what: str = "WrenchStamped") -> tuple[int, 
         v = struct.unpack_from(o + "6d", data, off)
     except (struct.error, UnicodeDecodeError) as exc:
         raise WireError(f"{what}: malformed bytes ({exc})") from None
+    _check_end(data, off + 48, what)
     return sec * _NS + nsec, frame, v[0:3], v[3:6]
 
 
 def read_vector3_stamped(data: bytes) -> tuple[int, str, tuple]:
     """``(stamp ns, frame_id, (x, y, z))`` of the CDR bytes of a
     ``geometry_msgs/Vector3Stamped`` (either byte order); ``WireError`` for
-    truncated or malformed bytes."""
+    truncated or malformed bytes, or bytes after its end (``_check_end``)."""
     o = _order(data, "Vector3Stamped")
     try:
         sec, nsec, n = struct.unpack_from(o + "iII", data, 4)
@@ -383,6 +399,7 @@ def read_vector3_stamped(data: bytes) -> tuple[int, str, tuple]:
         v = struct.unpack_from(o + "3d", data, off)
     except (struct.error, UnicodeDecodeError) as exc:
         raise WireError(f"Vector3Stamped: malformed bytes ({exc})") from None
+    _check_end(data, off + 24, "Vector3Stamped")
     return sec * _NS + nsec, frame, v
 
 
@@ -416,8 +433,8 @@ def read_airloads(data: bytes) -> tuple[int, str, np.ndarray, np.ndarray, np.nda
     point_step``, ``data`` exactly ``height row_step`` bytes), in the byte order
     ``is_bigendian`` says.  A cloud without points (``height`` or ``width`` 0)
     gives empty arrays whatever its fields.  ``WireError`` for bytes that are not
-    a PointCloud2, ``LayoutError`` for a PointCloud2 that is not an airload
-    table.  The arrays are contiguous copies.
+    a PointCloud2 (bytes after its end too, ``_check_end``), ``LayoutError`` for
+    a PointCloud2 that is not an airload table.  The arrays are contiguous copies.
 
     The run of bytes from ``fields`` through ``point_step`` (the layout) is
     parsed and checked once per layout: a stack sends the same one every time."""
@@ -446,6 +463,7 @@ def read_airloads(data: bytes) -> tuple[int, str, np.ndarray, np.ndarray, np.nda
         if off + n_data + 1 > len(data) or data[off + n_data] > 1:
             raise WireError("PointCloud2: bad data or is_dense")
         payload = view[off:off + n_data]
+        _check_end(data, off + n_data + 1, "PointCloud2")
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
         raise WireError(f"PointCloud2: malformed bytes ({exc})") from None
     dt, point_step, problem = layout
@@ -555,9 +573,12 @@ def accel_stamped(stamp: int, frame_id: str, linear, angular) -> bytes:
 
 
 def read_float64(data: bytes) -> float:
-    """The value of the CDR bytes of a ``std_msgs/Float64``."""
+    """The value of the CDR bytes of a ``std_msgs/Float64`` (12 bytes:
+    ``WireError`` for fewer or more)."""
     o = _order(data, "Float64")
     try:
-        return struct.unpack_from(o + "d", data, 4)[0]
+        (value,) = struct.unpack_from(o + "d", data, 4)
     except struct.error as exc:
         raise WireError(f"Float64: malformed bytes ({exc})") from None
+    _check_end(data, 12, "Float64")
+    return value
