@@ -654,3 +654,52 @@ def test_documented_dask_config_is_the_local_clusters():
             walk(v, f"{prefix}{k}.") if isinstance(v, dict) else flat.setdefault(f"{prefix}{k}", v)
     walk(documented, "")
     assert flat == expected                 # nothing documented that the runner does not set
+
+
+# ------------------------------------------------------------------ sweep files: same limits as model files
+TABLE1 = ROOT / "config" / "table1_cantilever.yaml"
+
+
+def _refused(capsys, f: Path, out: Path) -> str:
+    """The one stderr line of a sweep refused with exit 2 before anything ran."""
+    from bearingless_ros.cli import main
+
+    code = main(["sweep", str(f), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
+    return err.strip()
+
+
+def test_sweep_file_not_utf8_is_a_sweep_error(tmp_path, capsys):
+    """D6: a sweep file that is not UTF-8 is one `sweep error` line (exit 2)
+    from the model files' parser, not a UnicodeDecodeError traceback."""
+    f = tmp_path / "garbage.yaml"
+    f.write_bytes(b"mod\xabel: x\n" + bytes(range(128, 256)))
+    assert _refused(capsys, f, tmp_path / "out") == \
+        f"bearingless-rotor: sweep error: {f}: not UTF-8 text (line 1: byte b'\\xab')"
+
+
+def test_sweep_file_size_and_alias_limits(tmp_path, capsys):
+    """D7: a sweep file has the model files' limits: at most 1 MiB, at most
+    500 000 values (every use of an alias counted: an alias bomb is refused
+    at once), one line each, exit 2."""
+    from bearingless_ros.configuration.model_config import MAX_FILE_BYTES, MAX_VALUES
+
+    body = f"model: {TABLE1}\nanalysis: {{type: static}}\ngrid: {{rotor.rotor_speed: [0.0]}}\n"
+    big = _write(tmp_path / "big.yaml", body + ("# " + "x" * 98 + "\n") * 30_000)
+    size = big.stat().st_size
+    assert size > MAX_FILE_BYTES
+    assert _refused(capsys, big, tmp_path / "out") == (
+        f"bearingless-rotor: sweep error: {big}: file is {size} bytes; model, scenario and sweep files may "
+        f"have at most {MAX_FILE_BYTES} bytes (1 MiB)")
+    # 10^6 values from 6 levels of 10 aliases (the tester's had 9 levels: 10^9 values, hung)
+    levels = ["k0: &a0 [1,1,1,1,1,1,1,1,1,1]"]
+    levels += [f"k{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 6)]
+    bomb = _write(tmp_path / "bomb.yaml", body + "cases:\n  - name: c\n    set:\n      name: {"
+                  + ", ".join(levels) + "}\n")
+    t0 = time.monotonic()
+    assert _refused(capsys, bomb, tmp_path / "out") == (
+        f"bearingless-rotor: sweep error: {bomb}: more than {MAX_VALUES} values (every use of a YAML alias counts)")
+    assert time.monotonic() - t0 < 10

@@ -30,12 +30,12 @@ from .schema import (
 )
 
 __all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "ConfigError", "yaml_load", "read_yaml",
-           "resolve_point", "MAX_BLADES"]
+           "read_text", "parse_yaml_file", "resolve_point", "MAX_BLADES"]
 
 NAME = r"[A-Za-z][A-Za-z0-9_]*"
 MAX_BLADES = 16                  # largest accepted rotor.blades (real rotors have up to 8)
 MAX_ARC_TURNS = 100              # largest accepted arc angle, in full turns
-MAX_FILE_BYTES = 1 << 20         # model and scenario files: at most 1 MiB (real ones are a few kB)
+MAX_FILE_BYTES = 1 << 20         # model, scenario and sweep files: at most 1 MiB (real ones are a few kB)
 MAX_VALUES = 500_000             # values in one file, every use of a YAML alias counted (alias bombs)
 MAX_DEPTH = 64                   # nesting levels of one file
 MAX_EXTENDS = 32                 # files in one `extends` chain
@@ -822,7 +822,7 @@ def _read_text(path: Path, label: str | None = None) -> str:
         if not stat.S_ISREG(st.st_mode):
             raise _Unreadable("not a regular file", "not a regular file")
         if st.st_size > MAX_FILE_BYTES:
-            raise ConfigError(p, "", f"file is {st.st_size} bytes; model and scenario files may have at most "
+            raise ConfigError(p, "", f"file is {st.st_size} bytes; model, scenario and sweep files may have at most "
                                      f"{MAX_FILE_BYTES} bytes (1 MiB)")
         with open(path, "rb") as fh:
             data = fh.read(MAX_FILE_BYTES + 1)
@@ -865,6 +865,16 @@ def _check_tree(root, file: str) -> None:
             stack.extend((c, depth + 1, False) for c in (node.values() if isinstance(node, dict) else node))
 
 
+def read_text(path: Path, label: str | None = None) -> str:
+    """The text of a model, scenario or sweep file (UTF-8, at most
+    ``MAX_FILE_BYTES``); any problem is a one-line ``ConfigError`` naming
+    the file (as ``label``, by default its path)."""
+    try:
+        return _read_text(path, label)
+    except _Unreadable as exc:
+        raise ConfigError(_short_path(str(path)) if label is None else label, "", exc.message) from None
+
+
 def parse_yaml_file(path: Path, label: str | None = None, text: str | None = None):
     """Parse one YAML file (no `extends`): size, encoding and structure are
     checked, every problem is a one-line ``ConfigError`` naming the file
@@ -872,10 +882,7 @@ def parse_yaml_file(path: Path, label: str | None = None, text: str | None = Non
     already read."""
     p = str(path) if label is None else label
     if text is None:
-        try:
-            text = _read_text(path, label)
-        except _Unreadable as exc:
-            raise ConfigError(_short_path(str(path)) if label is None else label, "", exc.message) from None
+        text = read_text(path, label)
     try:
         raw = yaml_load(text)
     except yaml.YAMLError as exc:

@@ -3,6 +3,7 @@
 source; ``python tools/gen_config_docs.py`` writes it, a test keeps it current)."""
 from __future__ import annotations
 
+from ..configuration.model_config import MAX_DEPTH, MAX_FILE_BYTES, MAX_VALUES
 from ..configuration.schema import render_markdown
 from .case import COLUMNS
 from .runner import cluster_config_yaml
@@ -83,10 +84,13 @@ order of application: the sweep's `set`, then the grid point's values, then the 
 
 ### Validation
 
-Every case is expanded and validated before the first one runs: the paths, every grid value on its
-own (so that a bad value is named by its axis and position), every case's merged model and scenario
-against their validators, and every case's structural system is built.  Errors are one line naming
-the file, the case and the path, and the command exits with 2:
+A sweep file is read like a model file (docs/config.md, "Files"): UTF-8 YAML of at most {max_bytes}
+bytes (1 MiB), one document, with at most {max_values} values (every use of a YAML alias counts again)
+nested at most {max_depth} levels; a key may appear once per mapping.  Every case is expanded and
+validated before the first one runs: the paths, every grid value on its own (so that a bad value is
+named by its axis and position), every case's merged model and scenario against their validators,
+and every case's structural system is built.  Errors are one line naming the file, the case and the
+path, and the command exits with 2:
 
     sweep error: snubber_study.yaml: grid: rotor.rotor_sped: rotor.rotor_sped: unknown field (allowed in rotor: rotor_speed, ...)
     sweep error: snubber_study.yaml: grid: rotor.rotor_speed[2] = fast: model rotor.rotor_speed: must be a number, got 'fast'
@@ -205,6 +209,10 @@ def sweeps_reference() -> str:
     rows = ["| column | unit | analyses | meaning |", "|---|---|---|---|"]
     rows += [f"| `{c}` | {u} | {a} | {m} |" for c, u, a, m in COLUMNS]
     dask_config = "".join(f"  {line}\n" for line in cluster_config_yaml().splitlines())
-    return (INTRO.replace("{max_cases}", f"{MAX_CASES:,}").replace("<<DASK_CONFIG>>", dask_config) + "\n".join(rows)
+    intro = INTRO
+    for k, v in {"{max_cases}": f"{MAX_CASES:,}", "{max_bytes}": str(MAX_FILE_BYTES), "{max_values}": str(MAX_VALUES),
+                 "{max_depth}": str(MAX_DEPTH), "<<DASK_CONFIG>>": dask_config}.items():
+        intro = intro.replace(k, v)
+    return (intro + "\n".join(rows)
             + "\n\n## Sweep file fields\n\nGenerated from the validator.\n\n"
             + render_markdown(SWEEP_SCHEMA))

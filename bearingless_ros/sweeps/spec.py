@@ -30,7 +30,8 @@ from typing import Any
 
 import yaml
 
-from ..configuration.model_config import MODEL_SCHEMA, NAME, ModelConfig, build_system, read_yaml, yaml_load
+from ..configuration.model_config import (MODEL_SCHEMA, NAME, ModelConfig, build_system, parse_yaml_file,
+                                          read_text, read_yaml, yaml_load)
 from ..configuration.scenario import SCENARIO_SCHEMA, scenario_from_data
 from ..configuration.schema import (REQUIRED, ConfigError, Flag, ListOf, Matrix, Number, Record, Spec, Text,
                                     Vector, Choice)
@@ -508,16 +509,11 @@ def load_sweep(path: str | Path, build: bool = True) -> Sweep:
     the assembled model can tell, e.g. a point index past a beam's end)."""
     p = Path(path)
     file = str(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise SweepError(file, "", f"cannot read file ({exc.strerror or exc})") from None
-    try:
-        raw = yaml_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        raise SweepError(file, "", f"invalid YAML ({where}{getattr(exc, 'problem', exc)})") from None
+    try:               # the model files' parser: size, encoding, alias and structure limits, one-line errors
+        text = read_text(p)
+        raw = parse_yaml_file(p, text=text)
+    except ConfigError as exc:
+        raise SweepError(file, exc.path, exc.message) from None
     if raw is None:
         raise SweepError(file, "", "file is empty")
     if not isinstance(raw, dict):
