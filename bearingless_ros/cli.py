@@ -361,6 +361,19 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _workers(text: str) -> int:
+    """``sweep --workers``: 1 .. the runner's bound (sweeps.runner.max_local_workers)."""
+    from .sweeps.runner import workers_problem
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    why = workers_problem(v)
+    if why is not None:
+        raise argparse.ArgumentTypeError(why)
+    return v
+
+
 def _jsonable(v):
     if isinstance(v, np.ndarray):
         return v.tolist()
@@ -458,8 +471,9 @@ def build_parser() -> argparse.ArgumentParser:
     where = sr.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786 "
                                                              "(default: a local cluster)")
-    where.add_argument("--workers", type=_positive_int, default=None,
-                       help="worker processes of the local cluster (single-threaded; default one per core)")
+    where.add_argument("--workers", type=_workers, default=None,
+                       help="worker processes of the local cluster (single-threaded; default one per core; "
+                            "at most 4 per core, and at most 256: more workers than cores only share them)")
     sr.add_argument("--quiet", action="store_true", help="no progress line")
     sr.set_defaults(func=_sweep_run)
     rp = ssub.add_parser("report", help="a table and PNG figures of the results against the varied parameters")

@@ -703,3 +703,33 @@ def test_sweep_file_size_and_alias_limits(tmp_path, capsys):
     assert _refused(capsys, bomb, tmp_path / "out") == (
         f"bearingless-rotor: sweep error: {bomb}: more than {MAX_VALUES} values (every use of a YAML alias counts)")
     assert time.monotonic() - t0 < 10
+
+
+def test_workers_out_of_range_is_an_argument_error(tmp_path, capsys):
+    """D8: `--workers` above the allowed range (at most 4 per core this
+    process may use, and at most 256) is an argparse error (exit 2) naming
+    the range, before any cluster starts or the output directory is made;
+    `run_sweep` refuses it too."""
+    from bearingless_ros.cli import build_parser, main
+    from bearingless_ros.sweeps.runner import MAX_WORKERS, WORKERS_PER_CORE, ClusterError, local_cores, \
+        max_local_workers, run_sweep
+
+    assert (MAX_WORKERS, WORKERS_PER_CORE) == (256, 4)
+    assert max_local_workers() == min(256, 4 * local_cores())
+    f = _write(tmp_path / "s.yaml", f"model: {TABLE1}\nanalysis: {{type: static}}\ngrid: {{rotor.rotor_speed: [0.0]}}\n")
+    out = tmp_path / "out"
+    for bad in ("100000", str(max_local_workers() + 1), "0"):
+        with pytest.raises(SystemExit) as exc:
+            main(["sweep", str(f), "--out", str(out), "--workers", bad])
+        err = capsys.readouterr().err
+        assert exc.value.code == 2
+        assert err.strip().splitlines()[-1] == (
+            f"bearingless-rotor sweep run: error: argument --workers: must be 1 .. {max_local_workers()} "
+            f"(at most {WORKERS_PER_CORE} per core of the {local_cores()} this process may use, and at most "
+            f"{MAX_WORKERS}), got {bad}"), err
+        assert not out.exists()
+    with pytest.raises(ClusterError, match=rf"workers: must be 1 \.\. {max_local_workers()} "):
+        run_sweep(load_sweep(f, build=False), out, workers=100000)
+    assert not out.exists()
+    sub = build_parser()._subparsers._group_actions[0].choices["sweep"]._subparsers._group_actions[0].choices["run"]
+    assert f"at most {WORKERS_PER_CORE} per core, and at most {MAX_WORKERS}" in " ".join(sub.format_help().split())

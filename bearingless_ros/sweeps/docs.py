@@ -6,7 +6,7 @@ from __future__ import annotations
 from ..configuration.model_config import MAX_DEPTH, MAX_FILE_BYTES, MAX_VALUES
 from ..configuration.schema import render_markdown
 from .case import COLUMNS
-from .runner import cluster_config_yaml
+from .runner import MAX_WORKERS, WORKERS_PER_CORE, cluster_config_yaml
 from .spec import MAX_CASES, SWEEP_SCHEMA
 
 __all__ = ["sweeps_reference"]
@@ -104,7 +104,9 @@ cases.
 ## Running
 
 - One Dask task per case (a case is the unit of retry).  The default cluster is a `LocalCluster` on
-  127.0.0.1 with one single-threaded worker process per core (`--workers N` for another count).
+  127.0.0.1 with one single-threaded worker process per core (`--workers N` for another count: 1 to
+  {workers_per_core} per core this process may use, at most {max_workers}; cases are CPU-bound, so workers beyond the
+  cores only share them, and each is a whole Python process).
 - `--scheduler tcp://host:8786` uses an existing cluster instead.  Start one with
   `dask scheduler` on one machine and `dask worker tcp://host:8786 --nthreads 1` on each machine
   (one worker process per core: `--nworkers N`), with this package installed in the workers'
@@ -211,7 +213,8 @@ def sweeps_reference() -> str:
     dask_config = "".join(f"  {line}\n" for line in cluster_config_yaml().splitlines())
     intro = INTRO
     for k, v in {"{max_cases}": f"{MAX_CASES:,}", "{max_bytes}": str(MAX_FILE_BYTES), "{max_values}": str(MAX_VALUES),
-                 "{max_depth}": str(MAX_DEPTH), "<<DASK_CONFIG>>": dask_config}.items():
+                 "{max_depth}": str(MAX_DEPTH), "{workers_per_core}": str(WORKERS_PER_CORE),
+                 "{max_workers}": str(MAX_WORKERS), "<<DASK_CONFIG>>": dask_config}.items():
         intro = intro.replace(k, v)
     return (intro + "\n".join(rows)
             + "\n\n## Sweep file fields\n\nGenerated from the validator.\n\n"

@@ -46,7 +46,8 @@ from pathlib import Path
 from .spec import Sweep
 from .store import SweepStore
 
-__all__ = ["run_sweep", "SweepRun", "ClusterError", "local_cores", "cluster_config_yaml"]
+__all__ = ["run_sweep", "SweepRun", "ClusterError", "local_cores", "cluster_config_yaml", "MAX_WORKERS",
+           "WORKERS_PER_CORE", "max_local_workers"]
 
 
 class ClusterError(RuntimeError):
@@ -59,6 +60,31 @@ def local_cores() -> int:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
         return os.cpu_count() or 1
+
+
+#: bounds of ``workers`` (the local cluster's worker processes).  A worker is a single-threaded
+#: process running CPU-bound cases: more of them than cores only share the cores (the default is one
+#: per core), and each is a whole Python process with numpy, numba and the kernels loaded.  Up to
+#: WORKERS_PER_CORE per core leaves room to oversubscribe on purpose; MAX_WORKERS bounds a large
+#: machine, where the one scheduler in the driver process serves every worker.  Far above that (the
+#: tester's 100 000) Dask failed deep inside the cluster start instead of refusing the number.
+MAX_WORKERS = 256
+WORKERS_PER_CORE = 4
+
+
+def max_local_workers() -> int:
+    """The largest accepted ``workers``: ``WORKERS_PER_CORE`` per core this
+    process may use, at most ``MAX_WORKERS``."""
+    return max(1, min(MAX_WORKERS, WORKERS_PER_CORE * local_cores()))
+
+
+def workers_problem(n: int) -> str | None:
+    """Why ``n`` is not an accepted number of local workers (None if it is)."""
+    top = max_local_workers()
+    if isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= top:
+        return None
+    return (f"must be 1 .. {top} (at most {WORKERS_PER_CORE} per core of the {local_cores()} this process may "
+            f"use, and at most {MAX_WORKERS}), got {n}")
 
 
 @dataclass
@@ -365,6 +391,8 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
     """Run the cases of ``sweep`` not yet finished in ``out`` (see the
     module docstring); returns what this run did.  ``ClusterError`` when the
     cluster cannot be used, ``store.StoreError`` when ``out`` cannot."""
+    if workers is not None and (why := workers_problem(workers)) is not None:       # before anything starts
+        raise ClusterError(f"workers: {why}")
     say = say or (lambda line: print(line, file=sys.stderr, flush=True))
     t_start = time.time()
     run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
