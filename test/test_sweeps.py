@@ -733,3 +733,49 @@ def test_workers_out_of_range_is_an_argument_error(tmp_path, capsys):
     assert not out.exists()
     sub = build_parser()._subparsers._group_actions[0].choices["sweep"]._subparsers._group_actions[0].choices["run"]
     assert f"at most {WORKERS_PER_CORE} per core, and at most {MAX_WORKERS}" in " ".join(sub.format_help().split())
+
+
+def test_bad_scheduler_address_prompt_clean_exit(tmp_path):
+    """D9: a `--scheduler` that is not an address (here: no port) is one
+    line, exit 2, at once: no wait for the half-made client's close at exit
+    and no `Exception ignored` after the message; no output directory."""
+    f = _write(tmp_path / "s.yaml", f"model: {TABLE1}\nanalysis: {{type: static}}\ngrid: {{rotor.rotor_speed: [0.0]}}\n")
+    t0 = time.monotonic()
+    run = _cli("sweep", f, "--out", tmp_path / "out", "--scheduler", "notanaddress", timeout=120)
+    wall = time.monotonic() - t0
+    assert run.returncode == 2, run.stderr
+    assert run.stderr.strip() == ("bearingless-rotor: cannot connect to the Dask scheduler at notanaddress: missing "
+                                  "port number in address 'notanaddress' (give HOST:PORT, e.g. tcp://host:8786)"), \
+        run.stderr
+    assert wall < 15, wall
+    assert not (tmp_path / "out").exists()
+    from bearingless_ros.sweeps.runner import check_scheduler_address
+    for good in ("tcp://head:8786", "head:8786", "tls://[::1]:8786", "ws://10.0.0.1:80"):
+        check_scheduler_address(good)
+    for bad, why in (("tcp://head:99999", "port 99999 out of range 1 .. 65535"), ("tcp://head:0", "port 0 out of range"),
+                     ("tcp://head:x", "port 'x' is not a number"), ("tcp://:8786", "no host"),
+                     ("foo://head:1", "unknown address scheme 'foo'"), ("", "missing port number")):
+        with pytest.raises(Exception, match=why) as exc:
+            check_scheduler_address(bad)
+        assert type(exc.value).__name__ == "ClusterError"
+
+
+def test_half_made_client_is_closed(monkeypatch):
+    """D9: a client whose connection fails inside Dask's constructor (here
+    the address check is bypassed, so Dask itself refuses the address) is
+    closed at once: nothing is left for its ``__del__`` to time out on at
+    exit (the tester's 20 s wait and `Exception ignored ... TimeoutError`)."""
+    import gc
+
+    from distributed import Client
+
+    from bearingless_ros.sweeps import runner
+
+    def clients():
+        return [o for o in gc.get_objects() if isinstance(o, Client)]
+    before = {id(c) for c in clients()}
+    monkeypatch.setattr(runner, "check_scheduler_address", lambda address: None, raising=False)
+    with pytest.raises(runner.ClusterError, match="missing port number"):
+        runner._start("notanaddress", None, ("static",), print)
+    made = [c for c in clients() if id(c) not in before]
+    assert made and all(c.status == "closed" for c in made), [c.status for c in made]

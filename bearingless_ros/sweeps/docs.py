@@ -107,7 +107,8 @@ cases.
   127.0.0.1 with one single-threaded worker process per core (`--workers N` for another count: 1 to
   {workers_per_core} per core this process may use, at most {max_workers}; cases are CPU-bound, so workers beyond the
   cores only share them, and each is a whole Python process).
-- `--scheduler tcp://host:8786` uses an existing cluster instead.  Start one with
+- `--scheduler tcp://host:8786` uses an existing cluster instead (the address, `[SCHEME://]HOST:PORT`,
+  is checked before connecting).  Start one with
   `dask scheduler` on one machine and `dask worker tcp://host:8786 --nthreads 1` on each machine
   (one worker process per core: `--nworkers N`), with this package installed in the workers'
   environment (same version: the driver checks that every worker can run a case before the first

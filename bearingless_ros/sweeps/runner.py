@@ -47,7 +47,7 @@ from .spec import Sweep
 from .store import SweepStore
 
 __all__ = ["run_sweep", "SweepRun", "ClusterError", "local_cores", "cluster_config_yaml", "MAX_WORKERS",
-           "WORKERS_PER_CORE", "max_local_workers"]
+           "WORKERS_PER_CORE", "max_local_workers", "check_scheduler_address"]
 
 
 class ClusterError(RuntimeError):
@@ -85,6 +85,42 @@ def workers_problem(n: int) -> str | None:
         return None
     return (f"must be 1 .. {top} (at most {WORKERS_PER_CORE} per core of the {local_cores()} this process may "
             f"use, and at most {MAX_WORKERS}), got {n}")
+
+
+def check_scheduler_address(address: str) -> None:
+    """``ClusterError`` unless ``address`` has the form of a Dask scheduler
+    address, ``[SCHEME://]HOST:PORT`` (checked before connecting: Dask's
+    own refusal came from inside the client's start, and the half-made
+    client then waited 20 s at exit to close)."""
+    def bad(why: str):
+        raise ClusterError(f"cannot connect to the Dask scheduler at {address}: {why} "
+                           "(give HOST:PORT, e.g. tcp://host:8786)")
+    scheme, sep, loc = address.partition("://")
+    if not sep:
+        scheme, loc = "tcp", address
+    try:
+        from distributed.comm.registry import backends
+        known = sorted(backends)
+    except ImportError:           # _start says what is missing
+        known = [scheme]
+    if scheme == "inproc":
+        bad("an in-process (inproc://) address cannot be reached from another process")
+    if scheme not in known:
+        bad(f"unknown address scheme {scheme!r} (known: {', '.join(k for k in known if k != 'inproc')})")
+    if loc.startswith("["):                                     # [IPv6]:port
+        host, _, rest = loc[1:].partition("]")
+        sep, port = rest[:1], rest[1:]
+        sep = sep == ":"
+    else:
+        host, sep, port = loc.rpartition(":")
+    if not sep:
+        bad(f"missing port number in address {loc!r}")
+    if not host:
+        bad("no host")
+    if not port.isdigit():
+        bad(f"port {port!r} is not a number")
+    if not 1 <= int(port) <= 65535:
+        bad(f"port {int(port)} out of range 1 .. 65535")
 
 
 @dataclass
@@ -250,6 +286,21 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
                            "pip install 'dask[distributed]'") from None
     _quiet_dask()
     cluster = None
+
+    class _Client(Client):
+        """A client that closes itself when its start fails: otherwise the
+        half-made one is closed by its ``__del__`` at exit, when the event
+        loop is gone (a 20 s wait, then ``Exception ignored ... TimeoutError``)."""
+
+        def start(self, **kwargs):
+            try:
+                super().start(**kwargs)
+            except BaseException:
+                try:
+                    self.close(timeout=5)
+                except Exception:  # noqa: BLE001 - closing what never opened
+                    pass
+                raise
     # no statistical profiler in the workers: it samples every thread's stack every 10 ms, which
     # made a case cost about 40 % more CPU in a worker than in a plain loop (docs/performance.md);
     # and no MALLOC_TRIM_THRESHOLD_ in the workers we start: Dask's nannies set it (to hand freed
@@ -258,7 +309,7 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
     with dask.config.set({**_CLUSTER_CONFIG, **_WORKER_ENVIRON}):
         if scheduler:
             try:
-                client = Client(scheduler, timeout="10s", set_as_default=False)
+                client = _Client(scheduler, timeout="10s", set_as_default=False)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise ClusterError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
             try:
@@ -274,7 +325,7 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
                     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                            scheduler_port=0, dashboard_address=None, worker_dashboard_address=None,
                                            silence_logs=logging.CRITICAL)
-                client = Client(cluster, set_as_default=False)
+                client = _Client(cluster, set_as_default=False)
             except Exception as exc:  # noqa: BLE001 - a cluster that does not start: one line
                 if cluster is not None:
                     cluster.close()
@@ -393,6 +444,8 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
     cluster cannot be used, ``store.StoreError`` when ``out`` cannot."""
     if workers is not None and (why := workers_problem(workers)) is not None:       # before anything starts
         raise ClusterError(f"workers: {why}")
+    if scheduler:
+        check_scheduler_address(scheduler)
     say = say or (lambda line: print(line, file=sys.stderr, flush=True))
     t_start = time.time()
     run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
