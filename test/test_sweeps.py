@@ -779,3 +779,36 @@ def test_half_made_client_is_closed(monkeypatch):
         runner._start("notanaddress", None, ("static",), print)
     made = [c for c in clients() if id(c) not in before]
     assert made and all(c.status == "closed" for c in made), [c.status for c in made]
+
+
+SOURCES = {
+    "bad base model": ("model.yaml", "EI_flap: 50.0", "EI_flap: -5", "grid: {rotor.rotor_speed: [0.0]}\n",
+                       "model: model.yaml: beams[0].section.EI_flap: must be >= 1e-12, <= 1e+18 N m^2, got -5"),
+    "bad sweep set": ("model.yaml", None, None, "set: {rotor: 5}\ngrid: {rotor.rotor_speed: [0.0]}\n",
+                      "set: model rotor: must be a mapping"),
+    "bad case set": ("model.yaml", None, None, "cases:\n  - name: c\n    set: {rotor.rotor_speed: fast}\n",
+                     "case 'c' (cases[0]): set: model rotor.rotor_speed: must be a number, got 'fast'"),
+    "duplicate name": ("model.yaml", None, None, "cases:\n  - name: c1\n    set: {rotor.rotor_speed: 1.0}\n"
+                       "  - name: c1\n    set: {rotor.rotor_speed: 2.0}\n",
+                       "case 'c1' (cases[1]): duplicate case name (also cases[0])"),
+    "name of a grid case": ("model.yaml", None, None, "grid: {rotor.rotor_speed: [1.0, 2.0]}\n"
+                            "cases:\n  - name: grid_0001\n    set: {rotor.rotor_speed: 3.0}\n",
+                            "case 'grid_0001' (cases[0]): duplicate case name (also the grid's case 1: "
+                            "rotor.rotor_speed = 2)"),
+}
+
+
+@pytest.mark.parametrize("what", list(SOURCES))
+def test_sweep_errors_name_their_source(tmp_path, what, capsys):
+    """D11: an error is pinned on what is at fault: a bad base model is the
+    model file's error (file, field, range) before any case; a bad `set`
+    names the sweep's or the case's `set`; cases are cases[k] as in the file."""
+    model, old, new, body, expected = SOURCES[what]
+    text = TABLE1.read_text()
+    if old is not None:
+        assert old in text
+        text = text.replace(old, new)
+    _write(tmp_path / model, text)
+    f = _write(tmp_path / "s.yaml", f"model: {model}\nanalysis: {{type: static}}\n{body}")
+    err = _refused(capsys, f, tmp_path / "out")
+    assert err.startswith(f"bearingless-rotor: sweep error: {f}: {expected}"), err

@@ -87,16 +87,21 @@ order of application: the sweep's `set`, then the grid point's values, then the 
 A sweep file is read like a model file (docs/config.md, "Files"): UTF-8 YAML of at most {max_bytes}
 bytes (1 MiB), one document, with at most {max_values} values (every use of a YAML alias counts again)
 nested at most {max_depth} levels; a key may appear once per mapping.  Every case is expanded and
-validated before the first one runs: the paths, every grid value on its own (so that a bad value is
-named by its axis and position), every case's merged model and scenario against their validators,
-and every case's structural system is built.  Errors are one line naming the file, the case and the
-path, and the command exits with 2:
+validated before the first one runs: the base model (and scenario) on their own, as the files they
+are (an error there names the file, the field and the range), the paths, the sweep's `set` on its
+own, every grid value on its own (so that a bad value is named by its axis and position), every
+case's merged model and scenario against their validators (an error of an explicit case names its
+`set`), and every case's structural system is built.  Errors are one line naming the file, the case
+and the path, and the command exits with 2:
 
     sweep error: snubber_study.yaml: grid: rotor.rotor_sped: rotor.rotor_sped: unknown field (allowed in rotor: rotor_speed, ...)
     sweep error: snubber_study.yaml: grid: rotor.rotor_speed[2] = fast: model rotor.rotor_speed: must be a number, got 'fast'
-    sweep error: snubber_study.yaml: case 'heavy_tip' (cases[0]): beams[name=blade].point_loads[3]: no such item (...)
+    sweep error: snubber_study.yaml: case 'heavy_tip' (cases[0]): set: beams[name=blade].point_loads[3].force: beams[name=blade].point_loads[3]: no such item (...)
     sweep error: snubber_study.yaml: grid: rotor.rotor_speed: empty list of values: a grid axis needs at least one
     sweep error: snubber_study.yaml: model: ../config/nope.yaml: cannot read file (No such file or directory)
+    sweep error: snubber_study.yaml: model: ../config/bad.yaml: beams[0].section.EI_flap: must be >= 1e-12, <= 1e+18 N m^2, got -5
+    sweep error: snubber_study.yaml: set: model rotor: must be a mapping, got 5
+    sweep error: snubber_study.yaml: case 'heavy_tip' (cases[0]): set: model rotor.rotor_speed: must be a number, got 'fast'
 
 Two cases that would run exactly the same thing are an error too.  A sweep has at most {max_cases}
 cases.

@@ -404,13 +404,26 @@ def _target(path: str, tokens, has_scenario: bool):
     return "model", tokens
 
 
+def _where(exc: ConfigError) -> str:
+    return f"{exc.path}: " if exc.path else ""
+
+
+def _check_base(model: dict, model_path: Path, rel: str, file: str, build: bool):
+    """Validate the base model as a model file (and, with ``build``, build
+    it: its structural system, else None); an error is ``model: REL: ...``."""
+    try:
+        cfg = ModelConfig(str(model_path), MODEL_SCHEMA.validate(_plain(model), str(model_path), ""))
+        return build_system(cfg)[0] if build else None
+    except ConfigError as exc:
+        raise SweepError(file, "model", f"{rel}: {_where(exc)}{exc.message}") from None
+
+
 def _read(base: Path, rel: str, file: str, field_name: str) -> tuple[Path, dict]:
     p = (base / rel) if not Path(rel).is_absolute() else Path(rel)
     try:
         data = read_yaml(p)
     except ConfigError as exc:
-        where = f"{exc.path}: " if exc.path else ""
-        raise SweepError(file, field_name, f"{rel}: {where}{exc.message}") from None
+        raise SweepError(file, field_name, f"{rel}: {_where(exc)}{exc.message}") from None
     data = _plain(data)
     data.pop("extends", None)           # merged: the text stands alone
     return p, data
@@ -452,20 +465,25 @@ class _Expander:
             return _plain(self.scenario), SCENARIO_SCHEMA, "scenario"
         return _plain(self.analysis), ANALYSIS, "analysis"
 
-    def expand(self, name: str, index: int, overrides: dict, where: str, build: bool = True) -> Case:
+    def expand(self, name: str, index: int, overrides: dict, where: str, build: bool = True,
+               set_where: str | None = None) -> Case:
+        """The case of ``overrides``; an error names ``where``, or
+        ``set_where`` (default ``where``) when applying the overrides or
+        validating the merged files fails (the place the overrides came from)."""
+        set_where = set_where or where
         data = {"model": _plain(self.model), "scenario": _plain(self.scenario), "analysis": _plain(self.analysis)}
         for path, value in overrides.items():
-            target, toks = self.tokens(path, where)
+            target, toks = self.tokens(path, set_where)
             _, schema, root = self._base(target)
             try:
                 apply_override(data[target], schema, toks, value, root)
             except PathError as exc:
-                raise SweepError(self.file, where, str(exc)) from None
+                raise SweepError(self.file, set_where, str(exc)) from None
         try:
             analysis = ANALYSIS.validate(data["analysis"], self.file, "analysis")
             model = MODEL_SCHEMA.validate(data["model"], self.model_label, "")
         except ConfigError as exc:
-            raise SweepError(self.file, where, _case_error(exc, self.scenario_label)) from None
+            raise SweepError(self.file, set_where, _case_error(exc, self.scenario_label)) from None
         model_yaml = dump_yaml(data["model"])
         if yaml_load(model_yaml) != data["model"]:          # the text a worker parses is the model validated here
             raise SweepError(self.file, where, "the merged model does not survive a YAML round trip "
@@ -532,13 +550,22 @@ def load_sweep(path: str | Path, build: bool = True) -> Sweep:
             raise SweepError(file, "scenario", f"only used by analysis type simulate (this sweep runs "
                                                f"{d['analysis']['type']})")
         scenario_path, scenario = _read(base, d["scenario"], file, "scenario")
+    # the base files on their own first: their errors are theirs, not the first case's
+    system = _check_base(model, model_path, d["model"], file, build)
+    if system is not None and scenario is not None:
+        try:
+            scenario_from_data(_plain(scenario), system, str(scenario_path))
+        except ConfigError as exc:
+            raise SweepError(file, "scenario", f"{d['scenario']}: {_where(exc)}{exc.message}") from None
     analysis_raw = _plain(raw.get("analysis") or {})
     ex = _Expander(file, model, scenario, analysis_raw, str(model_path),
                    None if scenario_path is None else str(scenario_path))
     common = d["set"]
     for k in common:
         ex.check_path(k, f"set: {k}")
-    specs: list[tuple[str, dict, str]] = []        # (name, overrides, where)
+    if common:                                     # the sweep's set on its own: its errors name it
+        ex.expand("", 0, common, "set", build=False)
+    specs: list[tuple[str, dict, str, str | None]] = []        # (name, overrides, where, where of its set)
     grid = d["grid"]
     if grid is not None:
         for k in grid:
@@ -556,23 +583,23 @@ def load_sweep(path: str | Path, build: bool = True) -> Sweep:
         for i, combo in enumerate(itertools.product(*grid.values())):
             ov = dict(zip(grid, combo))
             label = ", ".join(f"{k} = {_fmt(v)}" for k, v in ov.items())
-            specs.append((f"grid_{i:0{width}d}", {**common, **ov}, label))
+            specs.append((f"grid_{i:0{width}d}", {**common, **ov}, label, None))
     for i, c in enumerate(d["cases"] or []):
         name = c["name"] or f"case_{i}"
         for k in c["set"]:
             ex.check_path(k, f"case {name!r} (cases[{i}]): set: {k}")
-        specs.append((name, {**common, **c["set"]}, f"cases[{i}]"))
+        specs.append((name, {**common, **c["set"]}, f"cases[{i}]", f"case {name!r} (cases[{i}]): set"))
     if len(specs) > MAX_CASES:
         raise SweepError(file, "cases", f"{len(specs)} cases; at most {MAX_CASES} per sweep")
     cases: list[Case] = []
-    names: dict[str, int] = {}
+    names: dict[str, str] = {}                     # name -> where the file gives it
     keys: dict[str, str] = {}
-    for i, (name, ov, label) in enumerate(specs):
+    for i, (name, ov, label, set_where) in enumerate(specs):
         where = f"case {name!r} ({label})" if label else f"case {name!r}"
         if name in names:
-            raise SweepError(file, where, f"duplicate case name (also case {names[name] + 1} of the sweep)")
-        names[name] = i
-        case = ex.expand(name, i, ov, where, build=build)
+            raise SweepError(file, where, f"duplicate case name (also {names[name]})")
+        names[name] = label if set_where else f"the grid's case {i}: {label}"
+        case = ex.expand(name, i, ov, where, build=build, set_where=set_where)
         if case.key in keys:
             raise SweepError(file, where, f"runs exactly what case {keys[case.key]!r} runs (same merged model, "
                                           "scenario and analysis); drop one")
