@@ -812,3 +812,15 @@ def test_sweep_errors_name_their_source(tmp_path, what, capsys):
     f = _write(tmp_path / "s.yaml", f"model: {model}\nanalysis: {{type: static}}\n{body}")
     err = _refused(capsys, f, tmp_path / "out")
     assert err.startswith(f"bearingless-rotor: sweep error: {f}: {expected}"), err
+
+
+def test_bad_base_model_through_extends_names_the_parent(tmp_path, capsys):
+    """D11: a base model whose bad value comes from the file it extends is
+    reported as `load_config` reports it: the parent, as extended by the
+    model, with the field and the range."""
+    _write(tmp_path / "parent.yaml", TABLE1.read_text().replace("EI_flap: 50.0", "EI_flap: -5"))
+    _write(tmp_path / "child.yaml", "extends: parent.yaml\ndescription: child\n")
+    f = _write(tmp_path / "s.yaml", "model: child.yaml\nanalysis: {type: static}\ngrid: {rotor.rotor_speed: [0.0]}\n")
+    assert _refused(capsys, f, tmp_path / "out") == (
+        f"bearingless-rotor: sweep error: {f}: model: child.yaml: {tmp_path / 'parent.yaml'} (extended by "
+        f"{tmp_path / 'child.yaml'}): beams[0].section.EI_flap: must be >= 1e-12, <= 1e+18 N m^2, got -5")

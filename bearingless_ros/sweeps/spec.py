@@ -30,8 +30,8 @@ from typing import Any
 
 import yaml
 
-from ..configuration.model_config import (MODEL_SCHEMA, NAME, ModelConfig, build_system, parse_yaml_file,
-                                          read_text, read_yaml, yaml_load)
+from ..configuration.model_config import (MODEL_SCHEMA, NAME, ModelConfig, build_system, locate_error,
+                                          parse_yaml_file, read_text, read_yaml_sourced, yaml_load)
 from ..configuration.scenario import SCENARIO_SCHEMA, scenario_from_data
 from ..configuration.schema import (REQUIRED, ConfigError, Flag, ListOf, Matrix, Number, Record, Spec, Text,
                                     Vector, Choice)
@@ -408,25 +408,37 @@ def _where(exc: ConfigError) -> str:
     return f"{exc.path}: " if exc.path else ""
 
 
-def _check_base(model: dict, model_path: Path, rel: str, file: str, build: bool):
+def _file_error(rel: str, path: Path, exc: ConfigError) -> str:
+    """``REL: [FILE: ]FIELD: problem`` of an error of the base file ``rel``
+    (``FILE`` when another file of its `extends` chain is at fault)."""
+    other = f"{exc.file}: " if exc.file != str(path) else ""
+    return f"{rel}: {other}{_where(exc)}{exc.message}"
+
+
+def _check_base(model: dict, sources, model_path: Path, rel: str, file: str, build: bool):
     """Validate the base model as a model file (and, with ``build``, build
-    it: its structural system, else None); an error is ``model: REL: ...``."""
+    it: its structural system, else None); an error is ``model: REL: ...``
+    naming the field (and the file of the `extends` chain that wrote it)."""
+    p = str(model_path)
     try:
-        cfg = ModelConfig(str(model_path), MODEL_SCHEMA.validate(_plain(model), str(model_path), ""))
+        try:
+            cfg = ModelConfig(p, MODEL_SCHEMA.validate(_plain(model), p, ""), sources)
+        except ConfigError as exc:
+            raise locate_error(exc, p, sources) from None
         return build_system(cfg)[0] if build else None
     except ConfigError as exc:
-        raise SweepError(file, "model", f"{rel}: {_where(exc)}{exc.message}") from None
+        raise SweepError(file, "model", _file_error(rel, model_path, exc)) from None
 
 
-def _read(base: Path, rel: str, file: str, field_name: str) -> tuple[Path, dict]:
+def _read(base: Path, rel: str, file: str, field_name: str) -> tuple[Path, dict, object]:
     p = (base / rel) if not Path(rel).is_absolute() else Path(rel)
     try:
-        data = read_yaml(p)
+        data, sources = read_yaml_sourced(p)
     except ConfigError as exc:
-        raise SweepError(file, field_name, f"{rel}: {_where(exc)}{exc.message}") from None
+        raise SweepError(file, field_name, _file_error(rel, p, exc)) from None
     data = _plain(data)
     data.pop("extends", None)           # merged: the text stands alone
-    return p, data
+    return p, data, sources
 
 
 class _Expander:
@@ -543,20 +555,20 @@ def load_sweep(path: str | Path, build: bool = True) -> Sweep:
     except ConfigError as exc:
         raise SweepError(file, exc.path, exc.message) from None
     base = p.parent
-    model_path, model = _read(base, d["model"], file, "model")
+    model_path, model, sources = _read(base, d["model"], file, "model")
     scenario_path, scenario = (None, None)
     if d["scenario"] is not None:
         if d["analysis"]["type"] != "simulate":
             raise SweepError(file, "scenario", f"only used by analysis type simulate (this sweep runs "
                                                f"{d['analysis']['type']})")
-        scenario_path, scenario = _read(base, d["scenario"], file, "scenario")
+        scenario_path, scenario, _ = _read(base, d["scenario"], file, "scenario")
     # the base files on their own first: their errors are theirs, not the first case's
-    system = _check_base(model, model_path, d["model"], file, build)
+    system = _check_base(model, sources, model_path, d["model"], file, build)
     if system is not None and scenario is not None:
         try:
             scenario_from_data(_plain(scenario), system, str(scenario_path))
         except ConfigError as exc:
-            raise SweepError(file, "scenario", f"{d['scenario']}: {_where(exc)}{exc.message}") from None
+            raise SweepError(file, "scenario", _file_error(d["scenario"], scenario_path, exc)) from None
     analysis_raw = _plain(raw.get("analysis") or {})
     ex = _Expander(file, model, scenario, analysis_raw, str(model_path),
                    None if scenario_path is None else str(scenario_path))
