@@ -84,6 +84,40 @@ def test_a_diverging_load_is_rejected_and_the_run_goes_on():
     assert rt.status.applied_inputs == 0                        # the rejected load never counted as applied
 
 
+def test_removing_a_load_that_diverged_later_is_not_blamed():
+    """At 20 rad/s, a 2.5 kN tip load the solver follows for 0.19 s, then diverges with
+    (no new input in that batch: the rotor is stalled, nothing rejected).
+    Then the load is removed (a zero load on the same target): the batch
+    with the zero load diverges too, and so does the batch taken again
+    without it (the 2.5 kN load).  So the zero load is not the cause: it
+    stands (not rejected, the 2.5 kN load is not put back) and the rotor
+    steps on with it (here two steps before the state, which the load
+    left swinging, fails again).  Reference: the rule of
+    ``RotorRuntime.advance`` (an input is rejected only if the batch goes
+    through without it) and the same run on the rule before it, which
+    rejected the zero load and kept the 2.5 kN load in effect for good."""
+    rt = _runtime(max_force=1e12, initial_speed=20.0, max_rotor_speed=100.0,
+                  options=TimeOptions(max_iterations=5, max_cutbacks=2))
+    rt.advance(0.01)
+    rt.set_load("blade/tip/hub_aligned", (0, 0, 2500.0), (0, 0, 0))
+    assert rt.advance(0.02) == 10 and rt.status.level != "ERROR"
+    while not rt.stalled and rt.time < 1.0:
+        rt.advance(rt.time + 0.01)
+    assert rt.stalled and rt.time == pytest.approx(0.2)
+    assert rt.status.rejected_inputs == 0 and rt.status.applied_inputs == 1
+    t_stall = rt.time
+    rt.set_load("blade/tip/hub_aligned", (0, 0, 0.0), (0, 0, 0))
+    rt.advance(rt.time + 0.01)
+    st = rt.status
+    assert st.level == "ERROR" and "not the cause and stand (blade/tip/hub_aligned)" in st.message, st.message
+    assert st.rejected_inputs == 0 and st.rejected_by_reason == {}
+    assert [list(ld.force) for ld in rt.loads] == [[0.0, 0.0, 0.0]]       # the zero load is in effect
+    assert rt.time > t_stall and st.applied_inputs == 2                 # and a step has used it
+    for _ in range(3):                                                  # retries keep it (no input changes)
+        rt.advance(rt.time + 0.01, retry=True)
+    assert rt.status.rejected_inputs == 0 and [list(ld.force) for ld in rt.loads] == [[0.0, 0.0, 0.0]]
+
+
 def test_a_diverging_speed_ramp_stops_and_a_stalled_run_waits():
     """A speed command whose ramp the solver cannot follow (20 000 rad/s at
     2e4 rad/s^2 peak with a 4-iteration, 2-cut-back Newton): once the
