@@ -6,12 +6,13 @@ run: the commanded rotor speed (one for the whole rotor, approached along a
 smooth ramp), and point loads on named targets of a blade that hold until
 replaced.  ``advance(t)`` steps every blade up to time ``t``; a step that
 fails after the integrator's cut-backs does not stop the run (the rules
-are in ``advance``): inputs that arrived for the failed batch are rejected
-and the batch is taken again without them; failing that, a speed ramp in
-progress is stopped at the last good speed; failing that, the last good
-state is held and stepping is retried once the inputs change (or when the
-caller asks for a retry).  Every rejected input is counted by reason
-(``REJECT_REASONS``) in ``status``.
+are in ``advance``): inputs that arrived for the failed batch are the
+suspects, and the batch is taken again without them; if it goes through,
+they are rejected, else they were not the cause and stand; failing that, a
+speed ramp in progress is stopped at the last good speed; failing that, the
+last good state is held and stepping is retried once the inputs change (or
+when the caller asks for a retry).  Every rejected input is counted by
+reason (``REJECT_REASONS``) in ``status``.
 
 Hub (fuselage) motion (formulation note F4): ``set_hub_twist`` and
 ``set_hub_accel`` take the shaft's linear and angular velocity and
@@ -107,8 +108,8 @@ REJECT_REASONS = {
     "unknown_frame": "airloads in a frame other than rotor_hub or <beam>/section",
     "bad_layout": "airloads whose point cloud (fields, datatypes, offsets, steps, size) or arrays do not "
                   "describe the airload table",
-    "diverged": "accepted, but the solver diverged with it: rejected after the fact, the input before it "
-                "is back in effect",
+    "diverged": "accepted, but the solver diverged with it and not without it: rejected after the fact, the "
+                "input before it is back in effect",
 }
 
 
@@ -428,13 +429,18 @@ class Blade:
             self._air_pending.clear()
             self._air_before.clear()
 
-    def _reject_pending(self) -> tuple[list[tuple[str, int, bool]], list[str]]:
-        """Put back the loads and airloads in effect before the pending ones
-        (which a failed batch was to use) and count those as rejected
-        (``diverged``); returns the load targets and the airload beams."""
+    def _withdraw_pending(self) -> tuple:
+        """Take the pending loads and airloads (the suspects of a failed
+        batch) out for a retry: the ones in effect before them are back, and
+        they are no longer pending.  Nothing is counted; returns what
+        ``_put_back`` needs to impose them again and ``_count_withdrawn`` to
+        reject them: (load targets, their values, the values before them,
+        airload beams, their distributions, the distributions before)."""
         keys = sorted(self._pending)
+        new = {key: self._values.get(key) for key in keys}
+        before = {key: self._before.get(key) for key in keys}
         for key in keys:
-            old = self._before.get(key)
+            old = before[key]
             if old is None:
                 self._values.pop(key, None)
             else:
@@ -442,10 +448,11 @@ class Blade:
         self._keys = tuple(self._values)
         self._pending.clear()
         self._before.clear()
-        _count(self.status, "diverged", len(keys))
         beams = sorted(self._air_pending)
+        air_new = {beam: self._air.get(beam) for beam in beams}
+        air_before = {beam: self._air_before.get(beam) for beam in beams}
         for beam in beams:
-            old = self._air_before.get(beam)
+            old = air_before[beam]
             if old is None:
                 self._air.pop(beam, None)
             else:
@@ -453,10 +460,42 @@ class Blade:
         self._air_pending.clear()
         self._air_before.clear()
         if beams:
-            _count(self.status, "diverged", len(beams))
-            self.status.rejected_airloads["diverged"] = self.status.rejected_airloads.get("diverged", 0) + len(beams)
             self._air_dirty = True
         self._inputs_changed = True
+        return keys, new, before, beams, air_new, air_before
+
+    def _put_back(self, withdrawn: tuple) -> None:
+        """Impose the inputs ``_withdraw_pending`` took out again, pending as
+        they were (they were not the cause of the failure)."""
+        keys, new, before, beams, air_new, air_before = withdrawn
+        for key in keys:
+            if new[key] is None:
+                self._values.pop(key, None)
+            else:
+                self._values[key] = new[key]
+            self._pending.add(key)
+            self._before[key] = before[key]
+        self._keys = tuple(self._values)
+        for beam in beams:
+            if air_new[beam] is None:
+                self._air.pop(beam, None)
+            else:
+                self._air[beam] = air_new[beam]
+            self._air_pending.add(beam)
+            self._air_before[beam] = air_before[beam]
+        if beams:
+            self._air_dirty = True
+        self._inputs_changed = True
+
+    def _count_withdrawn(self, withdrawn: tuple) -> tuple[list[tuple[str, int, bool]], list[str]]:
+        """Count the inputs ``_withdraw_pending`` took out as rejected
+        (``diverged``: the batch went through without them); returns the
+        load targets and the airload beams."""
+        keys, _, _, beams, _, _ = withdrawn
+        _count(self.status, "diverged", len(keys))
+        if beams:
+            _count(self.status, "diverged", len(beams))
+            self.status.rejected_airloads["diverged"] = self.status.rejected_airloads.get("diverged", 0) + len(beams)
         return keys, beams
 
     def _save(self) -> tuple:
@@ -560,6 +599,7 @@ class RotorRuntime:
         self._rejected_for: dict[str, dict[str, int]] = {k: {} for k in ("speed", "pitch", "twist", "accel")}
         self._last_recovery = ""
         self._recovered = ""              # what the last advance did about a failed batch
+        self._recovery_head = ""          # its text so far, without the error (``_note_recovery``)
         self.workers = max(1, min(n, _cores()) if workers is None else min(int(workers), n))
         self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="blade") if self.workers > 1 else None
         # blade 0, as the single-blade API had them
@@ -924,24 +964,37 @@ class RotorRuntime:
         Never raises for solver trouble.  When a step fails after the
         integrator's cut-backs (the solver diverged):
 
-        1. if inputs arrived for this batch, they are taken to be the cause:
-           every blade goes back to the start of the batch, the failing
-           blades' new loads are rejected (the loads before them are back in
-           effect), then, if that is not enough, a new speed command too (the
-           speed programme before it goes on), and the batch is taken again;
+        1. if inputs arrived for this batch (set since the last step), they
+           are the suspects: every blade goes back to the start of the batch
+           (the last good state) and the batch is taken again without them,
+           one class more each time (the failing blades' new loads and
+           airloads, which gives back the ones in effect before them; then
+           new hub motion; then a new speed command, the speed programme
+           before it going on; then a new pitch command).  If a retry goes
+           through, the inputs taken out were the cause: they are rejected
+           and the run goes on.  If the batch diverges without any of them
+           too, they were not the cause (what was in effect before them
+           was: e.g. an earlier load the solver followed for a while): they
+           stand, nothing is rejected, the batch is taken again with them
+           and 2. and 3. apply to it.  So an input that removes or reduces
+           the load that made the solver diverge is not blamed for it, and
+           that load is not put back;
         2. else, if a speed ramp is in progress, it stops at the speed of the
            last good step (the command is rejected) and the next advance
            steps on at that speed;
         3. else (or if that fails too) the rotor is *stalled*: every blade
            holds the state of the last time all of them reached, and
            stepping is tried again only when the inputs of a stalled blade
-           change or ``retry`` is given.
+           change or ``retry`` is given (inputs that stood under 1. without
+           a step using them are still pending: a retry tests them again).
 
-        Rejections count under ``diverged`` in ``status.rejected_by_reason``;
+        Rejections count under ``diverged`` in ``status.rejected_by_reason``
+        (only inputs that were taken back and without which the batch went
+        through);
         the advance in which it happened reports level ERROR with what was
         done (``status.message``, kept in ``status.last_recovery``).
         """
-        self._recovered = ""
+        self._recovered = self._recovery_head = ""
         stalled = [b for b in self._blades if b.stalled]
         if stalled and not (retry or any(b._inputs_changed for b in stalled)):
             return 0
@@ -961,6 +1014,10 @@ class RotorRuntime:
         speeds = self._speeds(t0, n)
         controls = self._controls(t0, n)
         m = self._lockstep(n, speeds, saved, controls)
+        # the suspects: the inputs accepted for this batch; taken out class by class (and the batch taken
+        # again from its start each time) until the batch goes through without them
+        withdrawn: list = []              # (class, what puts it back) in the order taken out
+        errors: list = []
         for what in ("loads", "hub", "speed", "pitch"):
             if m == n or not new_inputs:
                 break
@@ -972,46 +1029,83 @@ class RotorRuntime:
             if what == "speed" and self._ramp_before is None:
                 continue
             if what == "pitch" and self._pitch_before is None:
-                break
-            errors = [(b, b.status.last_error, b.status.last_residual) for b in failed]
-            for b, sv in zip(self._blades, saved):
-                b._restore(sv)                 # back to the start of the batch
+                continue
+            errors = self._restart(failed, saved)
             saved = [b._save() for b in self._blades]
-            for b, err, res in errors:         # the failure stands in the restored status
-                b.status.failures += 1
-                b.status.last_error, b.status.last_residual = err, res
             if what == "loads":
-                done = [(b, b._reject_pending()) for b in failed if b.has_pending]
-                names = ", ".join([self.blade_prefix(b.index) + self._frame(b, key) for b, (keys, _) in done
-                                   for key in keys] + [f"{self.blade_prefix(b.index)}beams/{beam}/airloads"
-                                                       for b, (_, beams) in done for beam in beams])
-                why = f"load(s) on {names} rejected (the loads before them are back in effect)"
+                withdrawn.append((what, [(b, b._withdraw_pending()) for b in failed if b.has_pending]))
             elif what == "pitch":
-                rejected = self.pitch_ramp.target
-                self.pitch_ramp, self._pitch_before = self._pitch_before, None
-                self._count_rotor("diverged", "pitch")
+                withdrawn.append((what, self.pitch_ramp))
+                self.pitch_ramp = self._pitch_before
                 for b in self._blades:
                     b._inputs_changed = True
                 controls = self._controls(t0, n)
-                why = (f"pitch command ({', '.join(f'{v:.4g}' for v in rejected)}) rad rejected (the pitch "
-                       "programme before it goes on)")
             elif what == "hub":
-                self._hub, self._hub_before = self._hub_before, None
-                for kind in sorted(self._hub_pending):
-                    self._count_rotor("diverged", kind)
-                self._hub_pending.clear()
+                withdrawn.append((what, self._hub))
+                self._hub = self._hub_before
                 for b in self._blades:
                     b._inputs_changed = True
-                why = "hub twist/accel rejected (the hub motion before it is back in effect)"
             else:
-                rejected = self.ramp.target
-                self.ramp, self._ramp_before = self._ramp_before, None
-                self._count_rotor("diverged", "speed")
+                withdrawn.append((what, self.ramp))
+                self.ramp = self._ramp_before
                 for b in self._blades:
                     b._inputs_changed = True
                 speeds = self._speeds(t0, n)
-                why = f"rotor speed command {rejected:g} rad/s rejected (the speed programme before it goes on)"
-            self._note_recovery(errors, t0, why)
+            m = self._lockstep(n, speeds, saved, controls)
+        if withdrawn and m == n:
+            # the batch goes through without them: they were the cause, rejected (the inputs before them stay)
+            whys = []
+            for what, undo in withdrawn:
+                if what == "loads":
+                    done = [(b, b._count_withdrawn(w)) for b, w in undo]
+                    names = ", ".join([self.blade_prefix(b.index) + self._frame(b, key) for b, (keys, _) in done
+                                       for key in keys] + [f"{self.blade_prefix(b.index)}beams/{beam}/airloads"
+                                                           for b, (_, beams) in done for beam in beams])
+                    whys.append(f"load(s) on {names} rejected (the loads before them are back in effect)")
+                elif what == "pitch":
+                    self._pitch_before = None
+                    self._count_rotor("diverged", "pitch")
+                    whys.append(f"pitch command ({', '.join(f'{v:.4g}' for v in undo.target)}) rad rejected (the "
+                                "pitch programme before it goes on)")
+                elif what == "hub":
+                    self._hub_before = None
+                    for kind in sorted(self._hub_pending):
+                        self._count_rotor("diverged", kind)
+                    self._hub_pending.clear()
+                    whys.append("hub twist/accel rejected (the hub motion before it is back in effect)")
+                else:
+                    self._ramp_before = None
+                    self._count_rotor("diverged", "speed")
+                    whys.append(f"rotor speed command {undo.target:g} rad/s rejected (the speed programme before "
+                                "it goes on)")
+            self._note_recovery(errors, t0, "; ".join(whys))
+        elif withdrawn:
+            # the batch diverges without them too: they are not the cause (what was in effect before them
+            # is), so they stand; the batch is taken again with them, and the rules below apply to it
+            errors = self._restart([b for b in self._blades if b.stalled], saved)
+            saved = [b._save() for b in self._blades]
+            kept = []
+            for what, undo in reversed(withdrawn):
+                if what == "loads":
+                    for b, w in undo:
+                        b._put_back(w)
+                    kept = [self.blade_prefix(b.index) + self._frame(b, key) for b, w in undo for key in w[0]] + [
+                        f"{self.blade_prefix(b.index)}beams/{beam}/airloads" for b, w in undo for beam in w[3]] + kept
+                elif what == "pitch":
+                    self.pitch_ramp = undo
+                    controls = self._controls(t0, n)
+                    kept.append("the pitch command")
+                elif what == "hub":
+                    self._hub = undo
+                    kept.append("the hub motion")
+                else:
+                    self.ramp = undo
+                    speeds = self._speeds(t0, n)
+                    kept.append("the rotor speed command")
+                for b in self._blades:
+                    b._inputs_changed = True
+            self._note_recovery(errors, t0, f"it diverges without the new input(s) too, so they are not the cause "
+                                            f"and stand ({', '.join(kept)})")
             m = self._lockstep(n, speeds, saved, controls)
         if m < n and not self.ramp_done(self.time):
             failed = [b for b in self._blades if b.stalled]
@@ -1040,6 +1134,18 @@ class RotorRuntime:
             self._hub_before = None
             self._hub_pending.clear()
         return m
+
+    def _restart(self, failed: list, saved: list) -> list:
+        """Every blade back to the start of the batch (``saved``, which must
+        be replaced by fresh copies), the failure of ``failed`` standing in
+        the restored status; returns (blade, error, residual) of it."""
+        errors = [(b, b.status.last_error, b.status.last_residual) for b in failed]
+        for b, sv in zip(self._blades, saved):
+            b._restore(sv)
+        for b, err, res in errors:
+            b.status.failures += 1
+            b.status.last_error, b.status.last_residual = err, res
+        return errors
 
     def pitch_done(self, t: float) -> bool:
         """Whether the pitch programme has reached its target by ``t`` (s)."""
@@ -1106,12 +1212,14 @@ class RotorRuntime:
         st.rejected_hub_motion = {"twist": dict(f["twist"]), "accel": dict(f["accel"])}
 
     def _note_recovery(self, errors, t: float, what: str) -> None:
-        """Report a recovery from a failed batch (``status`` of this advance)."""
+        """Report a recovery from a failed batch (``status`` of this advance);
+        a second one in the same advance (a rule applied after another) is
+        added to the first: ``...; <first>; <second> [<its error>]``."""
         where = ", ".join(self.blade_prefix(b.index).rstrip("/") for b, _, _ in errors if self.n_blades > 1)
         err = errors[0][1] if errors else ""
-        self._recovered = self._last_recovery = (
-            f"solver diverged{' on ' + where if where else ''} in the batch from t = {t:.6g} s; {what}"
-            + (f" [{err}]" if err else ""))
+        head = self._recovery_head or f"solver diverged{' on ' + where if where else ''} in the batch from t = {t:.6g} s; "
+        self._recovery_head = f"{head}{what}; "
+        self._recovered = self._last_recovery = f"{head}{what}" + (f" [{err}]" if err else "")
 
     def _map(self, fn, blades) -> list:
         if self._pool is None:
