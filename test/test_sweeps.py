@@ -824,3 +824,34 @@ def test_bad_base_model_through_extends_names_the_parent(tmp_path, capsys):
     assert _refused(capsys, f, tmp_path / "out") == (
         f"bearingless-rotor: sweep error: {f}: model: child.yaml: {tmp_path / 'parent.yaml'} (extended by "
         f"{tmp_path / 'child.yaml'}): beams[0].section.EI_flap: must be >= 1e-12, <= 1e+18 N m^2, got -5")
+
+
+def test_another_sweep_into_the_same_folder_is_said(tmp_path):
+    """A second, different sweep run into the folder of a first one: said on
+    stderr (its table and sweep.json now describe the second; the first's
+    run history is not carried over), and the first's finished cases stay:
+    running it again there reuses them (content-addressed case records)."""
+    out = tmp_path / "out"
+    a = _write(tmp_path / "a.yaml", f"""
+name: first
+model: {SNUBBER}
+analysis: {{type: static}}
+grid:
+  rotor.rotor_speed: [40.0]
+""")
+    b = _write(tmp_path / "b.yaml", f"""
+name: second
+model: {SNUBBER}
+analysis: {{type: static}}
+grid:
+  rotor.rotor_speed: [41.0]
+""")
+    run = _cli("sweep", a, "--out", out, "--workers", "1", "--quiet")
+    assert run.returncode == 0 and "another sweep" not in run.stderr, run.stderr
+    run = _cli("sweep", b, "--out", out, "--workers", "1", "--quiet")
+    assert run.returncode == 0, run.stderr
+    assert "held the results of another sweep ('first')" in run.stderr, run.stderr
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert manifest["sweep"]["name"] == "second" and len(manifest["runs"]) == 1
+    run = _cli("sweep", a, "--out", out, "--workers", "1", "--quiet")
+    assert run.returncode == 0 and "('second')" in run.stderr and "1 of 1 cases already finished" in run.stderr

@@ -149,7 +149,9 @@ cases.
   case that did not change.  Ctrl-C (or SIGTERM) stops cleanly: running cases are cancelled, the
   local cluster is shut down, and the table and `sweep.json` are written with everything finished so
   far.  A driver killed outright (SIGKILL) loses only the cases that were running; the rerun rebuilds
-  the table.  One driver at a time per output directory (a lock).
+  the table.  One driver at a time per output directory (a lock).  Another sweep (another name or
+  file) run into the same `--out` is said on stderr: the table and `sweep.json` then describe it, and
+  the first sweep's finished cases stay in `cases/` (running it there again reuses them).
 - **Durable**: a case's files and record are written (to a temporary name, then renamed) before the
   case is counted or shown as finished, so a killed driver or worker loses no finished case.  They
   are fsynced (to survive a crash of the machine or a power cut) in batches, at most one second

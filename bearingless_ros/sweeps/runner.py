@@ -413,11 +413,25 @@ def _environment() -> dict:
                                                 "NUMBA_CACHE_DIR", "OPENBLAS_CORETYPE") if k in os.environ}}
 
 
+def _other_sweep(manifest: dict, sweep: Sweep) -> str:
+    """The name of the sweep whose ``sweep.json`` ``manifest`` is, if that is
+    another sweep than ``sweep`` (another name or file; an edited sweep file
+    is the same sweep); "" otherwise."""
+    old = manifest.get("sweep") if isinstance(manifest, dict) else None
+    if not isinstance(old, dict):
+        return ""
+    if old.get("name") == sweep.name and old.get("file") == str(Path(sweep.path).resolve()):
+        return ""
+    return str(old.get("name") or old.get("file") or "?")
+
+
 def _manifest(sweep: Sweep, store: SweepStore, records: dict, run: dict) -> dict:
     import bearingless_ros
     from .. import compile_cache
 
     old = store.read_manifest()
+    if _other_sweep(old, sweep):           # DIR held another sweep: its runs are not this sweep's history
+        old = {}
     runs = [r for r in old.get("runs", []) if isinstance(r, dict) and r.get("run_id") != run["run_id"]]
     runs.append(run)
     status = [(records.get(c.key) or {}).get("status", "pending") for c in sweep.cases]
@@ -451,6 +465,11 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
     run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:6]}"
     store = SweepStore(out)
     try:
+        other = _other_sweep(store.read_manifest(), sweep)
+        if other:
+            say(f"warning: {out} held the results of another sweep ({other!r}); its cases.parquet and sweep.json "
+                f"now describe this one ({sweep.name!r}).  Its finished cases stay in {out}/cases, and running "
+                "it again into this folder reuses them")
         records = store.records()
         todo = [c for c in sweep.cases if (records.get(c.key) or {}).get("status") != "ok"]
         res = SweepRun(Path(out), run_id, len(sweep.cases), skipped=len(sweep.cases) - len(todo))
