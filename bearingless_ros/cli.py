@@ -337,6 +337,14 @@ def _log_recover(args) -> int:
     return EXIT_OK
 
 
+def _mode_count(text: str) -> int:
+    """``--modes``: 1 .. 100 (as a sweep's ``modes``)."""
+    v = _positive_int(text)
+    if v > 100:
+        raise argparse.ArgumentTypeError(f"must be 1 .. 100, got {text}")
+    return v
+
+
 def _positive_float(text: str) -> float:
     v = _finite_float(text)
     if v <= 0:
@@ -408,7 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("config", help="model YAML file")
     md.add_argument("--rpm", type=_rpm_range, default=_rpm_range("0:450:25"),
                     help="rotor speeds in RPM: START:STOP:STEP (inclusive) or a comma list (default 0:450:25)")
-    md.add_argument("--modes", type=_positive_int, default=8, help="number of modes (default 8)")
+    md.add_argument("--modes", type=_mode_count, default=8, help="number of modes, 1 .. 100 (default 8)")
     md.add_argument("--out", default="runs", help="output folder for CSV, JSON and the fan plot PNG")
     md.add_argument("--unloaded", action="store_true",
                     help="linearise about the steady state without the model's point loads")

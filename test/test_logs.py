@@ -628,3 +628,13 @@ def test_a_closed_pipe_ends_the_command_quietly(node_run):
     proc = subprocess.run(f"{sys.executable} -m bearingless_ros log info {rec} | head -1", shell=True,
                           capture_output=True, text=True, cwd=ROOT)
     assert proc.stdout.count("\n") == 1 and "Traceback" not in proc.stderr and "Broken" not in proc.stderr
+
+
+def test_plot_times_outside_the_run_are_an_error(node_run, tmp_path):
+    """`log plot --times` outside the recorded span is named, not clamped
+    silently to the start or end."""
+    rec, _ = node_run
+    proc = _cli("log", "plot", str(rec), "--times", "100,-5", "--out", str(tmp_path / "p"))
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and "--times 100, -5: outside the run" in lines[0], proc.stderr
+    assert not list((tmp_path / "p").glob("*.png"))

@@ -60,6 +60,9 @@ def test_modes_cli_rejects_bad_rpm(tmp_path):
     for bad in ("0:100", "100:0:10", "-5,10", "a:b:c"):
         proc = _cli("modes", str(cfg), "--rpm", bad)
         assert proc.returncode == 2 and "Traceback" not in proc.stderr, bad
+    for bad in ("0", "101", "100000"):           # 1 .. 100, as a sweep's `modes`
+        proc = _cli("modes", str(cfg), "--modes", bad)
+        assert proc.returncode == 2 and "--modes" in proc.stderr and "Traceback" not in proc.stderr, bad
 
 
 def test_simulate_cli_with_scenario_writes_csv_and_json(tmp_path):

@@ -207,6 +207,12 @@ def log_plot(args) -> int:
             times = [float(v) for v in args.times.split(",")]
         except ValueError:
             raise LogError(f"--times must be a comma list of seconds, got {args.times!r}") from None
+        span = next((s.time for s in d.nodes.values() if len(s.time)), None)
+        if span is not None:
+            outside = [t for t in times if not (span[0] - 1e-9 <= t <= span[-1] + 1e-9)]
+            if outside:
+                raise LogError(f"--times {', '.join(f'{t:g}' for t in outside)}: outside the run "
+                               f"({span[0]:g} .. {span[-1]:g} s)")
     _out_dir(args.out, "--out")
     try:
         paths = plot_run(d, args.out, Path(args.run).stem, times)

@@ -369,7 +369,8 @@ class RunLog:
             reader = make_reader(self._fh)
             header = reader.get_header()
         except (McapError, Exception) as exc:  # noqa: BLE001 - report any header decoding failure
-            raise LogError(f"{self.path}: unreadable MCAP header ({exc})") from None
+            why = str(exc) or f"{type(exc).__name__}: the file ends inside it"
+            raise LogError(f"{self.path}: unreadable MCAP header ({why})") from None
         self.profile = header.profile
         if self.profile != "ros2":
             raise LogError(f"{self.path}: MCAP profile {self.profile!r}, expected 'ros2' (a ROS 2 recording)")
