@@ -468,21 +468,9 @@ class Blade:
         """Impose the inputs ``_withdraw_pending`` took out again, pending as
         they were (they were not the cause of the failure)."""
         keys, new, before, beams, air_new, air_before = withdrawn
-        for key in keys:
-            if new[key] is None:
-                self._values.pop(key, None)
-            else:
-                self._values[key] = new[key]
-            self._pending.add(key)
-            self._before[key] = before[key]
+        _impose(self._values, self._pending, self._before, keys, new, before)
         self._keys = tuple(self._values)
-        for beam in beams:
-            if air_new[beam] is None:
-                self._air.pop(beam, None)
-            else:
-                self._air[beam] = air_new[beam]
-            self._air_pending.add(beam)
-            self._air_before[beam] = air_before[beam]
+        _impose(self._air, self._air_pending, self._air_before, beams, air_new, air_before)
         if beams:
             self._air_dirty = True
         self._inputs_changed = True
@@ -512,6 +500,19 @@ class Blade:
         self.status, self._pending, self._before = status, pending, before
         self._stalled_since, self._inputs_changed = stalled, changed
         self._air_pending, self._air_before = air_pending, air_before
+
+
+def _impose(values: dict, pending: set, before_of: dict, keys, new: dict, before: dict) -> None:
+    """Set ``values[key]`` to ``new[key]`` (None: no value) for ``keys``,
+    pending again with ``before[key]`` as the value before it
+    (``Blade._put_back``, for the loads and for the airloads)."""
+    for key in keys:
+        if new[key] is None:
+            values.pop(key, None)
+        else:
+            values[key] = new[key]
+        pending.add(key)
+        before_of[key] = before[key]
 
 
 class RotorRuntime:

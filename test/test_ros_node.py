@@ -872,6 +872,16 @@ def test_publish_clock_makes_the_node_the_time_source(tmp_path):
     assert stamps and stamps <= set(clocks) | {0}
 
 
+def _refused(case: str, proc: subprocess.Popen) -> str:
+    """The stderr of a node that is to refuse to start (``case`` names it in
+    the failure when it runs instead)."""
+    try:
+        return proc.communicate(timeout=180.0)[1]
+    except subprocess.TimeoutExpired:
+        code, out, err = _finish(proc)
+        raise AssertionError(f"{case}: the node did not refuse to start\n{err[-2000:]}") from None
+
+
 def test_bad_config_file_and_parameters_exit_2(tmp_path):
     """A missing model file, a model file with a bad field, and an
     out-of-range `rho_inf` (range [0, 1]): the node refuses with a one-line
@@ -885,11 +895,7 @@ def test_bad_config_file_and_parameters_exit_2(tmp_path):
              "rho_inf": ((f"config_file:={SMALL}", "rho_inf:=1.5", "duration:=0.01", "pacing:=0.0"), ["rho_inf"])}
     procs = {k: start_node(domain, *params) for k, (params, _) in cases.items()}
     for k, proc in procs.items():
-        try:
-            out, err = proc.communicate(timeout=180.0)
-        except subprocess.TimeoutExpired:
-            code, out, err = _finish(proc)
-            raise AssertionError(f"{k}: the node did not refuse to start\n{err[-2000:]}") from None
+        err = _refused(k, proc)
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert proc.returncode == 2, (k, proc.returncode, err[-2000:])
         assert "Traceback" not in err and len(lines) == 1, (k, err[-2000:])
@@ -934,11 +940,7 @@ def test_conflicting_parameters_and_bad_ros_arguments_exit_2(tmp_path):
         _STARTED.append(procs[k])
         cases[k] = ((), "rotor_node: bad ROS arguments")
     for k, proc in procs.items():
-        try:
-            out, err = proc.communicate(timeout=180.0)
-        except subprocess.TimeoutExpired:
-            code, out, err = _finish(proc)
-            raise AssertionError(f"{k}: the node did not refuse to start\n{err[-2000:]}") from None
+        err = _refused(k, proc)
         own = [ln for ln in err.splitlines() if ln.startswith("rotor_node:")]
         assert proc.returncode == 2 and "Traceback" not in err, (k, proc.returncode, err[-2000:])
         assert len(own) == 1 and cases[k][1] in own[0], (k, err[-2000:])

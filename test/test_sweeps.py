@@ -832,20 +832,11 @@ def test_another_sweep_into_the_same_folder_is_said(tmp_path):
     run history is not carried over), and the first's finished cases stay:
     running it again there reuses them (content-addressed case records)."""
     out = tmp_path / "out"
-    a = _write(tmp_path / "a.yaml", f"""
-name: first
-model: {SNUBBER}
-analysis: {{type: static}}
-grid:
-  rotor.rotor_speed: [40.0]
-""")
-    b = _write(tmp_path / "b.yaml", f"""
-name: second
-model: {SNUBBER}
-analysis: {{type: static}}
-grid:
-  rotor.rotor_speed: [41.0]
-""")
+
+    def one_case(name: str, speed: float) -> Path:
+        return _write(tmp_path / f"{name}.yaml", f"name: {name}\nmodel: {SNUBBER}\nanalysis: {{type: static}}\n"
+                                                 f"grid:\n  rotor.rotor_speed: [{speed}]\n")
+    a, b = one_case("first", 40.0), one_case("second", 41.0)
     run = _cli("sweep", a, "--out", out, "--workers", "1", "--quiet")
     assert run.returncode == 0 and "another sweep" not in run.stderr, run.stderr
     run = _cli("sweep", b, "--out", out, "--workers", "1", "--quiet")
