@@ -1,7 +1,9 @@
 """Log analysis (issue 6): reading recorded runs, tables, figures, bad input."""
 from __future__ import annotations
 
+import os
 import shutil
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -429,7 +431,7 @@ def test_bad_input_is_a_one_line_error(tmp_path, kind):
             with RunLog(p) as log:
                 log.load()
         proc = _cli("log", "info", str(p))
-        lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and "Error processing" not in ln]
+        lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
         assert proc.returncode == 2 and "Traceback" not in proc.stderr
         assert len(lines) == 1 and "not a readable message definition" in lines[0], proc.stderr
         return
@@ -559,6 +561,12 @@ def test_log_recover_refuses_its_input_as_output_and_keeps_every_channel(node_ru
     text.write_text("not a recording\n")
     proc = _cli("log", "recover", str(text), str(tmp_path / "r.mcap"))
     assert proc.returncode == 2 and "not an MCAP file" in proc.stderr and not (tmp_path / "r.mcap").exists()
+    fifo = tmp_path / "pipe.mcap"
+    os.mkfifo(fifo)
+    for out in (text, fifo):                     # an output that is no recording is not replaced
+        proc = _cli("log", "recover", str(src), str(out))
+        assert proc.returncode == 2 and "not replaced" in proc.stderr, proc.stderr
+    assert text.read_text() == "not a recording\n" and stat.S_ISFIFO(os.stat(fifo).st_mode)
     proc = _cli("log", "recover", str(src), str(tmp_path / "no_dir" / "deeper" / "r.mcap"))
     assert proc.returncode == 2 and "no_dir" in proc.stderr and "Traceback" not in proc.stderr
     out = tmp_path / "recovered.mcap"

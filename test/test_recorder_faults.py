@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import errno
 import os
+import stat
 import struct
 from pathlib import Path
 
@@ -168,6 +169,38 @@ def test_size_and_duration_splits_are_finished_files_read_as_one_run(tmp_path, l
         assert [s.index for s in log.splits] == list(range(len(files))) and log.finished
         assert log.splits[1].reason.startswith(limit) and not log.missing_splits
     _no_reserve(tmp_path)
+
+
+@pytest.mark.parametrize("kind", ["text", "fifo"])
+def test_a_split_file_that_is_not_a_recording_is_a_fault_not_replaced(tmp_path, kind):
+    """The next split's name is taken by a file that is no recording (a text
+    file, a FIFO): it is left as it was, and the roll into it is a fault
+    that is notified (recording stopped, counted lost), not an exception
+    out of ``write`` (which ended the node) nor a silent overwrite.  The
+    first split stays a finished file.  The same rule refuses such a file as
+    the first split and as `log recover`'s output (``check_replaceable``)."""
+    from bearingless_ros.recording import check_replaceable
+    other = tmp_path / "run_1.mcap"
+    if kind == "text":
+        other.write_text("precious\n")
+    else:
+        os.mkfifo(other)
+    notes = []
+    rec = _recorder(tmp_path / "run.mcap", max_bytes=60_000, notify=lambda level, text: notes.append((level, text)))
+    for k in range(1000):
+        _write(rec, k)
+    rec.close()
+    assert rec.faults == 1 and rec.lost > 0 and "run_1.mcap" in rec.error, rec.error
+    assert [lv for lv, _ in notes] == ["error"] and "not replaced" in notes[0][1], notes
+    first = _rosbags(tmp_path / "run.mcap")
+    assert _finished(tmp_path / "run.mcap") and first == list(range(len(first))) and first
+    if kind == "text":
+        assert other.read_text() == "precious\n"
+    else:
+        assert stat.S_ISFIFO(os.stat(other).st_mode)
+    with pytest.raises(OSError, match="not replaced"):
+        check_replaceable(other)
+    assert check_replaceable(tmp_path / "run.mcap") and not check_replaceable(tmp_path / "nothing.mcap")
 
 
 def test_disk_full_pauses_the_recording_and_it_resumes_into_a_new_split(tmp_path, monkeypatch):

@@ -88,8 +88,10 @@ Every chunk's CRC is checked: a damaged chunk is an error that names it, never a
 value.  `log recover IN OUT` rewrites the complete, undamaged records before the first incomplete or
 damaged one into a finished file: every channel announced before the cut (also those without
 messages), the model and node metadata, and a rosbag2 metadata record with the recovered counts.  It
-writes OUT through a temporary file renamed at the end, refuses OUT = IN and an IN that is no MCAP
-file, and removes the reserve file a killed node left beside IN (`.<name>.reserve`).
+writes OUT through a temporary file renamed at the end, refuses OUT = IN, an IN that is no MCAP file
+and an OUT that exists and is no recording (a device, FIFO, socket, folder or another kind of file: only
+an earlier MCAP file is replaced), and removes the reserve file a killed node left beside IN
+(`.<name>.reserve`).
 
 ## Split recordings
 

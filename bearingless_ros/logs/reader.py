@@ -211,14 +211,20 @@ def _decoder(path, schema, channel, compiled: dict):
                        f"schema {getattr(schema, 'encoding', None)!r})")
     if schema.id in compiled:
         return compiled[schema.id]
+    import contextlib
+    import io
+
     bad = (f"{path}: the schema {schema.name!r} of {channel.topic} is not a readable message definition")
+    quiet = io.StringIO()        # the message-definition parser prints its own line before it raises
     try:
-        decode = compile_schema(schema.name, schema.data.decode("utf-8"))
+        with contextlib.redirect_stderr(quiet):
+            decode = compile_schema(schema.name, schema.data.decode("utf-8"))
     except (Unsupported, UnicodeDecodeError):
         from mcap_ros2.decoder import DecoderFactory
 
         try:
-            decode = DecoderFactory().decoder_for("cdr", schema)
+            with contextlib.redirect_stderr(quiet):
+                decode = DecoderFactory().decoder_for("cdr", schema)
         except Exception as exc:  # noqa: BLE001 - a schema text that is no message definition
             raise LogError(f"{bad} ({exc})") from None
         if decode is None:

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = ["McapRecorder", "OWN_METADATA", "RecordFile", "RecorderFault", "RecoverError", "bag_metadata",
-           "message_definition", "qos_metadata", "recover", "type_hash"]
+           "check_replaceable", "message_definition", "qos_metadata", "recover", "type_hash"]
 
 OWN_METADATA = "bearingless_ros"     # name of our metadata record
 ROSBAG2_METADATA = "rosbag2"         # the record rosbag2 reads
@@ -58,6 +58,32 @@ _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "i
 _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _DELIMITER = "=" * 80 + "\n"
 MAGIC = b"\x89MCAP0\r\n"
+
+
+def check_replaceable(path: str | Path) -> bool:
+    """Whether a recording may be written at ``path``: ``OSError`` (its
+    ``filename`` the path) unless it is missing, an empty file or an MCAP
+    file (an earlier recording, replaced); a device, FIFO, socket or folder,
+    or a file that is no MCAP, is never truncated, replaced or removed.
+    Returns True when there is an earlier recording (non-empty) to replace."""
+    import stat
+
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return False
+    if not stat.S_ISREG(st.st_mode):
+        raise OSError(errno.EEXIST, "not a regular file (a device, FIFO, socket or folder); a recording must be "
+                                    "a file, and this is not replaced", str(path))
+    if not st.st_size:
+        return False
+    with open(path, "rb") as fh:
+        if fh.read(len(MAGIC)) != MAGIC:
+            raise OSError(errno.EEXIST, "an existing file that is not an MCAP recording; it is not replaced",
+                          str(path))
+    return True
+
+
 _MESSAGE = struct.Struct("<BQHIQQ")      # Message record head: opcode, length, channel, sequence, log, publish
 _INDEX_ENTRY = struct.Struct("<QQ")      # MessageIndex entry: log time, offset in the chunk
 _FEED = 64 * 1024                        # bytes of a chunk compressed at a time (LZ4's block size)
@@ -351,8 +377,7 @@ class McapRecorder:
         self.last_ns: int | None = None               # log time of the last message written
         self._reserve_path = self.path.with_name(f".{self.path.name}.reserve") if reserve else None
         self._reserve_size = 0
-        if self.path.exists() and not self.path.is_file():     # a device, FIFO, socket or folder: never ours to
-            raise ValueError(f"{self.path}: not a regular file; a recording must be one")   # truncate or remove
+        check_replaceable(self.path)           # (a split file of a set is checked here too: a fault, not an exit)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = RecordFile(self.path)
         try:
@@ -775,6 +800,10 @@ def recover(src: str | Path, dst: str | Path, chunk_size: int = 1 << 20) -> dict
     if dst.exists() and os.path.samefile(src, dst):
         raise RecoverError(f"{dst}: the output is the input; give another file name "
                            "(the input is read while the output is written)")
+    try:
+        check_replaceable(dst)
+    except OSError as exc:
+        raise RecoverError(f"{dst}: {exc.strerror}") from None
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     count, truncated = 0, False

@@ -143,8 +143,10 @@ class SplitRecorder:
         return self._done + (self.rec.recorded if self.rec else 0)
 
     # ------------------------------------------------------------------ files
-    def _open(self, reason: str) -> bool:
-        """Start split ``self.index`` (with the carried chunk, if any)."""
+    def _open(self, reason: str, resuming: bool = False) -> bool:
+        """Start split ``self.index`` (with the carried chunk, if any); a
+        failure is a new fault (notified) unless this is an attempt to
+        resume after one (``resuming``)."""
         path = self.path
         meta = {**self.metadata, "run_id": self.run_id, "split_index": str(self.index),
                 "split_reason": reason, "split_first_file": self.first.name}
@@ -166,7 +168,7 @@ class SplitRecorder:
                 else:                          # pragma: no cover - a part of the carried chunk cannot be on disk
                     self.files.append(path)
                     self.index += 1
-            self._fault(f"cannot write {path}: {exc.strerror or exc}", new=reason == "start")
+            self._fault(f"cannot write {path}: {exc.strerror or exc}", new=not resuming)
             return False
         self.rec = rec
         self.files.append(path)
@@ -281,7 +283,7 @@ class SplitRecorder:
         if not self._room():
             return False
         paused = self._clock() - (self._paused_since or self._clock())
-        if not self._open(f"resumed after a recorder fault ({self.error})"):
+        if not self._open(f"resumed after a recorder fault ({self.error})", resuming=True):
             return False
         self._paused_since = None
         self.retry_error = ""

@@ -41,7 +41,7 @@ from visualization_msgs.msg import MarkerArray
 from .. import _startup
 from ..analyses.dynamics import TimeOptions
 from ..configuration.model_config import ConfigError, load_config
-from ..recording import Qos, SplitRecorder
+from ..recording import Qos, SplitRecorder, check_replaceable
 from ..runtime import REJECT_REASONS, InputError, RotorRuntime
 from . import messages as conv
 from . import wire
@@ -369,6 +369,7 @@ class RotorNode(Node):
         self._max_lag_at = 0.0
         self._late_cycles = 0
         self._stall_logged = False        # a stall was logged (``_log_solver_events``)
+        self._stall_retries = 0           # failed retries since (not logged one by one)
         # forensics of the latest-published cycle: where the wall time went around it
         self._worst_late: dict | None = None
         self._tick_end: float | None = None                  # wall time the previous timer tick ended
@@ -515,20 +516,17 @@ class RotorNode(Node):
             _ACTIVE_STOP.files_open = True     # a signal from here on finishes the file (``_Stop``)
         path = Path(p["record_path"])
         if path.is_dir() or not path.name or p["record_path"].endswith(("/", os.sep)):
-            raise ValueError(f"parameter record_path must name a file, got {p['record_path']!r} (a directory)")
-        if path.exists():
-            if not path.is_file():
-                raise ValueError(f"parameter record_path {p['record_path']!r} is not a regular file (a device, "
-                                 "FIFO or socket); a recording must be a file")
-            if os.path.samefile(path, self.config_path):
-                raise ValueError(f"parameter record_path {p['record_path']!r} is the model file (config_file); "
-                                 "the recording would overwrite it")
-            with open(path, "rb") as fh:
-                head = fh.read(8)
-            if head and head != b"\x89MCAP0\r\n":
-                raise ValueError(f"parameter record_path {p['record_path']!r} is an existing file that is not an "
-                                 "MCAP recording; the node replaces only an earlier recording (remove it or "
-                                 "choose another record_path)")
+            why = "a directory" if path.is_dir() else "it ends with a slash"
+            raise ValueError(f"parameter record_path must name a file, got {p['record_path']!r} ({why})")
+        if path.exists() and os.path.samefile(path, self.config_path):
+            raise ValueError(f"parameter record_path {p['record_path']!r} is the model file (config_file); "
+                             "the recording would overwrite it")
+        try:
+            earlier = check_replaceable(path)
+        except OSError as exc:
+            raise ValueError(f"parameter record_path {p['record_path']!r}: {exc.strerror} (remove it or choose "
+                             "another record_path)") from None
+        if earlier:
             self.get_logger().warning(f"record_path {p['record_path']!r}: replacing the earlier recording there")
         if 0 < p["record_max_bytes"] < MIN_RECORD_BYTES:
             raise ValueError(f"parameter record_max_bytes must be 0 (no limit) or at least {MIN_RECORD_BYTES} "
@@ -1211,14 +1209,17 @@ class RotorNode(Node):
         stall when it starts, and the first step after it."""
         log = self.get_logger()
         new = st.failures - self._failures_reported
-        if new > 0:
+        stalled = st.level == "ERROR"
+        if stalled and self._stall_logged:
+            self._stall_retries += new              # the retries of a stall are not new events
+        elif new > 0:
             more = f" ({new} since the last report; the last one)" if new > 1 else ""
             log.error(f"at t = {self._t:.6g} s: solver failure{more}: {st.last_recovery or st.last_error}")
-        stalled = st.level == "ERROR"
         if stalled and not self._stall_logged:
             log.error(f"at t = {self._t:.6g} s: {st.message}")
+            self._stall_retries = 0
         elif self._stall_logged and not stalled:
-            log.info(f"at t = {self._t:.6g} s: stepping again")
+            log.info(f"at t = {self._t:.6g} s: stepping again (after {self._stall_retries} failed retries)")
         self._stall_logged = stalled
 
     def _publish_diagnostics(self, view: dict | None = None) -> None:
