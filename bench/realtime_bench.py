@@ -150,17 +150,17 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20, no
     finally:
         peer.close()
         code, out, err = _finish(proc)
-    m = re.search(r"inputs: (\d+) received \((\d+) load, (\d+) rotor_speed\), (\d+) loads applied, "
-                  r"(\d+) superseded.*?, (\d+) pending, (\d+) rejected", out)
+    m = re.search(r"inputs: (\d+) loads received: (\d+) applied, "
+                  r"(\d+) superseded.*?, (\d+) pending, (\d+) rejected;", out)
     diag = {kv.key: kv.value for kv in peer.msgs["/diagnostics"][-1].status[0].values} if peer.msgs["/diagnostics"] else {}
     span = t_send_end - t_start
     rates = {tp: (c1[tp] - c0[tp]) / span for tp in topics}       # while the stack was sending
     row = {
         "blades": n_blades, "topics_subscribed": len(topics), "load_targets_per_blade": len(targets),
         "node_exit_code": code,
-        "loads_sent": sent, "loads_received_by_node": int(m.group(2)) if m else -1,
-        "loads_applied": int(m.group(4)) if m else -1, "loads_superseded": int(m.group(5)) if m else -1,
-        "loads_rejected": int(m.group(7)) if m else -1,
+        "loads_sent": sent, "loads_received_by_node": int(m.group(1)) if m else -1,
+        "loads_applied": int(m.group(2)) if m else -1, "loads_superseded": int(m.group(3)) if m else -1,
+        "loads_rejected": int(m.group(5)) if m else -1,
         "lag_end_s": float(diag.get("lag_s", "nan")), "max_lag_s": float(diag.get("max_lag_s", "nan")),
         "max_lag_at_simulated_s": float(diag.get("max_lag_at_simulated_s", "nan")),
         "late_publish_cycles": int(diag.get("late_publish_cycles", -1)),

@@ -88,10 +88,10 @@ def test_every_load_message_is_applied(tmp_path, overlap):
         code, out, err = _finish(proc)
     assert code == 0, err
     assert sent == len(TARGETS) * n_msgs
-    m = re.search(r"inputs: (\d+) received \((\d+) load, (\d+) rotor_speed\), (\d+) loads applied, (\d+) superseded"
-                  r".*?, (\d+) pending, (\d+) rejected", out)
+    m = re.search(r"inputs: (\d+) loads received: (\d+) applied, (\d+) superseded"
+                  r".*?, (\d+) pending, (\d+) rejected;", out)
     assert m, out
-    received, received_load, _, applied, superseded, pending, rejected = map(int, m.groups())
+    received_load, applied, superseded, pending, rejected = map(int, m.groups())
     assert received_load == sent, out
     assert rejected == 0 and pending == 0, out
     assert applied + superseded == received_load, out

@@ -742,6 +742,56 @@ def test_sigkill_leaves_recoverable_chunks(tmp_path):
     assert sum(len(v) for v in msgs.values()) == info["messages"]
 
 
+def _set_double(peer, cli, name: str, value: float):
+    """Set a double parameter of the node through its SetParameters client
+    ``cli``; the result.  wait_for_service is this client's side of the
+    matches only: the node's request reader or its reply writer may match it
+    later and the request or the reply is lost, so the request is sent again
+    until one is answered (setting the same value twice is one change)."""
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE, double_value=float(value)))])
+    for _ in range(12):
+        fut = cli.call_async(req)
+        if peer.spin(5.0, fut.done):
+            return fut.result().results[0]
+        cli.remove_pending_request(fut)
+    raise AssertionError(f"no reply to setting {name} in 60 s")
+
+
+def test_pacing_changed_at_run_time_goes_on_from_where_it_was(tmp_path):
+    """`pacing` set at run time applies from then on: the pacing target
+    goes on from where it was, at the new rate.  (It was elapsed wall time
+    x the new pacing: raising 0.25 -> 1.0 after ~4 s made the target jump
+    ~3 s ahead, reported as a lag the node could not keep up with; lowering
+    1.0 -> 0.1 put the target seconds behind the state, and the node stopped
+    stepping until it caught up.)  The small rotor steps at ~5 x real time
+    here, so neither a lag of a second nor a stall of two seconds can come
+    from the machine."""
+    domain = next(_DOMAINS)
+    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.25", "time_step:=0.001", "diagnostics_rate:=20.0")
+    peer = Peer(domain)
+
+    def sim_time() -> float:
+        return float((_diag_values(peer) or {}).get("simulated_time_s", "0"))
+    try:
+        peer.sub("/diagnostics", DiagnosticArray)
+        cli = peer.node.create_client(SetParameters, "/rotor_node/set_parameters")
+        assert cli.wait_for_service(timeout_sec=180.0)
+        assert peer.spin(120.0, lambda: sim_time() >= 1.0)          # ~4 s of wall time at 0.25
+        assert _set_double(peer, cli, "pacing", 1.0).successful
+        peer.spin(3.0, lambda: False)
+        vals = _diag_values(peer)
+        assert float(vals["max_lag_s"]) < 1.0 and int(vals["late_publish_cycles"]) < 50, vals
+        assert _set_double(peer, cli, "pacing", 0.1).successful
+        t0 = sim_time()
+        peer.spin(2.0, lambda: False)
+        assert sim_time() > t0 + 0.05, (t0, sim_time())                 # it goes on at 0.1 x real time
+    finally:
+        peer.close()
+        code, out, err = _finish(proc)
+    assert code == 0, err
+
+
 def test_parameters_are_range_checked(tmp_path):
     """Out-of-range parameters: at start the node refuses with a one-line
     error naming the parameter (exit 2); at run time rcl rejects the change."""
@@ -756,18 +806,8 @@ def test_parameters_are_range_checked(tmp_path):
         cli = peer.node.create_client(SetParameters, "/rotor_node/set_parameters")
         assert cli.wait_for_service(timeout_sec=180.0)
 
-        def set_param(name, value, ptype=ParameterType.PARAMETER_DOUBLE):
-            req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
-                type=ptype, double_value=float(value)))])
-            # wait_for_service is this client's side of the matches only: the node's request reader or
-            # its reply writer may match this client later and the request or the reply is lost; the
-            # request is sent again until one is answered (setting the same value twice is one change)
-            for _ in range(12):
-                fut = cli.call_async(req)
-                if peer.spin(5.0, fut.done):
-                    return fut.result().results[0]
-                cli.remove_pending_request(fut)
-            raise AssertionError(f"no reply to setting {name} in 60 s")
+        def set_param(name, value):
+            return _set_double(peer, cli, name, value)
         r = set_param("pacing", 500.0)
         assert not r.successful
         assert set_param("pacing", 2.0).successful

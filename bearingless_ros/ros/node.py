@@ -378,6 +378,7 @@ class RotorNode(Node):
         self._pauses = _Pauses()                             # CPU waits and collections, for the forensics
         self._paused_at_end = (0.0, 0.0)                     # (CPU wait s, collection s) when the last tick ended
         self._wall0 = time.monotonic()
+        self._pace_anchor = (0.0, self._wall0, None)        # (simulated s, wall s, pacing) the target runs from
         self._spinning = False
         self._epoch = 0.0 if (p["publish_clock"] or self.use_sim_time) else time.time()
         self._clock0 = None
@@ -760,10 +761,20 @@ class RotorNode(Node):
                 self._clock0 = now
                 self._epoch = now
             return now - self._clock0
+        # the target moves on from where it was when ``pacing`` changes at run time (no jump: a lower
+        # pacing would stop the node until the target caught up, a higher one would look like a lag)
         pacing = float(self.get_parameter("pacing").value)
+        now = time.monotonic()
+        sim0, wall0, p0 = self._pace_anchor
+        if p0 is None:
+            self._pace_anchor = (sim0, wall0, pacing)
+        elif pacing != p0:
+            sim0 = sim0 + (now - wall0) * p0 if p0 > 0.0 else self._t
+            wall0 = now
+            self._pace_anchor = (sim0, wall0, pacing)
         if pacing <= 0.0:
             return math.inf
-        return (time.monotonic() - self._wall0) * pacing
+        return sim0 + (now - wall0) * pacing
 
     def _next_slot(self, slot: float, period: float) -> float:
         """The next publication time on the fixed schedule k * period (s):
@@ -811,6 +822,7 @@ class RotorNode(Node):
         if not self._spinning:               # pacing starts with the first tick, not at construction
             self._spinning = True
             self._wall0 = time.monotonic()
+            self._pace_anchor = (0.0, self._wall0, None)
             self._pauses.reset()             # what start-up took (model, compile, gc.freeze) is not the run's
         target = self._target_time()
         if target is None:
@@ -1336,14 +1348,13 @@ class RotorNode(Node):
         if self.received["swashplate"] or self._link_frames:
             lines.append(f"  swashplate: {self.received['swashplate']} commands received, "
                          f"{self.rejected['swashplate']} rejected")
-        # swashplate, hub motion and airload inputs are counted on lines of their own
-        others = self.received["load"] + self.received["rotor_speed"]
-        lines.append(f"  inputs: {others} received "
-                     f"({self.received['load']} load, {self.received['rotor_speed']} rotor_speed), "
-                     f"{st.applied_inputs} loads applied, "
+        # swashplate, hub motion and airload inputs are counted on lines of their own; the loads add up:
+        # received = applied + superseded + pending + rejected
+        lines.append(f"  inputs: {self.received['load']} loads received: {st.applied_inputs} applied, "
                      f"{st.superseded_inputs} superseded by a newer load on the same target before a step, "
-                     f"{self.runtime.pending_inputs} pending, "
-                     f"{self.rejected['load'] + self.rejected['rotor_speed']} rejected")
+                     f"{self.runtime.pending_inputs} pending, {self.rejected['load']} rejected; "
+                     f"{self.received['rotor_speed']} rotor_speed commands received, "
+                     f"{self.rejected['rotor_speed']} rejected")
         if self.received["hub_twist"] or self.received["hub_accel"]:
             v, a, w, al = self.runtime.hub_motion()
             lines.append(f"  hub motion: {self.received['hub_twist']} hub/twist, {self.received['hub_accel']} "
