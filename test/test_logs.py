@@ -130,6 +130,9 @@ def test_round_trip_is_bit_for_bit(node_run):
     assert len(speeds) > 10 and speeds == list(d.rotor_speed.values[-len(speeds):])
     # inputs and speeds are there too
     assert len(d.loads) == 1 and d.loads[0][1] == "blade/tip/hub_aligned" and d.loads[0][2][2] == 60.0
+    # the load was sent with a zero stamp (the node ignores input stamps): its time is when the node took
+    # it, within the 2 s run (from the header it was -1.8e9 s)
+    assert 0.0 <= d.loads[0][0] <= 2.0, d.loads[0]
     assert d.rotor_speed is not None and d.rotor_speed.values[-1] > 20.0
     assert log.model_config()["name"] == "small_rotor"
     # tip displacement is measured from the undeformed tip of the recorded model

@@ -846,3 +846,29 @@ def test_another_sweep_into_the_same_folder_is_said(tmp_path):
     assert manifest["sweep"]["name"] == "second" and len(manifest["runs"]) == 1
     run = _cli("sweep", a, "--out", out, "--workers", "1", "--quiet")
     assert run.returncode == 0 and "('second')" in run.stderr and "1 of 1 cases already finished" in run.stderr
+
+
+def test_simulate_sweep_of_the_shipped_air_model(tmp_path):
+    """A time-run sweep on the shipped BO-105/BMR file (built-in aerodynamics),
+    as docs/sweeps.md shows one: every case ok, with the rotor's air values
+    as columns (``aero_thrust_N_mean`` ..., their units in the name) next to
+    the structural ones.  Every case failed before (the two-part names
+    ``aero/thrust`` of the air values had no column name), while a model
+    without air passed."""
+    _write(tmp_path / "hover.yaml", "name: hover\nrotor_speed: [[0.0, 44.506]]\n")
+    f = _write(tmp_path / "air.yaml", f"""
+model: {ROOT / 'config' / 'bo105_bmr.yaml'}
+scenario: hover.yaml
+analysis: {{type: simulate, duration: 0.02, dt: 3.92e-4, statistics_from: 0.0}}
+grid:
+  rotor.rotor_speed: [44.506]
+""")
+    out = tmp_path / "out"
+    run = _cli("sweep", f, "--out", out, "--workers", "1", "--quiet")
+    assert run.returncode == 0, run.stderr
+    df = pd.read_parquet(out / "cases.parquet")
+    assert list(df.status) == ["ok"], df.error.tolist()
+    for c in ("aero_thrust_N_mean", "aero_torque_Nm_rms", "aero_power_W_max", "aero_induced_velocity_m_per_s_1p",
+              "tip_blade_uz_m_mean"):
+        assert c in df.columns, c
+    assert df.aero_thrust_N_mean.iloc[0] > 0.0

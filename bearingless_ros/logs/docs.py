@@ -117,7 +117,9 @@ part of it.  A file of the set without summary (a fault that left no room to fin
 last complete chunk, with a warning.
 
 Times are seconds since the first message of the run, from header stamps (the log time for
-`hub/rotor_speed`, which has none).  Tip displacements are measured from the undeformed tip of the
+`hub/rotor_speed`, which has none, and for the inputs a stack sent: `load`, `rotor_speed`, `swashplate`,
+`hub/twist`, `hub/accel`, whose stamps the node ignores and which it records at the time they take
+effect).  Tip displacements are measured from the undeformed tip of the
 model recorded in the file's metadata (`model_yaml`, in the `bearingless_ros` metadata record; files of
 older recorders kept it in the `rosbag2` record, which is read too), or from the first sample when the
 file has none.  `log info` also shows rosbag2's bag metadata (`serialized_metadata`: version, counts,

@@ -243,6 +243,19 @@ def _positions(poses) -> np.ndarray:
     return np.array([[p.position.x, p.position.y, p.position.z] for p in poses], dtype=float).reshape(-1, 3)
 
 
+#: the inputs a stack sends: the node ignores their stamps (a stack may send zeros, docs/ros.md) and
+#: records each at the time it takes effect, so their times are the log times
+_INPUT_KINDS = frozenset(("load", "command", "pitch_command", "twist", "accel"))
+
+
+def _time_ns(kind: str, msg, log_ns: int) -> int:
+    """The time of a message of ``kind`` (ns): its header stamp (the node's
+    simulated time of a state it published); the log time for an input and
+    for a message without a header."""
+    stamp = None if kind in _INPUT_KINDS else _stamp_ns(msg)
+    return stamp if stamp is not None else int(log_ns)
+
+
 def _stamp_ns(msg) -> int | None:
     h = getattr(msg, "header", None)
     if h is None:
@@ -615,13 +628,12 @@ class RunLog:
             warnings.simplefilter("ignore")       # an unfinished file warns in the main pass
             gen = self.messages(want)
             try:
-                _, log_ns, msg = next(gen)
+                topic, log_ns, msg = next(gen)
             except StopIteration:
                 return 0
             finally:
                 gen.close()
-        stamp = _stamp_ns(msg)
-        return stamp if stamp is not None else int(log_ns)
+        return _time_ns(want[topic][0], msg, log_ns)
 
     def load(self, start: float | None = None, end: float | None = None, every: int = 1,
              nodes: bool = True, progress=None) -> RunData:
@@ -655,8 +667,7 @@ class RunLog:
         self.truncated_at = None
         for topic, log_ns, msg in self.messages(want, progress, ordered=False):
             kind, beam, blade = want[topic]
-            stamp = _stamp_ns(msg)
-            t_ns = stamp if stamp is not None else int(log_ns)
+            t_ns = _time_ns(kind, msg, log_ns)
             tr = (t_ns - t0) * 1e-9            # integer ns first: no loss at epoch-size stamps
             if (start is not None and tr < start) or (end is not None and tr > end):
                 continue

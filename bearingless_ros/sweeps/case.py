@@ -63,19 +63,28 @@ COLUMNS = (
      "statistics over the window of every steady-state quantity above (RMS about zero, as `log info`)"),
     ("<quantity>_<n>p", "as the quantity", "simulate",
      "amplitude of the n-th harmonic of the rotor speed (n = 1..`harmonics`), least-squares fit over the window"),
+    ("aero_thrust_N, aero_torque_Nm, aero_power_W, aero_induced_velocity_m_per_s", "N, N m, W, m/s", "simulate",
+     "a model with an `aerodynamics:` block: the built-in aerodynamics' rotor thrust, torque, power and induced "
+     "velocity, with the statistics and harmonics above"),
     ("simulated_time_s, steps, real_time_factor", "s, -, -", "simulate", "how far the run got and how fast"),
     ("rotor_speed_mean_rad_s", "rad/s", "simulate", "mean rotor speed over the window"),
 )
 
 _AXES = ("x", "y", "z")
+_AERO_UNITS = {"thrust": "N", "torque": "Nm", "power": "W", "induced_velocity": "m_per_s"}
 _WRENCH = ("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")
 
 
 def quantity_name(probe_name: str) -> str:
     """Column stem of a ``Probe`` quantity: ``tip/blade/z`` -> ``tip_blade_uz_m``,
     ``clevis/blade/fz`` -> ``clevis_blade_fz_N``, ``hub/flexbeam_1/my`` -> ``hub_flexbeam_1_my_Nm``,
-    ``hinge/flap/angle`` -> ``hinge_flap_angle_rad``, ``pitch_link/pl/tension`` -> ``pitch_link_pl_tension_N``."""
-    group, beam, comp = probe_name.split("/")
+    ``hinge/flap/angle`` -> ``hinge_flap_angle_rad``, ``pitch_link/pl/tension`` -> ``pitch_link_pl_tension_N``,
+    the built-in aerodynamics' rotor values ``aero/thrust`` -> ``aero_thrust_N`` (``torque`` N m, ``power`` W,
+    ``induced_velocity`` m/s)."""
+    parts = probe_name.split("/")
+    if parts[0] == "aero" and len(parts) == 2:
+        return f"aero_{parts[1]}_" + _AERO_UNITS[parts[1]]
+    group, beam, comp = parts
     if group == "tip":
         return f"tip_{beam}_u{comp}_m"
     if comp in ("angle", "command"):

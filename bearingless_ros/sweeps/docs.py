@@ -26,10 +26,12 @@ one task on a **Dask distributed** cluster: a local cluster by default, any Dask
 
 ```python
 from bearingless_ros.sweeps import load_sweep, run_sweep, make_report
-sweep = load_sweep("snubber_study.yaml")          # validated, expanded into sweep.cases
-run = run_sweep(sweep, "runs/snubber_study", workers=2)
-import pandas as pd
-table = pd.read_parquet("runs/snubber_study/cases.parquet")
+
+if __name__ == "__main__":      # a script needs the guard: a local cluster's workers import it again
+    sweep = load_sweep("snubber_study.yaml")      # validated, expanded into sweep.cases
+    run = run_sweep(sweep, "runs/snubber_study", workers=2)
+    import pandas as pd
+    table = pd.read_parquet("runs/snubber_study/cases.parquet")
 ```
 
 ## A sweep file
