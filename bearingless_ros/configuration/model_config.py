@@ -29,8 +29,8 @@ from .schema import (
     REQUIRED, Choice, ConfigError, Flag, ListOf, Matrix, Number, Record, Text, Vector,
 )
 
-__all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "build_system", "ConfigError", "yaml_load", "read_yaml",
-           "read_text", "parse_yaml_file", "resolve_point", "MAX_BLADES"]
+__all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "validate_model", "build_system", "ConfigError", "yaml_load",
+           "read_yaml", "read_text", "parse_yaml_file", "resolve_point", "MAX_BLADES"]
 
 NAME = r"[A-Za-z][A-Za-z0-9_]*"
 MAX_BLADES = 16                  # largest accepted rotor.blades (real rotors have up to 8)
@@ -966,13 +966,19 @@ def read_yaml(path: Path) -> dict:
 def load_config(path: str | Path) -> ModelConfig:
     """Read and validate a model YAML file (``ConfigError`` on any problem,
     naming the file of the `extends` chain that wrote the offending value)."""
-    p = str(path)
     raw, sources = read_yaml_sourced(Path(path))
+    return validate_model(raw, str(path), sources)
+
+
+def validate_model(raw: dict, path: str, sources=None) -> ModelConfig:
+    """The ``ModelConfig`` of the merged mapping ``raw`` of the model file
+    ``path`` (``ConfigError`` naming the file of its `extends` chain that
+    wrote the offending value: ``sources`` of ``read_yaml_sourced``)."""
     try:
-        data = MODEL_SCHEMA.validate(raw, p, "")
+        data = MODEL_SCHEMA.validate(raw, path, "")
     except ConfigError as exc:
-        raise locate_error(exc, p, sources) from None
-    return ModelConfig(p, data, sources)
+        raise locate_error(exc, path, sources) from None
+    return ModelConfig(path, data, sources)
 
 
 # --------------------------------------------------------------------- building

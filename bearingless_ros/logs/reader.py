@@ -214,23 +214,19 @@ def _decoder(path, schema, channel, compiled: dict):
     import contextlib
     import io
 
-    bad = (f"{path}: the schema {schema.name!r} of {channel.topic} is not a readable message definition")
-    quiet = io.StringIO()        # the message-definition parser prints its own line before it raises
-    try:
-        with contextlib.redirect_stderr(quiet):
-            decode = compile_schema(schema.name, schema.data.decode("utf-8"))
-    except (Unsupported, UnicodeDecodeError):
-        from mcap_ros2.decoder import DecoderFactory
+    try:                    # the message-definition parser prints its own line before it raises: kept quiet
+        with contextlib.redirect_stderr(io.StringIO()):
+            try:
+                decode = compile_schema(schema.name, schema.data.decode("utf-8"))
+            except (Unsupported, UnicodeDecodeError):
+                from mcap_ros2.decoder import DecoderFactory
 
-        try:
-            with contextlib.redirect_stderr(quiet):
                 decode = DecoderFactory().decoder_for("cdr", schema)
-        except Exception as exc:  # noqa: BLE001 - a schema text that is no message definition
-            raise LogError(f"{bad} ({exc})") from None
-        if decode is None:
-            raise LogError(f"{path}: cannot decode {channel.topic} ({schema.name})") from None
-    except Exception as exc:  # noqa: BLE001 - the parser's own errors (e.g. an invalid resource name)
-        raise LogError(f"{bad} ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - a schema text that is no message definition (the parsers' errors)
+        raise LogError(f"{path}: the schema {schema.name!r} of {channel.topic} is not a readable message "
+                       f"definition ({exc})") from None
+    if decode is None:
+        raise LogError(f"{path}: cannot decode {channel.topic} ({schema.name})")
     compiled[schema.id] = decode
     return decode
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 import errno
 import os
 import re
+import stat
 import struct
 import sys
 import zlib
@@ -66,8 +67,6 @@ def check_replaceable(path: str | Path) -> bool:
     file (an earlier recording, replaced); a device, FIFO, socket or folder,
     or a file that is no MCAP, is never truncated, replaced or removed.
     Returns True when there is an earlier recording (non-empty) to replace."""
-    import stat
-
     try:
         st = os.stat(path)
     except FileNotFoundError:
@@ -787,8 +786,6 @@ def recover(src: str | Path, dst: str | Path, chunk_size: int = 1 << 20) -> dict
     ``filename`` set) if either cannot be read or written.  Returns counts
     ``{"messages", "channels", "truncated"}``.
     """
-    import os
-
     from mcap.records import Channel, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
     from mcap.writer import CompressionType, Writer

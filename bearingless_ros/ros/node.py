@@ -515,6 +515,9 @@ class RotorNode(Node):
 
         if _ACTIVE_STOP is not None:
             _ACTIVE_STOP.files_open = True     # a signal from here on finishes the file (``_Stop``)
+        if 0 < p["record_max_bytes"] < MIN_RECORD_BYTES:
+            raise ValueError(f"parameter record_max_bytes must be 0 (no limit) or at least {MIN_RECORD_BYTES} "
+                             f"(1 MiB), got {p['record_max_bytes']}")
         path = Path(p["record_path"])
         if path.is_dir() or not path.name or p["record_path"].endswith(("/", os.sep)):
             why = "a directory" if path.is_dir() else "it ends with a slash"
@@ -529,9 +532,6 @@ class RotorNode(Node):
                              "another record_path)") from None
         if earlier:
             self.get_logger().warning(f"record_path {p['record_path']!r}: replacing the earlier recording there")
-        if 0 < p["record_max_bytes"] < MIN_RECORD_BYTES:
-            raise ValueError(f"parameter record_max_bytes must be 0 (no limit) or at least {MIN_RECORD_BYTES} "
-                             f"(1 MiB), got {p['record_max_bytes']}")
         log = self.get_logger()
 
         def notify(level: str, text: str) -> None:

@@ -425,13 +425,13 @@ def _other_sweep(manifest: dict, sweep: Sweep) -> str:
     return str(old.get("name") or old.get("file") or "?")
 
 
-def _manifest(sweep: Sweep, store: SweepStore, records: dict, run: dict) -> dict:
+def _manifest(sweep: Sweep, store: SweepStore, records: dict, run: dict, other: str) -> dict:
+    """``sweep.json``; ``other``: the other sweep DIR held (``_other_sweep``),
+    whose runs are not this sweep's history."""
     import bearingless_ros
     from .. import compile_cache
 
-    old = store.read_manifest()
-    if _other_sweep(old, sweep):           # DIR held another sweep: its runs are not this sweep's history
-        old = {}
+    old = {} if other else store.read_manifest()
     runs = [r for r in old.get("runs", []) if isinstance(r, dict) and r.get("run_id") != run["run_id"]]
     runs.append(run)
     status = [(records.get(c.key) or {}).get("status", "pending") for c in sweep.cases]
@@ -495,7 +495,7 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
                          "case_phase_cpu_s": res.case_phase_cpu_s, "wall_s": res.wall_s})
         with _sigint_ignored():                      # the summary files are written whatever happens
             store.write_table(sweep, records)
-            store.write_manifest(_manifest(sweep, store, records, run_info))
+            store.write_manifest(_manifest(sweep, store, records, run_info, other))
         status = [(records.get(c.key) or {}).get("status", "pending") for c in sweep.cases]
         res.counts = {"ok": status.count("ok"), "failed": status.count("failed"), "pending": status.count("pending")}
         return res

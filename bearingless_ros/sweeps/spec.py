@@ -30,8 +30,8 @@ from typing import Any
 
 import yaml
 
-from ..configuration.model_config import (MODEL_SCHEMA, NAME, ModelConfig, build_system, locate_error,
-                                          parse_yaml_file, read_text, read_yaml_sourced, yaml_load)
+from ..configuration.model_config import (MODEL_SCHEMA, NAME, ModelConfig, build_system, parse_yaml_file,
+                                          read_text, read_yaml_sourced, validate_model, yaml_load)
 from ..configuration.scenario import SCENARIO_SCHEMA, scenario_from_data
 from ..configuration.schema import (REQUIRED, ConfigError, Flag, ListOf, Matrix, Number, Record, Spec, Text,
                                     Vector, Choice)
@@ -421,10 +421,7 @@ def _check_base(model: dict, sources, model_path: Path, rel: str, file: str, bui
     naming the field (and the file of the `extends` chain that wrote it)."""
     p = str(model_path)
     try:
-        try:
-            cfg = ModelConfig(p, MODEL_SCHEMA.validate(_plain(model), p, ""), sources)
-        except ConfigError as exc:
-            raise locate_error(exc, p, sources) from None
+        cfg = validate_model(_plain(model), p, sources)
         return build_system(cfg)[0] if build else None
     except ConfigError as exc:
         raise SweepError(file, "model", _file_error(rel, model_path, exc)) from None
