@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from bearingless_ros.analyses.results import global_balance
-from bearingless_ros.analyses.static import solve_static
+from bearingless_ros.analyses.static import StaticOptions, solve_static
 from bearingless_ros.configuration.model_config import ConfigError, build_system, load_config, read_yaml
 from bearingless_ros.mechanics.beam import PointLoad
 from bearingless_ros.mechanics.connections import Clevis, Joint, PointRef
@@ -212,6 +212,87 @@ def test_clevis_is_in_equilibrium(solutions, name):
             assert np.abs(ld.force + F_tip).max() < 1e-9 * np.abs(F_root).max()
             assert np.abs(ld.moment + M_tip).max() < 1e-9 * scale
 
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_master_clevis_load_is_the_blade_root_section_load(solutions, name):
+    """The load the blade root (master) transmits to the clevis, as reported
+    (``clevis_loads``, from the member multipliers moved to the master point
+    by their arms, Eqs. 11-12) and as sampled in time runs (``Probe``), is
+    the blade's own root section load from its first element alone
+    (``_end_loads``): force and moment about the deformed root point, 1e-9
+    relative to the largest force and moment (observed 4e-10).  Then the
+    reported loads of all the beams at the clevis balance (massless rigid
+    clevis): forces sum to zero and moments, each member's moved by its arm
+    ``x_k - x_root``, too, about the root point and about the hub origin."""
+    from bearingless_ros.analyses.results import Probe
+    sol = solutions[name]
+    probe = Probe(sol.system)
+    sample = probe.sample(sol.x, np.zeros(sol.system.n), sol.inputs, sol.q_ref)
+    for c in sol.system.clevises:
+        F_root, M_root, x_root = _end_loads(sol.beams[c.master.beam], "start")
+        f_tol, m_tol = 1e-9 * np.abs(F_root).max(), 1e-9 * np.abs(M_root).max()
+        loads = sol.clevis_loads[c.name]
+        master = loads[c.master.beam]
+        assert np.array_equal(master.position, x_root)
+        assert np.abs(master.force - F_root).max() < f_tol, (master.force, F_root)
+        assert np.abs(master.moment - M_root).max() < m_tol, (master.moment, M_root)
+        i = probe.names.index(f"{c.name}/{c.master.beam}/fx")
+        assert np.abs(sample[i:i + 3] - F_root).max() < f_tol
+        assert np.abs(sample[i + 3:i + 6] - M_root).max() < m_tol, (sample[i + 3:i + 6], M_root)
+        arms = [np.abs(np.cross(ld.position - x_root, ld.force)).max() for ld in loads.values()]
+        assert max(arms) > 1e3 * m_tol                     # the arms matter at this tolerance
+        F = sum(ld.force for ld in loads.values())
+        assert np.abs(F).max() < f_tol
+        for about in (x_root, np.zeros(3)):
+            M = sum(ld.moment + np.cross(ld.position - about, ld.force) for ld in loads.values())
+            scale = max(np.abs(M_root).max(), np.abs(np.cross(x_root - about, F_root)).max())
+            assert np.abs(M).max() < 1e-9 * scale, (about, M)
+
+
+def test_master_clevis_load_by_hand():
+    """Two unequal, offset cantilevers (lengths 1 and 0.8 m, roots at
+    y = +0.1 and (0.1, -0.06, 0.03) m, EI = 5 N m^2) carry a rigid clevis at
+    the root of a 1 m blade whose tip has a dead force P and moment M_t
+    (large deflection: the tip moves ~0.3 m).  The blade is a free body with
+    no other load, so what its root transmits to the clevis is, by statics
+    about the deformed root point x_r, force P and moment
+    M_t + (x_tip - x_r) x P; the clevis in turn balances it with the two
+    members' loads, each moved to x_r by its arm.  Both to 1e-12 of |P| L.
+    The unequal members take unequal loads, so the arms do not cancel (their
+    sum is > 10 % of the master moment)."""
+    kw = dict(EI=5.0, GJ=5.0, EA=1e6, GA=1e6)
+    fb1 = straight_beam("fb_1", length=1.0, elements=10, start=(0.0, 0.1, 0.0), **kw)
+    fb2 = straight_beam("fb_2", length=0.8, elements=8, start=(0.1, -0.06, 0.03), EI_lag=20.0, **kw)
+    blade = straight_beam("blade", length=1.0, elements=10, start=(1.0, 0.0, 0.0), **kw)
+    P, M_t, L = np.array([0.3, -0.4, 1.5]), np.array([0.2, 0.1, -0.3]), 1.0     # N, N m, m (blade)
+    system = StructuralSystem([fb1, fb2, blade], [Joint("hub/fb_1", PointRef("fb_1", 0), role="hub"),
+                                                  Joint("hub/fb_2", PointRef("fb_2", 0), role="hub")], [],
+                              [PointLoad("blade", 10, P, M_t)],
+                              clevises=[Clevis("clevis", PointRef("blade", 0),
+                                               (PointRef("fb_1", 10), PointRef("fb_2", 8)))])
+    sol = solve_static(system, options=StaticOptions(load_steps=2))
+    assert sol.report.converged, sol.report.summary()
+    b = sol.beams["blade"]
+    assert np.linalg.norm(b.tip_displacement) > 0.3                  # nonlinear: deformed arms
+    x_r = b.points[0]
+    M_hand = M_t + np.cross(b.points[-1] - x_r, P)
+    tol = 1e-12 * np.linalg.norm(P) * L
+    loads = sol.clevis_loads["clevis"]
+    master = loads["blade"]
+    assert np.array_equal(master.position, x_r)
+    assert np.abs(master.force - P).max() < tol, master.force
+    assert np.abs(master.moment - M_hand).max() < tol, (master.moment, M_hand)
+    members = [loads[k] for k in ("fb_1", "fb_2")]
+    arm = sum(np.cross(ld.position - x_r, ld.force) for ld in members)
+    assert np.linalg.norm(arm) > 0.1 * np.linalg.norm(M_hand)
+    assert np.abs(P + sum(ld.force for ld in members)).max() < tol
+    assert np.abs(M_hand + sum(ld.moment for ld in members) + arm).max() < tol
+    # the members' loads are their own tip section loads (as test_clevis_is_in_equilibrium)
+    for ld in members:
+        F_tip, M_tip, x_tip = _end_loads(sol.beams[ld.beam], "end")
+        assert np.array_equal(ld.position, x_tip)
+        assert np.abs(ld.force + F_tip).max() < 1e-9 * np.abs(F_tip).max()
+        assert np.abs(ld.moment + M_tip).max() < 1e-9 * np.abs(M_tip).max()
 
 def _split_vs_single(lam):
     whole = straight_beam("whole", elements=30)
