@@ -212,16 +212,64 @@ def test_zero_damping_reproduces_the_undamped_model():
             assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
 
 
-def _bo105_with_lag_damper(tmp_path, c):
+LAG_DAMPER = {"name": "lag_damper", "point_a": {"beam": "blade", "at": "start"}, "hub_point": [0.6, 0.3, 0.0]}
+
+
+def _bo105_model(tmp_path, dampers):
+    """The BO-105/BMR model file without air loads (the undamped modes the
+    perturbation starts from) and with the given `dampers` list."""
     import yaml
-    m = {"extends": str(ROOT / "config" / "bo105_bmr.yaml"),
-         "aerodynamics": {"enabled": False},          # the undamped modes the perturbation starts from
-         "dampers": [{"name": "lag_damper", "point_a": {"beam": "blade", "at": "start"},
-                      "hub_point": [0.6, 0.3, 0.0], "damping": float(c)}]}
-    p = tmp_path / f"lag_{c:g}.yaml"
+    m = {"extends": str(ROOT / "config" / "bo105_bmr.yaml"), "aerodynamics": {"enabled": False},
+         "dampers": dampers}
+    p = tmp_path / f"bo105_{len(dampers)}_dampers.yaml"
     p.write_text(yaml.safe_dump(m))
-    system, _, options = build_system(load_config(p))
+    return build_system(load_config(p))
+
+
+def _bo105_with_lag_damper(tmp_path, c):
+    system, _, options = _bo105_model(tmp_path, [{**LAG_DAMPER, "damping": float(c)}])
     return system, solve_static(system, Inputs(rotor_speed=44.506), options)
+
+
+def _damping_matrix_by_hand(system, sol, dampers):
+    """The damping matrix (n, n) that linear axial dampers add at the state
+    ``sol`` with zero rates, built from the model-file entries ``dampers``
+    (``damping`` c, ``point_a``, ``point_b`` or ``hub_point``; points at a
+    beam's start or end): each pulls its point a with the external force
+    c n n^T (v_b - v_a), n the unit vector from the deformed point a to
+    the deformed point b (or the hub point, v_b = 0), and pushes b with the
+    opposite; so d r / d xdot gets -c n n^T on (a, a) and (b, b) and
+    +c n n^T on (a, b) and (b, a), in the points' force rows and velocity
+    columns, times the sign with which an external force enters the
+    residual (read here from a point load on point a of the first damper)."""
+    def point(ref):
+        beam = ref["beam"]
+        k = 0 if ref["at"] == "start" else system.layout(beam).beam.n_elements
+        return (system.layout(beam).eq_rows[k][0:3], system.point_columns(PointRef(beam, k))[0:3],
+                sol.beams[beam].points[k], PointRef(beam, k))     # deformed point, hub frame (azimuth 0)
+
+    xd = np.zeros(system.n)
+    r0 = system.residual(sol.x, xd, sol.inputs, sol.q_ref)[0]
+    loads = list(system.point_loads)
+    rows, _, _, ref = point(dampers[0]["point_a"])
+    F = np.array([1.0, -2.0, 0.5])
+    system.set_point_loads(loads + [PointLoad(ref.beam, ref.point, F)])
+    sign = (system.residual(sol.x, xd, sol.inputs, sol.q_ref)[0] - r0)[rows] / F
+    system.set_point_loads(loads)
+    assert np.allclose(sign, sign[0], rtol=0, atol=1e-12) and abs(abs(sign[0]) - 1.0) < 1e-12
+    D = np.zeros((system.n, system.n))
+    for d in dampers:
+        a = point(d["point_a"])
+        b = point(d["point_b"]) if "point_b" in d else None
+        x_b = np.asarray(d["hub_point"], dtype=float) if b is None else b[2]
+        n = (x_b - a[2]) / np.linalg.norm(x_b - a[2])
+        cnn = sign[0] * d["damping"] * np.outer(n, n)
+        D[np.ix_(a[0], a[1])] -= cnn
+        if b is not None:
+            D[np.ix_(a[0], b[1])] += cnn
+            D[np.ix_(b[0], a[1])] += cnn
+            D[np.ix_(b[0], b[1])] -= cnn
+    return D
 
 
 def test_bo105_lag_damper_raises_the_lag_mode_damping_as_perturbation_theory_predicts(tmp_path):
@@ -232,7 +280,8 @@ def test_bo105_lag_damper_raises_the_lag_mode_damping_as_perturbation_theory_pre
     the first-order eigenvalue perturbation of the undamped mode,
     ds/dc = -s psi^H (dJ_xdot/dc) phi / (psi^H J_xdot phi) (psi, phi the
     left/right eigenvectors; e.g. Lancaster, Lambda-matrices, Sec. 7.9),
-    within 1 %."""
+    within 1 %, with dJ_xdot/dc = -n n^T at the blade root built by hand
+    (``_damping_matrix_by_hand``), not taken from the model."""
     import scipy.sparse.linalg as spla
     zeta = {}
     for c in (0.0, 1000.0, 5000.0):
@@ -250,8 +299,7 @@ def test_bo105_lag_damper_raises_the_lag_mode_damping_as_perturbation_theory_pre
     _, vx, vxd = system.residual(sol.x, xd, sol.inputs, sol.q_ref, True)
     A = system.csc(vx.copy(), scaled=False)
     B = system.csc(vxd.copy(), scaled=False)
-    unit, _ = _bo105_with_lag_damper(tmp_path, 1.0)
-    dB = unit.csc(unit.residual(sol.x, xd, sol.inputs, sol.q_ref, True)[2].copy(), scaled=False) - B
+    dB = _damping_matrix_by_hand(system, sol, [{**LAG_DAMPER, "damping": 1.0}])
     lu = spla.splu((A + s * B).conj().T.tocsc().astype(complex))
     psi = np.random.default_rng(7).normal(size=system.n).astype(complex)
     for _ in range(3):                       # inverse iteration: the left null vector
@@ -259,3 +307,77 @@ def test_bo105_lag_damper_raises_the_lag_mode_damping_as_perturbation_theory_pre
         psi /= np.linalg.norm(psi)
     ds_dc = -s * (psi.conj() @ (dB @ phi)) / (psi.conj() @ (B @ phi))
     assert zeta[1000.0] == pytest.approx(-ds_dc.real / abs(s) * 1000.0, rel=0.01)
+
+
+def test_damper_damping_matrix_is_c_n_n_transpose_at_its_points(tmp_path):
+    """Two linear dampers in the BO-105/BMR model file (the lag damper from
+    the blade root to the hub point (0.6, 0.3, 0) m, c = 1000 N s/m; one
+    from the torque tube's inboard end to the flexbeam_1 tip, c = 300 N s/m;
+    no springs), at the static state at 425 RPM with zero rates: the damping
+    matrix d r / d xdot of the model with the dampers minus that of the
+    model without them is the hand matrix of ``_damping_matrix_by_hand``
+    (c n n^T blocks at the deformed points, zero everywhere else), to 1e-12
+    of c.  No tension (K = 0, no rate): residual and d r / d x unchanged
+    (exactly)."""
+    dampers = [{**LAG_DAMPER, "damping": 1000.0},
+               {"name": "tube_damper", "point_a": {"beam": "torque_tube", "at": "start"},
+                "point_b": {"beam": "flexbeam_1", "at": "end"}, "damping": 300.0}]
+    plain, _, options = _bo105_model(tmp_path, [])
+    damped, _, _ = _bo105_model(tmp_path, dampers)
+    sol = solve_static(plain, Inputs(rotor_speed=44.506), options)
+    assert sol.report.converged and damped.n == plain.n
+    xd = np.zeros(plain.n)
+
+    def jacobians(system):
+        r, vx, vxd = system.residual(sol.x, xd, sol.inputs, sol.q_ref, True)
+        return r, system.csc(vx.copy(), scaled=False).toarray(), system.csc(vxd.copy(), scaled=False).toarray()
+
+    r0, Jx0, Jd0 = jacobians(plain)
+    r1, Jx1, Jd1 = jacobians(damped)
+    assert np.array_equal(r1, r0) and np.array_equal(Jx1, Jx0)
+    D = _damping_matrix_by_hand(plain, sol, dampers)
+    tt, fb = sol.beams["torque_tube"].points[0], sol.beams["flexbeam_1"].points[-1]
+    assert abs((fb - tt)[2]) > 1e-3 * np.linalg.norm(fb - tt)   # the deformed line is not the undeformed one
+    assert np.abs((Jd1 - Jd0) - D).max() < 1e-12 * 1000.0, np.abs((Jd1 - Jd0) - D).max()
+
+
+def test_hinged_blade_with_lag_damper_has_the_hand_damping_ratio(tmp_path):
+    """A model file: a practically rigid uniform blade (L = 1 m, mu = 2 kg/m,
+    rotary inertia i = 1e-4 kg m about every section axis, 40 elements) on
+    a lag hinge to the hub (axis z, torsional spring k_theta = 3 N m/rad),
+    and a lag damper (K = 50 N/m, c = 4 N s/m) from the blade point at
+    arm a = 0.5 m to the hub point (a, -0.4, 0): its line is normal to the
+    arm, so a lag angle theta strokes it by a theta.  One degree of freedom,
+    I theta'' + c a^2 theta' + (k_theta + K a^2) theta = 0: omega_n =
+    sqrt(k / I), zeta = c a^2 / (2 sqrt(k I)), eigenvalue -zeta omega_n +
+    i omega_n sqrt(1 - zeta^2).  I = mu L^3 / 3 + i L for the continuous
+    blade (within 5e-4: the elements' one-point rule gives the midpoint sum
+    of mu r^2, which is mu L d^2 / 12 smaller, d = L / 40); with that
+    correction the modal eigenvalue agrees within 1e-5 (the blade's bending
+    flexibility, (omega_n / omega_bending)^2 ~ 1e-7)."""
+    import yaml
+    L, N, mu, i_r = 1.0, 40, 2.0, 1e-4
+    k_theta, K, c, a = 3.0, 50.0, 4.0, 0.5
+    rigid = 1e10
+    m = {"name": "hinged", "beams": [{
+        "name": "blade", "geometry": {"keypoints": [[0.0, 0.0, 0.0], [L, 0.0, 0.0]], "elements": N},
+        "section": {"EA": rigid, "GA2": rigid, "GA3": rigid, "GJ": 1e6, "EI_flap": 1e6, "EI_lag": 1e6,
+                    "mass_per_length": mu, "i11": 2 * i_r, "i22": i_r, "i33": i_r},
+        "start": "free"}],
+        "hinges": [{"name": "lag_hinge", "slave": {"beam": "blade", "at": "start"}, "axis": [0, 0, 1],
+                    "stiffness": k_theta}],
+        "dampers": [{"name": "lag_damper", "point_a": {"beam": "blade", "s": a}, "hub_point": [a, -0.4, 0.0],
+                     "stiffness": K, "damping": c}]}
+    p = tmp_path / "hinged.yaml"
+    p.write_text(yaml.safe_dump(m))
+    system, inputs, options = build_system(load_config(p))
+    sol = solve_static(system, inputs, options)
+    mode = modal_analysis(system, sol, n_modes=1).modes[0]
+    k = k_theta + K * a ** 2
+    for I, rel in ((mu * L ** 3 / 3 + i_r * L, 5e-4), (mu * L ** 3 / 3 + i_r * L - mu * L * (L / N) ** 2 / 12, 1e-5)):
+        wn = np.sqrt(k / I)
+        zeta = c * a ** 2 / (2 * np.sqrt(k * I))
+        assert mode.damping_ratio == pytest.approx(zeta, rel=rel)
+        assert mode.eigenvalue.real == pytest.approx(-zeta * wn, rel=rel)
+        assert mode.eigenvalue.imag == pytest.approx(wn * np.sqrt(1 - zeta ** 2), rel=rel)
+    assert zeta > 0.15
