@@ -4,8 +4,9 @@
 its own time integrator, loads and status, and keeps the inputs of a live
 run: the commanded rotor speed (one for the whole rotor, approached along a
 smooth ramp), and point loads on named targets of a blade that hold until
-replaced.  ``advance(t)`` steps every blade up to time ``t``; a step that
-fails after the integrator's cut-backs does not stop the run (the rules
+replaced (each added to the model file's point load on its target).
+``advance(t)`` steps every blade up to time ``t``; a step that fails after
+the integrator's cut-backs does not stop the run (the rules
 are in ``advance``): inputs that arrived for the failed batch are the
 suspects, and the batch is taken again without them; if it goes through,
 they are rejected, else they were not the cause and stand; failing that, a
@@ -42,7 +43,12 @@ Targets are beam points named ``<beam>/node_<k>`` (k = 0..N), with the
 aliases ``<beam>/root`` (k = 0) and ``<beam>/tip`` (k = N).  A load given in
 the target's own frame is a follower load (it turns with the section); in
 ``<target>/hub_aligned`` it is a dead load with hub-frame (``rotor_hub``)
-components.  Both act at the point.
+components.  Both act at the point.  A load set on a target is added to the
+model file's point load of the same target (beam, point and kind: follower
+or dead), never replacing it, as airloads are added to the model file's
+distributed loads; a new load on a target replaces only the previous
+``set_load`` load there (send zeros to remove it).  ``loads`` are the sums
+in effect, ``input_loads`` the ``set_load`` loads alone.
 
 Airloads (``set_airloads``): a distributed load per unit length on one beam
 of a blade, given at arc-length stations and interpolated linearly onto the
@@ -283,7 +289,8 @@ class Blade:
     pending inputs and status, all in the blade's own frame.
 
     ``index`` k, ``azimuth`` psi_k (rad); ``loads`` are the point loads the
-    integrator applies (blade-frame components for dead loads).
+    integrator applies (blade-frame components for dead loads): per target,
+    the model file's load plus the ``set_load`` input in effect there.
     """
 
     def __init__(self, index: int, azimuth: float, system: StructuralSystem) -> None:
@@ -292,15 +299,19 @@ class Blade:
         self.system = system
         self.integrator: Integrator | None = None        # set by the runtime (steady start)
         self.status = RuntimeStatus()
-        # the loads in effect, by target (beam, point, follower): six floats
-        # each (force N, moment N m; dead loads in blade-frame components);
-        # set per input message, turned into one array per batch
-        self._values: dict[tuple[str, int, bool], tuple] = {
-            (ld.beam, int(ld.point), bool(ld.follower)): (*map(float, ld.force), *map(float, ld.moment))
-            for ld in system.point_loads}
-        self._keys: tuple = tuple(self._values)
+        # by target (beam, point, follower), six floats each (force N, moment
+        # N m; dead loads in blade-frame components): the model file's point
+        # loads (summed per target) and the input loads in effect, set per
+        # input message; their sums go to the integrator as one array per batch
+        self._model: dict[tuple[str, int, bool], tuple] = {}
+        for ld in system.point_loads:
+            key = (ld.beam, int(ld.point), bool(ld.follower))
+            v = (*map(float, ld.force), *map(float, ld.moment))
+            self._model[key] = tuple(a + b for a, b in zip(self._model[key], v)) if key in self._model else v
+        self._values: dict[tuple[str, int, bool], tuple] = {}
+        self._keys: tuple = tuple(self._model)
         self._pending: set = set()
-        self._before: dict = {}       # pending target -> the load in effect before it (None: none)
+        self._before: dict = {}       # pending target -> the input load in effect before it (None: none)
         self._stalled_since: float | None = None
         self._inputs_changed = False
         self._targets: dict[str, tuple[str, int, bool]] = {}     # parsed load frame ids
@@ -346,21 +357,48 @@ class Blade:
         self._air_written = set(self._air)
         self._air_dirty = False
 
+    def _sums(self) -> list[tuple]:
+        """Per target of ``_keys``: the model file's load plus the input load (six floats)."""
+        out = []
+        for key in self._keys:
+            m, v = self._model.get(key), self._values.get(key)
+            out.append(v if m is None else m if v is None else tuple(a + b for a, b in zip(m, v)))
+        return out
+
+    def _rekey(self) -> None:
+        """The targets of the integrator's loads: the model file's, then the inputs' others."""
+        self._keys = tuple(self._model) + tuple(k for k in self._values if k not in self._model)
+
     @property
     def _loads(self) -> dict[tuple[str, int, bool], PointLoad]:
+        return {key: PointLoad(key[0], key[1], np.array(v[:3]), np.array(v[3:]), key[2])
+                for key, v in zip(self._keys, self._sums())}
+
+    @property
+    def loads(self) -> list[PointLoad]:
+        """The point loads in effect: per target, the model file's plus the input's."""
+        return list(self._loads.values())
+
+    @property
+    def input_loads(self) -> dict[tuple[str, int, bool], PointLoad]:
+        """The ``set_load`` loads in effect by target ``(beam, point,
+        follower)``, without the model file's (zero ones included)."""
         return {key: PointLoad(key[0], key[1], np.array(v[:3]), np.array(v[3:]), key[2])
                 for key, v in self._values.items()}
 
     @property
-    def loads(self) -> list[PointLoad]:
-        return list(self._loads.values())
+    def model_loads(self) -> dict[tuple[str, int, bool], PointLoad]:
+        """The model file's point loads by target (summed per target)."""
+        return {key: PointLoad(key[0], key[1], np.array(v[:3]), np.array(v[3:]), key[2])
+                for key, v in self._model.items()}
 
     @property
     def stalled(self) -> bool:
         return self._stalled_since is not None
 
     def _set_values(self, key: tuple[str, int, bool], values: tuple) -> None:
-        """Replace the load on ``key`` (six floats: force N, moment N m)."""
+        """Replace the input load on ``key`` (six floats: force N, moment N
+        m; the model file's load there stays and is added to it)."""
         if key in self._pending:
             self.status.superseded_inputs += 1
         else:
@@ -368,8 +406,8 @@ class Blade:
         self._pending.add(key)
         new = key not in self._values
         self._values[key] = values
-        if new:
-            self._keys = tuple(self._values)
+        if new and key not in self._model:
+            self._rekey()
         self._inputs_changed = True
 
     def _run(self, n: int, speeds: np.ndarray, dt: float, controls: np.ndarray | None = None, hub=None) -> int:
@@ -385,7 +423,7 @@ class Blade:
         self._write_airloads()
         t0 = integ.t
         speeds = speeds[:n]
-        loads = (self._keys, np.array(list(self._values.values()), dtype=float).reshape(len(self._keys), 6))
+        loads = (self._keys, np.array(self._sums(), dtype=float).reshape(len(self._keys), 6))
         try:
             rep = integ.run(dt, n, speeds, loads, controls=None if controls is None else controls[:n],
                             hub_motion=None if hub is None else hub[:n])
@@ -445,7 +483,7 @@ class Blade:
                 self._values.pop(key, None)
             else:
                 self._values[key] = old
-        self._keys = tuple(self._values)
+        self._rekey()
         self._pending.clear()
         self._before.clear()
         beams = sorted(self._air_pending)
@@ -469,7 +507,7 @@ class Blade:
         they were (they were not the cause of the failure)."""
         keys, new, before, beams, air_new, air_before = withdrawn
         _impose(self._values, self._pending, self._before, keys, new, before)
-        self._keys = tuple(self._values)
+        self._rekey()
         _impose(self._air, self._air_pending, self._air_before, beams, air_new, air_before)
         if beams:
             self._air_dirty = True
@@ -813,10 +851,14 @@ class RotorRuntime:
         return out
 
     def set_load(self, target: str, force, moment, blade: int = 0) -> tuple[str, int, bool]:
-        """Apply (replace) the point load on a target frame id of ``blade``;
-        returns ``(beam, point, follower)``.  Force in N, moment in N m; a
-        ``/hub_aligned`` load in ``rotor_hub`` components (turned into the
-        blade's frame here), a follower load in the section frame."""
+        """Apply the point load on a target frame id of ``blade``, replacing
+        the previous ``set_load`` load on that target; returns ``(beam,
+        point, follower)``.  Force in N, moment in N m; a ``/hub_aligned``
+        load in ``rotor_hub`` components (turned into the blade's frame
+        here), a follower load in the section frame.  It is added to the
+        model file's point load of the same target (same point and kind),
+        which stays: ``loads`` has the sum, ``blades[k].input_loads`` this
+        load alone."""
         if blade.__class__ is int and 0 <= blade < len(self._blades):
             b = self._blades[blade]
         else:
@@ -951,8 +993,15 @@ class RotorRuntime:
 
     @property
     def loads(self) -> list[PointLoad]:
-        """Blade 0's point loads (``blades[k].loads`` for blade k)."""
+        """Blade 0's point loads in effect, the model file's plus the
+        ``set_load`` inputs per target (``blades[k].loads`` for blade k)."""
         return self._blades[0].loads
+
+    @property
+    def input_load_count(self) -> int:
+        """The ``set_load`` loads in effect on all blades (targets with one,
+        zero loads included), each added to the model file's loads."""
+        return sum(len(b._values) for b in self._blades)
 
     # ------------------------------------------------------------------ stepping
     def advance(self, t_end: float, max_steps: int | None = None, retry: bool = False) -> int:

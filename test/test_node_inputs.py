@@ -34,9 +34,14 @@ def _value(i: int, j: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
 
 
 def _loads_in_effect(out: str) -> dict:
+    """The load topic's load in effect per target, from the exit summary: a
+    target with only a topic load shows it, one where the model file has a
+    load too shows the sum ``= model file F .. + topic F ..`` (docs/ros.md)."""
     got = {}
-    for m in re.finditer(r"^  load (\S+) F (\[.*?\]) N  M (\[.*?\]) N m$", out, re.M):
-        got[m.group(1)] = (tuple(eval(m.group(2))), tuple(eval(m.group(3))))  # noqa: S307 - our own repr
+    for m in re.finditer(r"^  load (\S+) F (\[.*?\]) N  M (\[.*?\]) N m (?:\(topic\)|= model file F \[.*?\] N  "
+                         r"M \[.*?\] N m \+ topic F (\[.*?\]) N  M (\[.*?\]) N m)$", out, re.M):
+        f, mo = (m.group(2), m.group(3)) if m.group(4) is None else (m.group(4), m.group(5))
+        got[m.group(1)] = (tuple(eval(f)), tuple(eval(mo)))  # noqa: S307 - our own repr
     return got
 
 
@@ -45,8 +50,9 @@ def test_every_load_message_is_applied(tmp_path, overlap):
     """20 targets x 200 messages sent as fast as this process can into a node
     paced at real time and publishing at 100 Hz: received = sent, nothing is
     rejected, applied + superseded = received, the recording holds every
-    message, and the load in effect on each target at the end is the last
-    one sent to it (different targets never evict each other); with the
+    message, and the topic's load in effect on each target at the end is the
+    last one sent to it (different targets never evict each other; on
+    blade/tip/hub_aligned it adds to the model file's 20 N); with the
     batches stepping on the main thread (default) and on the stepping thread
     (``overlap_stepping``).  The node's input queue holds the whole burst
     (``input_queue_depth`` 4000, docs/ros.md: the queues hold that many
@@ -97,6 +103,7 @@ def test_every_load_message_is_applied(tmp_path, overlap):
     assert applied + superseded == received_load, out
     assert applied >= len(TARGETS)
     got = _loads_in_effect(out)
+    assert len(got) == len(TARGETS), out
     for i, target in enumerate(TARGETS):
         f, mo = _value(i, n_msgs - 1)
         assert got[ALIASES.get(target, target)] == (f, mo), target

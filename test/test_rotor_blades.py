@@ -225,11 +225,11 @@ def test_hub_aligned_load_on_blade_k_is_turned_into_its_frame(tmp_path):
     lone.advance(0.03)
     close(rotor.blades[1].integrator.x, lone.integrator.x, "state of blade 1 against the lone blade")
     assert_rotated(rotor.snapshot(1), lone.snapshot(0), psi)
-    dead = [ld for ld in rotor.blades[1].loads if ld.beam == "blade" and not ld.follower and ld.point == 6]
+    dead = [ld for ld in rotor.blades[1].input_loads.values() if ld.beam == "blade" and not ld.follower and ld.point == 6]
     assert len(dead) == 1
     close(dead[0].force, Rz(-psi) @ F, "blade-frame force")
     close(dead[0].moment, Rz(-psi) @ M, "blade-frame moment")
-    fol = [ld for ld in rotor.blades[1].loads if ld.beam == "torque_tube"]
+    fol = [ld for ld in rotor.blades[1].input_loads.values() if ld.beam == "torque_tube"]
     assert np.array_equal(fol[0].force, Ff) and np.array_equal(fol[0].moment, Mf)
     rotor.close()
 

@@ -111,11 +111,14 @@ def test_removing_a_load_that_diverged_later_is_not_blamed():
     st = rt.status
     assert st.level == "ERROR" and "not the cause and stand (blade/tip/hub_aligned)" in st.message, st.message
     assert st.rejected_inputs == 0 and st.rejected_by_reason == {}
-    assert [list(ld.force) for ld in rt.loads] == [[0.0, 0.0, 0.0]]       # the zero load is in effect
+    # the zero load is in effect, added to the model file's 20 N (which stays)
+    assert [list(ld.force) for ld in rt.blades[0].input_loads.values()] == [[0.0, 0.0, 0.0]]
+    assert [list(ld.force) for ld in rt.loads] == [[0.0, 0.0, 20.0]]
     assert rt.time > t_stall and st.applied_inputs == 2                 # and a step has used it
     for _ in range(3):                                                  # retries keep it (no input changes)
         rt.advance(rt.time + 0.01, retry=True)
-    assert rt.status.rejected_inputs == 0 and [list(ld.force) for ld in rt.loads] == [[0.0, 0.0, 0.0]]
+    assert rt.status.rejected_inputs == 0
+    assert [list(ld.force) for ld in rt.blades[0].input_loads.values()] == [[0.0, 0.0, 0.0]]
 
 
 def test_a_diverging_speed_ramp_stops_and_a_stalled_run_waits():

@@ -1363,13 +1363,20 @@ class RotorNode(Node):
         lines.append(f"  airloads: {self.received['airloads']} received, {st.applied_airloads} applied, "
                      f"{st.superseded_airloads} superseded, {self.runtime.pending_airloads} pending, "
                      f"{self.rejected['airloads']} rejected")
+        lines.append(f"  point loads: {self.runtime.input_load_count} load topic load(s) in effect, each added to "
+                     "the model file's point load on its target (a newer one replaces only the topic's)")
+
+        def wrench(ld) -> str:
+            return f"F {[float(v) for v in ld.force]!r} N  M {[float(v) for v in ld.moment]!r} N m"
         for k, pre in enumerate(self._prefixes):
             blade = self.runtime.blades[k]
-            for (beam, point, follower), ld in sorted(blade._loads.items()):
+            model, topic = blade.model_loads, blade.input_loads
+            for key, ld in sorted(blade._loads.items()):
+                beam, point, follower = key
                 n = self.runtime.system.layout(beam).beam.n_points
-                f, m = ld.force, ld.moment
-                lines.append(f"  load {pre}{conv.node_frame(beam, point, n, not follower)} F "
-                             f"{[float(v) for v in f]!r} N  M {[float(v) for v in m]!r} N m"
+                parts = (f" = model file {wrench(model[key])} + topic {wrench(topic[key])}"
+                         if key in model and key in topic else " (model file)" if key in model else " (topic)")
+                lines.append(f"  load {pre}{conv.node_frame(beam, point, n, not follower)} {wrench(ld)}{parts}"
                              + (" (blade frame)" if blade.azimuth != 0.0 and not follower else ""))
         for k, pre in enumerate(self._prefixes):
             for beam in self.runtime.system.beam_index:
