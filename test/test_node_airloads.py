@@ -115,7 +115,9 @@ def test_topic_airloads_equal_model_file_distributed_loads(tmp_path):
         for k in range(1, 11):
             clock.publish(_clock(1.0 + 0.01 * k))
             assert peer.spin(60.0, lambda: seen(1.0 + 0.01 * k)), k
-        vals = _diag_values(peer)
+        # the report of the last tick (20 Hz of simulated time: one at t = 0.1 s), not one from before it
+        assert peer.spin(30.0, lambda: _diag_values(peer, 1_100_000_000) is not None)
+        vals = _diag_values(peer, 1_100_000_000)
     except AssertionError as exc:
         _fail_with_node_output(peer, proc, exc)
     peer.close()

@@ -928,16 +928,21 @@ class RotorNode(Node):
         self._prev_parts = parts
 
     def _diagnostics_if_due(self) -> None:
-        """When /diagnostics is due (in simulated time, and at least as often
-        in wall time, so that a stalled (diverged) or slow run still
-        reports): take the runtime's part of it now, between batches (its
-        counts are settled), for ``_send_diagnostics``, which sends it after
-        the slot's release with the node's own figures of that cycle."""
+        """When /diagnostics is due (in simulated time, on the slots
+        k / diagnostics_rate, and at least as often in wall time, so that a
+        stalled (diverged), slow or clock-waiting run still reports): take
+        the runtime's part of it now, between batches (its counts are
+        settled), for ``_send_diagnostics``, which sends it after the slot's
+        release with the node's own figures of that cycle.  Only a report
+        due in simulated time moves the slots on."""
+        if self._diag_view is not None:
+            return
         period_diag = 1.0 / self.p["diagnostics_rate"]
-        if self._diag_view is None and (self._t + 0.5 * self.runtime.dt >= self._next_diag
-                                        or time.monotonic() - self._last_diag_wall >= period_diag):
+        sim_due = self._t + 0.5 * self.runtime.dt >= self._next_diag
+        if sim_due or time.monotonic() - self._last_diag_wall >= period_diag:
             self._diag_view = self._runtime_view()
-            self._next_diag = self._next_slot(self._next_diag, period_diag)
+            if sim_due:      # a wall-time report (e.g. /clock standing still) leaves the slots alone
+                self._next_diag = self._next_slot(self._next_diag, period_diag)
             self._last_diag_wall = time.monotonic()
 
     def _send_diagnostics(self) -> None:
