@@ -14,10 +14,16 @@ import time
 from glob import glob
 
 from setuptools import Command, find_packages, setup
+from setuptools.command.build_py import build_py
 from setuptools.command.develop import develop
 from setuptools.command.install import install
 
 PACKAGE = "bearingless_ros"
+
+# The shipped model, scenario and node-parameter files.  They are kept once, in config/ (the
+# README, Makefile, tests and docs name that path); the build copies them into the package, so
+# that every installed copy finds its own (bearingless_ros/configuration/shipped.py).
+CONFIG_FILES = {folder: sorted(glob(f"{folder}/*.yaml")) for folder in ("config", "config/scenarios")}
 
 
 def _precompile(import_dir: str) -> None:
@@ -67,6 +73,26 @@ class precompile_kernels(Command):
         return []
 
 
+class build_py_with_configs(build_py):
+    """``build_py``, plus the shipped files copied into the package as
+    ``bearingless_ros/data/config/...``: a wheel, ``pip install .`` and
+    ``colcon build`` then carry them (a symlink in the tree would be packed
+    as a file by some tools and dropped by others)."""
+
+    def _config_copies(self) -> list[tuple[str, str]]:
+        return [(src, os.path.join(self.build_lib, PACKAGE, "data", src))
+                for files in CONFIG_FILES.values() for src in files]
+
+    def run(self):
+        super().run()
+        for src, dst in self._config_copies():
+            self.mkpath(os.path.dirname(dst))
+            self.copy_file(src, dst, preserve_mode=False)
+
+    def get_outputs(self, include_bytecode=1):
+        return [*super().get_outputs(include_bytecode), *(dst for _, dst in self._config_copies())]
+
+
 class install_and_precompile(install):
     """``install`` (colcon's ament_python build), ending with ``precompile_kernels``."""
 
@@ -91,8 +117,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
-        (f"share/{PACKAGE}/config/scenarios", sorted(glob("config/scenarios/*.yaml"))),
+        *((f"share/{PACKAGE}/{folder}", files) for folder, files in CONFIG_FILES.items()),
     ],
     install_requires=[
         "numpy>=1.24",
@@ -114,8 +139,8 @@ setup(
         "sweeps": ["dask>=2024.1", "distributed>=2024.1", "pandas>=2.0", "pyarrow>=14", "mcap>=1.1"],
     },
     zip_safe=False,
-    cmdclass={"install": install_and_precompile, "precompile_kernels": precompile_kernels,
-              "develop": develop_and_precompile},
+    cmdclass={"build_py": build_py_with_configs, "install": install_and_precompile,
+              "precompile_kernels": precompile_kernels, "develop": develop_and_precompile},
     entry_points={
         "console_scripts": [
             "bearingless-rotor = bearingless_ros.cli:main",

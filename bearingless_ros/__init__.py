@@ -28,6 +28,7 @@ _API = {
     "StaticOptions": ".analyses.static", "StaticSolution": ".analyses.static", "solve_static": ".analyses.static",
     "ConfigError": ".configuration.model_config", "build_system": ".configuration.model_config",
     "load_config": ".configuration.model_config",
+    "shipped_config_dir": ".configuration.shipped",
     "Inputs": ".mechanics.system", "StructuralSystem": ".mechanics.system",
 }
 __all__ = list(_API)

@@ -41,6 +41,7 @@ from visualization_msgs.msg import MarkerArray
 from .. import _startup
 from ..analyses.dynamics import TimeOptions
 from ..configuration.model_config import ConfigError, load_config
+from ..configuration.shipped import default_model_file
 from ..recording import Qos, SplitRecorder, check_replaceable
 from ..runtime import REJECT_REASONS, InputError, RotorRuntime
 from . import messages as conv
@@ -108,15 +109,9 @@ class _Pauses:
 
 
 def default_config() -> str:
-    """The shipped BO-105/BMR model, from the package share (or the source tree)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        p = Path(get_package_share_directory("bearingless_ros")) / "config" / "bo105_bmr.yaml"
-        if p.exists():
-            return str(p)
-    except Exception:  # noqa: BLE001 - not installed through ament: use the source tree
-        pass
-    return str(Path(__file__).resolve().parents[2] / "config" / "bo105_bmr.yaml")
+    """The shipped BO-105/BMR model of this copy of the package (source tree,
+    wheel or colcon install alike: ``configuration.shipped``)."""
+    return str(default_model_file())
 
 
 def _float(desc, lo, hi, read_only=True, step=0.0):
