@@ -1,6 +1,8 @@
 """Log analysis (issue 6): reading recorded runs, tables, figures, bad input."""
 from __future__ import annotations
 
+import csv
+import json
 import os
 import shutil
 import stat
@@ -357,6 +359,38 @@ def test_info_export_plot_compare(node_run, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "peak |clevis flexbeam_1 fx (N)|" in proc.stdout
     assert len(list((tmp_path / "cmp").glob("*.png"))) == 3
+
+
+_MOMENTS = ("mx", "my", "mz", "torque")          # the quantities in N m: wrench moments, the rotor's air torque
+
+
+def test_moment_columns_end_in_Nm_in_every_table(node_run, tmp_path):
+    """One unit convention for every table (analyses.columns): each moment
+    column of the `simulate --csv` history, of the sweep tables' quantities
+    and of the `log export` tables ends `_Nm` (N m); none is written `_N_m`."""
+    from bearingless_ros.sweeps.case import quantity_name
+    from test_node_aero import _model
+
+    hist = tmp_path / "history"
+    proc = _cli("simulate", str(_model(tmp_path)), "--duration", "0.004", "--dt", "1e-3",
+                "--csv", f"{hist}.csv", "--json", f"{hist}.json")
+    assert proc.returncode == 0, proc.stderr
+    header = next(csv.reader(open(f"{hist}.csv")))
+    series = list(json.loads(Path(f"{hist}.json").read_text())["series"])
+    assert len(header) == 3 + len(series)            # time_s, rotor_speed_rad_s, newton_iterations, the series
+    simulated = dict(zip(series, header[3:]))
+    rec, _ = node_run
+    proc = _cli("log", "export", str(rec), "--csv", str(tmp_path / "csv"))
+    assert proc.returncode == 0, proc.stderr
+    exported = [c for f in sorted((tmp_path / "csv").glob("*.csv")) for c in next(csv.reader(open(f)))]
+    moments = {"simulate": [c for n, c in simulated.items() if n.rsplit("/", 1)[-1] in _MOMENTS],
+               "sweep": [quantity_name(n) for n in series if n.rsplit("/", 1)[-1] in _MOMENTS],
+               "log export": [c for c in exported if c.split("_", 1)[0] in _MOMENTS]}
+    for table, columns in moments.items():
+        assert columns and all(c.endswith("_Nm") for c in columns), (table, columns)
+    assert {"clevis_blade_mx_Nm", "aero_torque_Nm"} <= set(moments["simulate"])
+    assert {"mx_Nm", "torque_Nm"} <= set(moments["log export"])
+    assert not [c for c in [*header, *map(quantity_name, series), *exported] if "_N_m" in c]
 
 
 def test_dataframes(node_run):

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..configuration.scenario import Scenario
 from ..mechanics.system import StructuralSystem
+from .columns import probe_unit
 from .dynamics import Integrator, TimeOptions
 from .results import Probe
 from .static import StaticOptions
@@ -74,18 +75,9 @@ _UNITS = {"time": "s", "rotor_speed": "rad/s", "tip": "m", "fx..fz": "N", "mx..m
 
 
 def _csv_name(name: str) -> str:
-    last = name.rsplit("/", 1)[1]
-    if name.startswith("aero/"):
-        unit = {"thrust": "N", "torque": "N_m", "power": "W", "induced_velocity": "m_per_s"}[last]
-    elif name.startswith("tip/"):
-        unit = "m"
-    elif last in ("angle", "command"):
-        unit = "rad"
-    elif last == "tension" or last.startswith("f"):
-        unit = "N"
-    else:
-        unit = "N_m"
-    return name.replace("/", "_") + "_" + unit
+    """CSV column of a ``Probe`` quantity: ``clevis/blade/mx`` -> ``clevis_blade_mx_Nm``
+    (units in the name as every table has them, ``analyses.columns``)."""
+    return name.replace("/", "_") + "_" + probe_unit(name)
 
 
 def simulate(system: StructuralSystem, scenario: Scenario, duration: float, dt: float,

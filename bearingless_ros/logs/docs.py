@@ -129,7 +129,8 @@ distro) when the file has it (`RunLog.bag_metadata`).
 
 Files are named `<run>_<table>.csv` (or `.parquet`); one row per sample and per blade / beam / node /
 target.  Per-blade tables carry the blade index in `blade` (0 for a single-blade rotor) and the bare
-beam name in `beam`.
+beam name in `beam`.  A column's unit ends its name, N m written `Nm` (`mx_Nm`), as in the
+`simulate --csv` history and the sweep tables.
 
 """
 

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import compile_cache
+from ..analyses.columns import probe_unit
 
 __all__ = ["run_case", "run_case_into", "prepare_worker", "series_statistics", "harmonic_amplitudes", "steady_scalars",
            "mode_scalars", "quantity_name", "COLUMNS", "STATISTICS"]
@@ -71,7 +72,6 @@ COLUMNS = (
 )
 
 _AXES = ("x", "y", "z")
-_AERO_UNITS = {"thrust": "N", "torque": "Nm", "power": "W", "induced_velocity": "m_per_s"}
 _WRENCH = ("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")
 
 
@@ -83,13 +83,11 @@ def quantity_name(probe_name: str) -> str:
     ``induced_velocity`` m/s)."""
     parts = probe_name.split("/")
     if parts[0] == "aero" and len(parts) == 2:
-        return f"aero_{parts[1]}_" + _AERO_UNITS[parts[1]]
+        return f"aero_{parts[1]}_{probe_unit(probe_name)}"
     group, beam, comp = parts
     if group == "tip":
-        return f"tip_{beam}_u{comp}_m"
-    if comp in ("angle", "command"):
-        return f"{group}_{beam}_{comp}_rad"
-    return f"{group}_{beam}_{comp}_{'N' if comp.startswith('f') or comp == 'tension' else 'Nm'}"
+        return f"tip_{beam}_u{comp}_{probe_unit(probe_name)}"
+    return f"{group}_{beam}_{comp}_{probe_unit(probe_name)}"
 
 
 def steady_scalars(sol) -> dict:
