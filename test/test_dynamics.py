@@ -13,7 +13,7 @@ from bearingless_ros.analyses.modal import modal_analysis
 from bearingless_ros.analyses.static import solve_static
 from bearingless_ros.configuration.model_config import build_system, load_config
 from bearingless_ros.mechanics.beam import PointLoad
-from bearingless_ros.mechanics.connections import Joint, PointRef, Snubber
+from bearingless_ros.mechanics.connections import Hinge, Joint, PointRef, Snubber
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
 from conftest import ROOT, straight_beam
@@ -213,6 +213,98 @@ def test_spin_up_torque_equals_inertia_times_acceleration():
         integ.step(dt, inputs=Inputs(rotor_speed=speed((k + 1) * dt)))
     lam = integ.x[system.joint_cols[0]]
     assert lam[5] == pytest.approx(alpha * mu * L**3 / 3, rel=1e-2)   # reaction moment on the blade
+
+
+# A practically rigid blade (1 kg/m, L = 1 m) from the hub centre, coned up by BETA and lagged back by
+# ZETA (built into its geometry), on a feathering hinge about hub x with a spring K: the coupling of
+# spin acceleration and centrifugal force into pitch that a spin-up sets off on a coned blade.
+FEATHER_BETA, FEATHER_ZETA, FEATHER_K = 0.15, -0.05, 10.0      # rad, rad, N m/rad
+
+
+def _feathering_blade(damping=0.0, elements=40):
+    e = np.array([np.cos(FEATHER_BETA) * np.cos(FEATHER_ZETA), np.cos(FEATHER_BETA) * np.sin(FEATHER_ZETA),
+                  np.sin(FEATHER_BETA)])
+    b = straight_beam("blade", length=1.0, elements=elements, direction=e, EI=1e6, EA=1e10, GA=1e10, GJ=1e6,
+                      mass=1.0)
+    return StructuralSystem([b], hinges=[Hinge("feather", PointRef("blade", 0), None,
+                                               axis=np.array([1.0, 0.0, 0.0]), stiffness=FEATHER_K,
+                                               damping=damping)])
+
+
+def _feathering_moment(theta, omega, omega_dot):
+    """Hand reference: moment about the feathering axis (hub x) of the
+    centrifugal and spin-acceleration (Euler) loads ``mu Omega^2 (x, y, 0)``
+    and ``mu Omega_dot (y, -x, 0)`` on the straight blade ``p = s e'``, ``e' =
+    Rx(theta) e``: ``M_x = -int p_z f_y ds = -(mu L^3 / 3) e'_z (Omega^2 e'_y -
+    Omega_dot e'_x)``.  A blade coned up (e'_z > 0) and lagged back (e'_y < 0)
+    is pitched nose up by both; a spin-up's backward inertial load acts above
+    the axis."""
+    e = np.array([np.cos(FEATHER_BETA) * np.cos(FEATHER_ZETA), np.cos(FEATHER_BETA) * np.sin(FEATHER_ZETA),
+                  np.sin(FEATHER_BETA)])
+    c, s = np.cos(theta), np.sin(theta)
+    ex, ey, ez = e[0], e[1] * c - e[2] * s, e[1] * s + e[2] * c
+    return -ez * (omega ** 2 * ey - omega_dot * ex) / 3.0
+
+
+def _feathering_angle(omega, omega_dot):
+    """Hand reference: the equilibrium ``K theta = M_x(theta)``."""
+    from scipy.optimize import brentq
+    return brentq(lambda th: FEATHER_K * th - _feathering_moment(th, omega, omega_dot), -1.0, 1.0, xtol=1e-14)
+
+
+@pytest.mark.parametrize("omega_dot", [0.0, 30.0, -30.0])
+def test_spin_acceleration_pitches_a_coned_blade_about_its_feathering_axis(omega_dot):
+    """Coned (0.15 rad up), lagged-back (0.05 rad) rigid blade on a
+    feathering hinge (K = 10 N m/rad) at 20 rad/s, steady with the spin
+    acceleration as the frame's angular acceleration (``body_acceleration``
+    along hub z): the hinge angle equals the hand equilibrium
+    ``K theta = M_x(theta)`` (``_feathering_moment``) within 5e-4 relative
+    (the one-point rule's int s^2 ds on 40 elements is 1.6e-4 low): nose up
+    0.129 rad from the centrifugal load of the lagged-back blade alone,
+    0.282 rad spinning up at 30 rad/s^2, -0.072 rad spinning down."""
+    system = _feathering_blade()
+    sol = solve_static(system, Inputs(rotor_speed=20.0, body_acceleration=(0.0, 0.0, omega_dot)))
+    assert sol.report.converged, sol.report.summary()
+    theta = system.hinge_states(sol.x, q_ref=sol.q_ref)["feather"][0]
+    assert theta == pytest.approx(_feathering_angle(20.0, omega_dot), rel=5e-4)
+
+
+def test_spin_up_pitches_a_coned_blade_as_the_hand_equation_of_motion():
+    """The same blade with a hinge damper (0.3 N m s/rad) spun up in time
+    from 20 rad/s, its acceleration rising smoothly over 0.1 s to 30 rad/s^2
+    and held (30.5 rad/s at 0.4 s): the integrator gets only the speeds and
+    differentiates the momenta.  Reference: the hinge's equation of motion
+    ``I theta'' + c theta' + K theta = M_x(theta, Omega(t), Omega_dot(t))``,
+    ``I = (mu L^3 / 3)(e_y^2 + e_z^2)`` (the Coriolis load is along the axis
+    and has no moment about it), integrated with scipy (rtol 1e-11).  The
+    hinge angle follows it from 0.129 to 0.473 rad within 3e-4 rad at every
+    step (9e-5 measured: the one-point rule's inertia)."""
+    from scipy.integrate import solve_ivp
+    alpha, tau, om0, c, dt, t_end = 30.0, 0.1, 20.0, 0.3, 5e-4, 0.4
+    e = np.array([np.cos(FEATHER_BETA) * np.sin(FEATHER_ZETA), np.sin(FEATHER_BETA)])
+    inertia = (e ** 2).sum() / 3.0
+
+    def acceleration(t):
+        return alpha * 0.5 * (1.0 - np.cos(np.pi * t / tau)) if t <= tau else alpha
+
+    def speed(t):
+        if t <= tau:
+            return om0 + alpha * (t / 2 - tau / (2 * np.pi) * np.sin(np.pi * t / tau))
+        return om0 + alpha * (tau / 2 + (t - tau))
+
+    def rhs(t, y):
+        return [y[1], (_feathering_moment(y[0], speed(t), acceleration(t)) - FEATHER_K * y[0] - c * y[1]) / inertia]
+    ref = solve_ivp(rhs, (0.0, t_end), [_feathering_angle(om0, 0.0), 0.0], method="DOP853", rtol=1e-11,
+                    atol=1e-13, dense_output=True)
+    system = _feathering_blade(damping=c)
+    integ = Integrator.from_steady(system, Inputs(rotor_speed=om0), options=TimeOptions(rho_inf=0.8))
+    err = 0.0
+    for k in range(1, int(round(t_end / dt)) + 1):
+        integ.step(dt, inputs=Inputs(rotor_speed=speed(k * dt)))
+        theta = system.hinge_states(integ.x, q_ref=integ.q_ref)["feather"][0]
+        err = max(err, abs(theta - ref.sol(k * dt)[0]))
+    assert ref.sol(t_end)[0] == pytest.approx(0.473, abs=1e-3)
+    assert err < 3e-4
 
 
 def test_bo105_centrifugal_stiffening_and_root_force():
