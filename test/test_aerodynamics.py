@@ -384,6 +384,63 @@ def test_bo105_one_per_rev_flap_response_matches_the_linearised_prediction():
     assert f1 * abs(Xn[coln]) > 2 * pred
 
 
+@pytest.mark.slow
+def test_bo105_spin_up_rides_the_quasi_steady_state_of_the_accelerating_rotor():
+    """The main job's spin-up (shipped BO-105 with air, cosine ramp to
+    44.506 rad/s in 6 s, 100 N tip load; the node's dt 3.92e-4 s, rho_inf
+    0.5, predicted convergence 1e-6) around t = 3 s (22.25 rad/s, spin
+    acceleration 11.65 rad/s^2, its peak) against steady solves that take
+    the ramp's acceleration as the frame's angular acceleration
+    (``body_acceleration`` along hub z; a separate path: the integrator
+    differentiates the momenta).  The run's mean over 2.8 - 3.2 s (it rings
+    about the state, +-0.1 m at the tip) equals the Simpson mean of the
+    quasi-steady solves at 2.8, 3.0 and 3.2 s within 7 % (measured: tip z
+    0.618 m against 0.644 m, -4 %; rotor thrust 17.1 kN against 17.6 kN,
+    -3 %), while the steady solve at constant speed has a third of it
+    (0.194 m, 5.4 kN).  And that state is a second branch of equilibria of
+    the accelerating rotor: at 22.25 rad/s and 9.6 rad/s^2 the steady solve
+    continued up from constant speed (attached flow, z 0.424 m) and the one
+    continued down from 11.65 rad/s^2 (the clevis pitched up 14 deg, the
+    outer half of the blade at the stall angle, z 0.648 m) both converge,
+    0.22 m apart (more than 0.15 m asserted)."""
+    from conftest import ROOT
+    from bearingless_ros.analyses.dynamics import TimeOptions
+    from bearingless_ros.analyses.simulation import simulate
+    from bearingless_ros.configuration.model_config import build_system, load_config
+    from bearingless_ros.configuration.scenario import default_scenario
+    system, _, options = build_system(load_config(ROOT / "config" / "bo105_bmr.yaml"))
+    nominal, ramp = 44.506, 6.0
+    blades = system.aerodynamics.blades
+
+    def speed(t):
+        return 0.5 * nominal * (1.0 - math.cos(math.pi * t / ramp))
+
+    def accelerating(t):         # the ramp's d Omega / dt as the frame's angular acceleration
+        omega_dot = 0.5 * nominal * math.pi / ramp * math.sin(math.pi * t / ramp)
+        return Inputs(speed(t), body_acceleration=(0.0, 0.0, omega_dot))
+    qs = [solve_static(system, accelerating(t), options) for t in (2.8, 3.0, 3.2)]
+    assert all(s.report.converged for s in qs)
+    z_qs = sum(w * s.beams["blade"].tip_displacement[2] for w, s in zip((1, 4, 1), qs)) / 6
+    thrust_qs = sum(w * s.aero.rotor_thrust for w, s in zip((1, 4, 1), qs)) / 6
+    hist = simulate(system, default_scenario(system, nominal, ramp), 3.2, 3.92e-4,
+                    TimeOptions(rho_inf=0.5, tolerance=1e-6, convergence="predicted"), options)
+    win = (hist.time >= 2.8 - 1e-9) & (hist.time <= 3.2 + 1e-9)
+    assert hist.series("tip/blade/z")[win].mean() == pytest.approx(z_qs, rel=7e-2)
+    assert blades * hist.series("aero/thrust")[win].mean() == pytest.approx(thrust_qs, rel=7e-2)
+    steady = solve_static(system, Inputs(speed(3.0)), options)
+    assert steady.report.converged
+    assert thrust_qs > 3 * steady.aero.rotor_thrust and z_qs > 3 * steady.beams["blade"].tip_displacement[2]
+    # two branches at 22.25 rad/s, 9.6 rad/s^2
+    still = solve_static(system, Inputs(22.25), options)
+    low = solve_static(system, Inputs(22.25, body_acceleration=(0.0, 0.0, 9.6)), options, x0=still.x,
+                       q_ref=still.q_ref, start=still.inputs)
+    up = solve_static(system, Inputs(22.25, body_acceleration=(0.0, 0.0, 11.65)), options)
+    high = solve_static(system, Inputs(22.25, body_acceleration=(0.0, 0.0, 9.6)), options, x0=up.x,
+                        q_ref=up.q_ref, start=up.inputs)
+    assert low.report.converged and high.report.converged
+    assert high.beams["blade"].tip_displacement[2] - low.beams["blade"].tip_displacement[2] > 0.15
+
+
 def test_runtime_takes_the_hub_velocity_as_the_freestream():
     """`RotorRuntime` (the node's engine) on the stiff hover blade at 40
     rad/s: its snapshot reports the air (`Snapshot.aero`: the steady thrust
