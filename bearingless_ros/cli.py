@@ -248,9 +248,10 @@ def _modes(args) -> int:
 
 def _simulate(args) -> int:
     from .analyses.dynamics import IntegrationError, TimeOptions
+    from .analyses.scenario import default_scenario
     from .analyses.simulation import simulate
     from .configuration.model_config import build_system, load_config
-    from .configuration.scenario import default_scenario, load_scenario
+    from .configuration.scenario import load_scenario
 
     cfg = load_config(args.config)
     system, _, options = build_system(cfg)

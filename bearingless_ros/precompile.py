@@ -178,7 +178,7 @@ def _simulate_phase(dt: float) -> None:
     """``simulate`` with the CLI's default options (checked convergence)."""
     from .analyses.dynamics import TimeOptions
     from .analyses.simulation import simulate
-    from .configuration.scenario import default_scenario
+    from .analyses.scenario import default_scenario
 
     cfg, system, inputs, options = _tiny_system()
     scenario = default_scenario(system, cfg.data["rotor"]["nominal_speed"], cfg.data["rotor"]["spin_up_time"])

@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..configuration.scenario import Scenario
 from ..mechanics.system import StructuralSystem
 from .dynamics import Integrator, TimeOptions
 from .results import Probe
+from .scenario import Scenario
 from .static import StaticOptions
 
 __all__ = ["TimeHistory", "simulate"]
