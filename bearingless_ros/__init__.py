@@ -26,7 +26,7 @@ _compile_cache.configure()
 _API = {
     "BeamResult": ".analyses.results", "JointLoad": ".analyses.results",
     "StaticOptions": ".analyses.static", "StaticSolution": ".analyses.static", "solve_static": ".analyses.static",
-    "ConfigError": ".configuration.model_config", "build_system": ".configuration.model_config",
+    "ConfigError": ".configuration.schema", "build_system": ".configuration.build",
     "load_config": ".configuration.model_config",
     "Inputs": ".mechanics.system", "StructuralSystem": ".mechanics.system",
 }

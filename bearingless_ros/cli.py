@@ -38,7 +38,8 @@ def _one_blade_note(cfg) -> None:
 
 def _static(args) -> int:
     from .analyses.static import solve_static
-    from .configuration.model_config import build_system, load_config
+    from .configuration.build import build_system
+    from .configuration.model_config import load_config
     from .mechanics.system import Inputs
 
     cfg = load_config(args.config)
@@ -205,7 +206,8 @@ def _rpm_range(text: str) -> np.ndarray:
 
 def _modes(args) -> int:
     from .analyses.modal import speed_sweep
-    from .configuration.model_config import build_system, load_config
+    from .configuration.build import build_system
+    from .configuration.model_config import load_config
     from .mechanics.system import Inputs
     from .plots.fan import fan_table, plot_fan, write_fan_csv, write_fan_json
 
@@ -250,7 +252,8 @@ def _simulate(args) -> int:
     from .analyses.dynamics import IntegrationError, TimeOptions
     from .analyses.scenario import default_scenario
     from .analyses.simulation import simulate
-    from .configuration.model_config import build_system, load_config
+    from .configuration.build import build_system
+    from .configuration.model_config import load_config
     from .configuration.scenario import load_scenario
 
     cfg = load_config(args.config)

@@ -111,7 +111,9 @@ def kernel_stats() -> tuple[int, int]:
 
 
 def _tiny_system():
-    from .configuration.model_config import MODEL_SCHEMA, ModelConfig, build_system, yaml_load
+    from .configuration.build import build_system
+    from .configuration.model_schema import MODEL_SCHEMA, ModelConfig
+    from .configuration.reading import yaml_load
 
     cfg = ModelConfig("<precompile tiny model>", MODEL_SCHEMA.validate(yaml_load(TINY_MODEL),
                                                                        "<precompile tiny model>", ""))

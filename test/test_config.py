@@ -402,3 +402,37 @@ def test_damping_and_dampers_build_into_the_system(tmp_path):
     d["beams"][0]["damping"] = [0.0, 0.0, 0.0, 0.001, 0.002, 0.003]
     sys_, _, _ = build_system(load_config(_write(tmp_path, d)))
     assert np.array_equal(sys_.damping[3], [0.0, 0.0, 0.0, 0.001, 0.002, 0.003])
+
+
+# every public name model_config defined before the configuration was split into reading, limits,
+# model_schema, aero_schema and build (and the scenario data types moved to analyses.scenario)
+_OLD_MODEL_CONFIG_NAMES = (
+    "AERODYNAMICS", "AERO_BEAM", "AERO_STATION", "AIRFOIL", "AIRFOIL_TABLE", "ARC", "BEAM", "BOUNDARY", "CLEVIS",
+    "ConfigError", "DAMPER", "DISTRIBUTED_LOAD", "ELASTOMER", "GEOMETRY", "HINGE", "JOINT", "MAX_ACCELERATION",
+    "MAX_ANGLE", "MAX_ARC_ELEMENT_ANGLE", "MAX_ARC_TURNS", "MAX_BEAM_ELEMENTS", "MAX_BLADES", "MAX_DAMPER",
+    "MAX_DEPTH", "MAX_EXTENDS", "MAX_FILE_BYTES", "MAX_LENGTH", "MAX_LOAD", "MAX_MASS", "MAX_MODEL_ELEMENTS",
+    "MAX_SPRING", "MAX_STIFFNESS", "MAX_VALUES", "MIN_STIFFNESS", "MODEL_SCHEMA", "ModelConfig", "NAME",
+    "PITCH_LINK", "POINT_LOAD", "POINT_REF", "PRESCRIBED", "ROTOR", "SECTION", "SECTION_STATION", "SNUBBER",
+    "SOLVER", "SWASHPLATE", "build_beam", "build_system", "element_count", "load_config", "locate_error",
+    "parse_yaml_file", "read_text", "read_yaml", "read_yaml_sourced", "resolve_point", "validate_model", "yaml_load",
+)
+_OLD_SCENARIO_NAMES = ("SCENARIO_SCHEMA", "Scenario", "LoadHistory", "HubMotion", "VectorSchedule", "load_scenario",
+                       "scenario_from_data", "default_scenario")
+
+
+def test_old_configuration_imports_keep_working():
+    """``configuration.model_config`` and ``configuration.scenario`` still
+    give every name they gave (the same objects as their new homes), and
+    the package's API names are those objects."""
+    import bearingless_ros
+    from bearingless_ros.analyses import scenario as scenario_types
+    from bearingless_ros.configuration import build, model_config, model_schema, reading, scenario, schema
+
+    missing = [n for n in _OLD_MODEL_CONFIG_NAMES if not hasattr(model_config, n)]
+    missing += [f"scenario.{n}" for n in _OLD_SCENARIO_NAMES if not hasattr(scenario, n)]
+    assert not missing, missing
+    assert model_config.build_system is build.build_system is bearingless_ros.build_system
+    assert model_config.MODEL_SCHEMA is model_schema.MODEL_SCHEMA and model_config.read_yaml is reading.read_yaml
+    assert model_config.ConfigError is schema.ConfigError is bearingless_ros.ConfigError
+    assert model_config.load_config is bearingless_ros.load_config
+    assert scenario.Scenario is scenario_types.Scenario and scenario.default_scenario is scenario_types.default_scenario

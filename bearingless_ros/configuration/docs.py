@@ -1,14 +1,8 @@
 """The text of ``docs/config.md``, rendered from the schemas (single source)."""
 from __future__ import annotations
 
-from .model_config import (
-    MAX_DEPTH,
-    MAX_EXTENDS,
-    MAX_FILE_BYTES,
-    MAX_MODEL_ELEMENTS,
-    MAX_VALUES,
-    MODEL_SCHEMA,
-)
+from .limits import MAX_DEPTH, MAX_EXTENDS, MAX_FILE_BYTES, MAX_MODEL_ELEMENTS, MAX_VALUES
+from .model_schema import MODEL_SCHEMA
 from .scenario import SCENARIO_SCHEMA
 from .schema import render_markdown
 

@@ -18,8 +18,11 @@ import numpy as np
 from ..analyses.scenario import HubMotion, LoadHistory, Scenario, VectorSchedule, default_scenario
 from ..mechanics.beam import PointLoad
 from ..mechanics.system import StructuralSystem
-from .model_config import MAX_LOAD, NAME, POINT_REF, ConfigError, read_yaml, resolve_point
-from .schema import Flag, ListOf, Number, Record, Text, Vector
+from .build import resolve_point
+from .limits import MAX_LOAD, NAME
+from .model_schema import POINT_REF
+from .reading import read_yaml
+from .schema import ConfigError, Flag, ListOf, Number, Record, Text, Vector
 
 __all__ = ["SCENARIO_SCHEMA", "Scenario", "LoadHistory", "HubMotion", "VectorSchedule", "load_scenario",
            "scenario_from_data", "default_scenario"]

@@ -14,7 +14,7 @@ from typing import Any, Callable
 
 __all__ = [
     "ConfigError", "REQUIRED", "Spec", "Number", "Text", "Flag", "Vector", "Matrix",
-    "Record", "ListOf", "Choice", "render_markdown",
+    "Record", "ListOf", "Choice", "positive", "render_markdown",
 ]
 
 
@@ -117,6 +117,12 @@ class Number(Spec):
             unit = f" {self.unit}" if self.unit else ""
             raise ConfigError(file, path, f"must be {self.allowed()}{unit}, got {v:g}")
         return v
+
+
+def positive(doc: str, unit: str, default: Any = None, **kw: Any) -> Number:
+    """A number > 0 (required unless ``default`` is given)."""
+    return Number(doc=doc, unit=unit, default=REQUIRED if default is None else default,
+                  minimum=0.0, exclusive_minimum=True, **kw)
 
 
 @dataclass(frozen=True)

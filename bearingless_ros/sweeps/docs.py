@@ -3,7 +3,7 @@
 source; ``python tools/gen_config_docs.py`` writes it, a test keeps it current)."""
 from __future__ import annotations
 
-from ..configuration.model_config import MAX_DEPTH, MAX_FILE_BYTES, MAX_VALUES
+from ..configuration.limits import MAX_DEPTH, MAX_FILE_BYTES, MAX_VALUES
 from ..configuration.schema import render_markdown
 from .case import COLUMNS
 from .runner import MAX_WORKERS, WORKERS_PER_CORE, cluster_config_yaml

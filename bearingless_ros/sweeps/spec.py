@@ -30,8 +30,9 @@ from typing import Any
 
 import yaml
 
-from ..configuration.model_config import (MODEL_SCHEMA, NAME, ModelConfig, build_system, parse_yaml_file,
-                                          read_text, read_yaml_sourced, validate_model, yaml_load)
+from ..configuration.build import build_system
+from ..configuration.model_schema import MODEL_SCHEMA, ModelConfig, validate_model
+from ..configuration.reading import parse_yaml_file, read_text, read_yaml_sourced, yaml_load
 from ..configuration.scenario import SCENARIO_SCHEMA, scenario_from_data
 from ..configuration.schema import (REQUIRED, ConfigError, Flag, ListOf, Matrix, Number, Record, Spec, Text,
                                     Vector, Choice)
