@@ -14,7 +14,7 @@ from . import _startup
 
 _startup.quiet_start()      # the node's process: a signal while importing ends it quietly
 
-from . import compile_cache as _compile_cache  # noqa: E402
+from .compile import cache as _compile_cache  # noqa: E402
 
 # before any kernel module is imported: where the compiled kernels are cached
 # (shared by every copy of the same sources) and the cold-cache notice

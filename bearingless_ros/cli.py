@@ -314,7 +314,7 @@ def _simulate(args) -> int:
 
 
 def _compile(args) -> int:
-    from .precompile import precompile
+    from .compile.precompile import precompile
 
     try:
         precompile(out=lambda line: print(line, flush=True))

@@ -25,7 +25,7 @@ NOTICE = "compiling numba kernels"
 # one small kernel called from a given copy of the package; prints its cache statistics
 _SMALL_KERNEL = textwrap.dedent("""
     import json, numpy as np, bearingless_ros
-    from bearingless_ros import compile_cache
+    from bearingless_ros.compile import cache as compile_cache
     from bearingless_ros.mechanics import rotations as r
     r.quaternion_conjugate(np.array([1.0, 0.0, 0.0, 0.0]))
     d = r.quaternion_conjugate
@@ -103,8 +103,8 @@ _EVERY_CONFIG = textwrap.dedent("""
     import glob, json, sys
     import numpy as np
     import bearingless_ros as br
-    from bearingless_ros import compile_cache
-    from bearingless_ros.precompile import kernel_stats
+    from bearingless_ros.compile import cache as compile_cache
+    from bearingless_ros.compile.precompile import kernel_stats
     from bearingless_ros.analyses.dynamics import TimeOptions
     from bearingless_ros.analyses.modal import speed_sweep
     from bearingless_ros.analyses.simulation import simulate

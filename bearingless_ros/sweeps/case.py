@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import compile_cache
+from ..compile import cache as compile_cache
 
 __all__ = ["run_case", "run_case_into", "prepare_worker", "series_statistics", "harmonic_amplitudes", "steady_scalars",
            "mode_scalars", "quantity_name", "COLUMNS", "STATISTICS"]
@@ -445,11 +445,11 @@ def run_case_into(task: dict, case_dir: str, run_id: str, attempts: int) -> dict
 def prepare_worker(analyses=("static", "modes", "simulate")) -> dict:
     """Run on every worker before the first case: load (or, with a cold
     cache, compile) the kernels the analyses need from the package's shared
-    numba cache (``compile_cache``), and say where it is and what it cost."""
+    numba cache (``compile.cache``), and say where it is and what it cost."""
     import platform
 
     import bearingless_ros
-    from ..precompile import warm
+    from ..compile.precompile import warm
 
     t0 = time.perf_counter()
     compiled, compile_s = warm(tuple(analyses))

@@ -8,7 +8,7 @@ texts.  The default cluster is a ``LocalCluster`` of one single-threaded
 worker process per core (``workers``), on 127.0.0.1; ``scheduler`` connects
 to an existing one instead (``dask scheduler`` / ``dask worker``, the
 package installed on every worker machine).  Before the first case every
-worker loads the kernels from its numba cache (``compile_cache``: the
+worker loads the kernels from its numba cache (``compile.cache``: the
 package's shared cache, so nothing compiles per case; a cold cache compiles
 once per machine).
 
@@ -402,7 +402,7 @@ def _environment() -> dict:
             versions[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
             versions[dist] = None
-    from .. import compile_cache
+    from ..compile import cache as compile_cache
 
     where = compile_cache.cache_dir()
     return {"python": platform.python_version(), "implementation": platform.python_implementation(),
@@ -429,7 +429,7 @@ def _manifest(sweep: Sweep, store: SweepStore, records: dict, run: dict, other: 
     """``sweep.json``; ``other``: the other sweep DIR held (``_other_sweep``),
     whose runs are not this sweep's history."""
     import bearingless_ros
-    from .. import compile_cache
+    from ..compile import cache as compile_cache
 
     old = {} if other else store.read_manifest()
     runs = [r for r in old.get("runs", []) if isinstance(r, dict) and r.get("run_id") != run["run_id"]]

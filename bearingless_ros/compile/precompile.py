@@ -17,7 +17,7 @@ import time
 from dataclasses import dataclass
 from functools import partial
 
-from . import compile_cache
+from . import cache
 
 __all__ = ["TINY_MODEL", "PhaseReport", "precompile", "kernel_stats", "warm"]
 
@@ -111,9 +111,9 @@ def kernel_stats() -> tuple[int, int]:
 
 
 def _tiny_system():
-    from .configuration.build import build_system
-    from .configuration.model_schema import MODEL_SCHEMA, ModelConfig
-    from .configuration.reading import yaml_load
+    from ..configuration.build import build_system
+    from ..configuration.model_schema import MODEL_SCHEMA, ModelConfig
+    from ..configuration.reading import yaml_load
 
     cfg = ModelConfig("<precompile tiny model>", MODEL_SCHEMA.validate(yaml_load(TINY_MODEL),
                                                                        "<precompile tiny model>", ""))
@@ -126,9 +126,9 @@ def _check(ok: bool, what: str) -> None:
 
 
 def _static_phase() -> None:
-    from .analyses.energy import mechanical_energy
-    from .analyses.static import solve_static
-    from .mechanics.system import Inputs
+    from ..analyses.energy import mechanical_energy
+    from ..analyses.static import solve_static
+    from ..mechanics.system import Inputs
 
     cfg, system, inputs, options = _tiny_system()
     sol = solve_static(system, inputs, options)
@@ -144,7 +144,7 @@ def _static_phase() -> None:
 def _modes_phase() -> None:
     import numpy as np
 
-    from .analyses.modal import speed_sweep
+    from ..analyses.modal import speed_sweep
 
     cfg, system, inputs, options = _tiny_system()
     system.set_point_loads([])                     # `modes --unloaded`, as the CLI does
@@ -155,8 +155,8 @@ def _runtime_phase(dt: float) -> None:
     """The node's path: ``RotorRuntime`` with the node's default options."""
     import numpy as np
 
-    from .analyses.dynamics import TimeOptions
-    from .runtime import RotorRuntime
+    from ..analyses.dynamics import TimeOptions
+    from ..runtime import RotorRuntime
 
     cfg, system, inputs, options = _tiny_system()
     rt = RotorRuntime(system, dt, rotor_acceleration=2000.0, max_rotor_speed=100.0, initial_speed=0.0,
@@ -178,9 +178,9 @@ def _runtime_phase(dt: float) -> None:
 
 def _simulate_phase(dt: float) -> None:
     """``simulate`` with the CLI's default options (checked convergence)."""
-    from .analyses.dynamics import TimeOptions
-    from .analyses.simulation import simulate
-    from .analyses.scenario import default_scenario
+    from ..analyses.dynamics import TimeOptions
+    from ..analyses.scenario import default_scenario
+    from ..analyses.simulation import simulate
 
     cfg, system, inputs, options = _tiny_system()
     scenario = default_scenario(system, cfg.data["rotor"]["nominal_speed"], cfg.data["rotor"]["spin_up_time"])
@@ -203,30 +203,30 @@ def warm(analyses=("static", "modes", "simulate")) -> tuple[int, float]:
     """Load (or compile) the kernels of the named batch analyses by running
     them on the tiny model, without output; returns ``(kernels compiled,
     seconds spent compiling)`` (both 0 with a warm cache)."""
-    n0 = len(compile_cache.compile_events())
+    n0 = len(cache.compile_events())
     for name in analyses:
         BATCH_PHASES[name]()
-    new = compile_cache.compile_events()[n0:]
+    new = cache.compile_events()[n0:]
     return len(new), sum(s for _, s in new)
 
 
 def precompile(out=print) -> list[PhaseReport]:
     """Run every phase; ``out`` gets one line per phase and a summary.
     Raises ``RuntimeError`` if a phase fails (a broken install)."""
-    compile_cache.notice_enabled(False)             # this command reports on ``out`` instead
-    where = compile_cache.cache_dir()
+    cache.notice_enabled(False)             # this command reports on ``out`` instead
+    where = cache.cache_dir()
     hits0, misses0 = kernel_stats()
     out(f"bearingless_ros: compiling numba kernels into {where if where else 'the numba default cache'} "
-        f"(a cold cache takes about {compile_cache.cold_compile_estimate()} on 2 cores; a warm one a few s)")
+        f"(a cold cache takes about {cache.cold_compile_estimate()} on 2 cores; a warm one a few s)")
     t_all = time.perf_counter()
     reports = []
     for name, fn in PHASES:
-        n0, (h0, m0) = len(compile_cache.compile_events()), kernel_stats()
+        n0, (h0, m0) = len(cache.compile_events()), kernel_stats()
         t0 = time.perf_counter()
         fn()
         dt = time.perf_counter() - t0
         h1, m1 = kernel_stats()
-        rep = PhaseReport(name, dt, m1 - m0, h1 - h0, sum(s for _, s in compile_cache.compile_events()[n0:]))
+        rep = PhaseReport(name, dt, m1 - m0, h1 - h0, sum(s for _, s in cache.compile_events()[n0:]))
         reports.append(rep)
         what = []
         if rep.compiled:

@@ -37,7 +37,7 @@ from pathlib import Path
 __all__ = ["PACKAGE_ROOT", "COLD_COMPILE_ESTIMATE_S", "cold_compile_estimate", "source_digest", "cache_dir", "configure",
            "compile_events", "notice_enabled"]
 
-PACKAGE_ROOT = Path(__file__).resolve().parent
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]      # bearingless_ros/ (this file is compile/cache.py)
 
 # Wall time (s) of a cold ``python -m bearingless_ros compile``, the range measured on the 2-core
 # machines of docs/performance.md, "Cold start": 60 s on the Intel Xeon, 140 - 170 s on the AMD EPYC
