@@ -7,10 +7,9 @@ into a ``StructuralSystem`` plus solver options.  Every field, unit,
 default and range is documented in ``docs/config.md``, rendered from the
 schema.
 
-The configuration's names were all defined here once; they live in the
-modules named above now and are re-exported, so that
-``from bearingless_ros.configuration.model_config import ...`` keeps
-working for every one of them.
+The model file's names of those modules are re-exported here, so that the
+long-standing ``from bearingless_ros.configuration.model_config import ...``
+works for every one of them.
 """
 from __future__ import annotations
 
@@ -33,7 +32,7 @@ from .schema import ConfigError
 
 __all__ = ["MODEL_SCHEMA", "ModelConfig", "load_config", "validate_model", "build_system", "ConfigError", "yaml_load",
            "read_yaml", "read_text", "parse_yaml_file", "resolve_point", "MAX_BLADES",
-           # the other names defined here once (see the module's docstring)
+           # re-exported from their modules (see the module's docstring)
            "build_beam", "element_count", "locate_error", "read_yaml_sourced", "NAME",
            "MAX_ACCELERATION", "MAX_ANGLE", "MAX_ARC_ELEMENT_ANGLE", "MAX_ARC_TURNS", "MAX_BEAM_ELEMENTS",
            "MAX_DAMPER", "MAX_DEPTH", "MAX_EXTENDS", "MAX_FILE_BYTES", "MAX_LENGTH", "MAX_LOAD", "MAX_MASS",
