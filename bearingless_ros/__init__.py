@@ -14,7 +14,7 @@ from . import _startup
 
 _startup.quiet_start()      # the node's process: a signal while importing ends it quietly
 
-from . import compile_cache as _compile_cache  # noqa: E402
+from .compile import cache as _compile_cache  # noqa: E402
 
 # before any kernel module is imported: where the compiled kernels are cached
 # (shared by every copy of the same sources) and the cold-cache notice
@@ -26,7 +26,7 @@ _compile_cache.configure()
 _API = {
     "BeamResult": ".analyses.results", "JointLoad": ".analyses.results",
     "StaticOptions": ".analyses.static", "StaticSolution": ".analyses.static", "solve_static": ".analyses.static",
-    "ConfigError": ".configuration.model_config", "build_system": ".configuration.model_config",
+    "ConfigError": ".configuration.schema", "build_system": ".configuration.build",
     "load_config": ".configuration.model_config",
     "shipped_config_dir": ".configuration.shipped",
     "Inputs": ".mechanics.system", "StructuralSystem": ".mechanics.system",
