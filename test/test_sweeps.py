@@ -872,3 +872,187 @@ grid:
               "tip_blade_uz_m_mean"):
         assert c in df.columns, c
     assert df.aero_thrust_N_mean.iloc[0] > 0.0
+
+
+class _DaskCluster:
+    """A real `dask scheduler` on 127.0.0.1 (a random port) and `dask worker`
+    processes (single-threaded, no nanny), each in its own session with its
+    log in a file; ``kill_scheduler`` / ``kill_workers`` send SIGKILL."""
+
+    def __init__(self, tmp: Path, tag: str) -> None:
+        self.tmp, self.tag = tmp, tag
+        self.dask = Path(sys.executable).parent / "dask"
+        self.procs: list = []
+        self.workers: list = []
+        sched_file = tmp / f"scheduler-{tag}.json"
+        self.scheduler = self._popen([str(self.dask), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                                      "--no-dashboard", "--scheduler-file", str(sched_file)], "scheduler")
+        t0 = time.monotonic()
+        while not (sched_file.exists() and sched_file.stat().st_size):
+            assert self.scheduler.poll() is None and time.monotonic() - t0 < 60, "the scheduler did not start"
+            time.sleep(0.1)
+        self.address = json.loads(sched_file.read_text())["address"]
+        assert self.address.startswith("tcp://127.0.0.1:")
+
+    def _popen(self, args, name):
+        log = open(self.tmp / f"{self.tag}-{name}.log", "w")
+        proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=ENV, start_new_session=True)
+        log.close()
+        self.procs.append(proc)
+        return proc
+
+    def add_workers(self, n: int) -> None:
+        for _ in range(n):
+            self.workers.append(self._popen([str(self.dask), "worker", self.address, "--nthreads", "1",
+                                             "--no-nanny", "--host", "127.0.0.1", "--no-dashboard"],
+                                            f"worker{len(self.workers)}"))
+
+    def wait_for_workers(self, n: int) -> None:
+        from distributed import Client
+        with Client(self.address, timeout="30s") as c:
+            c.wait_for_workers(n, timeout=120)
+
+    def kill_scheduler(self) -> None:
+        self.scheduler.kill()
+        self.scheduler.wait(10)
+
+    def kill_workers(self) -> None:
+        for w in self.workers:
+            w.kill()
+            w.wait(10)
+
+    def __enter__(self) -> "_DaskCluster":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for p in reversed(self.procs):
+            _stop_group(p)
+
+
+def _driver(cmd, err: Path):
+    """The sweep command in its own session, stderr to the file ``err``
+    (read while it runs)."""
+    with open(err, "w") as fh:
+        return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=fh, text=True, env=ENV, cwd=ROOT,
+                                start_new_session=True)
+
+
+def _wait_for(cond, proc, what: str, timeout: float = 120.0) -> None:
+    t0 = time.monotonic()
+    while not cond():
+        assert proc.poll() is None, f"the driver ended before {what}: {proc.communicate()}"
+        assert time.monotonic() - t0 < timeout, f"no {what} in {timeout} s"
+        time.sleep(0.05)
+
+
+def _static_grid(tmp: Path, n_speeds: int) -> Path:
+    """``2 n_speeds`` static cases of the BO-105 BMR (0.1 - 1 s each here)."""
+    speeds = [round(float(v), 4) for v in np.linspace(0.0, 44.506, n_speeds)]
+    return _write(tmp / "grid_static.yaml", f"""
+name: lose_it
+model: {BMR}
+analysis: {{type: static}}
+grid:
+  rotor.rotor_speed: {speeds}
+  solver.load_steps: [1, 2]
+""")
+
+
+def _lost_line(err: str, address: str, total: int) -> tuple[int, int]:
+    """The one line a sweep that lost its scheduler ends with; (done, not run)."""
+    import re
+    lines = [ln for ln in err.splitlines() if "scheduler" in ln and "to run on" not in ln]
+    assert len(lines) == 1, err
+    m = re.fullmatch(rf"bearingless-rotor: lost the Dask scheduler at {re.escape(address)}; (\d+) of {total} "
+                     r"cases done, (\d+) not run; rerun the same command to go on", lines[0])
+    assert m, lines[0]
+    return int(m.group(1)), int(m.group(2))
+
+
+def test_sweep_that_loses_its_scheduler_stops_cleanly_and_resumes(tmp_path):
+    """The scheduler of a `--scheduler` sweep is SIGKILLed once six cases
+    are on disk: the driver ends with exit 2 and one line naming the
+    scheduler and the counts (no traceback, no Dask log), the cases it had
+    not finished are pending in the table and sweep.json (not failed: their
+    futures were only cancelled by the lost connection), and a rerun on a
+    fresh cluster runs exactly those and finishes the sweep."""
+    f = _static_grid(tmp_path, 24)
+    out = tmp_path / "out"
+    err = tmp_path / "driver1.err"
+    with _DaskCluster(tmp_path, "first") as cluster:
+        cluster.add_workers(2)
+        cluster.wait_for_workers(2)
+        cmd = [sys.executable, "-m", "bearingless_ros", "sweep", str(f), "--out", str(out),
+               "--scheduler", cluster.address]
+        drv = _driver(cmd, err)
+        try:
+            _wait_for(lambda: len(list((out / "cases").glob("*/record.json"))) >= 6, drv, "six records")
+            cluster.kill_scheduler()
+            stdout, _ = drv.communicate(timeout=60)
+        finally:
+            _stop_group(drv)
+    text = err.read_text()
+    assert drv.returncode == 2, text
+    assert "Traceback" not in text and "distributed." not in text and "Error" not in text, text
+    progress = [ln for ln in text.splitlines() if " | grid_" in ln]
+    assert all(" ok (" in ln for ln in progress), progress
+    others = [ln for ln in text.splitlines() if " | grid_" not in ln]
+    assert len(others) == 2 and others[0] == f"sweep 'lose_it': 48 case(s) to run on 2 worker(s) (scheduler " \
+        f"{cluster.address})", text
+    done, not_run = _lost_line(text, cluster.address, 48)
+    df = pd.read_parquet(out / "cases.parquet")
+    ok = set(df[df.status == "ok"].case)
+    assert done == len(ok) >= 6 and not_run == 48 - done >= 1, (done, not_run)
+    assert set(df.status) == {"ok", "pending"} and (df[df.status == "pending"].error == "").all()
+    first = _records(out)
+    assert set(first) == ok and all(r["status"] == "ok" for r in first.values())
+    man = json.loads((out / "sweep.json").read_text())
+    assert man["counts"] == {"cases": 48, "ok": done, "failed": 0, "pending": not_run}
+    assert {c["case"] for c in man["cases"] if c["status"] == "pending"} == set(df.case) - ok
+    assert man["runs"][-1]["scheduler_lost"] is True and man["runs"][-1]["interrupted"] is False
+
+    with _DaskCluster(tmp_path, "second") as cluster:
+        cluster.add_workers(2)
+        cluster.wait_for_workers(2)
+        rerun = _cli("sweep", f, "--out", out, "--scheduler", cluster.address, "--quiet")
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"{done} of 48 cases already finished" in rerun.stderr and f"{not_run} case(s) to run" in rerun.stderr
+    df = pd.read_parquet(out / "cases.parquet")
+    assert len(df) == 48 and (df.status == "ok").all()
+    final = _records(out)
+    assert all(final[n]["run"] == r["run"] and final[n]["attempts"] == 1 for n, r in first.items())
+    assert all(r["attempts"] == 1 for r in final.values()) and len({r["run"] for r in final.values()}) == 2
+
+
+def test_scheduler_lost_before_any_case_ran(tmp_path):
+    """The scheduler is SIGKILLed while the driver waits for its first
+    worker: the same one line (0 cases done, every one not run), exit 2, and
+    the table lists every case as pending (not "has no workers (waited
+    30 s)" after a second, as before)."""
+    f = _static_grid(tmp_path, 3)
+    out = tmp_path / "out"
+    err = tmp_path / "driver.err"
+    from distributed import Client
+
+    with _DaskCluster(tmp_path, "empty") as cluster:
+        drv = _driver([sys.executable, "-m", "bearingless_ros", "sweep", str(f), "--out", str(out),
+                       "--scheduler", cluster.address], err)
+        try:
+            with Client(cluster.address, timeout="30s") as watcher:     # the driver's client registered
+                ours = {watcher.id, "fire-and-forget"}
+                _wait_for(lambda: set(watcher.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.clients)))
+                          - ours, drv, "the driver's client at the scheduler")
+            cluster.kill_scheduler()
+            drv.communicate(timeout=60)
+        finally:
+            _stop_group(drv)
+    text = err.read_text()
+    assert drv.returncode == 2 and "Traceback" not in text and "distributed." not in text, text
+    assert _lost_line(text, cluster.address, 6) == (0, 6)
+    assert text.strip().splitlines() == [
+        f"bearingless-rotor: lost the Dask scheduler at {cluster.address}; 0 of 6 cases done, 6 not run; "
+        "rerun the same command to go on"]
+    df = pd.read_parquet(out / "cases.parquet")
+    assert len(df) == 6 and (df.status == "pending").all()
+    assert json.loads((out / "sweep.json").read_text())["counts"]["pending"] == 6
+

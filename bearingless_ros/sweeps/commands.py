@@ -1,9 +1,10 @@
 """The ``bearingless-rotor sweep`` sub-commands (run, report).
 
 Exit codes: 0 every case ok; 1 some case failed (recorded in the table, the
-others ran); 2 bad input (sweep file, arguments, output directory, cluster)
-with a one-line message; 130 interrupted (Ctrl-C / SIGTERM; what finished is
-kept and a rerun continues).
+others ran); 2 bad input (sweep file, arguments, output directory, cluster --
+also a scheduler lost during the run: what finished is kept, the rest is
+pending and a rerun continues) with a one-line message; 130 interrupted
+(Ctrl-C / SIGTERM; what finished is kept and a rerun continues).
 """
 from __future__ import annotations
 

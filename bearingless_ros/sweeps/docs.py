@@ -145,6 +145,10 @@ cases.
 - A case that fails — the solver does not converge, a time step fails after its cut-backs, any error,
   or its worker is lost (after Dask's own retries on other workers) — is recorded with its error and
   never stops the others.
+- A scheduler that is lost (killed, its machine down, the network cut) ends the run with one line
+  and exit 2, `lost the Dask scheduler at tcp://head:8786; 48 of 192 cases done, 144 not run; rerun
+  the same command to go on`: the cases that had not come back are not failed but `pending` in the
+  table and `sweep.json`, and the rerun (on the same scheduler restarted or another one) runs them.
 - **Resumable**: each case is keyed by a hash of its merged model text, scenario text and analysis
   settings.  A rerun with the same `--out` skips every case whose record says `ok`, and runs the
   failed and missing ones; editing the sweep file (another grid value, a new case) reuses every
@@ -161,7 +165,8 @@ cases.
   the cases of that last second: their records are then missing, torn, or do not match their files
   (each record names its files with their sizes), and a rerun computes them again.
 - Exit codes: 0 every case ok, 1 some case failed, 2 bad input (sweep file, arguments, output
-  directory, cluster), 130 interrupted.
+  directory, cluster: one that cannot be started or reached, or a scheduler lost during the run),
+  130 interrupted.
 
 ## Output directory
 
@@ -171,7 +176,7 @@ cases.
 | `cases/<key16>/record.json` | the case's outcome: status, error and traceback, results, worker, attempts, run id, its files and their sizes; when it started and its record was written (`started`, `finished`: `time.time()`; `started_monotonic`, `finished_monotonic`: `time.monotonic()` of the worker's machine, for timing a local cluster) |
 | `cases/<key16>/result.json` | `static`, `modes`: full results (per-beam arrays, clevis loads, hub reactions, joints; the modes with shapes), as `static --json` |
 | `cases/<key16>/run.mcap` | `simulate`: the run in the rotor node's recording layout (topics, frames, metadata; docs/ros.md) at `record_rate`, readable by `log info/plot/export/compare` (docs/logs.md) |
-| `sweep.json` | the sweep file (path, text, parsed analysis, override paths), package version and source digest, environment (Python, platform, library versions, cores, numba cache), counts, every case's key and status, and one entry per run (command, workers, times) |
+| `sweep.json` | the sweep file (path, text, parsed analysis, override paths), package version and source digest, environment (Python, platform, library versions, cores, numba cache), counts, every case's key and status, and one entry per run (command, workers, times, whether it was interrupted or lost its scheduler) |
 
 `<key16>`: the first 16 hex digits of the case key.  Each record is written last and atomically and
 names its files with their sizes, so a record on disk whose files match is a complete case.
@@ -192,7 +197,7 @@ displacement maxima and RMS.  `--y` picks columns by shell pattern (`'mode_*_hz'
 | column | meaning |
 |---|---|
 | `case` | case name (grid points `grid_<k>`, explicit cases by their `name`) |
-| `status` | `ok`, `failed` or `pending` (not run yet: interrupted) |
+| `status` | `ok`, `failed` or `pending` (not run yet: interrupted, or the scheduler was lost) |
 | `error` | why a case failed (one line) |
 | `analysis` | `static`, `modes` or `simulate` |
 | `wall_time_s` | time the case took on its worker, s |

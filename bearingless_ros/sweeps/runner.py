@@ -25,10 +25,13 @@ record is on disk; fsyncs come in batches (``store``).  A case that fails
 recorded with its error; the others go on.  Ctrl-C (or
 SIGTERM) stops cleanly: pending tasks are cancelled, the local cluster is
 shut down, ``cases.parquet`` and ``sweep.json`` are written with everything
-finished so far, and a rerun of the same command continues.
+finished so far, and a rerun of the same command continues.  A lost
+scheduler ends the run the same way, then raises ``SchedulerLost``: the
+cases that had not come back are pending, not failed.
 """
 from __future__ import annotations
 
+import asyncio
 import logging
 import os
 import platform
@@ -46,13 +49,24 @@ from pathlib import Path
 from .spec import Sweep
 from .store import SweepStore
 
-__all__ = ["run_sweep", "SweepRun", "ClusterError", "local_cores", "cluster_config_yaml", "MAX_WORKERS",
-           "WORKERS_PER_CORE", "max_local_workers", "check_scheduler_address"]
+__all__ = ["run_sweep", "SweepRun", "ClusterError", "SchedulerLost", "local_cores", "cluster_config_yaml",
+           "MAX_WORKERS", "WORKERS_PER_CORE", "max_local_workers", "check_scheduler_address"]
 
 
 class ClusterError(RuntimeError):
     """The Dask cluster cannot be started or reached, or its workers cannot
     run the package; one line."""
+
+
+class SchedulerLost(ClusterError):
+    """The client lost its Dask scheduler during the run (killed, its machine
+    gone): the cases it had not sent back are not run (pending), the table
+    and ``sweep.json`` are written with everything finished, and a rerun of
+    the same command goes on.  ``address``: the scheduler's."""
+
+    def __init__(self, address: str, message: str = "") -> None:
+        self.address = address
+        super().__init__(message or f"lost the Dask scheduler at {address}; rerun the same command to go on")
 
 
 def local_cores() -> int:
@@ -231,7 +245,13 @@ def _sigint_ignored():
 
 
 def _quiet_dask() -> None:
-    for name in ("distributed", "tornado", "asyncio", "bokeh"):
+    """Dask's log records off in the driver: the runner says what matters in
+    one line.  The loggers Dask's config gives a level of their own
+    (``distributed.client``: its reconnect's tracebacks when the scheduler
+    is lost) do not follow their parent, so each is set too."""
+    roots = ("distributed", "tornado", "asyncio", "bokeh")
+    names = [n for n in logging.root.manager.loggerDict if n.startswith(tuple(f"{r}." for r in roots))]
+    for name in (*roots, *names):
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
@@ -314,8 +334,11 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
                 raise ClusterError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
             try:
                 client.wait_for_workers(1, timeout=30)
-            except (TimeoutError, OSError):
+            except (TimeoutError, OSError) as exc:
+                gone = _scheduler_gone(client, exc)
                 client.close()
+                if gone:
+                    raise SchedulerLost(scheduler) from None
                 raise ClusterError(f"the Dask scheduler at {scheduler} has no workers (waited 30 s); start some "
                                    f"with `dask worker {scheduler} --nthreads 1`") from None
         else:
@@ -334,9 +357,13 @@ def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...]
         from .case import prepare_worker
         infos = client.run(prepare_worker, analyses)
     except BaseException as exc:  # noqa: BLE001 - e.g. the package is not installed on a worker; Ctrl-C
+        gone = isinstance(exc, Exception) and _scheduler_gone(client, exc)
+        address = _scheduler_address(client, scheduler)
         _close(client, cluster)
         if not isinstance(exc, Exception):
             raise
+        if gone:
+            raise SchedulerLost(address) from None
         raise ClusterError(f"a worker cannot run the package's cases ({type(exc).__name__}: {exc}); install "
                            "bearingless_ros (same version) on every worker machine") from None
     trimmed = sorted(addr for addr, info in infos.items() if info.get("malloc_trim_threshold"))
@@ -361,6 +388,47 @@ def _close(client, cluster) -> None:
                 cluster.close(timeout=20)
             except Exception:  # noqa: BLE001
                 pass
+
+
+def _scheduler_address(client, scheduler: str | None) -> str:
+    if scheduler:
+        return scheduler
+    try:
+        return client.scheduler.address
+    except Exception:  # noqa: BLE001 - a client without a scheduler any more
+        return "?"
+
+
+#: how long a connection error of one case waits for the client to tell whether its scheduler is gone (the
+#: comm that broke may be seen before the client's report stream, which sets its status, breaks too)
+_LOST_GRACE_S = 1.0
+#: once the scheduler is lost, the wait for the completions of the cases that finished before (a fetched
+#: result still in the queue is recorded); every other future the client cancelled at once
+_LOST_DRAIN_S = 0.5
+
+
+def _scheduler_gone(client, exc: BaseException | None) -> bool:
+    """Whether ``exc`` (a case's or a call's error; None: none) means the
+    client lost its scheduler: Dask cancels every future of a client whose
+    connection to it broke (reason ``scheduler-connection-lost``) and the
+    client leaves its ``running`` status while it tries to reconnect and
+    when it gives up."""
+    from concurrent.futures import CancelledError
+
+    from distributed.client import FutureCancelledError
+    from distributed.comm.core import CommClosedError
+
+    if isinstance(exc, FutureCancelledError) and exc.reason == "scheduler-connection-lost":
+        return True
+    if client.status != "running":
+        return True
+    if isinstance(exc, (CommClosedError, OSError, TimeoutError, CancelledError, asyncio.CancelledError)):
+        deadline = time.monotonic() + _LOST_GRACE_S
+        while time.monotonic() < deadline:
+            if client.status != "running":
+                return True
+            time.sleep(0.02)
+    return False
 
 
 def _completions(futures, client, fetch: bool) -> "queue.Queue":
@@ -455,7 +523,9 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
               progress: bool = True, say=None, command: str = "") -> SweepRun:
     """Run the cases of ``sweep`` not yet finished in ``out`` (see the
     module docstring); returns what this run did.  ``ClusterError`` when the
-    cluster cannot be used, ``store.StoreError`` when ``out`` cannot."""
+    cluster cannot be used, ``SchedulerLost`` (one) when the scheduler is
+    lost on the way (after ``cases.parquet`` and ``sweep.json`` are written),
+    ``store.StoreError`` when ``out`` cannot."""
     if workers is not None and (why := workers_problem(workers)) is not None:       # before anything starts
         raise ClusterError(f"workers: {why}")
     if scheduler:
@@ -478,9 +548,13 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
         if res.skipped:
             say(f"{res.skipped} of {len(sweep.cases)} cases already finished in {out} (skipped)")
         interrupted = False
+        lost = None
         if todo:
-            interrupted = _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, say,
-                                     run_info)
+            try:
+                interrupted = _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, say,
+                                         run_info)
+            except SchedulerLost as exc:        # the summary files first: the unrun cases are pending
+                lost = exc
             for c in todo:     # a local worker that finished a case as the run was stopped wrote its record
                 if (records.get(c.key) or {}).get("run") != run_id:
                     rec = store.adopt(c, run_id)
@@ -491,13 +565,20 @@ def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None, worke
         res.interrupted = interrupted
         res.wall_s = time.time() - t_start
         run_info.update({"finished": time.time(), "computed": res.computed, "failed": res.failed_now,
-                         "interrupted": interrupted, "case_phase_s": res.case_phase_s,
+                         "interrupted": interrupted, "scheduler_lost": lost is not None,
+                         "case_phase_s": res.case_phase_s,
                          "case_phase_cpu_s": res.case_phase_cpu_s, "wall_s": res.wall_s})
         with _sigint_ignored():                      # the summary files are written whatever happens
             store.write_table(sweep, records)
             store.write_manifest(_manifest(sweep, store, records, run_info, other))
         status = [(records.get(c.key) or {}).get("status", "pending") for c in sweep.cases]
         res.counts = {"ok": status.count("ok"), "failed": status.count("failed"), "pending": status.count("pending")}
+        if lost is not None:
+            n_failed = res.counts["failed"]
+            raise SchedulerLost(lost.address, (
+                f"lost the Dask scheduler at {lost.address}; {res.total - res.counts['pending']} of {res.total} "
+                f"cases done{f' ({n_failed} failed)' if n_failed else ''}, {res.counts['pending']} not run; "
+                "rerun the same command to go on"))
         return res
     finally:
         store.close()
@@ -519,12 +600,14 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
         old_term = None
     client = cluster = None
     bar = None
+    address = ""
     futures: dict = {}
     try:
         analyses = tuple(dict.fromkeys(c.analysis["type"] for c in todo))
         client, cluster, infos = _start(scheduler, workers, analyses, say)
         res.workers = [{"address": a, **i} for a, i in sorted(infos.items())]
         run_info["workers"] = res.workers
+        address = _scheduler_address(client, scheduler)
         threads = sum(client.nthreads().values()) or 1
         local = cluster is not None
 
@@ -549,18 +632,23 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
         tick = 0.25 if bar.enabled and bar.tty else max(store.sync_interval_s, 0.05)
         left = len(futures)
         unreleased, released_at = [], time.monotonic()
+        lost = False                # the scheduler is gone: the cases still to come are not run
         while left:
             try:
-                fut, outcome, exc = done.get(timeout=tick)
+                fut, outcome, exc = done.get(timeout=_LOST_DRAIN_S if lost else tick)
             except queue.Empty:
+                if lost:
+                    break
                 store.sync()
                 bar.update(min(threads, left))
                 continue
-            if fut is None:
-                raise ClusterError(f"lost the Dask client while waiting for cases ({type(exc).__name__}: {exc}); "
-                                   "rerun the same command to continue")
+            if fut is None:          # the client closed under the completions: nothing more will come
+                raise SchedulerLost(address)
             c = futures[fut]
             left -= 1
+            if exc is not None and (lost or _scheduler_gone(client, exc)):
+                lost = True          # not a failure of the case: it stays pending
+                continue
             rec = None
             if exc is None and local:
                 rec = store.adopt(c, run_info["run_id"])
@@ -583,13 +671,15 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
             res.computed += 1
             res.failed_now += rec["status"] != "ok"
             bar.finished(rec, min(threads, left))
-            if not left or time.monotonic() - released_at >= _RELEASE_INTERVAL_S:
+            if not lost and (not left or time.monotonic() - released_at >= _RELEASE_INTERVAL_S):
                 for f in unreleased:
                     f.release()
                 unreleased.clear()
                 released_at = time.monotonic()
         res.case_phase_s = time.perf_counter() - t0
         res.case_phase_cpu_s = time.process_time() - c0
+        if lost:
+            raise SchedulerLost(address)
         bar.close()
         return False
     except KeyboardInterrupt:
@@ -605,6 +695,16 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
                 except Exception:  # noqa: BLE001
                     pass
         return True
+    except SchedulerLost:
+        if bar is not None:
+            bar.close()
+        raise
+    except Exception as exc:
+        if client is not None and address and _scheduler_gone(client, exc):    # e.g. a submit as it went
+            if bar is not None:
+                bar.close()
+            raise SchedulerLost(address) from None
+        raise
     finally:
         if client is not None:
             _close(client, cluster)
