@@ -1056,3 +1056,37 @@ def test_scheduler_lost_before_any_case_ran(tmp_path):
     assert len(df) == 6 and (df.status == "pending").all()
     assert json.loads((out / "sweep.json").read_text())["counts"]["pending"] == 6
 
+
+def test_sweep_waits_while_its_scheduler_has_no_workers(tmp_path):
+    """Every worker of a `--scheduler` sweep is SIGKILLed mid-sweep, the
+    scheduler stays: the scheduler keeps the cases for workers to come, and
+    the driver says so in one line (it was silent, its progress frozen);
+    a worker started then finishes the sweep, said in one line too."""
+    f = _static_grid(tmp_path, 24)
+    out = tmp_path / "out"
+    err = tmp_path / "driver.err"
+    with _DaskCluster(tmp_path, "starved") as cluster:
+        cluster.add_workers(2)
+        cluster.wait_for_workers(2)
+        drv = _driver([sys.executable, "-m", "bearingless_ros", "sweep", str(f), "--out", str(out),
+                       "--scheduler", cluster.address], err)
+        try:
+            _wait_for(lambda: len(list((out / "cases").glob("*/record.json"))) >= 4, drv, "four records")
+            cluster.kill_workers()
+            _wait_for(lambda: "has no workers left" in err.read_text(), drv, "no-workers line", timeout=60)
+            n_before = len(list((out / "cases").glob("*/record.json")))
+            assert n_before < 48
+            cluster.add_workers(1)
+            stdout, _ = drv.communicate(timeout=300)
+        finally:
+            _stop_group(drv)
+    text = err.read_text()
+    assert drv.returncode == 0, text
+    assert "Traceback" not in text and "distributed." not in text, text
+    said = [ln for ln in text.splitlines() if " | grid_" not in ln and "to run on" not in ln]
+    assert len(said) == 2, text
+    assert said[0].startswith(f"the Dask scheduler at {cluster.address} has no workers left (") and \
+        f"`dask worker {cluster.address} --nthreads 1`" in said[0], said[0]
+    assert said[1] == f"the Dask scheduler at {cluster.address} has 1 worker(s) again: the sweep goes on"
+    df = pd.read_parquet(out / "cases.parquet")
+    assert len(df) == 48 and (df.status == "ok").all()

@@ -149,6 +149,10 @@ cases.
   and exit 2, `lost the Dask scheduler at tcp://head:8786; 48 of 192 cases done, 144 not run; rerun
   the same command to go on`: the cases that had not come back are not failed but `pending` in the
   table and `sweep.json`, and the rerun (on the same scheduler restarted or another one) runs them.
+  Workers that all go away while the scheduler stays leave the cases waiting at the scheduler, and
+  the sweep with them: after 10 s without workers the driver says so (`the Dask scheduler at ... has
+  no workers left (...); the sweep waits for workers: ...`), and once more when workers are back
+  and the sweep goes on; Ctrl-C stops it as always.
 - **Resumable**: each case is keyed by a hash of its merged model text, scenario text and analysis
   settings.  A rerun with the same `--out` skips every case whose record says `ok`, and runs the
   failed and missing ones; editing the sweep file (another grid value, a new case) reuses every

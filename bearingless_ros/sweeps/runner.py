@@ -27,7 +27,8 @@ SIGTERM) stops cleanly: pending tasks are cancelled, the local cluster is
 shut down, ``cases.parquet`` and ``sweep.json`` are written with everything
 finished so far, and a rerun of the same command continues.  A lost
 scheduler ends the run the same way, then raises ``SchedulerLost``: the
-cases that had not come back are pending, not failed.
+cases that had not come back are pending, not failed.  A scheduler left
+without workers keeps the cases for workers to come; the driver says so.
 """
 from __future__ import annotations
 
@@ -217,6 +218,15 @@ class _Progress:
                               f"({rec.get('wall_time_s') or 0:.2f} s){err}\n")
             self.stream.flush()
 
+    def note(self, say, line: str, running: int) -> None:
+        """``say(line)`` between the progress lines (on a terminal the bar is
+        cleared first and redrawn after)."""
+        if self.enabled and self.tty:
+            self.stream.write("\r" + " " * 100 + "\r")
+            self.stream.flush()
+        say(line)
+        self.update(running, force=True)
+
     def close(self) -> None:
         if self.enabled and self.tty:
             self.stream.write("\n")
@@ -294,6 +304,58 @@ def cluster_config_yaml() -> str:
 #: the scheduler run its finished, unreleased cases again elsewhere (on a local cluster their files and
 #: record are written again with the same results; the driver counted each case once, when it first ended)
 _RELEASE_INTERVAL_S = 1.0
+
+
+class _WorkerWatch:
+    """Whether the scheduler of a cluster given with ``--scheduler`` still
+    has workers, asked at most every ``check_s`` while no case ends: when
+    the last one is gone (killed, its machine down) the scheduler keeps the
+    cases waiting for workers, and the sweep with them; one line says so
+    once it has lasted ``quiet_s``, one when workers are back (``back``:
+    a case ended, or a check found some)."""
+
+    def __init__(self, client, address: str, check_s: float = 5.0, quiet_s: float = 10.0) -> None:
+        self.client, self.address = client, address
+        self.check_s, self.quiet_s = check_s, quiet_s
+        self._checked = time.monotonic()
+        self._none_since = None         # monotonic time the scheduler was first seen without workers
+        self.said = False
+
+    def check(self, done: str) -> str | None:
+        """The line to say now, if any (``done``: "N of M cases done")."""
+        now = time.monotonic()
+        if now - self._checked < self.check_s or self.client.status != "running":
+            return None
+        self._checked = now
+        n = self._workers()
+        if n is None:
+            return None
+        if n:
+            return self.back(n)
+        self._none_since = self._none_since or now
+        if self.said or now - self._none_since < self.quiet_s:
+            return None
+        self.said = True
+        return (f"the Dask scheduler at {self.address} has no workers left ({done}); the sweep waits for "
+                f"workers: start some with `dask worker {self.address} --nthreads 1`, or stop it with Ctrl-C "
+                "(a rerun goes on)")
+
+    def back(self, n: int | None = None) -> str | None:
+        """The line to say when the scheduler has workers (``n``; None: ask
+        it) after the no-workers line; None when nothing is to be said."""
+        self._none_since = None
+        if not self.said:
+            return None
+        self.said = False
+        n = n or self._workers()
+        workers = f"{n} worker(s)" if n else "workers"
+        return f"the Dask scheduler at {self.address} has {workers} again: the sweep goes on"
+
+    def _workers(self) -> int | None:
+        try:
+            return int(self.client.scheduler_info(n_workers=0).get("n_workers", 1))
+        except Exception:  # noqa: BLE001 - a scheduler that does not answer: its loss is seen by the futures
+            return None
 
 
 def _start(scheduler: str | None, workers: int | None, analyses: tuple[str, ...], say):
@@ -633,6 +695,7 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
         left = len(futures)
         unreleased, released_at = [], time.monotonic()
         lost = False                # the scheduler is gone: the cases still to come are not run
+        watch = None if local else _WorkerWatch(client, address)
         while left:
             try:
                 fut, outcome, exc = done.get(timeout=_LOST_DRAIN_S if lost else tick)
@@ -641,6 +704,9 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
                     break
                 store.sync()
                 bar.update(min(threads, left))
+                if watch is not None and (line := watch.check(f"{bar.already + bar.done} of {bar.total} "
+                                                              "cases done")):
+                    bar.note(say, line, min(threads, left))
                 continue
             if fut is None:          # the client closed under the completions: nothing more will come
                 raise SchedulerLost(address)
@@ -670,6 +736,8 @@ def _run_cases(sweep, todo, store, records, res, scheduler, workers, progress, s
             records[c.key] = rec
             res.computed += 1
             res.failed_now += rec["status"] != "ok"
+            if watch is not None and watch.said and (line := watch.back()):
+                bar.note(say, line, min(threads, left))
             bar.finished(rec, min(threads, left))
             if not lost and (not left or time.monotonic() - released_at >= _RELEASE_INTERVAL_S):
                 for f in unreleased:
