@@ -764,9 +764,10 @@ def test_pacing_changed_at_run_time_goes_on_from_where_it_was(tmp_path):
     x the new pacing: raising 0.25 -> 1.0 after ~4 s made the target jump
     ~3 s ahead, reported as a lag the node could not keep up with; lowering
     1.0 -> 0.1 put the target seconds behind the state, and the node stopped
-    stepping until it caught up.)  The small rotor steps at ~5 x real time
-    here, so neither a lag of a second nor a stall of two seconds can come
-    from the machine."""
+    stepping until it caught up.)  After 8 s at 0.25 the old rule's jump
+    is a lag of 6 s; the small rotor steps at ~5 x real time on an idle
+    machine, and a loaded one (load average 8 on 2 cores) has shown lags
+    up to 2 s, hence the bound of 3 s between the two."""
     domain = next(_DOMAINS)
     proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.25", "time_step:=0.001", "diagnostics_rate:=20.0")
     peer = Peer(domain)
@@ -777,15 +778,18 @@ def test_pacing_changed_at_run_time_goes_on_from_where_it_was(tmp_path):
         peer.sub("/diagnostics", DiagnosticArray)
         cli = peer.node.create_client(SetParameters, "/rotor_node/set_parameters")
         assert cli.wait_for_service(timeout_sec=180.0)
-        assert peer.spin(120.0, lambda: sim_time() >= 1.0)          # ~4 s of wall time at 0.25
+        assert peer.spin(120.0, lambda: sim_time() >= 2.0)          # ~8 s of wall time at 0.25
         assert _set_double(peer, cli, "pacing", 1.0).successful
-        peer.spin(3.0, lambda: False)
+        t1 = sim_time()
+        # 1.5 s of simulated time at the new pacing: the old target's 6 s jump would be in max_lag_s
+        # by then.  Late cycles are not asserted: on a loaded machine they count the machine, not the rule.
+        assert peer.spin(120.0, lambda: sim_time() >= t1 + 1.5)
         vals = _diag_values(peer)
-        assert float(vals["max_lag_s"]) < 1.0 and int(vals["late_publish_cycles"]) < 50, vals
+        assert float(vals["max_lag_s"]) < 3.0, vals
         assert _set_double(peer, cli, "pacing", 0.1).successful
         t0 = sim_time()
-        peer.spin(2.0, lambda: False)
-        assert sim_time() > t0 + 0.05, (t0, sim_time())                 # it goes on at 0.1 x real time
+        # at 0.1 x real time 2 s of wall time give 0.2 s; the old rule stalled for tens of seconds
+        assert peer.spin(2.0, lambda: sim_time() > t0 + 0.05), (t0, sim_time())
     finally:
         peer.close()
         code, out, err = _finish(proc)
