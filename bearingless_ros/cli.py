@@ -228,11 +228,14 @@ def _modes(args) -> int:
     rows = fan_table(results)
     print(f"model {cfg.name!r}: {len(results)} speeds x {args.modes} modes in "
           f"{time.perf_counter() - t0:.2f} s (frequencies in the rotating frame)")
-    header = "  rpm   " + " ".join(f"{'mode ' + str(k + 1):>14s}" for k in range(args.modes))
+    print("mode 1..N: the modes in frequency order at each speed (mode 1 = lowest); each: frequency (Hz),\n"
+          "label (flap, lag, tors(ion), axia(l)) and that motion's share of the mode's kinetic energy")
+    header = "  rpm   " + " ".join(f"{'mode ' + str(k + 1):>19s}" for k in range(args.modes))
     print(header)
-    for res in results:
-        cells = " ".join(f"{m.frequency_hz:9.3f} {m.kind[:4]:4s}" for m in res.modes)
-        print(f"{res.rotor_speed * 60 / (2 * np.pi):7.1f} {cells}")
+    for rpm in sorted({r["rpm"] for r in rows}):
+        cells = " ".join(f"{r['frequency_hz']:9.3f} {r['kind'][:4]:4s} {r[r['kind'] + '_share']:4.0%}"
+                         for r in rows if r["rpm"] == rpm)
+        print(f"{rpm:7.1f} {cells}")
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -416,7 +419,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_pitch_arguments(st)
     _hub_motion_flags(st)
     st.set_defaults(func=_static)
-    md = sub.add_parser("modes", help="modal analysis about the steady state over a rotor-speed sweep (fan plot)")
+    md = sub.add_parser("modes", help="modal analysis about the steady state over a rotor-speed sweep (fan plot)",
+                        description="Modes about the steady state at each rotor speed: a table, CSV, JSON and a "
+                                    "fan plot (PNG).  Mode 1..N of the table are the modes in frequency order at "
+                                    "each speed (mode 1 = the lowest); the fan plot draws each physical mode as "
+                                    "one line, followed from speed to speed by the modal assurance criterion "
+                                    "(the JSON's `branch`).  Every mode is labelled by one rule, the same in the "
+                                    "table, CSV, JSON, plot and a sweep's columns: the motion that holds the "
+                                    "largest share of its kinetic energy, in each beam's section frame: flap "
+                                    "(along e3, out of the rotor plane for a blade), lag (along e2, in the "
+                                    "plane), torsion (about the beam axis e1) or axial (along e1); the table "
+                                    "shows that share, the JSON all four (<kind>_share).  A largest share near "
+                                    "one half marks a coupled mode (README.md, Dynamics).")
     md.add_argument("config", help="model YAML file")
     md.add_argument("--rpm", type=_rpm_range, default=_rpm_range("0:450:25"),
                     help="rotor speeds in RPM: START:STOP:STEP (inclusive) or a comma list (default 0:450:25)")

@@ -14,6 +14,10 @@ equations without damping; the snubber dampers dissipate
 (``connections.Damper``) stores ``1/2 K s^2`` and dissipates ``c s_dot^2``;
 structural damping (element.py, F3) dissipates per element
 ``Delta L eps_dot . D K eps_dot = Delta L (S (F_dot, M_dot)) . D (F_dot, M_dot)``.
+
+A mode's kinetic energy by motion (``kinetic_energy_shares``, what names a
+mode: flap, lag, torsion or axial) is the same ``T_i`` of its motion
+relative to the rotating frame, split by section-frame component.
 """
 from __future__ import annotations
 
@@ -23,7 +27,13 @@ from ..mechanics import element as el
 from ..mechanics.system import StructuralSystem
 
 __all__ = ["strain_energy", "kinetic_energy", "snubber_energy", "mechanical_energy", "snubber_dissipation",
-           "damper_energy", "damper_dissipation", "structural_dissipation"]
+           "damper_energy", "damper_dissipation", "structural_dissipation", "MODE_KINDS", "kinetic_energy_shares"]
+
+#: what a mode is named after (``modal.Mode.kind``), in the order of ``kinetic_energy_shares``
+MODE_KINDS = ("flap", "lag", "torsion", "axial")
+# section-frame velocity component (V1, V2, V3, Omega1, Omega2, Omega3) -> its motion: along e1 (axial),
+# e2 (lag), e3 (flap); about e1 (torsion), e2 (the flap slope), e3 (the lag slope)
+_KIND_OF = (3, 1, 0, 2, 0, 1)
 
 
 def strain_energy(system: StructuralSystem, x: np.ndarray) -> float:
@@ -98,3 +108,36 @@ def snubber_dissipation(system: StructuralSystem, x: np.ndarray, xdot: np.ndarra
         _, _, _, Ct = s.matrices()
         total += v @ Ca @ v + dthd @ Ct @ dthd
     return float(total)
+
+
+def kinetic_energy_shares(system: StructuralSystem, rate_jacobian: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Shares (4,) of a mode's kinetic energy by motion, in ``MODE_KINDS``
+    order (flap, lag, torsion, axial; they add up to 1; all 0 for a mode
+    that moves no mass).
+
+    The mode ``x = x0 + phi e^{s t}`` moves relative to the rotating frame
+    with the rates ``s phi``.  The element-centre equations (element.py)
+    ``f_P = P - M11 V - M12 Omega``, ``f_H = H - M21 V - M22 Omega``, with
+    ``V = A^T (omega~ (r + u) + u_dot)`` and ``Omega = A^T omega + C^{abT} Q
+    theta_dot``, give the momenta of that relative motion per unit ``s``,
+    ``p = -J_xdot[f_P, f_H; u, theta] (phi_u, phi_theta)`` (B components),
+    and its velocities ``y = M^+ p`` (``M^+`` the pseudo-inverse of the
+    sectional mass: the momenta lie in its range).  Component i of an
+    element holds ``h Re(conj(y_i) p_i)`` of ``T = sum_e h y^H p`` (``h =
+    Delta L / 2``, as ``kinetic_energy``; the cross terms of a coupled mass
+    split evenly).  Flap = translation along e3 + rotation about e2 (the
+    flap slope), lag = along e2 + about e3, torsion = about e1, axial = along
+    e1: e2 the lag and e3 the flap direction of the section (section.py).
+    ``rate_jacobian``: the element blocks of ``J_xdot`` (n_elements, 30, 18)
+    at the steady state (``system.residual(..., want_jacobian=True)``);
+    ``phi`` the mode's unknowns (n,), unscaled."""
+    xe = phi[system.elem_cols]
+    rows, cols = slice(el.ROW_FP, el.ROW_FH + 3), slice(el.U, el.THETA + 3)
+    p = -np.einsum("nij,nj->ni", rate_jacobian[:, rows, cols], xe[:, cols])
+    y = np.einsum("nij,nj->ni", np.linalg.pinv(system.mass, hermitian=True), p)
+    per = (system.half_lengths[:, None] * (np.conj(y) * p).real).sum(axis=0)
+    out = np.zeros(len(MODE_KINDS))
+    for component, kind in enumerate(_KIND_OF):
+        out[kind] += per[component]
+    total = out.sum()
+    return out / total if total > 0 else np.zeros(len(MODE_KINDS))

@@ -15,6 +15,16 @@ Frequencies are in the rotating hub frame (as the blade sees them); the
 Coriolis and centrifugal terms come from the same residual as every other
 analysis.  Modes are tracked across a speed sweep by the modal assurance
 criterion (MAC) of their point displacement/rotation shapes.
+
+A mode is named after the motion that holds the largest share of its
+kinetic energy (``energy.kinetic_energy_shares``, in every beam's section
+frame, relative to the rotating frame): flap (along e3, and the slope
+about e2), lag (along e2, about e3), torsion (about e1) or axial (along
+e1).  The kinetic energy is the whole energy of the mode whatever stiffens
+it (bending, centrifugal force, hinge and pitch-link springs), so the rule
+holds for a blade on a hinge as for a flexbeam.  One rule for every
+output: the ``modes`` table, its CSV/JSON and fan plot, and a sweep's
+columns.
 """
 from __future__ import annotations
 
@@ -26,6 +36,7 @@ import scipy.sparse.linalg as spla
 
 from ..mechanics import element as el
 from ..mechanics.system import Inputs, StructuralSystem
+from .energy import MODE_KINDS, kinetic_energy_shares
 from .static import StaticOptions, StaticSolution, solve_static
 
 __all__ = ["Mode", "ModalResult", "modal_analysis", "speed_sweep", "mac"]
@@ -41,8 +52,10 @@ class Mode:
     damping_ratio : -Re s / |s|
     shapes : per beam, complex (N+1, 6) point displacement (m) and rotation
         parameter (rad) amplitudes in frame a, scaled to unit largest displacement
-    kind : dominant motion of the largest-amplitude beam: flap (z), lag (y),
-        axial (x) or torsion
+    kind : the motion with the largest share of the mode's kinetic energy:
+        flap, lag, torsion or axial (module docstring)
+    energy_shares : the share of each, ``{flap, lag, torsion, axial}``
+        (adding up to 1)
     """
 
     eigenvalue: complex
@@ -52,6 +65,7 @@ class Mode:
     shapes: dict[str, np.ndarray]
     kind: str
     vector: np.ndarray = field(repr=False, default=None)
+    energy_shares: dict = field(default_factory=dict)
 
     def shape_vector(self) -> np.ndarray:
         """All beams' point shapes stacked (for MAC)."""
@@ -113,13 +127,9 @@ def _point_shapes(system: StructuralSystem, sol: StaticSolution, phi: np.ndarray
     return out
 
 
-def _classify(shapes: dict[str, np.ndarray], system: StructuralSystem) -> str:
-    name = max(shapes, key=lambda b: np.abs(shapes[b][:, 0:3]).max())
-    s = shapes[name]
-    L = system.layout(name).beam.length
-    # energies of the translation components and of twist over a lever of L/10
-    e = [np.sum(np.abs(s[:, k]) ** 2) for k in range(3)] + [np.sum(np.abs(s[:, 3] * 0.1 * L) ** 2)]
-    return ("axial", "lag", "flap", "torsion")[int(np.argmax(e))]
+def _named(shares: np.ndarray) -> str:
+    """The kind with the largest kinetic-energy share (ties: the first in ``MODE_KINDS``)."""
+    return MODE_KINDS[int(np.argmax(shares))]
 
 
 def modal_analysis(system: StructuralSystem, steady: StaticSolution, n_modes: int = 8,
@@ -156,6 +166,8 @@ def modal_analysis(system: StructuralSystem, steady: StaticSolution, n_modes: in
         big = v[np.argmax(np.abs(v))]
         avec[:, m] = (v / big).real if big != 0 else 0.0
     avec = avec * system.col_scale[:, None]
+    system.residual(steady.x, np.zeros(n), steady.inputs, steady.q_ref, True)
+    rate_jacobian = system._jxd.copy()          # element blocks of J_xdot at the steady state
     modes = []
     for idx in order:
         s = complex(s_all[idx])
@@ -166,8 +178,10 @@ def modal_analysis(system: StructuralSystem, steady: StaticSolution, n_modes: in
         j = np.unravel_index(np.argmax(np.abs(ref[:, 0:3])), ref[:, 0:3].shape)
         norm = ref[:, 0:3][j] / abs(ref[:, 0:3][j]) * big   # unit largest displacement, real there
         shapes = {b: v / norm for b, v in shapes.items()}
+        shares = kinetic_energy_shares(system, rate_jacobian, phi)
         modes.append(Mode(s, abs(s.imag) / (2 * np.pi), abs(s) / (2 * np.pi), -s.real / abs(s),
-                          shapes, _classify(shapes, system), phi / norm))
+                          shapes, _named(shares), phi / norm,
+                          {k: float(v) for k, v in zip(MODE_KINDS, shares)}))
     return ModalResult(steady.inputs.rotor_speed, modes, steady, aperiodic, avec)
 
 
@@ -177,7 +191,8 @@ def speed_sweep(system: StructuralSystem, speeds: np.ndarray, n_modes: int = 8,
     """Modal analyses at each rotor speed (rad/s), each steady state
     continued from the previous one; with ``track`` the modes of each speed
     are reordered to follow the previous speed's modes by MAC (a fan plot
-    line is then one physical mode even where frequencies cross).
+    line is then one physical mode even where frequencies cross: the
+    ``modes`` of a speed are then in branch order, not frequency order).
     ``inputs``: the operating inputs held at every speed but its rotor speed
     and load factor: pitch controls and azimuth (rad), constant hub motion
     (frame-a components)."""

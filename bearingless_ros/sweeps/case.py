@@ -17,7 +17,8 @@ Scalar results (SI units, hub frame, named ``<quantity>_<unit>``):
   ``_{mx,my,mz}_Nm``, hub reactions ``hub_<beam>_...``; Newton iterations and
   the final scaled residual;
 - ``modes``: ``mode_<k>_hz`` (damped frequency, rotating frame),
-  ``mode_<k>_damping`` (ratio), ``mode_<k>_kind`` (flap, lag, axial, torsion);
+  ``mode_<k>_damping`` (ratio), ``mode_<k>_kind`` (flap, lag, torsion, axial:
+  the largest share of the mode's kinetic energy, as ``modes`` labels it);
 - ``simulate``: per recorded quantity (tip displacements, clevis loads, hub
   reactions, the names above) ``_min``, ``_max``, ``_mean``, ``_rms`` and
   the harmonics ``_1p`` ... ``_<N>p`` of the rotor speed over the window
@@ -57,7 +58,8 @@ COLUMNS = (
     ("rotor_speed_rad_s", "rad/s", "static, modes", "rotor speed of the steady state"),
     ("mode_<k>_hz", "Hz", "modes", "damped frequency of mode k (k = 1 lowest), rotating frame"),
     ("mode_<k>_damping", "", "modes", "damping ratio of mode k"),
-    ("mode_<k>_kind", "", "modes", "dominant motion of mode k: flap, lag, axial or torsion"),
+    ("mode_<k>_kind", "", "modes", "label of mode k, as `modes` labels it: flap, lag, torsion or axial, the "
+     "motion that holds the largest share of its kinetic energy"),
     ("flap_<n>_hz, lag_<n>_hz, torsion_<n>_hz, axial_<n>_hz", "Hz", "modes",
      "frequency of the n-th mode of each kind among the computed modes (`lag_1_hz`: the first lag mode)"),
     ("<quantity>_min, _max, _mean, _rms", "as the quantity", "simulate",
@@ -312,7 +314,7 @@ def _modes(task: dict, files: dict) -> tuple[dict, str]:
     res = modal_analysis(system, sol, n_modes=a["modes"])
     row.update(mode_scalars(res))
     modes = [{"mode": k, "frequency_hz": m.frequency_hz, "natural_frequency_hz": m.natural_frequency_hz,
-              "damping_ratio": m.damping_ratio, "kind": m.kind,
+              "damping_ratio": m.damping_ratio, "kind": m.kind, "energy_shares": m.energy_shares,
               "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
               "shapes": {b: {"real": v.real.tolist(), "imag": v.imag.tolist()} for b, v in m.shapes.items()}}
              for k, m in enumerate(res.modes, start=1)]
