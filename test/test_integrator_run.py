@@ -353,3 +353,51 @@ def test_dead_loads_on_one_point_add_up(model):
     system.set_point_load_values(targets[:1], np.array([[3.0, 2.0, 1.0, 0, 0, 0]]))
     assert np.array_equal(system.pack.point_loads.dead[rows], [3.0, 2.0, 1.0])
     system.set_point_loads([])
+
+
+def test_charts_within_is_chart_angle_against_a_bound(model):
+    """``charts_within`` (the check before every run, first on the bound
+    max |p_i| <= |p|) decides exactly as ``chart_angle(x) <= angle`` for
+    states on both sides of the angle."""
+    from bearingless_ros.analyses.static import chart_angle, charts_within
+    system, base = model
+    rng = np.random.default_rng(5)
+    seen = set()
+    for scale in (1e-6, 0.05, 0.3, 1.0, 3.0):
+        for _ in range(20):
+            x = base.x + scale * rng.normal(size=system.n)
+            for angle in (0.1, 1.0, 2.356194490192345, chart_angle(system, x)):
+                want = chart_angle(system, x) <= angle
+                assert charts_within(system, x, angle) == want
+                seen.add(want)
+    assert seen == {True, False}
+
+
+def test_inputs_after_a_run_are_those_of_its_last_step(model):
+    """``inputs`` after a run (made from its last boundary row when read):
+    the speed and controls of the last step and the integrated azimuth,
+    the same as an ``Inputs`` built from them; a next run starts from them."""
+    integ = _fresh(model, tolerance=1e-9, convergence="predicted")
+    speeds = OMEGA + 0.1 * np.arange(1, 6)
+    controls = np.tile([0.02, 0.01, -0.01], (5, 1)) * np.arange(1, 6)[:, None]
+    integ.run(DT, 5, speeds, controls=controls)
+    want = Inputs(rotor_speed=speeds[-1], collective=controls[-1, 0], cyclic_cos=controls[-1, 1],
+                  cyclic_sin=controls[-1, 2], azimuth=integ.azimuth)
+    assert integ.inputs == want
+    assert integ.azimuth == pytest.approx(DT * (0.5 * OMEGA + speeds[:-1].sum() + 0.5 * speeds[-1]), rel=1e-14)
+    integ.step(DT)                                   # held: the same speed and controls
+    assert integ.inputs.rotor_speed == speeds[-1] and integ.inputs.collective == controls[-1, 0]
+
+
+def test_written_load_values_are_copied(model):
+    """``set_point_load_values`` keeps its own copy: a caller reusing its
+    array does not change the loads the model holds."""
+    from bearingless_ros.mechanics.beam import PointRef
+    system, _ = model
+    rows = system.indices.point_rows(PointRef("blade", 3))[:3]
+    values = np.array([[1.0, 2.0, 3.0, 0, 0, 0]])
+    system.set_point_load_values((("blade", 3, False),), values)
+    values[:] = 7.0
+    assert np.array_equal(system.pack.point_loads.dead[rows], [1.0, 2.0, 3.0])
+    assert np.array_equal(system.point_loads[0].force, [1.0, 2.0, 3.0])
+    system.set_point_loads([])

@@ -48,7 +48,7 @@ from ..mechanics.system import Inputs, StructuralSystem
 from .alpha import (BOUNDARY_ACCELERATION, BOUNDARY_BODY_RATE, BOUNDARY_HUB, BOUNDARY_PITCH,  # noqa: F401
                     BOUNDARY_SPEED, N_BOUNDARY, _set_alpha_boundary, _set_alpha_loads, generalized_alpha)
 from .alpha_kernel import _ADVISE, _DONE, _FAILED, _REFRESH, _ga_run  # noqa: F401
-from .integrator_loads import PointLoadBook, _load_list, _target, _values, _values_of  # noqa: F401
+from .integrator_loads import PointLoadBook, _load_list, _target, _values_of  # noqa: F401
 from .integrator_state import StateKeeping
 from .newton import FactorCache
 from .newton_matrix import _ORDERINGS, NewtonMatrix  # noqa: F401
@@ -129,7 +129,7 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
         self.xdot = np.array(xdot0, dtype=float)
         self.q_ref = system.full_chart(q_ref).copy()
         self.recentrings = 0
-        self.inputs = replace(inputs, load_factor=1.0)
+        self.inputs = replace(inputs, load_factor=1.0)     # (``inputs`` property)
         self._freestream = self.inputs     # its hub velocity is the air's freestream (built-in aerodynamics)
         self._azimuth = np.array([float(inputs.azimuth)])    # azimuth (rad), integrated from the speed
         self._hub_support = False          # Jacobian support for hub body rates (sticky once used)
@@ -149,8 +149,11 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
         self._P = None
         self._P_key = None
         self._index, self._index_key = {}, None
-        self._rows_cache = (None, None, None, True)   # (load targets of a run, their rows, all targets, unique)
+        # (load targets of a run, their rows, all targets, unique, whether the rows are all the targets in order)
+        self._rows_cache = (None, None, None, True, False)
         self._known_new = self._known_now = None
+        self._R0_known = (None, None, None)     # (q_ref, charts object, R0), ``_chart_rotations``
+        self._kernel_known = None               # (what they depend on, the arguments), ``_kernel_arguments``
         self.steps = 0
         self.last_report: StepReport | None = None
 
@@ -272,7 +275,7 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
         ``max_cutbacks`` times); if it still fails ``IntegrationError`` is
         raised and the integrator keeps the state of the last good step.
         """
-        if not (dt > 0.0 and np.isfinite(dt)):
+        if not (dt > 0.0 and math.isfinite(dt)):
             raise ValueError(f"time step must be positive and finite, got {dt}")
         n_steps = int(n_steps)
         if n_steps < 1:
@@ -287,7 +290,8 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
             bv[1:, BOUNDARY_PITCH] = np.asarray(controls, dtype=float).reshape(n_steps, 3)
         if hub_motion is not None:
             bv[1:, BOUNDARY_HUB] = np.asarray(hub_motion, dtype=float).reshape(n_steps, 6)
-        if not self._hub_support and bv[:, BOUNDARY_HUB].any():
+        # without new hub motion every row is the start's: look at that one only
+        if not self._hub_support and (bv[:, BOUNDARY_HUB] if hub_motion is not None else bv[0, BOUNDARY_HUB]).any():
             self._hub_support = True       # the Newton matrix needs the entries body rates fill
             self._cache.clear()
         if loads is None:
@@ -297,16 +301,17 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
             vals = np.asarray(vals, dtype=float).reshape(len(new_targets), 6)
         else:
             lst = _load_list(loads)
-            new_targets, vals = tuple(_target(ld) for ld in lst), _values_of(lst)
+            new_targets, vals = tuple([_target(ld) for ld in lst]), _values_of(lst)
         targets = self._merged_targets(new_targets)
         known = self._rows_cache
         if known[2] is targets and (known[0] is new_targets or known[0] == new_targets):
-            rows, unique = known[1], known[3]
+            rows, unique, whole = known[1], known[3], known[4]
         else:
             index = self._index if self._index_key is targets else self._make_index(targets)
             rows = np.array([index[t] for t in new_targets], dtype=np.int64)
             unique = len(set(new_targets)) == len(new_targets)
-            self._rows_cache = (new_targets, rows, targets, unique)
+            whole = bool(np.array_equal(rows, np.arange(len(targets))))     # the new loads are all the targets
+            self._rows_cache = (new_targets, rows, targets, unique, whole)
         fm = np.zeros((n_steps + 1, len(targets), 6))
         if self._fm_end is not None and self._fm_end[0] is targets:
             fm[0] = self._fm_end[1]            # the end values of the last run: no rebuild
@@ -318,7 +323,9 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
         if load_values is not None:
             vals = np.asarray(load_values, dtype=float).reshape(n_steps, len(new_targets), 6)
         if len(new_targets):
-            if unique:
+            if whole:
+                fm[1:] = vals                   # every target, in order: no fancy indexing
+            elif unique:
                 fm[1:, rows] = vals             # one load per target (the usual case): no ufunc.at
             else:
                 np.add.at(fm, (slice(1, None), rows), np.broadcast_to(vals, (n_steps, len(rows), 6)))
@@ -328,32 +335,59 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
         finally:                               # also after a failure: the steps taken stand
             done = int(round((self.t - t0) / dt))
             if done:
-                last = fm[done]
-                self._loads_now = (new_targets, last[rows])
+                last = fm[done]                # (this run's array: nothing writes into it any more)
+                self._loads_now = (new_targets, last if whole else last[rows])
                 self._loads_list = None
                 self.system.set_point_load_values(targets, last)
-                self._fm_end = (targets, last.copy())
+                self._fm_end = (targets, last)
                 self.steps += done
         self.last_report = rep
         return rep
 
+    @property
+    def inputs(self) -> Inputs:
+        """The inputs now (rotor speed, controls, hub motion at the end of
+        the last step, the integrated azimuth).  After a run they are made
+        from its last boundary row when first asked (``_inputs_at``): a
+        caller stepping one step at a time pays for them only if it reads
+        them."""
+        if self._inputs is None:
+            row, azimuth, hub = self._boundary_known
+            self._inputs = self._inputs_at(row, azimuth, hub)
+        return self._inputs
+
+    @inputs.setter
+    def inputs(self, inputs: Inputs) -> None:
+        self._inputs = inputs
+        self._boundary_known = None
+
+    def _end_inputs(self, b: np.ndarray) -> None:
+        """The inputs now are those of the boundary row ``b`` at the current
+        azimuth (made when asked: ``inputs``)."""
+        self._inputs = None
+        self._boundary_known = (b, float(self._azimuth[0]), self._hub_support)     # (a run's own row)
+
     def _boundary_now(self) -> np.ndarray:
         """The boundary values (N_BOUNDARY,) of ``self.inputs``."""
-        b = np.empty(N_BOUNDARY)
+        if self._boundary_known is not None:     # the row the last run ended on (``_end_inputs``)
+            return self._boundary_known[0]
         inp = self.inputs
+        b = np.empty(N_BOUNDARY)
         b[BOUNDARY_SPEED] = inp.rotor_speed
         b[BOUNDARY_PITCH] = inp.pitch_controls
         b[BOUNDARY_BODY_RATE] = inp.body_rate
         b[BOUNDARY_ACCELERATION] = inp.hub_acceleration
         return b
 
-    def _inputs_at(self, b: np.ndarray) -> Inputs:
-        """``Inputs`` of the boundary values ``b`` at the current azimuth."""
+    @staticmethod
+    def _inputs_at(b: np.ndarray, azimuth: float, hub_support: bool) -> Inputs:
+        """``Inputs`` of the boundary values ``b`` at ``azimuth`` (rad), with
+        its hub motion when the Newton matrix has ``hub_support``."""
         kw = {}
-        if self._hub_support:
+        if hub_support:
             kw = dict(body_rate=tuple(b[BOUNDARY_BODY_RATE]), hub_acceleration=tuple(b[BOUNDARY_ACCELERATION]))
         return Inputs(rotor_speed=float(b[BOUNDARY_SPEED]), load_factor=1.0, collective=float(b[1]),
-                      cyclic_cos=float(b[2]), cyclic_sin=float(b[3]), azimuth=float(self._azimuth[0]), **kw)
+                      cyclic_cos=float(b[2]), cyclic_sin=float(b[3]), azimuth=azimuth, **kw)
 
     def _segment(self, dt, bv, fm, depth) -> StepReport:
         """Steps of ``dt`` between the boundary values ``bv`` (m+1,
@@ -364,7 +398,7 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
         iters = subs = nfact = cuts = 0
         norm = 0.0
         while k0 < m:
-            done, status, its, norm, nf = self._compiled(dt, bv[k0:], fm[k0:])
+            done, status, its, norm, nf = self._compiled(dt, bv[k0:] if k0 else bv, fm[k0:] if k0 else fm)
             k0 += done
             iters += its
             nfact += nf

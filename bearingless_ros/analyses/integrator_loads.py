@@ -18,16 +18,12 @@ def _target(ld: PointLoad) -> tuple[str, int, bool]:
 
 def _values_of(loads: list[PointLoad]) -> np.ndarray:
     """(len(loads), 6) force (N) and moment (N m) of point loads."""
-    if not loads:
-        return np.zeros((0, 6))
-    return np.array([_values(ld) for ld in loads])
-
-
-def _values(ld: PointLoad) -> np.ndarray:
-    """(6,) force (N) and moment (N m) of a point load."""
-    v = np.array([*ld.force, *ld.moment], dtype=float)
-    if v.shape != (6,):
-        raise ValueError(f"point load on {ld.beam}/{ld.point}: force and moment must have 3 components each")
+    v = np.empty((len(loads), 6))
+    for i, ld in enumerate(loads):
+        if np.shape(ld.force) != (3,) or np.shape(ld.moment) != (3,):
+            raise ValueError(f"point load on {ld.beam}/{ld.point}: force and moment must have 3 components each")
+        v[i, :3] = ld.force
+        v[i, 3:] = ld.moment
     return v
 
 

@@ -1,7 +1,7 @@
 """Saving, restoring and re-charting the state of an ``Integrator``."""
 from __future__ import annotations
 
-from .static import chart_angle
+from .static import charts_within
 from .time_options import IntegrationError
 
 
@@ -28,7 +28,7 @@ class StateKeeping:
         """Re-centre the rotation charts on the current state if some rotation
         unknown is further than ``options.recentre_angle`` from its chart
         (class docstring); returns whether it did."""
-        if chart_angle(self.system, self.x) <= self.options.recentre_angle:
+        if charts_within(self.system, self.x, self.options.recentre_angle):
             return False
         q_new = self.system.local_chart(self.x, self.q_ref)
         self.x, self.xdot = self.system.rechart_rates(self.x, self.xdot, self.q_ref, q_new)

@@ -3,6 +3,7 @@ chosen once per system), and the driver of the compiled runner that
 refreshes it when asked."""
 from __future__ import annotations
 
+import operator
 import weakref
 
 import numpy as np
@@ -21,6 +22,16 @@ class NewtonMatrix:
     """Factorisation and compiled stepping of ``Integrator`` (a mixin: it
     reads and writes the integrator's attributes)."""
 
+    def _chart_rotations(self):
+        """``R0`` of the integrator's charts (``chart_matrix``), kept while
+        ``q_ref`` is the same array: the integrator replaces it, never
+        writes into it (re-centring, restore), so a step does not hash it."""
+        q, charts, R0 = self._R0_known
+        if q is not self.q_ref or charts is not self.system.charts:
+            R0 = self.system.chart_matrix(self.q_ref)
+            self._R0_known = (self.q_ref, self.system.charts, R0)
+        return R0
+
     def _compiled(self, dt, bv, fm):
         """Run ``_ga_run`` over the boundary values, refreshing the Newton
         matrix when it asks; returns (steps done, status, iterations,
@@ -34,14 +45,10 @@ class NewtonMatrix:
             cache.clear()
         if self._hist_dt != dt:
             self._hist, self._hist_dt = 0, dt
-        R0 = sys_.chart_matrix(self.q_ref)
-        res, jx, jxd, xe, xde = sys_.work_arrays()
-        xa, xda, r, dx, z, base, xd_new = self._buf
-        m = len(bv) - 1
+        R0 = self._chart_rotations()
         done = iters = nfact = 0
         resume = False
         norm = 0.0
-        predicted = opt.convergence == "predicted"
         while True:
             if cache.lu is None:
                 if nfact >= 3:
@@ -63,13 +70,7 @@ class NewtonMatrix:
                 self.entering_kernel()     # a caller on another thread may take the GIL from here on
             k, status, its, norm, hist = _ga_run(
                 self.x, self.xdot, self._d1, self._d2, self._xp, self._hist, resume, dt, am, af, g,
-                bv[done:], fm[done:], self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w,
-                self._fol_w, R0, self.q_ref, P, res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
-                sys_.row_scale, sys_.col_scale, opt.tolerance, opt.max_iterations, *cache.lu.arrays,
-                sys_._vals_x, sys_._vals_xd, sys_._coo_to_csc, sys_._entry_scale, cache.lu.b_from_a,
-                self._csc_work(), *cache.lu.b_pattern, cache.lu.b_data, cache.lu.work,
-                predicted, opt.verify_every, not opt.modified_newton, float(opt.refresh_cost),
-                2 if opt.predictor == "extrapolated" else 0, self._state, self._azimuth, self._controls)
+                bv[done:] if done else bv, fm[done:] if done else fm, *self._kernel_arguments(R0, P))
             self._hist = hist
             nfact += int(self._state[4])
             self._state[4] = 0.0
@@ -77,7 +78,7 @@ class NewtonMatrix:
             done += k
             iters += its
             if k:                              # (the azimuth was advanced per step by _ga_run)
-                self.inputs = self._inputs_at(bv[done])
+                self._end_inputs(bv[done])
             if status == _DONE:
                 return done, _DONE, iters, norm, nfact
             if status == _ADVISE:              # factor anew (pivoting) at the start of the next step
@@ -92,6 +93,30 @@ class NewtonMatrix:
             self._hist = 0
             self._why = "non-finite residual" if not np.isfinite(norm) else "maximum iterations reached"
             return done, _FAILED, iters, norm, nfact
+
+    def _kernel_arguments(self, R0, P) -> tuple:
+        """The arguments of ``_ga_run`` after the state and the boundary
+        values: arrays and settings that live across runs, gathered once
+        per factorisation, packed model, charts and options (one tuple, so
+        a caller stepping one step at a time does not gather some fifty
+        attributes per step)."""
+        sys_, opt, lu = self.system, self.options, self._cache.lu
+        key = (lu, P, R0, self.q_ref, opt, sys_.pattern_version, sys_._vals_x, sys_.row_scale, sys_.col_scale,
+               self._dead_w, self._fol_w, self._state, self._azimuth, self._controls)
+        known = self._kernel_known
+        if known is not None and all(map(operator.is_, known[0], key)):
+            return known[1]
+        res, jx, jxd, xe, xde = sys_.work_arrays()
+        xa, xda, r, dx, z, base, xd_new = self._buf
+        args = (self._dead_idx, self._dead_rows, self._fol_idx, self._dead_w, self._fol_w, R0, self.q_ref, P,
+                res, jx, jxd, xe, xde, xa, xda, r, dx, z, base, xd_new,
+                sys_.row_scale, sys_.col_scale, opt.tolerance, opt.max_iterations, *lu.arrays,
+                sys_._vals_x, sys_._vals_xd, sys_._coo_to_csc, sys_._entry_scale, lu.b_from_a,
+                self._csc_work(), *lu.b_pattern, lu.b_data, lu.work,
+                opt.convergence == "predicted", opt.verify_every, not opt.modified_newton, float(opt.refresh_cost),
+                2 if opt.predictor == "extrapolated" else 0, self._state, self._azimuth, self._controls)
+        self._kernel_known = (key, args)
+        return args
 
     def _csc_work(self) -> np.ndarray:
         if getattr(self, "_cw", None) is None or self._cw.shape[0] != self.system.nnz:

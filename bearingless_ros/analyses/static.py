@@ -25,6 +25,7 @@ led to it.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -181,6 +182,20 @@ def chart_angle(system: StructuralSystem, x: np.ndarray) -> float:
     # the largest norm, as np.linalg.norm(axis=1) forms each (sqrt is monotonic: the square root of
     # the largest sum is the largest root), without its per-row roots and copies (a per-step cost)
     return float(4.0 * np.arctan(np.sqrt(np.add.reduce(v * v, axis=1).max()) / 4.0))
+
+
+def charts_within(system: StructuralSystem, x: np.ndarray, angle: float) -> bool:
+    """Whether every rotation unknown of ``x`` is within ``angle`` (rad) of
+    its chart: ``chart_angle(system, x) <= angle``, decided first on the
+    bound ``max |p_i|^2 <= sum |p_i|^2`` (one dot product), which settles
+    the usual case of small rotations without the per-row norms (a per-call
+    cost of ``Integrator.step``)."""
+    flat = getattr(system, "_rotation_columns_flat", None)
+    if flat is not None and flat.size == system.rotation_columns().size:
+        v = x.take(flat)
+        if 4.0 * math.atan(math.sqrt(float(np.dot(v, v))) / 4.0) < angle * (1.0 - 1e-12):    # margin: rounding
+            return True
+    return chart_angle(system, x) <= angle
 
 
 def _centre_charts(system, x, q, make_fun, options, rep, tol=1e-8, passes=12):

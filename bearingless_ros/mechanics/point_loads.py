@@ -71,6 +71,31 @@ class PointLoadSet:
         self._values = None
         self._stale = False
         self._dead_rows_unique = True
+        self._pack = None
+        self._written = None              # values written since ``pack`` was last made (``write_values``)
+
+    @property
+    def pack(self) -> PointLoadPack:
+        """The packed loads, with the values last written
+        (``write_values``) put in when first read: a time run writes the
+        values after every run, the packed model reads them only when it
+        is rebuilt."""
+        fm = self._written
+        if fm is not None:
+            self._written = None
+            dead = np.zeros(self._indices.n)
+            if self.dead_index.size:
+                if self._dead_rows_unique:
+                    dead[self.dead_rows] = fm[self.dead_index]      # no ufunc.at (5 us) for distinct rows
+                else:
+                    np.add.at(dead, self.dead_rows, fm[self.dead_index])
+            self._pack = self._pack._replace(dead=dead, follower_values=fm[self.follower_index])
+        return self._pack
+
+    @pack.setter
+    def pack(self, pack: PointLoadPack) -> None:
+        self._pack = pack
+        self._written = None
 
     @property
     def loads(self) -> list[PointLoad]:
@@ -133,19 +158,14 @@ class PointLoadSet:
 
     def write_values(self, fm: np.ndarray, keep: bool = False) -> None:
         """Values (n_loads, 6) (force N, moment N m) of the current targets,
-        in their order, into a new dead-load vector and new follower values;
-        ``keep``: remember them as the loads (``loads`` builds them when
-        asked)."""
-        dead = np.zeros(self._indices.n)
-        if self.dead_index.size:
-            if self._dead_rows_unique:
-                dead[self.dead_rows] = fm[self.dead_index]      # no ufunc.at (5 us) for distinct rows
-            else:
-                np.add.at(dead, self.dead_rows, fm[self.dead_index])
-        self.pack = self.pack._replace(dead=dead, follower_values=fm[self.follower_index])
+        in their order, for a new dead-load vector and new follower values
+        (``pack``); ``keep``: remember them as the loads (``loads`` builds
+        them when asked)."""
+        fm = np.array(fm, dtype=float)          # (a copy: the caller may reuse its array)
+        self._written = fm
         self.version += 1
         if keep:
-            self._values, self._stale = fm.copy(), True
+            self._values, self._stale = fm, True
 
     def _follower_source(self, ld: PointLoad) -> tuple[int, int]:
         """(global element index, sign) whose half-element gives the point's

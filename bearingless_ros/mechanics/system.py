@@ -304,7 +304,7 @@ class StructuralSystem(ChartViews, JacobianPattern, SystemReports):
         the targets are those of the current loads only the values are
         written, else ``set_point_loads`` rebuilds."""
         values = np.asarray(values, dtype=float).reshape(len(targets), 6)
-        if tuple(targets) != self.point_load_set.targets:
+        if targets is not self.point_load_set.targets and tuple(targets) != self.point_load_set.targets:
             self.set_point_loads([PointLoad(b, p, v[:3].copy(), v[3:].copy(), f)
                                   for (b, p, f), v in zip(targets, values)])
             return
