@@ -166,7 +166,7 @@ def _add_pitch_arguments(parser) -> None:
 
 def _hub_motion_flags(sp) -> None:
     """Hub (fuselage) motion flags of a steady analysis: constant inputs,
-    hub-frame components (formulation note F4)."""
+    hub-frame components (docs/theory.md (T34) - (T36))."""
     for flag, unit, what in (("--hub-velocity", "M_S", "linear velocity of the hub origin (m/s; reported, "
                               "does not load the structure)"),
                              ("--hub-acceleration", "M_S2", "inertial acceleration of the hub origin (m/s^2; "

@@ -2,8 +2,8 @@
 
 The residual ``R(xdot, x, t) = 0`` of ``StructuralSystem`` is first order in
 time; its rates appear linearly.  It is integrated with the generalized-alpha
-method for first-order systems (Jansen, Whiting & Hulbert 2000; formulation
-note, "Analyses / Time domain")::
+method for first-order systems (Jansen, Whiting & Hulbert 2000; docs/theory.md
+(T51), (T52))::
 
     x_{n+1}        = x_n + dt xdot_n + gamma dt (xdot_{n+1} - xdot_n)
     xdot_{n+am}    = xdot_n + a_m (xdot_{n+1} - xdot_n)
@@ -72,7 +72,7 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
         body rate and origin acceleration, frame-a components)
     loads : point loads acting at ``t0``
 
-    Hub motion (formulation note F4, ``mechanics/element.py``): the body
+    Hub motion (docs/theory.md (T34) - (T36), ``mechanics/element.py``): the body
     rate and the origin's acceleration are boundary values of each step like
     the rotor speed (linear within a step).  The frame's angular
     acceleration is *not* an input here: the momenta carry ``omega(t)``

@@ -1,23 +1,23 @@
 """Mechanical energy of a state and the power the snubber dampers dissipate.
 
-With one-point integration each element stores (formulation F1, constitutive
-laws of the formulation note)::
+With one-point integration each element stores (docs/theory.md (T56), with
+the section laws (T5), (T6))::
 
     strain energy  U_i = Delta L / 2 (F, M) . S (F, M)
     kinetic energy T_i = Delta L / 2 (P, H) . M^+ (P, H)
 
 (``M^+`` the pseudo-inverse of the sectional mass matrix: the momenta lie in
 its range), and a snubber stores ``1/2 (du . K_u du + dth . K_th dth)``
-(Eq. 13).  In the non-rotating frame their sum is conserved by the exact
+(T27).  In the non-rotating frame their sum is conserved by the exact
 equations without damping; the snubber dampers dissipate
-``du_dot . C_u du_dot + dth_dot . C_th dth_dot`` (Eq. 14).  An axial damper
+``du_dot . C_u du_dot + dth_dot . C_th dth_dot`` (T57).  An axial damper
 (``dampers.Damper``) stores ``1/2 K s^2`` and dissipates ``c s_dot^2``;
-structural damping (element.py, F3) dissipates per element
+structural damping (T32) dissipates per element
 ``Delta L eps_dot . D K eps_dot = Delta L (S (F_dot, M_dot)) . D (F_dot, M_dot)``.
 
 A mode's kinetic energy by motion (``kinetic_energy_shares``, what names a
 mode: flap, lag, torsion or axial) is the same ``T_i`` of its motion
-relative to the rotating frame, split by section-frame component.
+relative to the rotating frame, split by section-frame component (T58).
 """
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ def _snubber_relative(system: StructuralSystem, s, x: np.ndarray, xdot: np.ndarr
 
 
 def snubber_energy(system: StructuralSystem, x: np.ndarray, q_ref=(1.0, 0.0, 0.0, 0.0)) -> float:
-    """Elastic energy stored in the snubber springs (J), Eq. (13)."""
+    """Elastic energy stored in the snubber springs (J), (T27)."""
     total = 0.0
     for s in system.snubbers:
         du, dth, _, _, Ka, _ = _snubber_relative(system, s, x, np.zeros_like(x), q_ref)
@@ -101,7 +101,7 @@ def structural_dissipation(system: StructuralSystem, xdot: np.ndarray) -> float:
 
 def snubber_dissipation(system: StructuralSystem, x: np.ndarray, xdot: np.ndarray,
                         q_ref=(1.0, 0.0, 0.0, 0.0)) -> float:
-    """Power dissipated by the snubber dampers (W), from Eq. (14)."""
+    """Power dissipated by the snubber dampers (W), (T57)."""
     total = 0.0
     for s in system.snubbers:
         _, _, v, dthd, _, Ca = _snubber_relative(system, s, x, xdot, q_ref)

@@ -1,6 +1,6 @@
 """Modal analysis about a steady (deformed, rotating) state, and speed sweeps.
 
-Formulation note, "Analyses / Modal": linearise the residual about the steady
+docs/theory.md (T50): linearise the residual about the steady
 state, ``J_x dx + J_xdot dxdot = 0``; with ``dx = phi e^{s t}`` this is the
 generalised eigenproblem ``J_x phi = -s J_xdot phi``.  It is solved by
 shift-invert about ``sigma``: ``(J_x + sigma J_xdot)^{-1} J_xdot phi =

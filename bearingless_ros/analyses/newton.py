@@ -6,7 +6,7 @@ by a reference force, moment, length or momentum, unknowns likewise.  It stops
 when the scaled residual falls below ``tolerance``, or when it has reached the
 round-off floor (no further decrease after a tiny step), and reports why.
 
-The Jacobian is the exact one of the residual (``J_x + c J_xdot`` for the
+Each iteration is docs/theory.md (T48).  The Jacobian is the exact one of the residual (``J_x + c J_xdot`` for the
 time integrators), factorised with SuperLU.  ``modified=True`` keeps one
 factorisation for several iterations (and across calls, through ``cache``)
 and refactorises only when convergence slows.

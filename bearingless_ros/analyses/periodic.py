@@ -6,7 +6,8 @@ blade's response is periodic with the revolution ``T = 2 pi / Omega``.  The
 time integrator (``dynamics.Integrator``, generalized-alpha) over one
 revolution of ``N`` steps is a map ``z_N = Phi(z_0)`` of its state ``z = (x,
 xdot)`` (the first-order scheme carries both); the periodic state is its fixed
-point, found by Newton's method on ``r(z) = Phi(z) - z``::
+point, found by Newton's method on ``r(z) = Phi(z) - z`` (docs/theory.md (T53),
+(T54))::
 
     (I - M) delta = Phi(z) - z,   z <- z + delta,   M = d Phi / d z
 

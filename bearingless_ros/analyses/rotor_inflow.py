@@ -32,7 +32,8 @@ model's ``blades`` N_b) and solves
 - Pitt-Peters, ``R M v_dot + L^-1 v = c``, ``c = (T, M_s / R, M_c / R) /
   (rho A)`` (``mechanics/inflow.py``): one backward-Euler step over the
   time since the last update, ``(R M / h + L^-1) v_n = c_n + (R M / h)
-  v_{n-1}``, L at ``v_{0, n-1}`` (``pitt_peters_step``); stable at any h.
+  v_{n-1}``, L at ``v_{0, n-1}`` (``pitt_peters_step``, docs/theory.md
+  (T47)); stable at any h.
 
 The delay this adds: the inflow over an interval is the one of the loads at
 its start, so the air loads lag the rotor's inflow by one interval (m dt;

@@ -155,7 +155,7 @@ def flap_beam(system: StructuralSystem) -> str | None:
 def blade_hub_load(system: StructuralSystem, x: np.ndarray, xdot: np.ndarray, q_ref) -> np.ndarray:
     """(6,) force (N) and moment about the hub centre (N m), frame a: the load
     the blade exerts on the hub through its joints to the ground (multipliers:
-    the reactions on the blade, paper Eq. 9) and its hinges to the hub (their
+    the reactions on the blade, docs/theory.md (T21), (T22)) and its hinges to the hub (their
     two moment multipliers and spring-damper, ``connections.Hinge``)."""
     states = system.point_states(x, q_ref)
     R0 = system.chart_matrix(q_ref)

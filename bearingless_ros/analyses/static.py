@@ -1,8 +1,8 @@
 """Nonlinear static (and steady-rotation) analysis with load stepping.
 
 The applied loads, gravity, prescribed support motions and the rotor speed are
-ramped together by a load factor from the start state to 1 (formulation note,
-"Analyses": static / steady state drop the frame-a rates).  Each step is a
+ramped together by a load factor from the start state to 1 (docs/theory.md
+(T49): static / steady state drop the frame-a rates).  Each step is a
 Newton solve; a failed step is retried with half the increment (cut-back), an
 easy one lets the next step grow.
 

@@ -14,8 +14,8 @@ periodic state (``periodic.solve_periodic``):
 
 Newton's method on ``g(c) = 0`` (the targets' errors, scaled: thrust by
 the target, flapping by 0.01 rad, moments by ``thrust R / 100``) with a
-Broyden update of the Jacobian (Broyden 1965, the "good" rank-one update)
-between forward-difference Jacobians: one periodic solve per iteration,
+Broyden update of the Jacobian (Broyden 1965, the "good" rank-one update;
+docs/theory.md (T55)) between forward-difference Jacobians: one periodic solve per iteration,
 three more when the Jacobian is (re)built; every periodic solve starts from
 the last periodic state, so that it needs one or two Newton iterations.
 A step is limited to ``max_step`` per control and halved while the error

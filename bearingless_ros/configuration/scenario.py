@@ -46,7 +46,7 @@ def _schedule(what: str, unit: str, other: str, limit: float) -> ListOf:
 
 HUB_MOTION = Record(
     title="hub motion",
-    doc="Motion of the hub (the fuselage) beyond the rotor spin (formulation note F4). Give a velocity "
+    doc="Motion of the hub (the fuselage) beyond the rotor spin (docs/theory.md (T34) - (T36)). Give a velocity "
         "schedule (its slope is the acceleration) or an acceleration schedule (the velocity is its "
         "integral from zero at t = 0) for each of the linear and angular motion. The origin's linear "
         "velocity does not load the structure (only its acceleration does: a gravity `-a`); the angular "

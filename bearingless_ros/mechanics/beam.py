@@ -44,7 +44,7 @@ class PointLoad:
 
     Dead: ``force`` (N) and ``moment`` (N m) in hub-frame *a* components.
     Follower: in the deformed section frame *B* of that point, so the load
-    turns with the section (formulation F2: ``F* = C^T C^{ab} F_follower``).
+    turns with the section (docs/theory.md (T19): ``F* = C^T C^{ab} F_follower``).
     """
 
     beam: str
@@ -70,7 +70,7 @@ class Beam:
     damping : structural (stiffness-proportional, Kelvin-Voigt) damping
         coefficient ``mu`` (s): a scalar for all six strain components or a
         6-vector per component (gamma_1, gamma_2, gamma_3, kappa_1, kappa_2,
-        kappa_3), BeamDyn's ``mu``; 0 = undamped (element.py, F3).  A uniform
+        kappa_3), BeamDyn's ``mu``; 0 = undamped (docs/theory.md (T32)).  A uniform
         beam's mode of circular frequency omega then has damping ratio
         ``zeta = mu omega / 2``.
     """

@@ -2,18 +2,18 @@
 analyses use: each lives in its own module with its packed arrays and its
 residual and Jacobian (``assembly.py``)::
 
-    PointRef                     a beam point                  beam.py
-    Joint, Clevis                rigid joints (Eqs. 7-9)       joints.py
-    Snubber                      6-DOF spring-damper (13-14)   snubbers.py
-    Damper                       axial spring-damper           dampers.py
-    Hinge                        revolute joint, spring        hinges.py
-    PitchLink                    horn to swashplate            pitch_links.py
+    PointRef         a beam point                          beam.py
+    Joint, Clevis    rigid joints (T21), (T22)             joints.py
+    Snubber          6-DOF spring-damper (T26), (T27)      snubbers.py
+    Damper           axial spring-damper (T28)             dampers.py
+    Hinge            revolute joint, spring (T23) - (T25)  hinges.py
+    PitchLink        horn to swashplate (T30), (T31)       pitch_links.py
 
 A connection is described once, in terms of the kinematics of the points it
 joins, and turned into rows and columns of the sparse system by
 ``system.StructuralSystem``.  The rotor's clevis, its hub, a pitch link or
-an extra flexbeam are all instances of these (paper Eq. 12: "simply adding
-individual energy equations").
+an extra flexbeam are all instances of these (docs/theory.md (T20); the
+paper: "simply adding individual energy equations").
 """
 from __future__ import annotations
 

@@ -15,7 +15,8 @@ about ``e1``) rotates ``e2, e3`` about the tangent; it is interpolated linearly
 in ``s`` between the given stations.
 
 Initial curvature and twist enter the element equations only through
-``C^{ab}`` at the element centres (formulation F1), so curved and twisted
+``C^{ab}`` at the element centres (docs/theory.md (T10) -
+(T16)), so curved and twisted
 beams need nothing else.
 """
 from __future__ import annotations

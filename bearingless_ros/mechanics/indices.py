@@ -2,8 +2,8 @@
 vectors (after GXBeam's ``SystemIndices``): built once per model, asked by
 everything else.  Nothing outside counts positions by hand.
 
-Beams are assembled by adding their equations (paper Eqs. 10–12): every beam
-keeps its own unknowns (Eq. 6), joints add constraint rows and one multiplier
+Beams are assembled by adding their equations (docs/theory.md (T20)): every beam
+keeps its own unknowns (T9), joints add constraint rows and one multiplier
 per row, hinges two more, the inflow model of the built-in aerodynamics one
 or three.
 
@@ -12,13 +12,13 @@ Unknowns of one beam (columns), in this order::
     [pt_0 (6)], el_0 (18), [pt_1 (6)], el_1 (18), ..., el_{N-1} (18), [pt_N (6)]
 
 ``pt_j = (u_hat_j, theta_hat_j)`` exists for *exposed* points: both ends
-always (18N + 12 unknowns, Eq. 6) and any interior point that a joint, a
+always (18N + 12 unknowns) and any interior point that a joint, a
 snubber, a damper or a pitch link attaches to.  The end loads ``F_hat,
-M_hat`` of Eq. (6) are not separate unknowns: at a supported end they are
-joint multipliers (Eq. 9 as a joint to the ground), at a free end they are
+M_hat`` of the paper's unknowns are not separate unknowns: at a supported end they are
+joint multipliers ((T21) as a joint to the ground), at a free end they are
 the applied load.
 
-Equations (rows) per beam, formulation F2 with the sign convention of
+Equations (rows) per beam, (T18) with the sign convention of
 ``element.py`` ("sum of element contributions + external load = 0")::
 
     point j: equilibrium (6): f_u^e(j-1) + f_u^s(j) + F*_j = 0, same for f_psi

@@ -1,5 +1,5 @@
 """Operating inputs of one evaluation: rotor speed, load factor, pitch controls
-and hub (fuselage) motion (formulation note F4), as every analysis takes them."""
+and hub (fuselage) motion (docs/theory.md (T34) - (T36)), as every analysis takes them."""
 from __future__ import annotations
 
 import math
@@ -28,7 +28,7 @@ class Inputs:
     azimuth : rotor azimuth psi (rad) at which a static/steady solve freezes
         the cyclic pitch (the blade's azimuth is this plus its own) and at
         which ``from_shaft`` turned the hub motion into frame a
-    Hub (fuselage) motion beyond the spin (formulation note F4), each (3,)
+    Hub (fuselage) motion beyond the spin (docs/theory.md (T34)), each (3,)
     in components of frame a (the frame the model is written in), about its
     origin on the rotor axis:
     hub_velocity : linear velocity of the origin (m/s); it does not load

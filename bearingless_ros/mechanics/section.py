@@ -4,8 +4,7 @@ Section frame *b*: ``e1`` along the beam reference line, ``e2`` in-plane (lag
 direction for a blade), ``e3`` out of plane (flap direction).  Strains and
 stress resultants are ordered ``(gamma_11, 2 gamma_12, 2 gamma_13, kappa_1,
 kappa_2, kappa_3)`` and ``(F1, F2, F3, M1, M2, M3)``; the constitutive law is
-``(gamma, kappa) = S (F, M)`` (formulation note, "Sectional constitutive
-laws").  Bending about ``e2`` (curvature ``kappa_2``) deflects the beam along
+``(gamma, kappa) = S (F, M)`` (docs/theory.md (T5)).  Bending about ``e2`` (curvature ``kappa_2``) deflects the beam along
 ``e3``: that is the *flap* stiffness; bending about ``e3`` is *lag*.
 
 The mass matrix relates velocities to momenta, ``(P, H) = M (V, Omega)``, with

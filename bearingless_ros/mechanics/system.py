@@ -223,7 +223,7 @@ class StructuralSystem(ChartViews, JacobianPattern, SystemReports):
     @property
     def momentum_pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """Rows of the sectional mass law ``f_P, f_H`` and the columns of the
-        momenta ``P, H`` of every element, paired (F1: ``f_P = P - M11 V -
+        momenta ``P, H`` of every element, paired ((T15): ``f_P = P - M11 V -
         M12 Omega``, ``f_H = H - M21 V - M22 Omega``): the block of these
         rows and columns in any Newton matrix is a multiple of the identity,
         so the momenta can be eliminated first, without pivoting, and what

@@ -1,4 +1,4 @@
-"""The hub (fuselage) motion of a live run (formulation note F4).
+"""The hub (fuselage) motion of a live run (docs/theory.md (T34) - (T36)).
 
 ``set_hub_twist`` and ``set_hub_accel`` give the shaft's linear and angular
 velocity and acceleration in the non-rotating shaft frame ``rotor_shaft``

@@ -14,7 +14,7 @@ at arc-length stations and interpolated linearly onto the elements
 piecewise-linear load over it), in ``rotor_hub`` components (dead) or in the
 section frame ``<beam>/section`` (follower).
 
-Hub (fuselage) motion (formulation note F4): the shaft's linear and angular
+Hub (fuselage) motion (docs/theory.md (T34) - (T36)): the shaft's linear and angular
 velocity and acceleration in the non-rotating shaft frame ``rotor_shaft`` (z
 along the rotor axis; it coincides with ``rotor_hub`` at azimuth 0, t = 0).
 The body rate follows the last angular acceleration from the time it was

@@ -20,7 +20,7 @@ state is held and stepping is retried once the inputs change (or when the
 caller asks for a retry).  Every rejected input is counted by reason
 (``REJECT_REASONS``) in ``status``.
 
-Hub (fuselage) motion (formulation note F4): ``set_hub_twist`` and
+Hub (fuselage) motion (docs/theory.md (T34) - (T36)): ``set_hub_twist`` and
 ``set_hub_accel`` take the shaft's linear and angular velocity and
 acceleration in the non-rotating shaft frame ``rotor_shaft``; they hold
 until replaced, the body rate following the last angular acceleration

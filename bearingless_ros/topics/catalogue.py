@@ -174,7 +174,7 @@ HUB_TWIST = _input(
     "hub_twist", "hub/twist", "geometry_msgs/msg/TwistStamped",
     ("hub (fuselage) motion: the shaft's linear velocity (m/s) and angular velocity (rad/s, body rate ",
      "beyond the rotor spin), components in `header.frame_id` = `rotor_shaft`; holds until ",
-     "replaced.  Turned into the rotating frame at the current azimuth every step (formulation note F4): ",
+     "replaced.  Turned into the rotating frame at the current azimuth every step (docs/theory.md (T34)): ",
      "the body rate turns the hub frame (centrifugal, gyroscopic loads); the linear velocity does not ",
      "load the structure (only its rate does) and is kept for the record.  Rejected: another frame ",
      "(`wrong_frame`), non-finite components (`non_finite`), \\|v\\| > `max_hub_velocity` or \\|ω\\| > ",
