@@ -455,6 +455,8 @@ def build_parser() -> argparse.ArgumentParser:
     sm.set_defaults(func=_simulate)
     from .flight.commands import add_commands
     add_commands(sub, _finite_float, _positive_int, _pitch_deg)       # periodic, trim
+    from .validation.commands import add_command as add_validate
+    add_validate(sub)
     cp = sub.add_parser("compile", help="compile (or load from the cache) every numba kernel ahead of the first "
                                         "run, by running the analyses on a tiny model; make venv and the "
                                         "package install run it")

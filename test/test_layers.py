@@ -29,7 +29,7 @@ LAYERS = (
     ("rotor",),                            # the running rotor: inputs, blades, recovery, snapshots
     ("runtime", "blades"),                 # the rotor's former module paths, deprecated re-exports of rotor/
     ("compile",),                          # precompile runs every analysis and the runtime
-    ("recording", "plots"),
+    ("recording", "plots", "validation"),   # validation: the cases with stated references (analyses)
     ("ros", "logs", "sweeps", "flight"),   # flight: the periodic and trim commands (steady flight)
     ("cli",),
     ("__main__",),
