@@ -316,6 +316,16 @@ def _simulate(args) -> int:
     return EXIT_OK
 
 
+def _plot_model(args) -> int:
+    from .configuration.build import build_system
+    from .configuration.model_config import load_config
+    from .plots.model import plot_model
+    cfg = load_config(args.config)
+    beams = plot_model(build_system(cfg)[0], args.out, f"{cfg.data['name']} ({args.config})")
+    print(f"wrote {args.out}: {', '.join(beams)}")
+    return EXIT_OK
+
+
 def _compile(args) -> int:
     from .compile.precompile import precompile
 
@@ -457,6 +467,11 @@ def build_parser() -> argparse.ArgumentParser:
     add_commands(sub, _finite_float, _positive_int, _pitch_deg)       # periodic, trim
     from .validation.commands import add_command as add_validate
     add_validate(sub)
+    pm = sub.add_parser("plot-model", help="figure of a model file's undeformed beams, node numbers, connections, "
+                                           "frames and sign conventions (SVG or PNG)")
+    pm.add_argument("config", help="model YAML file")
+    pm.add_argument("-o", "--out", required=True, help="output figure (.svg or .png)")
+    pm.set_defaults(func=_plot_model)
     cp = sub.add_parser("compile", help="compile (or load from the cache) every numba kernel ahead of the first "
                                         "run, by running the analyses on a tiny model; make venv and the "
                                         "package install run it")
