@@ -70,11 +70,8 @@ def test_a_case_outside_its_tolerance_fails_the_command(monkeypatch, capsys):
 
     from bearingless_ros import cli
     from bearingless_ros.validation import cases as cases_module
-    from bearingless_ros.validation import table
     wrong = replace(CASES[0], compute=lambda: (1.1, 1.0))
-    monkeypatch.setattr(table, "CASES", (wrong,))
     monkeypatch.setattr(cases_module, "CASES", (wrong,))
-    monkeypatch.setattr(table.run_cases, "__defaults__", ((wrong,), False))
     assert cli.main(["validate"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and CASES[0].key in err[0] and "outside tolerance" in err[0]

@@ -5,7 +5,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from .cases import CASES, Case
+from . import cases as _registry
+from .cases import Case
 
 __all__ = ["CaseResult", "run_cases", "validation_table", "validation_page", "PAGE_INTRO", "TABLE_HEADER"]
 
@@ -52,10 +53,11 @@ class CaseResult:
         return self.error <= self.case.tolerance
 
 
-def run_cases(cases=CASES, fast: bool = False) -> list[CaseResult]:
-    """Compute ``cases`` (without the slow ones if ``fast``), in order."""
+def run_cases(cases=None, fast: bool = False) -> list[CaseResult]:
+    """Compute ``cases`` (default the registry, ``cases.CASES``; without the slow ones if
+    ``fast``), in order."""
     out = []
-    for c in cases:
+    for c in _registry.CASES if cases is None else cases:
         if fast and c.slow:
             continue
         t0 = time.perf_counter()
