@@ -91,6 +91,18 @@ def _hub_acceleration():
     return _tip(sol)[2], -mu * acc * L ** 4 / (8 * EI)
 
 
+def _gyroscopic():
+    """The 1/rev sine part of the root flap moment over 8 quasi-steady azimuths of a stiff blade
+    spinning at Omega in a hub pitching at q about the shaft's y axis."""
+    R, mu, om, q = 5.0, 10.0, 40.0, 0.2
+    system = cantilever(straight_beam("blade", length=R, elements=20, EI=1e9, EI_lag=1e9, GJ=1e8, mass=mu))
+    psi = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
+    my = [solve_static(system, Inputs.from_shaft(om, p, angular_velocity=(0.0, q, 0.0))).joints["hub/blade"].moment[1]
+          for p in psi]
+    fit = np.linalg.lstsq(np.column_stack([np.ones_like(psi), np.cos(psi), np.sin(psi)]), np.array(my), rcond=None)[0]
+    return -fit[2], 2 * om * q * mu * R ** 3 / 3
+
+
 # ----------------------------------------------------------------------------- steady rotation, modes
 def _axial_stretch():
     EA, mu, L, beta_l = 1.0e4, 1.0, 1.0, 1.0
@@ -221,6 +233,9 @@ CASES: tuple[Case, ...] = (
          "Bathe & Bolourchi (1979), converged value (BeamDyn tests)", 1e-2, _bathe_bolourchi, "in", "(T7), (T16)"),
     Case("static.hub_acceleration", "static", "tip deflection under hub acceleration", "w = −μ a L⁴ / 8 EI",
          "d'Alembert load on an Euler–Bernoulli cantilever", 1e-3, _hub_acceleration, "m", "(T35)"),
+    Case("steady.gyroscopic_moment", "steady", "sin ψ part of the root flap reaction −M_y, pitch rate 0.2 rad/s",
+         "2 Ω q I_β, I_β = μ R³ / 3", "gyroscopic flap moment (Johnson, Rotorcraft Aeromechanics)", 1e-2, _gyroscopic,
+         "N m", "(T34), (T36)"),
     Case("steady.axial_stretch", "steady", "tip stretch of a spinning rod, βL = 1",
          "u = sin βx / (β cos βL) − x", "linear elastic rod, exact", 1e-3, _axial_stretch, "m", "(T8), (T14)"),
     Case("modes.rotating_flap_1", "modes", "1st flap frequency, λ = 12", "13.1702",
