@@ -30,6 +30,12 @@ _API = {
     "load_config": ".configuration.model_config",
     "shipped_config_dir": ".configuration.shipped",
     "Inputs": ".mechanics.system", "StructuralSystem": ".mechanics.system",
+    # co-simulation (docs/tutorials/cosimulation.md): the steppers, the load type and the result readers
+    "Integrator": ".analyses.dynamics", "TimeOptions": ".analyses.time_options",
+    "IntegrationError": ".analyses.time_options", "PointLoad": ".mechanics.beam",
+    "beam_results": ".analyses.results", "clevis_loads": ".analyses.results", "hub_reactions": ".analyses.results",
+    "ConnectionLoad": ".analyses.results",
+    "RotorRuntime": ".rotor.runtime", "Snapshot": ".rotor.snapshot",
 }
 __all__ = list(_API)
 
