@@ -25,7 +25,8 @@ def test_every_relative_link_resolves():
 
 def test_every_page_is_linked_from_the_index():
     linked = {(DOCS / t).resolve() for t in _links(DOCS / "index.md")}
-    pages = {p.resolve() for p in DOCS.glob("*.md") if p.name != "index.md"} | {(DOCS / "decisions" / "README.md").resolve()}
+    pages = {p.resolve() for p in [*DOCS.glob("*.md"), *DOCS.glob("tutorials/*.md")] if p.name != "index.md"} \
+        | {(DOCS / "decisions" / "README.md").resolve()}
     assert not sorted(pages - linked), sorted(str(p.relative_to(ROOT)) for p in pages - linked)
 
 
