@@ -16,9 +16,9 @@ schema stored in the file).
 
 ```sh
 .venv/bin/python -m bearingless_ros log info runs/bo105_bmr.mcap          # duration, topics, rates, model, min/max/RMS
-.venv/bin/python -m bearingless_ros log export runs/bo105_bmr.mcap --csv runs/csv [--parquet runs/pq]
-.venv/bin/python -m bearingless_ros log plot runs/bo105_bmr.mcap --out runs/plots [--times 0,3,6]
-.venv/bin/python -m bearingless_ros log compare runs/plain.mcap runs/snubber.mcap --out runs/cmp
+.venv/bin/python -m bearingless_ros log export runs/bo105_bmr.mcap --csv runs/csv --parquet runs/pq
+.venv/bin/python -m bearingless_ros log plot runs/bo105_bmr.mcap --out runs/plots --times 0,3,6
+.venv/bin/python -m bearingless_ros log compare runs/a.mcap runs/b.mcap --out runs/cmp   # the two runs of docs/tutorials/recordings.md
 .venv/bin/python -m bearingless_ros log recover runs/killed.mcap runs/recovered.mcap
 ```
 
