@@ -59,3 +59,11 @@ def test_readme_and_performance_stay_short():
 def test_the_readme_test_command_is_the_ci_command():
     assert "make test" in (ROOT / ".ci" / "run").read_text().splitlines()
     assert re.search(r"^make test\b", (ROOT / "README.md").read_text(), flags=re.M)
+
+
+def test_the_readme_topic_table_is_the_catalogue():
+    """The README's topic table is rendered from bearingless_ros/topics (name, type, in/out, frame,
+    units, rate of every topic)."""
+    from bearingless_ros.topics.docs import readme_reference
+    text = (ROOT / "README.md").read_text()
+    assert readme_reference(text) == text, "regenerate the README's topic table: .venv/bin/python tools/gen_config_docs.py"

@@ -1,5 +1,5 @@
 """Regenerate docs/config.md, docs/logs.md and docs/sweeps.md from the schemas and table definitions, and the
-topic tables of docs/ros.md from the topic catalogue."""
+topic tables of docs/ros.md and the README from the topic catalogue."""
 from pathlib import Path
 import sys
 
@@ -9,7 +9,7 @@ sys.path.insert(0, str(ROOT))
 from bearingless_ros.configuration.docs import config_reference  # noqa: E402
 from bearingless_ros.logs.docs import logs_reference  # noqa: E402
 from bearingless_ros.sweeps.docs import sweeps_reference  # noqa: E402
-from bearingless_ros.topics.docs import ros_reference  # noqa: E402
+from bearingless_ros.topics.docs import readme_reference, ros_reference  # noqa: E402
 
 if __name__ == "__main__":
     (ROOT / "docs" / "config.md").write_text(config_reference())
@@ -17,4 +17,6 @@ if __name__ == "__main__":
     (ROOT / "docs" / "sweeps.md").write_text(sweeps_reference())
     ros = ROOT / "docs" / "ros.md"
     ros.write_text(ros_reference(ros.read_text()))
-    print("wrote docs/config.md, docs/logs.md, docs/sweeps.md and the topic tables of docs/ros.md")
+    readme = ROOT / "README.md"
+    readme.write_text(readme_reference(readme.read_text()))
+    print("wrote docs/config.md, docs/logs.md, docs/sweeps.md and the topic tables of docs/ros.md and the README")

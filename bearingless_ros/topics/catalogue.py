@@ -52,24 +52,28 @@ POSES = _output(
     ("every node's deformed pose, frame `rotor_hub`",),
     enc.poses, per_blade=True, element="beams",
     log=LogSeries("nodes", codec.pose_positions, ("x", "y", "z"), "m", keyed="element", every=True,
-                  tables=("tip", "nodes")))
+                  tables=("tip", "nodes")),
+    frame="`rotor_hub`", units="m")
 SECTION_LOADS = _output(
     "section_loads", "beams/{beam}/section_loads", "sensor_msgs/msg/PointCloud2",
     ("per node: `x, y, z` (m, `rotor_hub`), `s` (arc length, m), internal force `fx, fy, fz` (N) and ",
      "moment `mx, my, mz` (N m) in hub-frame components (mean of the two adjacent elements), float64"),
-    enc.section_loads, rate=DETAIL_RATE, per_blade=True, element="beams")
+    enc.section_loads, rate=DETAIL_RATE, per_blade=True, element="beams",
+    frame="`rotor_hub`", units="m; N, N m")
 CLEVIS_WRENCH = _output(
     "clevis", "clevis/{beam}/wrench", "geometry_msgs/msg/WrenchStamped",
     ("load the beam transmits to the clevis (the Lagrange multipliers), applied at the beam's clevis ",
      "node, frame `<beam>/<node>/hub_aligned`"),
     enc.clevis_wrench, per_blade=True, element="clevis",
     log=LogSeries("clevis", codec.wrench_values, _WRENCH, "N, N m", keyed="element", every=True,
-                  tables=("clevis",)))
+                  tables=("clevis",)),
+    frame="`<beam>/<node>/hub_aligned`", units="N, N m")
 HUB_WRENCH = _output(
     "hub", "hub/{beam}/wrench", "geometry_msgs/msg/WrenchStamped",
     ("reaction of the hub on each cantilevered beam root, frame `<beam>/root/hub_aligned`",),
     enc.hub_wrench, per_blade=True, element="hub",
-    log=LogSeries("hub", codec.wrench_values, _WRENCH, "N, N m", keyed="element", every=True, tables=("hub",)))
+    log=LogSeries("hub", codec.wrench_values, _WRENCH, "N, N m", keyed="element", every=True, tables=("hub",)),
+    frame="`<beam>/root/hub_aligned`", units="N, N m")
 PITCH_LINK_WRENCH = _output(
     "pitch_link", "pitch_link/{name}/wrench", "geometry_msgs/msg/WrenchStamped",
     ("models with `pitch_links`: the link's load on its pitch horn, reduced to the horn's beam node ",
@@ -79,13 +83,15 @@ PITCH_LINK_WRENCH = _output(
      "cyclic pitch)"),
     enc.pitch_link_wrench, per_blade=True, element="pitch_links",
     log=LogSeries("pitch_link", codec.wrench_values, _WRENCH, "N, N m", keyed="element", every=True,
-                  tables=("pitch_link",)))
+                  tables=("pitch_link",)),
+    frame="`<beam>/<node>/hub_aligned`", units="N, N m")
 DAMPER_WRENCH = _output(
     "damper_wrench", "dampers/{name}/wrench", "geometry_msgs/msg/WrenchStamped",
     ("models with axial `dampers`: the damper's load on its first point `a` (force T n along the line to ",
      "the other point, N; no moment), frame `<beam>/<node>/hub_aligned` of that point; per blade ",
      "(`blade_<k>/` prefix)"),
-    enc.damper_wrench, per_blade=True, element="dampers")
+    enc.damper_wrench, per_blade=True, element="dampers",
+    frame="`<beam>/<node>/hub_aligned`", units="N")
 DAMPER_STATE = _output(
     "damper", "dampers/{name}/state", "geometry_msgs/msg/Vector3Stamped",
     ("the same damper's state: `x` = stroke s (m, elongation from the undeformed length), `y` = stroke ",
@@ -93,7 +99,8 @@ DAMPER_STATE = _output(
      "and prefix.  Recorded; `log info/export/plot` show it (`damper` table)"),
     enc.damper_state, per_blade=True, element="dampers",
     log=LogSeries("damper", codec.vector3_values, ("stroke", "rate", "tension"), "m, m/s, N", keyed="element",
-                  every=True, tables=("damper",)))
+                  every=True, tables=("damper",)),
+    frame="`<beam>/<node>/hub_aligned`", units="m, m/s, N")
 AERO_WRENCH = _output(
     "aero", "aero/wrench", "geometry_msgs/msg/WrenchStamped",
     ("models with an `aerodynamics:` block: the built-in air load's resultant on the blade, force (N, ",
@@ -101,7 +108,8 @@ AERO_WRENCH = _output(
      "`force.z` is the blade's thrust, `-torque.z` the torque it takes to turn it; per blade ",
      "(`blade_<k>/` prefix; `AeroState.hub_force`, `hub_moment`)"),
     enc.aero_wrench, per_blade=True, when="aerodynamics",
-    log=LogSeries("aero", codec.wrench_values, _WRENCH, "N, N m", keyed="blade", every=True, tables=("aero",)))
+    log=LogSeries("aero", codec.wrench_values, _WRENCH, "N, N m", keyed="blade", every=True, tables=("aero",)),
+    frame="`rotor_hub`", units="N, N m")
 AERO_INFLOW = _output(
     "inflow", "aero/inflow", "geometry_msgs/msg/Vector3Stamped",
     ("the same models: `x` = induced velocity v_i (m/s, down through the disc; 0 with `inflow: none`), ",
@@ -113,7 +121,8 @@ AERO_INFLOW = _output(
      "velocity v_0 + v_s (r/R) sin ψ + v_c (r/R) cos ψ at azimuth ψ in `rotor_shaft`), each blade's own"),
     enc.aero_inflow, per_blade=True, when="aerodynamics",
     log=LogSeries("inflow", codec.vector3_values, ("induced_velocity", "inflow_ratio", "advance_ratio"),
-                  "m/s, -, -", keyed="blade", every=True, tables=("inflow",)))
+                  "m/s, -, -", keyed="blade", every=True, tables=("inflow",)),
+    frame="`rotor_hub`", units="m/s, -, -")
 AERO_ROTOR = _output(
     "aero_rotor", "aero/rotor", "geometry_msgs/msg/Vector3Stamped",
     ("the same models, rotor-level (no prefix): `x` = rotor thrust (N), `y` = rotor torque (N m), `z` = ",
@@ -122,23 +131,27 @@ AERO_ROTOR = _output(
      "an N-bladed rotor N times the blade's"),
     enc.aero_rotor, when="aerodynamics",
     log=LogSeries("aero_rotor", codec.vector3_values, ("thrust", "torque", "power"), "N, N m, W", every=True,
-                  tables=("aero_rotor",)))
+                  tables=("aero_rotor",)),
+    frame="`rotor_hub`", units="N, N m, W")
 HUB_ROTOR_SPEED = _output(
     "hub_rotor_speed", "hub/rotor_speed", "std_msgs/msg/Float64",
     ("the hub's actual rotor speed (rad/s) as the ramp reaches it (no header: the stamp is the ",
      "recording's log time)"),
     enc.hub_rotor_speed,
-    log=LogSeries("rotor_speed", codec.float64_value, (), "rad/s", tables=("rotor_speed",)))
+    log=LogSeries("rotor_speed", codec.float64_value, (), "rad/s", tables=("rotor_speed",)),
+    frame="—", units="rad/s")
 HUB_SWASHPLATE = _output(
     "hub_swashplate", "hub/swashplate", "geometry_msgs/msg/Vector3Stamped",
     ("models with `pitch_links`: the actual (ramped) pitch controls θ0, θ1c, θ1s (rad), frame ",
      "`rotor_hub`"),
     enc.hub_swashplate, when="pitch_control",
-    log=LogSeries("pitch", codec.vector3_values, _PITCH, "rad", tables=("pitch",)))
+    log=LogSeries("pitch", codec.vector3_values, _PITCH, "rad", tables=("pitch",)),
+    frame="`rotor_hub`", units="rad")
 MARKERS = _output(
     "markers", "markers", "visualization_msgs/msg/MarkerArray",
     ("the deformed reference lines (LINE_STRIP) and nodes (SPHERE_LIST) in `rotor_hub`",),
-    enc.markers, rate=MARKERS_RATE)
+    enc.markers, rate=MARKERS_RATE,
+    frame="`rotor_hub`", units="m")
 DIAGNOSTICS = _output(
     "diagnostics", "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
     ("status `<node>: solver`: OK / WARN (lagging more than one publish period behind the pacing target, ",
@@ -146,11 +159,13 @@ DIAGNOSTICS = _output(
      "ERROR (solver diverged: the event once, or for as long as the rotor is stalled; a recording that ",
      "is not being written); the message lists every condition, the worst first; values below"),
     None, rate=DIAGNOSTICS_RATE,
-    log=LogSeries("diagnostics", None, tables=("diagnostics",)))
+    log=LogSeries("diagnostics", None, tables=("diagnostics",)),
+    frame="—", units="—")
 CLOCK = _output(
     "clock", "/clock", "rosgraph_msgs/msg/Clock",
     ("only with `publish_clock`",),
-    enc.clock, when="clock")
+    enc.clock, when="clock",
+    frame="—", units="s")
 
 # ---------------------------------------------------------------- inputs
 ROTOR_SPEED = _input(
@@ -159,7 +174,8 @@ ROTOR_SPEED = _input(
      "and peak `rotor_acceleration`.  Rejected: NaN, inf (`non_finite`), < 0, > `max_rotor_speed` ",
      "(`out_of_range`), bytes that are not a Float64 (`malformed`)."),
     codec.read_float64,
-    log=LogSeries("rotor_speed_command", codec.float64_value, (), "rad/s", tables=("rotor_speed",)))
+    log=LogSeries("rotor_speed_command", codec.float64_value, (), "rad/s", tables=("rotor_speed",)),
+    frame="—", units="rad/s")
 SWASHPLATE = _input(
     "swashplate", "swashplate", "geometry_msgs/msg/Vector3Stamped",
     ("pitch command (rad): `x` = θ0 (collective), `y` = θ1c, `z` = θ1s; every blade's pitch link follows ",
@@ -169,7 +185,8 @@ SWASHPLATE = _input(
      "without `pitch_links` (`out_of_range`), bytes that are not a Vector3Stamped (`malformed`); a ",
      "command with which the solver diverges is taken back (`diverged`, Solver trouble)."),
     codec.read_vector3_stamped,
-    log=LogSeries("pitch_command", codec.vector3_values, _PITCH, "rad", tables=("pitch",)))
+    log=LogSeries("pitch_command", codec.vector3_values, _PITCH, "rad", tables=("pitch",)),
+    frame="— (θ0, θ1c, θ1s)", units="rad")
 HUB_TWIST = _input(
     "hub_twist", "hub/twist", "geometry_msgs/msg/TwistStamped",
     ("hub (fuselage) motion: the shaft's linear velocity (m/s) and angular velocity (rad/s, body rate ",
@@ -181,7 +198,8 @@ HUB_TWIST = _input(
      "`max_body_rate` (`out_of_range`), bytes that are not a TwistStamped (`malformed`)."),
     codec.read_twist_stamped,
     log=LogSeries("hub_twist", codec.twist_values, ("vx", "vy", "vz", "wx", "wy", "wz"), "m/s, rad/s",
-                  frames="hub_twist_frames", tables=("hub_motion",)))
+                  frames="hub_twist_frames", tables=("hub_motion",)),
+    frame="`rotor_shaft`", units="m/s, rad/s")
 HUB_ACCEL = _input(
     "hub_accel", "hub/accel", "geometry_msgs/msg/AccelStamped",
     ("the shaft's linear acceleration (m/s², the hub origin's inertial acceleration: acts as a gravity ",
@@ -192,7 +210,8 @@ HUB_ACCEL = _input(
      "`max_hub_acceleration`, `max_body_acceleration`."),
     codec.read_accel_stamped,
     log=LogSeries("hub_accel", codec.accel_values, ("ax", "ay", "az", "alphax", "alphay", "alphaz"),
-                  "m/s^2, rad/s^2", frames="hub_accel_frames", tables=("hub_motion",)))
+                  "m/s^2, rad/s^2", frames="hub_accel_frames", tables=("hub_motion",)),
+    frame="`rotor_shaft`", units="m/s², rad/s²")
 LOAD = _input(
     "load", "load", "geometry_msgs/msg/WrenchStamped",
     ("a point load on a beam node.  `header.frame_id` names the node and the frame of the wrench: ",
@@ -208,7 +227,8 @@ LOAD = _input(
      "\\|F\\| > `max_load_force` or \\|M\\| > `max_load_moment` (`over_limit`; exactly at the limit is ",
      "accepted), bytes that are not a WrenchStamped (`malformed`)."),
     codec.read_wrench_stamped, per_blade=True,
-    log=LogSeries("loads", codec.wrench_values, tables=("loads",)))
+    log=LogSeries("loads", codec.wrench_values, tables=("loads",)),
+    frame="`<beam>/<node>` (follower) or `<beam>/<node>/hub_aligned`", units="N, N m")
 AIRLOADS = _input(
     "airloads", "beams/{beam}/airloads", "sensor_msgs/msg/PointCloud2",
     ("distributed airloads on the beam, for a stack that computes its own aerodynamics (Airloads ",
@@ -218,7 +238,8 @@ AIRLOADS = _input(
      "a single one (`out_of_range`), more than `max_airload_points` points or any \\|f\\| > ",
      "`max_airload_force`, \\|m\\| > `max_airload_moment` (`over_limit`; at the limit is accepted), bytes ",
      "that are not a PointCloud2 (`malformed`)."),
-    codec.read_airloads, per_blade=True, element="beams")
+    codec.read_airloads, per_blade=True, element="beams",
+    frame="`rotor_hub` or `<beam>/section`", units="s in m; N/m, N m/m")
 
 LOAD_CLOUD = _input(
     "load_cloud", "loads", "sensor_msgs/msg/PointCloud2",
@@ -233,7 +254,8 @@ LOAD_CLOUD = _input(
      "`max_bulk_loads` points or any \\|F\\| > `max_load_force`, \\|M\\| > `max_load_moment` (`over_limit`; ",
      "at the limit is accepted), bytes that are not a PointCloud2 (`malformed`)."),
     codec.read_load_cloud, per_blade=True,
-    log=LogSeries("loads", codec.load_cloud_values, tables=("loads",)))
+    log=LogSeries("loads", codec.load_cloud_values, tables=("loads",)),
+    frame="targets listed in the frame id, `;`-separated", units="N, N m")
 
 OUTPUTS = (POSES, SECTION_LOADS, CLEVIS_WRENCH, HUB_WRENCH, PITCH_LINK_WRENCH, DAMPER_WRENCH, DAMPER_STATE,
            AERO_WRENCH, AERO_INFLOW, AERO_ROTOR, HUB_ROTOR_SPEED, HUB_SWASHPLATE, MARKERS, DIAGNOSTICS, CLOCK)

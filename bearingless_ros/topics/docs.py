@@ -1,4 +1,4 @@
-"""The topic tables of docs/ros.md and docs/logs.md, rendered from the catalogue.
+"""The topic tables of docs/ros.md, docs/logs.md and the README, rendered from the catalogue.
 
 docs/ros.md keeps its prose; each generated table sits between the marker
 lines ``<!-- BEGIN generated: <name> ... -->`` and ``<!-- END generated:
@@ -13,7 +13,7 @@ from .catalogue import INPUTS, OUTPUTS, TOPICS
 from .spec import Topic
 
 __all__ = ["subscriptions_table", "publications_table", "topics_read_table", "ros_reference", "splice",
-           "SECTIONS"]
+           "SECTIONS", "readme_topics_table", "readme_reference"]
 
 
 def _cell(text: str) -> str:
@@ -53,6 +53,21 @@ def topics_read_table() -> str:
         tables = ", ".join(f"`{name}`" for name in t.log.tables)
         rows.append(f"| `{t.display()}` | {t.short_type} | {_read_into(t)} | {tables} |")
     return "\n".join(rows)
+
+
+def readme_topics_table() -> str:
+    """README, Topics at a glance: name, type, in/out, frame, units and rate
+    of every input, then every output (one screen; docs/ros.md has the rest)."""
+    rows = ["| topic | type | in/out | frame | units | rate |", "|---|---|---|---|---|---|"]
+    for t in INPUTS + OUTPUTS:
+        way = "in" if t in INPUTS else "out"
+        rows.append(f"| `{t.display()}` | {t.short_type} | {way} | {t.frame} | {t.units} | {t.rate.doc} |")
+    return "\n".join(rows)
+
+
+def readme_reference(text: str) -> str:
+    """README ``text`` with its generated topic table rendered anew."""
+    return splice(text, "topics", readme_topics_table())
 
 
 #: the generated sections of docs/ros.md

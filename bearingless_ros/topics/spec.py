@@ -98,6 +98,9 @@ class Topic:
         the node writes from its own figures (/diagnostics)
     decode : an input's CDR bytes to values (a ``codec`` ``read_*``)
     log : what the log reader makes of it (None: not read into series)
+    frame : the frame of its values, as the README's topic table writes it
+        (``—`` for none)
+    units : the SI units of its values, as that table writes them
     """
 
     key: str
@@ -113,6 +116,8 @@ class Topic:
     encode: Callable | None = None
     decode: Callable | None = None
     log: LogSeries | None = None
+    frame: str = "—"
+    units: str = "—"
 
     @property
     def absolute(self) -> bool:
