@@ -1,4 +1,10 @@
-"""Figures of recorded runs (matplotlib, non-interactive Agg backend)."""
+"""Figures of recorded runs (matplotlib, non-interactive Agg backend).
+
+Conventions, the same as the topics and tables (docs/logs.md): SI units on
+every axis (rotor speed in rad/s and pitch in rad, each with RPM or degrees
+on a second axis for reading), the frame of every wrench in the figure's
+title, one colour per beam in every figure of a run and of a comparison
+(the two runs of ``log compare`` told apart by the line style)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,6 +14,11 @@ import numpy as np
 __all__ = ["plot_run", "plot_compare"]
 
 _XYZ = ("x", "y", "z")
+_RUN_STYLES = ("-", "--")       # log compare: run A solid, run B dashed
+#: the frame of the wrenches of each kind: the topics' `<beam>/<node>/hub_aligned` frames
+_WRENCH_FRAMES = {"clevis": "at each beam's clevis node, rotor_hub axes",
+                  "hub": "at each beam root, rotor_hub axes",
+                  "pitch_link": "at each horn's beam node, rotor_hub axes"}
 
 
 def _plt():
@@ -24,16 +35,25 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def beam_colours(names) -> dict:
+    """One colour per name (beam, pitch link), the same in every figure and
+    for both runs of a comparison: the colour cycle in sorted name order."""
+    cycle = _plt().rcParams["axes.prop_cycle"].by_key()["color"]
+    return {b: cycle[k % len(cycle)] for k, b in enumerate(sorted(names))}
+
+
 def _tip_figure(runs, title):
     plt = _plt()
     beams = sorted({b for _, d in runs for b in d.tip_displacement})
+    colours = beam_colours(beams)
     fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True, dpi=110)
     for k, ax in enumerate(axes):
-        for label, d in runs:
+        for r, (label, d) in enumerate(runs):
             for b in beams:
                 if b in d.tip_displacement:
                     s = d.tip_displacement[b]
-                    ax.plot(s.time, s.values[:, k], lw=1.0, label=f"{b} ({label})" if label else b)
+                    ax.plot(s.time, s.values[:, k], lw=1.0, color=colours[b], ls=_RUN_STYLES[r % 2],
+                            label=f"{b} ({label})" if label else b)
         ax.set_ylabel(f"tip {_XYZ[k]} displacement (m)")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=6 if len(beams) > 8 else 7, ncol=4 if len(beams) > 8 else 2)
@@ -45,21 +65,30 @@ def _tip_figure(runs, title):
 def _wrench_figure(runs, kind, title):
     plt = _plt()
     beams = sorted({b for _, d in runs for b in getattr(d, kind)})
+    colours = beam_colours(beams)
     fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True, dpi=110)
     names = ("F_x (N)", "F_y (N)", "F_z (N)", "M_x (N m)", "M_y (N m)", "M_z (N m)")
     for k, ax in enumerate(axes.ravel()):
-        for label, d in runs:
+        for r, (label, d) in enumerate(runs):
             for b in beams:
                 if b in getattr(d, kind):
                     s = getattr(d, kind)[b]
-                    ax.plot(s.time, s.values[:, k], lw=0.9, label=f"{b} ({label})" if label else b)
+                    ax.plot(s.time, s.values[:, k], lw=0.9, color=colours[b], ls=_RUN_STYLES[r % 2],
+                            label=f"{b} ({label})" if label else b)
         ax.set_ylabel(names[k])
         ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel("time (s)")
     axes[0, 0].legend(fontsize=7)
-    fig.suptitle(title)
+    fig.suptitle(f"{title} ({_WRENCH_FRAMES[kind]})")
     return fig
+
+
+def has_pitch(d) -> bool:
+    """Whether a run has pitch to show: pitch controls that leave zero, or
+    swashplate commands received."""
+    moved = d.pitch is not None and len(d.pitch) and bool(np.any(d.pitch.values != 0.0))
+    return bool(moved or (d.pitch_command is not None and len(d.pitch_command)))
 
 
 def _damper_figure(d, title):
@@ -81,19 +110,28 @@ def _pitch_figure(d, title):
     fig, ax = plt.subplots(figsize=(8, 3.5), dpi=110)
     for k, c in enumerate(("theta0", "theta1c", "theta1s")):
         if d.pitch is not None:
-            line, = ax.plot(d.pitch.time, np.degrees(d.pitch.values[:, k]), lw=1.2, label=f"{c} actual")
+            line, = ax.plot(d.pitch.time, d.pitch.values[:, k], lw=1.2, label=f"{c} actual")
             colour = line.get_color()
         else:
             colour = None
         if d.pitch_command is not None and len(d.pitch_command):
-            ax.plot(d.pitch_command.time, np.degrees(d.pitch_command.values[:, k]), "o", ms=4, color=colour,
+            ax.plot(d.pitch_command.time, d.pitch_command.values[:, k], "o", ms=4, color=colour,
                     label=f"{c} command")
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("pitch (deg)")
+    ax.set_ylabel("pitch (rad)")
+    ax.secondary_yaxis("right", functions=(np.degrees, np.radians)).set_ylabel("pitch (deg)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.suptitle(title)
     return fig
+
+
+def _to_rpm(omega):
+    return np.asarray(omega) * (60.0 / (2.0 * np.pi))
+
+
+def _from_rpm(rpm):
+    return np.asarray(rpm) * (2.0 * np.pi / 60.0)
 
 
 def _speed_figure(runs, title):
@@ -101,13 +139,14 @@ def _speed_figure(runs, title):
     fig, ax = plt.subplots(figsize=(8, 3.5), dpi=110)
     for label, d in runs:
         if d.rotor_speed is not None:
-            ax.plot(d.rotor_speed.time, d.rotor_speed.values * 60 / (2 * np.pi), lw=1.2,
+            ax.plot(d.rotor_speed.time, d.rotor_speed.values, lw=1.2,
                     label=f"actual ({label})" if label else "actual")
         if d.rotor_speed_command is not None and len(d.rotor_speed_command):
-            ax.plot(d.rotor_speed_command.time, d.rotor_speed_command.values * 60 / (2 * np.pi), "o", ms=4,
+            ax.plot(d.rotor_speed_command.time, d.rotor_speed_command.values, "o", ms=4,
                     label=f"command ({label})" if label else "command")
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("rotor speed (RPM)")
+    ax.set_ylabel("rotor speed (rad/s)")
+    ax.secondary_yaxis("right", functions=(_to_rpm, _from_rpm)).set_ylabel("RPM")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title)
@@ -211,7 +250,7 @@ def plot_run(d, out: str | Path, name: str, times=None) -> list[Path]:
                            out / f"{name}_pitch_link.png"))
     if d.damper:
         paths.append(_save(_damper_figure(d, f"{name}: dampers"), out / f"{name}_dampers.png"))
-    if d.pitch is not None or d.pitch_command is not None:
+    if has_pitch(d):
         paths.append(_save(_pitch_figure(d, f"{name}: pitch controls"), out / f"{name}_pitch.png"))
     if d.hub_twist is not None or d.hub_accel is not None:
         paths.append(_save(_hub_motion_figure(d, f"{name}: hub motion inputs (rotor_shaft)"),

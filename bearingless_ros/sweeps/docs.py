@@ -195,7 +195,9 @@ names its files with their sizes, so a record on disk whose files match is a com
 
 `sweep report DIR [--out DIR/report] [--x PATH] [--y COLUMN ...]` writes `table.md`, `table.csv`
 and PNG figures: one figure per group of results and varied parameter, the parameter on the x axis,
-one line per value of the other varied parameters.  A list-valued parameter is plotted by its
+one line per value of the other varied parameters; the x axis names the parameter with the unit its file
+format gives it (`rotor.rotor_speed (rad/s)`), each panel's y axis the unit of its column.  A
+list-valued parameter is plotted by its
 component that varies (`snubbers[0].stiffness_translation[0]`).  Default groups: `modes` — mode
 frequencies in frequency order and by kind (first lag, first flap, ...), tip displacements, the blade-root clevis loads and hub reactions; `static` — the same
 without the frequencies; `simulate` — the blade-root clevis Fz harmonics 1P..NP and statistics, tip

@@ -15,7 +15,7 @@ from typing import Any
 
 from ..configuration.schema import Choice, ListOf, Matrix, Number, Record, Spec, Vector
 
-__all__ = ["PathError", "apply_override", "parse_path"]
+__all__ = ["PathError", "apply_override", "parse_path", "path_unit"]
 
 _NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
@@ -165,6 +165,33 @@ def apply_override(data: dict, schema: Record, tokens: list[tuple], value, root:
             else:
                 spec = Number()
             cur = cur[k]
+
+
+def path_unit(schema: Record, tokens: list[tuple]) -> str:
+    """The unit the schema gives the field that ``tokens`` address (``N/m``
+    for ``snubbers[0].stiffness_translation[0]``), "" when it gives none or
+    the path leads nowhere: the report's axis label, never a check."""
+    spec: Spec | None = schema
+    for tok in tokens:
+        if tok[0] == "field":
+            rec = _option(spec, Record)
+            spec = rec.fields.get(tok[1]) if rec is not None else None
+        else:
+            lst = _option(spec, (ListOf, Vector, Matrix))
+            if isinstance(lst, ListOf):
+                spec = lst.item
+            elif isinstance(lst, Matrix) and tok is not tokens[-1]:
+                spec = lst                  # a row of a matrix, indexed next: its numbers have its unit
+            elif lst is not None:
+                spec = Number(unit=lst.unit)
+            else:
+                spec = None
+        if spec is None:
+            return ""
+    for option in ([spec] + list(getattr(spec, "options", ()))):
+        if getattr(option, "unit", ""):
+            return option.unit
+    return ""
 
 
 def _join(path: str, name: str) -> str:

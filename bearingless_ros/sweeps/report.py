@@ -19,7 +19,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["make_report", "Report", "ReportError", "parameters", "default_columns"]
+__all__ = ["make_report", "Report", "ReportError", "parameters", "default_columns", "column_unit", "parameter_label"]
 
 MAX_PANELS = 9
 _META = {"case", "status", "error", "analysis", "wall_time_s", "cpu_time_s", "thread_cpu_s", "attempts", "worker", "kernel_compiles", "key",
@@ -121,6 +121,35 @@ def _fmt(v) -> str:
     return "" if v is None else str(v)
 
 
+#: the unit a result column's name ends in (docs/sweeps.md, "Columns of cases.parquet"), after any
+#: statistic or harmonic suffix
+_COLUMN_UNITS = (("_m_per_s", "m/s"), ("_rad_s", "rad/s"), ("_Nm", "N m"), ("_N", "N"), ("_hz", "Hz"),
+                 ("_rad", "rad"), ("_m", "m"), ("_W", "W"), ("_s", "s"), ("_damping", "damping ratio"))
+
+
+def column_unit(column: str) -> str:
+    """The unit of a result column from its name (``clevis_blade_fz_N_1p``:
+    N, ``mode_2_hz``: Hz, ``mode_1_damping``: damping ratio), "" if none."""
+    base = re.sub(r"_(min|max|mean|rms|\d+p)$", "", column)
+    return next((unit for suffix, unit in _COLUMN_UNITS if base.endswith(suffix)), "")
+
+
+def parameter_label(label: str) -> str:
+    """The x axis label of a varied parameter: its path and the unit its
+    file format gives the field (``rotor.rotor_speed (rad/s)``)."""
+    from ..configuration.model_schema import MODEL_SCHEMA
+    from ..configuration.scenario import SCENARIO_SCHEMA
+    from .paths import PathError, parse_path, path_unit
+    from .spec import ANALYSIS
+    root, _, rest = label.partition(".")
+    schema, path = {"scenario": (SCENARIO_SCHEMA, rest), "analysis": (ANALYSIS, rest)}.get(root, (MODEL_SCHEMA, label))
+    try:
+        unit = path_unit(schema, parse_path(path))
+    except PathError:
+        unit = ""
+    return f"{label} ({unit})" if unit else label
+
+
 def _figure(path: Path, title: str, xlabel: str, x, ys: dict[str, list], groups: list[tuple[str, list[int]]],
             xticks=None) -> None:
     import matplotlib
@@ -139,6 +168,7 @@ def _figure(path: Path, title: str, xlabel: str, x, ys: dict[str, list], groups:
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=4, label=label or None)
         ax.set_title(name, fontsize=9)
         ax.set_xlabel(xlabel, fontsize=8)
+        ax.set_ylabel(column_unit(name) or name, fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=8)
         if xticks is not None:
@@ -238,7 +268,7 @@ def make_report(directory: str | Path, out: str | Path, x: str | None = None, y:
                           for k, idx in sorted(buckets.items(), key=lambda kv: [(-1e300 if math.isnan(v) else v)
                                                                                for v in kv[0]])]
                 path = outdir / f"{_slug(gname)}{suffix}_vs_{_slug(xp)}.png"
-                _figure(path, f"{gname} vs {xp}", xp, params[xp], ys, lines_)
+                _figure(path, f"{gname} vs {xp}", parameter_label(xp), params[xp], ys, lines_)
                 figures.append(path)
     brief = ["case", "status", *params, *shown[:6]]
     lines = ["  ".join(f"{h:>14s}" if k > 1 else f"{h:14s}" for k, h in enumerate(brief))]
