@@ -16,6 +16,13 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "test"))
 
+try:                # the docs' `python` is the project venv's: say so to an interpreter without it
+    import numba  # noqa: F401, E402
+    import numpy  # noqa: F401, E402
+except ImportError as _exc:
+    sys.exit(f"{Path(sys.argv[0]).name}: no {_exc.name} in {sys.executable}; run the benchmarks with the "
+             "project venv: .venv/bin/python (make venv)")
+
 
 def pin_to_one_core() -> None:
     """Run on one CPU so figures are 'one core' figures."""

@@ -249,3 +249,14 @@ def test_the_page_shows_the_shipped_example_as_it_is(example, page):
     shown = re.findall(r"^```yaml\n(.*?)^```", (ROOT / page).read_text(), re.S | re.M)
     lines = set(text.splitlines())
     assert any(b == body or (len(b.splitlines()) > 3 and set(b.splitlines()) <= lines) for b in shown), example
+
+
+@pytest.mark.parametrize("script, args", [("tools/gen_config_docs.py", []), ("bench/time_bench.py", ["--probe"])])
+def test_a_python_without_the_venv_is_told_which_to_use(script, args):
+    """`python` in the docs is the project venv's (docs/install.md).  Run by
+    an interpreter without its packages (here: without site-packages), the
+    documented scripts say so in one line, no traceback, and change nothing."""
+    proc = subprocess.run([sys.executable, "-S", script, *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and ".venv/bin/python" in proc.stderr, proc.stderr

@@ -6,6 +6,14 @@ import sys
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+try:                # the docs' `python` is the project venv's: say so to an interpreter without it
+    import numba  # noqa: F401, E402
+    import numpy  # noqa: F401, E402
+    import yaml  # noqa: F401, E402
+except ImportError as exc:
+    sys.exit(f"gen_config_docs.py: no {exc.name} in {sys.executable}; run it with the project venv: "
+             ".venv/bin/python tools/gen_config_docs.py (make venv)")
+
 from bearingless_ros.configuration.docs import config_reference  # noqa: E402
 from bearingless_ros.logs.docs import logs_reference  # noqa: E402
 from bearingless_ros.sweeps.docs import sweeps_reference  # noqa: E402
