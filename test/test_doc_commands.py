@@ -31,7 +31,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-PAGES = [ROOT / "README.md", ROOT / "CONTRIBUTING.md", *sorted(DOCS.glob("*.md")), *sorted((DOCS / "tutorials").glob("*.md"))]
+PAGES = [ROOT / "README.md", ROOT / "CONTRIBUTING.md", *sorted(DOCS.glob("*.md")),
+         *sorted((DOCS / "tutorials").glob("*.md"))]
 BLOCK = re.compile(r"^```(sh|bash|python)[ \t]*\n(.*?)^```", re.S | re.M)
 
 # pages whose ```python blocks run too (self-contained snippets, in page order)
@@ -193,13 +194,15 @@ def run_block(ws: Path, lang: str, body: str, env: dict, port: int, timeout: flo
         fo.seek(0)
         fe.seek(0)
         out, err = fo.read(), fe.read()
-    assert proc.returncode != -signal.SIGKILL, f"timed out after {timeout:g} s:\n{body}\nstdout: {out[-2000:]}\nstderr: {err[-2000:]}"
+    assert proc.returncode != -signal.SIGKILL, \
+        f"timed out after {timeout:g} s:\n{body}\nstdout: {out[-2000:]}\nstderr: {err[-2000:]}"
     assert proc.returncode == 0, f"exit {proc.returncode}:\n{body}\nstdout: {out[-3000:]}\nstderr: {err[-3000:]}"
     return skipped
 
 
 def _env(domain: int) -> dict:
-    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep),
+    path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return {**os.environ, "PYTHONPATH": path,
             "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "MPLBACKEND": "Agg",
             "PYTHONUNBUFFERED": "1"}
 
