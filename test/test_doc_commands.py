@@ -215,6 +215,7 @@ def _domain() -> int:
 RUN_PAGES = [p for p in PAGES if blocks(p) and _rel(p) not in ELSEWHERE]
 
 
+@pytest.mark.slow                       # 5 - 100 s a page: the commands' own durations
 @pytest.mark.parametrize("page", RUN_PAGES, ids=_rel)
 def test_page_commands_run_as_written(page, tmp_path):
     """Every command of the page that is not in SKIP exits 0, in page order."""

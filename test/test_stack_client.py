@@ -53,6 +53,7 @@ def _tip_after_static(force_z: float) -> float:
     return float(br.solve_static(system, inputs, options).beams["blade"].points[-1, 2])
 
 
+@pytest.mark.slow                       # about 10 s: the node's start and one simulated second in real time
 def test_the_stack_client_sees_its_load_bring_the_tip_down():
     """The page's node (steady at 425 RPM, real-time pacing) and the page's
     client (2 kN down at the tip in rotor_hub axes, speed held): the client
