@@ -1,8 +1,9 @@
 """Every shell command and tutorial snippet of the README and docs runs as written (issue 29).
 
-Each page's ```sh blocks (and, for the pages in ``PYTHON_PAGES``, its
-```python blocks) run in the order of the page, each block as one bash script
-(``set -e``), in a fresh workspace per page: a temporary folder that holds
+Each page's ```sh blocks (and its ```python blocks: each alone for the pages
+in ``PYTHON_PAGES``, all as one script for those in ``JOINED_PAGES``, none
+for ``PYTHON_NOT_RUN`` with the reason) run in the order of the page, each sh
+block as one bash script (``set -e``), in a fresh workspace per page: a temporary folder that holds
 ``config/``, ``examples/``, ``bench/``, ``tools/``, ``test/`` and the
 ``Makefile`` of this checkout (symbolic links) and ``.venv`` (a link to the
 venv running the tests), so that ``.venv/bin/python -m bearingless_ros ...``
@@ -38,6 +39,16 @@ BLOCK = re.compile(r"^```(sh|bash|python)[ \t]*\n(.*?)^```", re.S | re.M)
 # pages whose ```python blocks run too (self-contained snippets, in page order)
 PYTHON_PAGES = {"docs/tutorials/first-run.md", "docs/tutorials/recordings.md", "docs/tutorials/sweep-dask.md",
                 "docs/tutorials/cosimulation.md", "docs/sweeps.md"}
+
+# pages whose ```python blocks build on each other (as typed into one interpreter): they run as one script,
+# at the place of the page's last python block
+JOINED_PAGES = {"docs/analyses.md", "docs/recorded-runs.md"}
+
+# pages whose ```python blocks are not run, and why
+PYTHON_NOT_RUN = {
+    "docs/aeromechanics.md": "periodic state and trim of the BO-105, minutes; test_periodic.py and test_trim.py",
+    "docs/logs.md": "needs a four-bladed and a split recording; test_logs.py reads both kinds",
+}
 
 # pages run elsewhere as a whole
 ELSEWHERE = {"docs/tutorials/stack.md": "two processes at once: test/test_stack_client.py runs its commands"}
@@ -130,13 +141,15 @@ def _skip_key(cmd: str) -> str | None:
 
 def blocks(page: Path) -> list[tuple[str, str]]:
     """The page's runnable blocks in page order: ("sh", script) or ("python", code)."""
-    out = []
-    for lang, body in BLOCK.findall(page.read_text()):
-        if lang == "python":
-            if _rel(page) in PYTHON_PAGES:
-                out.append(("python", body))
-        else:
+    out, found = [], BLOCK.findall(page.read_text())
+    snippets = [body for lang, body in found if lang == "python"]
+    for lang, body in found:
+        if lang != "python":
             out.append(("sh", body))
+        elif _rel(page) in PYTHON_PAGES:
+            out.append(("python", body))
+        elif _rel(page) in JOINED_PAGES and body is snippets[-1]:
+            out.append(("python", "\n".join(snippets)))
     return out
 
 
@@ -225,6 +238,15 @@ def test_page_commands_run_as_written(page, tmp_path):
         run_block(ws, "sh", cmd, env, port)
     for lang, body in blocks(page):
         run_block(ws, lang, body, env, port)
+
+
+def test_every_python_snippet_is_run_or_excused():
+    """A page with ```python blocks runs them (PYTHON_PAGES, JOINED_PAGES)
+    or says why not (PYTHON_NOT_RUN), and every excused page still has some."""
+    with_python = {_rel(p) for p in PAGES if "```python" in p.read_text()}
+    handled = PYTHON_PAGES | JOINED_PAGES | set(PYTHON_NOT_RUN)
+    assert not sorted(with_python - handled), sorted(with_python - handled)
+    assert not sorted(set(PYTHON_NOT_RUN) - with_python)
 
 
 def test_every_skip_is_documented():
