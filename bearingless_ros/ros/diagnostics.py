@@ -124,6 +124,7 @@ class Diagnostics:
         self.pacer = pacer
         self.forensics = forensics
         self.audit = audit
+        self.start: dict = {}             # how the run started (``trim_start.start_trimmed``'s values)
         self.failures_reported = 0        # solver failures in the reports so far
         self._stall_logged = False        # a stall was logged (``_log_solver_events``)
         self._stall_retries = 0           # failed retries since (not logged one by one)
@@ -218,6 +219,7 @@ class Diagnostics:
             "record_faults": rec.faults if rec is not None else 0,
             "recorded_messages": rec.messages if rec is not None else 0,
             "record_lost_messages": rec.lost if rec is not None else 0,
+            **self.start,
         }
         return level, message, values
 

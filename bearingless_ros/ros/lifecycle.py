@@ -28,6 +28,8 @@ from .startup import STOP_SIGNALS
 __all__ = ["STOP_SIGNALS", "Stop", "run_node"]
 
 _STOPPED_WHILE_STARTING = b"rotor_node: stopped while starting\n"
+#: exit status of a node whose start trim (``initial_state: trim``) cannot meet its targets
+EXIT_TRIM_FAILED = 3
 
 
 class Stop:
@@ -81,8 +83,8 @@ def run_node(make_node, args: list[str] | None = None) -> int:
     """Run the node ``make_node(stop=...)`` builds (given the process's
     ``Stop``) until it is ``done``, shut down or signalled; then close it,
     print its ``summary()`` and destroy it.  Returns the exit status: 0, or
-    2 for ROS arguments, parameters or a model it refuses (one line on
-    stderr, no traceback).  Once it returns, the process ignores the stop
+    2 for ROS arguments, parameters or a model it refuses, 3 for a start
+    trim that cannot meet its targets (one line on stderr, no traceback).  Once it returns, the process ignores the stop
     signals."""
     import gc
 
@@ -90,6 +92,7 @@ def run_node(make_node, args: list[str] | None = None) -> int:
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
+    from ..analyses.trim import TrimError
     from ..configuration.model_config import ConfigError
 
     try:
@@ -119,6 +122,9 @@ def run_node(make_node, args: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"rotor_node: config error: {exc}", file=sys.stderr)
         status = 2
+    except TrimError as exc:                # initial_state trim: the targets cannot be met
+        print(f"rotor_node: trim failed: {exc}", file=sys.stderr)
+        status = EXIT_TRIM_FAILED
     except Exception as exc:  # parameter and model errors: one line, no traceback
         if not rclpy.ok():
             print(f"rotor_node: shut down while starting ({exc})", file=sys.stderr)

@@ -48,6 +48,7 @@ from .record_policy import open_recording
 from .stepping import BatchStepper, rotor_state
 from .stepping import RotorState as _State
 from .summary import exit_summary
+from .trim_start import read_trim_settings, start_trimmed
 
 __all__ = ["RotorNode", "main", "default_config"]
 
@@ -63,18 +64,21 @@ class RotorNode(Node):
         self.config_path = settings.config_path
         cfg = load_config(self.config_path)
         speeds = rotor_speeds(settings, cfg.data["rotor"])
+        trim = read_trim_settings(self)             # initial_state: trim (ros/trim_start.py)
         # the parameters by name, for the topics' code (read from ``settings`` elsewhere)
         p = settings.as_dict()
         self.runtime = RotorRuntime.from_config(
             cfg, settings.time_step, rotor_acceleration=speeds.acceleration, max_rotor_speed=speeds.max_speed,
             max_force=settings.max_load_force, max_moment=settings.max_load_moment,
-            initial_speed=settings.initial_rotor_speed, max_pitch=settings.max_pitch, pitch_rate=settings.pitch_rate,
+            initial_speed=speeds.command if trim.wanted else settings.initial_rotor_speed, max_pitch=settings.max_pitch, pitch_rate=settings.pitch_rate,
             max_hub_velocity=settings.max_hub_velocity, max_body_rate=settings.max_body_rate,
             max_hub_acceleration=settings.max_hub_acceleration, max_body_acceleration=settings.max_body_acceleration,
             max_airload_force=settings.max_airload_force, max_airload_moment=settings.max_airload_moment,
             max_airload_points=settings.max_airload_points, max_bulk_loads=settings.max_bulk_loads,
             options=TimeOptions(rho_inf=settings.rho_inf, tolerance=settings.newton_tolerance,
                                 convergence=settings.convergence))
+        # trimmed before the clock starts: the runtime in the trimmed periodic state, each blade at its azimuth
+        start = start_trimmed(self.runtime, cfg, trim, speeds.command, self.get_logger()) if trim.wanted else {}
         system = self.runtime.system
         self.n_blades = self.runtime.n_blades
         # where the wall time of the publish cycles goes (s, summed): the exit summary's "per cycle" line
@@ -85,7 +89,7 @@ class RotorNode(Node):
         self._stepper = BatchStepper(self.runtime, settings.overlap_stepping, self._cost)
         self._t = self.runtime.time
         command = speeds.command
-        if command != settings.initial_rotor_speed:
+        if command != self.runtime.rotor_speed:
             self.runtime.command_rotor_speed(command)
         self.model_name = cfg.name
         self.p = p
@@ -127,6 +131,7 @@ class RotorNode(Node):
                                         publish_period=settings.publish_period, pitch_links=self._pitch_links,
                                         counts=self._counts, pacer=self._pacer, forensics=self._forensics,
                                         audit=self._audit)
+        self._diagnostics.start = start
         self.done = False
         self._publish_all()                      # the initial (steady) state at t = 0
         self._cost.update(dict.fromkeys(self._cost, 0.0))   # the cycle costs are those of the run's ticks
@@ -347,7 +352,8 @@ class RotorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``rotor_node``: ``lifecycle.run_node`` (SIGINT, SIGTERM
-    and SIGHUP end it cleanly; exit status 0, or 2 for what it refuses)."""
+    and SIGHUP end it cleanly; exit status 0, 2 for what it refuses, 3 for
+    a start trim that cannot meet its targets)."""
     return run_node(RotorNode, args)
 
 

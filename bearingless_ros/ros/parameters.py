@@ -216,7 +216,8 @@ def _warn_unknown_parameters(node) -> None:
     """Warn of parameters given (``-p``, a params file) that the node does
     not have: ROS ignores them, and a mistyped ``duration`` would make a
     run that never ends.  The closest parameter names are suggested."""
-    known = set(PARAMETERS) | set(_ROS_PARAMETERS)
+    from .trim_start import TRIM_PARAMETERS
+    known = set(PARAMETERS) | set(TRIM_PARAMETERS) | set(_ROS_PARAMETERS)
     for name in sorted(set(getattr(node, "_parameter_overrides", {})) - known):
         close = difflib.get_close_matches(name, sorted(known), n=1)
         node.get_logger().warning(f"unknown parameter {name!r} ignored"

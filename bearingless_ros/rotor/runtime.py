@@ -62,6 +62,11 @@ interval; ``rotor_inflow`` has the state, ``rotor_inflow.loads`` the sums).
 It starts from the blades' steady state (identical blades at rest in the
 air: the per-blade inflow is the rotor's there).
 
+``start_periodic`` starts the rotor, before its first step, in a periodic
+state of steady flight instead (a trim's; ``periodic_start``): each blade
+in the state at its own azimuth, the flight's speed, controls and hub
+velocity in effect.
+
 Not thread-safe: call the input methods between ``advance`` calls, from the
 thread that calls ``advance``.
 """
@@ -82,6 +87,7 @@ from .arrangement import blade_azimuth, blade_prefix
 from .blade import Blade
 from .hub import HubMotion
 from .inflow_coupling import InflowCoupling, check_interval
+from .periodic_start import periodic_integrators
 from .inputs import (AIRLOAD_HUB_FRAME, AirloadDistribution, HeldInput, InputError, airload_distribution, load_set,
                      load_values,
                      pitch_command, speed_command)
@@ -244,6 +250,29 @@ class RotorRuntime:
             systems.append(system)
         kwargs.setdefault("static_options", static_options)
         return cls(systems, dt, **kwargs)
+
+    def start_periodic(self, solution) -> None:
+        """Put every blade in the periodic state ``solution`` (a
+        ``PeriodicSolution`` of this rotor's blade in steady flight, e.g. a
+        trim's, ``periodic_start.solve_start_trim``) at its own azimuth psi_k,
+        with the solution's rotor speed, controls and hub velocity in effect
+        and no ramp in progress (``periodic_start``); only before the first
+        step (``ValueError`` else)."""
+        if self.time != 0.0 or any(b.status.steps for b in self._blades):
+            raise ValueError("a periodic start is only possible before the first step")
+        cond = solution.condition
+        self.set_hub_twist(cond.hub_velocity, (0.0, 0.0, 0.0))       # (checked against max_hub_velocity)
+        for b, integ in zip(self._blades, periodic_integrators(self._blades, solution, self.dt,
+                                                               self.integrator.options)):
+            b.integrator = integ
+        self.integrator = self._blades[0].integrator
+        om, c = float(cond.rotor_speed), tuple(map(float, cond.controls))
+        self._speed.value, self._pitch.value = SpeedRamp(om, om, 0.0, 0.0), PitchRamp(c, c, 0.0, 0.0)
+        for held in (self._speed, self._pitch, self._hub):
+            held.settle()                      # the start, not an input a failed batch could take back
+        if self._inflow is not None:           # (axial flight: the blades' inflows are the rotor's)
+            self._inflow = InflowCoupling(self._blades, self._hub, self.inflow_interval, 0.0)
+            self.rotor_inflow = self._inflow.inflow
 
     def close(self) -> None:
         """Stop the stepping threads (a later ``advance`` steps in the caller)."""
