@@ -34,6 +34,10 @@ rotor_node:
     max_airload_force: 1.0e5     # N/m: largest |f| at any point of an airload cloud
     max_airload_moment: 1.0e5    # N m/m: largest |m| at any point of an airload cloud
     max_airload_points: 10000    # most points accepted in one airload cloud
+    inflow_interval: 0           # steps between rotor-inflow updates (inflow_coupling: rotor); 0 = the model's
+    initial_state: rest          # rest | trim: start trimmed in steady flight (trim_* parameters, docs/ros.md)
+    trim_thrust_coefficient: 0.0 # initial_state trim: C_T target (or trim_thrust, N)
+    trim_advance_ratio: 0.0      # initial_state trim: advance ratio of the flight
     rho_inf: 0.5
     newton_tolerance: 1.0e-6
     convergence: predicted       # checked | predicted

@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("rcl_interfaces", reason="the ROS 2 Python wheels are part of the test venv (make test)")
 
-from bearingless_ros.ros.parameters import PARAMETERS, NodeSettings, rotor_speeds  # noqa: E402
+from bearingless_ros.ros.parameters import PARAMETERS, NodeSettings, inflow_interval, rotor_speeds  # noqa: E402
 
 
 def _settings(**given) -> NodeSettings:
@@ -51,3 +51,16 @@ def test_a_start_speed_above_the_largest_is_refused():
     with pytest.raises(ValueError) as e:
         rotor_speeds(_settings(rotor_speed_command=51.0, max_rotor_speed=50.0), rotor)
     assert str(e.value) == "parameter rotor_speed_command 51 rad/s exceeds max_rotor_speed 50 rad/s"
+
+
+def test_inflow_interval_overrides_the_model_file_only_for_a_rotor_inflow():
+    """0 keeps the model file's interval; another value is the runtime's,
+    refused (one line) for a model whose blades solve their own inflow."""
+    rotor = {"inflow_coupling": "rotor"}
+    assert inflow_interval(_settings(), rotor) == {}
+    assert inflow_interval(_settings(inflow_interval=4), rotor) == {"inflow_interval": 4}
+    for aero in (None, {"inflow_coupling": "blade"}):
+        with pytest.raises(ValueError) as e:
+            inflow_interval(_settings(inflow_interval=4), aero)
+        assert str(e.value) == ("parameter inflow_interval 4 needs a model with aerodynamics.inflow_coupling: "
+                                "rotor (its blades share one inflow)")

@@ -185,6 +185,10 @@ def _write(tmp_path, edit):
     (lambda a: a.update(inflow_coupling="rotor", inflow="bemt"), "aerodynamics.inflow_coupling",
      "needs `inflow: momentum` or `pitt_peters`"),
     (lambda a: a.update(inflow_coupling="rotor", inflow="none"), "aerodynamics.inflow_coupling", "rotor needs"),
+    (lambda a: a.update(inflow_interval=2), "aerodynamics.inflow_interval", "needs `inflow_coupling: rotor`"),
+    (lambda a: a.update(inflow_coupling="rotor", inflow_interval=0), "aerodynamics.inflow_interval", ">= 1"),
+    (lambda a: a.update(inflow_coupling="rotor", inflow_interval=1.5), "aerodynamics.inflow_interval",
+     "must be an integer"),
 ])
 def test_bad_inflow_coupling_is_one_config_error(tmp_path, edit, field, words):
     """An unknown coupling, or `rotor` with an inflow that has no rotor
@@ -198,12 +202,15 @@ def test_bad_inflow_coupling_is_one_config_error(tmp_path, edit, field, words):
 
 def test_model_file_rotor_coupling_builds_the_shared_inflow(tmp_path):
     """`inflow_coupling: rotor` in a model file: `RotorRuntime.from_config`
-    builds `rotor.blades` blades sharing one rotor inflow."""
+    builds `rotor.blades` blades sharing one rotor inflow, updated every
+    `inflow_interval` steps of the file (an argument overrides it)."""
     from bearingless_ros.configuration.model_config import load_config
     from bearingless_ros.rotor import RotorRuntime
-    cfg = load_config(_write(tmp_path, lambda a: a.update(inflow_coupling="rotor")))
+    cfg = load_config(_write(tmp_path, lambda a: a.update(inflow_coupling="rotor", inflow_interval=3)))
+    with RotorRuntime.from_config(cfg, DT, initial_speed=OMEGA, workers=1, inflow_interval=5) as rt:
+        assert rt.inflow_interval == 5
     with RotorRuntime.from_config(cfg, DT, initial_speed=OMEGA, workers=1) as rt:
-        assert rt.n_blades == 4 and rt.rotor_inflow is not None
+        assert rt.n_blades == 4 and rt.rotor_inflow is not None and rt.inflow_interval == 3
         assert rt.system.aerodynamics.inflow_coupling == "rotor"
         rt.advance(rt.time + 3 * DT)
         v = _inflows(rt)

@@ -135,6 +135,9 @@ def _check_aerodynamics(a: dict) -> None:
     if a["inflow_coupling"] == "rotor" and a["inflow"] not in ("momentum", "pitt_peters"):
         raise ValueError("inflow_coupling", f"rotor needs `inflow: momentum` or `pitt_peters` (a rotor-level "
                                             f"uniform or Pitt-Peters state), got inflow {a['inflow']!r}")
+    if a["inflow_interval"] != 1 and a["inflow_coupling"] != "rotor":
+        raise ValueError("inflow_interval", f"needs `inflow_coupling: rotor` (the interval of the rotor inflow's "
+                                            f"updates), got inflow_coupling {a['inflow_coupling']!r}")
     if a["root_loss"] and a["inflow"] != "bemt":
         raise ValueError("root_loss", f"needs `inflow: bemt` (the loss is in its annuli' momentum balance), got "
                                       f"inflow {a['inflow']!r}")
@@ -177,6 +180,11 @@ AERODYNAMICS = Record(
                                     "steady, periodic and trim analyses it is the blade's own inflow, exact for "
                                     "identical blades in axial flight, and refused in forward flight; "
                                     "docs/aeromechanics.md)", choices=("blade", "rotor"), default="blade"),
+        "inflow_interval": Number(doc="`inflow_coupling: rotor` only: time steps between the updates of the rotor "
+                                      "inflow in a time run (the blades' loads summed, the inflow solved and held "
+                                      "over the next interval: a delay of one interval; 1 = every step); the node's "
+                                      "`inflow_interval` parameter overrides it", integer=True, minimum=1,
+                                  maximum=100000, default=1),
         "blades": Number(doc="number of blades whose thrust (and, Pitt-Peters, moments) the inflow carries "
                              "(a one-blade model of an N-bladed rotor gives N); default `rotor.blades`", integer=True, minimum=1,
                          maximum=MAX_BLADES, default=None),

@@ -41,7 +41,7 @@ from .inputs import InputHandlers
 from .intake import FloodBudget
 from .lifecycle import Stop, run_node
 from .pacing import Pacer
-from .parameters import PARAMETERS, default_config, read_settings, rotor_speeds  # noqa: F401 (re-exported)
+from .parameters import PARAMETERS, default_config, inflow_interval, read_settings, rotor_speeds  # noqa: F401
 from .profiling import Pauses, TickForensics
 from .publishing import PublishCycle
 from .record_policy import open_recording
@@ -70,13 +70,15 @@ class RotorNode(Node):
         self.runtime = RotorRuntime.from_config(
             cfg, settings.time_step, rotor_acceleration=speeds.acceleration, max_rotor_speed=speeds.max_speed,
             max_force=settings.max_load_force, max_moment=settings.max_load_moment,
-            initial_speed=speeds.command if trim.wanted else settings.initial_rotor_speed, max_pitch=settings.max_pitch, pitch_rate=settings.pitch_rate,
+            initial_speed=speeds.command if trim.wanted else settings.initial_rotor_speed,
+            max_pitch=settings.max_pitch, pitch_rate=settings.pitch_rate,
             max_hub_velocity=settings.max_hub_velocity, max_body_rate=settings.max_body_rate,
             max_hub_acceleration=settings.max_hub_acceleration, max_body_acceleration=settings.max_body_acceleration,
             max_airload_force=settings.max_airload_force, max_airload_moment=settings.max_airload_moment,
             max_airload_points=settings.max_airload_points, max_bulk_loads=settings.max_bulk_loads,
             options=TimeOptions(rho_inf=settings.rho_inf, tolerance=settings.newton_tolerance,
-                                convergence=settings.convergence))
+                                convergence=settings.convergence),
+            **inflow_interval(settings, cfg.data.get("aerodynamics")))
         # trimmed before the clock starts: the runtime in the trimmed periodic state, each blade at its azimuth
         start = start_trimmed(self.runtime, cfg, trim, speeds.command, self.get_logger()) if trim.wanted else {}
         system = self.runtime.system

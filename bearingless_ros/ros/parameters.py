@@ -19,7 +19,8 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 
 from ..configuration.shipped import default_model_file
 
-__all__ = ["PARAMETERS", "NodeSettings", "RotorSpeeds", "default_config", "read_settings", "rotor_speeds"]
+__all__ = ["PARAMETERS", "NodeSettings", "RotorSpeeds", "default_config", "inflow_interval", "read_settings",
+           "rotor_speeds"]
 
 
 def default_config() -> str:
@@ -103,6 +104,9 @@ PARAMETERS = {
     "max_airload_moment": (1e5, _float("largest accepted |m| at any station of an airload cloud (N m/m)",
                                        0.0, 1e9)),
     "max_airload_points": (10000, _int("most points accepted in one airload cloud", 2, 1000000)),
+    "inflow_interval": (0, _int("time steps between the updates of the rotor inflow (models with "
+                                "aerodynamics.inflow_coupling: rotor); 0 = the model file's inflow_interval",
+                                0, 100000)),
     "rho_inf": (0.5, _float("numerical dissipation of the integrator (spectral radius at infinity); "
                             "0.5 damps the high-frequency content that large transients excite", 0.0, 1.0)),
     "newton_tolerance": (1e-6, _float("scaled residual tolerance of each step", 1e-13, 1e-3)),
@@ -151,6 +155,7 @@ class NodeSettings:
     max_airload_force: float       # N/m
     max_airload_moment: float      # N m/m
     max_airload_points: int
+    inflow_interval: int           # steps; 0 = the model file's
     rho_inf: float
     newton_tolerance: float
     convergence: str               # "checked" or "predicted"
@@ -210,6 +215,19 @@ def rotor_speeds(settings: NodeSettings, rotor: dict) -> RotorSpeeds:
                              + ("" if settings.max_rotor_speed else " (1.5 x the model's nominal speed)"))
     command = nominal if settings.rotor_speed_command < 0 else settings.rotor_speed_command
     return RotorSpeeds(acceleration=accel, max_speed=max_speed, command=command)
+
+
+def inflow_interval(settings: NodeSettings, aerodynamics: dict | None) -> dict:
+    """``RotorRuntime`` keyword for the ``inflow_interval`` parameter
+    (``aerodynamics``: the model file's block, or None): none for 0 (the
+    file's), else the interval; ``ValueError`` for a model without a rotor
+    inflow, whose blades solve their own."""
+    if not settings.inflow_interval:
+        return {}
+    if (aerodynamics or {}).get("inflow_coupling") != "rotor":
+        raise ValueError(f"parameter inflow_interval {settings.inflow_interval} needs a model with "
+                         "aerodynamics.inflow_coupling: rotor (its blades share one inflow)")
+    return {"inflow_interval": settings.inflow_interval}
 
 
 def _warn_unknown_parameters(node) -> None:

@@ -241,7 +241,8 @@ class RotorRuntime:
     def from_config(cls, config, dt: float, **kwargs) -> "RotorRuntime":
         """The rotor of a validated model file (``load_config``): N =
         ``rotor.blades`` blades, each built from the file; ``static_options``
-        default to the file's solver settings."""
+        default to the file's solver settings, ``inflow_interval`` to its
+        ``aerodynamics.inflow_interval``."""
         from ..configuration.build import build_system
 
         systems = []
@@ -249,6 +250,7 @@ class RotorRuntime:
             system, _, static_options = build_system(config)
             systems.append(system)
         kwargs.setdefault("static_options", static_options)
+        kwargs.setdefault("inflow_interval", int((config.data.get("aerodynamics") or {}).get("inflow_interval") or 1))
         return cls(systems, dt, **kwargs)
 
     def start_periodic(self, solution) -> None:
