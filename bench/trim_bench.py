@@ -16,8 +16,12 @@ to reach the same periodicity error (run until it does, at most
 ``--max-revolutions``; past that, extrapolated at the leading Floquet
 multiplier, the decay per revolution a time run ends with).
 
+``--node`` times the node's ``initial_state: trim`` instead: the trim on
+the node's step (3.92e-4 s: 360 steps per revolution) and rho_inf 0.5,
+then the 4-blade runtime started in it.
+
 Single thread; the machine may be shared (say so when quoting).
-``python bench/trim_bench.py [--steps N] [--max-revolutions K]``.
+``python bench/trim_bench.py [--steps N] [--max-revolutions K] [--node]``.
 """
 from __future__ import annotations
 
@@ -99,6 +103,33 @@ def run(steps: int = 360, max_revolutions: int = 150) -> dict:
     return out
 
 
+def run_node_start(dt: float = 3.92e-4) -> dict:
+    """The node's ``initial_state: trim`` on the same rotor and flight: the
+    trim on the node's step and rho_inf (``solve_start_trim``), then the
+    4-blade runtime started in it (``RotorRuntime.start_periodic``: one
+    revolution integrated for the blades' azimuths)."""
+    from bearingless_ros.analyses.dynamics import TimeOptions
+    from bearingless_ros.rotor import RotorRuntime
+    from bearingless_ros.rotor.periodic_start import solve_start_trim
+
+    cfg = load_config(common.ROOT / "config" / "bo105_rotor.yaml")
+    system, _, static_options = build_system(cfg)
+    cond = FlightCondition.from_advance_ratio(OMEGA, MU, system.rotor_radius)
+    options = TimeOptions(rho_inf=0.5, tolerance=1e-6, convergence="predicted")      # the node's defaults
+    t0 = time.perf_counter()
+    tr = solve_start_trim(system, cond, TrimTarget(thrust_coefficient=CT), dt, cfg.n_blades, options,
+                          static_options, control_limit=0.35)
+    out = {"node start: trim wall time (s)": time.perf_counter() - t0,
+           "node start: iterations, periodic solves": f"{tr.iterations}, {tr.periodic_solves}",
+           "node start: steps per revolution": tr.periodic.options.steps_per_revolution,
+           "node start: controls (deg)": np.degrees(tr.controls).round(4).tolist()}
+    with RotorRuntime.from_config(cfg, dt, initial_speed=OMEGA, options=options) as rt:
+        t0 = time.perf_counter()
+        rt.start_periodic(tr.periodic)
+        out["node start: start_periodic, 4 blades (s)"] = time.perf_counter() - t0
+    return out
+
+
 def replace_floquet(options: PeriodicOptions, k: int) -> PeriodicOptions:
     from dataclasses import replace
     return replace(options, floquet=k)
@@ -108,7 +139,9 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=360)
     ap.add_argument("--max-revolutions", type=int, default=150)
+    ap.add_argument("--node", action="store_true", help="time the node's trimmed start instead "
+                                                        "(initial_state: trim, the node's default step)")
     a = ap.parse_args()
     common.pin_to_one_core()
     print(common.machine())
-    common.print_values(run(a.steps, a.max_revolutions))
+    common.print_values(run_node_start() if a.node else run(a.steps, a.max_revolutions))

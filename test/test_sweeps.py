@@ -1099,7 +1099,7 @@ def test_the_shipped_sweep_files_are_those_the_docs_show():
     each block equals its file's, parsed), and each loads, validates and
     builds every case (``load_sweep``): a user can run the page's commands
     as written.  Reference: the files themselves; case counts by hand (3 x 2
-    grid + 1 case, 2 x 2 grid)."""
+    grid + 1 case, 2 x 2 grid, 3 advance ratios)."""
     import re
 
     import yaml
@@ -1108,7 +1108,7 @@ def test_the_shipped_sweep_files_are_those_the_docs_show():
 
     doc = (ROOT / "docs" / "sweeps.md").read_text()
     blocks = [yaml.safe_load(b) for b in re.findall(r"```yaml\n(.*?)```", doc, flags=re.S)]
-    for name, n_cases in (("snubber_study", 7), ("gust_study", 4)):
+    for name, n_cases in (("snubber_study", 7), ("gust_study", 4), ("trim_study", 3)):
         path = ROOT / "config" / "sweeps" / f"{name}.yaml"
         shipped = yaml.safe_load(path.read_text())
         assert shipped in blocks, f"docs/sweeps.md does not show {path.name} as it is"

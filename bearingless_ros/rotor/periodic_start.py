@@ -44,11 +44,13 @@ def solve_start_trim(system, condition, target: TrimTarget, dt: float, blades: i
                      control_limit: float = math.radians(40.0)) -> TrimSolution:
     """Trim ``system`` (one blade) in ``condition`` (its controls the first
     guess) to ``target`` with the periodic solves on the runtime's scheme:
-    ``start_steps`` steps per revolution and ``options.rho_inf`` (the map is
-    evaluated to the periodic solve's own tight tolerance).  Raises
-    ``TrimError``."""
+    ``start_steps`` steps per revolution for a runtime of ``blades`` blade
+    systems and ``options.rho_inf`` (the map is evaluated to the periodic
+    solve's own tight tolerance).  Raises ``TrimError``."""
     steps = start_steps(condition.rotor_speed, dt, blades)
-    periodic = PeriodicOptions(steps_per_revolution=steps, blades=blades,
+    # (the rotor's thrust and hub loads are the model's aerodynamics.blades times the blade's, as the trim
+    # command has them; ``blades``, the runtime's blade systems, only place the azimuths on steps)
+    periodic = PeriodicOptions(steps_per_revolution=steps,
                                time=TimeOptions(rho_inf=options.rho_inf, tolerance=1e-10, max_cutbacks=3))
     return solve_trim(system, condition, target, TrimOptions(max_iterations=max_iterations,
                                                              control_limit=control_limit, periodic=periodic),

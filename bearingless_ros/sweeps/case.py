@@ -22,7 +22,8 @@ Scalar results (SI units, hub frame, named ``<quantity>_<unit>``):
 - ``simulate``: per recorded quantity (tip displacements, clevis loads, hub
   reactions, the names above) ``_min``, ``_max``, ``_mean``, ``_rms`` and
   the harmonics ``_1p`` ... ``_<N>p`` of the rotor speed over the window
-  from ``statistics_from`` to the end (``series_statistics``).
+  from ``statistics_from`` to the end (``series_statistics``);
+- ``trim``: the trimmed controls, targets and harmonics (``trim_case``).
 """
 from __future__ import annotations
 
@@ -374,7 +375,12 @@ def _simulate(task: dict, files: dict) -> tuple[dict, str]:
     return row, error
 
 
-_RUN = {"static": _static, "modes": _modes, "simulate": _simulate}
+def _trim(task: dict, files: dict) -> tuple[dict, str]:
+    from .trim_case import run_trim
+    return run_trim(task, files, _model)
+
+
+_RUN = {"static": _static, "modes": _modes, "simulate": _simulate, "trim": _trim}
 _PROGRESS = ("converged", "newton_iterations", "residual", "simulated_time_s", "steps")
 
 
@@ -446,7 +452,9 @@ def prepare_worker(analyses=("static", "modes", "simulate")) -> dict:
     from ..compile.precompile import warm
 
     t0 = time.perf_counter()
-    compiled, compile_s = warm(tuple(analyses))
+    # a trim steps and solves as a time run and a static solve do: their kernels
+    names = dict.fromkeys(n for a in analyses for n in (("static", "simulate") if a == "trim" else (a,)))
+    compiled, compile_s = warm(tuple(names))
     where = compile_cache.cache_dir()
     return {"version": bearingless_ros.__version__, "source_digest": compile_cache.source_digest(),
             "cache_dir": str(where) if where else None, "host": socket.gethostname(), "pid": os.getpid(),

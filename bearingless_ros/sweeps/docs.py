@@ -6,6 +6,7 @@ from __future__ import annotations
 from ..configuration.limits import MAX_DEPTH, MAX_FILE_BYTES, MAX_VALUES
 from ..configuration.schema import render_markdown
 from .case import COLUMNS
+from .trim_case import TRIM_COLUMNS
 from .runner import MAX_WORKERS, WORKERS_PER_CORE, cluster_config_yaml
 from .spec import MAX_CASES, SWEEP_SCHEMA
 
@@ -66,6 +67,23 @@ grid:
   scenario.rotor_speed: [[[0.0, 40.0]], [[0.0, 44.506]]]
   scenario.loads[0].force: [[0.0, 0.0, 100.0], [0.0, 0.0, 200.0]]
 ```
+
+A trim sweep trims every case in steady flight (`config/sweeps/trim_study.yaml`, shipped:
+`sweep config/sweeps/trim_study.yaml --out runs/trim_study`; a small articulated rotor, seconds a case):
+
+```yaml
+name: trim_study
+model: ../articulated_rotor.yaml             # relative to this file
+analysis: {type: trim, thrust_coefficient: 0.005, collective: 0.1, steps_per_revolution: 36}
+grid:
+  analysis.advance_ratio: [0.1, 0.2, 0.3]
+```
+
+Its rows have the trimmed controls (rad), the targets achieved, the periodicity error and the mean
+and 1P..NP amplitudes of every quantity of the trimmed periodic state (columns below); a case the
+trim cannot meet (stall, a control at its limit, no convergence) is a `failed` row whose `error` is
+the trim's one line, and the sweep goes on.  The angles of a trim sweep (`collective`, `cyclic_cos`,
+`cyclic_sin`, `flapping`) are in rad, as the columns; the `trim` command takes degrees.
 
 ### Override paths
 
@@ -209,7 +227,7 @@ displacement maxima and RMS.  `--y` picks columns by shell pattern (`'mode_*_hz'
 | `case` | case name (grid points `grid_<k>`, explicit cases by their `name`) |
 | `status` | `ok`, `failed` or `pending` (not run yet: interrupted, or the scheduler was lost) |
 | `error` | why a case failed (one line) |
-| `analysis` | `static`, `modes` or `simulate` |
+| `analysis` | `static`, `modes`, `simulate` or `trim` |
 | `wall_time_s` | time the case took on its worker, s |
 | `cpu_time_s` | CPU time of the worker process during the case, s, all its threads (Dask's own included; below `wall_time_s` when the machine is shared) |
 | `thread_cpu_s` | CPU time of the thread that ran the case, s (the case alone) |
@@ -234,7 +252,7 @@ Results (a failed case keeps only `converged`, `newton_iterations`, `residual`, 
 def sweeps_reference() -> str:
     """Markdown of docs/sweeps.md."""
     rows = ["| column | unit | analyses | meaning |", "|---|---|---|---|"]
-    rows += [f"| `{c}` | {u} | {a} | {m} |" for c, u, a, m in COLUMNS]
+    rows += [f"| `{c}` | {u} | {a} | {m} |" for c, u, a, m in COLUMNS + TRIM_COLUMNS]
     dask_config = "".join(f"  {line}\n" for line in cluster_config_yaml().splitlines())
     intro = INTRO
     for k, v in {"{max_cases}": f"{MAX_CASES:,}", "{max_bytes}": str(MAX_FILE_BYTES), "{max_values}": str(MAX_VALUES),

@@ -89,7 +89,7 @@ def _beams_and_clevis(columns: list[str]):
 def default_columns(analysis: str, columns: list[str]) -> dict[str, list[str]]:
     """Figure groups -> result columns shown by default for an analysis."""
     beams, clevis = _beams_and_clevis([c for c in columns if not c.endswith(("_min", "_max", "_mean", "_rms"))
-                                       and not re.search(r"_\d+p$", c)] if analysis != "simulate" else
+                                       and not re.search(r"_\d+p$", c)] if analysis not in ("simulate", "trim") else
                                       [re.sub(r"_(min|max|mean|rms|\d+p)$", "", c) for c in columns])
     # the blade root: the clevis master, whose columns come after its members'
     roots = [(c, members[-1]) for c, members in clevis.items()]
@@ -104,10 +104,14 @@ def default_columns(analysis: str, columns: list[str]) -> dict[str, list[str]]:
             groups[f"{c}_{root}"] = [f"{c}_{root}_{k}" for k in ("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")]
         groups["hub"] = [c for c in columns if re.fullmatch(r"hub_.+_(fx_N|fz_N|my_Nm)", c)][:MAX_PANELS]
     else:
+        if analysis == "trim":
+            groups["controls"] = ["theta0_rad", "theta1c_rad", "theta1s_rad"]
+            groups["flapping"] = ["beta_0_rad", "beta_1c_rad", "beta_1s_rad"]
+            groups["tip"] = [f"tip_{b}_uz_m_{s}" for b in beams for s in ("mean", "1p")][:MAX_PANELS]
         for c, root in roots:
             groups[f"{c}_{root}_fz_harmonics"] = [x for x in columns if re.fullmatch(rf"{c}_{root}_fz_N_\d+p", x)]
             groups[f"{c}_{root}_fz"] = [f"{c}_{root}_fz_N_{s}" for s in ("min", "max", "mean", "rms")]
-        groups["tip"] = [x for b in beams for x in (f"tip_{b}_uz_m_max", f"tip_{b}_uz_m_rms")][:MAX_PANELS]
+        groups.setdefault("tip", [x for b in beams for x in (f"tip_{b}_uz_m_max", f"tip_{b}_uz_m_rms")][:MAX_PANELS])
     return {g: [c for c in cols if c in columns] for g, cols in groups.items() if any(c in columns for c in cols)}
 
 

@@ -34,14 +34,14 @@ from ..configuration.build import build_system
 from ..configuration.model_schema import MODEL_SCHEMA, ModelConfig, validate_model
 from ..configuration.reading import parse_yaml_file, read_text, read_yaml_sourced, yaml_load
 from ..configuration.scenario import SCENARIO_SCHEMA, scenario_from_data
-from ..configuration.schema import REQUIRED, ConfigError, Flag, ListOf, Number, Record, Spec, Text
+from ..configuration.schema import REQUIRED, ConfigError, Flag, ListOf, Number, Record, Spec, Text, Vector
 from .paths import PathError, _describe, _plain, apply_override, parse_path
 
 __all__ = ["SWEEP_SCHEMA", "ANALYSIS", "CASE", "SweepError", "Sweep", "Case", "load_sweep", "parse_path",
            "apply_override", "MAX_CASES", "ANALYSES"]
 
 MAX_CASES = 100_000
-ANALYSES = ("static", "modes", "simulate")
+ANALYSES = ("static", "modes", "simulate", "trim")
 CASE_NAME = r"[A-Za-z0-9_][A-Za-z0-9_.+-]*"
 
 
@@ -108,9 +108,21 @@ def _check_analysis(a: dict) -> None:
         if a["duration"] is not None and a["dt"] > a["duration"]:
             raise ValueError("dt", f"must not exceed duration ({a['duration']:g} s)")
     else:
-        given = [k for k in _SIMULATE_ONLY if a[k] != _DEFAULTS[k]]
+        given = [k for k in _SIMULATE_ONLY if a[k] != _DEFAULTS[k] and not (k == "harmonics" and a["type"] == "trim")]
         if given:
             raise ValueError(given[0], f"only used by analysis type simulate (this sweep runs {a['type']})")
+    if a["type"] == "trim":
+        if (a["thrust"] is None) == (a["thrust_coefficient"] is None):
+            raise ValueError("thrust", "analysis type trim needs exactly one of thrust (N) and thrust_coefficient")
+        if a["flapping"] is not None and a["hub_moments"] is not None:
+            raise ValueError("hub_moments", "give flapping or hub_moments, not both")
+        if 2 * a["harmonics"] >= a["steps_per_revolution"]:
+            raise ValueError("harmonics", f"{a['harmonics']}P needs more than {2 * a['harmonics']} "
+                                          "steps_per_revolution")
+    else:
+        given = [k for k in _TRIM_ONLY if a[k] != _DEFAULTS[k]]
+        if given:
+            raise ValueError(given[0], f"only used by analysis type trim (this sweep runs {a['type']})")
     if a["type"] != "modes":
         given = [k for k in _MODES_ONLY if a[k] != _DEFAULTS[k]]
         if given:
@@ -121,7 +133,10 @@ ANALYSIS = Record(
     title="what each case runs",
     doc="`static`: the static (steady, at `rotor.rotor_speed`) solve; `modes`: the same steady solve and "
         "the modes about it (its rows have the static results too); `simulate`: a time run of the "
-        "scenario (generalized-alpha), statistics of its series and an MCAP recording.",
+        "scenario (generalized-alpha), statistics of its series and an MCAP recording; `trim`: the "
+        "collective and cyclic that meet a thrust and a flapping (or hub-moment) target in steady flight "
+        "(docs/aeromechanics.md), the trimmed controls and the harmonics of the trimmed periodic state.  "
+        "Angles in rad throughout (controls, flapping).",
     fields={
         "type": Text(doc="the analysis", choices=ANALYSES),
         "modes": Number(doc="number of modes (`modes`)", integer=True, minimum=1, maximum=100, default=8),
@@ -135,17 +150,43 @@ ANALYSIS = Record(
                           maximum=1.0, default=0.8),
         "statistics_from": Number(doc="start of the window of the time-series statistics and harmonics "
                                       "(`simulate`; skips a start transient)", unit="s", minimum=0.0, default=0.0),
-        "harmonics": Number(doc="highest harmonic of the rotor speed reported, 1P..NP (`simulate`)",
+        "harmonics": Number(doc="highest harmonic of the rotor speed reported, 1P..NP (`simulate`, `trim`)",
                             integer=True, minimum=0, maximum=24, default=4),
         "record_rate": Number(doc="rate of the samples in the case's MCAP recording, in simulated time "
                                   "(`simulate`; 0 = no recording)", unit="Hz", minimum=0.0, maximum=1e5,
                               default=100.0),
+        "thrust": Number(doc="rotor thrust target (`trim`; or `thrust_coefficient`)", unit="N", minimum=0.0,
+                         exclusive_minimum=True, maximum=1e9, default=None),
+        "thrust_coefficient": Number(doc="thrust coefficient target T / (rho pi R^2 (Omega R)^2) (`trim`)",
+                                     minimum=0.0, exclusive_minimum=True, maximum=0.1, default=None),
+        "flapping": Vector(doc="first-harmonic tip flapping target [beta_1c, beta_1s] (`trim`; default [0, 0]: "
+                               "wind-tunnel trim)", unit="rad", length=2, limit=0.5, default=None),
+        "hub_moments": Vector(doc="rotor hub roll and pitch moment targets [M_x, M_y], shaft frame (`trim`, "
+                                  "instead of `flapping`)", unit="N m", length=2, limit=1e9, default=None),
+        "advance_ratio": Number(doc="advance ratio mu = V / (Omega R) of the flight, the air from azimuth 180 deg "
+                                    "(`trim`)", minimum=0.0, maximum=1.0, default=0.0),
+        "climb_ratio": Number(doc="climb velocity / (Omega R), the air down through the disc (`trim`)",
+                              minimum=-0.5, maximum=0.5, default=0.0),
+        "rotor_speed": Number(doc="rotor speed of the flight (`trim`; default the model's `rotor.nominal_speed`)",
+                              unit="rad/s", minimum=0.0, exclusive_minimum=True, maximum=1e4, default=None),
+        "collective": Number(doc="first guess of theta0 (`trim`): start from a collective that makes thrust",
+                             unit="rad", minimum=-0.785, maximum=0.785, default=0.0),
+        "cyclic_cos": Number(doc="first guess of theta1c (`trim`)", unit="rad", minimum=-0.785, maximum=0.785,
+                             default=0.0),
+        "cyclic_sin": Number(doc="first guess of theta1s (`trim`)", unit="rad", minimum=-0.785, maximum=0.785,
+                             default=0.0),
+        "steps_per_revolution": Number(doc="time steps of a revolution of the periodic solves (`trim`)",
+                                       integer=True, minimum=16, maximum=20000, default=360),
+        "max_iterations": Number(doc="trim iterations, each one periodic solve (`trim`)", integer=True,
+                                 minimum=1, maximum=200, default=20),
     },
     check=_check_analysis,
 )
 _SIMULATE_ONLY = ("duration", "dt", "rho_inf", "statistics_from", "harmonics", "record_rate")
 _MODES_ONLY = ("modes", "unloaded")
-_DEFAULTS = {k: ANALYSIS.fields[k].default for k in _SIMULATE_ONLY + _MODES_ONLY}
+_TRIM_ONLY = ("thrust", "thrust_coefficient", "flapping", "hub_moments", "advance_ratio", "climb_ratio",
+              "rotor_speed", "collective", "cyclic_cos", "cyclic_sin", "steps_per_revolution", "max_iterations")
+_DEFAULTS = {k: ANALYSIS.fields[k].default for k in _SIMULATE_ONLY + _MODES_ONLY + _TRIM_ONLY}
 
 CASE = Record(
     title="one explicit case",
@@ -235,6 +276,8 @@ def dump_yaml(data) -> str:
 
 def case_key(model_yaml: str, scenario_yaml: str | None, analysis: dict) -> str:
     """SHA-256 (hex) of a case's merged model text, scenario text and analysis settings."""
+    if analysis.get("type") != "trim":       # (the keys of sweeps from before the trim settings stay theirs)
+        analysis = {k: v for k, v in analysis.items() if k not in _TRIM_ONLY}
     blob = json.dumps({"model": model_yaml, "scenario": scenario_yaml, "analysis": analysis}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 
