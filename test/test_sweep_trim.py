@@ -20,7 +20,7 @@ from conftest import ROOT
 pd = pytest.importorskip("pandas")
 pytest.importorskip("distributed", reason="the sweep runner needs dask and distributed (requirements/top.txt)")
 
-from bearingless_ros.sweeps import load_sweep, run_sweep  # noqa: E402
+from bearingless_ros.sweeps import load_sweep, make_report, run_sweep  # noqa: E402
 from bearingless_ros.sweeps.spec import SweepError  # noqa: E402
 
 SHIPPED = ROOT / "config" / "sweeps" / "trim_study.yaml"
@@ -53,13 +53,17 @@ def test_the_shipped_trim_study_trims_every_case(tmp_path):
     res = json.loads((out / row.result_file).read_text())
     assert res["controls_rad"]["collective"] == row.theta0_rad
     h = res["periodic"]["harmonics"]
-    for name, stem in (("tip/blade/z", "tip_blade_uz_m"), ("pitch_link/pitch_link/tension", "pitch_link_pitch_link_tension_N"),
-                       ("rotor/fz", "rotor_fz_N"), ("flap/blade", "flap_blade_rad"), ("hub_load/my", "hub_load_my_Nm")):
+    for name, stem in (("tip/blade/z", "tip_blade_uz_m"), ("rotor/fz", "rotor_fz_N"), ("flap/blade", "flap_blade_rad"),
+                       ("pitch_link/pitch_link/tension", "pitch_link_pitch_link_tension_N"),
+                       ("hub_load/my", "hub_load_my_Nm")):
         cos, sin = h[name]["cos"], h[name]["sin"]
         assert row[f"{stem}_mean"] == pytest.approx(cos[0], rel=1e-12, abs=1e-300)
         for n in range(1, 5):
             assert row[f"{stem}_{n}p"] == pytest.approx(math.hypot(cos[n], sin[n]), rel=1e-12, abs=1e-300), (name, n)
     assert f"{stem}_5p" not in df.columns                      # harmonics: 4 (the default)
+    rep = make_report(out, tmp_path / "report")             # the trim's figures: controls, flapping, tip
+    names = sorted(p.name for p in rep.figures)
+    assert any("controls" in n for n in names) and any("flapping" in n for n in names), names
 
 
 @pytest.mark.slow

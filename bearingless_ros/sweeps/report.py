@@ -88,8 +88,9 @@ def _beams_and_clevis(columns: list[str]):
 
 def default_columns(analysis: str, columns: list[str]) -> dict[str, list[str]]:
     """Figure groups -> result columns shown by default for an analysis."""
+    statistics = analysis in ("simulate", "trim")         # (columns per quantity: statistics, harmonics)
     beams, clevis = _beams_and_clevis([c for c in columns if not c.endswith(("_min", "_max", "_mean", "_rms"))
-                                       and not re.search(r"_\d+p$", c)] if analysis not in ("simulate", "trim") else
+                                       and not re.search(r"_\d+p$", c)] if not statistics else
                                       [re.sub(r"_(min|max|mean|rms|\d+p)$", "", c) for c in columns])
     # the blade root: the clevis master, whose columns come after its members'
     roots = [(c, members[-1]) for c, members in clevis.items()]
