@@ -56,7 +56,7 @@ def test_the_node_starts_in_the_trimmed_periodic_state(tmp_path):
     thrusts at the four azimuths (1e-6) and its mean over a revolution the
     target C_T (1e-4, the trim's tolerance).  /diagnostics reports the start:
     initial_state trim, the trim's wall time and the achieved C_T; the log
-    says how long the trim took."""
+    says how long the trim took, the recording's metadata how it started."""
     from bearingless_ros.analyses.dynamics import TimeOptions
     from bearingless_ros.analyses.periodic import FlightCondition
     from bearingless_ros.analyses.trim import TrimTarget
@@ -72,7 +72,8 @@ def test_the_node_starts_in_the_trimmed_periodic_state(tmp_path):
     tip = np.array([out.series(f"tip/blade/{c}") for c in "xyz"]).T[:STEPS] + [R, 0.0, 0.0]   # blade frame
     thrust = np.asarray(out.series("aero/thrust"))[:STEPS]
     domain = next(_DOMAINS)
-    proc = start_node(domain, *_trim_params(model), "publish_clock:=true", "pacing:=0.05",
+    rec = tmp_path / "run.mcap"
+    proc = start_node(domain, *_trim_params(model), "publish_clock:=true", "pacing:=0.05", f"record_path:={rec}",
                       f"publish_rate:={1.0 / DT!r}", f"duration:={3 * STEPS * DT!r}", "convergence:=checked",
                       "newton_tolerance:=1e-10", "diagnostics_rate:=10.0")
     poses = [f"/blade_{k}/beams/blade/poses" for k in range(4)]
@@ -119,6 +120,12 @@ def test_the_node_starts_in_the_trimmed_periodic_state(tmp_path):
     assert diag["initial_state"] == "trim" and float(diag["trim_wall_s"]) > 0
     assert float(diag["trim_thrust_coefficient"]) == pytest.approx(CT, rel=1e-4)
     assert float(diag["trim_theta0_rad"]) == pytest.approx(tr.controls[0], rel=1e-5)   # (6 digits)
+    import yaml
+    from mcap.reader import make_reader
+    with open(rec, "rb") as f:
+        meta = next(m.metadata for m in make_reader(f).iter_metadata() if m.name == "bearingless_ros")
+    start = yaml.safe_load(meta["initial_state"])              # the recording says how the run started
+    assert start["initial_state"] == "trim" and start["trim_theta0_rad"] == pytest.approx(tr.controls[0], rel=1e-9)
 
 
 @pytest.mark.slow

@@ -99,7 +99,8 @@ class RotorNode(Node):
         self._record_fault_at = 0.0
         if settings.record_path:
             self.recorder = open_recording(settings, model_name=cfg.name, node_name=self.get_fully_qualified_name(),
-                                           log=self.get_logger(), notify=self._on_record_fault, stop=stop)
+                                           log=self.get_logger(), notify=self._on_record_fault, stop=stop,
+                                           start=start)
         # per-blade topics: blade_<k>/... when the rotor has more than one blade
         self._prefixes = [self.runtime.blade_prefix(k) for k in range(self.n_blades)]
         # the pacing target, the publish slots, the lag; the stamps' epoch: 0 with /clock (published or

@@ -27,12 +27,14 @@ MIN_RECORD_BYTES = 1 << 20
 
 
 def open_recording(settings, *, model_name: str, node_name: str, log, notify: Callable[[str, str], None],
-                   stop=None) -> SplitRecorder:
+                   stop=None, start: dict | None = None) -> SplitRecorder:
     """The recording of ``settings`` (``parameters.NodeSettings``) of the
     model ``model_name`` read from ``settings.config_path``, by the node
     ``node_name`` (its fully qualified name); ``log``: its logger;
     ``notify(level, text)``: the recorder's faults; ``stop``: the process's
-    ``lifecycle.Stop`` (a signal from here on finishes the file), or None."""
+    ``lifecycle.Stop`` (a signal from here on finishes the file), or None;
+    ``start``: how a trimmed run started (``trim_start.start_trimmed``'s
+    values, metadata ``initial_state``; None: at rest)."""
     import yaml
 
     from ..configuration.model_config import read_yaml
@@ -62,7 +64,7 @@ def open_recording(settings, *, model_name: str, node_name: str, log, notify: Ca
         "model": model_name, "config": config_path,
         "model_yaml": yaml.safe_dump(read_yaml(Path(config_path)), sort_keys=False),
         "node_parameters": yaml.safe_dump(settings.as_dict(), sort_keys=False),
-        "node": node_name},
+        "node": node_name, **({"initial_state": yaml.safe_dump(start, sort_keys=False)} if start else {})},
         max_bytes=settings.record_max_bytes, max_duration=settings.record_max_duration,
         resume=settings.record_split, notify=notify)
     if stop is not None:

@@ -39,8 +39,8 @@ TRIM_COLUMNS = (
     ("beta_0_rad, beta_1c_rad, beta_1s_rad", "rad", "trim", "tip flapping: coning and first harmonics"),
     ("rotor_hub_mx_Nm, rotor_hub_my_Nm", "N m", "trim", "the rotor's mean hub roll and pitch moments, shaft frame"),
     ("periodicity_error, trim_iterations, periodic_solves, revolutions", "", "trim",
-     "the trimmed periodic state's |Phi(z) - z| / |z|; the trim's iterations, periodic solves and revolutions "
-     "integrated"),
+     "the trimmed periodic state's periodicity error ‖Φ(z) − z‖ / ‖z‖; the trim's iterations, periodic solves "
+     "and revolutions integrated"),
     ("<quantity>_mean, <quantity>_<n>p", "as the quantity", "trim",
      "mean and harmonic amplitudes n = 1..`harmonics` over the trimmed revolution of every quantity of the "
      "periodic state: `tip_<beam>_u{x,y,z}_m`, `flap_<beam>_rad`, clevis and hub loads, `hinge_<name>_angle_rad`, "
