@@ -34,9 +34,9 @@ def _model(tmp_path, stall=1.5):
     return load_config(p)
 
 
-def _trim(cfg, options, ct=CT):
+def _trim(cfg, options, ct=CT, mu=MU):
     system, _, static_options = build_system(cfg)
-    cond = FlightCondition.from_advance_ratio(OMEGA, MU, system.rotor_radius, collective=math.radians(6.0))
+    cond = FlightCondition.from_advance_ratio(OMEGA, mu, system.rotor_radius, collective=math.radians(6.0))
     return solve_start_trim(system, cond, TrimTarget(thrust_coefficient=ct), DT, cfg.n_blades, options,
                             static_options)
 
@@ -50,7 +50,6 @@ def test_start_steps_put_every_blade_on_a_step():
     assert start_steps(OMEGA, 1.0, 1) == 16
 
 
-@pytest.mark.slow
 def test_a_rotor_started_trimmed_is_in_the_periodic_state_at_every_blade_azimuth(tmp_path):
     """Four blades, mu = 0.1, C_T = 0.005 wind-tunnel trim, 36 steps per
     revolution.  At t = 0 blade k's tip displacement and air thrust equal the
@@ -119,10 +118,10 @@ def test_a_periodic_start_is_refused_after_the_first_step_or_off_the_steps(tmp_p
 
 @pytest.mark.slow
 def test_an_unreachable_start_trim_is_one_trim_error(tmp_path):
-    """Stall at 0.25 rad and C_T = 0.03 at mu = 0.1: ``TrimError``, one line
-    (here the periodic solve near stall does not converge, or the thrust
-    stops growing: either says why)."""
+    """Hover, stall at 0.25 rad and C_T = 0.03: ``TrimError``, one line
+    saying the target is not reachable (in forward flight the periodic
+    solve near stall may stop converging first: its own line)."""
     cfg = _model(tmp_path, stall=0.25)
-    with pytest.raises(TrimError, match="not reachable|did not converge") as err:
-        _trim(cfg, TimeOptions(), ct=0.03)
+    with pytest.raises(TrimError, match="not reachable") as err:
+        _trim(cfg, TimeOptions(), ct=0.03, mu=0.0)
     assert "\n" not in str(err.value)
