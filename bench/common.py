@@ -14,7 +14,10 @@ from pathlib import Path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "test"))
+# the tests' helpers (testkit, the node tests' start_node and Peer), from whichever folder of test/
+# holds them, as pytest.ini's pythonpath gives them to the tests
+for _d in sorted({p.parent for p in (ROOT / "test").rglob("test_*.py")} | {ROOT / "test"}, reverse=True):
+    sys.path.insert(0, str(_d))
 
 
 def pin_to_one_core() -> None:

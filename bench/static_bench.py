@@ -12,7 +12,7 @@ from scipy.sparse.linalg import splu
 
 from bearingless_ros.analyses.static import solve_static
 from bearingless_ros.mechanics.system import Inputs
-from conftest import cantilever, straight_beam
+from testkit import cantilever, straight_beam
 
 
 def run() -> list[dict]:

@@ -34,7 +34,7 @@ from bearingless_ros.configuration.model_config import build_system, load_config
 from bearingless_ros.mechanics.beam import PointLoad
 from bearingless_ros.mechanics.connections import Joint, PointRef
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
-from conftest import straight_beam
+from testkit import straight_beam
 from numba import njit
 
 from bearingless_ros.analyses.sparse_lu import lu_solve, refactor

@@ -20,15 +20,12 @@ from __future__ import annotations
 
 import pickle
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from rclpy.serialization import deserialize_message, serialize_message
+from geometry_msgs.msg import Pose, PoseArray
+from std_msgs.msg import Float64
 
-from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from geometry_msgs.msg import Pose, PoseArray  # noqa: E402
-from std_msgs.msg import Float64  # noqa: E402
-
-from bearingless_ros.ros import messages  # noqa: E402
+from bearingless_ros.ros import messages
 
 # PoseArray, frame id "ab", one identity pose: padding at offsets 19 and 24-27
 # (the string ends at payload offset 15; the count is 4-aligned at 16; the

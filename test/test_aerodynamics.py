@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import assert_jacobians_match_fd, straight_beam
+from testkit import assert_jacobians_match_fd, straight_beam
 
 from bearingless_ros.analyses.modal import modal_analysis
 from bearingless_ros.analyses.static import solve_static
@@ -288,7 +288,7 @@ def test_cli_static_reports_the_aerodynamics(tmp_path):
     import json
     import subprocess
     import sys
-    from conftest import ROOT
+    from testkit import ROOT
     out = tmp_path / "s.json"
     proc = subprocess.run([sys.executable, "-m", "bearingless_ros", "static", "config/bo105_bmr.yaml",
                            "--rotor-speed", "44.506", "--json", str(out)], capture_output=True, text=True, cwd=ROOT)
@@ -345,7 +345,7 @@ def test_bo105_one_per_rev_flap_response_matches_the_linearised_prediction():
     Without air the same prediction is over twice as large (the flap mode
     near 1/rev is undamped)."""
     import scipy.sparse.linalg as spla
-    from conftest import ROOT, without_air
+    from testkit import ROOT, without_air
     from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
     from bearingless_ros.configuration.model_config import build_system, load_config
     om, f1 = 44.506, 50.0
@@ -403,7 +403,7 @@ def test_bo105_spin_up_rides_the_quasi_steady_state_of_the_accelerating_rotor():
     continued down from 11.65 rad/s^2 (the clevis pitched up 14 deg, the
     outer half of the blade at the stall angle, z 0.648 m) both converge,
     0.22 m apart (more than 0.15 m asserted)."""
-    from conftest import ROOT
+    from testkit import ROOT
     from bearingless_ros.analyses.dynamics import TimeOptions
     from bearingless_ros.analyses.simulation import simulate
     from bearingless_ros.configuration.model_config import build_system, load_config
@@ -471,7 +471,7 @@ def test_the_inflow_row_and_column_are_factored_last():
     (relative residual 1e-10) and are sparser than the sparsest ordering
     without (which spreads the dense row's fill: 32.5 k against 24.8 k
     entries; 24.4 k without air)."""
-    from conftest import ROOT
+    from testkit import ROOT
     from bearingless_ros.analyses.dynamics import generalized_alpha
     from bearingless_ros.analyses.sparse_lu import SparseLU
     from bearingless_ros.configuration.model_config import build_system, load_config

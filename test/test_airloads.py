@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import ROOT
+from testkit import ROOT
 
 from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
 from bearingless_ros.configuration.model_config import build_system, load_config

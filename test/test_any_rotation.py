@@ -26,7 +26,7 @@ from bearingless_ros.mechanics.connections import Joint, PointRef
 from bearingless_ros.mechanics.rotations import q_inverse, rotation_matrix
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
-from conftest import cantilever, straight_beam
+from testkit import cantilever, straight_beam
 
 
 def _circle(s, kappa):

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from conftest import assert_jacobians_match_fd
+from testkit import assert_jacobians_match_fd
 from test_aerodynamics import CD0, CHORD, OMEGA, R, RHO, SLOPE, _aero, _clamped_blade
 from test_pitt_peters import _block_fd
 

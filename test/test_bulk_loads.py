@@ -18,7 +18,7 @@ from bearingless_ros.configuration.model_config import load_config
 from bearingless_ros.rotor import InputError, RotorRuntime
 from bearingless_ros.rotor.inputs import cloud_targets
 
-from conftest import ROOT
+from testkit import ROOT
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 THREE = ROOT / "test" / "data" / "small_rotor_3.yaml"

@@ -18,7 +18,8 @@ import sys
 import textwrap
 from pathlib import Path
 
-from conftest import ROOT
+
+from testkit import ROOT
 
 NOTICE = "compiling numba kernels"
 

@@ -15,7 +15,7 @@ from bearingless_ros.configuration.docs import config_reference
 from bearingless_ros.configuration.model_config import build_system, load_config
 from bearingless_ros.configuration.schema import ConfigError
 
-from conftest import ROOT
+from testkit import ROOT
 
 GOOD = {
     "name": "t",

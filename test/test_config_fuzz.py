@@ -44,7 +44,7 @@ from bearingless_ros.configuration.scenario import load_scenario
 from bearingless_ros.configuration.schema import ConfigError
 from bearingless_ros.mechanics.system import Inputs
 
-from conftest import ROOT
+from testkit import ROOT
 
 SEED = 20240614
 CASE_SECONDS = 5.0

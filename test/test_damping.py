@@ -16,7 +16,7 @@ from bearingless_ros.mechanics.beam import PointLoad
 from bearingless_ros.mechanics.connections import Damper, Joint, PointRef
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
-from conftest import ROOT, straight_beam
+from testkit import ROOT, straight_beam
 
 SECTION = dict(EA=1e6, GA=1e6, EI=1.0, EI_lag=3.0, GJ=1.0, mass=1.0, i22=1e-4, i33=1e-4)
 

@@ -16,7 +16,7 @@ from bearingless_ros.mechanics.beam import PointLoad
 from bearingless_ros.mechanics.connections import Hinge, Joint, PointRef, Snubber
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
-from conftest import ROOT, straight_beam
+from testkit import ROOT, straight_beam
 
 
 def _cantilever(N=20, **kw):

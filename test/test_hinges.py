@@ -12,7 +12,7 @@ from bearingless_ros.mechanics.connections import Hinge, Joint, PitchLink, Point
 from bearingless_ros.mechanics.rotations import rotation_vector_to_wm, wm_to_quaternion
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
-from conftest import assert_jacobians_match_fd, straight_beam
+from testkit import assert_jacobians_match_fd, straight_beam
 from test_system import _check_jacobian, _rescaled
 
 
@@ -317,7 +317,7 @@ def test_cli_pitch_flags(tmp_path):
     import json
     import subprocess
     import sys
-    from conftest import ROOT
+    from testkit import ROOT
 
     def cli(*a):
         return subprocess.run([sys.executable, "-m", "bearingless_ros", *a], capture_output=True, text=True,

@@ -6,7 +6,6 @@ body angular velocity and angular acceleration (``Inputs``; element.py "Hub
 motion").
 """
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,15 +20,14 @@ from bearingless_ros.configuration.model_config import ConfigError
 from bearingless_ros.configuration.scenario import load_scenario, scenario_from_data
 from bearingless_ros.mechanics.system import Inputs
 
-from conftest import cantilever, straight_beam
+from testkit import ROOT, cantilever, straight_beam
 
-ROOT = Path(__file__).resolve().parents[1]
 BO105_SPEED = 44.506
 
 
 def _bo105():
     """The BO-105 without its air block (the references predate it)."""
-    from conftest import without_air
+    from testkit import without_air
     system, _, options = br.build_system(without_air(br.load_config(ROOT / "config" / "bo105_bmr.yaml")))
     return system, options
 

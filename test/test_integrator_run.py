@@ -17,7 +17,7 @@ from bearingless_ros.configuration.model_config import build_system, load_config
 from bearingless_ros.mechanics.beam import PointLoad
 from bearingless_ros.mechanics.system import Inputs
 
-from conftest import ROOT
+from testkit import ROOT
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 OMEGA, DT = 20.0, 1e-3

@@ -17,7 +17,7 @@ import ast
 from collections import defaultdict
 from pathlib import Path
 
-from conftest import ROOT
+from testkit import ROOT
 
 PACKAGE = ROOT / "bearingless_ros"
 

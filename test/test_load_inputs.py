@@ -23,7 +23,7 @@ from bearingless_ros.configuration.model_config import build_system, load_config
 from bearingless_ros.mechanics.system import Inputs
 from bearingless_ros.rotor import RotorRuntime, Snapshot
 
-from conftest import ROOT
+from testkit import ROOT
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 DT = 1e-3

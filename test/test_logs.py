@@ -16,7 +16,7 @@ import pytest
 from bearingless_ros.logs import LogError, RunLog
 from bearingless_ros.logs.tables import COLUMNS, render_markdown
 
-from conftest import ROOT
+from testkit import ROOT
 
 rclpy = pytest.importorskip("rclpy", reason="the ROS 2 Python wheels are part of the test venv (make test)")
 from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402

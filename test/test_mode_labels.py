@@ -43,7 +43,7 @@ from bearingless_ros.mechanics.connections import Joint, PointRef
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 from bearingless_ros.plots.fan import plot_fan
 
-from conftest import ROOT, straight_beam
+from testkit import ROOT, straight_beam
 
 BO105 = ROOT / "config" / "bo105_bmr.yaml"
 RPM_TO_RAD_S = 2.0 * np.pi / 60.0

@@ -24,7 +24,7 @@ from bearingless_ros.mechanics.connections import Clevis, Joint, PointRef
 from bearingless_ros.mechanics.rotations import quaternion_multiply, quaternion_to_matrix, wm_to_quaternion
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
-from conftest import ROOT, straight_beam
+from testkit import ROOT, straight_beam
 
 CONFIGS = ["three_beam", "bo105_bmr", "bo105_bmr_snubber"]
 
@@ -121,7 +121,7 @@ def test_rotating_global_balance_from_the_inputs(path, omega):
     w = Omega e_z and A the section frame (mean of the end orientations).
     To 1e-8 of the largest term (the element-centre frame is an
     approximation of order (h kappa)^2 in a term ~1e-3 of the total)."""
-    from conftest import without_air
+    from testkit import without_air
     cfg = read_yaml(ROOT / path)
     system, _, options = build_system(without_air(load_config(ROOT / path)))     # the inertial and applied loads
     sol = solve_static(system, Inputs(rotor_speed=omega), options)

@@ -27,7 +27,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import SMALL, Peer, _DOMAINS, _finish, start_node
 
 rclpy = pytest.importorskip("rclpy")

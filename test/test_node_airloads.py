@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import (SMALL, STATE_TOPICS, Peer, _DOMAINS, _clock, _diag_values, _fail_with_node_output, _finish,
                            _mcap_messages, _ns, _small_runtime, check_outputs_against_snapshot, decode_cloud, start_node)
 

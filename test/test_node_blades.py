@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import Peer, _DOMAINS, _finish, start_node
 
 rclpy = pytest.importorskip("rclpy")

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import SMALL, Peer, _DOMAINS, _STARTED, _finish, start_node
 
 rclpy = pytest.importorskip("rclpy")

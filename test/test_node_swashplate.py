@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import _fail_with_node_output, _DOMAINS, Peer, _clock, _diag_values, _finish, _ns, start_node
 
 rclpy = pytest.importorskip("rclpy")

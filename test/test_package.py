@@ -14,7 +14,7 @@ from pathlib import Path
 
 from catkin_pkg.package import parse_package
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import _DOMAINS
 
 # what an installed copy says about its shipped files (run with cwd outside the source tree)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import straight_beam
+from testkit import straight_beam
 
 from bearingless_ros.analyses.dynamics import Integrator
 from bearingless_ros.analyses.periodic import (FlightCondition, PeriodicError, PeriodicOptions, Revolution,

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import assert_jacobians_match_fd
+from testkit import assert_jacobians_match_fd
 from test_aerodynamics import CHORD, OMEGA, R, RHO, SLOPE, _aero, _clamped_blade
 
 from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
@@ -299,7 +299,7 @@ def test_cli_static_bo105_with_pitt_peters_is_its_momentum_hover(tmp_path):
     import subprocess
     import sys
     import yaml
-    from conftest import ROOT
+    from testkit import ROOT
     model = tmp_path / "pp.yaml"
     model.write_text(yaml.safe_dump({"extends": str(ROOT / "config" / "bo105_bmr.yaml"),
                                      "aerodynamics": {"inflow": "pitt_peters"}}))

@@ -23,7 +23,7 @@ from bearingless_ros.mechanics.rotations import (
     wm_to_quaternion,
 )
 
-from conftest import ROOT
+from testkit import ROOT
 
 TOL = 1e-13
 

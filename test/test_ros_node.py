@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 
 rclpy = pytest.importorskip("rclpy", reason="the ROS 2 Python wheels are part of the test venv (make test)")
 

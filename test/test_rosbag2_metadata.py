@@ -31,7 +31,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from conftest import ROOT
+from testkit import ROOT
 
 # ----------------------------------------------------------------- rosbag2 rules
 

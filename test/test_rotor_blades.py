@@ -24,7 +24,7 @@ from bearingless_ros.configuration.model_config import ConfigError, build_system
 from bearingless_ros.mechanics.system import Inputs
 from bearingless_ros.rotor import InputError, RotorRuntime, SpeedRamp
 
-from conftest import ROOT
+from testkit import ROOT
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 DT = 1e-3

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import assert_jacobians_match_fd
+from testkit import assert_jacobians_match_fd
 from test_aerodynamics import OMEGA, R, RHO, _aero, _clamped_blade
 
 from bearingless_ros.analyses.dynamics import TimeOptions

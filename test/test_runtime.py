@@ -8,7 +8,7 @@ from bearingless_ros.analyses.dynamics import TimeOptions
 from bearingless_ros.configuration.model_config import build_system, load_config
 from bearingless_ros.rotor import InputError, RotorRuntime, SpeedRamp, parse_target
 
-from conftest import ROOT
+from testkit import ROOT
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 

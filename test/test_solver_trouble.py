@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 

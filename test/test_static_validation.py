@@ -16,7 +16,7 @@ from bearingless_ros.mechanics.rotations import quaternion_to_matrix
 from bearingless_ros.mechanics.section import diagonal_section
 from bearingless_ros.mechanics.system import StructuralSystem
 
-from conftest import cantilever, straight_beam
+from testkit import cantilever, straight_beam
 
 
 def _tip(sol, beam="beam"):
@@ -254,7 +254,7 @@ def test_table1_config_tip_force(tmp_path):
     """Shipped config of the paper's Table 1 beam (1 m, 50 N tip force):
     P L^2 / EI_flap = 1, so Mattiasson's lam = 1 values apply (0.5 %)."""
     from bearingless_ros import build_system, load_config
-    from conftest import ROOT
+    from testkit import ROOT
     system, inputs, options = build_system(load_config(ROOT / "config" / "table1_cantilever.yaml"))
     sol = solve_static(system, inputs, options)
     assert sol.report.converged

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 
 pd = pytest.importorskip("pandas")
 pytest.importorskip("distributed", reason="the sweep runner needs dask and distributed (requirements/top.txt)")

@@ -16,7 +16,7 @@ from bearingless_ros.mechanics.connections import Damper, Joint, PointRef, Snubb
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 from bearingless_ros.mechanics.rotations import rotation_vector_to_wm, wm_to_quaternion
 
-from conftest import assert_jacobians_match_fd, straight_beam
+from testkit import assert_jacobians_match_fd, straight_beam
 
 
 def _model(damped=False):

@@ -16,7 +16,7 @@ from bearingless_ros.configuration.scenario import load_scenario
 from bearingless_ros.mechanics.beam import PointLoad
 from bearingless_ros.mechanics.system import Inputs
 
-from conftest import ROOT
+from testkit import ROOT
 
 ROTATING = {
     "name": "rotating_cantilever",

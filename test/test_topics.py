@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import ast
 import re
-from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -19,7 +18,8 @@ import pytest
 from bearingless_ros import topics
 from bearingless_ros.topics import docs as topic_docs
 
-ROOT = Path(__file__).resolve().parents[1]
+from testkit import ROOT
+
 PACKAGE = ROOT / "bearingless_ros"
 
 

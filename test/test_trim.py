@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT, straight_beam
+from testkit import ROOT, straight_beam
 from test_periodic import CHORD, MASS, OMEGA, R, RHO, RIGID, SLOPE
 
 from bearingless_ros.analyses.periodic import FlightCondition, PeriodicOptions

@@ -22,7 +22,6 @@ import os
 import pickle
 import subprocess
 import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -30,7 +29,8 @@ import pytest
 
 from bearingless_ros import codec, topics
 
-ROOT = Path(__file__).resolve().parents[1]
+from testkit import ROOT
+
 SIZES = (0, 1, 2, 3, 7, 31)
 FRAMES = ["", "a", "ab", "abc", "abcd", "blade/t", "rotor_hu", "rotor_hub", "blade/tip/hub_aligned", "é/∂x"]
 TIMES = (0.0, 1.0, 2.0 - 4e-10, 1.9999999994, 3.0000000004, 123.456789012, 1.7e9 + 0.25, 1_712_345_678.123456)
