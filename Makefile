@@ -1,13 +1,14 @@
 # Two entry points for a fresh clone (see README):
 #   make run    - the main job
 #   make test   - the whole test suite
-# Both create the project venv (.venv) with the pinned versions first.
+# Both create the project venv (.venv) with the pinned versions first.  For contributors:
+#   make test-fast - no ROS, no slow tests (CONTRIBUTING.md); make test-ros - the node tests
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test venv bench lock clean
+.PHONY: run test test-fast test-ros venv bench lock clean
 
 $(STAMP): requirements/lock.txt setup.py setup.cfg
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +31,13 @@ run: $(STAMP)
 
 test: $(STAMP)
 	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest $(PYTEST_ARGS)
+
+# The markers are declared in pytest.ini; test/test_test_habits.py checks that node tests carry `ros`.
+test-fast: $(STAMP)
+	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest -m "not ros and not slow" $(PYTEST_ARGS)
+
+test-ros: $(STAMP)
+	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest -m ros $(PYTEST_ARGS)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py

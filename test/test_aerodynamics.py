@@ -99,6 +99,7 @@ def hover():
     return theta0, sys_, sol, sys_.aero_state(sol.x, inputs=sol.inputs, q_ref=sol.q_ref)
 
 
+@pytest.mark.validation
 def test_hover_thrust_and_inflow_match_blade_element_momentum_theory(hover):
     """Hover, stiff untwisted blade at collective 8 deg (the aerodynamic
     pitch of every station), uniform momentum inflow, linear lift, 4 blades:
@@ -117,6 +118,7 @@ def test_hover_thrust_and_inflow_match_blade_element_momentum_theory(hover):
     assert st.rotor_thrust == pytest.approx(4 * st.thrust, rel=1e-12)
 
 
+@pytest.mark.validation
 def test_hover_torque_matches_blade_element_momentum_theory(hover):
     """Hover torque: C_Q = sigma c_d0 / 8 + lambda C_T (profile plus induced
     power, Johnson 2.6), within 2 %; the power is the torque times Omega and
@@ -131,6 +133,7 @@ def test_hover_torque_matches_blade_element_momentum_theory(hover):
     assert -hub.force[2] == pytest.approx(st.thrust, rel=1e-6)
 
 
+@pytest.mark.validation
 def test_forward_flight_thrust_matches_the_non_flapping_rotor(hover):
     """Forward flight at mu = 0.1 with a prescribed uniform inflow lambda =
     0.04 (inflow `none`, the hub climbing at lambda Omega R), stiff
@@ -157,6 +160,7 @@ def test_forward_flight_thrust_matches_the_non_flapping_rotor(hover):
 
 
 # ----------------------------------------------------------------- hinged blade
+@pytest.mark.validation
 def test_hinged_blade_steady_coning(hover):
     """Hinged rigid blade (e = 0), hover, collective 8 deg, uniform momentum
     inflow, no drag: steady coning beta0 = gamma (theta0 / 8 - lambda / 6)
@@ -175,6 +179,7 @@ def test_hinged_blade_steady_coning(hover):
     assert beta0 == pytest.approx(_lock_number() * (theta0 / 8 - st.inflow_ratio / 6), rel=2e-2)
 
 
+@pytest.mark.validation
 def test_hinged_blade_flap_damping_from_the_modal_analysis():
     """Hinged rigid blade (e = 0), hover at zero collective, frozen inflow
     (`none`: the classical assumption), no drag: the flap mode's damping
@@ -189,6 +194,7 @@ def test_hinged_blade_flap_damping_from_the_modal_analysis():
     assert mode.natural_frequency_hz * 2 * math.pi == pytest.approx(OMEGA, rel=1e-2)
 
 
+@pytest.mark.validation
 def test_hinged_blade_flap_damping_from_a_free_decay():
     """The same blade released from a flap deflection (a 200 N tip force
     removed over the first step) in a time run (200 steps per rev, rho_inf
@@ -384,7 +390,6 @@ def test_bo105_one_per_rev_flap_response_matches_the_linearised_prediction():
     assert f1 * abs(Xn[coln]) > 2 * pred
 
 
-@pytest.mark.slow
 def test_bo105_spin_up_rides_the_quasi_steady_state_of_the_accelerating_rotor():
     """The main job's spin-up (shipped BO-105 with air, cosine ramp to
     44.506 rad/s in 6 s, 100 N tip load; the node's dt 3.92e-4 s, rho_inf
@@ -678,6 +683,7 @@ def test_tip_loss_jacobian_matches_finite_differences(rng):
     assert_jacobians_match_fd(sys_, x, xd, inp, q)
 
 
+@pytest.mark.validation
 def test_tip_loss_factor_is_prandtls():
     """`tip_loss_factor` against the formula evaluated here (1e-12), its
     gradient against central differences (1e-6), F = 1 without inflow
@@ -698,6 +704,7 @@ def test_tip_loss_factor_is_prandtls():
     assert tip_loss_factor(Wa, centre, 4.0, 1.0, g) == 0.0
 
 
+@pytest.mark.validation
 def test_hover_thrust_with_tip_loss_matches_the_strip_theory_and_bemt():
     """Hover, stiff untwisted blade at 8 deg collective, 4 blades, uniform
     momentum inflow, 40 elements, Prandtl tip loss on the lift.  (1) The
@@ -818,6 +825,7 @@ def _element_air(sys_, sol, st, i, v_i):
     return math.hypot(wt, wn), math.atan2(wn, -wt), f_B, (wt, wn, d, n)
 
 
+@pytest.mark.validation
 def test_prandtl_glauert_mach_table_lift_matches_the_hand_calculation():
     """Hover at 8 deg collective, 40 rad/s on R = 5 m (tip Mach Omega R / a =
     0.588 at a = 340.3 m/s), momentum inflow, an airfoil table with

@@ -35,6 +35,7 @@ def _circle(s, kappa):
 
 
 @pytest.mark.parametrize("turns", [1.5, 2.0])
+@pytest.mark.validation
 def test_tip_moment_rolls_a_cantilever_into_two_loops(turns):
     """M L / EI = 2 pi x turns (3 pi, 4 pi) on an 80-element cantilever:
     every point on the analytic circle of radius EI / M within 1e-3 L (for
@@ -211,6 +212,7 @@ solver: {{load_steps: 4}}
 """
 
 
+@pytest.mark.validation
 def test_root_twisted_by_two_turns():
     """A shaft clamped at its tip and turned at its root by a prescribed
     rotation of 4 pi about its axis (a model file: rotations beyond 2 pi are

@@ -114,6 +114,7 @@ def test_bemt_jacobian_matches_finite_differences(rng, tip, root):
 
 # ----------------------------------------------------------------- hover and climb against per-annulus BEMT
 @pytest.mark.parametrize("vz,root", [(0.0, False), (0.0, True), (6.0, True)])
+@pytest.mark.validation
 def test_bemt_matches_an_independent_per_annulus_solution(vz, root):
     """Hover (and axial climb at 6 m/s, lambda_c = 0.03), stiff untwisted
     blade at 8 deg, 4 blades, 40 elements, Prandtl tip loss (and root loss
@@ -144,6 +145,7 @@ def test_bemt_matches_an_independent_per_annulus_solution(vz, root):
     assert st.rotor_thrust == pytest.approx(BLADES * st.thrust, rel=1e-12)
 
 
+@pytest.mark.validation
 def test_bemt_hover_matches_leishmans_closed_form():
     """Hover, tip loss, no drag: lambda(r) and C_T against Leishman's
     small-angle BEMT (eq. 3.131, lambda = sigma a / (16 F) (sqrt(1 + 32 F

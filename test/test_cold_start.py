@@ -18,6 +18,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
 
 from testkit import ROOT
 
@@ -137,6 +138,7 @@ _EVERY_CONFIG = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_compile_command_leaves_nothing_to_compile_for_real_runs():
     """After ``compile`` (in the user's cache: warm if anything ran before),
     a second process running every shipped model and the test models through

@@ -439,6 +439,7 @@ def outcomes(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_every_fuzzed_file_is_a_valid_model_or_one_config_error(outcomes):
     assert len(outcomes) >= 2000
     crashes = [(n, c[1], c[4], msg[:300]) for n, c, o, msg, _ in outcomes if o == "CRASH"]
@@ -455,6 +456,7 @@ def test_every_fuzzed_file_is_a_valid_model_or_one_config_error(outcomes):
     assert 0.1 * len(outcomes) < n_valid < 0.9 * len(outcomes), n_valid
 
 
+@pytest.mark.slow
 def test_a_sample_through_the_command_line(outcomes, tmp_path):
     """The real CLI (subprocess) on a fixed sample: config errors as one
     `config error:` line and exit 2, valid models (quick to solve: the

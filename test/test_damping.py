@@ -31,6 +31,7 @@ def _modes(system, n=3, omega=0.0):
     return modal_analysis(system, solve_static(system, Inputs(rotor_speed=omega)), n_modes=n).modes
 
 
+@pytest.mark.validation
 def test_cantilever_modal_damping_ratio_is_mu_omega_over_two():
     """Uniform cantilever (flap EI = 1, lag EI = 3, 20 elements), scalar
     mu = 2e-3 s: Kelvin-Voigt stiffness-proportional damping,
@@ -53,6 +54,7 @@ def test_cantilever_modal_damping_ratio_is_mu_omega_over_two():
         assert m1.damping_ratio == pytest.approx(mu * w0 / 2, rel=1e-8), m1.kind
 
 
+@pytest.mark.validation
 def test_per_component_damping_acts_on_its_strain_only():
     """mu as a 6-vector, only on kappa_2 (flap bending): flap modes get
     zeta = mu_2 omega / 2 (2 %), the lag mode (kappa_3) stays undamped
@@ -92,6 +94,7 @@ def _release(system, point, P, dt, steps, tau, rho=1.0):
         yield k, integ
 
 
+@pytest.mark.validation
 def test_cantilever_free_decay_log_decrement_matches_modal_damping():
     """Damped cantilever (mu = 0.0114 s, zeta_1 ~ 2 %) released from a static
     tip deflection of 1e-4 L (linear): the logarithmic decrement delta of the
@@ -132,6 +135,7 @@ def _mass_on_damper(K=100.0, c=2.0):
     return StructuralSystem([b], [guide], dampers=[d])
 
 
+@pytest.mark.validation
 def test_point_mass_on_spring_damper_matches_the_analytic_oscillator():
     """m x'' + c x' + K x = 0 with m = 1 kg, K = 100 N/m, c = 2 N s/m:
     omega_n = 10 rad/s, zeta = c / (2 sqrt(K m)) = 0.1, omega_d = omega_n
@@ -172,6 +176,7 @@ def test_point_mass_on_spring_damper_matches_the_analytic_oscillator():
     assert f == pytest.approx(K * s + c * v, rel=1e-12)
 
 
+@pytest.mark.validation
 def test_structural_damping_dissipation_balances_the_energy_lost():
     """The damped cantilever's mechanical energy lost after release equals
     the time integral of the structural dissipation Delta L eps_dot . D K
@@ -272,6 +277,7 @@ def _damping_matrix_by_hand(system, sol, dampers):
     return D
 
 
+@pytest.mark.validation
 def test_bo105_lag_damper_raises_the_lag_mode_damping_as_perturbation_theory_predicts(tmp_path):
     """BO-105/BMR at 425 RPM with an axial lag damper from the clevis (blade
     root) to a hub point 0.3 m ahead and 0.3 m inboard.  The lag mode's
@@ -341,6 +347,7 @@ def test_damper_damping_matrix_is_c_n_n_transpose_at_its_points(tmp_path):
     assert np.abs((Jd1 - Jd0) - D).max() < 1e-12 * 1000.0, np.abs((Jd1 - Jd0) - D).max()
 
 
+@pytest.mark.validation
 def test_hinged_blade_with_lag_damper_has_the_hand_damping_ratio(tmp_path):
     """A model file: a practically rigid uniform blade (L = 1 m, mu = 2 kg/m,
     rotary inertia i = 1e-4 kg m about every section axis, 40 elements) on

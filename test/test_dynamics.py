@@ -26,6 +26,7 @@ def _cantilever(N=20, **kw):
 
 # ---------------------------------------------------------------- steady rotation
 @pytest.mark.parametrize("beta_L", [0.5, 1.0])
+@pytest.mark.validation
 def test_rotating_axial_stretch(beta_L):
     """Rod spinning about an axis through its root, no bending:
     u(x) = sin(beta x) / (beta cos(beta L)) - x with beta^2 = rho Omega^2 / E
@@ -50,6 +51,7 @@ ROTATING_FLAP = {0.0: (3.5160, 22.0345), 6.0: (7.3604, 26.8091), 12.0: (13.1702,
 
 
 @pytest.mark.parametrize("lam", sorted(ROTATING_FLAP))
+@pytest.mark.validation
 def test_rotating_cantilever_flap_frequencies(lam):
     """First two flap frequencies within 1 % (40 elements, inextensible,
     no rotary inertia)."""
@@ -63,6 +65,7 @@ def test_rotating_cantilever_flap_frequencies(lam):
     assert all(abs(m.damping_ratio) < 1e-8 for m in res.modes)   # no damping: pure imaginary
 
 
+@pytest.mark.validation
 def test_rotating_lag_frequency_follows_southwell():
     """Lag of a uniform rotating cantilever with EI_lag = EI_flap: omega_lag^2
     = omega_flap^2 - Omega^2 exactly for the rotating string-beam (the lag
@@ -118,6 +121,7 @@ def _release(system, P, N, dt, steps, rho, tau):
         yield k, integ
 
 
+@pytest.mark.validation
 def test_energy_is_conserved_without_dissipation():
     """rho_inf = 1 (implicit midpoint), no damping, non-rotating: after the
     release the mechanical energy (strain + kinetic, formulation F1) drifts by
@@ -155,6 +159,7 @@ def test_time_integration_is_second_order():
     assert all(3.5 < r < 4.5 for r in ratios), (err, ratios)
 
 
+@pytest.mark.validation
 def test_snubber_damper_dissipates_at_its_rate():
     """Two cantilevers joined at their tips by a snubber whose points are 0.1 m
     apart (offset arm): the mechanical energy lost after release equals the
@@ -194,6 +199,7 @@ def test_steady_state_stays_steady():
     assert np.abs((integ.x - x0) / system.col_scale).max() < 1e-9
 
 
+@pytest.mark.validation
 def test_spin_up_torque_equals_inertia_times_acceleration():
     """A stiff blade spun up with angular acceleration alpha, which rises
     smoothly (over 12 lag periods) to a constant value: the hub reaction
@@ -253,6 +259,7 @@ def _feathering_angle(omega, omega_dot):
 
 
 @pytest.mark.parametrize("omega_dot", [0.0, 30.0, -30.0])
+@pytest.mark.validation
 def test_spin_acceleration_pitches_a_coned_blade_about_its_feathering_axis(omega_dot):
     """Coned (0.15 rad up), lagged-back (0.05 rad) rigid blade on a
     feathering hinge (K = 10 N m/rad) at 20 rad/s, steady with the spin
@@ -269,6 +276,7 @@ def test_spin_acceleration_pitches_a_coned_blade_about_its_feathering_axis(omega
     assert theta == pytest.approx(_feathering_angle(20.0, omega_dot), rel=5e-4)
 
 
+@pytest.mark.validation
 def test_spin_up_pitches_a_coned_blade_as_the_hand_equation_of_motion():
     """The same blade with a hinge damper (0.3 N m s/rad) spun up in time
     from 20 rad/s, its acceleration rising smoothly over 0.1 s to 30 rad/s^2
@@ -307,6 +315,7 @@ def test_spin_up_pitches_a_coned_blade_as_the_hand_equation_of_motion():
     assert err < 3e-4
 
 
+@pytest.mark.validation
 def test_bo105_centrifugal_stiffening_and_root_force():
     """BO-105/BMR model, same 100 N tip force: at 425 RPM the tip deflects
     less than at rest (Figs. 8-9), and the steady radial hub reaction equals

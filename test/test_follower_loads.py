@@ -105,6 +105,7 @@ def test_elastica_references_differ():
 
 
 @pytest.mark.parametrize("follower", [False, True], ids=["dead", "follower"])
+@pytest.mark.validation
 def test_model_file_tip_force_matches_the_elastica(tmp_path, follower):
     """`point_loads: [{at: end, force: [0, 0, P], follower: ...}]` in a model
     file, solved statically: the dead force gives the dead elastica, the
@@ -115,6 +116,7 @@ def test_model_file_tip_force_matches_the_elastica(tmp_path, follower):
     _check_tip(sol.beams["beam"], _follower_elastica() if follower else _dead_elastica())
 
 
+@pytest.mark.validation
 def test_runtime_load_frames_follower_and_hub_aligned_match_the_elastica(tmp_path):
     """The runtime's load targets: `beam/tip` is a follower load in the tip
     section's frame, `beam/tip/hub_aligned` a dead load in rotor_hub

@@ -76,6 +76,7 @@ def _lowest_mode(system, omega=OMEGA):
 
 
 @pytest.mark.parametrize("e", [0.05, 0.1])
+@pytest.mark.validation
 def test_flap_hinge_offset_frequency(e):
     """Rigid uniform blade on a flap hinge at offset e (fraction of R) in the
     rotating frame: nu^2 = 1 + 3 e / (2 (1 - e)) per rev (e.g. Johnson,
@@ -88,6 +89,7 @@ def test_flap_hinge_offset_frequency(e):
 
 
 @pytest.mark.parametrize("e", [0.05, 0.1])
+@pytest.mark.validation
 def test_lag_hinge_offset_frequency(e):
     """Rigid uniform blade on a lag hinge at offset e: nu^2 = 3 e / (2 (1 - e))
     per rev (Johnson, Helicopter Theory, Sec. 9.3), within 0.5 %."""
@@ -97,6 +99,7 @@ def test_lag_hinge_offset_frequency(e):
     assert mode.frequency_hz * 2 * np.pi / OMEGA == pytest.approx(np.sqrt(nu2), rel=5e-3)
 
 
+@pytest.mark.validation
 def test_flap_hinge_spring_and_damper():
     """Central flap hinge (e = 0) with a spring k_beta and a damper c_beta:
     I_beta beta'' + c_beta beta' + (I_beta Omega^2 + k_beta) beta = 0, I_beta =
@@ -115,6 +118,7 @@ def test_flap_hinge_spring_and_damper():
     assert damped.natural_frequency_hz * 2 * np.pi == pytest.approx(wn, rel=5e-3)
 
 
+@pytest.mark.validation
 def test_hinged_blade_static_flap_angle_and_hinge_state():
     """Non-rotating blade (e = 0.1, R = 1 m) on a flap hinge with a spring k =
     200 N m/rad and a 2 N tip force along +z: the hinge carries no moment
@@ -165,6 +169,7 @@ def _tip_pitch(system, x):
     return float(wm_to_rotation_vector(x[system.point_columns(PointRef("flexbeam", 12))[3:6]])[0])
 
 
+@pytest.mark.validation
 def test_static_collective_gives_the_hand_calculated_pitch():
     """Collective 2 deg, non-rotating: the tip (horn) pitch equals
     ``_pitch_gain() sin(theta_c)`` (hand calculation in ``_pitch_gain``,

@@ -74,6 +74,7 @@ def test_global_balance_counts_the_hub_acceleration_as_a_load():
     assert np.abs(wrong).max() > 1e-3 * scale
 
 
+@pytest.mark.validation
 def test_cantilever_under_hub_acceleration_matches_beam_theory():
     """Reference: Euler-Bernoulli cantilever under the uniform inertial load
     ``q = -mu a`` of a hub acceleration ``a`` along z: tip deflection
@@ -101,6 +102,7 @@ def _one_per_rev(psi, m):
     return np.linalg.lstsq(A, m, rcond=None)[0]
 
 
+@pytest.mark.validation
 def test_pitch_rate_gives_the_gyroscopic_one_per_rev_flap_moment_steady():
     """Reference: a rigid blade spinning at Omega in a hub pitching at a steady
     rate q (about the non-rotating shaft y axis) feels the Coriolis load
@@ -127,6 +129,7 @@ def test_pitch_rate_gives_the_gyroscopic_one_per_rev_flap_moment_steady():
     assert abs(c) < 1e-2 * ref and abs(c0) < 1e-2 * ref
 
 
+@pytest.mark.validation
 def test_pitch_rate_gives_the_gyroscopic_one_per_rev_flap_moment_in_time():
     """Reference as the steady test (``-2 Omega q I_beta sin(psi)``, within
     1 %, cos part and mean below 1 %), from a time run: the integrator gets
@@ -253,6 +256,7 @@ def test_bad_hub_motion_in_a_scenario_is_one_clear_error(hub, field, words):
     assert "s.yaml" in msg and field in msg and words in msg
 
 
+@pytest.mark.validation
 def test_simulate_with_a_pitch_rate_scenario_gives_the_gyroscopic_moment():
     """Reference as the steady gyroscopic test (``-2 Omega q I_beta sin psi``
     within 1 %, the cos part and the mean below 1 %), through a scenario file
@@ -309,6 +313,7 @@ def test_static_cli_takes_hub_motion(tmp_path, capsys):
     assert err[-1].startswith("bearingless-rotor static: error: argument --body-rate")
 
 
+@pytest.mark.validation
 def test_runtime_hub_twist_gives_the_gyroscopic_moment_on_every_blade():
     """Reference as the steady gyroscopic test: with a hub twist of pitch
     rate q in the shaft frame, the root flap moment of blade k at azimuth
@@ -441,6 +446,7 @@ def test_modes_cli_takes_hub_motion(tmp_path):
     assert np.abs(np.sort(want) - np.sort([m.frequency_hz for r in plain for m in r.modes])).max() > 1e-6
 
 
+@pytest.mark.validation
 def test_hinged_blade_in_a_pitch_rate_carries_the_gyroscopic_moment_on_its_hinge_spring():
     """The issue's hinged version: a rigid blade (R = 5 m, 10 kg/m) on a flap
     hinge at the rotor axis (e = 0) with a hinge spring k = I_beta Omega^2 and

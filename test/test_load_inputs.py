@@ -119,6 +119,7 @@ def test_an_input_load_adds_to_the_model_files_load_on_its_target(tmp_path):
     rt.close()
 
 
+@pytest.mark.ros
 def test_node_load_topic_adds_to_the_model_files_loads(tmp_path):
     """Driven by /clock, the node on the model file with a dead tip load
     and a follower load on blade/node_3 takes three WrenchStamped on

@@ -84,6 +84,7 @@ def _ns(m):
     return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
 
 
+@pytest.mark.ros
 def test_round_trip_is_bit_for_bit(node_run):
     """Everything a subscriber received equals what the log reader returns,
     bit for bit on the floats, matched by header stamp: the node positions
@@ -163,6 +164,7 @@ def _copy_under_namespaces(src: Path, dst: Path, namespaces) -> None:
         w.finish()
 
 
+@pytest.mark.ros
 def test_namespaced_topics(node_run, tmp_path):
     """A file with two rotor nodes' topics under /rotor_1 and /rotor_2: without
     a namespace the reader refuses, naming both; with one it reads that
@@ -245,6 +247,7 @@ def test_schema_the_compiled_decoder_rejects_is_read_by_the_fallback(tmp_path):
     assert np.allclose(d.nodes["blade"].time, np.arange(20) * 0.01, atol=1e-12)
 
 
+@pytest.mark.ros
 def test_log_recover_command_line(node_run, tmp_path):
     """`log recover` on a cut file writes a finished file with the messages
     of its complete chunks, which RunLog reads as finished; a missing input
@@ -329,6 +332,8 @@ def test_reads_a_file_written_by_rosbags(tmp_path, shuffled):
     assert np.array_equal(d.tip_displacement["blade"].values[0], [0.0, 0.0, 0.0])
 
 
+@pytest.mark.slow
+@pytest.mark.ros
 def test_info_export_plot_compare(node_run, tmp_path):
     rec, _ = node_run
     proc = _cli("log", "info", str(rec))
@@ -364,6 +369,7 @@ def test_info_export_plot_compare(node_run, tmp_path):
 _MOMENTS = ("mx", "my", "mz", "torque")          # the quantities in N m: wrench moments, the rotor's air torque
 
 
+@pytest.mark.ros
 def test_moment_columns_end_in_Nm_in_every_table(node_run, tmp_path):
     """One unit convention for every table (analyses.columns): each moment
     column of the `simulate --csv` history, of the sweep tables' quantities
@@ -393,6 +399,7 @@ def test_moment_columns_end_in_Nm_in_every_table(node_run, tmp_path):
     assert not [c for c in [*header, *map(quantity_name, series), *exported] if "_N_m" in c]
 
 
+@pytest.mark.ros
 def test_dataframes(node_run):
     rec, _ = node_run
     with RunLog(rec) as log:
@@ -408,6 +415,7 @@ def test_docs_logs_md_lists_the_columns():
     assert render_markdown() in text, "regenerate docs/logs.md: python tools/gen_config_docs.py"
 
 
+@pytest.mark.ros
 def test_unfinished_file_is_read_up_to_its_last_complete_chunk(node_run, tmp_path):
     from bearingless_ros.recording import recover
     rec, _ = node_run
@@ -500,6 +508,8 @@ def air_run(tmp_path_factory):
     return rec
 
 
+@pytest.mark.slow
+@pytest.mark.ros
 def test_air_topics_are_read_into_tables(air_run, tmp_path):
     """The built-in aerodynamics' topics of a node recording (two blades:
     `blade_<k>/aero/wrench`, `blade_<k>/aero/inflow`, and `aero/rotor`) are
@@ -560,6 +570,7 @@ def test_air_topics_are_read_into_tables(air_run, tmp_path):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
 
 
+@pytest.mark.ros
 def test_info_measures_the_tips_from_the_undeformed_model(node_run, tmp_path):
     """`log info` reads only the tips (``load(nodes=False)``); its tip
     displacements are still against the recorded model's undeformed tip,
@@ -577,6 +588,7 @@ def test_info_measures_the_tips_from_the_undeformed_model(node_run, tmp_path):
     assert float(row.split()[-1]) == pytest.approx(np.sqrt(np.mean(full[:, 2] ** 2)), rel=1e-5)
 
 
+@pytest.mark.ros
 def test_log_recover_refuses_its_input_as_output_and_keeps_every_channel(node_run, tmp_path):
     """`log recover A A` would read the file while truncating it: refused,
     the file untouched.  A file that is no MCAP is refused, not "recovered"
@@ -617,6 +629,7 @@ def test_log_recover_refuses_its_input_as_output_and_keeps_every_channel(node_ru
     assert not reserve.exists() and not list(tmp_path.glob(".*.recovering"))
 
 
+@pytest.mark.ros
 def test_a_damaged_chunk_is_an_error_not_a_value(node_run, tmp_path):
     """A byte changed inside a chunk (here an uncompressed one, so that it
     still decodes) fails the chunk's CRC: a one-line error that points to
@@ -654,6 +667,7 @@ def test_a_damaged_chunk_is_an_error_not_a_value(node_run, tmp_path):
     assert proc.returncode == 2 and len(lines) == 1 and "crc" in lines[0].lower(), proc.stderr
 
 
+@pytest.mark.ros
 def test_output_folders_that_are_files_are_one_line_errors(node_run, tmp_path):
     rec, _ = node_run
     f = tmp_path / "afile"
@@ -667,6 +681,7 @@ def test_output_folders_that_are_files_are_one_line_errors(node_run, tmp_path):
     assert f.read_text() == "x"
 
 
+@pytest.mark.ros
 def test_a_closed_pipe_ends_the_command_quietly(node_run):
     """`log info RUN | head -1`: the reader leaves early; no traceback."""
     rec, _ = node_run
@@ -675,6 +690,7 @@ def test_a_closed_pipe_ends_the_command_quietly(node_run):
     assert proc.stdout.count("\n") == 1 and "Traceback" not in proc.stderr and "Broken" not in proc.stderr
 
 
+@pytest.mark.ros
 def test_plot_times_outside_the_run_are_an_error(node_run, tmp_path):
     """`log plot --times` outside the recorded span is named, not clamped
     silently to the start or end."""

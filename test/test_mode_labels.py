@@ -51,6 +51,7 @@ RPM_TO_RAD_S = 2.0 * np.pi / 60.0
 COMPONENTS = {"flap": (2, 4), "lag": (1, 5), "torsion": (3,), "axial": (0,)}
 
 
+@pytest.mark.validation
 def test_cantilever_labels_match_the_analytic_families():
     """A uniform cantilever (L = 1 m, mu = 1 kg/m, EI_flap = 1, EI_lag =
     16 N m^2, GJ = 7.2e-3 N m^2 with i11 = 2e-4 kg m, EA = 576 N): its eight

@@ -249,6 +249,7 @@ def test_master_clevis_load_is_the_blade_root_section_load(solutions, name):
             assert np.abs(M).max() < 1e-9 * scale, (about, M)
 
 
+@pytest.mark.validation
 def test_master_clevis_load_by_hand():
     """Two unequal, offset cantilevers (lengths 1 and 0.8 m, roots at
     y = +0.1 and (0.1, -0.06, 0.03) m, EI = 5 N m^2) carry a rigid clevis at
@@ -319,6 +320,7 @@ def test_split_beam_rejoined_by_clevis_equals_single_beam(lam):
     assert np.abs(s1.beams["whole"].forces[12:] - s2.beams["b"].forces).max() < 1e-8
 
 
+@pytest.mark.validation
 def test_parallel_beams_share_load_and_match_doubled_stiffness():
     """Two identical parallel beams at zero offset carry half the load each and
     match one beam with doubled stiffness (nonlinear, to 1e-9)."""
@@ -399,6 +401,7 @@ def _three_beam_with_tip_load(tmp_path, load):
     return sol.beams["outer"]
 
 
+@pytest.mark.validation
 def test_three_beam_linear_matches_matrix_structural_solution(tmp_path):
     """Small tip loads (force y, z and torque x) on the 3-beam model: every
     nonzero component of the tip displacement and rotation within 0.2 % of
@@ -418,6 +421,7 @@ def test_three_beam_linear_matches_matrix_structural_solution(tmp_path):
     assert abs(u[0]) < 1e-3 * np.linalg.norm(u)
 
 
+@pytest.mark.validation
 def test_three_beam_tip_force_matches_hand_formula(tmp_path):
     """z tip force P alone, solved by the solver: the clevis is carried by
     two cantilevers of length a (shear P/2 and moment P b / 2 each), so

@@ -30,6 +30,7 @@ import pytest
 from testkit import ROOT
 from test_ros_node import SMALL, Peer, _DOMAINS, _finish, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -129,6 +130,7 @@ def _level(peer) -> int:
     return lvl[0] if isinstance(lvl, (bytes, bytearray)) else int(lvl)
 
 
+@pytest.mark.slow
 def test_floods_limits_stamps_and_a_second_node_of_the_same_name(tmp_path):
     domain = next(_DOMAINS)
     rec = tmp_path / "abuse.mcap"

@@ -14,6 +14,7 @@ import yaml
 
 from test_ros_node import _clock_ticks, SMALL, Peer, _DOMAINS, _clock, _diag_values, _finish, _mcap_messages, _ns, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped  # noqa: E402
@@ -33,6 +34,7 @@ def _model(tmp_path, inflow="momentum"):
     return p
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("inflow", ["momentum", "pitt_peters"])
 def test_aero_topics_are_published_recorded_and_logged(tmp_path, inflow):
     """Driven by /clock with a hub velocity of 6 m/s along shaft x (forward

@@ -19,6 +19,7 @@ from testkit import ROOT
 from test_ros_node import (SMALL, STATE_TOPICS, Peer, _DOMAINS, _clock, _diag_values, _fail_with_node_output, _finish,
                            _mcap_messages, _ns, _small_runtime, check_outputs_against_snapshot, decode_cloud, start_node)
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -57,6 +58,7 @@ def _reference_snapshots(twin, rt, ticks):
     return out
 
 
+@pytest.mark.slow
 def test_topic_airloads_equal_model_file_distributed_loads(tmp_path):
     """Driven by /clock, the node takes a follower airload cloud on the blade
     (frame blade/section, linear in s, with an extra field) and a dead one on
@@ -152,6 +154,7 @@ def test_topic_airloads_equal_model_file_distributed_loads(tmp_path):
     assert "2 airload messages" in info.stdout
 
 
+@pytest.mark.slow
 def test_bad_airload_clouds_are_rejected_counted_and_the_run_goes_on(tmp_path):
     """On a 3-blade rotor (topics blade_<k>/beams/<beam>/airloads): clouds
     with a missing field, a float32 field, overlapping fields, inconsistent

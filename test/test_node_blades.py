@@ -17,6 +17,7 @@ import pytest
 from testkit import ROOT
 from test_ros_node import Peer, _DOMAINS, _finish, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402
@@ -34,6 +35,7 @@ def _stamp(m) -> int:
     return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
 
 
+@pytest.mark.slow
 def test_three_blades_publish_rotated_states_and_loads_stay_on_their_blade(tmp_path):
     """Blades 0 and 1 carry the same (the model's) tip load in their blade
     frames; blade 2 gets a different one over its own topic.  At every common stamp blade 1's node positions equal

@@ -14,6 +14,7 @@ from test_bulk_loads import INDEX, TARGETS, WRENCH, _one_by_one, bad_load_clouds
 from test_ros_node import (SMALL, STATE_TOPICS, Peer, _DOMAINS, _clock, _diag_values, _fail_with_node_output, _finish,
                            _mcap_messages, _ns, _small_runtime, check_outputs_against_snapshot, start_node)
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402

@@ -12,6 +12,7 @@ import yaml
 
 from test_ros_node import _clock_ticks, SMALL, Peer, _DOMAINS, _clock, _diag_values, _finish, _mcap_messages, _ns, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped  # noqa: E402
@@ -31,6 +32,7 @@ def _model(tmp_path):
     return p
 
 
+@pytest.mark.slow
 def test_damper_state_is_published_recorded_and_logged(tmp_path):
     """Driven by /clock with a tip load that makes the blade lag and flap,
     every tick's `dampers/<name>/state` equals the runtime's own damper state

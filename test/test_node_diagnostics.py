@@ -10,12 +10,14 @@ import pytest
 
 from test_ros_node import SMALL, Peer, _DOMAINS, _clock, _diag_values, _fail_with_node_output, _finish, _ns, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 
 
+@pytest.mark.slow
 def test_reports_stay_on_the_simulated_time_schedule_while_the_clock_stands_still():
     """While /clock stands still the node reports by the wall-time rule
     (every 1/diagnostics_rate s of wall time); those reports leave the

@@ -34,6 +34,7 @@ import pytest
 from testkit import ROOT
 from test_ros_node import SMALL, Peer, _DOMAINS, _STARTED, _finish, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -47,6 +48,7 @@ def _limit_file_size():
     resource.setrlimit(resource.RLIMIT_FSIZE, (LIMIT, LIMIT))
 
 
+@pytest.mark.slow
 def test_full_disk_stops_the_recording_not_the_node(tmp_path, monkeypatch):
     domain = next(_DOMAINS)
     rec = tmp_path / "full.mcap"
@@ -177,6 +179,7 @@ def _stamps(msgs) -> np.ndarray:
     return np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
 
 
+@pytest.mark.slow
 def test_a_full_tmpfs_pauses_the_recording_and_it_resumes_into_a_split(tmp_path, mounts):
     """A 4 MB tmpfs as the recording's directory, filled up by another
     process mid-run and freed again 1.5 s later, with ``record_split`` on.
@@ -250,6 +253,7 @@ def test_a_full_tmpfs_pauses_the_recording_and_it_resumes_into_a_split(tmp_path,
     assert np.sum(np.diff(t) > 0.0105) == 1
 
 
+@pytest.mark.slow
 def test_a_read_only_directory_then_a_deleted_file(tmp_path, mounts):
     """``record_path`` under a read-only directory (a read-only bind mount;
     its missing subdirectory cannot be created): the node starts anyway,

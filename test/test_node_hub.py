@@ -14,6 +14,7 @@ import pytest
 
 from test_ros_node import SMALL, Peer, _DOMAINS, _finish, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402

@@ -16,6 +16,7 @@ from mcap.reader import make_reader
 
 from test_ros_node import SMALL, Peer, _DOMAINS, _finish, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402
@@ -45,6 +46,7 @@ def _loads_in_effect(out: str) -> dict:
     return got
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("overlap", ["false", "true"])
 def test_every_load_message_is_applied(tmp_path, overlap):
     """20 targets x 200 messages sent as fast as this process can into a node
@@ -112,6 +114,7 @@ def test_every_load_message_is_applied(tmp_path, overlap):
     assert n_rec == sent
 
 
+@pytest.mark.slow
 def test_paced_node_releases_each_state_at_its_time():
     """Paced at real time, the node steps a publish slot ahead and holds the
     state until the wall clock reaches it: the poses arrive one per 10 ms

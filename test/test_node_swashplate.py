@@ -18,6 +18,7 @@ import pytest
 from testkit import ROOT
 from test_ros_node import _fail_with_node_output, _DOMAINS, Peer, _clock, _diag_values, _finish, _ns, start_node
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402

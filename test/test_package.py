@@ -12,6 +12,7 @@ import sys
 import sysconfig
 from pathlib import Path
 
+import pytest
 from catkin_pkg.package import parse_package
 
 from testkit import ROOT
@@ -92,6 +93,8 @@ def _resolve(ws: Path, exe: str, path_env: str) -> Path:
     return Path(out.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
+@pytest.mark.ros
 def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
     colcon = Path(sys.executable).parent / "colcon"
     src = tmp_path / "src" / "bearingless_ros"
@@ -141,6 +144,8 @@ def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
     assert len(list(cache.rglob("*.nbc"))) == n_cached
 
 
+@pytest.mark.slow
+@pytest.mark.ros
 def test_wheel_in_a_fresh_venv_runs_the_node_on_its_shipped_model(tmp_path):
     """`pip install` of the wheel into a new venv: the installed package (not
     the source tree: cwd elsewhere, no PYTHONPATH) carries the shipped files,

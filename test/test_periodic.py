@@ -108,6 +108,7 @@ def test_revolution_tangent_matches_finite_differences_of_the_map():
     assert np.linalg.norm(tangent - fd) <= 2e-5 * np.linalg.norm(fd)
 
 
+@pytest.mark.validation
 def test_hinged_blade_floquet_multipliers_are_the_flap_damping():
     """Hover, rigid blade hinged on the axis, zero pitch, frozen inflow: the
     flap equation beta'' + (gamma/8) beta' + beta = 0 (Johnson 5.1) has the
@@ -227,6 +228,7 @@ def flap_harmonic_balance(mu: float, harmonics: int = 6) -> tuple[float, float, 
 
 
 @pytest.mark.parametrize("mu", [0.1, 0.2, 0.3])
+@pytest.mark.validation
 def test_rigid_hinged_blade_flapping_in_forward_flight_matches_the_flap_equation(mu):
     """Rigid blade hinged on the axis (10 elements), 3 deg pitch, uniform
     inflow lambda = 0.01 (inflow `none`, the hub climbing at lambda Omega R),

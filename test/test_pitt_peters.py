@@ -121,6 +121,7 @@ def hover_pair():
             pp, s_pp, pp.aero_state(s_pp.x, inputs=s_pp.inputs, q_ref=s_pp.q_ref))
 
 
+@pytest.mark.validation
 def test_hover_steady_pitt_peters_is_the_momentum_inflow(hover_pair):
     """Hover, stiff untwisted blade at 8 deg, 4 blades, hub moments left out
     (`inflow_moments: none`): the steady Pitt-Peters uniform state v_0
@@ -136,6 +137,7 @@ def test_hover_steady_pitt_peters_is_the_momentum_inflow(hover_pair):
     assert st_p.induced_velocity == v[0]
 
 
+@pytest.mark.validation
 def test_hover_single_blade_moments_give_the_inflow_gradient_they_imply(hover_pair):
     """The same hover with the single-blade hub moments (`single_blade`):
     the steady states follow v = L c from the computed loads to 1e-9 (L
@@ -165,6 +167,7 @@ def test_hover_single_blade_moments_give_the_inflow_gradient_they_imply(hover_pa
 
 # ----------------------------------------------------------------- forward flight, steady
 @pytest.mark.parametrize("direction", [0.0, 2.2])
+@pytest.mark.validation
 def test_forward_flight_steady_states_follow_the_wake_skew_matrix(direction):
     """Steady forward flight, mu = 0.1 with a little climb, flight direction
     ``direction`` (rad, shaft frame), blade at azimuth 1.1 rad, hub moments
@@ -204,6 +207,7 @@ def _analytic_rate(v0):
     return (4 * v0 + SIGMA * SLOPE * OMEGA * R / 4) / (R * PITT_PETERS_MASS[0])
 
 
+@pytest.mark.validation
 def test_collective_step_inflow_relaxes_with_the_pitt_peters_time_constant():
     """Stiff untwisted blade in hover at 8 deg, steady; then the collective
     stepped to 8.5 deg (the aerodynamic pitch of the same structure) and a
@@ -238,6 +242,7 @@ def test_collective_step_inflow_relaxes_with_the_pitt_peters_time_constant():
 
 
 # ----------------------------------------------------------------- modes
+@pytest.mark.validation
 def test_modal_analysis_has_the_pitt_peters_inflow_eigenvalues():
     """Modal analysis about the stiff blade's steady hover (8 deg, hub
     moments left out): the real eigenvalue nearest -``_analytic_rate``, whose

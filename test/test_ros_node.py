@@ -20,8 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from testkit import ROOT
+from testkit import ROOT, require_marker
 
+pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy", reason="the ROS 2 Python wheels are part of the test venv (make test)")
 
 from builtin_interfaces.msg import Time  # noqa: E402
@@ -100,6 +101,7 @@ def kill_once_recorded(proc: subprocess.Popen, rec: Path, min_bytes: int, timeou
 
 def start_node(domain: int, *params: str, exe: list[str] | None = None, ns: str = "",
                env: dict | None = None) -> subprocess.Popen:
+    require_marker("ros", "starts a node")
     cmd = (exe or [sys.executable, "-m", "bearingless_ros.ros.node"]) + ["--ros-args"]
     for p in params:
         cmd += ["-p", p]
@@ -115,6 +117,7 @@ class Peer:
     """The test's own rclpy participant (its own context and domain)."""
 
     def __init__(self, domain: int, ns: str = "") -> None:
+        require_marker("ros", "opens an rclpy participant")
         os.environ["ROS_PYTHON_CHECK_FIELDS"] = "1"
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.ctx = rclpy.Context()
@@ -582,6 +585,7 @@ def test_bad_inputs_are_rejected_counted_and_the_run_continues(tmp_path):
     assert len(msgs["/load"]) == 10 and len(msgs["/rotor_speed"]) == 4
 
 
+@pytest.mark.slow
 def test_a_burst_of_signals_and_a_signal_at_start_end_cleanly(tmp_path):
     """Signals as a supervisor sends them: SIGINT, SIGTERM and SIGINT again
     20 ms apart while the node runs end it with exit code 0, its summary, no
@@ -758,6 +762,7 @@ def _set_double(peer, cli, name: str, value: float):
     raise AssertionError(f"no reply to setting {name} in 60 s")
 
 
+@pytest.mark.slow
 def test_pacing_changed_at_run_time_goes_on_from_where_it_was(tmp_path):
     """`pacing` set at run time applies from then on: the pacing target
     goes on from where it was, at the new rate.  (It was elapsed wall time
@@ -796,6 +801,7 @@ def test_pacing_changed_at_run_time_goes_on_from_where_it_was(tmp_path):
     assert code == 0, err
 
 
+@pytest.mark.slow
 def test_parameters_are_range_checked(tmp_path):
     """Out-of-range parameters: at start the node refuses with a one-line
     error naming the parameter (exit 2); at run time rcl rejects the change."""
@@ -823,6 +829,7 @@ def test_parameters_are_range_checked(tmp_path):
     assert code == 0, err
 
 
+@pytest.mark.slow
 def test_namespaced_nodes_and_duration(tmp_path):
     """Two single-blade rotors as two nodes in their own namespaces (not
     `blade_<k>`: the log reader takes that segment as the blade prefix of an
@@ -893,6 +900,7 @@ def test_namespaced_nodes_and_duration(tmp_path):
     assert np.abs(finals["rotor_1"].beams["blade"].points - finals["rotor_2"].beams["blade"].points).max() > 1e-4
 
 
+@pytest.mark.slow
 def test_publish_clock_makes_the_node_the_time_source(tmp_path):
     """With `publish_clock` the node publishes /clock with the simulated time
     from 0 at every state publication, and stamps its messages with it."""
@@ -946,6 +954,7 @@ def test_bad_config_file_and_parameters_exit_2(tmp_path):
         assert all(text in lines[0] for text in cases[k][1]), (k, lines[0])
 
 
+@pytest.mark.slow
 def test_conflicting_parameters_and_bad_ros_arguments_exit_2(tmp_path):
     """Start-up refusals, each exit 2 with one line of the node's own and no
     traceback (rcl may add its own log lines for ROS arguments):

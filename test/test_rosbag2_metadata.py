@@ -341,7 +341,9 @@ def node_helpers():
     return test_ros_node
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.ros
 def test_signal_ended_node_recording_opens_in_rosbag2(tmp_path, node_helpers, sig):
     """A node run ended by SIGINT / SIGTERM: the finished file passes."""
     h = node_helpers
@@ -365,6 +367,8 @@ def test_signal_ended_node_recording_opens_in_rosbag2(tmp_path, node_helpers, si
         assert log.bag_metadata["version"] == 9 and "model_yaml" in log.metadata
 
 
+@pytest.mark.slow
+@pytest.mark.ros
 def test_sigkilled_node_recording_recovered_opens_in_rosbag2(tmp_path, node_helpers):
     """A node killed with SIGKILL, its file recovered: the result passes."""
     h = node_helpers

@@ -22,7 +22,10 @@ def test_rotation_matrix_is_proper_orthogonal(rng):
         assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-14)
 
 
+@pytest.mark.validation
 def test_matches_axis_angle_rotation(rng):
+    """Reference: scipy's ``Rotation.from_rotvec`` for 20 random rotation vectors up to 1.9 pi:
+    the matrix within 1e-13, the angle and the rotation vector back within 1e-13 and 1e-12."""
     for _ in range(20):
         phi = rng.normal(size=3)
         phi *= rng.uniform(0.01, 1.9 * np.pi) / np.linalg.norm(phi)

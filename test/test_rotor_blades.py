@@ -412,6 +412,7 @@ def test_log_of_four_blades_reads_every_blade(four):
     assert d.rotor_speed is not None and len(d.rotor_speed) == len(snaps)
 
 
+@pytest.mark.slow
 def test_log_commands_with_four_blades(four, tmp_path):
     import csv
     from bearingless_ros.logs.tables import COLUMNS

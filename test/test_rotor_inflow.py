@@ -70,6 +70,7 @@ def test_prescribed_inflow_jacobian_matches_finite_differences(rng, inflow):
 
 
 # ----------------------------------------------------------------- the rotor-level state
+@pytest.mark.validation
 def test_momentum_inflow_is_glauerts_root():
     """`momentum_inflow` solves T = 2 rho A v sqrt(V_xy^2 + (V_z + v)^2 +
     eps^2) (1e-12) in hover, climb and forward flight."""
@@ -79,6 +80,7 @@ def test_momentum_inflow_is_glauerts_root():
         assert 2 * RHO * math.pi * R ** 2 * v * S == pytest.approx(T, rel=1e-12)
 
 
+@pytest.mark.validation
 def test_pitt_peters_step_reaches_the_steady_state_with_its_time_constant():
     """Backward Euler of R M v_dot + L^-1 v = c in hover: the first step
     goes h / (tau + h) of the way to L c (1e-9; tau = R M_0 / (2 V_T) at the
@@ -129,6 +131,7 @@ def test_shared_inflow_is_one_for_all_blades_and_carries_their_summed_thrust(hov
     assert np.abs(_inflows(rt) - rt.rotor_inflow.state[0]).max() <= 1e-12 * abs(v[0, 0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("inflow", ["momentum", "pitt_peters"])
 def test_shared_inflow_of_identical_blades_in_axial_flight_is_the_per_blade_model(inflow):
     """Four identical blades.  In hover, from the steady start, the

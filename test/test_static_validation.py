@@ -24,6 +24,7 @@ def _tip(sol, beam="beam"):
 
 
 # --------------------------------------------------------------------- linear
+@pytest.mark.validation
 def test_linear_tip_force():
     """w = P L^3 / 3 EI (Euler-Bernoulli), within 0.1 %, tiny load."""
     L, EI, P = 2.0, 3.0e4, 1e-3
@@ -32,6 +33,7 @@ def test_linear_tip_force():
     assert _tip(sol).tip_displacement[2] == pytest.approx(P * L**3 / (3 * EI), rel=1e-3)
 
 
+@pytest.mark.validation
 def test_linear_tip_force_with_shear():
     """Timoshenko: w = P L^3 / 3 EI + P L / GA, within 0.1 %."""
     L, EI, GA, P = 1.0, 100.0, 2.0e3, 1e-4
@@ -39,6 +41,7 @@ def test_linear_tip_force_with_shear():
     assert _tip(sol).tip_displacement[1] == pytest.approx(P * L**3 / (3 * EI) + P * L / GA, rel=1e-3)
 
 
+@pytest.mark.validation
 def test_linear_tip_moment():
     """w = M L^2 / 2 EI, slope M L / EI, within 0.1 %."""
     L, EI, M = 1.5, 20.0, 1e-4
@@ -48,6 +51,7 @@ def test_linear_tip_moment():
     assert -b.rotations[-1][1] == pytest.approx(M * L / EI, rel=1e-3)
 
 
+@pytest.mark.validation
 def test_linear_distributed_load():
     """Uniform q: w = q L^4 / 8 EI, within 0.1 %."""
     L, EI, q = 1.0, 10.0, 1e-4
@@ -58,6 +62,7 @@ def test_linear_distributed_load():
     assert sol.joints["hub/beam"].force[2] == pytest.approx(-q * L, rel=1e-12)
 
 
+@pytest.mark.validation
 def test_prescribed_end_displacement_propped_cantilever():
     """Clamped start, end displaced by d along z with free rotation and axial
     sliding: end force 3 EI d / L^3 (linear propped cantilever), within 0.1 %."""
@@ -71,6 +76,7 @@ def test_prescribed_end_displacement_propped_cantilever():
     assert sol.joints["support"].force[2] == pytest.approx(3 * EI * d / L**3, rel=1e-3)
 
 
+@pytest.mark.validation
 def test_prescribed_end_rotation_guided_cantilever():
     """Tip force with the end rotation held at zero: w = P L^3 / 12 EI,
     within 0.1 % (40 elements; the one-point rule's O(h^2) error is 0.25 % at 20)."""
@@ -95,6 +101,7 @@ MATTIASSON = {
 
 
 @pytest.mark.parametrize("lam", sorted(MATTIASSON))
+@pytest.mark.validation
 def test_mattiasson_elastica(lam):
     """Large-deflection cantilever vs Mattiasson's table, within 0.5 %."""
     u_ref, w_ref, th_ref = MATTIASSON[lam]
@@ -107,6 +114,7 @@ def test_mattiasson_elastica(lam):
 
 
 @pytest.mark.parametrize("lam", [0.25, 0.5, 1.0, 1.5, 1.9, 2.0])
+@pytest.mark.validation
 def test_tip_moment_roll_up(lam):
     """M = lam pi EI / L rolls the beam into an arc of angle t = lam pi:
     u/L = sin t / t - 1, v/L = (1 - cos t)/t (exact); within 1e-3 L with 40
@@ -126,6 +134,7 @@ def test_tip_moment_roll_up(lam):
         assert sol.report.recentrings >= 1
 
 
+@pytest.mark.validation
 def test_mesh_convergence_is_second_order():
     """The one-point (midpoint) rule is second order: halving the element
     length divides the tip error by ~4.  Reference: the exact semicircle of
@@ -141,6 +150,7 @@ def test_mesh_convergence_is_second_order():
     assert np.all((orders > 1.8) & (orders < 2.2)), (errs, orders)
 
 
+@pytest.mark.validation
 def test_mesh_convergence_tip_force_elastica():
     """Same order on the tip-force elastica (lam = 2), reference = Richardson
     extrapolation of the two finest meshes; also agrees with Mattiasson."""
@@ -157,6 +167,7 @@ def test_mesh_convergence_tip_force_elastica():
     assert np.all((orders > 1.8) & (orders < 2.2)), orders
 
 
+@pytest.mark.validation
 def test_bathe_bolourchi_curved_cantilever():
     """45-degree bend, R = 100 in, tip load 600 lb out of plane.
     Reference: Bathe & Bolourchi (1979) tip displacement magnitudes
@@ -226,6 +237,7 @@ def test_follower_distributed_load_equals_pressure():
     assert np.abs(dead_moment.beams["beam"].points - sol.beams["beam"].points).max() > 1e-3
 
 
+@pytest.mark.validation
 def test_pretwisted_beam_linear_reference():
     """Uniformly pretwisted beam (0 -> 90 degrees), EI_flap != EI_lag, small
     tip force along z.  Reference: linear Euler-Bernoulli theory integrated by
@@ -250,6 +262,7 @@ def test_pretwisted_beam_linear_reference():
     assert u[1] == pytest.approx(v, rel=2e-3)
 
 
+@pytest.mark.validation
 def test_table1_config_tip_force(tmp_path):
     """Shipped config of the paper's Table 1 beam (1 m, 50 N tip force):
     P L^2 / EI_flap = 1, so Mattiasson's lam = 1 values apply (0.5 %)."""

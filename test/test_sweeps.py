@@ -122,6 +122,7 @@ def grid_modes(tmp_path_factory):
     return sweep, out, run, released
 
 
+@pytest.mark.slow
 def test_grid_modes_rows_equal_direct_api(grid_modes):
     """Reference: every case solved directly (load_config, build_system,
     solve_static, modal_analysis) in this process; tolerance 1e-12 relative
@@ -154,6 +155,7 @@ def test_grid_modes_rows_equal_direct_api(grid_modes):
     assert all(w["cache_dir"] == man["environment"]["numba_cache_dir"] for w in man["runs"][0]["workers"])
 
 
+@pytest.mark.slow
 def test_grid_static_cli_failure_recorded_others_succeed(tmp_path):
     """`sweep SWEEP.yaml --out DIR` on the default LocalCluster: the static grid
     rows equal the direct API solves (1e-12 relative); the case with an
@@ -180,6 +182,7 @@ def test_grid_static_cli_failure_recorded_others_succeed(tmp_path):
     assert all(after[n] == before[n] for n in before if n != "impossible")
 
 
+@pytest.mark.slow
 def test_report_table_and_figures(grid_modes, tmp_path, capsys):
     """The report writes the table and one PNG per result group and varied
     parameter; --x/--y narrow it to one figure; a bad --y is one line, exit 2."""
@@ -249,6 +252,7 @@ def _stop_group(proc) -> None:
     proc.wait(10)
 
 
+@pytest.mark.slow
 def test_scheduler_with_two_workers_equals_local_run(tmp_path):
     """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1
     (random ports) run a small simulate sweep through --scheduler; every
@@ -389,6 +393,7 @@ def _all_gone(pids: list[int], timeout: float = 20.0) -> bool:
     return False
 
 
+@pytest.mark.slow
 def test_resume_after_sigint_and_sigkill(tmp_path):
     """Run 1 is stopped by Ctrl-C (SIGINT to the driver's whole process group,
     as a terminal sends it): exit 130, the table has every case once (ok or
@@ -458,6 +463,7 @@ grid:
     assert [r.get("interrupted") for r in man["runs"]] == [True, False]     # the killed run wrote nothing
 
 
+@pytest.mark.slow
 def test_durable_writes_batched_and_torn_cases_rerun(tmp_path, monkeypatch):
     """Durability of the output directory (store.py): every result file,
     record and case directory written in a run is fsynced by the time the
@@ -828,6 +834,7 @@ def test_bad_base_model_through_extends_names_the_parent(tmp_path, capsys):
         f"{tmp_path / 'child.yaml'}): beams[0].section.EI_flap: must be >= 1e-12, <= 1e+18 N m^2, got -5")
 
 
+@pytest.mark.slow
 def test_another_sweep_into_the_same_folder_is_said(tmp_path):
     """A second, different sweep run into the folder of a first one: said on
     stderr (its table and sweep.json now describe the second; the first's
@@ -850,6 +857,7 @@ def test_another_sweep_into_the_same_folder_is_said(tmp_path):
     assert run.returncode == 0 and "('second')" in run.stderr and "1 of 1 cases already finished" in run.stderr
 
 
+@pytest.mark.slow
 def test_simulate_sweep_of_the_shipped_air_model(tmp_path):
     """A time-run sweep on the shipped BO-105/BMR file (built-in aerodynamics),
     as docs/sweeps.md shows one: every case ok, with the rotor's air values
@@ -971,6 +979,7 @@ def _lost_line(err: str, address: str, total: int) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
+@pytest.mark.slow
 def test_sweep_that_loses_its_scheduler_stops_cleanly_and_resumes(tmp_path):
     """The scheduler of a `--scheduler` sweep is SIGKILLed once six cases
     are on disk: the driver ends with exit 2 and one line naming the
@@ -1026,6 +1035,7 @@ def test_sweep_that_loses_its_scheduler_stops_cleanly_and_resumes(tmp_path):
     assert all(r["attempts"] == 1 for r in final.values()) and len({r["run"] for r in final.values()}) == 2
 
 
+@pytest.mark.slow
 def test_scheduler_lost_before_any_case_ran(tmp_path):
     """The scheduler is SIGKILLed while the driver waits for its first
     worker: the same one line (0 cases done, every one not run), exit 2, and
@@ -1059,6 +1069,7 @@ def test_scheduler_lost_before_any_case_ran(tmp_path):
     assert json.loads((out / "sweep.json").read_text())["counts"]["pending"] == 6
 
 
+@pytest.mark.slow
 def test_sweep_waits_while_its_scheduler_has_no_workers(tmp_path):
     """Every worker of a `--scheduler` sweep is SIGKILLed mid-sweep, the
     scheduler stays: the scheduler keeps the cases for workers to come, and

@@ -35,6 +35,7 @@ def _cli(*args):
                           cwd=ROOT)
 
 
+@pytest.mark.slow
 def test_modes_cli_writes_fan_plot_table_and_json(tmp_path):
     """`modes --rpm` sweeps the speed; the first flap frequency at
     Omega = 6 rad/s (57.3 RPM) is the rotating-beam value 7.3604 (1 %)."""
@@ -54,6 +55,7 @@ def test_modes_cli_writes_fan_plot_table_and_json(tmp_path):
     assert len(data["modes"]) == len(rows) == 8
 
 
+@pytest.mark.slow
 def test_modes_cli_rejects_bad_rpm(tmp_path):
     cfg = tmp_path / "rot.yaml"
     cfg.write_text(yaml.safe_dump(ROTATING))
@@ -65,6 +67,7 @@ def test_modes_cli_rejects_bad_rpm(tmp_path):
         assert proc.returncode == 2 and "--modes" in proc.stderr and "Traceback" not in proc.stderr, bad
 
 
+@pytest.mark.slow
 def test_simulate_cli_with_scenario_writes_csv_and_json(tmp_path):
     """A load step on the spinning rotor: the run finishes, the CSV has a time
     column, units in the names, and the tip moves after the step."""

@@ -251,6 +251,7 @@ doc = '``blade_prefix(k, n) + "beams/blade/poses"`` is the topic'; frame = "blad
     assert _offences(good) == []
 
 
+@pytest.mark.slow
 def test_topic_names_are_written_only_in_the_catalogue():
     """No module of the package outside ``topics/`` writes a topic name (or the tail of one) as a
     string literal: they ask the catalogue."""

@@ -68,7 +68,7 @@ def _assert_met(tr, opts: TrimOptions, thrust_scale: float = 1.0) -> None:
 START = FlightCondition(OMEGA, collective=math.radians(6.0))
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_hover_trim_collective_matches_blade_element_theory():
     """Hover, C_T = 0.005, uniform momentum inflow, untwisted blade, zero
     flapping: the trimmed collective equals theta0 = 6 C_T / (sigma a) +
@@ -103,6 +103,7 @@ def trim_closed_form(mu: float, ct: float, lam: float) -> np.ndarray:
 
 
 @pytest.mark.slow
+@pytest.mark.validation
 def test_wind_tunnel_trim_in_forward_flight_meets_its_targets_and_the_closed_form():
     """mu = 0.1, uniform inflow lambda = 0.02 (inflow `none`, the hub
     climbing), C_T = 0.005, zero first-harmonic flapping, 180 steps per
