@@ -18,7 +18,9 @@ import sys
 import textwrap
 from pathlib import Path
 
-from conftest import ROOT
+import pytest
+
+from testkit import ROOT
 
 NOTICE = "compiling numba kernels"
 
@@ -136,6 +138,7 @@ _EVERY_CONFIG = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_compile_command_leaves_nothing_to_compile_for_real_runs():
     """After ``compile`` (in the user's cache: warm if anything ran before),
     a second process running every shipped model and the test models through

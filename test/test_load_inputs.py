@@ -23,7 +23,7 @@ from bearingless_ros.configuration.model_config import build_system, load_config
 from bearingless_ros.mechanics.system import Inputs
 from bearingless_ros.rotor import RotorRuntime, Snapshot
 
-from conftest import ROOT
+from testkit import ROOT
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 DT = 1e-3
@@ -119,6 +119,7 @@ def test_an_input_load_adds_to_the_model_files_load_on_its_target(tmp_path):
     rt.close()
 
 
+@pytest.mark.ros
 def test_node_load_topic_adds_to_the_model_files_loads(tmp_path):
     """Driven by /clock, the node on the model file with a dead tip load
     and a follower load on blade/node_3 takes three WrenchStamped on

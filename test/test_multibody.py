@@ -24,7 +24,7 @@ from bearingless_ros.mechanics.connections import Clevis, Joint, PointRef
 from bearingless_ros.mechanics.rotations import quaternion_multiply, quaternion_to_matrix, wm_to_quaternion
 from bearingless_ros.mechanics.system import Inputs, StructuralSystem
 
-from conftest import ROOT, straight_beam
+from testkit import ROOT, straight_beam
 
 CONFIGS = ["three_beam", "bo105_bmr", "bo105_bmr_snubber"]
 
@@ -121,7 +121,7 @@ def test_rotating_global_balance_from_the_inputs(path, omega):
     w = Omega e_z and A the section frame (mean of the end orientations).
     To 1e-8 of the largest term (the element-centre frame is an
     approximation of order (h kappa)^2 in a term ~1e-3 of the total)."""
-    from conftest import without_air
+    from testkit import without_air
     cfg = read_yaml(ROOT / path)
     system, _, options = build_system(without_air(load_config(ROOT / path)))     # the inertial and applied loads
     sol = solve_static(system, Inputs(rotor_speed=omega), options)
@@ -249,6 +249,7 @@ def test_master_clevis_load_is_the_blade_root_section_load(solutions, name):
             assert np.abs(M).max() < 1e-9 * scale, (about, M)
 
 
+@pytest.mark.validation
 def test_master_clevis_load_by_hand():
     """Two unequal, offset cantilevers (lengths 1 and 0.8 m, roots at
     y = +0.1 and (0.1, -0.06, 0.03) m, EI = 5 N m^2) carry a rigid clevis at
@@ -319,6 +320,7 @@ def test_split_beam_rejoined_by_clevis_equals_single_beam(lam):
     assert np.abs(s1.beams["whole"].forces[12:] - s2.beams["b"].forces).max() < 1e-8
 
 
+@pytest.mark.validation
 def test_parallel_beams_share_load_and_match_doubled_stiffness():
     """Two identical parallel beams at zero offset carry half the load each and
     match one beam with doubled stiffness (nonlinear, to 1e-9)."""
@@ -399,6 +401,7 @@ def _three_beam_with_tip_load(tmp_path, load):
     return sol.beams["outer"]
 
 
+@pytest.mark.validation
 def test_three_beam_linear_matches_matrix_structural_solution(tmp_path):
     """Small tip loads (force y, z and torque x) on the 3-beam model: every
     nonzero component of the tip displacement and rotation within 0.2 % of
@@ -418,6 +421,7 @@ def test_three_beam_linear_matches_matrix_structural_solution(tmp_path):
     assert abs(u[0]) < 1e-3 * np.linalg.norm(u)
 
 
+@pytest.mark.validation
 def test_three_beam_tip_force_matches_hand_formula(tmp_path):
     """z tip force P alone, solved by the solver: the clevis is carried by
     two cantilevers of length a (shear P/2 and moment P b / 2 each), so

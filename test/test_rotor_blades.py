@@ -24,7 +24,7 @@ from bearingless_ros.configuration.model_config import ConfigError, build_system
 from bearingless_ros.mechanics.system import Inputs
 from bearingless_ros.rotor import InputError, RotorRuntime, SpeedRamp
 
-from conftest import ROOT
+from testkit import ROOT
 
 SMALL = ROOT / "test" / "data" / "small_rotor.yaml"
 DT = 1e-3
@@ -412,6 +412,7 @@ def test_log_of_four_blades_reads_every_blade(four):
     assert d.rotor_speed is not None and len(d.rotor_speed) == len(snaps)
 
 
+@pytest.mark.slow
 def test_log_commands_with_four_blades(four, tmp_path):
     import csv
     from bearingless_ros.logs.tables import COLUMNS

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import ast
 import re
-from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -19,7 +18,8 @@ import pytest
 from bearingless_ros import topics
 from bearingless_ros.topics import docs as topic_docs
 
-ROOT = Path(__file__).resolve().parents[1]
+from testkit import ROOT
+
 PACKAGE = ROOT / "bearingless_ros"
 
 
@@ -251,6 +251,7 @@ doc = '``blade_prefix(k, n) + "beams/blade/poses"`` is the topic'; frame = "blad
     assert _offences(good) == []
 
 
+@pytest.mark.slow
 def test_topic_names_are_written_only_in_the_catalogue():
     """No module of the package outside ``topics/`` writes a topic name (or the tail of one) as a
     string literal: they ask the catalogue."""
