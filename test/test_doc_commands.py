@@ -30,7 +30,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from testkit import ROOT
 DOCS = ROOT / "docs"
 PAGES = [ROOT / "README.md", ROOT / "CONTRIBUTING.md", *sorted(DOCS.glob("*.md")),
          *sorted((DOCS / "tutorials").glob("*.md"))]
@@ -228,6 +228,7 @@ def _domain() -> int:
 RUN_PAGES = [p for p in PAGES if blocks(p) and _rel(p) not in ELSEWHERE]
 
 
+@pytest.mark.ros                        # pages start the node (DDS)
 @pytest.mark.slow                       # 5 - 100 s a page: the commands' own durations
 @pytest.mark.parametrize("page", RUN_PAGES, ids=_rel)
 def test_page_commands_run_as_written(page, tmp_path):

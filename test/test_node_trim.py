@@ -19,6 +19,8 @@ from test_periodic import OMEGA, R
 from test_ros_node import Peer, _DOMAINS, _diag_values, _finish, _ns, start_node
 from test_trim import MODEL_YAML
 
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
 rclpy = pytest.importorskip("rclpy")
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402

@@ -2,7 +2,6 @@
 labels every beam of the model and the frames and sign conventions, and the checked-in
 docs/figures/model.svg shows the same set of labelled beams as a fresh run; a model with a hinge
 and a damper gets them drawn and named."""
-from pathlib import Path
 
 import numpy as np
 
@@ -13,7 +12,7 @@ from bearingless_ros.mechanics.connections import Damper, PointRef
 from bearingless_ros.plots.model import SIGN_CONVENTIONS, model_labels, plot_model
 from bearingless_ros.validation.models import hinged_blade
 
-ROOT = Path(__file__).resolve().parents[1]
+from testkit import ROOT
 FIGURE = ROOT / "docs" / "figures" / "model.svg"
 MODEL = ROOT / "config" / "bo105_bmr.yaml"
 REGENERATE = "regenerate: .venv/bin/python -m bearingless_ros plot-model config/bo105_bmr.yaml -o docs/figures/model.svg"

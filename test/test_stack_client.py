@@ -15,7 +15,6 @@ import re
 import shlex
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,7 +23,7 @@ from test_ros_node import _DOMAINS, _env, _finish, _node_failed
 
 pytest.importorskip("rclpy", reason="the ROS 2 Python wheels are part of the test venv (make test)")
 
-ROOT = Path(__file__).resolve().parents[1]
+from testkit import ROOT
 PAGE = ROOT / "docs" / "tutorials" / "stack.md"
 VEC = r"\[([-+0-9.e]+), ([-+0-9.e]+), ([-+0-9.e]+)\]"
 
@@ -53,6 +52,7 @@ def _tip_after_static(force_z: float) -> float:
     return float(br.solve_static(system, inputs, options).beams["blade"].points[-1, 2])
 
 
+@pytest.mark.ros
 @pytest.mark.slow                       # about 10 s: the node's start and one simulated second in real time
 def test_the_stack_client_sees_its_load_bring_the_tip_down():
     """The page's node (steady at 425 RPM, real-time pacing) and the page's

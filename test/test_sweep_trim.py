@@ -15,7 +15,7 @@ import math
 
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 
 pd = pytest.importorskip("pandas")
 pytest.importorskip("distributed", reason="the sweep runner needs dask and distributed (requirements/top.txt)")

@@ -7,7 +7,7 @@ import ast
 import re
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from testkit import ROOT
 PACKAGE = ROOT / "bearingless_ros"
 THEORY = ROOT / "docs" / "theory.md"
 SOURCES = sorted(PACKAGE.rglob("*.py"))

@@ -3,14 +3,13 @@ its cases are the registry's (``bearingless_ros.validation.CASES``), in order; t
 recomputed here, are within their stated tolerances and give the page's results to the digits it
 prints.  The tolerances are the registry's: stated once."""
 import re
-from pathlib import Path
 
 import pytest
 
 from bearingless_ros.validation import CASES, run_cases
 from bearingless_ros.validation.table import PAGE_INTRO, TABLE_HEADER
 
-ROOT = Path(__file__).resolve().parents[1]
+from testkit import ROOT
 PAGE = ROOT / "docs" / "validation.md"
 REGENERATE = "regenerate: .venv/bin/python -m bearingless_ros validate --write docs/validation.md"
 
