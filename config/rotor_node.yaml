@@ -5,7 +5,8 @@ rotor_node:
   ros__parameters:
     config_file: ""              # empty: the shipped config/bo105_bmr.yaml (config/bo105_rotor.yaml: 4 blades)
     time_step: 3.92e-4           # s (1 degree of azimuth at 425 RPM)
-    publish_rate: 100.0          # Hz of simulated time
+    publish_rate: 100.0          # Hz of simulated time: the state topics (poses, clevis and hub wrenches)
+    detail_rate: 10.0            # Hz of simulated time: section loads, dampers, pitch links, aero, swashplate
     diagnostics_rate: 2.0        # Hz of simulated time
     markers_rate: 10.0           # Hz of simulated time
     pacing: 1.0                  # simulated s per wall s; 0 = as fast as possible

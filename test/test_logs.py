@@ -506,7 +506,8 @@ def test_air_topics_are_read_into_tables(air_run, tmp_path):
     in `RunLog.load()` (`aero[k]`, `inflow[k]`, `aero_rotor`) and in the
     `aero`, `inflow` and `aero_rotor` tables exactly as recorded: every
     message of the file, read by an independent reader (rosbags), equals
-    the table row of its blade and header stamp, bit for bit on the floats;
+    the table row of its blade and header stamp, bit for bit on the floats
+    (at the default `detail_rate`, 10 Hz: 21 messages over 2 s, t = 0 .. 2);
     the blades differ (forward flight); `log export` writes the three
     tables with those values (CSV floats as repr, parsed back exactly),
     `log info` lists the rotor thrust and `log plot` draws `<run>_aero.png`."""
@@ -526,18 +527,18 @@ def test_air_topics_are_read_into_tables(air_run, tmp_path):
     for blade in (0, 1):
         got = rows(tabs["aero"], blade)
         recorded = msgs[f"/blade_{blade}/aero/wrench"]
-        assert len(recorded) > 50 and len(got) == len({_ns(m) for _, m in recorded})
+        assert len(recorded) == 21 and len(got) == len({_ns(m) for _, m in recorded})
         for _, m in recorded:
             f, t = m.wrench.force, m.wrench.torque
             assert list(got[_ns(m)][1:]) == [f.x, f.y, f.z, t.x, t.y, t.z], (blade, _ns(m))
         got = rows(tabs["inflow"], blade)
         recorded = msgs[f"/blade_{blade}/aero/inflow"]
-        assert len(recorded) > 50
+        assert len(recorded) == 21
         for _, m in recorded:
             assert list(got[_ns(m)][1:]) == [m.vector.x, m.vector.y, m.vector.z], (blade, _ns(m))
     got = rows(tabs["aero_rotor"])
     recorded = msgs["/aero/rotor"]
-    assert len(recorded) > 50 and len(tabs["aero_rotor"]) >= len(recorded)
+    assert len(recorded) == 21 and len(tabs["aero_rotor"]) >= len(recorded)
     for _, m in recorded:
         assert list(got[_ns(m)]) == [m.vector.x, m.vector.y, m.vector.z], _ns(m)
     assert list(tabs["aero"].columns) == [c for c, _ in COLUMNS["aero"][1]]

@@ -66,7 +66,7 @@ def test_aero_topics_are_published_recorded_and_logged(tmp_path, inflow):
     assert a0.thrust > 1.0 and a0.advance_ratio > 0.1 and abs(a0.thrust - a1.thrust) > 1e-3 * a0.thrust
     domain = next(_DOMAINS)
     rec = tmp_path / "run.mcap"
-    proc = start_node(domain, f"config_file:={model}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+    proc = start_node(domain, f"config_file:={model}", "detail_rate:=100.0", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
                       f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10", "rho_inf:=0.6",
                       "diagnostics_rate:=20.0")

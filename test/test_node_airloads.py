@@ -87,7 +87,7 @@ def test_topic_airloads_equal_model_file_distributed_loads(tmp_path):
     rt.close()
     domain = next(_DOMAINS)
     rec = tmp_path / "airloads.mcap"
-    proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+    proc = start_node(domain, f"config_file:={SMALL}", "detail_rate:=100.0", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
                       f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10",
                       "rho_inf:=0.6", "diagnostics_rate:=20.0")

@@ -69,7 +69,7 @@ def test_loads_in_bulk_over_dds_equal_the_same_loads_one_by_one(tmp_path):
     n_clouds = sum(len(v) for v in bad.values()) + 3             # the bad ones, the empty one, two frames
     domain = next(_DOMAINS)
     rec = tmp_path / "bulk.mcap"
-    proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+    proc = start_node(domain, f"config_file:={SMALL}", "detail_rate:=100.0", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
                       f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10",
                       "rho_inf:=0.6", "diagnostics_rate:=20.0", "max_load_force:=500.0", "max_bulk_loads:=16")

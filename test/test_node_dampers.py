@@ -59,7 +59,7 @@ def test_damper_state_is_published_recorded_and_logged(tmp_path):
     assert abs(snaps[-1].dampers["lag"].rate) > 1e-4           # the dampers do move
     domain = next(_DOMAINS)
     rec = tmp_path / "run.mcap"
-    proc = start_node(domain, f"config_file:={model}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+    proc = start_node(domain, f"config_file:={model}", "detail_rate:=100.0", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
                       f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10", "rho_inf:=0.6",
                       "diagnostics_rate:=20.0")

@@ -55,7 +55,7 @@ def test_full_disk_stops_the_recording_not_the_node(tmp_path, monkeypatch):
                         lambda *a, **k: real_popen(*a, preexec_fn=_limit_file_size, **k))
     proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "duration:=6.0", "time_step:=0.001",
                       "rotor_speed_command:=20.0", f"record_path:={rec}",
-                      "diagnostics_rate:=10.0")
+                      "diagnostics_rate:=10.0", "detail_rate:=100.0")     # (the volume that fills LIMIT)
     monkeypatch.setattr(subprocess, "Popen", real_popen)
     peer = Peer(domain)
     try:
@@ -195,7 +195,7 @@ def test_a_full_tmpfs_pauses_the_recording_and_it_resumes_into_a_split(tmp_path,
     domain = next(_DOMAINS)
     proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", "duration:=7.0", "time_step:=0.001",
                       "rotor_speed_command:=20.0", f"record_path:={disk / 'run.mcap'}", "record_split:=true",
-                      "diagnostics_rate:=10.0", exe=mounts.exe())
+                      "diagnostics_rate:=10.0", "detail_rate:=100.0", exe=mounts.exe())   # (fills the 4 MB)
     peer = Peer(domain)
     try:
         peer.sub("/beams/blade/poses", PoseArray)
@@ -311,7 +311,8 @@ def test_record_max_bytes_keeps_every_split_within_the_limit(tmp_path):
     rec = tmp_path / "run.mcap"
     limit = 1 << 20
     proc = start_node(domain, f"config_file:={SMALL}", "pacing:=0.0", "duration:=8.0", "time_step:=0.001",
-                      "rotor_speed_command:=20.0", f"record_path:={rec}", f"record_max_bytes:={limit}")
+                      "rotor_speed_command:=20.0", f"record_path:={rec}", f"record_max_bytes:={limit}",
+                      "detail_rate:=100.0")       # (the ~2.5 MB of the docstring)
     out, err = proc.communicate(timeout=180)       # it ends by its duration
     code = proc.returncode
     assert code == 0, err

@@ -153,7 +153,7 @@ def test_clevis_wrench_balances_the_rotating_blade_and_its_section_loads():
     mean of its end nodes' (|gyroscopic moment| x angle between them^2)."""
     omega = 20.0
     domain = next(_DOMAINS)
-    proc = start_node(domain, f"config_file:={SMALL}", "pacing:=1.0", f"initial_rotor_speed:={omega}",
+    proc = start_node(domain, f"config_file:={SMALL}", "detail_rate:=100.0", "pacing:=1.0", f"initial_rotor_speed:={omega}",
                       f"rotor_speed_command:={omega}", "time_step:=0.001", "convergence:=checked",
                       "newton_tolerance:=1e-10")
     peer = Peer(domain)
@@ -237,7 +237,7 @@ def static_run(tmp_path_factory):
     model = tmp_path_factory.mktemp("statics") / "light_rotor.yaml"
     model.write_text(yaml.safe_dump(LIGHT, sort_keys=False))
     domain = next(_DOMAINS)
-    proc = start_node(domain, f"config_file:={model}", "use_sim_time:=true", "initial_rotor_speed:=0.0",
+    proc = start_node(domain, f"config_file:={model}", "detail_rate:=100.0", "use_sim_time:=true", "initial_rotor_speed:=0.0",
                       "rotor_speed_command:=0.0", "time_step:=0.01", "publish_rate:=100.0", "rho_inf:=0.0",
                       "convergence:=checked", "newton_tolerance:=1e-10", "diagnostics_rate:=100.0")
     peer = Peer(domain)

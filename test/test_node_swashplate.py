@@ -65,7 +65,7 @@ def test_swashplate_commands_reach_the_solver_and_bad_ones_are_counted(tmp_path)
         pitch.append(rt.pitch.copy())
     domain = next(_DOMAINS)
     rec = tmp_path / "pitch.mcap"
-    proc = start_node(domain, f"config_file:={PITCH_MODEL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+    proc = start_node(domain, f"config_file:={PITCH_MODEL}", "detail_rate:=100.0", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
                       f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10", "rho_inf:=0.6",
                       "diagnostics_rate:=20.0")

@@ -405,7 +405,7 @@ def test_node_follows_clock_and_matches_the_batch_solver(tmp_path):
         assert snaps[-1].time == pytest.approx(0.01 * k, abs=1e-12)
     domain = next(_DOMAINS)
     rec = tmp_path / "run.mcap"
-    proc = start_node(domain, f"config_file:={SMALL}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
+    proc = start_node(domain, f"config_file:={SMALL}", "detail_rate:=100.0", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
                       f"record_path:={rec}", "convergence:=checked", "newton_tolerance:=1e-10",
                       "rho_inf:=0.6", "markers_rate:=100.0",
@@ -1164,7 +1164,9 @@ def test_a_node_that_cannot_keep_up_says_so_and_where_the_time_went(tmp_path):
     cycles = int(m.group(1))
     inputs, stepping, snapshots, publishing, serialising, dds, recording, cpu = (float(v) for v in m.groups()[1:])
     assert 1 <= cycles <= 20.0 * 100 + 2, out[-2000:]
-    assert stepping > 0.5 and 0.0 < snapshots < stepping and dds > 0.0 and recording == 0.0, m.group(0)
+    # nothing but /diagnostics is listened to and nothing is recorded: no topic of a cycle is encoded or handed
+    # to DDS (docs/ros.md, Rates), but the state's snapshots are still taken
+    assert stepping > 0.5 and 0.0 < snapshots < stepping and dds == 0.0 and recording == 0.0, m.group(0)
     assert serialising >= -0.01 and abs(serialising + dds + recording - publishing) <= 0.02, m.group(0)
     assert 0.0 < cpu, m.group(0)
     m = re.search(r"outside the node's work: (\d+) garbage collections \(longest ([\d.]+) ms, ([\d.]+) ms in all\); "

@@ -148,13 +148,14 @@ class Diagnostics:
         self._stall_logged = stalled
 
     def report(self, view: RuntimeView, *, t: float, stepping_wall: float, overloads: int, recorder,
-               record_fault_at: float) -> tuple[str, str, dict]:
+               record_fault_at: float, skipped: int = 0) -> tuple[str, str, dict]:
         """(level, message, key/values) of one status: every condition that
         holds, the worst first, and the figures.  ``t``: the node's
         simulated time (s); ``stepping_wall``: wall s spent stepping so far;
         ``overloads``: batches that left inputs waiting; ``recorder``: the
         ``SplitRecorder`` or None, ``record_fault_at``: the simulated time
-        of its last fault (s)."""
+        of its last fault (s); ``skipped``: messages of due topics not
+        encoded, nobody listening and no recording (``PublishCycle.skipped``)."""
         st = view.status
         counts, pacer, pauses = self.counts, self.pacer, self.forensics.pauses
         rejected = counts.per_input(st)
@@ -218,6 +219,7 @@ class Diagnostics:
             "record_faults": rec.faults if rec is not None else 0,
             "recorded_messages": rec.messages if rec is not None else 0,
             "record_lost_messages": rec.lost if rec is not None else 0,
+            "skipped_unsubscribed": skipped,
         }
         return level, message, values
 

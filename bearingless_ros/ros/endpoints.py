@@ -5,7 +5,8 @@ catalogue for its rotor, and the bytes that pass through them.
 bytes) subscription for every input channel of ``topics.expand``, with the
 QoS the catalogue gives each topic (``qos``: its depth from the node's
 parameters), announces each channel to the recording with that QoS, and
-lists them all for the graph audit (``endpoints``).  ``publish`` sends and
+lists them all for the graph audit (``endpoints``).  ``listened`` says
+which outputs have a subscriber (``LISTENERS_S``); ``publish`` sends and
 records the bytes of an output; ``drain`` takes every input waiting in the
 subscriptions' queues, within a budget of wall time, and hands the bytes to
 the handlers (``inputs.InputHandlers``), recording those that are the
@@ -30,7 +31,13 @@ from .. import codec, topics
 from ..recording import Qos
 from .graph_audit import NO_EVENTS
 
-__all__ = ["Endpoints", "message_class"]
+__all__ = ["Endpoints", "message_class", "LISTENERS_S"]
+
+#: wall s between two readings of the outputs' subscriber counts (``listened``): a reading costs about
+#: 0.6 us a publisher (80 of them for four blades of bo105_rotor.yaml), so reading them at every publish
+#: cycle would cost 50 us of each 10 ms; a subscriber gets a topic at most this much later than DDS
+#: matched it (what it misses of a volatile topic before its match it would miss anyway)
+LISTENERS_S = 0.05
 
 
 def message_class(type_name: str):
@@ -69,6 +76,8 @@ class Endpoints:
         self.intake: Node | None = None  # the hidden node of the subscriptions only the drain takes
         self.overloads = 0               # drains that left inputs waiting (input_budget)
         self.between = 0.0               # wall s taking inputs between ticks (the node resets it)
+        self._heard: dict = {}           # name -> an output has a subscriber (``listened``)
+        self._heard_until = -math.inf    # the steady wall s until which ``_heard`` holds
         self.outputs = topics.expand(layout, topics.OUTPUTS)
         for ch in self.outputs:
             self._publisher(ch)
@@ -171,14 +180,25 @@ class Endpoints:
         """The stamp (ns) of an input taken now: the time it takes effect from."""
         return codec.stamp_ns(self._pacer.epoch + self._sim_time())
 
-    def publish(self, name: str, data: bytes, stamp_ns: int, cost: dict | None = None) -> None:
-        """Publish CDR bytes (``codec``) and record the same bytes at
-        ``stamp_ns``; the time goes into the publish cycle's costs
-        (``cycle_costs``) unless ``cost`` is given (another sink:
-        /diagnostics is not part of the cycle)."""
+    def listened(self) -> dict:
+        """{name: True if the output has a subscriber}, the counts read
+        again once ``LISTENERS_S`` of wall time has passed since the last
+        reading."""
+        now = time.monotonic()
+        if now >= self._heard_until:
+            self._heard = {name: pub.get_subscription_count() > 0 for name, (pub, _) in self.pubs.items()}
+            self._heard_until = now + LISTENERS_S
+        return self._heard
+
+    def publish(self, name: str, data: bytes, stamp_ns: int, cost: dict | None = None, send: bool = True) -> None:
+        """Publish CDR bytes (``codec``; ``send`` False: only record them)
+        and record the same bytes at ``stamp_ns``; the time goes into the
+        publish cycle's costs (``cycle_costs``) unless ``cost`` is given
+        (another sink: /diagnostics is not part of the cycle)."""
         pub, full = self.pubs[name]
         w0 = time.perf_counter()
-        pub.publish(data)
+        if send:
+            pub.publish(data)
         w1 = time.perf_counter()
         cost = self._cost if cost is None else cost
         cost["messages"] += w1 - w0

@@ -112,8 +112,9 @@ class RotorNode(Node):
                              handler=InputHandlers(self.runtime, self._counts).for_channel, cost=self._cost,
                              pacer=self._pacer, flood=self._flood, sim_time=lambda: self._t,
                              publish_period=settings.publish_period)
-        self._out = PublishCycle(self._io, pacer=self._pacer, dt=self.runtime.dt, markers_rate=settings.markers_rate,
-                                 next_slot=self._next_slot, cost=self._cost,
+        self._out = PublishCycle(self._io, pacer=self._pacer, dt=self.runtime.dt, publish_rate=settings.publish_rate,
+                                 detail_rate=settings.detail_rate, markers_rate=settings.markers_rate,
+                                 next_slot=self._pacer.next_slot, cost=self._cost,
                                  status_name=f"{self.get_fully_qualified_name()}: solver", model_name=cfg.name)
         # other nodes of this name, and endpoints that cannot match this node's (the intake node's are its own)
         self._audit = GraphAudit(self, self._io.endpoints, self._io.helpers)
@@ -290,12 +291,13 @@ class RotorNode(Node):
             w0 = time.monotonic()
             self._io.drain(self._flood.limit(target, self.settings.publish_period, self._t))  # every input that arrived
             parts["inputs"] += time.monotonic() - w0
-        self._stepper.launch(t_next, self._next_pub)
+        self._stepper.launch(t_next, self._next_pub, self._out.plan(self._next_pub))
         return True
 
     def _state(self) -> _State:
-        """The rotor's state now, every blade's snapshot (only between batches)."""
-        return rotor_state(self.runtime)
+        """The rotor's state now, every blade's snapshot as its slot's rate
+        groups need it (only between batches)."""
+        return rotor_state(self.runtime, self._out.plan(self.runtime.time))
 
     # ------------------------------------------------------------------ outputs
     def _publish_all(self, state: _State | None = None) -> None:
@@ -316,7 +318,7 @@ class RotorNode(Node):
         view = runtime_view(self.runtime) if view is None else view
         level, message, values = self._diagnostics.report(
             view, t=self._t, stepping_wall=self._stepper.wall, overloads=self._io.overloads, recorder=self.recorder,
-            record_fault_at=self._record_fault_at)
+            record_fault_at=self._record_fault_at, skipped=self._out.skipped)
         self._out.diagnostics(view.time, level, message, values)
 
     def summary(self) -> str:

@@ -53,6 +53,10 @@ PARAMETERS = {
     "config_file": ("", _str("model YAML (docs/config.md); empty = the shipped config/bo105_bmr.yaml")),
     "time_step": (3.92e-4, _float("integrator time step (s)", 1e-6, 0.1)),
     "publish_rate": (100.0, _float("rate of the state topics in simulated time (Hz)", 0.1, 1000.0)),
+    "detail_rate": (10.0, _float("rate of the detail topics (section loads, dampers, pitch links, aerodynamics, "
+                                 "swashplate) in simulated time (Hz), at most publish_rate; below it publish_rate must "
+                                 "be a whole multiple of it",
+                                 0.1, 1000.0)),
     "diagnostics_rate": (2.0, _float("rate of /diagnostics in simulated time (Hz)", 0.1, 100.0)),
     "markers_rate": (10.0, _float("rate of the markers topic in simulated time (Hz)", 0.1, 1000.0)),
     "pacing": (1.0, _float("simulated seconds per wall second; 0 = as fast as possible "
@@ -122,6 +126,7 @@ class NodeSettings:
     config_file: str
     time_step: float               # s
     publish_rate: float            # Hz of simulated time
+    detail_rate: float             # Hz of simulated time (publish_rate / detail_rate a whole number)
     diagnostics_rate: float        # Hz of simulated time
     markers_rate: float            # Hz of simulated time
     pacing: float                  # simulated s per wall s at start (may change at run time)
@@ -192,7 +197,22 @@ def read_settings(node) -> NodeSettings:
         raise ValueError(f"parameter publish_rate {p['publish_rate']:g} Hz publishes more often than the node "
                          f"steps (time_step {p['time_step']:g} s): at most {1.0 / p['time_step']:g} Hz with "
                          "this time_step")
+    _check_detail_rate(p["detail_rate"], p["publish_rate"])
     return NodeSettings(**p, use_sim_time=use_sim_time, config_path=p["config_file"] or default_config())
+
+
+def _check_detail_rate(detail_rate: float, publish_rate: float) -> None:
+    """The detail topics go out at every n-th publish slot (n = publish_rate /
+    detail_rate, a whole number): then their slots k / detail_rate are
+    publish slots, and a subscriber sees detail_rate exactly (another ratio
+    would give uneven gaps of n and n + 1 publish periods).  A detail_rate
+    at or above publish_rate sends them at every publish slot."""
+    n = publish_rate / detail_rate
+    if n > 1.0 and abs(n - round(n)) > 1e-9 * n:
+        whole = [publish_rate / k for k in range(1, 11) if publish_rate / k >= 0.1]
+        raise ValueError(f"parameter detail_rate {detail_rate:g} Hz must divide publish_rate {publish_rate:g} Hz "
+                         f"(the detail topics go out at every n-th publish slot): e.g. "
+                         + ", ".join(f"{r:g}" for r in whole[:4]) + " Hz")
 
 
 def rotor_speeds(settings: NodeSettings, rotor: dict) -> RotorSpeeds:

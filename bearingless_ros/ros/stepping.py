@@ -33,13 +33,18 @@ class RotorState:
     rotor_speed: float            # rad/s
     pitch: tuple                  # (theta0, theta1c, theta1s) rad
     snapshots: list               # rotor.Snapshot per blade
+    groups: frozenset | None = None   # the rate groups it goes out with (``rates``); None: decided when sent
 
 
-def rotor_state(rt) -> RotorState:
+def rotor_state(rt, plan: tuple | None = None) -> RotorState:
     """The state of the runtime ``rt`` now, every blade's snapshot (``rt``
-    must not step meanwhile)."""
-    return RotorState(rt.time, float(rt.rotor_speed), tuple(float(v) for v in rt.pitch),
-                      [rt.snapshot(k) for k in range(rt.n_blades)])
+    must not step meanwhile); ``plan``: (rate groups, detail) of its slot
+    (``PublishCycle.plan``): with detail False the snapshots leave out what
+    only the detail topics need (``rotor.Snapshot.detail``).  None: all."""
+    groups, detail = (None, True) if plan is None else plan
+    snaps = ([rt.snapshot(k) for k in range(rt.n_blades)] if detail
+             else [rt.snapshot(k, detail=False) for k in range(rt.n_blades)])
+    return RotorState(rt.time, float(rt.rotor_speed), tuple(float(v) for v in rt.pitch), snaps, groups)
 
 
 class BatchStepper:
@@ -62,24 +67,25 @@ class BatchStepper:
         for b in rt.blades:
             b.integrator.entering_kernel = self._in_kernel.set
 
-    def launch(self, t_end: float, slot: float) -> None:
-        """Start the batch to ``t_end`` (s; ``slot``: the next publish slot).
-        A stalled runtime is retried at most every ``RETRY_S`` of wall time."""
+    def launch(self, t_end: float, slot: float, plan: tuple | None = None) -> None:
+        """Start the batch to ``t_end`` (s; ``slot``: the next publish slot,
+        ``plan``: its rate groups and detail, ``rotor_state``).  A stalled
+        runtime is retried at most every ``RETRY_S`` of wall time."""
         retry = time.monotonic() - self._last_retry > RETRY_S
         if retry:
             self._last_retry = time.monotonic()
         if self.overlap:
             self._in_kernel.clear()
-            self.job = self._pool.submit(self._batch, t_end, retry, slot)
+            self.job = self._pool.submit(self._batch, t_end, retry, slot, plan)
             self._in_kernel.wait(0.002)
         else:                                   # on this thread, now: a batch that has ended
             # (the job is set once it has its result: a signal's KeyboardInterrupt raised in the batch
             # leaves none in flight, which closing would wait for in vain)
-            result = self._batch(t_end, retry, slot)
+            result = self._batch(t_end, retry, slot, plan)
             self.job = Future()
             self.job.set_result(result)
 
-    def _batch(self, t_end: float, retry: bool, slot: float) -> tuple:
+    def _batch(self, t_end: float, retry: bool, slot: float, plan: tuple | None) -> tuple:
         """(stepping thread) Step to ``t_end``; at a publish slot take the
         state's snapshots too.  Returns (steps, state or None, wall s,
         snapshot wall s)."""
@@ -89,7 +95,7 @@ class BatchStepper:
         state, snap_s = None, 0.0
         if steps and rt.time + 0.5 * rt.dt >= slot:
             w1 = time.perf_counter()
-            state = rotor_state(rt)
+            state = rotor_state(rt, plan)
             snap_s = time.perf_counter() - w1
         return steps, state, time.monotonic() - w0, snap_s
 

@@ -16,14 +16,14 @@ __all__ = ["exit_summary"]
 def exit_summary(rt, *, snapshot, model_name: str, wall_s: float, real_time_factor: float, counts, forensics,
                  cycle_costs: str, cpu_wait_s: float, pitch_links: bool, prefixes: list, recorder) -> str:
     """The summary's lines.  ``rt``: the ``RotorRuntime`` (closed or not);
-    ``snapshot``: the first blade's last published snapshot (None: take
-    one now); ``wall_s``: wall s of the run; ``counts``: ``InputCounts``;
+    ``snapshot``: the first blade's last published snapshot (None, or one
+    without the detail: take one now); ``wall_s``: wall s of the run; ``counts``: ``InputCounts``;
     ``forensics``: ``TickForensics`` (its ``pauses`` too); ``cycle_costs``:
     ``diagnostics.cycle_costs``'s line, empty without a publish cycle;
     ``cpu_wait_s``: the main thread's wait for a CPU (s); ``pitch_links``:
     the rotor has pitch links; ``prefixes``: the blades' topic prefixes;
     ``recorder``: the ``SplitRecorder`` or None."""
-    snap = snapshot or rt.snapshot()
+    snap = snapshot if snapshot is not None and snapshot.detail else rt.snapshot()
     received = counts.received
     rejected = counts.per_input(rt.status)
     lines = [f"simulated {rt.time:.4g} s of {model_name!r} at "

@@ -558,7 +558,8 @@ class RotorRuntime:
                             self._recovery.report, self._recovery.last)
 
     # ------------------------------------------------------------------ outputs
-    def snapshot(self, blade: int = 0) -> Snapshot:
+    def snapshot(self, blade: int = 0, detail: bool = True) -> Snapshot:
         """Blade ``blade``'s per-beam arrays, clevis loads and hub reactions of
-        the current state, in the hub frame ``rotor_hub`` (``blade_snapshot``)."""
-        return blade_snapshot(self._blade(blade))
+        the current state, in the hub frame ``rotor_hub`` (``blade_snapshot``;
+        ``detail`` False: without pitch links, dampers and air loads)."""
+        return blade_snapshot(self._blade(blade), detail)

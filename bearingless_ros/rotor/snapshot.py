@@ -26,23 +26,27 @@ if TYPE_CHECKING:
 __all__ = ["Snapshot", "DamperState", "blade_snapshot"]
 
 
-def blade_snapshot(b: Blade) -> Snapshot:
+def blade_snapshot(b: Blade, detail: bool = True) -> Snapshot:
     """Blade ``b``'s per-beam arrays, clevis loads and hub reactions of its
     current state, in the hub frame ``rotor_hub``: one residual evaluation
     for the point kinematics, the beams in one compiled pass seen from the
     blade's azimuth (``beam_results``), the connection loads rotated after
-    (``_to_hub_frame``)."""
+    (``_to_hub_frame``).  ``detail`` False: without the pitch links,
+    dampers and air loads (``Snapshot.detail``: what the state topics do
+    not need); the rest is the same, bit for bit."""
     integ = b.integrator
     sys_ = b.system
     air = sys_.has_aerodynamics     # then at the state's rates and inputs: the air loads of Snapshot.aero
+    # (the same evaluation with or without detail: the point states and beams must not depend on it)
     res = sys_.element_values(integ.x, integ.xdot if air else None, integ.air_inputs if air else Inputs(),
                               integ.q_ref)
     beams, states = beam_results_and_states(sys_, integ.x, integ.q_ref, azimuth=b.azimuth, res=res)
     snap = Snapshot(integ.t, integ.inputs.rotor_speed, beams,
                     clevis_loads(sys_, integ.x, integ.q_ref, states),
                     hub_reactions(sys_, integ.x, integ.q_ref, states), b.index, b.azimuth,
-                    _pitch_link_loads(sys_, integ, states), _damper_states(sys_, integ),
-                    integ.aero_state(evaluate=False))
+                    _pitch_link_loads(sys_, integ, states) if detail else {},
+                    _damper_states(sys_, integ) if detail else {},
+                    integ.aero_state(evaluate=False) if detail else None, detail)
     return _to_hub_frame(snap) if b.azimuth != 0.0 else snap
 
 
@@ -62,6 +66,7 @@ class Snapshot:
     dampers: dict = field(default_factory=dict)       # name -> DamperState
     aero: object = None     # built-in aerodynamics (mechanics.system.AeroState; its per-element arrays in the blade
     #                         frame, its resultant hub_force, hub_moment in rotor_hub)
+    detail: bool = True     # False: taken for the state topics only (no pitch_links, dampers, aero)
 
 
 @dataclass(frozen=True)

@@ -189,8 +189,8 @@ class _NodeLayoutRecorder:
     """Records a batch time run as the rotor node records a live one: the
     node's topics (root namespace, one blade; those of ``_RECORDED``), header
     stamps in simulated time, ``record_rate`` samples per simulated second on
-    the node's fixed slot schedule, markers and diagnostics at the node's
-    default rates (10 Hz, 2 Hz); metadata with the model text, so that
+    the node's fixed slot schedule, the detail topics (section loads), the
+    markers and diagnostics at the node's default rates (10 Hz, 10 Hz, 2 Hz); metadata with the model text, so that
     ``log info/plot`` read it like a node run."""
 
     def __init__(self, path: Path, system, rate: float, metadata: dict) -> None:
@@ -206,9 +206,11 @@ class _NodeLayoutRecorder:
                                                          depth=q.default_depth))
         self.cycle = [(ch, name) for ch, name in named if ch.topic.encode is not None]
         self.diagnostics_name = next(name for ch, name in named if ch.topic is topics.DIAGNOSTICS)
-        self.markers_period = 1.0 / topics.MARKERS_RATE.default_hz
+        # the groups with a rate of their own (the state goes out with every sample): their periods, next slots
+        self.periods = {g: 1.0 / g.default_hz for g in (topics.DETAIL_RATE, topics.MARKERS_RATE)}
+        self.next_group = dict.fromkeys(self.periods, 0.0)
         self.diagnostics_period = 1.0 / topics.DIAGNOSTICS_RATE.default_hz
-        self.next_pub = self.next_markers = self.next_diag = 0.0
+        self.next_pub = self.next_diag = 0.0
         self.dt = 0.0
         self.last = None
         self.model = metadata.get("model", "")
@@ -237,12 +239,12 @@ class _NodeLayoutRecorder:
                                clevis=clevis_loads(system, integ.x, integ.q_ref, states),
                                hub=hub_reactions(system, integ.x, integ.q_ref, states))
         state = topics.RotorState(t, float(integ.inputs.rotor_speed), (), [snap])   # (no pitch topic recorded)
-        markers = t + 0.5 * self.dt >= self.next_markers
+        due = {g for g, slot in self.next_group.items() if t + 0.5 * self.dt >= slot}
         for ch, name in self.cycle:
-            if markers or ch.topic.rate is not topics.MARKERS_RATE:
+            if ch.topic.rate in due or ch.topic.rate not in self.periods:
                 self.rec.write(name, ch.topic.encode(state, ch, ns), ns)
-        if markers:
-            self.next_markers = self._slot(self.next_markers, self.markers_period, t)
+        for g in due:
+            self.next_group[g] = self._slot(self.next_group[g], self.periods[g], t)
         if t + 0.5 * self.dt >= self.next_diag or level != "OK":
             self.diagnostics(integ, ns, level, message)
             self.next_diag = self._slot(self.next_diag, self.diagnostics_period, t)

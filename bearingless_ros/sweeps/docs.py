@@ -185,7 +185,7 @@ cases.
 | `cases.parquet` | one row per case (columns below); `pandas.read_parquet` |
 | `cases/<key16>/record.json` | the case's outcome: status, error and traceback, results, worker, attempts, run id, its files and their sizes; when it started and its record was written (`started`, `finished`: `time.time()`; `started_monotonic`, `finished_monotonic`: `time.monotonic()` of the worker's machine, for timing a local cluster) |
 | `cases/<key16>/result.json` | `static`, `modes`: full results (per-beam arrays, clevis loads, hub reactions, joints; the modes with shapes), as `static --json` |
-| `cases/<key16>/run.mcap` | `simulate`: the run in the rotor node's recording layout (topics, frames, metadata; docs/ros.md) at `record_rate`, readable by `log info/plot/export/compare` (docs/logs.md) |
+| `cases/<key16>/run.mcap` | `simulate`: the run in the rotor node's recording layout (topics, frames, metadata; docs/ros.md) at `record_rate` (section loads and markers at the node's default 10 Hz), readable by `log info/plot/export/compare` (docs/logs.md) |
 | `sweep.json` | the sweep file (path, text, parsed analysis, override paths), package version and source digest, environment (Python, platform, library versions, cores, numba cache), counts, every case's key and status, and one entry per run (command, workers, times, whether it was interrupted or lost its scheduler) |
 
 `<key16>`: the first 16 hex digits of the case key.  Each record is written last and atomically and

@@ -18,12 +18,12 @@ __all__ = [
     "CLOCK", "ROTOR_SPEED", "SWASHPLATE", "HUB_TWIST", "HUB_ACCEL", "LOAD", "LOAD_CLOUD", "AIRLOADS",
 ]
 
-# ---------------------------------------------------------------- rate groups (today every output but the
-# markers and /diagnostics goes out at publish_rate; the groups say which could have a rate of their own)
-#: what a stack steers by: poses, connection loads, rotor speed, pitch, air-load resultants
+# ---------------------------------------------------------------- rate groups (docs/decisions/025)
+#: what a stack steers by and must not see late: poses, the clevis and hub wrenches, rotor speed, /clock
 STATE_RATE = RateGroup("state", "publish_rate", 100.0, "`publish_rate`")
-#: the distributed detail of the state (internal loads at every node)
-DETAIL_RATE = RateGroup("detail", "publish_rate", 100.0, "`publish_rate`")
+#: what a stack reads to watch the structure, not to steer by: section loads, dampers, pitch links, the
+#: built-in aerodynamics, the swashplate in effect (the slots of every publish_rate / detail_rate-th cycle)
+DETAIL_RATE = RateGroup("detail", "detail_rate", 10.0, "`detail_rate`")
 MARKERS_RATE = RateGroup("markers", "markers_rate", 10.0, "`markers_rate`")
 DIAGNOSTICS_RATE = RateGroup("diagnostics", "diagnostics_rate", 2.0,
                              "`diagnostics_rate` (and at least as often in wall time)")
@@ -77,7 +77,7 @@ PITCH_LINK_WRENCH = _output(
      "per blade (`blade_<k>/` prefix).  The link is in compression when the force points away from the ",
      "swashplate.  The damping part leaves out the rate of a pitch ramp in progress (not that of the ",
      "cyclic pitch)"),
-    enc.pitch_link_wrench, per_blade=True, element="pitch_links",
+    enc.pitch_link_wrench, rate=DETAIL_RATE, per_blade=True, element="pitch_links",
     log=LogSeries("pitch_link", codec.wrench_values, _WRENCH, "N, N m", keyed="element", every=True,
                   tables=("pitch_link",)))
 DAMPER_WRENCH = _output(
@@ -85,13 +85,13 @@ DAMPER_WRENCH = _output(
     ("models with axial `dampers`: the damper's load on its first point `a` (force T n along the line to ",
      "the other point, N; no moment), frame `<beam>/<node>/hub_aligned` of that point; per blade ",
      "(`blade_<k>/` prefix)"),
-    enc.damper_wrench, per_blade=True, element="dampers")
+    enc.damper_wrench, rate=DETAIL_RATE, per_blade=True, element="dampers")
 DAMPER_STATE = _output(
     "damper", "dampers/{name}/state", "geometry_msgs/msg/Vector3Stamped",
     ("the same damper's state: `x` = stroke s (m, elongation from the undeformed length), `y` = stroke ",
      "rate (m/s), `z` = tension T = K s + c s_dot (N, positive pulls the points together); same frame ",
      "and prefix.  Recorded; `log info/export/plot` show it (`damper` table)"),
-    enc.damper_state, per_blade=True, element="dampers",
+    enc.damper_state, rate=DETAIL_RATE, per_blade=True, element="dampers",
     log=LogSeries("damper", codec.vector3_values, ("stroke", "rate", "tension"), "m, m/s, N", keyed="element",
                   every=True, tables=("damper",)))
 AERO_WRENCH = _output(
@@ -100,7 +100,7 @@ AERO_WRENCH = _output(
      "the sum over the aerodynamic elements) and moment about the hub centre (N m), frame `rotor_hub`: ",
      "`force.z` is the blade's thrust, `-torque.z` the torque it takes to turn it; per blade ",
      "(`blade_<k>/` prefix; `AeroState.hub_force`, `hub_moment`)"),
-    enc.aero_wrench, per_blade=True, when="aerodynamics",
+    enc.aero_wrench, rate=DETAIL_RATE, per_blade=True, when="aerodynamics",
     log=LogSeries("aero", codec.wrench_values, _WRENCH, "N, N m", keyed="blade", every=True, tables=("aero",)))
 AERO_INFLOW = _output(
     "inflow", "aero/inflow", "geometry_msgs/msg/Vector3Stamped",
@@ -111,7 +111,7 @@ AERO_INFLOW = _output(
      "`inflow: pitt_peters` it ",
      "carries the three Pitt–Peters states instead: `x` = v_0, `y` = v_s, `z` = v_c (m/s; induced ",
      "velocity v_0 + v_s (r/R) sin ψ + v_c (r/R) cos ψ at azimuth ψ in `rotor_shaft`), each blade's own"),
-    enc.aero_inflow, per_blade=True, when="aerodynamics",
+    enc.aero_inflow, rate=DETAIL_RATE, per_blade=True, when="aerodynamics",
     log=LogSeries("inflow", codec.vector3_values, ("induced_velocity", "inflow_ratio", "advance_ratio"),
                   "m/s, -, -", keyed="blade", every=True, tables=("inflow",)))
 AERO_ROTOR = _output(
@@ -120,7 +120,7 @@ AERO_ROTOR = _output(
      "rotor power (W), frame `rotor_hub`: with N blades the sum of the blades' (in general the blades' ",
      "mean of `AeroState.rotor_*`, i.e. `aerodynamics.blades` times the mean blade); with one blade of ",
      "an N-bladed rotor N times the blade's"),
-    enc.aero_rotor, when="aerodynamics",
+    enc.aero_rotor, rate=DETAIL_RATE, when="aerodynamics",
     log=LogSeries("aero_rotor", codec.vector3_values, ("thrust", "torque", "power"), "N, N m, W", every=True,
                   tables=("aero_rotor",)))
 HUB_ROTOR_SPEED = _output(
@@ -133,7 +133,7 @@ HUB_SWASHPLATE = _output(
     "hub_swashplate", "hub/swashplate", "geometry_msgs/msg/Vector3Stamped",
     ("models with `pitch_links`: the actual (ramped) pitch controls θ0, θ1c, θ1s (rad), frame ",
      "`rotor_hub`"),
-    enc.hub_swashplate, when="pitch_control",
+    enc.hub_swashplate, rate=DETAIL_RATE, when="pitch_control",
     log=LogSeries("pitch", codec.vector3_values, _PITCH, "rad", tables=("pitch",)))
 MARKERS = _output(
     "markers", "markers", "visualization_msgs/msg/MarkerArray",
