@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import Peer, _DOMAINS, _clock, _diag_values, _fail_with_node_output, _finish, _mcap_messages, \
     _ns, start_node
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 rclpy = pytest.importorskip("rclpy")
 

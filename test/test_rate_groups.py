@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 
 from bearingless_ros import topics
 from bearingless_ros.ros.parameters import _check_detail_rate
