@@ -14,7 +14,7 @@ import pytest
 from testkit import ROOT
 
 from bearingless_ros import topics
-from bearingless_ros.ros.parameters import _check_detail_rate
+from bearingless_ros.ros.parameters import _check_detail_rate, default_detail_rate
 from bearingless_ros.ros.publishing import PublishCycle
 from bearingless_ros.ros.rates import RateSchedule
 from bearingless_ros.ros.stepping import rotor_state
@@ -105,6 +105,16 @@ def test_detail_rate_must_divide_publish_rate(detail, publish, ok):
         _check_detail_rate(detail, publish)
     msg = str(exc.value)
     assert "\n" not in msg and f"detail_rate {detail:g} Hz must divide publish_rate {publish:g} Hz" in msg
+
+
+@pytest.mark.parametrize("publish, want", [(100.0, 10.0), (1000.0, 10.0), (25.0, 25.0 / 3), (15.0, 7.5),
+                                           (10.0, 10.0), (5.0, 5.0), (0.1, 0.1), (30.0, 10.0)])
+def test_the_default_detail_rate_divides_any_publish_rate(publish, want):
+    """``detail_rate`` 0 (the default): the largest publish_rate / n at or
+    below 10 Hz, which the check accepts."""
+    got = default_detail_rate(publish)
+    assert got == pytest.approx(want, rel=1e-12)
+    _check_detail_rate(got, publish)
 
 
 # ----------------------------------------------------------------------- the publish cycle

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
+from .. import topics
 from ..configuration.shipped import default_model_file
 
 __all__ = ["PARAMETERS", "NodeSettings", "RotorSpeeds", "default_config", "inflow_interval", "read_settings",
@@ -54,10 +55,11 @@ PARAMETERS = {
     "config_file": ("", _str("model YAML (docs/config.md); empty = the shipped config/bo105_bmr.yaml")),
     "time_step": (3.92e-4, _float("integrator time step (s)", 1e-6, 0.1)),
     "publish_rate": (100.0, _float("rate of the state topics in simulated time (Hz)", 0.1, 1000.0)),
-    "detail_rate": (10.0, _float("rate of the detail topics (section loads, dampers, pitch links, aerodynamics, "
-                                 "swashplate) in simulated time (Hz), at most publish_rate; below it publish_rate must "
-                                 "be a whole multiple of it",
-                                 0.1, 1000.0)),
+    "detail_rate": (0.0, _float("rate of the detail topics (section loads, dampers, pitch links, aerodynamics, "
+                                "swashplate) in simulated time (Hz), at most publish_rate; below it publish_rate must "
+                                "be a whole multiple of it; 0 = the rate at or below 10 Hz that divides publish_rate "
+                                "(10 Hz at 100 Hz)",
+                                0.0, 1000.0)),
     "diagnostics_rate": (2.0, _float("rate of /diagnostics in simulated time (Hz)", 0.1, 100.0)),
     "markers_rate": (10.0, _float("rate of the markers topic in simulated time (Hz)", 0.1, 1000.0)),
     "pacing": (1.0, _float("simulated seconds per wall second; 0 = as fast as possible "
@@ -202,8 +204,17 @@ def read_settings(node) -> NodeSettings:
         raise ValueError(f"parameter publish_rate {p['publish_rate']:g} Hz publishes more often than the node "
                          f"steps (time_step {p['time_step']:g} s): at most {1.0 / p['time_step']:g} Hz with "
                          "this time_step")
+    if p["detail_rate"] == 0.0:
+        p["detail_rate"] = default_detail_rate(p["publish_rate"])
     _check_detail_rate(p["detail_rate"], p["publish_rate"])
     return NodeSettings(**p, use_sim_time=use_sim_time, config_path=p["config_file"] or default_config())
+
+
+def default_detail_rate(publish_rate: float) -> float:
+    """The detail topics' rate when ``detail_rate`` is 0 (Hz): the largest
+    publish_rate / n at or below 10 Hz, so that the default works with any
+    publish_rate (100 Hz: 10 Hz; 25 Hz: 8.33 Hz; 5 Hz: 5 Hz)."""
+    return publish_rate / max(1, math.ceil(publish_rate / topics.DETAIL_RATE.default_hz - 1e-9))
 
 
 def _check_detail_rate(detail_rate: float, publish_rate: float) -> None:
