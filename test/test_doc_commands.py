@@ -65,10 +65,9 @@ SKIP = {
     ".venv/bin/python tools/gen_config_docs.py":
         "rewrites the checked-in pages; test_docs.py and test_config.py check they equal the code",
     ".venv/bin/python -m pytest test/test_element.py test/test_system.py": "runs tests: this suite",
-    '.venv/bin/python -m pytest -m "not slow"': "runs tests: this suite",
-    "for i in 1 2 3 4 5; do .venv/bin/python -m pytest test/test_ros_node.py test/test_node_*.py || break; done":
-        "runs the ROS tests five times (minutes)",
-    ".venv/bin/python bench/time_bench.py": _BENCH,
+    "make test-fast": "runs tests: this suite's fast part (about 2 minutes)",
+    "make test-ros": "runs tests: this suite's ROS part (5 - 11 minutes)",
+    'make test-ros PYTEST_ARGS="--count 5 --repeat-scope session -x"': "runs the ROS tests five times (an hour)",
     ".venv/bin/python bench/realtime_bench.py": _BENCH,
     ".venv/bin/python bench/realtime_bench.py --config config/bo105_bmr.yaml": _BENCH,
     ".venv/bin/python bench/airload_bench.py": _BENCH,
