@@ -140,9 +140,13 @@ def test_node_parameters_are_the_catalogue_defaults():
     """The rate groups' and QoS depths' parameters exist in the node with the defaults the catalogue
     (and the sweep runner's recordings) assume."""
     from bearingless_ros.ros.node import PARAMETERS
+    from bearingless_ros.ros.parameters import default_detail_rate
     for group in topics.RATE_GROUPS:
         if group.parameter is not None:
-            assert PARAMETERS[group.parameter][0] == group.default_hz, group.name
+            default = PARAMETERS[group.parameter][0]
+            if group is topics.DETAIL_RATE:       # 0: the divisor of publish_rate nearest 10 Hz
+                default = default_detail_rate(PARAMETERS["publish_rate"][0])
+            assert default == group.default_hz, group.name
     for qos in (topics.OUTPUT_QOS, topics.INPUT_QOS):
         assert PARAMETERS[qos.depth_parameter][0] == qos.default_depth
 
