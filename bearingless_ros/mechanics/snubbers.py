@@ -35,6 +35,9 @@ import numpy as np
 from numba import njit
 
 from .beam import PointRef
+from .linalg3 import cross as _cross
+from .linalg3 import mm as _mm
+from .linalg3 import mv as _mv
 from .linalg3 import skew_into
 from .rotations import q_matrix_and_derivatives, rotation_matrix_and_derivatives
 
@@ -147,81 +150,151 @@ def snubber_equations(qt, qf, qt_dot, qf_dot, offset, R0, Kb, Kt, Cb, Ct, loads,
     undeformed axes, ``Kt, Ct`` rotational (3, 3 each).  Outputs
     (overwritten): ``loads`` (12,) on t (f, m) then on f (f, m), frame a;
     ``dq``/``dqd`` (12, 12) w.r.t. (u_t, th_t, u_f, th_f) and their rates.
+
+    Written as loops over 3-vectors and 3x3 blocks, not array expressions:
+    numba compiles each ``@``, ``np.cross`` and slice expression into its own
+    allocating loop nest, which made this the slowest kernel to compile and
+    LLVM re-optimises it in every kernel that calls it (decision 029).
     """
     d = offset
-    thf = qf[3:6]
-    thf_dot = qf_dot[3:6]
-    Rl, dRl = rotation_matrix_and_derivatives(thf)
-    Q, dQ = q_matrix_and_derivatives(thf)
-    R = R0 @ Rl
+    Rl, dRl = rotation_matrix_and_derivatives(qf[3:6])
+    Q, dQ = q_matrix_and_derivatives(qf[3:6])
+    # _m33 rows: R, Ka, Ca, RK, RC, sd (d~), sdu (du~), T, dKa, dCa, ss (sep~), sF (Ft~)
+    _m = np.empty((12, 3, 3))
+    R, Ka, Ca, RK, RC, sd, sdu, T, dKa, dCa, ss, sF = (_m[0], _m[1], _m[2], _m[3], _m[4], _m[5], _m[6], _m[7],
+                                                      _m[8], _m[9], _m[10], _m[11])
     dR = np.empty((3, 3, 3))
+    _v = np.empty((16, 3))
+    w, om, wxd, arm, du, v, Ft, Mt, sep, sxf, t1, t2, t3, dwk, ddom, t4 = (
+        _v[0], _v[1], _v[2], _v[3], _v[4], _v[5], _v[6], _v[7], _v[8], _v[9], _v[10], _v[11], _v[12], _v[13],
+        _v[14], _v[15])
+    _mm(R0, Rl, R)
     for k in range(3):
-        dR[k] = R0 @ dRl[k]
-    arm = R @ d
-    w = Q @ thf_dot
-    om = R @ w
-    du = qt[0:3] - qf[0:3] - (arm - d)
-    dud = qt_dot[0:3] - qf_dot[0:3] - R @ np.cross(w, d)
-    v = dud - np.cross(om, du)
-    Ka = R @ Kb @ R.T
-    Ca = R @ Cb @ R.T
-    dth = qt[3:6] - qf[3:6]
-    dthd = qt_dot[3:6] - qf_dot[3:6]
-    Ft = -(Ka @ du) - Ca @ v
-    Mt = -(Kt @ dth) - Ct @ dthd
-    sep = d + qt[0:3] - qf[0:3]
-    sxf = np.cross(sep, Ft)
+        _mm(R0, dRl[k], dR[k])
+    _mv(R, d, arm)
+    _mv(Q, qf_dot[3:6], w)
+    _mv(R, w, om)
+    _cross(w, d, wxd)
+    _mv(R, wxd, t1)                                  # R (w x d)
+    for a in range(3):
+        du[a] = qt[a] - qf[a] - (arm[a] - d[a])
+        t2[a] = qt_dot[a] - qf_dot[a] - t1[a]        # du_dot
+        sep[a] = d[a] + qt[a] - qf[a]
+    _cross(om, du, t3)
+    for a in range(3):
+        v[a] = t2[a] - t3[a]
+    _mm(R, Kb, RK)
+    _mm(R, Cb, RC)
+    for a in range(3):
+        for b in range(3):
+            Ka[a, b] = RK[a, 0] * R[b, 0] + RK[a, 1] * R[b, 1] + RK[a, 2] * R[b, 2]
+            Ca[a, b] = RC[a, 0] * R[b, 0] + RC[a, 1] * R[b, 1] + RC[a, 2] * R[b, 2]
+    for a in range(3):
+        f = 0.0
+        m = 0.0
+        for b in range(3):
+            f -= Ka[a, b] * du[b] + Ca[a, b] * v[b]
+            m -= Kt[a, b] * (qt[3 + b] - qf[3 + b]) + Ct[a, b] * (qt_dot[3 + b] - qf_dot[3 + b])
+        Ft[a] = f
+        Mt[a] = m
+    _cross(sep, Ft, sxf)
     for a in range(3):
         loads[a] = Ft[a]
         loads[3 + a] = Mt[a]
         loads[6 + a] = -Ft[a]
         loads[9 + a] = -Mt[a] - sxf[a]
-    eye = np.eye(3)
-    ddu = np.zeros((3, 12))
-    ddu[:, 0:3] = eye
-    ddu[:, 6:9] = -eye
+
+    # derivatives of du and v (3, 12) by (u_t, th_t, u_f, th_f) and of v by their rates
+    J = np.zeros((4, 3, 12))
+    ddu, dv, dvd, dF = J[0], J[1], J[2], J[3]
+    for a in range(3):
+        ddu[a, a] = 1.0
+        ddu[a, 6 + a] = -1.0
+        dvd[a, a] = 1.0
+        dvd[a, 6 + a] = -1.0
     for k in range(3):
-        ddu[:, 9 + k] = -(dR[k] @ d)
-    som = np.empty((3, 3))
-    skew_into(om, som)
-    dv = -(som @ ddu)
-    dvd = np.zeros((3, 12))
-    dvd[:, 0:3] = eye
-    dvd[:, 6:9] = -eye
+        _mv(dR[k], d, t1)
+        for a in range(3):
+            ddu[a, 9 + k] = -t1[a]
+    skew_into(om, T)
+    for a in range(3):                               # dv = -(om~ ddu)
+        for j in range(12):
+            dv[a, j] = -(T[a, 0] * ddu[0, j] + T[a, 1] * ddu[1, j] + T[a, 2] * ddu[2, j])
     for k in range(3):
-        dwk = dQ[k] @ thf_dot
-        d_dud = -(dR[k] @ np.cross(w, d) + R @ np.cross(dwk, d))
-        d_om = dR[k] @ w + R @ dwk
-        dv[:, 9 + k] += d_dud - np.cross(d_om, du)
-    sd = np.empty((3, 3))
+        _mv(dQ[k], qf_dot[3:6], dwk)
+        _cross(dwk, d, t1)
+        _mv(R, t1, t2)                               # R (dw_k x d)
+        _mv(dR[k], wxd, t1)                          # dR_k (w x d)
+        _mv(dR[k], w, t3)
+        _mv(R, dwk, t4)
+        for a in range(3):
+            ddom[a] = t3[a] + t4[a]                  # d om / d th_f_k
+        _cross(ddom, du, t3)
+        for a in range(3):
+            dv[a, 9 + k] += -(t1[a] + t2[a]) - t3[a]
     skew_into(d, sd)
-    sdu = np.empty((3, 3))
     skew_into(du, sdu)
-    dvd[:, 9:12] = R @ sd @ Q + sdu @ R @ Q
-    dF = -(Ka @ ddu) - Ca @ dv
-    dFd = -(Ca @ dvd)
+    for a in range(3):                               # T = R d~ + du~ R (then times Q)
+        for b in range(3):
+            s = 0.0
+            for c in range(3):
+                s += R[a, c] * sd[c, b] + sdu[a, c] * R[c, b]
+            T[a, b] = s
+    for a in range(3):
+        for b in range(3):
+            dvd[a, 9 + b] = T[a, 0] * Q[0, b] + T[a, 1] * Q[1, b] + T[a, 2] * Q[2, b]
+    for a in range(3):
+        for j in range(12):
+            s = 0.0
+            sd_ = 0.0
+            for b in range(3):
+                s -= Ka[a, b] * ddu[b, j] + Ca[a, b] * dv[b, j]
+                sd_ -= Ca[a, b] * dvd[b, j]
+            dF[a, j] = s
+            dqd[a, j] = sd_                          # dFd, rows 0:3 of dqd
     for k in range(3):
-        dKa = dR[k] @ Kb @ R.T + R @ Kb @ dR[k].T
-        dCa = dR[k] @ Cb @ R.T + R @ Cb @ dR[k].T
-        dF[:, 9 + k] -= dKa @ du + dCa @ v
-    dq[:] = 0.0
-    dqd[:] = 0.0
-    dq[0:3] = dF
-    dqd[0:3] = dFd
-    dq[3:6, 3:6] = -Kt
-    dq[3:6, 9:12] = Kt
-    dqd[3:6, 3:6] = -Ct
-    dqd[3:6, 9:12] = Ct
-    dq[6:9] = -dF
-    dqd[6:9] = -dFd
-    ss = np.empty((3, 3))
+        # dKa = dR_k Kb R^T + R Kb dR_k^T (and dCa): the axes turn with the flexbeam section
+        _mm(dR[k], Kb, RK)
+        _mm(dR[k], Cb, RC)
+        for a in range(3):
+            for b in range(3):
+                dKa[a, b] = 0.0
+                dCa[a, b] = 0.0
+                for c in range(3):
+                    dKa[a, b] += RK[a, c] * R[b, c]
+                    dCa[a, b] += RC[a, c] * R[b, c]
+        _mm(R, Kb, RK)
+        _mm(R, Cb, RC)
+        for a in range(3):
+            for b in range(3):
+                for c in range(3):
+                    dKa[a, b] += RK[a, c] * dR[k, b, c]
+                    dCa[a, b] += RC[a, c] * dR[k, b, c]
+        for a in range(3):
+            dF[a, 9 + k] -= (dKa[a, 0] * du[0] + dKa[a, 1] * du[1] + dKa[a, 2] * du[2]
+                             + dCa[a, 0] * v[0] + dCa[a, 1] * v[1] + dCa[a, 2] * v[2])
     skew_into(sep, ss)
-    sF = np.empty((3, 3))
     skew_into(Ft, sF)
-    dq[9:12] = -dq[3:6] - ss @ dF
-    dq[9:12, 0:3] += sF
-    dq[9:12, 6:9] -= sF
-    dqd[9:12] = -dqd[3:6] - ss @ dFd
+    for a in range(3):
+        for j in range(12):
+            dq[a, j] = dF[a, j]
+            dq[3 + a, j] = 0.0
+            dq[6 + a, j] = -dF[a, j]
+            dqd[3 + a, j] = 0.0
+            dqd[6 + a, j] = -dqd[a, j]
+    for a in range(3):
+        for b in range(3):
+            dq[3 + a, 3 + b] = -Kt[a, b]
+            dq[3 + a, 9 + b] = Kt[a, b]
+            dqd[3 + a, 3 + b] = -Ct[a, b]
+            dqd[3 + a, 9 + b] = Ct[a, b]
+    for a in range(3):
+        for j in range(12):
+            dq[9 + a, j] = -dq[3 + a, j] - (ss[a, 0] * dF[0, j] + ss[a, 1] * dF[1, j] + ss[a, 2] * dF[2, j])
+            dqd[9 + a, j] = -dqd[3 + a, j] - (ss[a, 0] * dqd[0, j] + ss[a, 1] * dqd[1, j] + ss[a, 2] * dqd[2, j])
+        for b in range(3):
+            dq[9 + a, b] += sF[a, b]
+            dq[9 + a, 6 + b] -= sF[a, b]
 
 
 @njit(cache=True, error_model="numpy")
