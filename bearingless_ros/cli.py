@@ -320,7 +320,7 @@ def _compile(args) -> int:
     from .compile.precompile import precompile
 
     try:
-        precompile(out=lambda line: print(line, flush=True))
+        precompile(out=lambda line: print(line, flush=True), jobs=args.jobs)
     except RuntimeError as exc:
         print(f"bearingless-rotor: {exc}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
@@ -458,6 +458,9 @@ def build_parser() -> argparse.ArgumentParser:
     cp = sub.add_parser("compile", help="compile (or load from the cache) every numba kernel ahead of the first "
                                         "run, by running the analyses on a tiny model; make venv and the "
                                         "package install run it")
+    cp.add_argument("--jobs", type=_positive_int, default=None,
+                    help="processes compiling at once with a cold cache (default: the usable cores, at most 2; "
+                         "1: all in this process)")
     cp.set_defaults(func=_compile)
     lg = sub.add_parser("log", help="recorded runs (MCAP)")
     lsub = lg.add_subparsers(dest="log_command", required=True, parser_class=_Parser)

@@ -155,3 +155,57 @@ def test_compile_command_leaves_nothing_to_compile_for_real_runs():
     assert res["compiled"] == {m: [] for m in models}, res["compiled"]
     assert res["misses"] == 0 and res["hits"] > 0, res
     assert NOTICE not in check.stderr
+
+
+# a compile worker's share, checked against the compiled `assemble` (warm cache): every kernel of the
+# share is called with the argument types whose code `assemble` links (numba names a compiled
+# function by its argument types), and no kernel of the other share is compiled
+_WORKER_SHARE = textwrap.dedent("""
+    import json, sys
+    import bearingless_ros as br
+    from bearingless_ros.compile import workers
+    from bearingless_ros.compile.precompile import _static_phase
+    from bearingless_ros.mechanics import assembly as asm
+    from bearingless_ros.mechanics import element as el
+    _static_phase()
+    (linked,) = [{f.name for f in cres.library._get_module_for_linking().functions}
+                 for cres in asm.assemble.overloads.values()]
+    kernels = {n: (el.element_residuals if n == "element_residuals" else getattr(asm, n))
+               for share in workers.SHARES for n in share}
+    index = int(sys.argv[1])
+    workers.compile_share(index)
+    out = {}
+    for n, d in kernels.items():
+        names = [cres.fndesc.mangled_name for cres in d.overloads.values()]
+        out[n] = {"mine": n in workers.SHARES[index], "n": len(names), "linked": all(m in linked for m in names),
+                  "misses": sum(d.stats.cache_misses.values())}
+    print(json.dumps(out))
+""")
+
+
+def test_compile_workers_compile_what_assemble_links():
+    """Each worker of a parallel ``compile`` (``compile/workers.py``) gives
+    its share of the term kernels exactly the signatures the compiled
+    ``assemble`` calls, loads them from a warm cache, and leaves the other
+    share alone; the shares name every kernel ``assemble`` calls."""
+    from bearingless_ros.compile import workers
+    from bearingless_ros.mechanics import assembly as asm
+    from numba.core.registry import CPUDispatcher
+
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    run = subprocess.run([sys.executable, "-m", "bearingless_ros", "compile"], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stdout + run.stderr
+    called = {n for n in asm.assemble.py_func.__code__.co_names if isinstance(getattr(asm, n, None), CPUDispatcher)}
+    shared = {n for share in workers.SHARES for n in share}
+    assert called - {"named", "air_velocity", "element_induced"} <= shared, called
+    for index in range(len(workers.SHARES)):
+        check = subprocess.run([sys.executable, "-c", _WORKER_SHARE, str(index)], cwd=ROOT, env=env,
+                               capture_output=True, text=True, timeout=900)
+        assert check.returncode == 0, check.stderr
+        res = json.loads(check.stdout.strip().splitlines()[-1])
+        for name, r in res.items():
+            if r["mine"]:
+                assert r["n"] >= 1 and r["linked"] and r["misses"] == 0, (index, name, r)
+            else:
+                assert r["n"] == 0, (index, name, r)

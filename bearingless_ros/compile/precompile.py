@@ -7,8 +7,11 @@ follower and distributed loads, gravity, pretwist): static and steady solves,
 a modal sweep, the node's runtime (steady start, warm-up, speed ramp, loads,
 airloads, snapshots) and a batch time simulation.  Every kernel these reach is compiled
 with the argument types real runs pass, whatever kernels the modules define;
-there is no list of function names to keep up to date.  ``make venv`` and
-the package's install step (``setup.py``) run it.
+there is no list of function names to keep up to date.  With a cold cache
+and two cores, two worker processes first compile the kernels ``assemble``
+calls, half each, at the same time (``workers.py``; what they miss is
+compiled here).  ``make venv`` and the package's install step
+(``setup.py``) run it.
 """
 from __future__ import annotations
 
@@ -210,9 +213,14 @@ def warm(analyses=("static", "modes", "simulate")) -> tuple[int, float]:
     return len(new), sum(s for _, s in new)
 
 
-def precompile(out=print) -> list[PhaseReport]:
+def precompile(out=print, jobs: int | None = None) -> list[PhaseReport]:
     """Run every phase; ``out`` gets one line per phase and a summary.
-    Raises ``RuntimeError`` if a phase fails (a broken install)."""
+    With a cold cache and ``jobs`` > 1 (default: the usable cores, at most
+    2) worker processes first compile the physics-term kernels in parallel
+    (``workers.py``).  Raises ``RuntimeError`` if a phase fails (a broken
+    install)."""
+    from . import workers
+
     cache.notice_enabled(False)             # this command reports on ``out`` instead
     where = cache.cache_dir()
     hits0, misses0 = kernel_stats()
@@ -220,6 +228,13 @@ def precompile(out=print) -> list[PhaseReport]:
         f"(a cold cache takes about {cache.cold_compile_estimate()} on 2 cores; a warm one a few s)")
     t_all = time.perf_counter()
     reports = []
+    jobs = min(workers.usable_cores(), len(workers.SHARES)) if jobs is None else jobs
+    if jobs > 1 and where is not None and not workers.cache_is_warm():
+        seconds, failures = workers.run_workers(jobs)
+        out(f"  physics-term kernels in {len(seconds)} worker processes: {max(seconds):.1f} s "
+            f"({', '.join(f'{s:.1f}' for s in seconds)} s each)")
+        for line in failures:
+            out(f"  {line}: its kernels are compiled below instead")
     for name, fn in PHASES:
         n0, (h0, m0) = len(cache.compile_events()), kernel_stats()
         t0 = time.perf_counter()
