@@ -30,9 +30,9 @@ __all__ = ["SHARES", "usable_cores", "cache_is_warm", "compile_share", "run_work
 # the kernels ``assemble`` calls, in two shares of about equal compile time (docs/performance.md,
 # "Cold start"); names in ``assembly``'s namespace, ``element_residuals`` through its ``el``
 SHARES = (
-    ("element_residuals", "chart_transfers", "scatter_elements", "point_identities", "assemble_pitch_links",
-     "assemble_hinges"),
-    ("assemble_follower_loads", "assemble_joints", "assemble_snubbers", "assemble_dampers", "assemble_inflow"),
+    ("element_residuals", "chart_transfers", "scatter_elements", "point_identities", "assemble_hinges"),
+    ("assemble_follower_loads", "assemble_joints", "assemble_snubbers", "assemble_dampers", "assemble_inflow",
+     "assemble_pitch_links"),
 )
 
 # helpers of ``assemble`` run as Python in a worker: inlined into the compiled ``assemble``, so
