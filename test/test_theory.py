@@ -67,9 +67,11 @@ def test_every_cited_equation_number_exists():
 
 
 def test_the_code_cites_the_theory():
-    """The main analyses and the non-compiled mechanics name their equations (the compiled kernel
-    modules are cited from the page's table instead: editing them recompiles the kernel cache)."""
-    for rel in ("analyses/static.py", "analyses/modal.py", "analyses/dynamics.py", "analyses/periodic.py",
+    """The analyses and every physics term's module name their equations."""
+    for rel in ("mechanics/element.py", "mechanics/rotations.py", "mechanics/joints.py", "mechanics/hinges.py",
+                "mechanics/snubbers.py", "mechanics/dampers.py", "mechanics/pitch_links.py",
+                "mechanics/point_loads.py", "mechanics/distributed.py", "mechanics/aerodynamics.py",
+                "mechanics/inflow.py", "mechanics/assembly.py", "analyses/static.py", "analyses/modal.py", "analyses/dynamics.py", "analyses/periodic.py",
                 "analyses/trim.py", "analyses/energy.py", "analyses/newton.py", "analyses/rotor_inflow.py",
                 "mechanics/connections.py", "mechanics/indices.py", "mechanics/section.py"):
         assert CITED.search((PACKAGE / rel).read_text()), f"{rel} cites no equation of docs/theory.md"

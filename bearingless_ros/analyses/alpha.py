@@ -40,7 +40,7 @@ N_BOUNDARY = 10
 @njit(cache=True, error_model="numpy", nogil=True)
 def _set_alpha_loads(f0, f1, af, dead_idx, dead_rows, fol_idx, dead_w, fol_w):
     """Point loads at t_{n+af}: (1 - af) L_n + af L_{n+1} into the dead-load
-    vector and the follower values (F2 point loads)."""
+    vector and the follower values (docs/theory.md (T19) point loads)."""
     for j in range(dead_idx.shape[0]):
         for a in range(6):
             dead_w[dead_rows[j, a]] = 0.0

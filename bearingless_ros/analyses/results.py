@@ -165,7 +165,7 @@ def _beam_arrays(x, res, charts, p_off, e_off, cols, x_points, point_frames, ele
     start rows of its first element, point j >= 1 from the end rows of
     element j-1 (``u = -f_F^e``, ``theta = -f_M^e``); ``disp``/``theta`` get
     them in the blade frame and the point's chart.  The section frames
-    ``A = R0 R(theta) C^ab`` (formulation F1) give ``orient`` (quaternions with
+    ``A = R0 R(theta) C^ab`` (docs/theory.md (T10)) give ``orient`` (quaternions with
     w >= 0 before the azimuth, ``rotations.matrix_to_quaternion``), ``rot``
     (rotation vectors b to B, angle <= pi) and the element loads in frame a.
     Hub-frame outputs are those of a blade at azimuth psi: vectors times
@@ -345,7 +345,7 @@ def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
                  states: dict | None = None) -> dict[str, dict[str, ConnectionLoad]]:
     """Per clevis, per beam: the load the beam transmits to the clevis.
 
-    From the multipliers (paper Eqs. 11-12): member beam k receives
+    From the multipliers (docs/theory.md (T22)): member beam k receives
     ``(f_k, m_k)`` from the clevis, so it transmits ``-(f_k, m_k)``; the
     master (blade root) receives ``-f_k`` and ``-m_k - (R d_k) x f_k`` from
     every member joint, so it transmits the negative of their sum.
@@ -376,7 +376,7 @@ def clevis_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
 
 def hub_reactions(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarray,
                   states: dict | None = None) -> dict[str, ConnectionLoad]:
-    """Reaction of the hub on every cantilevered beam root (Eq. 9 multipliers)."""
+    """Reaction of the hub on every cantilevered beam root ((T21), (T22) multipliers)."""
     states = system.point_states(x, q_ref) if states is None else states
     out = {}
     for j, cols in zip(system.joints, system.joint_cols):
@@ -398,7 +398,7 @@ def applied_point_loads(system: StructuralSystem, x: np.ndarray, q_ref: np.ndarr
     Point loads (dead, and follower turned with the section) plus the
     distributed loads, gravity and the built-in air loads (at zero rates)
     lumped half to each element end exactly as the element equations lump
-    them (formulation F1: fbar, mbar); a hub
+    them (docs/theory.md (T16): fbar, mbar); a hub
     acceleration ``a`` (``inputs.hub_acceleration``) counts as the gravity
     ``-a`` it is (element.py "Hub motion").
     """

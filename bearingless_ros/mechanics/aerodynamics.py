@@ -1,5 +1,5 @@
 """Built-in aerodynamics: quasi-steady blade-element (strip) theory, solved
-with the structure (formulation note F5); the inflow is in ``inflow.py``.
+with the structure (docs/theory.md (T37) – (T40)); the inflow is in ``inflow.py``.
 
 Section loads (``section_airloads``, called by the element kernel, so that
 static, steady, modal and time analyses all see them).  Per aerodynamic
@@ -396,7 +396,7 @@ def mach_table_coefficients(tab, start, n_alpha, n_mach, alpha, mach):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def section_airloads(W, sec, tab, rho, lift_factor, fB, mB, dfW, dmW, fL, mL):
-    """Loads per length ``fB`` (3,) N/m and ``mB`` (3,) N m/m (B, about the
+    """Loads per length ``fB`` (3,) N/m and ``mB`` (3,) N m/m (docs/theory.md (T37) – (T39); B, about the
     reference line) of a section in the relative air velocity ``W`` (3,)
     (B, m/s, at the 3/4-chord point), section data ``sec``
     (``AERO_SECTION_N``; columns 9, 10: the airfoil table's first row in
@@ -497,7 +497,7 @@ def section_airloads(W, sec, tab, rho, lift_factor, fB, mB, dfW, dmW, fL, mL):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def tip_loss_factor(Wa, centre, blades, r_R, grad):
-    """Prandtl's tip-loss factor ``F = (2 / pi) acos(exp(-f))``, ``f = N_b
+    """Prandtl's tip-loss factor (docs/theory.md (T40)) ``F = (2 / pi) acos(exp(-f))``, ``f = N_b
     (1 - r/R) / (2 (r/R) phi)``, of a section at radius ``r_R`` (r/R of its
     undeformed centre ``centre``, frame a) in the relative air velocity
     ``Wa`` (frame a, m/s), and ``grad`` (3,) = dF/dWa.  The inflow angle

@@ -1,4 +1,4 @@
-"""Compiled assembly of the global residual and Jacobian values (formulation F2).
+"""Compiled assembly of the global residual and Jacobian values (docs/theory.md (T18)).
 
 ``indices.SystemIndices`` fixes the layout; every physics term packs its
 arrays into a named record (``NamedTuple``) built in one place, its own

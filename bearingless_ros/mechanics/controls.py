@@ -42,7 +42,7 @@ def write_controls(controls: np.ndarray, inputs, rates=(0.0, 0.0, 0.0)) -> np.nd
 
 @njit(cache=True, error_model="numpy")
 def swashplate_height(kappa, azimuth, ctl):
-    """Lower-end height ``z = kappa sin theta(psi)`` (m) of a pitch link and
+    """Lower-end height ``z = kappa sin theta(psi)`` (m, docs/theory.md (T30), (T31)) of a pitch link and
     its rate (m/s), ``theta(psi) = theta0 + theta1c cos psi + theta1s sin psi``
     at the blade azimuth ``psi = rotor azimuth + azimuth`` (rad), from the
     control state ``ctl`` (module docstring); ``kappa`` the horn's effective

@@ -157,7 +157,7 @@ def damper_states(dampers: list[Damper], D: DamperPack, x, xdot) -> dict[str, tu
 # --------------------------------------------------------------------- kernels
 @njit(cache=True, error_model="numpy")
 def damper_equations(xa, xb, va, vb, free_length, K, c, loads, G, Gd):
-    """Axial damper (``Damper``): tension and its derivatives.
+    """Axial damper (``Damper``, docs/theory.md (T28)): tension and its derivatives.
 
     ``xa, xb`` deformed positions (3,), ``va, vb`` their rates (frame a).
     Outputs (overwritten): ``loads`` (6,) = force on a then on b;

@@ -4,7 +4,7 @@ stations along a beam (airloads from a stack).
 Every element carries one dead force and moment per unit length (hub-frame
 *a* components) and one follower force and moment (deformed section-frame
 *B* components): ``DistributedLoadPack``, which the element kernel reads
-(formulation F1, ``fbar``, ``mbar``; follower ones with their Jacobian
+(docs/theory.md (T16), ``fbar``, ``mbar``; follower ones with their Jacobian
 through ``A``).  ``stack_distributed_loads`` builds it from the beams'
 ``DistributedLoad``s; ``write_element_loads`` replaces one beam's rows by
 its model-file loads plus new ones, in place (the arrays every packed model
@@ -16,7 +16,7 @@ length ``f`` (N/m) and moment per length ``m`` (N m/m) there; between the
 stations it is linear, outside ``[s[0], s[-1]]`` zero.  Element i of a beam
 with ends ``s_nodes[i], s_nodes[i+1]`` receives the exact mean of it over the
 element: its integral over the element divided by the element's arc length.
-Under the element's one-point integration (formulation F1, ``fbar = h f``)
+Under the element's one-point integration ((T16), (T17), ``fbar = h f``)
 that keeps the resultant of every element (and of the beam) exact; the
 element's value is then one more distributed load, added to the model
 file's (``StructuralSystem.set_airloads``).

@@ -1,4 +1,4 @@
-"""The mixed-form beam element (formulation note F1): residual and exact Jacobian.
+"""The mixed-form beam element (docs/theory.md (T9) – (T16)): residual and exact Jacobian.
 
 One function, ``element_residuals``, evaluates every element of every beam of a
 model in one compiled loop and, on request, the exact derivatives of the
@@ -7,7 +7,7 @@ Statics, steady rotation, modal linearisation and time integration all call
 this one function: static = rates zero, steady = rates zero with ``omega``,
 dynamics = rates from the integrator.  Nothing here is written per analysis.
 
-Element unknowns (Eq. 6), per element, hub-frame *a* or section frame *B*::
+Element unknowns (T9), per element, hub-frame *a* or section frame *B*::
 
     x[0:3]   u      displacement of the element centre (a), m
     x[3:6]   theta  WM rotation parameters (a chart, see rotations.py)
@@ -22,7 +22,7 @@ Residual rows per element (``s`` = start point side, ``e`` = end point side)::
     12:15 f_u^e 15:18 f_psi^e 18:21 f_F^e 21:24 f_M^e
     24:27 f_P   27:30 f_H
 
-Signs.  The point equations of formulation F2 read ``sum of element end
+Signs.  The point equations (T18) read ``sum of element end
 contributions + external load = 0``; with that the end contributions are
 
 * ``f_u^{s,e}   = +/- A F + fbar - h G_P``
@@ -41,12 +41,12 @@ element's chart, which the assembly turns into the point's chart),
 
 Writing the rate of ``A`` through ``Q`` keeps every Jacobian first order in the
 rotation derivatives (no second derivatives of ``R``).  The sign flip against
-the formulation note's ``f_u = -/+ ...`` is deliberate and checked by the
+the older note's ``f_u = -/+ ...`` (docs/theory.md (T10)) is deliberate and checked by the
 tests: with it an end load ``P e1`` gives internal ``F = P e1`` and the root
 point's external load ``F_hat_1 = -P e1``.
 
-The element-centre equations use the momenta as unknowns (paper, Eq. 6) and
-impose the sectional mass law on the kinematic velocities of Eq. (3)::
+The element-centre equations use the momenta as unknowns (T9) and
+impose the sectional mass law on the kinematic velocities (T8), giving (T15)::
 
     V     = A^T (omega~ (r + u) + u_dot)            (B)
     Omega = A^T omega + C^{abT} Q theta_dot         (B)
@@ -58,7 +58,7 @@ Distributed loads per unit length: dead ``f, m`` (a), follower ``f_B, m_B``
 (B), and gravity ``g`` (a) acting on ``mu`` at the mass centre, lumped half to
 each end (``fbar = h (f + mu g + A f_B)``, ``mbar = h (m + A m_B + (A mu xi) x g)``).
 
-Structural damping (formulation note F3, BeamDyn's ``mu``).  The sectional law
+Structural damping (docs/theory.md (T32), (T33), BeamDyn's ``mu``).  The sectional law
 is Kelvin-Voigt, stiffness proportional: the stress resultants that load the
 section are ``(F, M)_total = K eps + D K eps_dot`` with ``eps = (gamma,
 kappa)``, ``K = S^-1`` and ``D = diag(mu_1..mu_6)`` (s), i.e. the issue's
@@ -73,7 +73,7 @@ total resultants are simply::
 
 which replace ``F, M`` in the equilibrium rows ``f_u, f_psi`` (``+/- A F_t``,
 ``+/- A M_t``, ``h A (e1 + gamma) x F_t``).  This is exact Kelvin-Voigt (no
-``mu omega << 1`` approximation of F3's second option, no extra unknowns):
+``mu omega << 1`` approximation of the older note's second option, no extra unknowns):
 ``F_dot`` is the rate of B-frame components, so the damping vanishes in a
 rigid motion and in any steady state, and for a scalar ``mu`` the linearised
 system is ``M q'' + mu K q' + K q = 0``: modal damping ``zeta_i = mu omega_i /
@@ -83,7 +83,7 @@ and a strongly coupled ``K`` the dissipation ``eps_dot . D K eps_dot`` is not
 guaranteed positive (as in BeamDyn); a scalar ``mu`` always dissipates.
 Elements whose ``mu`` is all zero skip the rate terms.
 
-Hub (fuselage) motion (formulation note F4).  Frame a may move beyond the
+Hub (fuselage) motion (docs/theory.md (T34) – (T36)).  Frame a may move beyond the
 spin: ``omega`` is its full angular velocity (spin ``Omega e3`` plus the body
 rate of the shaft, a components), which the ``omega~`` terms and ``V, Omega``
 above already take as any 3-vector.  The origin's linear motion does not enter
@@ -140,7 +140,7 @@ ROW_FP, ROW_FH = 24, 27
 @njit(cache=True, error_model="numpy", inline="always")
 def _momentum_rate(A, Rt, Cab, omega, w, X, Xdot, out, s1, s2):
     """``out = omega~ A X + d/dt(A X)`` with ``d/dt(A X) = Rt (w x C^ab X) + A Xdot``:
-    the inertial rate of a sectional momentum ``X`` (the G_P, G_H terms of F1)."""
+    the inertial rate of a sectional momentum ``X`` (the G_P, G_H terms of (T14))."""
     _mv(A, X, s1)
     _cross(omega, s1, out)
     _mv(Cab, X, s1)
@@ -191,7 +191,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                       R0, omega, gravity, load_factor, want_jacobian, res, jac_x, jac_xdot, damping,
                       alpha, aero_sec, aero_tab, air_w, aero_out, air_dz):
     """Residuals (n, 30) and, if ``want_jacobian``, ``d res / d x`` and
-    ``d res / d xdot`` (n, 30, 18) of ``n`` elements (formulation F1).
+    ``d res / d xdot`` (n, 30, 18) of ``n`` elements ((T10) – (T16)).
 
     Parameters
     ----------
@@ -204,14 +204,14 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     f_follower, m_follower : (n, 3) follower distributed loads, B components.
     first_mass_moment : (n, 3) ``mu xi`` (kg), B components.
     R0 : (>= n, 3, 3) reference rotation of each element's rotation chart
-        (row i for element i; formulation note "Frames and symbols").
+        (row i for element i; docs/theory.md, "Frames and sign conventions").
     omega : (3,) angular velocity of frame a (rad/s), a components.
     gravity : (3,) gravitational acceleration (m/s^2), a components.
     load_factor : multiplies the distributed loads and gravity.
     res, jac_x, jac_xdot : outputs, overwritten.
     damping : (n, 6) structural damping coefficients ``mu`` (s) per strain
-        component (gamma_1..3, kappa_1..3); all zero = undamped (formulation
-        F3, see "Structural damping" in the module docstring).
+        component (gamma_1..3, kappa_1..3); all zero = undamped ((T32),
+        see "Structural damping" in the module docstring).
     alpha : (3,) angular acceleration of frame a (rad/s^2), a components,
         for analyses whose rates do not carry it (static/steady: see "Hub
         motion" in the module docstring); zeros skip the term.
@@ -292,7 +292,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     Pe = _v3[35]           # explicit momentum rates M (dVa, dOa), B
     He = _v3[36]
     zero3 = np.zeros(3)
-    # built-in aerodynamics (formulation F5, aerodynamics.py)
+    # built-in aerodynamics ((T37) – (T40), aerodynamics.py)
     rho = air_w[0]
     wair = _v3[37]         # the element's air velocity w (a): uniform part plus air_dz
     dch = _v3[38]          # chord direction (B)
@@ -426,7 +426,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
             fl[a] = hl * (f_dead[i, a] + mu * gravity[a] + t1[a])
             ml[a] = hl * (m_dead[i, a] + t2[a] + t3[a])
 
-        # --- air loads (F5): follower loads from the section's motion --------
+        # --- air loads (T39): follower loads from the section's motion --------
         aero_on = aero_sec[i, 0] != 0.0
         if aero_on:
             wair[0] = air_w[1]
@@ -678,7 +678,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                 Jd[ROW_FPSI_S + a, H + j] = -h * A[a, j]
                 Jd[ROW_FPSI_E + a, H + j] = -h * A[a, j]
 
-        # --- structural damping: rates of F and M (F3) ---------------------------
+        # --- structural damping: rates of F and M (T32) --------------------------
         if damped:
             for j in range(3):
                 for a in range(3):
@@ -730,7 +730,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                     J[ROW_FPSI_E + a, col] -= h * ej[a]
 
 
-        # --- air loads (F5): W = A^T w - V - Omega x r_34 through A, V, Omega --
+        # --- air loads (T37): W = A^T w - V - Omega x r_34 through A, V, Omega --
         if aero_on:
             for cc in range(13):
                 # dW/d(column cc): theta_k (0..2), u_j (3..5), u_dot_j (6..8), theta_dot_j (9..11), w_z (12)

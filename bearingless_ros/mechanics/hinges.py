@@ -169,7 +169,7 @@ def hinge_states(hinges: list[Hinge], H: HingePack, x, xdot, R0) -> dict[str, tu
 # --------------------------------------------------------------------- kernels
 @njit(cache=True, error_model="numpy")
 def hinge_equations(ps, pm, ps_dot, pm_dot, lam, R0, Rg, frame, k, c, grounded, con, dcon, m, dm, dmd):
-    """Hinge rotation rows and moments (``Hinge``) with their derivatives.
+    """Hinge rotation rows and moments (``Hinge``, docs/theory.md (T23) – (T25)) with their derivatives.
 
     ``ps, pm`` (3,) chart parameters of slave and master (``pm`` ignored when
     ``grounded``; then ``Rg`` is the master's rotation), their rates, the two

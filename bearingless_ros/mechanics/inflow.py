@@ -1,5 +1,5 @@
-"""Inflow of the built-in aerodynamics, solved with the structure (formulation
-note F5), and the air parameters the compiled kernels read.
+"""Inflow of the built-in aerodynamics, solved with the structure (docs/theory.md
+(T41) – (T46)), and the air parameters the compiled kernels read.
 
 The section loads themselves are in ``aerodynamics.py`` (the element kernel
 calls them); here is how the air reaches the sections: the freestream, the
@@ -463,7 +463,7 @@ def air_velocity(air, ctl, x, out):
 
 @njit(cache=True, error_model="numpy")
 def inflow_equation(x, air, vi, aero_out, aero_elems, elem_cols, r, vx, vxd, k, want, row):
-    """The momentum-inflow row ``row`` (module docstring) into ``r`` and its
+    """The momentum-inflow row ``row`` (docs/theory.md (T41)) into ``r`` and its
     Jacobian, and the induced velocity's column in the aerodynamic elements'
     force and moment rows.  Pattern order: per aerodynamic element its 12
     rows (f_u^s, f_psi^s, f_u^e, f_psi^e) x v_i; then the inflow row x each
@@ -515,7 +515,7 @@ def inflow_equation(x, air, vi, aero_out, aero_elems, elem_cols, r, vx, vxd, k, 
 
 @njit(cache=True, error_model="numpy")
 def pitt_peters_matrix(vxy, vz, v0, eps2, cb, sb, G, dG):
-    """The Pitt-Peters gain ``G = L = P^T Lw P S`` (3, 3; shaft-frame order
+    """The Pitt-Peters gain ``G = L = P^T Lw P S`` (docs/theory.md (T43); 3, 3; shaft-frame order
     0, s, c; module docstring) at in-plane hub speed ``vxy`` (m/s), axial
     hub velocity ``vz`` (m/s), uniform inflow ``v0`` (m/s), ``eps2`` (m^2/s^2)
     and the downstream direction ``(cos, sin) beta`` = ``cb, sb`` (shaft
@@ -598,7 +598,7 @@ def pitt_peters_induced(x, air, ctl, centres, aero_elems, dz):
 
 @njit(cache=True, error_model="numpy")
 def pitt_peters_equations(x, xdot, air, ctl, centres, aero_out, aero_elems, r, vx, vxd, k, want, rows):
-    """The three Pitt-Peters rows ``rows`` (``r = v + L (R M v_dot - c)``,
+    """The three Pitt-Peters rows ``rows`` (``r = v + L (R M v_dot - c)``, docs/theory.md (T42) – (T44),
     module docstring) into ``r`` and their Jacobian, and the inflow states'
     columns in the aerodynamic elements' force and moment rows.  Pattern
     order: per aerodynamic element, per state j, its 12 rows (f_u^s,
@@ -721,7 +721,7 @@ def prandtl_factor(f):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def annulus_loss(air, sec, omega, v):
-    """``(F, dF/dv)`` of the Prandtl tip and root loss ``F = F_tip F_root``
+    """``(F, dF/dv)`` of the Prandtl tip and root loss ``F = F_tip F_root`` (docs/theory.md (T46))
     in the momentum balance of the annulus of section data ``sec``
     (``AERO_SECTION_N``: mid radius ``sec[15]``) at induced velocity ``v``
     (m/s) and rotor speed ``omega`` (rad/s) (module docstring, Leishman
@@ -754,7 +754,7 @@ def annulus_loss(air, sec, omega, v):
 
 @njit(cache=True, error_model="numpy")
 def bemt_equations(x, air, sections, aero_out, aero_elems, omega, r, vx, vxd, k, want, rows):
-    """The blade-element momentum rows ``rows`` (one per aerodynamic element,
+    """The blade-element momentum rows ``rows`` (docs/theory.md (T45); one per aerodynamic element,
     ``r_e = v_e - T_e / (K_e F_e S_e)``, module docstring; Leishman Secs.
     3.3, 3.3.9) into ``r`` and their Jacobian, and each induced velocity's
     column in its element's force and moment rows.  Pattern order per

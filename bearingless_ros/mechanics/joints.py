@@ -1,15 +1,15 @@
 """Rigid joints (Lagrange multipliers): the clevis, the hub clamps, supports
 and the translations of hinges.
 
-Joint (paper Eqs. 7–9, formulation "Multibody")
+Joint (docs/theory.md (T20) – (T22); the paper's Eqs. 7–9)
     A slave point is tied to a master point (or to the ground = hub) with a
     constant offset ``d = X_slave - X_master`` (undeformed, frame *a*)::
 
-        C_u = n_k . (u_s - u_m - (R_m - I) d) = 0     (Eq. 8), k over axes
-        C_theta = theta_s - theta_m = 0                 (Eq. 7)
+        C_u = n_k . (u_s - u_m - (R_m - I) d) = 0     (T21), k over axes
+        C_theta = theta_s - theta_m = 0                 (T21)
 
     For the ground ``u_m = u_p`` (prescribed, default 0) and ``theta_m`` is the
-    chart parameter of a prescribed rotation (Eq. 9 for a cantilever).
+    chart parameter of a prescribed rotation ((T21) for a cantilever).
     The multipliers are loads: ``f = sum_k lambda_k n_k`` (N) and
     ``m = lambda_theta`` (N m) act on the slave; the master receives ``-f``
     and ``-m - (R_m d) x f`` so that the rigid link is in equilibrium.  Hence
@@ -17,7 +17,7 @@ Joint (paper Eqs. 7–9, formulation "Multibody")
     is what the slave beam transmits to the clevis (or to the hub).
 
 A ``Clevis`` expands into one full joint per member; the rotor's clevis, its
-hub, an extra flexbeam are all instances of ``Joint`` (paper Eq. 12: "simply
+hub, an extra flexbeam are all instances of ``Joint`` (docs/theory.md (T20); the paper: "simply
 adding individual energy equations").  ``pack_joints`` turns them into the
 ``JointPack`` the compiled assembly reads; ``assemble_joints`` adds their
 rows and loads, ``joint_pattern`` declares where its Jacobian entries go.
@@ -49,11 +49,11 @@ class Joint:
     offset : (3,) ``d = X_slave - X_master`` in frame *a* (m); ignored for ground
     axes : (k, 3) unit vectors (frame *a*) of the constrained translations;
         default all three hub axes
-    rotation : whether the three rotations are tied (Eq. 7)
+    rotation : whether the three rotations are tied (T21)
     prescribed_displacement : (3,) ground displacement (m), scaled by the
         load factor
     prescribed_rotation : (3,) ground rotation vector (rad), scaled likewise
-    role : ``hub`` (cantilever at the hub, Eq. 9), ``clevis`` (Eqs. 7-8),
+    role : ``hub`` (cantilever at the hub, (T21)), ``clevis`` ((T21)),
         ``support`` or ``joint``; only used to report results
     """
 
@@ -80,7 +80,7 @@ class Joint:
 class Clevis:
     """Rigid clevis (paper Sec. 2.2): the blade root (``master``) and the
     outboard ends of the flexbeams and the torque tube (``members``) move as
-    one rigid body.  Expands into one full joint per member (Eqs. 7-8) with
+    one rigid body.  Expands into one full joint per member ((T21)) with
     the constant offset taken from the undeformed geometry; their multipliers
     are the clevis loads.
     """
@@ -179,7 +179,7 @@ def joint_pattern(J: JointPack) -> list[tuple[np.ndarray, np.ndarray]]:
 @njit(cache=True, error_model="numpy")
 def joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt, rotation, offset,
                     grounded, c, dc, loads, dl, dthm):
-    """Constraint residual and joint loads (Eqs. 7-9) with their derivatives.
+    """Constraint residual and joint loads ((T21), (T22)) with their derivatives.
 
     Inputs: slave/master displacement (m) and chart rotation parameters (3,),
     multipliers ``lam`` (n_rows,), chart reference ``R0``, ground motion
@@ -275,7 +275,7 @@ def joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt,
 
 @njit(cache=True, error_model="numpy")
 def assemble_joints(x, R0, q_ref, lf, J, r, vx, vxd, k, want):
-    """All joints (Eqs. 7-9): constraint rows and multiplier loads, in the
+    """All joints ((T21), (T22)): constraint rows and multiplier loads, in the
     chart (row ``charts[j]``) that the joint's points share; ``J`` the
     ``JointPack``.  Pattern order: ``joint_pattern``."""
     slave, master, lam_cols, con_rows = J.slave, J.master, J.multipliers, J.rows

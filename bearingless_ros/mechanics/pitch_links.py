@@ -161,7 +161,7 @@ PITCH_LINK_WORK = 240        # float64 scratch of ``pitch_link_equations``
 
 @njit(cache=True, error_model="numpy")
 def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq, dqd, wk):
-    """Pitch link (``PitchLink``) loads on the horn point and their derivatives.
+    """Pitch link (``PitchLink``, docs/theory.md (T31)) loads on the horn point and their derivatives.
 
     ``q = (u, p)`` (6,) of the horn's beam point and rates, ``X`` its
     undeformed position, ``arm`` the horn arm h, ``R0`` its chart, ``Xb`` the

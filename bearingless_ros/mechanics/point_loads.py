@@ -1,6 +1,6 @@
 """Concentrated loads at beam points (``beam.PointLoad``): dead loads in
 hub-frame components and follower loads that turn with the section
-(formulation F2: ``F* = R0 R(theta_j) C^ab_j F_B``).
+(docs/theory.md (T19): ``F* = R0 R(theta_j) C^ab_j F_B``).
 
 A dead load is a constant in the point's equilibrium rows (scaled by the
 load factor): all of them together are one vector ``dead`` (n,).  A
@@ -170,7 +170,7 @@ def point_load_pattern(F: PointLoadPack, elem_cols: np.ndarray) -> list[tuple[np
 # --------------------------------------------------------------------- kernels
 @njit(cache=True, error_model="numpy")
 def assemble_follower_loads(res, jx, R0, lf, F, r, vx, vxd, k, want):
-    """Follower point loads ``F_a = R0 R(theta_j) C^ab_j F_B`` (F2), with the
+    """Follower point loads ``F_a = R0 R(theta_j) C^ab_j F_B`` (T19), with the
     point rotation from its source half-element (``theta_j = -/+ f_M``) in
     the point's chart (row ``charts[i]`` of ``R0``); ``F`` the
     ``PointLoadPack``, ``res, jx`` the element rows and their Jacobian.

@@ -1,19 +1,19 @@
 """Wiener–Milenkovic rotation parameters and their derivatives.
 
 The beam unknowns carry rotations as Wiener–Milenkovic (WM) parameters
-``p = 4 tan(phi/4) n`` (formulation note, "Frames and symbols"): three numbers,
+``p = 4 tan(phi/4) n`` (docs/theory.md (T1)): three numbers,
 singular only at ``phi = 2 pi``, twice the reach of the Rodrigues parameters of
-the paper's Eq. (3).
+the paper's Eq. (3); ``R`` is (T2), ``Q`` and its inverse (T3).
 
 Conventions (all matrices act on hub-frame *a* components):
 
 * ``rotation_matrix(p)`` returns the rotation tensor ``R`` that turns the
   undeformed section frame *b* into the deformed frame *B*.  In the notation of
-  the formulation note ``R = C(theta)^T`` so that ``C^T C^{ab} = R C^{ab}`` maps
+  docs/theory.md ``R = C(theta)^T`` so that ``C^T C^{ab} = R C^{ab}`` maps
   *B* components to *a*.
 * ``Q(p)`` maps parameter rates to the body angular velocity of ``R``:
   ``axial(R^T dR/dt) = Q(p) dp/dt``.  The same matrix relates ``p'`` to the
-  elastic curvature, ``kappa = C^{ab T} Q p'`` (Eq. 3, formulation F1 ``f_M``).
+  elastic curvature, ``kappa = C^{ab T} Q p'`` ((T7), (T13) ``f_M``).
 * ``Q^{-1}(p) = (1 - s) I + p p^T / 8 + p~ / 2`` with ``s = p.p / 16`` — a
   polynomial, which is why the compatibility equation uses ``Q^{-1}``.
 
@@ -412,7 +412,7 @@ def wm_scale_angle(p, factor):
 
 @njit(cache=True, error_model="numpy")
 def chart_transfer(dq, p, out, jac, want_jacobian, Q, Qi, scratch):
-    """Parameters ``out = T(p)`` (3,) of the rotation ``q(p)`` in another chart.
+    """Parameters ``out = T(p)`` (3,) of the rotation ``q(p)`` in another chart (docs/theory.md (T4)).
 
     ``dq = conj(q_new) q_old`` (4,) relates the charts: ``q(T(p)) = dq q(p)``
     (quaternion product, no sign flip, so the branch is kept).  If asked,

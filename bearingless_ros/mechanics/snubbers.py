@@ -1,11 +1,11 @@
 """Snubbers: 6-DOF spring-dampers between a torque-tube and a flexbeam point.
 
-Snubber (paper Eqs. 13–14)
+Snubber (docs/theory.md (T26), (T27); the paper's Eqs. 13–14)
     A 6-DOF spring and damper between points *t* (torque tube) and *f*
     (flexbeam), diagonal in the snubber axes ``E`` (columns, frame *a*, given
     in the undeformed configuration).  The snubber is mounted on the
     flexbeam: the offset ``d = X_t - X_f`` is a rigid arm carried by the
-    flexbeam section (as for the clevis, Eq. 8) and the axes turn with that
+    flexbeam section (as for the clevis, (T21)) and the axes turn with that
     section (``R_f``, the flexbeam point's rotation)::
 
         du       = u_t - u_f - (R_f - I) d                 relative displacement
@@ -15,7 +15,7 @@ Snubber (paper Eqs. 13–14)
         F_t = -K_a du - C_a du_obj,       M_t = -E K_th E^T dth - E C_th E^T dth_dot
         F_f = -F_t,                        M_f = -M_t - (x_t - x_f) x F_t
 
-    with ``dth = th_t - th_f`` (the paper's Eq. 13 on rotation parameters) and
+    with ``dth = th_t - th_f`` (the paper's Eq. 13 on rotation parameters, (T27)) and
     ``x`` the deformed positions.  Because the spring energy
     ``1/2 du . K_a du`` does not change under a rigid rotation of both points,
     the loads are in exact moment balance, and the translational damper's
@@ -140,7 +140,7 @@ def snubber_relative_motion(qt, qf, qt_dot, qf_dot, offset, R0, Kb, Cb):
 
 @njit(cache=True, error_model="numpy")
 def snubber_equations(qt, qf, qt_dot, qf_dot, offset, R0, Kb, Kt, Cb, Ct, loads, dq, dqd):
-    """Snubber loads (Eqs. 13-14, module docstring) and their derivatives.
+    """Snubber loads ((T26), (T27), module docstring) and their derivatives.
 
     ``q = (u, theta)`` (6,) of each point and their rates; ``offset`` the arm
     d = X_t - X_f; ``Kb, Cb`` translational stiffness/damping in the
@@ -226,7 +226,7 @@ def snubber_equations(qt, qf, qt_dot, qf_dot, offset, R0, Kb, Kt, Cb, Ct, loads,
 
 @njit(cache=True, error_model="numpy")
 def assemble_snubbers(x, xdot, R0, S, r, vx, vxd, k, want):
-    """All snubbers (Eqs. 13-14) into the equilibrium rows of their points
+    """All snubbers ((T26), (T27)) into the equilibrium rows of their points
     (which share the chart of row ``charts[s]``); ``S`` the ``SnubberPack``.
     Pattern order: ``snubber_pattern``."""
     cols_t, cols_f, eq_t, eq_f, arm, charts = S.t_cols, S.f_cols, S.t_rows, S.f_rows, S.arm, S.charts
