@@ -180,8 +180,10 @@ class Recovery:
     nothing failed); ``last``: the last such report of the run."""
 
     def __init__(self, blades: Sequence[Blade], stepper: LockStep, dt: float, speed: HeldInput,
-                 pitch: HeldInput | None, hub: HeldInput, rejections: RejectionCounts) -> None:
+                 pitch: HeldInput | None, hub: HeldInput, rejections: RejectionCounts,
+                 rotor_blades: int | None = None) -> None:
         self._blades = blades
+        self._n = len(blades) if rotor_blades is None else rotor_blades     # the rotor's, for the blade names
         self._stepper = stepper
         self._dt = dt
         self._speed, self._pitch, self._hub = speed, pitch, hub
@@ -189,7 +191,7 @@ class Recovery:
         self._held = tuple(h for h in (speed, pitch, hub) if h is not None)
         # the classes of suspects in the order they are taken out (rule 1)
         self._suspects = (
-            _BladeInputs(len(blades)),
+            _BladeInputs(self._n),
             _RotorInput(hub, lambda undo: "hub twist/accel rejected (the hub motion before it is back in effect)",
                         "the hub motion"),
             _RotorInput(speed, lambda undo: f"rotor speed command {undo.target:g} rad/s rejected (the speed "
@@ -323,7 +325,7 @@ class Recovery:
         """Report a recovery from a failed batch (``report`` of this advance);
         a second one in the same advance (a rule applied after another) is
         added to the first: ``...; <first>; <second> [<its error>]``."""
-        n = len(self._blades)
+        n = self._n
         where = ", ".join(blade_prefix(b.index, n).rstrip("/") for b, _, _ in errors if n > 1)
         err = errors[0][1] if errors else ""
         head = self._head or f"solver diverged{' on ' + where if where else ''} in the batch from t = {t:.6g} s; "

@@ -41,6 +41,14 @@ last time all of them reached.  With N > 1 they step in parallel on a
 thread pool (the compiled Newton kernel releases the GIL; measurements in
 docs/performance.md).
 
+A rotor over processes (``blades``): a runtime may step a subset of the
+rotor's blades (``blades=(0, 1)`` of ``rotor_blades`` = 4), each under its
+rotor index k, at its rotor azimuth psi_k, with its rotor prefix; another
+runtime (another process) steps the rest.  With the hub motion prescribed
+the blades are independent, so the subsets' states are those of the whole
+rotor's blades, bit for bit (test/test_split_rotor.py).  What couples the
+blades refuses a subset: the rotor inflow (below).
+
 Point loads (``set_load``) on the targets of ``inputs.parse_target``: a
 load set on a target is added to the model file's point load of the same
 target (beam, point and kind: follower or dead), never replacing it, as
@@ -78,7 +86,7 @@ from ..analyses.results import Probe
 from ..analyses.static import StaticOptions
 from ..mechanics.beam import PointLoad
 from ..mechanics.system import Inputs, StructuralSystem
-from .arrangement import blade_azimuth, blade_prefix
+from .arrangement import blade_azimuth, blade_prefix, blade_set
 from .blade import Blade
 from .hub import HubMotion
 from .inflow_coupling import InflowCoupling, check_interval
@@ -178,6 +186,9 @@ class RotorRuntime:
     max_bulk_loads : most loads accepted in one ``set_loads``
     inflow_interval : steps between the updates of the rotor inflow
         (``aerodynamics.inflow_coupling: rotor``; module docstring)
+    blades : the rotor's blades this runtime steps (indices 0..N-1; default
+        all): ``system[i]`` is blade ``blades[i]`` (sorted); with ``rotor_blades``
+    rotor_blades : N, the rotor's blade count (default: one per system)
     """
 
     def __init__(self, system: StructuralSystem | Sequence[StructuralSystem], dt: float,
@@ -189,7 +200,8 @@ class RotorRuntime:
                  max_body_acceleration: float = 50.0, max_airload_force: float = 1e5,
                  max_airload_moment: float = 1e5, max_airload_points: int = 10000,
                  max_bulk_loads: int = 10000,
-                 inflow_interval: int = 1) -> None:
+                 inflow_interval: int = 1, blades: Sequence[int] | None = None,
+                 rotor_blades: int | None = None) -> None:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be positive, got {dt}")
         systems = _blade_systems(system)
@@ -207,10 +219,22 @@ class RotorRuntime:
         self.max_airload_points = int(max_airload_points)
         self.max_bulk_loads = int(max_bulk_loads)
         n = len(systems)
-        self._blades = [_start_blade(k, n, s, initial_speed, self.dt, options, static_options)
-                        for k, s in enumerate(systems)]
+        self.rotor_blades = int(rotor_blades) if rotor_blades is not None else n
+        #: the rotor's blades this runtime steps (``blades``), sorted
+        self.blade_indices = blade_set(blades, self.rotor_blades)
+        if len(self.blade_indices) != n:
+            raise ValueError(f"{n} blade system(s) for the {len(self.blade_indices)} blade(s) "
+                             f"{list(self.blade_indices)} of the rotor's {self.rotor_blades}")
+        if n < self.rotor_blades and InflowCoupling.wanted(systems[0]):
+            raise ValueError(f"aerodynamics.inflow_coupling rotor couples every blade's inflow, so blades "
+                             f"{list(self.blade_indices)} of {self.rotor_blades} cannot be stepped apart from the "
+                             "others; use inflow_coupling: blade, or step the whole rotor in one process")
+        N = self.rotor_blades
+        self._blades = [_start_blade(k, N, s, initial_speed, self.dt, options, static_options)
+                        for k, s in zip(self.blade_indices, systems)]
         self.blades: tuple[Blade, ...] = tuple(self._blades)
-        self._names = [blade_prefix(k, n).rstrip("/") for k in range(n)]
+        self._by_index = {b.index: b for b in self._blades}
+        self._names = [blade_prefix(k, N).rstrip("/") for k in self.blade_indices]
         # the rotor-level inputs in effect, each with the one before it while no step has used it
         self._speed = HeldInput(SpeedRamp(initial_speed, initial_speed, 0.0, 0.0))
         self._pitch = HeldInput(PitchRamp((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, 0.0))
@@ -220,7 +244,8 @@ class RotorRuntime:
         self.workers = max(1, min(n, _cores()) if workers is None else min(int(workers), n))
         self._stepper = LockStep(self.blades, self.dt, self.workers)
         self._recovery = Recovery(self.blades, self._stepper, self.dt, self._speed,
-                                  self._pitch if self.has_pitch_links else None, self._hub, self._rejections)
+                                  self._pitch if self.has_pitch_links else None, self._hub, self._rejections,
+                                  rotor_blades=N)
         self.inflow_interval = check_interval(inflow_interval)
         self._inflow = (InflowCoupling(self._blades, self._hub, self.inflow_interval, self.time)
                         if InflowCoupling.wanted(systems[0]) else None)
@@ -234,16 +259,18 @@ class RotorRuntime:
     @classmethod
     def from_config(cls, config, dt: float, **kwargs) -> "RotorRuntime":
         """The rotor of a validated model file (``load_config``): N =
-        ``rotor.blades`` blades, each built from the file; ``static_options``
-        default to the file's solver settings."""
+        ``rotor.blades`` blades, each built from the file (``blades``: only
+        those of the rotor's, ``blade_set``); ``static_options`` default to
+        the file's solver settings."""
         from ..configuration.build import build_system
 
+        blades = blade_set(kwargs.pop("blades", None), config.n_blades)
         systems = []
-        for _ in range(config.n_blades):
+        for _ in blades:
             system, _, static_options = build_system(config)
             systems.append(system)
         kwargs.setdefault("static_options", static_options)
-        return cls(systems, dt, **kwargs)
+        return cls(systems, dt, blades=blades, rotor_blades=config.n_blades, **kwargs)
 
     def close(self) -> None:
         """Stop the stepping threads (a later ``advance`` steps in the caller)."""
@@ -259,19 +286,27 @@ class RotorRuntime:
     # ------------------------------------------------------------------ blades
     @property
     def n_blades(self) -> int:
-        return len(self._blades)
+        """N, the rotor's blades (``blade_indices``: those this runtime steps)."""
+        return self.rotor_blades
 
     def blade_prefix(self, k: int) -> str:
         """Topic prefix of blade k (``arrangement.blade_prefix``): ``""`` for a
         single blade, else ``"blade_<k>/"``."""
-        return blade_prefix(k, self.n_blades)
+        return blade_prefix(k, self.rotor_blades)
 
     def _blade(self, k) -> Blade:
-        """Blade k, or ``InputError`` naming the valid indices."""
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= int(k) < self.n_blades:
+        """Blade k (the rotor's index), or ``InputError`` naming the valid indices."""
+        b = None
+        if not isinstance(k, bool) and isinstance(k, (int, np.integer)):
+            b = self._by_index.get(int(k))
+        if b is None:
+            if len(self._blades) < self.rotor_blades:
+                raise InputError(f"blade {k!r} is not stepped here; this runtime steps blades "
+                                 f"{list(self.blade_indices)} of the rotor's 0..{self.rotor_blades - 1}",
+                                 "no_such_blade")
             raise InputError(f"blade {k!r} does not exist; the rotor has blades 0..{self.n_blades - 1}",
                              "no_such_blade")
-        return self._blades[int(k)]
+        return b
 
     # ------------------------------------------------------------------ rotor speed and pitch
     @property
@@ -393,9 +428,8 @@ class RotorRuntime:
         model file's point load of the same target (same point and kind),
         which stays: ``loads`` has the sum, ``blades[k].input_loads`` this
         load alone."""
-        if blade.__class__ is int and 0 <= blade < len(self._blades):
-            b = self._blades[blade]
-        else:
+        b = self._by_index.get(blade) if blade.__class__ is int else None
+        if b is None:
             try:
                 b = self._blade(blade)
             except InputError as exc:
