@@ -102,3 +102,51 @@ def test_a_rotor_inflow_refuses_a_subset(tmp_path):
     with pytest.raises(ValueError, match=r"inflow_coupling rotor couples every blade's inflow, so blades \[0, 1\] "
                                          r"of 4 cannot be stepped apart"):
         RotorRuntime.from_config(load_config(p), 3.92e-4, initial_speed=44.5, blades=[0, 1])
+
+
+# ------------------------------------------------------------------ the rotor-level sums from one place
+def _decoded(encode, state, ch):
+    from bearingless_ros import codec
+    return codec.read_wrench_stamped(encode(state, ch, 7))
+
+
+def test_rotor_sums_equal_the_whole_rotor_node():
+    """``ros.rotor_sums.RotorSums`` fed each blade's published ``aero/wrench`` and ``hub/<beam>/wrench``
+    (their bytes, as a node of a split rotor sends them) gives the whole rotor's ``aero/rotor`` (1e-12
+    relative) and the hub reactions about the hub centre: the reference is numpy's sum over the
+    snapshots' reactions with each beam's root taken from the solved pose (force 1e-12; moment 1e-9: the
+    solved root is off the clamped point by the joint's Newton residual, ~1e-11 m, times 19 kN)."""
+    pytest.importorskip("rclpy")
+    from bearingless_ros import codec, topics
+    from bearingless_ros.ros.rotor_sums import RotorSums, hub_roots
+    from bearingless_ros.ros.stepping import rotor_state
+
+    rt = RotorRuntime.from_config(load_config(ROOT / "config" / "bo105_rotor.yaml"), 3.92e-4, initial_speed=44.506)
+    rt.set_load("blade/tip", (0.0, 0.0, 300.0), (0.0, 0.0, 0.0), blade=1)
+    rt.advance(0.01)
+    state = rotor_state(rt)
+    layout = topics.RotorLayout.of(rt.system, 4, rotor_sums=True)
+    hub = topics.expand(layout, (topics.HUB_WRENCH,))
+    aero = topics.expand(layout, (topics.AERO_WRENCH,))
+    sums = RotorSums(hub, hub_roots(rt.system, 4), aero, nb=rt.system.aerodynamics.blades)
+    sums.rotor_speed = codec.read_float64(topics.HUB_ROTOR_SPEED.encode(state, None, 7))
+    out = None
+    for ch in aero + hub:
+        assert out is None                             # nothing before the last blade's message
+        stamp, _, f, m = _decoded(ch.topic.encode, state, ch)
+        out = sums.add(ch.name, stamp, f, m)
+    (force, moment), rotor = out
+    whole = topics.expand(topics.RotorLayout.of(rt.system, 4), (topics.AERO_ROTOR,))[0]
+    ref = codec.read_vector3_stamped(whole.topic.encode(state, whole, 7))[2]
+    assert _close(rotor, ref) <= 1e-12
+    ref_f, ref_m = np.zeros(3), np.zeros(3)
+    for k in range(4):
+        snap = rt.snapshot(k)
+        for beam, ld in snap.hub.items():
+            root = snap.beams[beam].points[0]
+            ref_f += ld.force
+            ref_m += ld.moment + np.cross(root, ld.force)
+    assert _close(force, ref_f) <= 1e-12 and _close(moment, ref_m) <= 1e-9
+    assert abs(force[2]) > 1e3                         # the blades' centrifugal and air loads reach the hub
+    assert sums.published == 1 and sums.dropped == 0
+    rt.close()

@@ -119,7 +119,8 @@ def test_declarations_are_complete():
     for t in topics.TOPICS:
         assert t.type_name.count("/msg/") == 1, t.key
         assert (t.placeholder is None) == (t.element is None), t.key
-        assert t.when in (None, "aerodynamics", "pitch_control", "clock"), t.key
+        assert t.when in (None, "aerodynamics", "rotor_aero", "lead", "lead_pitch_control", "lead_clock",
+                          "rotor_sums"), t.key
         assert t.doc and "\n" not in t.doc, t.key
         if t.direction == topics.OUTPUT:
             assert t.decode is None and t.qos is topics.OUTPUT_QOS, t.key

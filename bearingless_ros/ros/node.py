@@ -8,8 +8,10 @@ turned into inputs, a timer advances the simulation in batches of at most a
 publish period and publishes its state as CDR bytes written by ``codec``.
 Every topic comes from the catalogue (``topics``): its name, type, QoS and
 encoder or decoder.  A model with ``rotor.blades: N > 1`` is one node with
-per-blade topics under ``blade_<k>/``.  Topic names are relative (a node can
-run in a namespace).  See docs/ros.md for topics, frames and parameters.
+per-blade topics under ``blade_<k>/``, or (``blades``) several nodes, each
+stepping and publishing some of the blades under the same names.  Topic
+names are relative (a node can run in a namespace).  See docs/ros.md for
+topics, frames and parameters.
 
 ``RotorNode`` wires the parts of ``ros/``, one job each: ``parameters``,
 ``pacing``, ``endpoints`` (publishers and subscriptions from the
@@ -33,6 +35,7 @@ from ..analyses.dynamics import TimeOptions
 from ..configuration.model_config import load_config
 from ..recording import SplitRecorder
 from ..rotor import RotorRuntime
+from ..rotor.arrangement import blade_set
 from .diagnostics import Diagnostics, DiagnosticsSchedule, RuntimeView, cycle_costs, runtime_view
 from .endpoints import Endpoints
 from .graph_audit import GraphAudit
@@ -63,6 +66,11 @@ class RotorNode(Node):
         self.config_path = settings.config_path
         cfg = load_config(self.config_path)
         speeds = rotor_speeds(settings, cfg.data["rotor"])
+        try:
+            stepped = blade_set(settings.blades or None, cfg.n_blades)
+        except ValueError as exc:
+            raise ValueError(f"parameter blades {list(settings.blades)}: {exc} ({cfg.path} has rotor.blades "
+                             f"{cfg.n_blades})") from None
         # the parameters by name, for the topics' code (read from ``settings`` elsewhere)
         p = settings.as_dict()
         self.runtime = RotorRuntime.from_config(
@@ -74,7 +82,7 @@ class RotorNode(Node):
             max_airload_force=settings.max_airload_force, max_airload_moment=settings.max_airload_moment,
             max_airload_points=settings.max_airload_points, max_bulk_loads=settings.max_bulk_loads,
             options=TimeOptions(rho_inf=settings.rho_inf, tolerance=settings.newton_tolerance,
-                                convergence=settings.convergence))
+                                convergence=settings.convergence), blades=stepped)
         system = self.runtime.system
         self.n_blades = self.runtime.n_blades
         # where the wall time of the publish cycles goes (s, summed): the exit summary's "per cycle" line
@@ -95,7 +103,7 @@ class RotorNode(Node):
             self.recorder = open_recording(settings, model_name=cfg.name, node_name=self.get_fully_qualified_name(),
                                            log=self.get_logger(), notify=self._on_record_fault, stop=stop)
         # per-blade topics: blade_<k>/... when the rotor has more than one blade
-        self._prefixes = [self.runtime.blade_prefix(k) for k in range(self.n_blades)]
+        self._prefixes = [self.runtime.blade_prefix(k) for k in self.runtime.blade_indices]
         # the pacing target, the publish slots, the lag; the stamps' epoch: 0 with /clock (published or
         # followed: with use_sim_time the first /clock's time), else the wall time now
         self._pacer = Pacer(self.runtime.dt, use_sim_time=settings.use_sim_time,
@@ -106,7 +114,7 @@ class RotorNode(Node):
         # inputs received and rejected; the input handlers count into ``received`` and ``reject``
         self._counts = InputCounts(self.get_logger().warning)
         # every topic of this rotor, from the catalogue (each connection's wrench in its node's hub-aligned frame)
-        layout = topics.RotorLayout.of(system, self.n_blades, clock=p["publish_clock"])
+        layout = topics.RotorLayout.of(system, self.n_blades, clock=p["publish_clock"], stepped=stepped)
         self._pitch_links = bool(layout.pitch_links)
         self._io = Endpoints(self, layout, params=p, recorder=self.recorder,
                              handler=InputHandlers(self.runtime, self._counts).for_channel, cost=self._cost,
@@ -137,7 +145,9 @@ class RotorNode(Node):
         self._timer = None
         self._start_timer()
         self.get_logger().info(
-            f"model {cfg.name!r} ({self.n_blades} blade(s) of {system.n} unknowns) from {self.config_path}; "
+            f"model {cfg.name!r} ({self.n_blades} blade(s) of {system.n} unknowns"
+            + (f"; this node steps blades {list(stepped)}" if len(stepped) < self.n_blades else "")
+            + f") from {self.config_path}; "
             f"dt {settings.time_step:g} s, speed command {command:g} rad/s; publishing at {settings.publish_rate:g} Hz"
             + (f"; recording to {settings.record_path}" if self.recorder else ""))
 

@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, field
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.parameter import Parameter
 
 from ..configuration.shipped import default_model_file
 
@@ -44,6 +46,10 @@ def _str(desc, read_only=True, constraints=""):
                                additional_constraints=constraints)
 
 
+def _int_array(desc, read_only=True):
+    return ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER_ARRAY, description=desc, read_only=read_only)
+
+
 def _bool(desc, read_only=True):
     return ParameterDescriptor(type=ParameterType.PARAMETER_BOOL, description=desc, read_only=read_only)
 
@@ -51,6 +57,8 @@ def _bool(desc, read_only=True):
 PARAMETERS = {
     # name: (default, descriptor)
     "config_file": ("", _str("model YAML (docs/config.md); empty = the shipped config/bo105_bmr.yaml")),
+    "blades": ((), _int_array("the rotor's blades this node steps and publishes (e.g. [0, 1]), under the whole "
+                              "rotor's names and azimuths; not given = every blade of the model's rotor")),
     "time_step": (3.92e-4, _float("integrator time step (s)", 1e-6, 0.1)),
     "publish_rate": (100.0, _float("rate of the state topics in simulated time (Hz)", 0.1, 1000.0)),
     "diagnostics_rate": (2.0, _float("rate of /diagnostics in simulated time (Hz)", 0.1, 100.0)),
@@ -110,6 +118,9 @@ PARAMETERS = {
                                       constraints="one of: checked, predicted")),
 }
 
+#: parameters declared with a type and no value: () when not given (an empty list would be a byte array)
+_TYPED = {"blades": Parameter.Type.INTEGER_ARRAY}
+
 #: parameters every rclpy node has (not the node's own, not warned of)
 _ROS_PARAMETERS = ("use_sim_time", "start_type_description_service")
 
@@ -120,6 +131,7 @@ class NodeSettings:
     as read at start, and what follows from them alone."""
 
     config_file: str
+    blades: tuple                  # the rotor's blades the node steps; () = all
     time_step: float               # s
     publish_rate: float            # Hz of simulated time
     diagnostics_rate: float        # Hz of simulated time
@@ -179,8 +191,8 @@ def read_settings(node) -> NodeSettings:
     """Declare the parameters on ``node`` (an rclpy ``Node``), read them and
     refuse what cannot work: ``ValueError`` naming the parameters."""
     for name, (default, desc) in PARAMETERS.items():
-        node.declare_parameter(name, default, desc)
-    p = {name: node.get_parameter(name).value for name in PARAMETERS}
+        node.declare_parameter(name, _TYPED.get(name, default), desc)
+    p = {name: _value(node, name) for name in PARAMETERS}
     _warn_unknown_parameters(node)
     use_sim_time = bool(node.get_parameter("use_sim_time").value)
     if p["convergence"] not in ("checked", "predicted"):
@@ -192,7 +204,16 @@ def read_settings(node) -> NodeSettings:
         raise ValueError(f"parameter publish_rate {p['publish_rate']:g} Hz publishes more often than the node "
                          f"steps (time_step {p['time_step']:g} s): at most {1.0 / p['time_step']:g} Hz with "
                          "this time_step")
+    p["blades"] = tuple(int(k) for k in p["blades"])
     return NodeSettings(**p, use_sim_time=use_sim_time, config_path=p["config_file"] or default_config())
+
+
+def _value(node, name: str):
+    """A declared parameter's value (its default when declared without one and not given)."""
+    try:
+        return node.get_parameter(name).value
+    except ParameterUninitializedException:
+        return PARAMETERS[name][0]
 
 
 def rotor_speeds(settings: NodeSettings, rotor: dict) -> RotorSpeeds:

@@ -57,7 +57,7 @@ class PublishCycle:
         for ch in self._channels:       # every topic of the rotor, in the catalogue's order (``topics.expand``)
             if markers or ch.topic.rate is not topics.MARKERS_RATE:
                 publish(ch.name, ch.topic.encode(state, ch, ns), ns)
-        self.last_snapshot = state.snapshots[0]
+        self.last_snapshot = next(s for s in state.snapshots if s is not None)
         if markers:
             self.next_markers = self._next_slot(self.next_markers, self._markers_period)
         self._cost["publishing"] += time.perf_counter() - p0     # the parts above are inside this span

@@ -32,14 +32,17 @@ class RotorState:
     time: float                   # s
     rotor_speed: float            # rad/s
     pitch: tuple                  # (theta0, theta1c, theta1s) rad
-    snapshots: list               # rotor.Snapshot per blade
+    snapshots: list               # rotor.Snapshot per blade of the rotor (None: stepped by another process)
 
 
 def rotor_state(rt) -> RotorState:
-    """The state of the runtime ``rt`` now, every blade's snapshot (``rt``
+    """The state of the runtime ``rt`` now, the snapshot of every blade it
+    steps, by the rotor's index (None: a blade another process steps; ``rt``
     must not step meanwhile)."""
-    return RotorState(rt.time, float(rt.rotor_speed), tuple(float(v) for v in rt.pitch),
-                      [rt.snapshot(k) for k in range(rt.n_blades)])
+    snapshots = [None] * rt.n_blades
+    for k in rt.blade_indices:
+        snapshots[k] = rt.snapshot(k)
+    return RotorState(rt.time, float(rt.rotor_speed), tuple(float(v) for v in rt.pitch), snapshots)
 
 
 class BatchStepper:

@@ -23,7 +23,7 @@ def exit_summary(rt, *, snapshot, model_name: str, wall_s: float, real_time_fact
     ``cpu_wait_s``: the main thread's wait for a CPU (s); ``pitch_links``:
     the rotor has pitch links; ``prefixes``: the blades' topic prefixes;
     ``recorder``: the ``SplitRecorder`` or None."""
-    snap = snapshot or rt.snapshot()
+    snap = snapshot or rt.snapshot(rt.blade_indices[0])
     received = counts.received
     rejected = counts.per_input(rt.status)
     lines = [f"simulated {rt.time:.4g} s of {model_name!r} at "
@@ -89,7 +89,7 @@ def exit_summary(rt, *, snapshot, model_name: str, wall_s: float, real_time_fact
                          + (" (blade frame)" if blade.azimuth != 0.0 and not follower else ""))
     for k, pre in enumerate(prefixes):
         for beam in rt.system.beam_index:
-            d = rt.airloads(beam, k)
+            d = rt.blades[k].airloads(beam)
             if d is not None:
                 ds = np.diff(d.s)[:, None]
                 f = np.sum(0.5 * ds * (d.force[:-1] + d.force[1:]), axis=0)

@@ -14,7 +14,7 @@ __all__ = [
     "STATE_RATE", "DETAIL_RATE", "MARKERS_RATE", "DIAGNOSTICS_RATE", "INPUT_RATE", "RATE_GROUPS",
     "OUTPUT_QOS", "INPUT_QOS", "TOPICS", "OUTPUTS", "INPUTS", "BY_KEY",
     "POSES", "SECTION_LOADS", "CLEVIS_WRENCH", "HUB_WRENCH", "PITCH_LINK_WRENCH", "DAMPER_WRENCH", "DAMPER_STATE",
-    "AERO_WRENCH", "AERO_INFLOW", "AERO_ROTOR", "HUB_ROTOR_SPEED", "HUB_SWASHPLATE", "MARKERS", "DIAGNOSTICS",
+    "AERO_WRENCH", "AERO_INFLOW", "AERO_ROTOR", "HUB_TOTAL", "HUB_ROTOR_SPEED", "HUB_SWASHPLATE", "MARKERS", "DIAGNOSTICS",
     "CLOCK", "ROTOR_SPEED", "SWASHPLATE", "HUB_TWIST", "HUB_ACCEL", "LOAD", "LOAD_CLOUD", "AIRLOADS",
 ]
 
@@ -119,21 +119,28 @@ AERO_ROTOR = _output(
     ("the same models, rotor-level (no prefix): `x` = rotor thrust (N), `y` = rotor torque (N m), `z` = ",
      "rotor power (W), frame `rotor_hub`: with N blades the sum of the blades' (in general the blades' ",
      "mean of `AeroState.rotor_*`, i.e. `aerodynamics.blades` times the mean blade); with one blade of ",
-     "an N-bladed rotor N times the blade's"),
-    enc.aero_rotor, when="aerodynamics",
+     "an N-bladed rotor N times the blade's.  A rotor split over processes (`blades`) has it from the ",
+     "summing node (`rotor_sums`) instead, from the blades' `aero/wrench` and `hub/rotor_speed`"),
+    enc.aero_rotor, when="rotor_aero",
     log=LogSeries("aero_rotor", codec.vector3_values, ("thrust", "torque", "power"), "N, N m, W", every=True,
                   tables=("aero_rotor",)))
+HUB_TOTAL = _output(
+    "hub_total", "hub/wrench", "geometry_msgs/msg/WrenchStamped",
+    ("the summing node of a rotor split over processes (`rotor_sums`, started by `bearingless-rotor rotor`): ",
+     "the sum of every blade's hub reactions (`hub/<beam>/wrench`), force (N) and moment about the hub ",
+     "centre (N m), frame `rotor_hub`, published once every blade's reactions of that stamp have arrived"),
+    enc.hub_total, when="rotor_sums")
 HUB_ROTOR_SPEED = _output(
     "hub_rotor_speed", "hub/rotor_speed", "std_msgs/msg/Float64",
     ("the hub's actual rotor speed (rad/s) as the ramp reaches it (no header: the stamp is the ",
-     "recording's log time)"),
-    enc.hub_rotor_speed,
+     "recording's log time); of a rotor split over processes, the node with blade 0 publishes it"),
+    enc.hub_rotor_speed, when="lead",
     log=LogSeries("rotor_speed", codec.float64_value, (), "rad/s", tables=("rotor_speed",)))
 HUB_SWASHPLATE = _output(
     "hub_swashplate", "hub/swashplate", "geometry_msgs/msg/Vector3Stamped",
     ("models with `pitch_links`: the actual (ramped) pitch controls θ0, θ1c, θ1s (rad), frame ",
      "`rotor_hub`"),
-    enc.hub_swashplate, when="pitch_control",
+    enc.hub_swashplate, when="lead_pitch_control",
     log=LogSeries("pitch", codec.vector3_values, _PITCH, "rad", tables=("pitch",)))
 MARKERS = _output(
     "markers", "markers", "visualization_msgs/msg/MarkerArray",
@@ -149,8 +156,8 @@ DIAGNOSTICS = _output(
     log=LogSeries("diagnostics", None, tables=("diagnostics",)))
 CLOCK = _output(
     "clock", "/clock", "rosgraph_msgs/msg/Clock",
-    ("only with `publish_clock`",),
-    enc.clock, when="clock")
+    ("only with `publish_clock` (of a rotor split over processes, the node with blade 0)",),
+    enc.clock, when="lead_clock")
 
 # ---------------------------------------------------------------- inputs
 ROTOR_SPEED = _input(
@@ -236,7 +243,7 @@ LOAD_CLOUD = _input(
     log=LogSeries("loads", codec.load_cloud_values, tables=("loads",)))
 
 OUTPUTS = (POSES, SECTION_LOADS, CLEVIS_WRENCH, HUB_WRENCH, PITCH_LINK_WRENCH, DAMPER_WRENCH, DAMPER_STATE,
-           AERO_WRENCH, AERO_INFLOW, AERO_ROTOR, HUB_ROTOR_SPEED, HUB_SWASHPLATE, MARKERS, DIAGNOSTICS, CLOCK)
+           AERO_WRENCH, AERO_INFLOW, AERO_ROTOR, HUB_TOTAL, HUB_ROTOR_SPEED, HUB_SWASHPLATE, MARKERS, DIAGNOSTICS, CLOCK)
 INPUTS = (ROTOR_SPEED, SWASHPLATE, HUB_TWIST, HUB_ACCEL, LOAD, LOAD_CLOUD, AIRLOADS)
 TOPICS = OUTPUTS + INPUTS
 BY_KEY = {t.key: t for t in TOPICS}

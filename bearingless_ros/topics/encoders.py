@@ -113,6 +113,13 @@ def aero_rotor(state, ch, ns: int) -> bytes:
     return codec.vector3_stamped(ns, ch.frame, rotor)
 
 
+def hub_total(state, ch, ns: int) -> bytes:
+    """The blades' summed hub reactions: ``state.hub_total`` (force N,
+    moment N m about the hub centre; ``ros.rotor_sums``)."""
+    force, moment = state.hub_total
+    return codec.wrench_stamped(ns, ch.frame, force, moment)
+
+
 # ---------------------------------------------------------------- rotor
 def hub_rotor_speed(state, ch, ns: int) -> bytes:
     return codec.float64(state.rotor_speed)
@@ -123,9 +130,10 @@ def hub_swashplate(state, ch, ns: int) -> bytes:
 
 
 def markers(state, ch, ns: int) -> bytes:
-    """Every beam of every blade, namespaces ``[blade_<k>/]<beam>``."""
+    """Every beam of every blade, namespaces ``[blade_<k>/]<beam>`` (of a
+    split rotor's node, its own blades': a snapshot of None is another's)."""
     n = len(state.snapshots)
-    beams = {f"{blade_prefix(k, n)}{name}": b for k, snap in enumerate(state.snapshots)
+    beams = {f"{blade_prefix(k, n)}{name}": b for k, snap in enumerate(state.snapshots) if snap is not None
              for name, b in snap.beams.items()}
     return codec.marker_array(ns, ch.frame, beams)
 

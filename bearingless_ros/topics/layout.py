@@ -1,7 +1,10 @@
 """The catalogue's name patterns for one rotor, and back from a name to its topic.
 
 ``RotorLayout`` says what a rotor has that topics run over (blades, beams,
-clevis members, hub clamps, pitch links, dampers, built-in aerodynamics);
+clevis members, hub clamps, pitch links, dampers, built-in aerodynamics)
+and which of its blades one node steps (``stepped``: a rotor split over
+processes, each publishing its blades' topics under the whole rotor's
+names; rotor-level sums come from ``rotor_sums``, the summing node);
 ``expand(layout)`` gives its concrete topics (``Channel``) in the
 catalogue's order; ``match(name)`` finds the topic, namespace, blade and
 element of a concrete (resolved) name, as the log reader needs.
@@ -44,12 +47,15 @@ class RotorLayout:
     pitt_peters: bool = False                 # ... with Pitt-Peters inflow (aero/inflow carries its states)
     clock: bool = False                       # the node publishes /clock
     pitch_control: bool = False               # pitch links: the swashplate's controls are published
+    stepped: tuple[int, ...] | None = None    # the blades one node of a split rotor steps (None: all)
+    rotor_sums: bool = False                  # the node summing the blades' outputs (``ros.rotor_sums``)
 
     @classmethod
-    def of(cls, system, blades: int = 1, clock: bool = False) -> "RotorLayout":
+    def of(cls, system, blades: int = 1, clock: bool = False, stepped=None,
+           rotor_sums: bool = False) -> "RotorLayout":
         """The layout of a ``StructuralSystem`` (each blade's) on a rotor of
-        ``blades`` blades; each connection's frame is its node's hub-aligned
-        frame."""
+        ``blades`` blades, of which a node steps ``stepped`` (None: all);
+        each connection's frame is its node's hub-aligned frame."""
         def frame(ref) -> str:
             return node_frame(ref.beam, ref.point, system.layout(ref.beam).beam.n_points, True)
 
@@ -62,7 +68,33 @@ class RotorLayout:
             pitch_links=tuple(Element(pl.name, frame(pl.horn)) for pl in system.pitch_links),
             dampers=tuple(Element(dp.name, frame(dp.a)) for dp in system.dampers),
             aerodynamics=aero, pitt_peters=aero and system.aerodynamics.inflow == "pitt_peters",
-            clock=clock, pitch_control=bool(system.pitch_links))
+            clock=clock, pitch_control=bool(system.pitch_links),
+            stepped=None if stepped is None or len(stepped) == blades else tuple(stepped), rotor_sums=rotor_sums)
+
+    @property
+    def blade_indices(self) -> tuple[int, ...]:
+        """The blades whose per-blade topics this layout has."""
+        return tuple(range(self.blades)) if self.stepped is None else self.stepped
+
+    @property
+    def lead(self) -> bool:
+        """The node that publishes the rotor-level state (rotor speed, pitch,
+        /clock): the whole rotor's, or of a split rotor the one with blade 0."""
+        return self.stepped is None or 0 in self.stepped
+
+    @property
+    def lead_pitch_control(self) -> bool:
+        return self.pitch_control and self.lead
+
+    @property
+    def lead_clock(self) -> bool:
+        return self.clock and self.lead
+
+    @property
+    def rotor_aero(self) -> bool:
+        """``aero/rotor`` from the blades' air loads: a node of the whole
+        rotor (of a split rotor the summing node publishes it)."""
+        return self.aerodynamics and self.stepped is None
 
     def prefix(self, k: int) -> str:
         """Blade k's topic prefix (``blades.blade_prefix``)."""
@@ -114,7 +146,7 @@ def expand(layout: RotorLayout, topics=TOPICS) -> list[Channel]:
     beam).  A topic whose ``when`` flag the layout lacks has none."""
     out: list[Channel] = []
     for run in _runs(topics, lambda t: t.per_blade):
-        blades = range(layout.blades) if run[0].per_blade else (None,)
+        blades = layout.blade_indices if run[0].per_blade else (None,)
         for k in blades:
             prefix = "" if k is None else layout.prefix(k)
             for group in _runs(run, lambda t: t.element):
