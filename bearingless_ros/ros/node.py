@@ -107,9 +107,11 @@ class RotorNode(Node):
         # the pacing target, the publish slots, the lag; the stamps' epoch: 0 with /clock (published or
         # followed: with use_sim_time the first /clock's time), else the wall time now
         self._pacer = Pacer(self.runtime.dt, use_sim_time=settings.use_sim_time,
-                            epoch=0.0 if (settings.publish_clock or settings.use_sim_time) else time.time(),
+                            epoch=(0.0 if (settings.publish_clock or settings.use_sim_time)
+                                   else settings.start_time or time.time()),
                             ros_time_s=lambda: self.get_clock().now().nanoseconds * 1e-9,
-                            pacing=lambda: self.get_parameter("pacing").value)
+                            pacing=lambda: self.get_parameter("pacing").value,
+                            start_at=0.0 if settings.use_sim_time else settings.start_time)
         self._flood = FloodBudget(settings.input_budget, self._pacer)    # inputs taken while behind: a share
         # inputs received and rejected; the input handlers count into ``received`` and ``reject``
         self._counts = InputCounts(self.get_logger().warning)

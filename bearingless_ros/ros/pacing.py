@@ -38,11 +38,15 @@ class Pacer:
     ``epoch``: the stamp of simulated time 0 (s; with /clock it becomes the
     clock's first time); ``ros_time_s()``: the ROS clock now (s; 0 before the
     first /clock); ``pacing()``: the ``pacing`` parameter now;
-    ``monotonic()``: the steady wall clock (s)."""
+    ``monotonic()``: the steady wall clock (s); ``start_at``: the wall-clock
+    time (s since 1970) that is simulated time 0 (0: the first tick; the
+    nodes of a rotor split over processes share one)."""
 
     def __init__(self, dt: float, *, use_sim_time: bool, epoch: float, ros_time_s: Callable[[], float],
-                 pacing: Callable[[], float], monotonic: Callable[[], float] = time.monotonic) -> None:
+                 pacing: Callable[[], float], monotonic: Callable[[], float] = time.monotonic,
+                 start_at: float = 0.0) -> None:
         self.dt = dt
+        self.start_at = float(start_at)
         self.use_sim_time = use_sim_time
         self.epoch = epoch
         self._ros_time_s = ros_time_s
@@ -57,9 +61,11 @@ class Pacer:
         self.max_lag_at = 0.0                    # ... and the simulated time it was seen at (s)
 
     def start(self) -> None:
-        """The run begins now (the first timer tick, not the construction)."""
+        """The run begins now (the first timer tick, not the construction),
+        or at ``start_at``: before it the target is negative (the node steps
+        one slot ahead and holds it), after it the node is behind."""
         self.started = True
-        self.wall0 = self._monotonic()
+        self.wall0 = self._monotonic() + ((self.start_at - time.time()) if self.start_at else 0.0)
         self._anchor = _Anchor(0.0, self.wall0, None)
 
     def pacing(self) -> float:

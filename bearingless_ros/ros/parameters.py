@@ -65,6 +65,9 @@ PARAMETERS = {
     "markers_rate": (10.0, _float("rate of the markers topic in simulated time (Hz)", 0.1, 1000.0)),
     "pacing": (1.0, _float("simulated seconds per wall second; 0 = as fast as possible "
                            "(ignored with use_sim_time)", 0.0, 100.0, read_only=False)),
+    "start_time": (0.0, _float("wall-clock time (s since 1970) that is simulated time 0: the stamps' epoch and the "
+                               "start of the pacing (the nodes of a rotor split over processes share it); 0 = the "
+                               "node's own start", 0.0, 1e11)),
     "publish_clock": (False, _bool("act as the time source: publish /clock with the simulated time")),
     "overlap_stepping": (False, _bool("step each batch on a thread of its own while the main thread publishes the "
                                      "state before it and takes the inputs (false: step on the main thread "
@@ -137,6 +140,7 @@ class NodeSettings:
     diagnostics_rate: float        # Hz of simulated time
     markers_rate: float            # Hz of simulated time
     pacing: float                  # simulated s per wall s at start (may change at run time)
+    start_time: float              # s since 1970: simulated time 0; 0 = the node's own start
     publish_clock: bool
     overlap_stepping: bool
     duration: float                # s of simulated time; 0 = no end
