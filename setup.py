@@ -118,6 +118,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         *((f"share/{PACKAGE}/{folder}", files) for folder, files in CONFIG_FILES.items()),
+        (f"share/{PACKAGE}/launch", ["launch/rotor.launch.py"]),        # ros2 launch bearingless_ros rotor.launch.py
     ],
     install_requires=[
         "numpy>=1.24",
@@ -145,6 +146,7 @@ setup(
         "console_scripts": [
             "bearingless-rotor = bearingless_ros.cli:main",
             "rotor_node = bearingless_ros.ros.node:main",
+            "rotor_sums = bearingless_ros.ros.rotor_sums:main",
         ],
     },
 )

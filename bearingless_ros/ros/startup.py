@@ -19,14 +19,19 @@ import os
 import signal
 import sys
 
-_NODE_MODULE = "bearingless_ros.ros.node"
+#: the node executables (console script: module), the summing node of a split rotor too
+_NODE_MODULES = {"rotor_node": "bearingless_ros.ros.node", "rotor_sums": "bearingless_ros.ros.rotor_sums"}
+_name = "rotor_node"
 
 
-def _is_node_process() -> bool:
+def _node_process() -> str | None:
+    """The executable's name if this process is one of the nodes, else None."""
     argv = list(getattr(sys, "orig_argv", sys.argv))
-    if os.path.basename(sys.argv[0] if sys.argv else "") == "rotor_node":
-        return True
-    return any(a == "-m" and b == _NODE_MODULE for a, b in zip(argv, argv[1:]))
+    base = os.path.basename(sys.argv[0] if sys.argv else "")
+    if base in _NODE_MODULES:
+        return base
+    modules = {m: n for n, m in _NODE_MODULES.items()}
+    return next((modules[b] for a, b in zip(argv, argv[1:]) if a == "-m" and b in modules), None)
 
 
 #: the signals that stop the node cleanly (SIGHUP: the terminal or session that started it closed)
@@ -34,12 +39,15 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def _stop(signum, frame) -> None:
-    os.write(2, b"rotor_node: stopped while starting\n")
+    os.write(2, f"{_name}: stopped while starting\n".encode())
     os._exit(0)
 
 
 def quiet_start() -> None:
-    """Install the start-up handler if this process is the node."""
-    if _is_node_process():
+    """Install the start-up handler if this process is a node (``rotor_node``, ``rotor_sums``)."""
+    global _name
+    name = _node_process()
+    if name is not None:
+        _name = name
         for sig in STOP_SIGNALS:
             signal.signal(sig, _stop)
