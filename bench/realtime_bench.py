@@ -14,15 +14,22 @@ raw bytes.  With ``--bulk`` it sends the same loads as one ``loads``
 PointCloud2 per blade per frame instead (docs/ros.md, "Loads in bulk"; the
 node counts them per load, so the figures compare).
 
-Reported: the node's lag behind real time at the end and its maximum
-(from /diagnostics and its exit summary), late publish cycles, state
-messages received per topic per second here, load messages sent against
-received / applied / superseded by the node, and the CPU left idle on the
-machine's cores over the run (/proc/stat).  Goal (issue 9): lag within one
-publish period throughout, >= 99 % of 100 Hz per topic, no load lost,
->= 30 % CPU left.
+Layouts (``--layouts 1,2``, the default: both, in turn): the whole rotor
+in one node process, and the blades split over P node processes with the
+summing node, as ``bearingless-rotor rotor --processes P`` starts them
+(``ros.launcher.commands``; a shared ``start_time``).  ``--loads
+target,bulk`` runs each layout with each kind of loads.
 
-    python bench/realtime_bench.py [--duration 60] [--config config/bo105_rotor.yaml] [--param NAME:=VALUE] [--bulk]
+Reported, one table row per run: blades, processes, the real-time factor
+and maximum lag of the slowest node process (/diagnostics), late publish
+cycles (all processes), state messages received per topic per second here
+(the minimum over the topics), load messages sent against received /
+applied by the nodes and lost, the CPU left idle on the machine's cores
+over the run (/proc/stat), the CPU cores of the node processes and of this
+stack.  Goal (issue 27): RTF >= 0.999, lag within one publish period in
+>= 99.9 % of cycles, >= 99 Hz per topic, no load lost, >= 25 % CPU left.
+
+    python bench/realtime_bench.py [--duration 60] [--layouts 1,2] [--loads target,bulk] [--param NAME:=VALUE]
     python bench/realtime_bench.py --duration 20 --compare default --compare 'time_step:=7.843e-4' [--repeat 3]
 
 Each run is preceded by a speed probe of the machine (``common.speed_probe``,
@@ -35,6 +42,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import subprocess
 import sys
 import tempfile
 import time
@@ -42,9 +50,10 @@ from pathlib import Path
 
 import common
 import numpy as np
+import yaml
 
 sys.path.insert(0, str(common.ROOT / "test"))
-from test_ros_node import Peer, _finish, start_node  # noqa: E402
+from test_ros_node import _DOMAINS, _STARTED, Peer, _env, _finish, start_node  # noqa: E402
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseArray, WrenchStamped  # noqa: E402
@@ -54,6 +63,8 @@ from bearingless_ros import codec  # noqa: E402
 
 OMEGA = 44.506
 DT = 2 * np.pi / OMEGA / 360
+#: wall s from the start of a split rotor's processes to its simulated time 0 (their start_time)
+START_DELAY_S = 10.0
 
 
 def _cpu() -> tuple[float, float]:
@@ -79,17 +90,49 @@ def _targets() -> list[str]:
                "blade/node_4/hub_aligned"])
 
 
-def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20, node_params: tuple = (),
-        bulk: bool = False) -> dict:
+def _diag_by_node(msgs) -> dict:
+    """{status name: {key: value}} of the last /diagnostics of each node."""
+    out = {}
+    for m in msgs:
+        for st in m.status:
+            out[st.name] = {kv.key: kv.value for kv in st.values}
+    return out
+
+
+def _start(domain: int, processes: int, params: list[str]) -> list[subprocess.Popen]:
+    """The rotor's node processes (and with ``processes`` > 1 the summing node), as
+    ``bearingless-rotor rotor`` starts them (``ros.launcher.commands``), with shared ``start_time``."""
+    if processes == 1:
+        return [start_node(domain, *params, env={"ROS_PYTHON_CHECK_FIELDS": "0"})]
     from bearingless_ros.configuration.model_config import load_config
+    from bearingless_ros.ros.launcher import commands, node_parameters
+    values = node_parameters(None, params)
+    fd, params_file = tempfile.mkstemp(suffix=".yaml")
+    with os.fdopen(fd, "w") as f:
+        yaml.safe_dump({"/**": {"ros__parameters": values}}, f)
+    n = load_config(values["config_file"]).n_blades
+    procs = []
+    for _, _, argv in commands(n, processes, params_file, values, start_time=time.time() + START_DELAY_S):
+        procs.append(subprocess.Popen(argv, env={**_env(domain), "ROS_PYTHON_CHECK_FIELDS": "0"}, cwd=common.ROOT,
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+        _STARTED.append(procs[-1])
+    return procs
+
+
+def run(config: Path, duration: float, domain: int | None = None, n_targets: int = 20, node_params: tuple = (),
+        bulk: bool = False, processes: int = 1) -> dict:
+    from bearingless_ros.configuration.model_config import load_config
+    if domain is None:
+        domain = next(_DOMAINS)                # a domain no other run on this machine holds
     cfg = load_config(config)
     n_blades = int(cfg.data["rotor"].get("blades", 1))
     beams = [b["name"] for b in cfg.data["beams"]]
     rec = Path(tempfile.mkdtemp()) / "realtime.mcap"
-    proc = start_node(domain, f"config_file:={config}", f"initial_rotor_speed:={OMEGA}",
-                      f"rotor_speed_command:={OMEGA}", "pacing:=1.0", f"duration:={duration}",
-                      "publish_rate:=100.0", f"record_path:={rec}", f"time_step:={DT}", *node_params,
-                      env={"ROS_PYTHON_CHECK_FIELDS": "0"})
+    procs = _start(domain, processes, [f"config_file:={config}", f"initial_rotor_speed:={OMEGA}",
+                                       f"rotor_speed_command:={OMEGA}", "pacing:=1.0", f"duration:={duration}",
+                                       "publish_rate:=100.0", f"record_path:={rec}", f"time_step:={DT}",
+                                       *node_params])
+    nodes = procs[:processes]              # (then rotor_sums)
     peer = Peer(domain)
     counts: dict[str, int] = {}
     first: dict[str, float] = {}
@@ -116,18 +159,19 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20, no
     index = np.arange(len(targets))
     sent = 0
     try:
-        peer.pubs[topic] = pubs[0]
-        peer.wait_for_node(proc, topic, timeout=300.0)
+        for k, pub in enumerate(pubs):         # every blade's node has subscribed
+            peer.pubs[f"{topic}{k}"] = pub
+            peer.wait_for_node(nodes[k * processes // n_blades], f"{topic}{k}", timeout=300.0)
         peer.spin(60.0, lambda: all(counts[tp] > 0 for tp in topics))
-        peer.spin(30.0, lambda: bool(peer.msgs["/diagnostics"]))
-        sim0 = float({kv.key: kv.value for kv in peer.msgs["/diagnostics"][-1].status[0].values}["simulated_time_s"])
+        peer.spin(30.0, lambda: len(_diag_by_node(peer.msgs["/diagnostics"])) >= processes)
+        sim0 = min(float(d["simulated_time_s"]) for d in _diag_by_node(peer.msgs["/diagnostics"]).values())
         c0 = dict(counts)
         idle0, tot0 = _cpu()
-        node_cpu0, stack_cpu0 = _proc_cpu(proc.pid), _proc_cpu(os.getpid())
+        node_cpu0, stack_cpu0 = sum(_proc_cpu(p.pid) for p in procs), _proc_cpu(os.getpid())
         t_start = time.monotonic()
         frame = 0
         zero = (0.0, 0.0, 0.0)
-        while proc.poll() is None and time.monotonic() - t_start < duration + 30.0:
+        while all(p.poll() is None for p in nodes) and time.monotonic() - t_start < duration + 30.0:
             t_frame = t_start + 0.01 * frame
             stamp = codec.stamp_ns(0.01 * frame)
             for k, pub in enumerate(pubs):
@@ -158,39 +202,90 @@ def run(config: Path, duration: float, domain: int = 93, n_targets: int = 20, no
         t_send_end = time.monotonic()
         c1 = dict(counts)
         idle1, tot1 = _cpu()
-        node_cpu1, stack_cpu1 = _proc_cpu(proc.pid), _proc_cpu(os.getpid())
-        peer.spin(duration + 60.0, lambda: proc.poll() is not None)
+        node_cpu1, stack_cpu1 = sum(_proc_cpu(p.pid) for p in procs), _proc_cpu(os.getpid())
+        peer.spin(duration + 60.0, lambda: all(p.poll() is not None for p in nodes))
     finally:
         peer.close()
-        code, out, err = _finish(proc)
-    m = re.search(r"inputs: (\d+) loads received: (\d+) applied, "
-                  r"(\d+) superseded.*?, (\d+) pending, (\d+) rejected;", out)
-    diag = {kv.key: kv.value for kv in peer.msgs["/diagnostics"][-1].status[0].values} if peer.msgs["/diagnostics"] else {}
+        ended = [_finish(p) for p in procs]
+    totals = [0, 0, 0, 0, 0]
+    found = 0
+    for code, out, err in ended[:processes]:
+        m = re.search(r"inputs: (\d+) loads received: (\d+) applied, "
+                      r"(\d+) superseded.*?, (\d+) pending, (\d+) rejected;", out)
+        if m:
+            found += 1
+            totals = [a + int(b) for a, b in zip(totals, m.groups())]
+    diags = list(_diag_by_node(peer.msgs["/diagnostics"]).values())
+    worst = lambda key: max((float(d.get(key, "nan")) for d in diags), default=float("nan"))   # noqa: E731
     span = t_send_end - t_start
     rates = {tp: (c1[tp] - c0[tp]) / span for tp in topics}       # while the stack was sending
     row = {
-        "blades": n_blades, "topics_subscribed": len(topics), "load_targets_per_blade": len(targets),
-        "bulk": bulk,
-        "node_exit_code": code,
-        "loads_sent": sent, "loads_received_by_node": int(m.group(1)) if m else -1,
-        "loads_applied": int(m.group(2)) if m else -1, "loads_superseded": int(m.group(3)) if m else -1,
-        "loads_rejected": int(m.group(5)) if m else -1,
-        "lag_end_s": float(diag.get("lag_s", "nan")), "max_lag_s": float(diag.get("max_lag_s", "nan")),
-        "max_lag_at_simulated_s": float(diag.get("max_lag_at_simulated_s", "nan")),
-        "late_publish_cycles": int(diag.get("late_publish_cycles", -1)),
-        "worst_late_cycle": diag.get("worst_late_cycle", ""),
-        "real_time_factor": float(diag.get("real_time_factor", "nan")),
-        "stepping_real_time_factor": float(diag.get("stepping_real_time_factor", "nan")),
+        "blades": n_blades, "processes": processes, "topics_subscribed": len(topics),
+        "load_targets_per_blade": len(targets), "bulk": bulk,
+        "node_exit_code": max(abs(e[0]) for e in ended),
+        "loads_sent": sent, "loads_received_by_node": totals[0] if found == processes else -1,
+        "loads_applied": totals[1] if found == processes else -1, "loads_superseded": totals[2],
+        "loads_rejected": totals[4],
+        "lag_end_s": worst("lag_s"), "max_lag_s": worst("max_lag_s"),
+        "late_publish_cycles": int(sum(int(d.get("late_publish_cycles", 0)) for d in diags)),
+        "worst_late_cycle": " | ".join(d.get("worst_late_cycle", "") for d in diags),
+        "real_time_factor": min((float(d.get("real_time_factor", "nan")) for d in diags), default=float("nan")),
+        "stepping_real_time_factor": min((float(d.get("stepping_real_time_factor", "nan")) for d in diags),
+                                         default=float("nan")),
+        "publish_cycles": int(duration * 100),
         "min_rate_per_topic_hz": float(min(rates.values())), "median_rate_per_topic_hz": float(np.median(list(rates.values()))),
         "cpu_idle_fraction": float((idle1 - idle0) / (tot1 - tot0)) if tot1 > tot0 else float("nan"),
         "node_cpu_cores": float((node_cpu1 - node_cpu0) / span),
         "stack_cpu_cores": float((stack_cpu1 - stack_cpu0) / span),
         "send_span_s": float(span),
-        "cycle_costs": next((ln.strip() for ln in out.splitlines() if "per publish cycle" in ln), ""),
+        "cycle_costs": " | ".join(next((ln.strip() for ln in e[1].splitlines() if "per publish cycle" in ln), "")
+                                  for e in ended[:processes]),
     }
-    if code != 0:
-        print(err[-3000:], file=sys.stderr)
+    for code, out, err in ended:
+        if code != 0:
+            print(err[-3000:], file=sys.stderr)
     return row
+
+
+#: the columns of the one table: (heading, row key or function of the row)
+_TABLE = (
+    ("blades", "blades"), ("processes", "processes"), ("loads", lambda r: "bulk" if r["bulk"] else "per target"),
+    ("RTF", lambda r: f"{r['real_time_factor']:.3f}"),
+    ("rate min (Hz)", lambda r: f"{r['min_rate_per_topic_hz']:.1f}"),
+    ("max lag (ms)", lambda r: f"{r['max_lag_s'] * 1e3:.1f}"),
+    ("late cycles", lambda r: f"{r['late_publish_cycles']} of {r['publish_cycles'] * r['processes']}"),
+    ("loads sent / received / applied / lost", lambda r: f"{r['loads_sent']} / {r['loads_received_by_node']} / "
+     f"{r['loads_applied']} / {r['loads_sent'] - r['loads_received_by_node']}"),
+    ("CPU idle", lambda r: f"{100 * r['cpu_idle_fraction']:.1f} %"),
+    ("node / stack cores", lambda r: f"{r['node_cpu_cores']:.2f} / {r['stack_cpu_cores']:.2f}"),
+    ("probe (us)", lambda r: f"{r['probe_us_per_step']:.0f}"),
+)
+
+
+def print_table(rows: list[dict]) -> None:
+    """The runs as one markdown table (docs/performance.md takes it as it is)."""
+    cells = [[str(v(r) if callable(v) else r[v]) for _, v in _TABLE] for r in rows]
+    print("| " + " | ".join(h for h, _ in _TABLE) + " |")
+    print("|" + "---|" * len(_TABLE))
+    for c in cells:
+        print("| " + " | ".join(c) + " |")
+
+
+def layouts(config: Path, duration: float, n_targets: int, processes: list[int], loads: list[bool],
+            node_params: tuple = ()) -> list[dict]:
+    """Each layout (node processes) with each kind of loads, once each in turn, each run after a
+    speed probe; the rows of ``print_table``."""
+    rows = []
+    for bulk in loads:
+        for p in processes:
+            probe = common.speed_probe()
+            row = run(config, duration, n_targets=n_targets, node_params=node_params, bulk=bulk, processes=p)
+            row["probe_us_per_step"] = probe
+            rows.append(row)
+            print(f"{p} process(es), {'bulk' if bulk else 'per-target'} loads: RTF {row['real_time_factor']:.3f}, "
+                  f"{row['min_rate_per_topic_hz']:.1f} Hz min, probe {probe:.0f} us; node: {row['cycle_costs']}",
+                  flush=True)
+    return rows
 
 
 #: the figures ``--compare`` sets side by side
@@ -243,12 +338,18 @@ if __name__ == "__main__":
     ap.add_argument("--targets", type=int, default=20, help="load targets per blade (1..20)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
                     help="another node parameter (e.g. overlap_stepping:=false), repeatable")
+    ap.add_argument("--layouts", default="1,2", metavar="P,...",
+                    help="node processes of each layout, run in turn (default 1,2: one process, then the blades "
+                         "split over two as bearingless-rotor rotor --processes 2 starts them)")
+    ap.add_argument("--processes", type=int, default=None, help="one layout only (= --layouts P)")
+    ap.add_argument("--loads", default="target", metavar="KIND,...",
+                    help="target (one `load` message per target), bulk (one `loads` cloud per blade per frame) "
+                         "or target,bulk: each layout with each, in turn")
     ap.add_argument("--compare", action="append", default=[], metavar="'NAME:=VALUE ...'",
                     help="a variant of node parameters ('default': none), repeatable: the variants run in turns "
                          "(--repeat times each) and their figures are printed side by side")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each --compare variant (default 3)")
-    ap.add_argument("--bulk", action="store_true",
-                    help="send each blade's loads of a frame as one `loads` cloud instead of one `load` per target")
+    ap.add_argument("--bulk", action="store_true", help="= --loads bulk")
     a = ap.parse_args()
     print(common.machine().replace(", 1 core", ", 2 cores (node and stack share them)"))
     n_targets = max(1, min(20, a.targets))
@@ -257,11 +358,15 @@ if __name__ == "__main__":
             raise SystemExit("realtime_bench: give the parameters of each variant in its --compare, not --param")
         compare(a.config, a.duration, n_targets, a.compare, max(1, a.repeat), bulk=a.bulk)
         sys.exit(0)
-    probe = common.speed_probe()
-    r = run(a.config, a.duration, n_targets=n_targets, node_params=tuple(a.param), bulk=a.bulk)
-    r["probe_us_per_step"] = probe
-    common.print_values({k: v for k, v in r.items() if k not in ("worst_late_cycle", "cycle_costs")})
-    print(f"worst late cycle: {r['worst_late_cycle'] or 'none'}")
-    print(f"node: {r['cycle_costs'] or 'no cycle costs reported'}")
-    print(f"machine speed probe (time_bench --probe, before the run): {probe:.1f} us per blade-step "
-          "(quiet on the AMD EPYC class: 89 - 100)")
+    kinds = ["bulk"] if a.bulk else [k.strip() for k in a.loads.split(",")]
+    if set(kinds) - {"target", "bulk"}:
+        raise SystemExit(f"realtime_bench: --loads takes target, bulk or both, got {a.loads!r}")
+    procs = [a.processes] if a.processes else [int(v) for v in a.layouts.split(",")]
+    rows = layouts(a.config, a.duration, n_targets, procs, [k == "bulk" for k in kinds], tuple(a.param))
+    print(f"\n{a.duration:g} s each, pacing 1.0, recording on; the stack subscribes to every pose and clevis topic "
+          f"and sends {n_targets} load targets per blade at 100 Hz; RTF and lag: the slowest node process; node "
+          "cores: every node process (and rotor_sums); probe: time_bench --probe before the run")
+    print_table(rows)
+    for r in rows:
+        print(f"worst late cycle ({r['processes']} process(es), {'bulk' if r['bulk'] else 'per target'}): "
+              f"{r['worst_late_cycle'] or 'none'}")
