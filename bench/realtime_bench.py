@@ -90,6 +90,11 @@ def _targets() -> list[str]:
                "blade/node_4/hub_aligned"])
 
 
+def _hub_joints(cfg) -> list[dict]:
+    """The model's beams clamped to the hub (``start: clamped``), as the topics name them."""
+    return [{"beam": b["name"]} for b in cfg.data["beams"] if b.get("start") == "clamped"]
+
+
 def _diag_by_node(msgs) -> dict:
     """{status name: {key: value}} of the last /diagnostics of each node."""
     out = {}
@@ -151,6 +156,15 @@ def run(config: Path, duration: float, domain: int | None = None, n_targets: int
             counts[tp] += 1
         subs.append((tp, peer.node.create_subscription(mtype, tp, cb, qos, raw=True)))
     peer.sub("/diagnostics", DiagnosticArray)
+    # a split rotor: when each blade's hub reaction of a stamp and the summed hub load arrive here
+    # (the stack takes them every <= 2 ms: the latency of the sums to that resolution)
+    arrivals: dict[str, dict[int, float]] = {}
+    timed = []
+    if processes > 1:
+        hub_beam = next(j["beam"] for j in _hub_joints(cfg))
+        for tp in [f"{p}/hub/{hub_beam}/wrench" for p in prefix] + ["/hub/wrench"]:
+            arrivals[tp] = {}
+            timed.append((tp, peer.node.create_subscription(WrenchStamped, tp, lambda m: None, qos, raw=True)))
     send_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     topic = "loads" if bulk else "load"
     pubs = [peer.node.create_publisher(PointCloud2 if bulk else WrenchStamped, f"{p}/{topic}", send_qos)
@@ -193,6 +207,10 @@ def run(config: Path, duration: float, domain: int | None = None, n_targets: int
                     with sub.handle:
                         while sub.handle.take_message(sub.msg_type, True) is not None:
                             counts[tp] += 1
+                for tp, sub in timed:
+                    with sub.handle:
+                        while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+                            arrivals[tp][codec.read_wrench_stamped(taken[0])[0]] = time.monotonic()
                 now = time.monotonic()
                 if now >= t_frame + 0.01:
                     break
@@ -218,6 +236,8 @@ def run(config: Path, duration: float, domain: int | None = None, n_targets: int
     diags = list(_diag_by_node(peer.msgs["/diagnostics"]).values())
     worst = lambda key: max((float(d.get(key, "nan")) for d in diags), default=float("nan"))   # noqa: E731
     span = t_send_end - t_start
+    sums = arrivals.pop("/hub/wrench", {})
+    late = [t - max(a[s] for a in arrivals.values()) for s, t in sums.items() if all(s in a for a in arrivals.values())]
     rates = {tp: (c1[tp] - c0[tp]) / span for tp in topics}       # while the stack was sending
     row = {
         "blades": n_blades, "processes": processes, "topics_subscribed": len(topics),
@@ -238,6 +258,9 @@ def run(config: Path, duration: float, domain: int | None = None, n_targets: int
         "node_cpu_cores": float((node_cpu1 - node_cpu0) / span),
         "stack_cpu_cores": float((stack_cpu1 - stack_cpu0) / span),
         "send_span_s": float(span),
+        "sums_published": len(sums),
+        "sums_latency_median_ms": float(np.median(late) * 1e3) if late else float("nan"),
+        "sums_latency_max_ms": float(np.max(late) * 1e3) if late else float("nan"),
         "cycle_costs": " | ".join(next((ln.strip() for ln in e[1].splitlines() if "per publish cycle" in ln), "")
                                   for e in ended[:processes]),
     }
@@ -283,8 +306,10 @@ def layouts(config: Path, duration: float, n_targets: int, processes: list[int],
             row["probe_us_per_step"] = probe
             rows.append(row)
             print(f"{p} process(es), {'bulk' if bulk else 'per-target'} loads: RTF {row['real_time_factor']:.3f}, "
-                  f"{row['min_rate_per_topic_hz']:.1f} Hz min, probe {probe:.0f} us; node: {row['cycle_costs']}",
-                  flush=True)
+                  f"{row['min_rate_per_topic_hz']:.1f} Hz min, probe {probe:.0f} us; node: {row['cycle_costs']}"
+                  + (f"; rotor_sums: {row['sums_published']} sums, after the last blade's hub reaction "
+                     f"{row['sums_latency_median_ms']:.1f} ms median, {row['sums_latency_max_ms']:.1f} ms max"
+                     if p > 1 else ""), flush=True)
     return rows
 
 
