@@ -139,7 +139,8 @@ def test_the_launcher_publishes_each_blade_once_and_stops_cleanly(tmp_path):
         assert counts() == dict.fromkeys(per_blade + rotor, 1)
         assert node.count_publishers("/markers") == 2            # each node its own blades' markers
         # the summed hub load carries the blades' stamp (their shared start_time)
-        stamps = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in peer.msgs["/blade_3/hub/flexbeam_1/wrench"]}
+        stamps = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                  for m in peer.msgs["/blade_3/hub/flexbeam_1/wrench"]}
         assert sum(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec in stamps
                    for m in peer.msgs["/hub/wrench"]) > 10
     finally:
