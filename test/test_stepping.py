@@ -19,6 +19,7 @@ class _Runtime:
 
     def __init__(self, n_blades: int = 2) -> None:
         self.time, self.dt, self.n_blades = 0.0, DT, n_blades
+        self.blade_indices = tuple(range(n_blades))          # every blade (RotorRuntime.blade_indices)
         self.rotor_speed, self.pitch = 44.5, (0.1, 0.0, 0.0)
         self.blades = [SimpleNamespace(integrator=SimpleNamespace(entering_kernel=None),
                                        status=SimpleNamespace(factorizations=3 * k + 1, cutbacks=k))
