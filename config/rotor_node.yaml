@@ -9,6 +9,8 @@ rotor_node:
     diagnostics_rate: 2.0        # Hz of simulated time
     markers_rate: 10.0           # Hz of simulated time
     pacing: 1.0                  # simulated s per wall s; 0 = as fast as possible
+    # blades: [0, 1]             # a node of a rotor split over processes steps these (default: every blade)
+    start_time: 0.0              # s since 1970 that is simulated time 0; 0 = the node's own start
     publish_clock: false         # true: act as the time source (/clock)
     duration: 0.0                # s of simulated time; 0 = until shut down
     record_path: ""              # MCAP file; empty = no recording

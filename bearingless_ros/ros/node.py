@@ -67,7 +67,7 @@ class RotorNode(Node):
         cfg = load_config(self.config_path)
         speeds = rotor_speeds(settings, cfg.data["rotor"])
         try:
-            stepped = blade_set(settings.blades or None, cfg.n_blades)
+            stepped = blade_set(settings.blades, cfg.n_blades)
         except ValueError as exc:
             raise ValueError(f"parameter blades {list(settings.blades)}: {exc} ({cfg.path} has rotor.blades "
                              f"{cfg.n_blades})") from None

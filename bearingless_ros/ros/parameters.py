@@ -57,7 +57,7 @@ def _bool(desc, read_only=True):
 PARAMETERS = {
     # name: (default, descriptor)
     "config_file": ("", _str("model YAML (docs/config.md); empty = the shipped config/bo105_bmr.yaml")),
-    "blades": ((), _int_array("the rotor's blades this node steps and publishes (e.g. [0, 1]), under the whole "
+    "blades": (None, _int_array("the rotor's blades this node steps and publishes (e.g. [0, 1]), under the whole "
                               "rotor's names and azimuths; not given = every blade of the model's rotor")),
     "time_step": (3.92e-4, _float("integrator time step (s)", 1e-6, 0.1)),
     "publish_rate": (100.0, _float("rate of the state topics in simulated time (Hz)", 0.1, 1000.0)),
@@ -121,7 +121,8 @@ PARAMETERS = {
                                       constraints="one of: checked, predicted")),
 }
 
-#: parameters declared with a type and no value: () when not given (an empty list would be a byte array)
+#: parameters declared with a type and no value (an empty default list would be a byte array); their
+#: ``PARAMETERS`` default when not given
 _TYPED = {"blades": Parameter.Type.INTEGER_ARRAY}
 
 #: parameters every rclpy node has (not the node's own, not warned of)
@@ -134,7 +135,7 @@ class NodeSettings:
     as read at start, and what follows from them alone."""
 
     config_file: str
-    blades: tuple                  # the rotor's blades the node steps; () = all
+    blades: tuple | None           # the rotor's blades the node steps; None = all
     time_step: float               # s
     publish_rate: float            # Hz of simulated time
     diagnostics_rate: float        # Hz of simulated time
@@ -208,7 +209,8 @@ def read_settings(node) -> NodeSettings:
         raise ValueError(f"parameter publish_rate {p['publish_rate']:g} Hz publishes more often than the node "
                          f"steps (time_step {p['time_step']:g} s): at most {1.0 / p['time_step']:g} Hz with "
                          "this time_step")
-    p["blades"] = tuple(int(k) for k in p["blades"])
+    if p["blades"] is not None:
+        p["blades"] = tuple(int(k) for k in p["blades"])
     return NodeSettings(**p, use_sim_time=use_sim_time, config_path=p["config_file"] or default_config())
 
 
