@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, field
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.parameter import Parameter
 
 from .. import topics
 from ..configuration.shipped import default_model_file
@@ -46,6 +48,10 @@ def _str(desc, read_only=True, constraints=""):
                                additional_constraints=constraints)
 
 
+def _int_array(desc, read_only=True):
+    return ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER_ARRAY, description=desc, read_only=read_only)
+
+
 def _bool(desc, read_only=True):
     return ParameterDescriptor(type=ParameterType.PARAMETER_BOOL, description=desc, read_only=read_only)
 
@@ -53,6 +59,8 @@ def _bool(desc, read_only=True):
 PARAMETERS = {
     # name: (default, descriptor)
     "config_file": ("", _str("model YAML (docs/config.md); empty = the shipped config/bo105_bmr.yaml")),
+    "blades": (None, _int_array("the rotor's blades this node steps and publishes (e.g. [0, 1]), under the whole "
+                              "rotor's names and azimuths; not given = every blade of the model's rotor")),
     "time_step": (3.92e-4, _float("integrator time step (s)", 1e-6, 0.1)),
     "publish_rate": (100.0, _float("rate of the state topics in simulated time (Hz)", 0.1, 1000.0)),
     "detail_rate": (0.0, _float("rate of the detail topics (section loads, dampers, pitch links, aerodynamics, "
@@ -64,6 +72,9 @@ PARAMETERS = {
     "markers_rate": (10.0, _float("rate of the markers topic in simulated time (Hz)", 0.1, 1000.0)),
     "pacing": (1.0, _float("simulated seconds per wall second; 0 = as fast as possible "
                            "(ignored with use_sim_time)", 0.0, 100.0, read_only=False)),
+    "start_time": (0.0, _float("wall-clock time (s since 1970) that is simulated time 0: the stamps' epoch and the "
+                               "start of the pacing (the nodes of a rotor split over processes share it); 0 = the "
+                               "node's own start", 0.0, 1e11)),
     "publish_clock": (False, _bool("act as the time source: publish /clock with the simulated time")),
     "overlap_stepping": (False, _bool("step each batch on a thread of its own while the main thread publishes the "
                                      "state before it and takes the inputs (false: step on the main thread "
@@ -120,6 +131,10 @@ PARAMETERS = {
                                       constraints="one of: checked, predicted")),
 }
 
+#: parameters declared with a type and no value (an empty default list would be a byte array); their
+#: ``PARAMETERS`` default when not given
+_TYPED = {"blades": Parameter.Type.INTEGER_ARRAY}
+
 #: parameters every rclpy node has (not the node's own, not warned of)
 _ROS_PARAMETERS = ("use_sim_time", "start_type_description_service")
 
@@ -130,12 +145,14 @@ class NodeSettings:
     as read at start, and what follows from them alone."""
 
     config_file: str
+    blades: tuple | None           # the rotor's blades the node steps; None = all
     time_step: float               # s
     publish_rate: float            # Hz of simulated time
     detail_rate: float             # Hz of simulated time (publish_rate / detail_rate a whole number)
     diagnostics_rate: float        # Hz of simulated time
     markers_rate: float            # Hz of simulated time
     pacing: float                  # simulated s per wall s at start (may change at run time)
+    start_time: float              # s since 1970: simulated time 0; 0 = the node's own start
     publish_clock: bool
     overlap_stepping: bool
     duration: float                # s of simulated time; 0 = no end
@@ -191,8 +208,8 @@ def read_settings(node) -> NodeSettings:
     """Declare the parameters on ``node`` (an rclpy ``Node``), read them and
     refuse what cannot work: ``ValueError`` naming the parameters."""
     for name, (default, desc) in PARAMETERS.items():
-        node.declare_parameter(name, default, desc)
-    p = {name: node.get_parameter(name).value for name in PARAMETERS}
+        node.declare_parameter(name, _TYPED.get(name, default), desc)
+    p = {name: _value(node, name) for name in PARAMETERS}
     _warn_unknown_parameters(node)
     use_sim_time = bool(node.get_parameter("use_sim_time").value)
     if p["convergence"] not in ("checked", "predicted"):
@@ -207,6 +224,8 @@ def read_settings(node) -> NodeSettings:
     if p["detail_rate"] == 0.0:
         p["detail_rate"] = default_detail_rate(p["publish_rate"])
     _check_detail_rate(p["detail_rate"], p["publish_rate"])
+    if p["blades"] is not None:
+        p["blades"] = tuple(int(k) for k in p["blades"])
     return NodeSettings(**p, use_sim_time=use_sim_time, config_path=p["config_file"] or default_config())
 
 
@@ -229,6 +248,14 @@ def _check_detail_rate(detail_rate: float, publish_rate: float) -> None:
         raise ValueError(f"parameter detail_rate {detail_rate:g} Hz must divide publish_rate {publish_rate:g} Hz "
                          f"(the detail topics go out at every n-th publish slot): e.g. "
                          + ", ".join(f"{r:g}" for r in whole[:4]) + " Hz")
+
+
+def _value(node, name: str):
+    """A declared parameter's value (its default when declared without one and not given)."""
+    try:
+        return node.get_parameter(name).value
+    except ParameterUninitializedException:
+        return PARAMETERS[name][0]
 
 
 def rotor_speeds(settings: NodeSettings, rotor: dict) -> RotorSpeeds:

@@ -87,7 +87,7 @@ class PublishCycle:
                 self.skipped += 1
                 continue
             publish(ch.name, ch.topic.encode(state, ch, ns), ns, send=listened)
-        self.last_snapshot = state.snapshots[0]
+        self.last_snapshot = next(s for s in state.snapshots if s is not None)
         self._cost["publishing"] += time.perf_counter() - p0     # the parts above are inside this span
 
     def diagnostics(self, t: float, level: str, message: str, values: dict) -> None:

@@ -32,19 +32,21 @@ class RotorState:
     time: float                   # s
     rotor_speed: float            # rad/s
     pitch: tuple                  # (theta0, theta1c, theta1s) rad
-    snapshots: list               # rotor.Snapshot per blade
+    snapshots: list               # rotor.Snapshot per blade of the rotor (None: stepped by another process)
     groups: frozenset | None = None   # the rate groups it goes out with (``rates``); None: decided when sent
 
 
 def rotor_state(rt, plan: tuple | None = None) -> RotorState:
-    """The state of the runtime ``rt`` now, every blade's snapshot (``rt``
+    """The state of the runtime ``rt`` now, the snapshot of every blade it
+    steps, by the rotor's index (None: a blade another process steps; ``rt``
     must not step meanwhile); ``plan``: (rate groups, detail) of its slot
     (``PublishCycle.plan``): with detail False the snapshots leave out what
     only the detail topics need (``rotor.Snapshot.detail``).  None: all."""
     groups, detail = (None, True) if plan is None else plan
-    snaps = ([rt.snapshot(k) for k in range(rt.n_blades)] if detail
-             else [rt.snapshot(k, detail=False) for k in range(rt.n_blades)])
-    return RotorState(rt.time, float(rt.rotor_speed), tuple(float(v) for v in rt.pitch), snaps, groups)
+    snapshots = [None] * rt.n_blades
+    for k in rt.blade_indices:
+        snapshots[k] = rt.snapshot(k) if detail else rt.snapshot(k, detail=False)
+    return RotorState(rt.time, float(rt.rotor_speed), tuple(float(v) for v in rt.pitch), snapshots, groups)
 
 
 class BatchStepper:
