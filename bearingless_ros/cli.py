@@ -472,24 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("config", help="model YAML file")
     pm.add_argument("-o", "--out", required=True, help="output figure (.svg or .png)")
     pm.set_defaults(func=_plot_model)
-    ro = sub.add_parser("rotor", help="run the rotor node as several processes (a blade set each) and the summing "
-                                      "node, watched and stopped together (docs/ros.md, 'One rotor across processes')",
-                        description="Start --processes node processes with disjoint blade sets of the model's rotor "
-                                    "(and, with more than one, rotor_sums), watch them and stop them together.  Exit "
-                                    "status: 0 every node ended with 0; 2 bad arguments or a node refused its "
-                                    "parameters; 3 a process ended otherwise and the others were stopped.")
-    ro.add_argument("--processes", type=_positive_int, default=1,
-                    help="node processes, 1 .. the rotor's blades (default 1: the whole rotor in one node)")
-    ro.add_argument("--params-file", metavar="FILE", default=None,
-                    help="node parameters (its rotor_node and /** sections), e.g. config/rotor_node.yaml")
-    ro.add_argument("-p", dest="param", action="append", default=[], metavar="NAME:=VALUE",
-                    help="a node parameter (after the params file), repeatable; record_path x.mcap records x.p<i>.mcap "
-                         "per process")
-    ro.add_argument("--namespace", default=None, help="the nodes' namespace (e.g. /rotor)")
-    ro.add_argument("--start-delay", type=_positive_float, default=None, metavar="S",
-                    help="wall s from now to the split rotor's simulated time 0, every node's start_time "
-                         "(default 8: the nodes are ready by then)")
-    ro.set_defaults(func=_rotor)
+    from .ros.launcher import add_command as add_rotor
+    add_rotor(sub, _positive_int, _positive_float)
     cp = sub.add_parser("compile", help="compile (or load from the cache) every numba kernel ahead of the first "
                                         "run, by running the analyses on a tiny model; make venv and the "
                                         "package install run it")
@@ -552,11 +536,6 @@ def build_parser() -> argparse.ArgumentParser:
                          "'clevis_blade_fz_N_*p'); repeatable; default: per analysis (docs/sweeps.md)")
     rp.set_defaults(func=_sweep_report)
     return p
-
-
-def _rotor(args) -> int:
-    from .ros.launcher import main_args
-    return main_args(args)
 
 
 def _sweep_run(args) -> int:

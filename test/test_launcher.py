@@ -21,7 +21,7 @@ import time
 
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import _DOMAINS, _STARTED, Peer, _env, _mcap_messages
 
 from bearingless_ros.ros.launcher import EXIT_PROCESS_FAILED, blade_sets, commands, node_parameters
@@ -114,6 +114,8 @@ def _end(proc, sig=signal.SIGINT, timeout=90.0) -> int:
         return proc.wait()
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_the_launcher_publishes_each_blade_once_and_stops_cleanly(tmp_path):
     domain = next(_DOMAINS)
     rec = tmp_path / "rotor.mcap"
@@ -158,6 +160,8 @@ def test_the_launcher_publishes_each_blade_once_and_stops_cleanly(tmp_path):
         assert {int(t.split("/")[1][6:]) for t in messages if t.startswith("/blade_")} == set(blades)
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_a_process_that_dies_stops_the_others(tmp_path):
     domain = next(_DOMAINS)
     proc, out, err = _launch(domain, tmp_path)

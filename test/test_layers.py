@@ -166,8 +166,6 @@ LARGE: dict[str, str] = {
                             "written once for every analysis; splitting it splits the equations",
     "mechanics/inflow.py": "compiled kernels: the momentum, Pitt-Peters and BEMT inflow rows with their exact "
                            "Jacobians and the induced velocity they give each element, sharing their helpers",
-    "rotor/runtime.py:RotorRuntime": "the runtime's whole public surface (apply / advance / snapshot / status); "
-                                     "each method delegates to rotor/, its docstrings are the API reference",
 }
 
 

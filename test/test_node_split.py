@@ -17,8 +17,10 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from testkit import ROOT
 from test_ros_node import _DOMAINS, _STARTED, _env, _mcap_messages
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 pytest.importorskip("rclpy")
 

@@ -57,7 +57,8 @@ def test_a_rotor_started_trimmed_is_in_the_periodic_state_at_every_blade_azimuth
     turned by psi_k into rotor_hub, 1e-7 of the largest: the snapshot's
     positions come from the results kernel's pass over the beam, ~1e-8 from
     the unknowns; the thrust 1e-9); the controls and rotor
-    speed are the trim's, no ramp in progress.  Stepped on (rho_inf 0.5,
+    speed are the trim's, no ramp in progress; blades 2 and 3 of a runtime
+    stepping only those (a split rotor) start in the same states.  Stepped on (rho_inf 0.5,
     checked convergence to 1e-10) the tip after one revolution is where it
     was (periodicity, 1e-6 of the tip's range over the revolution, measured
     1e-7; the node's default predicted convergence to 1e-6 leaves 3e-3, its
@@ -85,6 +86,13 @@ def test_a_rotor_started_trimmed_is_in_the_periodic_state_at_every_blade_azimuth
             assert np.allclose(got, want, rtol=0, atol=1e-7 * scale), k
             assert snap.aero.thrust == pytest.approx(thrust[9 * k], rel=1e-9), k
             first.append(got)
+        # a rotor split over processes: blades 2 and 3 alone start where the whole rotor's do
+        with RotorRuntime.from_config(cfg, DT, initial_speed=OMEGA, options=options, max_pitch=0.5,
+                                      blades=(2, 3)) as part:
+            part.start_periodic(sol)
+            for k in (2, 3):
+                assert np.array_equal(part.snapshot(k).beams["blade"].displacements,
+                                      rt.snapshot(k).beams["blade"].displacements), k
         rotor = []
         for j in range(1, STEPS + 1):
             rt.advance(j * DT)

@@ -18,7 +18,7 @@ from bearingless_ros.configuration.model_config import load_config
 from bearingless_ros.rotor import InputError, RotorRuntime
 from bearingless_ros.rotor.arrangement import blade_set
 
-from conftest import ROOT
+from testkit import ROOT
 
 FOUR = ROOT / "test" / "data" / "small_rotor_4.yaml"
 DT = 1e-3

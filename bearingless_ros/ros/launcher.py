@@ -213,3 +213,26 @@ def main_args(args) -> int:
         return EXIT_BAD_INPUT
     return launch(n_blades, args.processes, params, namespace=args.namespace or "",
                   start_delay=START_DELAY_S if args.start_delay is None else args.start_delay)
+
+
+def add_command(sub, positive_int, positive_float) -> None:
+    """The ``rotor`` subcommand on the CLI's subparsers (``cli.build_parser``),
+    with the CLI's argument types."""
+    ro = sub.add_parser("rotor", help="run the rotor node as several processes (a blade set each) and the summing "
+                                      "node, watched and stopped together (docs/ros.md, 'One rotor across processes')",
+                        description="Start --processes node processes with disjoint blade sets of the model's rotor "
+                                    "(and, with more than one, rotor_sums), watch them and stop them together.  Exit "
+                                    "status: 0 every node ended with 0; 2 bad arguments or a node refused its "
+                                    "parameters; 3 a process ended otherwise and the others were stopped.")
+    ro.add_argument("--processes", type=positive_int, default=1,
+                    help="node processes, 1 .. the rotor's blades (default 1: the whole rotor in one node)")
+    ro.add_argument("--params-file", metavar="FILE", default=None,
+                    help="node parameters (its rotor_node and /** sections), e.g. config/rotor_node.yaml")
+    ro.add_argument("-p", dest="param", action="append", default=[], metavar="NAME:=VALUE",
+                    help="a node parameter (after the params file), repeatable; record_path x.mcap records x.p<i>.mcap "
+                         "per process")
+    ro.add_argument("--namespace", default=None, help="the nodes' namespace (e.g. /rotor)")
+    ro.add_argument("--start-delay", type=positive_float, default=None, metavar="S",
+                    help="wall s from now to the split rotor's simulated time 0, every node's start_time "
+                         "(default 8: the nodes are ready by then)")
+    ro.set_defaults(func=main_args)

@@ -31,11 +31,8 @@ from rclpy.clock import ClockType
 from rclpy.node import Node
 
 from .. import topics
-from ..analyses.dynamics import TimeOptions
 from ..configuration.model_config import load_config
 from ..recording import SplitRecorder
-from ..rotor import RotorRuntime
-from ..rotor.arrangement import blade_set
 from .diagnostics import Diagnostics, DiagnosticsSchedule, RuntimeView, cycle_costs, runtime_view
 from .endpoints import Endpoints
 from .graph_audit import GraphAudit
@@ -44,10 +41,11 @@ from .inputs import InputHandlers
 from .intake import FloodBudget
 from .lifecycle import Stop, run_node
 from .pacing import Pacer
-from .parameters import PARAMETERS, default_config, inflow_interval, read_settings, rotor_speeds  # noqa: F401
+from .parameters import PARAMETERS, default_config, read_settings, rotor_speeds  # noqa: F401
 from .profiling import Pauses, TickForensics
 from .publishing import PublishCycle
 from .record_policy import open_recording
+from .runtime_setup import build_runtime
 from .stepping import BatchStepper, rotor_state
 from .stepping import RotorState as _State
 from .summary import exit_summary
@@ -68,25 +66,10 @@ class RotorNode(Node):
         cfg = load_config(self.config_path)
         speeds = rotor_speeds(settings, cfg.data["rotor"])
         trim = read_trim_settings(self)             # initial_state: trim (ros/trim_start.py)
-        try:
-            stepped = blade_set(settings.blades, cfg.n_blades)
-        except ValueError as exc:
-            raise ValueError(f"parameter blades {list(settings.blades)}: {exc} ({cfg.path} has rotor.blades "
-                             f"{cfg.n_blades})") from None
         # the parameters by name, for the topics' code (read from ``settings`` elsewhere)
         p = settings.as_dict()
-        self.runtime = RotorRuntime.from_config(
-            cfg, settings.time_step, rotor_acceleration=speeds.acceleration, max_rotor_speed=speeds.max_speed,
-            max_force=settings.max_load_force, max_moment=settings.max_load_moment,
-            initial_speed=speeds.command if trim.wanted else settings.initial_rotor_speed,
-            max_pitch=settings.max_pitch, pitch_rate=settings.pitch_rate,
-            max_hub_velocity=settings.max_hub_velocity, max_body_rate=settings.max_body_rate,
-            max_hub_acceleration=settings.max_hub_acceleration, max_body_acceleration=settings.max_body_acceleration,
-            max_airload_force=settings.max_airload_force, max_airload_moment=settings.max_airload_moment,
-            max_airload_points=settings.max_airload_points, max_bulk_loads=settings.max_bulk_loads,
-            options=TimeOptions(rho_inf=settings.rho_inf, tolerance=settings.newton_tolerance,
-                                convergence=settings.convergence), blades=stepped,
-            **inflow_interval(settings, cfg.data.get("aerodynamics")))
+        self.runtime = build_runtime(settings, cfg, speeds, trim.wanted)
+        stepped = self.runtime.blade_indices
         # trimmed before the clock starts: the runtime in the trimmed periodic state, each blade at its azimuth
         start = start_trimmed(self.runtime, cfg, trim, speeds.command, self.get_logger()) if trim.wanted else {}
         system = self.runtime.system

@@ -57,13 +57,15 @@ def solve_start_trim(system, condition, target: TrimTarget, dt: float, blades: i
                       static_options)
 
 
-def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options: TimeOptions) -> list[Integrator]:
-    """One integrator per blade (``rotor.Blade``, blade k at azimuth psi_k)
-    in ``solution``'s periodic state at psi_k, with its rotor speed, controls
-    and hub velocity (the air's freestream), warmed up for steps of ``dt``
-    (s).  ``ValueError`` if the solution is of another model or its steps
-    per revolution do not put every psi_k on a step."""
-    n = len(blades)
+def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options: TimeOptions,
+                         rotor_blades: int | None = None) -> list[Integrator]:
+    """One integrator per blade (``rotor.Blade``, blade k = ``Blade.index``
+    of a rotor of ``rotor_blades`` blades (default: these), at azimuth
+    psi_k) in ``solution``'s periodic state at psi_k, with its rotor speed,
+    controls and hub velocity (the air's freestream), warmed up for steps of
+    ``dt`` (s).  ``ValueError`` if the solution is of another model or its
+    steps per revolution do not put every psi_k on a step."""
+    n = len(blades) if rotor_blades is None else int(rotor_blades)
     system = blades[0].system
     if solution.x0.shape != (system.n,):
         raise ValueError(f"the periodic state has {solution.x0.size} unknowns, the rotor's blades {system.n}")
@@ -76,7 +78,7 @@ def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options:
     if n > 1:        # the states k/N of a revolution on: the solution's own revolution
         rev = Revolution(system, cond, solution.x0, solution.xdot0, solution.q_ref, blades[0].loads,
                          solution.options)
-        states = [(rev.xs[k * steps // n].copy(), rev.xds[k * steps // n].copy()) for k in range(n)]
+        states = [(rev.xs[b.index * steps // n].copy(), rev.xds[b.index * steps // n].copy()) for b in blades]
     out = []
     for b, (x, xd) in zip(blades, states):
         inputs = Inputs.from_shaft(cond.rotor_speed, b.azimuth, velocity=cond.hub_velocity,
