@@ -32,7 +32,7 @@ run: $(STAMP)
 test: $(STAMP)
 	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest $(PYTEST_ARGS)
 
-# The markers are declared in pytest.ini; test/test_test_habits.py checks that node tests carry `ros`.
+# The markers are declared in pytest.ini; test/project/test_test_habits.py checks that node tests carry `ros`.
 test-fast: $(STAMP)
 	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest -m "not ros and not slow" $(PYTEST_ARGS)
 

@@ -5,7 +5,7 @@ config/bo105_bmr.yaml (one blade) at 425 RPM from the steady state,
 ``pacing`` 1.0, 100 Hz state topics, recording on.  This process floods
 ``load`` and ``rotor_speed`` with ``--rate`` messages per second each for
 ``--seconds`` (default the issue's 10 kHz for 10 s), the message mix of
-test/test_node_abuse.py (valid ones, values at and beyond the limits,
+test/ros/test_node_abuse.py (valid ones, values at and beyond the limits,
 subnormals, malformed bytes, past/future stamps).  The same run without
 the flood (one valid message per topic per 10 ms) is the baseline, on the
 same machine just before.  Reported per run: the node's worst lag during

@@ -96,7 +96,7 @@ def child() -> dict:
         return [ch.topic.encode(state, ch, ns) for ch in channels]
 
     old, new = old_cycle(), new_cycle()
-    assert [len(x) for x in old] == [len(x) for x in new]   # same messages (bytes equal: test/test_wire.py)
+    assert [len(x) for x in old] == [len(x) for x in new]   # same messages (bytes equal: test/codec/test_wire.py)
     us = lambda fn: common.timeit(fn, repeat=REPEAT, warmup=WARMUP)["median"] * 1e6   # noqa: E731
     res = {
         "messages_per_cycle": len(new), "bytes_per_cycle": sum(len(x) for x in new),

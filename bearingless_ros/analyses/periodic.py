@@ -39,7 +39,7 @@ of time integration bring the state closer before Newton goes on.
 The exact linearisation (rather than finite differences of the map) makes the
 Newton convergence quadratic and its cost independent of a difference step;
 it is the integrator's own scheme, so the fixed point is the state a long time
-run with the same step converges to (test/test_periodic.py).
+run with the same step converges to (test/flight/test_periodic.py).
 
 Convergence is measured by the periodicity error ``|Phi(z) - z| / |z|`` in the
 system's scaled unknowns (``StructuralSystem.col_scale``; rates scaled by

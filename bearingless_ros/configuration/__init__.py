@@ -14,5 +14,5 @@
 - ``docs``: the text of ``docs/config.md``.
 
 This layer sits above ``mechanics`` and ``analyses`` (it builds their
-objects) and imports nothing above them (``test/test_layers.py``).
+objects) and imports nothing above them (``test/project/test_layers.py``).
 """

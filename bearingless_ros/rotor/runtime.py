@@ -46,7 +46,7 @@ rotor's blades (``blades=(0, 1)`` of ``rotor_blades`` = 4), each under its
 rotor index k, at its rotor azimuth psi_k, with its rotor prefix; another
 runtime (another process) steps the rest.  With the hub motion prescribed
 the blades are independent, so the subsets' states are those of the whole
-rotor's blades, bit for bit (test/test_split_rotor.py).  What couples the
+rotor's blades, bit for bit (test/rotor/test_split_rotor.py).  What couples the
 blades refuses a subset: the rotor inflow (below).
 
 Point loads (``set_load``) on the targets of ``inputs.parse_target``: a

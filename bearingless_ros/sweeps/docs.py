@@ -38,7 +38,7 @@ if __name__ == "__main__":      # a script needs the guard: a local cluster's wo
 
 ## A sweep file
 
-`config/sweeps/snubber_study.yaml` (shipped; `test/test_sweeps.py` checks that this page shows it as it
+`config/sweeps/snubber_study.yaml` (shipped; `test/sweeps/test_sweeps.py` checks that this page shows it as it
 is):
 
 ```yaml

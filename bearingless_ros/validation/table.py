@@ -20,7 +20,7 @@ independent reference: an analytic solution, a textbook result or another code's
 The error is relative to the reference (to the scale named in the quantity where the reference is
 zero); a case passes when its error is within its tolerance.  The equations each case exercises are
 those of [theory.md](theory.md).  The cases and tolerances are defined once, in
-`bearingless_ros/validation/cases.py`; the tests (test/test_validation.py) recompute the fast ones
+`bearingless_ros/validation/cases.py`; the tests (test/project/test_validation.py) recompute the fast ones
 against this page and assert the same tolerances.  The test files name more checks of each feature
 (exact Jacobians against finite differences, conservation, convergence orders, model files and
 commands): [aerodynamics.md](aerodynamics.md), [aeromechanics.md](aeromechanics.md) and

@@ -51,7 +51,7 @@ PYTHON_NOT_RUN = {
 }
 
 # pages run elsewhere as a whole
-ELSEWHERE = {"docs/tutorials/stack.md": "two processes at once: test/test_stack_client.py runs its commands"}
+ELSEWHERE = {"docs/tutorials/stack.md": "two processes at once: test/ros/test_stack_client.py runs its commands"}
 
 _NODE_FOREVER = "runs until Ctrl-C; test_ros_node.py starts the same node with the same parameters file"
 _BENCH = "a benchmark of minutes; docs/performance.md states its figure and its probe"
@@ -64,7 +64,7 @@ SKIP = {
     ".venv/bin/python -m bearingless_ros.ros.node --ros-args --params-file config/rotor_node.yaml": _NODE_FOREVER,
     ".venv/bin/python tools/gen_config_docs.py":
         "rewrites the checked-in pages; test_docs.py and test_config.py check they equal the code",
-    ".venv/bin/python -m pytest test/test_element.py test/test_system.py": "runs tests: this suite",
+    ".venv/bin/python -m pytest test/mechanics/test_element.py test/mechanics/test_system.py": "runs tests: this suite",
     "make test-fast": "runs tests: this suite's fast part (about 2 minutes)",
     "make test-ros": "runs tests: this suite's ROS part (5 - 11 minutes)",
     'make test-ros PYTEST_ARGS="--count 5 --repeat-scope session -x"': "runs the ROS tests five times (an hour)",
