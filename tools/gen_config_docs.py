@@ -1,5 +1,5 @@
-"""Regenerate docs/config.md, docs/logs.md and docs/sweeps.md from the schemas and table definitions, and the
-topic tables of docs/ros.md and the README from the topic catalogue."""
+"""Regenerate docs/config.md, docs/cli.md, docs/logs.md and docs/sweeps.md from the schemas, the command
+line and the table definitions, and the topic tables of docs/ros.md and the README from the topic catalogue."""
 from pathlib import Path
 import sys
 
@@ -14,6 +14,7 @@ except ImportError as exc:
     sys.exit(f"gen_config_docs.py: no {exc.name} in {sys.executable}; run it with the project venv: "
              ".venv/bin/python tools/gen_config_docs.py (make venv)")
 
+from bearingless_ros.cli_docs import cli_reference  # noqa: E402
 from bearingless_ros.configuration.docs import config_reference  # noqa: E402
 from bearingless_ros.logs.docs import logs_reference  # noqa: E402
 from bearingless_ros.sweeps.docs import sweeps_reference  # noqa: E402
@@ -21,10 +22,11 @@ from bearingless_ros.topics.docs import readme_reference, ros_reference  # noqa:
 
 if __name__ == "__main__":
     (ROOT / "docs" / "config.md").write_text(config_reference())
+    (ROOT / "docs" / "cli.md").write_text(cli_reference())
     (ROOT / "docs" / "logs.md").write_text(logs_reference())
     (ROOT / "docs" / "sweeps.md").write_text(sweeps_reference())
     ros = ROOT / "docs" / "ros.md"
     ros.write_text(ros_reference(ros.read_text()))
     readme = ROOT / "README.md"
     readme.write_text(readme_reference(readme.read_text()))
-    print("wrote docs/config.md, docs/logs.md, docs/sweeps.md and the topic tables of docs/ros.md and the README")
+    print("wrote docs/config.md, docs/cli.md, docs/logs.md, docs/sweeps.md and the topic tables of docs/ros.md and the README")

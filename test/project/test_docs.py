@@ -68,3 +68,14 @@ def test_the_readme_topic_table_is_the_catalogue():
     from bearingless_ros.topics.docs import readme_reference
     text = (ROOT / "README.md").read_text()
     assert readme_reference(text) == text, "regenerate the README's topic table: .venv/bin/python tools/gen_config_docs.py"
+
+
+def test_the_cli_reference_is_the_parser():
+    """docs/cli.md is what ``cli_docs.cli_reference`` makes of the command line's parser (regenerate:
+    .venv/bin/python tools/gen_config_docs.py), and names every command."""
+    from bearingless_ros.cli_docs import cli_reference
+    page = (ROOT / "docs" / "cli.md").read_text()
+    assert page == cli_reference()
+    for command in ("static", "modes", "simulate", "periodic", "trim", "validate", "rotor", "compile", "log info",
+                    "log compare", "sweep run", "sweep report"):
+        assert f"## `{command}`" in page, command

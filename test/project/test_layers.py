@@ -32,6 +32,7 @@ LAYERS = (
     ("recording", "plots", "validation"),   # validation: the cases with stated references (analyses)
     ("ros", "logs", "sweeps", "flight"),   # flight: the periodic and trim commands (steady flight)
     ("cli",),
+    ("cli_docs",),                         # the command line's reference page, from its parser
     ("__main__",),
 )
 
@@ -40,7 +41,7 @@ LAYERS = (
 KNOWN_EXCEPTIONS: dict[tuple[str, str], str] = {}
 
 # modules the package root may hold: the public API, the command line and `python -m`
-ROOT_MODULES = {"__init__", "__main__", "cli"}
+ROOT_MODULES = {"__init__", "__main__", "cli", "cli_docs"}
 # root modules that are to leave the root: runtime and blades only re-export rotor/ (deprecated, for
 # callers outside the package)
 PENDING_ROOT_MODULES = {"runtime", "blades"}
