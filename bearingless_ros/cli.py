@@ -321,7 +321,12 @@ def _plot_model(args) -> int:
     from .configuration.model_config import load_config
     from .plots.model import plot_model
     cfg = load_config(args.config)
-    beams = plot_model(build_system(cfg)[0], args.out, f"{cfg.data['name']} ({args.config})")
+    try:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        beams = plot_model(build_system(cfg)[0], args.out, f"{cfg.data['name']} ({args.config})")
+    except OSError as exc:
+        print(f"bearingless-rotor: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     print(f"wrote {args.out}: {', '.join(beams)}")
     return EXIT_OK
 

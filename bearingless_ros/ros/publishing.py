@@ -73,7 +73,7 @@ class PublishCycle:
         ns = codec.stamp_ns(self._pacer.epoch + state.time)
         self.cycles += 1
         groups = state.groups if state.groups is not None else self.plan(state.time)[0]
-        detail = all(s.detail for s in state.snapshots)
+        detail = all(s.detail for s in state.snapshots if s is not None)     # (None: another process's blade)
         recorded = self._endpoints.recorder is not None
         heard = self._endpoints.listened()
         publish = self._endpoints.publish

@@ -7,8 +7,8 @@ Each node of a split rotor (``blades``) publishes its own blades' topics;
 a sum over every blade cannot come from any of them.  This node subscribes
 to every blade's hub reactions (``hub/<beam>/wrench``) and, with built-in
 aerodynamics, air-load resultants (``aero/wrench``) and the rotor speed
-(``hub/rotor_speed``), and once every blade's messages of one stamp have
-arrived publishes with that stamp:
+(``hub/rotor_speed``), and once every blade's messages of one kind and
+stamp have arrived publishes with that stamp:
 
 * ``hub/wrench``: sum_k sum_b (F_kb, M_kb + r_kb x F_kb), the hub
   reactions about the hub centre, ``rotor_hub`` components, with r_kb the
@@ -52,34 +52,20 @@ def _cross(r, f) -> tuple:
     return (r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0])
 
 
-class RotorSums:
-    """The sums over a rotor's blades by stamp (no ROS).
+class _ByStamp:
+    """The messages of a set of channels by stamp, until every channel's of
+    a stamp is in; a stamp left behind by a later complete one, or the
+    oldest beyond ``KEEP`` pending, is dropped."""
 
-    ``hub``: the hub-reaction channels (``topics.Channel`` of ``HUB_WRENCH``,
-    every blade's), ``roots``: {channel name: r (3,) m, the clamped root in
-    ``rotor_hub``}; ``aero``: the ``AERO_WRENCH`` channels (empty without
-    built-in aerodynamics); ``nb``: ``aerodynamics.blades`` (a blade's
-    rotor thrust is nb times its own, ``AeroState.rotor_thrust``)."""
-
-    def __init__(self, hub: list, roots: dict, aero: list, nb: int = 1) -> None:
-        self._hub = [ch.name for ch in hub]
-        self._aero = [ch.name for ch in aero]
-        self._roots = roots
-        self._nb = int(nb)
-        self._wanted = set(self._hub) | set(self._aero)
+    def __init__(self, names) -> None:
+        self.names = set(names)
         self._pending: dict[int, dict] = {}
-        self.rotor_speed = math.nan         # rad/s, the last hub/rotor_speed
-        self.published = 0
-        self.dropped = 0                    # stamps dropped incomplete
+        self.dropped = 0
 
-    def add(self, name: str, stamp: int, force, moment):
-        """Take a blade's wrench of channel ``name`` at ``stamp`` (ns);
-        returns ``(hub_total, aero_rotor or None)`` once every blade's of that
-        stamp is in (else None): ((force N, moment N m), (thrust N, torque
-        N m, power W))."""
+    def add(self, name: str, stamp: int, value) -> dict | None:
         got = self._pending.setdefault(stamp, {})
-        got[name] = (force, moment)
-        if len(got) < len(self._wanted):
+        got[name] = value
+        if len(got) < len(self.names):
             if len(self._pending) > KEEP:
                 del self._pending[min(self._pending)]
                 self.dropped += 1
@@ -88,8 +74,51 @@ class RotorSums:
         for old in [s for s in self._pending if s < stamp]:      # older stamps cannot complete any more
             del self._pending[old]
             self.dropped += 1
-        self.published += 1
-        return self.hub_total(got), self.aero_rotor(got) if self._aero else None
+        return got
+
+
+class RotorSums:
+    """The sums over a rotor's blades by stamp (no ROS).
+
+    ``hub``: the hub-reaction channels (``topics.Channel`` of ``HUB_WRENCH``,
+    every blade's), ``roots``: {channel name: r (3,) m, the clamped root in
+    ``rotor_hub``}; ``aero``: the ``AERO_WRENCH`` channels (empty without
+    built-in aerodynamics); ``nb``: ``aerodynamics.blades`` (a blade's
+    rotor thrust is nb times its own, ``AeroState.rotor_thrust``).  The two
+    sums complete on their own: the hub reactions are state topics (every
+    publish slot), the air loads detail topics (``detail_rate``)."""
+
+    def __init__(self, hub: list, roots: dict, aero: list, nb: int = 1) -> None:
+        self._hub = [ch.name for ch in hub]
+        self._aero = [ch.name for ch in aero]
+        self._roots = roots
+        self._nb = int(nb)
+        self._hubs, self._airs = _ByStamp(self._hub), _ByStamp(self._aero)
+        self.rotor_speed = math.nan         # rad/s, the last hub/rotor_speed
+        self.published = 0                  # hub sums published
+        self.published_aero = 0             # air-load sums published
+
+    @property
+    def dropped(self) -> int:
+        """Stamps dropped incomplete, of either sum."""
+        return self._hubs.dropped + self._airs.dropped
+
+    def add(self, name: str, stamp: int, force, moment) -> tuple:
+        """Take a blade's wrench of channel ``name`` at ``stamp`` (ns); returns
+        ``(hub_total, aero_rotor)``, each None until every blade's message of
+        its kind and stamp is in: (force N, moment N m) and (thrust N,
+        torque N m, power W)."""
+        if name in self._hubs.names:
+            got = self._hubs.add(name, stamp, (force, moment))
+            if got is None:
+                return None, None
+            self.published += 1
+            return self.hub_total(got), None
+        got = self._airs.add(name, stamp, (force, moment))
+        if got is None:
+            return None, None
+        self.published_aero += 1
+        return None, self.aero_rotor(got)
 
     def hub_total(self, got: dict) -> tuple:
         f, m = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
@@ -167,11 +196,9 @@ class RotorSumsNode(Node):
             stamp, _, force, moment = codec.read_wrench_stamped(data)
         except codec.WireError:
             return
-        out = self.sums.add(name, stamp, force, moment)
-        if out is None:
-            return
-        (f, m), rotor = out
-        self._pubs[self._total.name].publish(codec.wrench_stamped(stamp, self._total.frame, f, m))
+        total, rotor = self.sums.add(name, stamp, force, moment)
+        if total is not None:
+            self._pubs[self._total.name].publish(codec.wrench_stamped(stamp, self._total.frame, *total))
         if rotor is not None:
             self._pubs[self._aero.name].publish(codec.vector3_stamped(stamp, self._aero.frame, rotor))
 
@@ -179,8 +206,8 @@ class RotorSumsNode(Node):
         pass
 
     def summary(self) -> str:
-        return (f"rotor_sums: {self.sums.published} sums published, {self.sums.dropped} stamps dropped "
-                "incomplete")
+        return (f"rotor_sums: {self.sums.published} hub sums and {self.sums.published_aero} air-load sums "
+                f"published, {self.sums.dropped} stamps dropped incomplete")
 
 
 def main(args: list[str] | None = None) -> int:

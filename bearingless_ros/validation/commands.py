@@ -12,7 +12,7 @@ from pathlib import Path
 
 __all__ = ["add_command"]
 
-EXIT_OK, EXIT_FAILED = 0, 1
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def add_command(sub) -> None:
@@ -31,7 +31,12 @@ def _validate(args) -> int:
     results = run_cases(fast=args.fast)
     failed = [r.case.key for r in results if not r.passed]
     if args.write:
-        Path(args.write).write_text(validation_page(results))
+        try:
+            Path(args.write).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.write).write_text(validation_page(results))
+        except OSError as exc:
+            print(f"validate: cannot write {args.write}: {exc.strerror or exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     else:
         sys.stdout.write(validation_table(results))
     verdict = f"outside tolerance: {', '.join(failed)}" if failed else "all within tolerance"

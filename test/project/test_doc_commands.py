@@ -62,14 +62,18 @@ SKIP = {
     "ros2 run bearingless_ros rotor_node --ros-args --params-file config/rotor_node.yaml":
         "needs a ROS 2 install and a colcon build; the venv's command beside it is the same node",
     ".venv/bin/python -m bearingless_ros.ros.node --ros-args --params-file config/rotor_node.yaml": _NODE_FOREVER,
+    ".venv/bin/python -m bearingless_ros rotor --processes 2 --params-file config/rotor_node.yaml "
+    "-p config_file:=config/bo105_rotor.yaml -p record_path:=runs/rotor.mcap":
+        _NODE_FOREVER + "; test_launcher.py starts, watches and stops the launcher",
+    "ros2 launch bearingless_ros rotor.launch.py processes:=2 config_file:=<model.yaml>":
+        "needs ROS 2's launch (not in the venv); the launcher beside it starts the same processes",
     ".venv/bin/python tools/gen_config_docs.py":
         "rewrites the checked-in pages; test_docs.py and test_config.py check they equal the code",
     ".venv/bin/python -m pytest test/mechanics/test_element.py test/mechanics/test_system.py": "runs tests: this suite",
     "make test-fast": "runs tests: this suite's fast part (about 2 minutes)",
     "make test-ros": "runs tests: this suite's ROS part (5 - 11 minutes)",
     'make test-ros PYTEST_ARGS="--count 5 --repeat-scope session -x"': "runs the ROS tests five times (an hour)",
-    ".venv/bin/python bench/realtime_bench.py": _BENCH,
-    ".venv/bin/python bench/realtime_bench.py --config config/bo105_bmr.yaml": _BENCH,
+    ".venv/bin/python bench/realtime_bench.py --duration 30 --loads target,bulk": _BENCH,
     ".venv/bin/python bench/airload_bench.py": _BENCH,
     ".venv/bin/python bench/airload_bench.py --spin": _BENCH,
     ".venv/bin/python bench/long_run_bench.py": _BENCH,

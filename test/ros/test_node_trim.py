@@ -76,8 +76,9 @@ def test_the_node_starts_in_the_trimmed_periodic_state(tmp_path):
     domain = next(_DOMAINS)
     rec = tmp_path / "run.mcap"
     proc = start_node(domain, *_trim_params(model), "publish_clock:=true", "pacing:=0.05", f"record_path:={rec}",
-                      f"publish_rate:={1.0 / DT!r}", f"duration:={3 * STEPS * DT!r}", "convergence:=checked",
-                      "newton_tolerance:=1e-10", "diagnostics_rate:=10.0")
+                      f"publish_rate:={1.0 / DT!r}", f"detail_rate:={1.0 / DT!r}",     # aero/rotor at every step
+                      f"duration:={3 * STEPS * DT!r}", "convergence:=checked", "newton_tolerance:=1e-10",
+                      "diagnostics_rate:=10.0")
     poses = [f"/blade_{k}/beams/blade/poses" for k in range(4)]
     peer = Peer(domain)
     try:

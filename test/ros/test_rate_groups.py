@@ -32,7 +32,7 @@ def _next_slot(slot, period, t):
 def test_each_topic_is_in_the_group_the_issue_lists():
     """state: poses, clevis and hub wrenches (and the rotor speed and /clock, which a stack steers or
     clocks by); detail: section loads, dampers, pitch links, aerodynamics, swashplate."""
-    state = {"poses", "clevis", "hub", "hub_rotor_speed", "clock"}
+    state = {"poses", "clevis", "hub", "hub_total", "hub_rotor_speed", "clock"}      # hub_total: a split rotor's sum
     detail = {"section_loads", "pitch_link", "damper_wrench", "damper", "aero", "inflow", "aero_rotor",
               "hub_swashplate"}
     got = {g: {t.key for t in topics.OUTPUTS if t.rate is g} for g in topics.RATE_GROUPS}

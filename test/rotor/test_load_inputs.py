@@ -149,7 +149,8 @@ def test_node_load_topic_adds_to_the_model_files_loads(tmp_path):
     domain = next(_DOMAINS)
     proc = start_node(domain, f"config_file:={model}", "use_sim_time:=true", "initial_rotor_speed:=20.0",
                       "rotor_speed_command:=20.0", "time_step:=0.001", "publish_rate:=100.0",
-                      "convergence:=checked", "newton_tolerance:=1e-10", "rho_inf:=0.6", "diagnostics_rate:=20.0")
+                      "convergence:=checked", "newton_tolerance:=1e-10", "rho_inf:=0.6", "diagnostics_rate:=20.0",
+                      "detail_rate:=100.0")          # section loads at every slot: the test compares every slot
     peer = Peer(domain)
     try:
         for topic in STATE_TOPICS:

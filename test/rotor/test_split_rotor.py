@@ -130,12 +130,14 @@ def test_rotor_sums_equal_the_whole_rotor_node():
     aero = topics.expand(layout, (topics.AERO_WRENCH,))
     sums = RotorSums(hub, hub_roots(rt.system, 4), aero, nb=rt.system.aerodynamics.blades)
     sums.rotor_speed = codec.read_float64(topics.HUB_ROTOR_SPEED.encode(state, None, 7))
-    out = None
+    outs = []
     for ch in aero + hub:
-        assert out is None                             # nothing before the last blade's message
         stamp, _, f, m = _decoded(ch.topic.encode, state, ch)
-        out = sums.add(ch.name, stamp, f, m)
-    (force, moment), rotor = out
+        outs.append(sums.add(ch.name, stamp, f, m))
+    # each sum once its kind's last blade message is in, not before
+    assert all(o == (None, None) for o in outs[:len(aero) - 1] + outs[len(aero):-1])
+    assert outs[len(aero) - 1][0] is None and outs[-1][1] is None
+    rotor, (force, moment) = outs[len(aero) - 1][1], outs[-1][0]
     whole = topics.expand(topics.RotorLayout.of(rt.system, 4), (topics.AERO_ROTOR,))[0]
     ref = codec.read_vector3_stamped(whole.topic.encode(state, whole, 7))[2]
     assert _close(rotor, ref) <= 1e-12
@@ -148,5 +150,5 @@ def test_rotor_sums_equal_the_whole_rotor_node():
             ref_m += ld.moment + np.cross(root, ld.force)
     assert _close(force, ref_f) <= 1e-12 and _close(moment, ref_m) <= 1e-9
     assert abs(force[2]) > 1e3                         # the blades' centrifugal and air loads reach the hub
-    assert sums.published == 1 and sums.dropped == 0
+    assert sums.published == 1 and sums.published_aero == 1 and sums.dropped == 0
     rt.close()
