@@ -130,6 +130,18 @@ def commands(n_blades: int, processes: int, params_file: str, params: dict, name
     return out
 
 
+def _die_with_parent() -> None:
+    """In a child before it runs the node (Linux): a SIGTERM when the
+    launcher ends, even by SIGKILL, so that no node outlives it (each child
+    has a session of its own, which a signal to the launcher's group does
+    not reach)."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))     # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def _stop(children: list[Child], skip=None) -> None:
     """SIGINT to every running child but ``skip``; SIGKILL after ``STOP_S``."""
     for c in children:
@@ -165,7 +177,8 @@ def launch(n_blades: int, processes: int, params: dict, namespace: str = "", pol
         start = time.time() + start_delay
         for name, blades, argv in commands(n_blades, processes, params_file, params, namespace, start):
             # a session of its own: a terminal's Ctrl-C reaches the launcher only, which stops each child once
-            children.append(Child(name, blades, subprocess.Popen(argv, start_new_session=True)))
+            children.append(Child(name, blades, subprocess.Popen(argv, start_new_session=True,
+                                                                 preexec_fn=_die_with_parent)))
         _say(f"started {', '.join(c.describe() + f' pid {c.proc.pid}' for c in children)}")
         nodes = [c for c in children if c.blades is not None]
         while True:

@@ -178,3 +178,26 @@ def test_a_process_that_dies_stops_the_others(tmp_path):
     assert "bearingless-rotor rotor: rotor_node_1 (blades [2, 3]) was killed by SIGKILL; stopping the others" in text
     assert "Traceback" not in text
     assert all(_gone(pid) for pid in pids.values())
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_no_process_outlives_a_killed_launcher(tmp_path):
+    """A launcher ended by SIGKILL (it cannot stop anything itself): its
+    node processes and rotor_sums, each in a session of its own, end too
+    (the parent-death signal), within the nodes' own stop time."""
+    proc, out, err = _launch(next(_DOMAINS), tmp_path)
+    try:
+        pids = _pids(err)
+        time.sleep(0.5)
+        proc.kill()
+        proc.wait(30)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not all(_gone(pid) for pid in pids.values()):
+            time.sleep(0.1)
+        alive = [name for name, pid in pids.items() if not _gone(pid)]
+    finally:
+        for pid in pids.values():
+            if not _gone(pid):
+                os.kill(pid, signal.SIGKILL)
+    assert len(pids) == 3 and not alive, alive
