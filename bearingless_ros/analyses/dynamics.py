@@ -212,8 +212,13 @@ class Integrator(PointLoadBook, StateKeeping, NewtonMatrix):
         state are set to ``values`` too: the scheme evaluates the rows at
         x_a = x_n + a_f (x_{n+1} - x_n), so a held value is met at the end
         of every step only from a start that has it (else the end value
-        would overshoot by (1 - a_f)/a_f; the rows pinned carry no rates)."""
+        would overshoot by (1 - a_f)/a_f; the rows pinned carry no rates).
+        Pinning or releasing the rows drops the Newton matrix: a factor of
+        the other rows would not converge the step (it is cut back)."""
+        was = getattr(self, "_prescribed", None)
         self._prescribed = None if values is None else np.array(values, dtype=float).ravel()
+        if (was is None) != (self._prescribed is None):
+            self._cache.clear()
         if self._prescribed is not None:
             self.x[self.system.inflow_cols[:self._prescribed.size]] = self._prescribed
         if getattr(self, "_air", None) is not None:

@@ -29,15 +29,19 @@ class InflowCoupling:
     """The rotor inflow of ``blades`` (``rotor.Blade``), updated every
     ``interval`` steps; ``hub``: the held hub motion (its ``value.velocity``
     in the shaft frame, m/s).  ``inflow``: the ``RotorInflow`` (its state
-    and ``loads``, the sums)."""
+    and ``loads``, the sums).  It starts from blade 0's inflow unknowns;
+    ``previous``: the time (s) of the update that gave them (a periodic
+    start's: Pitt-Peters steps from there), default ``time`` (the steady
+    state of the first loads)."""
 
-    def __init__(self, blades, hub, interval: int, time: float) -> None:
+    def __init__(self, blades, hub, interval: int, time: float, previous: float | None = None) -> None:
         first = blades[0]
         self._blades = blades
         self._hub = hub
         self.interval = interval
+        self._coupled = None                 # (time, hub velocity) of the last update
         self.inflow = RotorInflow(first.system.aerodynamics, first.system.rotor_radius,
-                                  first.integrator.aero_state().inflow_states, time)
+                                  first.integrator.aero_state().inflow_states, time if previous is None else previous)
         self.couple(time)
 
     @staticmethod
@@ -48,9 +52,17 @@ class InflowCoupling:
 
     def couple(self, time: float) -> None:
         """Update the rotor inflow from every blade's loads now (``time``, s)
-        and hold each blade's inflow at it."""
+        and hold each blade's inflow at it; once per time (the first step
+        after the start couples at the start's time again: the loads of the
+        blades with the inflow they now hold would change it, and the
+        interval's inflow is that of its start), unless the hub velocity
+        changed since."""
+        velocity = tuple(self._hub.value.velocity)
+        if self.inflow.updates and (float(time), velocity) == self._coupled:
+            return
+        self._coupled = (float(time), velocity)
         loads = [blade_loads(b.system, b.integrator.aero_state(), b.integrator.azimuth) for b in self._blades]
-        v = self.inflow.update(loads, self._hub.value.velocity, time)
+        v = self.inflow.update(loads, velocity, time)
         for b in self._blades:
             b.integrator.prescribe_inflow(v)
 
