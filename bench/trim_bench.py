@@ -18,10 +18,14 @@ multiplier, the decay per revolution a time run ends with).
 
 ``--node`` times the node's ``initial_state: trim`` instead: the trim on
 the node's step (3.92e-4 s: 360 steps per revolution) and rho_inf 0.5,
-then the 4-blade runtime started in it.
+then the 4-blade runtime started in it.  ``--inflow-coupling rotor`` trims
+with one rotor inflow (its periodic solves iterate it from the blades at
+their azimuths, analyses/periodic_inflow.py); ``--trim-only`` stops after
+the trim.
 
 Single thread; the machine may be shared (say so when quoting).
-``python bench/trim_bench.py [--steps N] [--max-revolutions K] [--node]``.
+``python bench/trim_bench.py [--steps N] [--max-revolutions K] [--node]
+[--inflow-coupling blade|rotor] [--trim-only]``.
 """
 from __future__ import annotations
 
@@ -41,12 +45,26 @@ from bearingless_ros.configuration.model_config import build_system, load_config
 OMEGA, MU, CT = 44.506, 0.2, 0.005
 
 
-def run(steps: int = 360, max_revolutions: int = 150) -> dict:
-    cfg = load_config(common.ROOT / "config" / "bo105_rotor.yaml")
+def _config(coupling: str = "blade"):
+    """``config/bo105_rotor.yaml``, with ``aerodynamics.inflow_coupling`` ``coupling``."""
+    path = common.ROOT / "config" / "bo105_rotor.yaml"
+    if coupling == "blade":
+        return load_config(path)
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "bo105_rotor_inflow.yaml"
+        p.write_text(f"extends: {path}\naerodynamics:\n  inflow_coupling: {coupling}\n")
+        return load_config(p)
+
+
+def run(steps: int = 360, max_revolutions: int = 150, coupling: str = "blade", trim_only: bool = False) -> dict:
+    cfg = _config(coupling)
     system, _, static_options = build_system(cfg)
     popt = PeriodicOptions(steps_per_revolution=steps)
     cond = FlightCondition.from_advance_ratio(OMEGA, MU, system.rotor_radius)
-    out = {"model": f"{cfg.name} ({cfg.n_blades} blades; one blade trimmed), {system.n} unknowns",
+    out = {"model": f"{cfg.name} ({cfg.n_blades} blades; one blade trimmed), {system.n} unknowns, "
+                    f"inflow_coupling {coupling}",
            "condition": f"{OMEGA} rad/s, mu {MU}, C_T {CT}, zero 1P flapping, {steps} steps/rev"}
 
     def progress(c, g, sol):
@@ -61,6 +79,9 @@ def run(steps: int = 360, max_revolutions: int = 150) -> dict:
     out["revolutions integrated / linearised"] = f"{tr.revolutions} / {tr.linear_revolutions}"
     out["controls (deg)"] = np.degrees(tr.controls).round(4).tolist()
     out["achieved"] = [f"{q} {a:.6g} (target {w:.6g})" for q, w, a, _ in tr.table()]
+    if trim_only:
+        out["trimmed periodic state"] = tr.periodic.report.summary()
+        return out
 
     # one periodic solve at the trimmed controls from the steady state, as the `periodic` command does
     trimmed = cond.with_controls(tr.controls)
@@ -141,7 +162,10 @@ if __name__ == "__main__":
     ap.add_argument("--max-revolutions", type=int, default=150)
     ap.add_argument("--node", action="store_true", help="time the node's trimmed start instead "
                                                         "(initial_state: trim, the node's default step)")
+    ap.add_argument("--inflow-coupling", choices=("blade", "rotor"), default="blade")
+    ap.add_argument("--trim-only", action="store_true", help="stop after the trim")
     a = ap.parse_args()
     common.pin_to_one_core()
     print(common.machine())
-    common.print_values(run_node_start() if a.node else run(a.steps, a.max_revolutions))
+    common.print_values(run_node_start() if a.node else run(a.steps, a.max_revolutions, a.inflow_coupling,
+                                                             a.trim_only))

@@ -23,7 +23,7 @@ J + c K`` the step's Newton matrix)::
 (``Revolution.tangent``).  Each step's ``A`` is factored once per Newton
 iteration (in the sparse orders of the first step) and ``M v`` costs one sparse
 solve and one product with ``K`` per step; ``M`` itself is never formed.  The
-Newton system is solved by GMRES (``_gmres``): the generalized-alpha map damps
+Newton system is solved by GMRES (``gmres``): the generalized-alpha map damps
 most directions of ``z`` to nothing in a revolution (the forces and multipliers
 by ``rho_inf`` per step, stiff modes by their damping), so ``M`` is close to
 a low-rank matrix and GMRES needs about as many iterations as there are
@@ -44,6 +44,11 @@ run with the same step converges to (test/flight/test_periodic.py).
 Convergence is measured by the periodicity error ``|Phi(z) - z| / |z|`` in the
 system's scaled unknowns (``StructuralSystem.col_scale``; rates scaled by
 ``Omega`` as well).
+
+With one rotor inflow in forward flight (``inflow_coupling: rotor``) the
+shooting runs under a prescribed inflow history, held at the start of every
+step, and is repeated under the rotor inflow its loads give until that
+history no longer changes (``periodic_inflow``; the solution's ``inflow``).
 """
 from __future__ import annotations
 
@@ -53,9 +58,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..mechanics.inflow import AIR_PRESCRIBED, AIR_PRESCRIBED_INFLOW
 from ..mechanics.system import Inputs, StructuralSystem
 from .dynamics import IntegrationError, Integrator, TimeOptions, generalized_alpha
-from .rotor_inflow import check_steady_coupling
+from .gmres import gmres
+from .periodic_inflow import InflowIteration, needs_rotor_inflow
+from .rotor_inflow import blade_loads
 from .rotor_outputs import RevolutionOutputs, revolution_outputs
 from .sparse_lu import SparseLU, coo_to_permuted, lu_solve, refactor
 from .static import StaticOptions, solve_static
@@ -152,6 +160,11 @@ class PeriodicOptions:
     time : the integrator's settings; its tolerance sets how exactly the map
         is evaluated, and so the floor of the periodicity error (about 10 to
         100 times the tolerance)
+    inflow_tolerance, inflow_relaxation, max_inflow_iterations : the rotor
+        inflow in forward flight (``inflow_coupling: rotor``,
+        ``periodic_inflow``): the iteration stops when the inflow history
+        changes by at most this fraction of its largest value; the
+        relaxation is the mixing's beta (``InflowIteration.update``)
     """
 
     steps_per_revolution: int = 360
@@ -166,6 +179,9 @@ class PeriodicOptions:
     relaxation_revolutions: int = 2
     floquet: int = 0
     time: TimeOptions = TimeOptions(tolerance=1e-10, max_cutbacks=3)
+    inflow_tolerance: float = 1e-8
+    inflow_relaxation: float = 1.0
+    max_inflow_iterations: int = 40
 
     def __post_init__(self) -> None:
         if self.steps_per_revolution < 8:
@@ -174,6 +190,9 @@ class PeriodicOptions:
             raise ValueError(f"tolerance must be in (0, 1), got {self.tolerance}")
         if self.max_iterations < 0 or self.max_krylov < 1 or self.warmup_revolutions < 0:
             raise ValueError("max_iterations, warmup_revolutions >= 0 and max_krylov >= 1 needed")
+        if not (0 < self.inflow_tolerance < 1 and 0 < self.inflow_relaxation <= 1 and self.max_inflow_iterations >= 1):
+            raise ValueError("inflow_tolerance in (0, 1), inflow_relaxation in (0, 1] and max_inflow_iterations >= 1 "
+                             "needed")
 
 
 @dataclass
@@ -193,6 +212,9 @@ class PeriodicReport:
         empty if not asked for)
     wall_time : s
     reason : why it stopped
+    inflow_iterations, inflow_change : the rotor inflow in forward flight
+        (``periodic_inflow``): the shootings made, and the last relative
+        change of the inflow history (NaN without)
     """
 
     converged: bool
@@ -205,6 +227,8 @@ class PeriodicReport:
     floquet_multipliers: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=complex))
     wall_time: float = 0.0
     reason: str = ""
+    inflow_iterations: int = 0
+    inflow_change: float = float("nan")
 
     @property
     def largest_floquet_multiplier(self) -> float:
@@ -218,6 +242,8 @@ class PeriodicReport:
         state = "converged" if self.converged else "NOT converged"
         fl = self.largest_floquet_multiplier
         lead = f", largest Floquet multiplier |mu| {fl:.4f}" if np.isfinite(fl) else ""
+        if self.inflow_iterations:
+            lead += f", rotor inflow {self.inflow_iterations} iterations (change {self.inflow_change:.1e})"
         return (f"periodic solve {state}: periodicity error {self.periodicity_error:.2e} after {self.iterations} "
                 f"Newton iterations ({sum(self.krylov_iterations)} GMRES iterations), {self.revolutions} "
                 f"revolutions integrated + {self.linear_revolutions} linearised{lead}, "
@@ -230,7 +256,9 @@ class PeriodicReport:
                 "linear_revolutions": self.linear_revolutions,
                 "largest_floquet_multiplier": self.largest_floquet_multiplier,
                 "floquet_multipliers": [[float(m.real), float(m.imag)] for m in self.floquet_multipliers],
-                "wall_time_s": self.wall_time, "reason": self.reason}
+                "wall_time_s": self.wall_time, "reason": self.reason,
+                "inflow_iterations": self.inflow_iterations,
+                "inflow_change": self.inflow_change if self.inflow_iterations else None}
 
 
 @dataclass
@@ -240,7 +268,8 @@ class PeriodicSolution:
     condition : the flight condition;  x0, xdot0 : the periodic state at
     azimuth 0 (charts ``q_ref``);  outputs : the sampled quantities, their
     harmonics and the rotor's hub loads (``rotor_outputs.RevolutionOutputs``);
-    report : convergence.
+    report : convergence;  inflow : the rotor inflow (steps, 1 or 3) m/s
+    held over every step (``periodic_inflow``; None: the blade's own rows).
     """
 
     system: StructuralSystem
@@ -251,6 +280,7 @@ class PeriodicSolution:
     outputs: RevolutionOutputs
     report: PeriodicReport
     options: PeriodicOptions
+    inflow: np.ndarray | None = None
 
     def harmonic(self, name: str, n: int) -> tuple[float, float]:
         """``(cosine, sine)`` amplitudes of the nP harmonic of quantity ``name``
@@ -263,7 +293,8 @@ class PeriodicSolution:
                                      "collective_rad": c.collective, "cyclic_cos_rad": c.cyclic_cos,
                                      "cyclic_sin_rad": c.cyclic_sin,
                                      "steps_per_revolution": self.options.steps_per_revolution},
-                "report": self.report.to_dict(), **self.outputs.to_dict()}
+                "report": self.report.to_dict(), **self.outputs.to_dict(),
+                **({} if self.inflow is None else {"rotor_inflow_m_s": self.inflow.tolist()})}
 
 
 # ----------------------------------------------------------------------------- one revolution
@@ -273,10 +304,14 @@ class Revolution:
     exact linearisation of the map (module docstring) after ``linearise``.
     ``ramp_from`` (3,): controls at the start, ramped linearly to the
     condition's over the revolution (a warm-up from a state of other
-    controls: a step change would jolt a stiff pitch link)."""
+    controls: a step change would jolt a stiff pitch link).  ``inflow``
+    (N, 1 or 3): the rotor inflow prescribed at the start of every step
+    (``periodic_inflow``; the step's tangent then holds it too), after
+    taking the blade's loads ``air_loads`` (N, 3) there (``blade_loads``,
+    as the runtime's coupling does)."""
 
     def __init__(self, system: StructuralSystem, condition: FlightCondition, x0, xdot0, q_ref, loads,
-                 options: PeriodicOptions, ramp_from=None) -> None:
+                 options: PeriodicOptions, ramp_from=None, inflow=None) -> None:
         self.system, self.condition, self.options = system, condition, options
         self.q_ref = q_ref
         n, N = system.n, options.steps_per_revolution
@@ -286,7 +321,12 @@ class Revolution:
         self.xs[0], self.xds[0] = x0, xdot0
         first = condition if ramp_from is None else condition.with_controls(ramp_from)
         integ = Integrator(system, x0, xdot0, q_ref, first.inputs_at(0.0), loads, 0.0, options.time)
+        self.inflow = None if inflow is None else np.asarray(inflow, dtype=float)
+        self.air_loads = None if inflow is None else np.empty((N, 3))
         for k in range(N):
+            if inflow is not None:
+                self.air_loads[k] = blade_loads(system, integ.aero_state(), integ.azimuth)
+                integ.prescribe_inflow(self.inflow[k])
             if ramp_from is None:
                 integ.run(self.dt, 1)
             else:
@@ -312,10 +352,23 @@ class Revolution:
         dt = self.dt
         c = am / (g * dt)
         om = self.condition.rotor_speed
-        lu = None
         factors, rates = [], []
         work = np.zeros(sys_.nnz)
+        air = sys_.pack.aero.air if self.inflow is not None else None
+        try:
+            self._linearise_steps(sys_, am, af, g, dt, c, om, air, factors, rates, work)
+        finally:
+            if air is not None:             # (the system's own rows back for its other users)
+                air[AIR_PRESCRIBED] = 0.0
+        self._factors, self._rates = factors, rates
+        self._coef = (af, c, am, g, dt, om)
+
+    def _linearise_steps(self, sys_, am, af, g, dt, c, om, air, factors, rates, work) -> None:
+        lu = None
         for k in range(self.steps):
+            if air is not None:             # the step's Jacobian with the inflow held (``prescribe_inflow``)
+                air[AIR_PRESCRIBED] = 1.0
+                air[AIR_PRESCRIBED_INFLOW:AIR_PRESCRIBED_INFLOW + self.inflow.shape[1]] = self.inflow[k]
             x0, xd0, x1 = self.xs[k], self.xds[k], self.xs[k + 1]
             xa = x0 + af * (x1 - x0)
             xda = xd0 * (1.0 - am / g) + c * (x1 - x0)
@@ -337,8 +390,6 @@ class Revolution:
             K = sys_.csc(vxd).copy()           # (its index arrays are the system's: eliminate_zeros
             K.eliminate_zeros()                # works in place) a quarter of the pattern on the BO-105
             rates.append(K)
-        self._factors, self._rates = factors, rates
-        self._coef = (af, c, am, g, dt, om)
 
     def tangent(self, v: np.ndarray) -> np.ndarray:
         """``M v`` for ``v = (dx, dxdot / Omega)`` in scaled unknowns (2n,)."""
@@ -348,6 +399,8 @@ class Revolution:
         n = self.system.n
         dx = v[:n].copy()
         dxd = om * v[n:]
+        if self.inflow is not None:         # (overwritten by the prescribed inflow before the first step)
+            dx[self.system.inflow_cols[:self.inflow.shape[1]]] = 0.0
         y, z = np.empty(n), np.empty(n)
         for lu, K in zip(self._factors, self._rates):
             rhs = K @ ((c / af) * dx - (1.0 - am / g) * dxd)
@@ -359,48 +412,6 @@ class Revolution:
 
 
 # ----------------------------------------------------------------------------- Newton-GMRES
-def _gmres(apply, b: np.ndarray, rtol: float, maxiter: int) -> tuple[np.ndarray, int]:
-    """Solve ``apply(x) = b`` by GMRES from x = 0 (Arnoldi with modified
-    Gram-Schmidt, reorthogonalised once; Givens rotations; Saad & Schultz
-    1986) to ``|apply(x) - b| <= rtol |b|`` or ``maxiter`` iterations.
-    Returns ``(x, iterations)``."""
-    beta = float(np.linalg.norm(b))
-    if beta == 0.0:
-        return np.zeros_like(b), 0
-    V = [b / beta]
-    R = np.zeros((maxiter + 1, maxiter))
-    cs, sn = np.zeros(maxiter), np.zeros(maxiter)
-    g = np.zeros(maxiter + 1)
-    g[0] = beta
-    k = 0
-    for j in range(maxiter):
-        w = apply(V[j])
-        h = np.zeros(j + 2)
-        for _ in range(2):
-            for i in range(j + 1):
-                d = float(w @ V[i])
-                h[i] += d
-                w = w - d * V[i]
-        h[j + 1] = float(np.linalg.norm(w))
-        for i in range(j):
-            h[i], h[i + 1] = cs[i] * h[i] + sn[i] * h[i + 1], -sn[i] * h[i] + cs[i] * h[i + 1]
-        d = math.hypot(h[j], h[j + 1])
-        cs[j], sn[j] = (h[j] / d, h[j + 1] / d) if d > 0 else (1.0, 0.0)
-        g[j], g[j + 1] = cs[j] * g[j], -sn[j] * g[j]
-        norm_w = h[j + 1]
-        h[j], h[j + 1] = d, 0.0
-        R[:j + 2, j] = h
-        k = j + 1
-        if abs(g[j + 1]) <= rtol * beta or norm_w <= 1e-14 * beta:
-            break
-        V.append(w / norm_w)
-    y = np.linalg.solve(np.triu(R[:k, :k]), g[:k])
-    x = np.zeros_like(b)
-    for i in range(k):
-        x += y[i] * V[i]
-    return x, k
-
-
 def floquet_multipliers(revolution: "Revolution", count: int) -> np.ndarray:
     """The ``count`` eigenvalues of largest modulus of the monodromy matrix
     (``Revolution.tangent``; implicitly restarted Arnoldi, ARPACK): the
@@ -445,10 +456,6 @@ def solve_periodic(system: StructuralSystem, condition: FlightCondition, options
     t_start = time.perf_counter()
     if any(condition.controls) and not system.pitch_links:
         raise PeriodicError(f"pitch controls need a model with pitch_links; {system.name!r} has none")
-    try:
-        check_steady_coupling(system.aerodynamics, condition.hub_velocity, "periodic")
-    except ValueError as exc:
-        raise PeriodicError(str(exc)) from None
     loads = list(system.point_loads if loads is None else loads)
     revs = 0
     ramp = None
@@ -467,11 +474,19 @@ def solve_periodic(system: StructuralSystem, condition: FlightCondition, options
         x, xd, q_ref = (np.asarray(v, dtype=float) for v in start)
     q_ref = system.full_chart(q_ref).copy()
     w = _weights(system, condition)
+    iteration = None
+    if needs_rotor_inflow(system, condition.hub_velocity):        # (module periodic_inflow)
+        try:
+            iteration = InflowIteration(system, condition, options.steps_per_revolution, options.inflow_relaxation,
+                                        getattr(start, "inflow", None), x[system.inflow_cols])
+        except ValueError as exc:
+            raise PeriodicError(f"periodic: {exc}") from None
 
     def revolution(xv, xdv, trial=False, ramp_from=None):
         nonlocal revs
         try:
-            rev = Revolution(system, condition, xv, xdv, q_ref, loads, options, ramp_from)
+            rev = Revolution(system, condition, xv, xdv, q_ref, loads, options, ramp_from,
+                             None if iteration is None else iteration.history)
         except IntegrationError as exc:
             if trial:
                 return None
@@ -479,53 +494,76 @@ def solve_periodic(system: StructuralSystem, condition: FlightCondition, options
         revs += 1
         return rev
 
+    def error(rev, z):
+        r = np.concatenate(rev.end) / w - z
+        return r, float(np.linalg.norm(r) / max(np.linalg.norm(z), 1e-300))
+
     for k in range(max(options.warmup_revolutions, 1 if ramp is not None else 0)):
         x, xd = revolution(x, xd, ramp_from=ramp if k == 0 else None).end
     rev = revolution(x, xd)
     z = np.concatenate([x, xd]) / w
-    r = np.concatenate(rev.end) / w - z
-    err = float(np.linalg.norm(r) / max(np.linalg.norm(z), 1e-300))
+    r, err = error(rev, z)
     report = PeriodicReport(False, 0, err, [err])
     linear = 0
     reason = "tolerance met"
     relaxations = 0
-    while err > options.tolerance:
-        if report.iterations >= options.max_iterations:
-            reason = f"{options.max_iterations} Newton iterations without meeting the tolerance"
-            break
-        delta, k = _gmres(lambda v: v - rev.tangent(v), r, options.krylov_tolerance, options.max_krylov)
-        linear += k
-        report.krylov_iterations.append(k)
-        report.iterations += 1
-        for _ in range(4):              # halve a step that does not reduce the error (a far start)
-            z_new = z + delta
-            rev_new = revolution(*np.split(z_new * w, 2), trial=True)
-            err_new = math.inf
-            if rev_new is not None:             # (a step the integrator cannot take is halved too)
-                r_new = np.concatenate(rev_new.end) / w - z_new
-                err_new = float(np.linalg.norm(r_new) / max(np.linalg.norm(z_new), 1e-300))
-            if err_new < err:
+    while True:
+        budget = report.iterations + options.max_iterations          # (each shooting's own)
+        # under a new rotor inflow one Newton step at least: the state's error from an inflow change
+        # below the tolerance would otherwise stay, and the next inflow be that inexact
+        fresh = iteration is not None and iteration.iterations > 0 and err > 1e-3 * options.tolerance
+        while err > options.tolerance or fresh:
+            fresh = False
+            if report.iterations >= budget:
+                reason = f"{options.max_iterations} Newton iterations without meeting the tolerance"
                 break
-            delta = 0.5 * delta
-        if err_new < err:
-            z, rev, r, err = z_new, rev_new, r_new, err_new
-        elif relaxations < options.relaxations:
-            # outside Newton's reach: let the time run itself approach the periodic state (a stable
-            # one attracts it), then try again
-            relaxations += 1
-            for _ in range(options.relaxation_revolutions):
-                z = np.concatenate(rev.end) / w
-                rev = revolution(*np.split(z * w, 2))
-            r = np.concatenate(rev.end) / w - z
-            err = float(np.linalg.norm(r) / max(np.linalg.norm(z), 1e-300))
-        else:
-            reason = (f"the Newton step did not reduce the periodicity error ({err:.2e}), also after "
-                      f"{options.relaxations} relaxations by time integration: the integrator's tolerance (its "
-                      "floor), or a periodic state the time run does not approach (unstable)")
+            delta, k = gmres(lambda v: v - rev.tangent(v), r, options.krylov_tolerance, options.max_krylov)
+            linear += k
+            report.krylov_iterations.append(k)
+            report.iterations += 1
+            for _ in range(4):              # halve a step that does not reduce the error (a far start)
+                z_new = z + delta
+                rev_new = revolution(*np.split(z_new * w, 2), trial=True)
+                err_new = math.inf
+                if rev_new is not None:             # (a step the integrator cannot take is halved too)
+                    r_new, err_new = error(rev_new, z_new)
+                if err_new < err:
+                    break
+                delta = 0.5 * delta
+            if err_new < err:
+                z, rev, r, err = z_new, rev_new, r_new, err_new
+            elif err <= options.tolerance:      # (a step under a new inflow at the floor: periodic enough)
+                break
+            elif relaxations < options.relaxations:
+                # outside Newton's reach: let the time run itself approach the periodic state (a stable
+                # one attracts it), then try again
+                relaxations += 1
+                for _ in range(options.relaxation_revolutions):
+                    z = np.concatenate(rev.end) / w
+                    rev = revolution(*np.split(z * w, 2))
+                r, err = error(rev, z)
+            else:
+                reason = (f"the Newton step did not reduce the periodicity error ({err:.2e}), also after "
+                          f"{options.relaxations} relaxations by time integration: the integrator's tolerance "
+                          "(its floor), or a periodic state the time run does not approach (unstable)")
+                break
+            report.history.append(err)
+        if iteration is None or err > options.tolerance:
             break
+        # the rotor inflow of this periodic state; shoot again under it until it no longer changes
+        if iteration.update(rev.air_loads) <= options.inflow_tolerance:
+            break
+        if iteration.iterations >= options.max_inflow_iterations:
+            reason = (f"{iteration.iterations} rotor inflow iterations without meeting the inflow tolerance "
+                      f"(change {iteration.change:.1e})")
+            break
+        rev = revolution(*np.split(z * w, 2))
+        r, err = error(rev, z)
         report.history.append(err)
     report.periodicity_error = err
-    report.converged = err <= options.tolerance
+    report.converged = err <= options.tolerance and (iteration is None or iteration.change <= options.inflow_tolerance)
+    if iteration is not None:
+        report.inflow_iterations, report.inflow_change = iteration.iterations, iteration.change
     if options.floquet:
         report.floquet_multipliers = floquet_multipliers(rev, options.floquet)
         linear += 3 * options.floquet
@@ -536,4 +574,4 @@ def solve_periodic(system: StructuralSystem, condition: FlightCondition, options
     outputs = revolution_outputs(system, condition, rev.xs, rev.xds, q_ref, harmonics, blades)
     report.wall_time = time.perf_counter() - t_start
     x0, xd0 = np.split(z * w, 2)
-    return PeriodicSolution(system, condition, x0, xd0, q_ref, outputs, report, options)
+    return PeriodicSolution(system, condition, x0, xd0, q_ref, outputs, report, options, rev.inflow)

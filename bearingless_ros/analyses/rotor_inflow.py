@@ -45,10 +45,14 @@ is the rotor's momentum balance.  For N identical blades in axial flight
 it is exactly the per-blade model's (``N_b T_k = T``, and the moments of
 the N >= 2 blades at their azimuths cancel, as with ``inflow_moments:
 none``), which is why the steady, periodic and trim analyses of one blade
-in axial flight use the blade's own rows for either coupling
-(``check_steady_coupling``); in forward flight the rotor's thrust sums the
-blades at different azimuths and a one-blade analysis cannot give it, so
-those analyses refuse ``rotor`` there.
+in axial flight use the blade's own rows for either coupling.  In forward
+flight the rotor's thrust sums the blades at different azimuths: the
+periodic solve (and so the trim) iterates the rotor's inflow over the
+revolution from blade 0's loads at the steps the other blades are at
+(``periodic_inflow``, with this module's ``momentum_inflow`` and
+``pitt_peters_step`` on every step, as the time run couples), so that the
+state it finds is one the time run of the whole rotor continues;
+``static`` and ``modal`` there keep the per-blade rows.
 
 Between processes (blades in separate nodes): each blade node publishes its
 three loads with its step time once per interval; a rotor-inflow node
@@ -65,8 +69,7 @@ import numpy as np
 
 from ..mechanics.inflow import PITT_PETERS_MASS, pitt_peters_matrix
 
-__all__ = ["INFLOW_COUPLINGS", "RotorInflow", "blade_loads", "momentum_inflow", "pitt_peters_step",
-           "check_steady_coupling"]
+__all__ = ["INFLOW_COUPLINGS", "RotorInflow", "blade_loads", "momentum_inflow", "pitt_peters_step"]
 
 INFLOW_COUPLINGS = ("blade", "rotor")
 
@@ -120,25 +123,10 @@ def pitt_peters_step(v, c, h: float, radius: float, hub_velocity, eps: float) ->
     cb, sb = (-vx / vxy, -vy / vxy) if vxy > 0 else (1.0, 0.0)
     G, dG = np.empty((3, 3)), np.empty((3, 3))
     pitt_peters_matrix(vxy, vz, float(v[0]), eps ** 2, cb, sb, G, dG)
-    Linv = np.linalg.inv(G)
-    if not math.isfinite(h):
+    if not math.isfinite(h):        # (G may be singular there: no thrust, no mass flow through the disc)
         return G @ np.asarray(c, dtype=float)
     RM = radius * np.diag(PITT_PETERS_MASS) / h
-    return np.linalg.solve(RM + Linv, np.asarray(c, dtype=float) + RM @ np.asarray(v, dtype=float))
-
-
-def check_steady_coupling(aero, hub_velocity, analysis: str) -> None:
-    """``ValueError`` if ``aero`` asks for a rotor inflow
-    (``inflow_coupling: rotor``) in an analysis of one blade (``analysis``)
-    in non-axial flight (module docstring: there one blade's analysis
-    cannot give the rotor's thrust; in axial flight its own rows are the
-    rotor's)."""
-    if aero is None or getattr(aero, "inflow_coupling", "blade") != "rotor":
-        return
-    if math.hypot(hub_velocity[0], hub_velocity[1]) > 0.0:
-        raise ValueError(f"{analysis}: aerodynamics.inflow_coupling rotor needs axial flight in a one-blade "
-                         "analysis (in forward flight the rotor's thrust sums the blades at other azimuths); "
-                         "use inflow_coupling blade, or a time run of the rotor")
+    return np.linalg.solve(RM + np.linalg.inv(G), np.asarray(c, dtype=float) + RM @ np.asarray(v, dtype=float))
 
 
 class RotorInflow:

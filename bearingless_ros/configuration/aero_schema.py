@@ -177,9 +177,10 @@ AERODYNAMICS = Record(
                                     "approximation) or `rotor` (momentum or Pitt-Peters only: one rotor inflow from "
                                     "the sum of all blades' thrust and hub moments, handed to every blade once per "
                                     "coupling interval of the time run, a delay of one interval; in the one-blade "
-                                    "steady, periodic and trim analyses it is the blade's own inflow, exact for "
-                                    "identical blades in axial flight, and refused in forward flight; "
-                                    "docs/aeromechanics.md)", choices=("blade", "rotor"), default="blade"),
+                                    "steady, periodic and trim analyses it is the blade's own inflow in axial "
+                                    "flight (exact for identical blades), and in forward flight the periodic state's "
+                                    "inflow is iterated from the blades at their azimuths, with steps per "
+                                    "revolution a multiple of `blades`; docs/aeromechanics.md)", choices=("blade", "rotor"), default="blade"),
         "inflow_interval": Number(doc="`inflow_coupling: rotor` only: time steps between the updates of the rotor "
                                       "inflow in a time run (the blades' loads summed, the inflow solved and held "
                                       "over the next interval: a delay of one interval; 1 = every step); the node's "

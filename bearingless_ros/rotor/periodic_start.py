@@ -63,8 +63,10 @@ def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options:
     of a rotor of ``rotor_blades`` blades (default: these), at azimuth
     psi_k) in ``solution``'s periodic state at psi_k, with its rotor speed,
     controls and hub velocity (the air's freestream), warmed up for steps of
-    ``dt`` (s).  ``ValueError`` if the solution is of another model or its
-    steps per revolution do not put every psi_k on a step."""
+    ``dt`` (s).  ``ValueError`` if the solution is of another model, its
+    steps per revolution do not put every psi_k on a step or its rotor
+    inflow (forward flight, ``analyses.periodic_inflow``) sums another
+    number of blades."""
     n = len(blades) if rotor_blades is None else int(rotor_blades)
     system = blades[0].system
     if solution.x0.shape != (system.n,):
@@ -73,11 +75,14 @@ def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options:
     if steps % n:
         raise ValueError(f"a periodic solve of {steps} steps per revolution does not put the {n} blades' azimuths "
                          "on its steps")
+    inflow_blades = int(system.aerodynamics.blades) if system.has_aerodynamics else n
+    if getattr(solution, "inflow", None) is not None and n != inflow_blades:
+        raise ValueError(f"the periodic state's rotor inflow sums {inflow_blades} blades; this rotor has {n}")
     cond = solution.condition
     states = [(solution.x0, solution.xdot0)]
     if n > 1:        # the states k/N of a revolution on: the solution's own revolution
         rev = Revolution(system, cond, solution.x0, solution.xdot0, solution.q_ref, blades[0].loads,
-                         solution.options)
+                         solution.options, inflow=solution.inflow)
         states = [(rev.xs[b.index * steps // n].copy(), rev.xds[b.index * steps // n].copy()) for b in blades]
     out = []
     for b, (x, xd) in zip(blades, states):

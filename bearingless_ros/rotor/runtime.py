@@ -73,7 +73,10 @@ air: the per-blade inflow is the rotor's there).
 ``start_periodic`` starts the rotor, before its first step, in a periodic
 state of steady flight instead (a trim's; ``periodic_start``): each blade
 in the state at its own azimuth, the flight's speed, controls and hub
-velocity in effect.
+velocity in effect; with the rotor inflow in forward flight the solution's
+inflow, which its solve stepped as this coupling does (every step), goes on
+from its last value (an ``inflow_interval`` above 1 starts from the
+solution's state but couples differently).
 
 Not thread-safe: call the input methods between ``advance`` calls, from the
 thread that calls ``advance``.
@@ -277,8 +280,11 @@ class RotorRuntime(LoadIntake):
         self._speed.value, self._pitch.value = SpeedRamp(om, om, 0.0, 0.0), PitchRamp(c, c, 0.0, 0.0)
         for held in (self._speed, self._pitch, self._hub):
             held.settle()                      # the start, not an input a failed batch could take back
-        if self._inflow is not None:           # (axial flight: the blades' inflows are the rotor's)
-            self._inflow = InflowCoupling(self._blades, self._hub, self.inflow_interval, 0.0)
+        if self._inflow is not None:
+            # in forward flight the solution's rotor inflow was stepped every step (analyses.periodic_inflow):
+            # its last one is in the blades' unknowns; in axial flight the blades' inflows are the rotor's
+            last = None if getattr(solution, "inflow", None) is None else -self.dt
+            self._inflow = InflowCoupling(self._blades, self._hub, self.inflow_interval, 0.0, last)
             self.rotor_inflow = self._inflow.inflow
 
     def close(self) -> None:

@@ -220,16 +220,6 @@ def test_model_file_rotor_coupling_builds_the_shared_inflow(tmp_path):
         assert np.abs(v - rt.rotor_inflow.state[0]).max() <= 1e-12 * abs(v[0, 0])
 
 
-def test_periodic_refuses_the_rotor_coupling_in_forward_flight():
-    """A one-blade periodic analysis cannot give the rotor's thrust in
-    forward flight: `inflow_coupling: rotor` there is one PeriodicError
-    line naming the setting."""
-    from bearingless_ros.analyses.periodic import FlightCondition, PeriodicError, solve_periodic
-    sys_ = _clamped_blade(_coupled(), elements=4)
-    with pytest.raises(PeriodicError, match="inflow_coupling rotor needs axial flight"):
-        solve_periodic(sys_, FlightCondition.from_advance_ratio(OMEGA, 0.1, R))
-
-
 def test_periodic_in_axial_flight_is_the_same_for_either_coupling():
     """In a 3 m/s climb (axial flight) a one-blade periodic analysis with
     `inflow_coupling: rotor` is the per-blade one (its rows are the rotor's

@@ -30,16 +30,18 @@ SIGMA = 4 * CHORD / (math.pi * R)
 
 
 def articulated_blade(inflow: str = "none", spring: float = 0.0, ac_offset: float = CHORD / 2,
-                      stall: float = 1.5, elements: int = 10) -> StructuralSystem:
+                      stall: float = 1.5, elements: int = 10, coupling: str = "blade") -> StructuralSystem:
     """The rigid blade of test_periodic.hinged_blade with its pitch
     controlled: a massless rigid cuff (0..0.05 m) on a flap hinge at the
     shaft (optionally a spring), the blade (0.05 m..R, MASS kg/m) on a
     feathering hinge at the cuff's end, a pitch horn from the blade root to
     (0, 0.2, 0) on the flap axis (no pitch-flap coupling) and a rigid link
     (1e9 N/m) down to the swashplate: the blade's pitch is the command.  No
-    twist, no drag, linear lift up to ``stall`` (rad)."""
+    twist, no drag, linear lift up to ``stall`` (rad); ``coupling``: the
+    ``inflow_coupling``."""
     aero = Aerodynamics(RHO, (AeroBeam("blade", (0.0, R - CUFF), (CHORD, CHORD), (0.0, 0.0), (ac_offset, ac_offset),
-                                       Airfoil(SLOPE, 0.0, 0.0, 0.0, stall)),), inflow=inflow, blades=4, radius=R)
+                                       Airfoil(SLOPE, 0.0, 0.0, 0.0, stall)),), inflow=inflow, blades=4, radius=R,
+                        inflow_coupling=coupling)
     cuff = straight_beam("cuff", length=CUFF, elements=1, mass=0.0, **RIGID)
     blade = straight_beam("blade", length=R - CUFF, elements=elements, start=(CUFF, 0.0, 0.0), mass=MASS, **RIGID)
     hinges = [Hinge("flap", PointRef("cuff", 0), None, axis=np.array([0.0, 1.0, 0.0]), stiffness=spring),

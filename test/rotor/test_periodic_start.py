@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from test_periodic import OMEGA
-from test_trim import MODEL_YAML
+from test_trim import MODEL_YAML, _assert_met
 
 from bearingless_ros.analyses.dynamics import TimeOptions
 from bearingless_ros.analyses.periodic import FlightCondition
-from bearingless_ros.analyses.trim import TrimError, TrimTarget
+from bearingless_ros.analyses.trim import TrimError, TrimOptions, TrimTarget
 from bearingless_ros.configuration.model_config import build_system, load_config
 from bearingless_ros.rotor import RotorRuntime
 from bearingless_ros.rotor.periodic_start import solve_start_trim, start_steps
@@ -28,9 +28,10 @@ DT = 2 * math.pi / OMEGA / STEPS          # s
 MU, CT = 0.1, 0.005
 
 
-def _model(tmp_path, stall=1.5):
+def _model(tmp_path, stall=1.5, inflow="momentum", coupling="blade"):
     p = tmp_path / "articulated.yaml"
-    p.write_text(MODEL_YAML.replace("STALL_INFLOW", "momentum").replace("STALL_ANGLE", str(stall)))
+    p.write_text(MODEL_YAML.replace("STALL_INFLOW", f"{inflow}\n  inflow_coupling: {coupling}")
+                 .replace("STALL_ANGLE", str(stall)))
     return load_config(p)
 
 
@@ -93,6 +94,40 @@ def test_a_rotor_started_trimmed_is_in_the_periodic_state_at_every_blade_azimuth
             for k in (2, 3):
                 assert np.array_equal(part.snapshot(k).beams["blade"].displacements,
                                       rt.snapshot(k).beams["blade"].displacements), k
+        rotor = []
+        for j in range(1, STEPS + 1):
+            rt.advance(j * DT)
+            rotor.append(sum(rt.snapshot(k).aero.thrust for k in range(4)))
+        assert rt.status.failures == 0
+        rng = np.ptp(tip, axis=0).max()
+        for k in range(4):
+            again = rt.snapshot(k).beams["blade"].displacements[-1]
+            assert np.allclose(again, first[k], rtol=0, atol=1e-6 * rng), (k, again - first[k])
+    area = cfg.data["aerodynamics"]["air_density"] * math.pi * 5.0 ** 2 * (OMEGA * 5.0) ** 2
+    assert np.mean(rotor) / area == pytest.approx(CT, rel=1e-4)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("inflow", ["momentum", "pitt_peters"])
+def test_a_rotor_trimmed_with_the_rotor_inflow_in_forward_flight_meets_its_targets_and_stays(tmp_path, inflow):
+    """``inflow_coupling: rotor``, mu = 0.2, C_T = 0.005 wind-tunnel trim,
+    36 steps: the trim (its periodic solves iterating the rotor inflow,
+    analyses/periodic_inflow.py) meets thrust and zero 1P flapping to the
+    trim's tolerances (``TrimOptions``), and the four-blade rotor started
+    in it (its inflow updated every step from the blades' summed loads)
+    has every blade's tip where it started a revolution later (1e-6 of the
+    tip's range) and its thrust averaged over the revolution at the target
+    C_T (1e-4)."""
+    cfg = _model(tmp_path, inflow=inflow, coupling="rotor")
+    options = TimeOptions(rho_inf=0.5, tolerance=1e-10, convergence="checked")
+    tr = _trim(cfg, options, mu=0.2)
+    _assert_met(tr, TrimOptions())
+    sol = tr.periodic
+    assert sol.inflow is not None and sol.report.inflow_iterations >= 1
+    tip = np.array([sol.outputs.series(f"tip/blade/{c}") for c in "xyz"]).T
+    with RotorRuntime.from_config(cfg, DT, initial_speed=OMEGA, options=options, max_pitch=0.5) as rt:
+        rt.start_periodic(sol)
+        first = [rt.snapshot(k).beams["blade"].displacements[-1] for k in range(4)]
         rotor = []
         for j in range(1, STEPS + 1):
             rt.advance(j * DT)

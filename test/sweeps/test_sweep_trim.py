@@ -113,3 +113,25 @@ def test_a_trim_setting_does_not_change_the_keys_of_other_analyses():
     import hashlib
     blob = json.dumps({"model": "m", "scenario": None, "analysis": plain}, sort_keys=True)
     assert case_key("m", None, a) == hashlib.sha256(blob.encode()).hexdigest()
+
+
+@pytest.mark.slow
+def test_a_trim_sweep_with_the_rotor_inflow_in_forward_flight_meets_its_targets(tmp_path):
+    """`aerodynamics.inflow_coupling: rotor` set on a case at mu = 0.2 (the
+    periodic solves iterate the rotor's inflow, analyses/periodic_inflow.py):
+    the case is ok and meets the targets (C_T 1e-4 relative, flapping 1e-5
+    rad) as the per-blade case beside it does; its controls differ from
+    that case's (the rotor's inflow is not N_b times one blade's at each
+    azimuth: more than 1e-4 rad in some control)."""
+    f = tmp_path / "sweep.yaml"
+    f.write_text(f"model: {ROOT / 'config' / 'articulated_rotor.yaml'}\n"
+                 "analysis: {type: trim, thrust_coefficient: 0.005, collective: 0.1, advance_ratio: 0.2, "
+                 "steps_per_revolution: 36}\n"
+                 "cases:\n  - name: blade\n  - name: rotor\n    set: {aerodynamics.inflow_coupling: rotor}\n")
+    _, df = _run(f, tmp_path / "out")
+    by = df.set_index("case")
+    assert list(by.status) == ["ok", "ok"], by.error.tolist()
+    assert by.thrust_coefficient.tolist() == pytest.approx([0.005] * 2, rel=1e-4)
+    assert by.beta_1c_rad.abs().max() <= 1e-5 and by.beta_1s_rad.abs().max() <= 1e-5
+    d = [abs(by[c]["rotor"] - by[c]["blade"]) for c in ("theta0_rad", "theta1c_rad", "theta1s_rad")]
+    assert max(d) > 1e-4, d

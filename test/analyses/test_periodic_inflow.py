@@ -1,0 +1,121 @@
+"""The rotor inflow of a periodic state in forward flight
+(`aerodynamics.inflow_coupling: rotor`; analyses/periodic_inflow.py): the
+one-blade periodic solve iterates the rotor's inflow from the blades at
+their azimuths.
+
+References: a time run of the whole four-blade rotor (`RotorRuntime`,
+every blade its own system, the rotor inflow updated every step from the
+sum of their loads) started in the periodic state must go through it again
+a revolution later; Glauert's momentum equation T = 2 rho A v sqrt(V_xy^2
++ (V_z + v)^2 + eps^2) (Johnson, *Rotorcraft Aeromechanics* 2013, Sec.
+4.1), written here, for the thrust summed over the blades at their
+azimuths.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from test_periodic import OMEGA, R, RHO
+from test_trim import articulated_blade
+
+from bearingless_ros.analyses.dynamics import Integrator, TimeOptions
+from bearingless_ros.analyses.periodic import FlightCondition, PeriodicError, PeriodicOptions, Revolution, solve_periodic
+
+STEPS = 36                                 # per revolution, a multiple of the 4 blades
+DT = 2 * math.pi / OMEGA / STEPS           # s
+TIME = TimeOptions(tolerance=1e-10, max_cutbacks=3)
+CONDITION = FlightCondition.from_advance_ratio(OMEGA, 0.2, R, collective=math.radians(6.0),
+                                               cyclic_sin=math.radians(-2.0))
+
+
+def _solve(inflow):
+    sol = solve_periodic(articulated_blade(inflow, coupling="rotor"), CONDITION,
+                         PeriodicOptions(steps_per_revolution=STEPS, time=TIME))
+    assert sol.report.converged and sol.report.inflow_iterations >= 2, sol.report.summary()
+    return sol
+
+
+@pytest.mark.parametrize("inflow", ["momentum", "pitt_peters"])
+def test_the_rotor_started_in_the_periodic_state_goes_through_it_again(inflow):
+    """mu = 0.2, theta0 6 deg, theta1s -2 deg, 36 steps.  Four blades in a
+    `RotorRuntime` started in the solution (blade k at psi_k) and stepped
+    one revolution with the solve's step: at every step the rotor inflow
+    is the solution's (1e-6 of its largest, measured 5e-9 - 7e-9: the
+    inflow iteration's tolerance 1e-8), and after the revolution every blade
+    is in the state it started in, the periodic one at psi_k (all unknowns
+    and rates, scaled, 1e-6 of the largest, measured 4e-9 - 6e-9)."""
+    from bearingless_ros.rotor import RotorRuntime
+
+    sol = _solve(inflow)
+    system = sol.system
+    rev = Revolution(system, CONDITION, sol.x0, sol.xdot0, sol.q_ref, [], sol.options, inflow=sol.inflow)
+    w = system.col_scale
+    with RotorRuntime([articulated_blade(inflow, coupling="rotor") for _ in range(4)], DT, initial_speed=OMEGA,
+                      workers=1, options=TIME, max_pitch=0.5) as rt:
+        rt.start_periodic(sol)
+        scale = np.abs(sol.inflow).max()
+        for n in range(STEPS):
+            rt.advance((n + 1) * DT)           # (over step n the inflow of its start)
+            assert np.abs(rt.rotor_inflow.state - sol.inflow[n]).max() <= 1e-6 * scale, n
+        assert rt.status.failures == 0
+        for k, b in enumerate(rt.blades):
+            want = np.concatenate([rev.xs[9 * k], rev.xds[9 * k] / OMEGA]) / np.tile(w, 2)
+            got = np.concatenate([b.integrator.x, b.integrator.xdot / OMEGA]) / np.tile(w, 2)
+            assert np.abs(got - want).max() <= 1e-6 * np.abs(want).max(), k
+
+
+def test_momentum_inflow_of_every_step_is_glauerts_for_the_blades_summed_thrust():
+    """Momentum inflow, the same flight: the inflow held over step n
+    satisfies Glauert's equation for the rotor thrust at the step's start,
+    the sum of the blade's thrust (`aero_state`) at the four azimuths psi_n
+    + psi_k, i.e. at its steps n + 9 k of the revolution (1e-6 relative:
+    the inflow iteration's tolerance 1e-8); the inflow varies over the
+    revolution with the 4/rev of the summed thrust (period 9 steps, 1e-12)
+    and differs from the per-blade model's (its own 1/rev)."""
+    sol = _solve("momentum")
+    system = sol.system
+    rev = Revolution(system, CONDITION, sol.x0, sol.xdot0, sol.q_ref, [], sol.options, inflow=sol.inflow)
+    dpsi = 2 * math.pi / STEPS
+    thrust = np.array([system.aero_state(rev.xs[m], rev.xds[m], CONDITION.inputs_at(m * dpsi), sol.q_ref).thrust
+                       for m in range(STEPS)])
+    vx, vy, vz = CONDITION.hub_velocity
+    eps = system.aerodynamics.inflow_epsilon
+    for n in range(STEPS):
+        T = sum(thrust[(n + 9 * k) % STEPS] for k in range(4))
+        v = sol.inflow[n, 0]
+        glauert = 2 * RHO * math.pi * R ** 2 * v * math.sqrt(vx ** 2 + vy ** 2 + (vz + v) ** 2 + eps ** 2)
+        assert glauert == pytest.approx(T, rel=1e-6), n
+    assert np.abs(sol.inflow[:9] - sol.inflow[9:18]).max() <= 1e-12 * sol.inflow.max()
+    assert np.ptp(sol.inflow) > 1e-4 * sol.inflow.max()
+
+
+def test_the_rotor_inflow_needs_every_blade_on_a_step():
+    """18 steps per revolution do not put the four blades' azimuths on
+    steps: one PeriodicError line saying so."""
+    with pytest.raises(PeriodicError, match="multiple of the 4 blades") as err:
+        solve_periodic(articulated_blade("momentum", coupling="rotor"), CONDITION,
+                       PeriodicOptions(steps_per_revolution=18))
+    assert "\n" not in str(err.value)
+
+
+def test_a_warmed_up_integrator_takes_the_prescribed_inflow_at_once():
+    """Pinning the inflow rows after steps on the blade's own rows (the
+    runtime's warm-up, then the rotor's first inflow) drops the Newton
+    matrix: the step is not cut back and equals a fresh integrator's (1e-12
+    of the largest scaled unknown; with the stale matrix it was cut back
+    and off by 6e-4)."""
+    sol = _solve("momentum")
+    out = []
+    for warm in (False, True):
+        system = articulated_blade("momentum", coupling="rotor")
+        integ = Integrator(system, sol.x0, sol.xdot0, sol.q_ref, CONDITION.inputs_at(0.0), [], 0.0, TIME)
+        if warm:
+            integ.warm_up(DT)
+        integ.prescribe_inflow(sol.inflow[0])
+        report = integ.run(DT, 1)
+        assert report.cutbacks == 0
+        out.append(integ.x / system.col_scale)
+    assert np.abs(out[1] - out[0]).max() <= 1e-12 * np.abs(out[0]).max()
