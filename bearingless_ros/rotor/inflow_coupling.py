@@ -29,10 +29,12 @@ class InflowCoupling:
     """The rotor inflow of ``blades`` (``rotor.Blade``), updated every
     ``interval`` steps; ``hub``: the held hub motion (its ``value.velocity``
     in the shaft frame, m/s).  ``inflow``: the ``RotorInflow`` (its state
-    and ``loads``, the sums).  It starts from blade 0's inflow unknowns;
-    ``previous``: the time (s) of the update that gave them (a periodic
-    start's: Pitt-Peters steps from there), default ``time`` (the steady
-    state of the first loads)."""
+    and ``loads``, the sums).  It starts from blade 0's inflow unknowns and
+    updates them at once from the blades' loads (the steady state of the
+    first loads); ``previous``: the time (s) of the update that gave them
+    instead (a periodic start's, whose blades hold the inflow of its last
+    step: Pitt-Peters steps from there, and the first update is the first
+    step's, so that the start's state stays the periodic one)."""
 
     def __init__(self, blades, hub, interval: int, time: float, previous: float | None = None) -> None:
         first = blades[0]
@@ -42,7 +44,8 @@ class InflowCoupling:
         self._coupled = None                 # (time, hub velocity) of the last update
         self.inflow = RotorInflow(first.system.aerodynamics, first.system.rotor_radius,
                                   first.integrator.aero_state().inflow_states, time if previous is None else previous)
-        self.couple(time)
+        if previous is None:
+            self.couple(time)
 
     @staticmethod
     def wanted(system) -> bool:

@@ -31,9 +31,10 @@ DT = 2 * math.pi / OMEGA / STEPS         # s: the node's step divides the revolu
 MU, CT = 0.1, 0.005
 
 
-def _model(tmp_path, stall=1.5):
+def _model(tmp_path, stall=1.5, coupling="blade"):
     p = tmp_path / "articulated.yaml"
-    p.write_text(MODEL_YAML.replace("STALL_INFLOW", "momentum").replace("STALL_ANGLE", str(stall)))
+    p.write_text(MODEL_YAML.replace("STALL_INFLOW", f"momentum\n  inflow_coupling: {coupling}")
+                 .replace("STALL_ANGLE", str(stall)))
     return p
 
 
@@ -43,8 +44,12 @@ def _trim_params(model, ct=CT, mu=MU):
 
 
 @pytest.mark.slow
-def test_the_node_starts_in_the_trimmed_periodic_state(tmp_path):
-    """Four blades, mu = 0.1, C_T = 0.005 wind-tunnel trim, a state published
+@pytest.mark.parametrize("coupling", ["blade", "rotor"])
+def test_the_node_starts_in_the_trimmed_periodic_state(tmp_path, coupling):
+    """Four blades, mu = 0.1, C_T = 0.005 wind-tunnel trim, with each
+    blade's inflow or one rotor inflow (``inflow_coupling: rotor``: the
+    trim's periodic solves iterate it, the node updates it every step from
+    the four blades' loads), a state published
     every step (36 per revolution), the node its own clock (stamps =
     simulated time), paced at 0.05 so that the peer hears it from its first
     revolutions.  For every state received at step j: blade k's tip (last
@@ -65,7 +70,7 @@ def test_the_node_starts_in_the_trimmed_periodic_state(tmp_path):
     from bearingless_ros.configuration.model_config import build_system, load_config
     from bearingless_ros.rotor.periodic_start import solve_start_trim
 
-    model = _model(tmp_path)
+    model = _model(tmp_path, coupling=coupling)
     system, _, static_options = build_system(load_config(model))
     cond = FlightCondition.from_advance_ratio(OMEGA, MU, R, collective=0.1)
     tr = solve_start_trim(system, cond, TrimTarget(thrust_coefficient=CT), DT, 4,
