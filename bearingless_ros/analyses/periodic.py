@@ -551,7 +551,13 @@ def solve_periodic(system: StructuralSystem, condition: FlightCondition, options
         if iteration is None or err > options.tolerance:
             break
         # the rotor inflow of this periodic state; shoot again under it until it no longer changes
-        if iteration.update(rev.air_loads) <= options.inflow_tolerance:
+        try:
+            change = iteration.update(rev.air_loads)
+        except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            raise PeriodicError(f"rotor inflow: {exc}") from None
+        if not np.isfinite(iteration.history).all():
+            raise PeriodicError(f"rotor inflow: not finite after {iteration.iterations} updates")
+        if change <= options.inflow_tolerance:
             break
         if iteration.iterations >= options.max_inflow_iterations:
             reason = (f"{iteration.iterations} rotor inflow iterations without meeting the inflow tolerance "

@@ -119,3 +119,19 @@ def test_a_warmed_up_integrator_takes_the_prescribed_inflow_at_once():
         assert report.cutbacks == 0
         out.append(integ.x / system.col_scale)
     assert np.abs(out[1] - out[0]).max() <= 1e-12 * np.abs(out[0]).max()
+
+
+def test_a_failing_rotor_inflow_update_is_one_periodic_error_line(monkeypatch):
+    """The momentum root failing inside the inflow update (its
+    `RuntimeError`) ends the solve with one PeriodicError line naming the
+    rotor inflow, not a traceback of the update."""
+    from bearingless_ros.analyses import periodic_inflow
+
+    def fails(thrust, *args):
+        raise RuntimeError(f"rotor momentum inflow did not converge (thrust {thrust:g} N)")
+
+    monkeypatch.setattr(periodic_inflow, "momentum_inflow", fails)
+    with pytest.raises(PeriodicError, match="^rotor inflow: rotor momentum inflow did not converge") as err:
+        solve_periodic(articulated_blade("momentum", coupling="rotor"), CONDITION,
+                       PeriodicOptions(steps_per_revolution=STEPS, time=TIME))
+    assert "\n" not in str(err.value)
