@@ -164,7 +164,9 @@ class PeriodicOptions:
         inflow in forward flight (``inflow_coupling: rotor``,
         ``periodic_inflow``): the iteration stops when the inflow history
         changes by at most this fraction of its largest value; the
-        relaxation is the mixing's beta (``InflowIteration.update``)
+        relaxation is the mixing's beta (``InflowIteration.update``).  It
+        stops short (not converged, ``reason``) when the change grows
+        twice in a row or is not halved over three updates (stalled)
     """
 
     steps_per_revolution: int = 360
@@ -558,6 +560,9 @@ def solve_periodic(system: StructuralSystem, condition: FlightCondition, options
         if not np.isfinite(iteration.history).all():
             raise PeriodicError(f"rotor inflow: not finite after {iteration.iterations} updates")
         if change <= options.inflow_tolerance:
+            break
+        if iteration.stopped:
+            reason = iteration.stopped
             break
         if iteration.iterations >= options.max_inflow_iterations:
             reason = (f"{iteration.iterations} rotor inflow iterations without meeting the inflow tolerance "

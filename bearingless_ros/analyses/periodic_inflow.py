@@ -114,8 +114,10 @@ class InflowIteration:
         else:
             g = np.zeros(nv) if guess is None else np.asarray(guess, dtype=float).ravel()[:nv]
             self.history = np.tile(g, (steps, 1))
-        #: the relative change of the history at the last update, the updates
-        self.change, self.iterations = math.inf, 0
+        #: the relative change of the history at the last update, the updates; ``stopped``: why the
+        #: iteration cannot go on (one line: diverging, or stalled at the integrator's floor), else None
+        self.change, self.iterations, self.stopped = math.inf, 0, None
+        self._changes: list = []           # every update's change
         self._last = None
         self._steps: list = []             # (history difference, change difference) of the last updates
 
@@ -132,12 +134,24 @@ class InflowIteration:
         (``dV``, ``dF`` the differences of the last histories and of their
         ``f``): the plain iteration ``v <- v + beta f`` shrinks the change
         by the inflow's feedback gain per shooting (about 0.3 at mu 0.2),
-        the mixing takes the few directions it acts in at once."""
+        the mixing takes the few directions it acts in at once.  Safeguards:
+        a change larger than the last clears the memory and takes the plain
+        step (``stopped`` after two in a row: diverging); ``lstsq`` drops the
+        directions below 1e-10 of the largest (nearly parallel updates);
+        ``ANDERSON`` 0 is the plain iteration.  ``stopped`` too when three
+        updates have not halved the change: the map G carries the
+        integrator's error (about its tolerance), a floor that a tighter
+        ``inflow_tolerance`` cannot pass."""
         new = inflow_history(rotor_loads(blade_loads, self.blades), self.aero, self.radius, self.hub_velocity,
                              self.dt, self.history[-1])
         v, f = self.history.ravel(), (new - self.history).ravel()
+        last_change = self.change
         self.change = float(np.abs(f).max() / max(np.abs(new).max(), 1e-12))
-        if self._last is not None:
+        self._changes.append(self.change)
+        grows = self.change > last_change
+        if grows or ANDERSON <= 0:
+            self._steps = []
+        elif self._last is not None:
             self._steps = (self._steps + [(v - self._last[0], f - self._last[1])])[-ANDERSON:]
         self._last = (v, f)
         beta = self.relaxation
@@ -145,8 +159,14 @@ class InflowIteration:
         if self._steps:
             dV = np.column_stack([d[0] for d in self._steps])
             dF = np.column_stack([d[1] for d in self._steps])
-            gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
+            gamma = np.linalg.lstsq(dF, f, rcond=1e-10)[0]
             step = step - (dV + beta * dF) @ gamma
         self.history = (v + step).reshape(self.history.shape)
         self.iterations += 1
+        c = self._changes
+        if len(c) >= 3 and c[-1] > c[-2] > c[-3]:
+            self.stopped = f"rotor inflow iteration diverges (change {c[-3]:.1e} → {c[-1]:.1e})"
+        elif len(c) >= 4 and c[-1] > 0.5 * c[-4]:
+            self.stopped = (f"rotor inflow change stalls at {c[-1]:.1e} (not halved over 3 updates: the "
+                            "integrator's error in the inflow map; tighten time.tolerance or loosen inflow_tolerance)")
         return self.change

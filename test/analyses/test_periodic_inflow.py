@@ -135,3 +135,69 @@ def test_a_failing_rotor_inflow_update_is_one_periodic_error_line(monkeypatch):
         solve_periodic(articulated_blade("momentum", coupling="rotor"), CONDITION,
                        PeriodicOptions(steps_per_revolution=STEPS, time=TIME))
     assert "\n" not in str(err.value)
+
+
+def _iteration(thrust0):
+    """An inflow iteration of the articulated blade in the test flight
+    (relaxation 1) starting from the rotor inflow of a steady thrust
+    `thrust0` N, and the history G(T) of a steady rotor thrust T."""
+    from bearingless_ros.analyses.periodic_inflow import InflowIteration, inflow_history
+
+    system = articulated_blade("momentum", coupling="rotor")
+
+    def G(T):
+        loads = np.tile([T, 0.0, 0.0], (STEPS, 1))
+        return inflow_history(loads, system.aerodynamics, R, CONDITION.hub_velocity, DT, [0.0])
+
+    return InflowIteration(system, CONDITION, STEPS, 1.0, start=G(thrust0)), G
+
+
+def _blade(T):
+    """Blade 0's loads (steps, 3) giving a steady rotor thrust T N."""
+    return np.tile([T / 4, 0.0, 0.0], (STEPS, 1))
+
+
+def test_anderson_zero_is_the_plain_inflow_iteration(monkeypatch):
+    """`ANDERSON = 0` keeps no updates: with relaxation 1 every update
+    moves the history to G of its loads (1e-12), whatever came before."""
+    from bearingless_ros.analyses import periodic_inflow
+
+    monkeypatch.setattr(periodic_inflow, "ANDERSON", 0)
+    it, G = _iteration(1000.0)
+    for T in (1010.0, 1015.0, 1017.0):
+        it.update(_blade(T))
+        assert np.abs(it.history - G(T)).max() <= 1e-12 * G(T).max(), T
+
+
+def test_a_growing_inflow_change_takes_the_plain_step_and_two_in_a_row_stop():
+    """Loads whose rotor inflow moves more at every update (thrust 1010,
+    1040, 1130 N after 1000 N): the second change is larger than the
+    first, so the memory is cleared and the history is G of the loads
+    (1e-12; the mixing would extrapolate off it); the third grows again:
+    `stopped` says the iteration diverges, with the changes, in one line."""
+    it, G = _iteration(1000.0)
+    it.update(_blade(1010.0))
+    assert it.stopped is None
+    c1 = it.update(_blade(1040.0))
+    assert np.abs(it.history - G(1040.0)).max() <= 1e-12 * G(1040.0).max()
+    assert it.stopped is None
+    c2 = it.update(_blade(1130.0))
+    assert c2 > c1
+    assert it.stopped.startswith("rotor inflow iteration diverges (change") and "\n" not in it.stopped
+
+
+def test_an_inflow_change_not_halved_over_three_updates_stops(monkeypatch):
+    """Plain iteration (`ANDERSON` 0) on loads whose thrust steps shrink
+    by 0.9 per update (the change by about as much): not halved over
+    three updates, so after the fourth `stopped` says it stalls (one line);
+    not after the third."""
+    from bearingless_ros.analyses import periodic_inflow
+
+    monkeypatch.setattr(periodic_inflow, "ANDERSON", 0)
+    it, _ = _iteration(1000.0)
+    T = 1000.0
+    for j in range(4):
+        assert it.stopped is None, j
+        T += 10.0 * 0.9 ** j
+        it.update(_blade(T))
+    assert it.stopped.startswith("rotor inflow change stalls at") and "\n" not in it.stopped
