@@ -156,7 +156,10 @@ class PeriodicOptions:
         times) reduces the error, integrate this many revolutions from the
         current state and go on with Newton, at most ``relaxations`` times
     floquet : how many leading Floquet multipliers to compute at the end
-        (``floquet_multipliers``: about 2-3 linearised revolutions each; 0 none)
+        (``floquet_multipliers``: about 2-3 linearised revolutions each; 0 none).
+        With the rotor inflow in forward flight they are the blade's with the
+        inflow frozen at the solution's history (the tangent holds it), not
+        the coupled rotor's
     time : the integrator's settings; its tolerance sets how exactly the map
         is evaluated, and so the floor of the periodicity error (about 10 to
         100 times the tolerance)
