@@ -126,7 +126,8 @@ def pitt_peters_step(v, c, h: float, radius: float, hub_velocity, eps: float) ->
     if not math.isfinite(h):        # (G may be singular there: no thrust, no mass flow through the disc)
         return G @ np.asarray(c, dtype=float)
     RM = radius * np.diag(PITT_PETERS_MASS) / h
-    return np.linalg.solve(RM + np.linalg.inv(G), np.asarray(c, dtype=float) + RM @ np.asarray(v, dtype=float))
+    # (RM/h + L^-1) v' = c + (RM/h) v times L: no inverse of L, which is singular with no flow through the disc
+    return np.linalg.solve(np.eye(3) + G @ RM, G @ (np.asarray(c, dtype=float) + RM @ np.asarray(v, dtype=float)))
 
 
 class RotorInflow:

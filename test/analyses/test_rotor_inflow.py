@@ -231,3 +231,19 @@ def test_periodic_in_axial_flight_is_the_same_for_either_coupling():
     sols = [solve_periodic(_clamped_blade(_coupled(coupling=c), elements=4), cond, opts) for c in ("blade", "rotor")]
     assert all(s.report.converged for s in sols)
     assert np.abs(sols[0].x0 - sols[1].x0).max() <= 1e-12 * np.abs(sols[0].x0).max()
+
+
+def test_pitt_peters_rotor_at_zero_thrust_in_still_air_steps():
+    """Pitt-Peters rotor inflow, four blades at rest in still air (no
+    thrust, no flow through the disc: the cyclic gains of L are 0, L
+    singular): the runtime steps with no fault and the rotor's inflow stays
+    finite, 0 (1e-12 m/s), the backward-Euler step solving without L^-1."""
+    from bearingless_ros.rotor import RotorRuntime
+
+    aero = dataclasses.replace(_aero(0.0, inflow="pitt_peters"), inflow_coupling="rotor")
+    with RotorRuntime([_clamped_blade(aero) for _ in range(BLADES)], DT, initial_speed=0.0, workers=1,
+                      options=TimeOptions(tolerance=1e-9)) as rt:
+        for n in range(3):
+            rt.advance((n + 1) * DT)
+        assert rt.rotor_inflow.updates >= 2 and rt.status.failures == 0
+        assert np.isfinite(rt.rotor_inflow.state).all() and np.abs(rt.rotor_inflow.state).max() <= 1e-12
