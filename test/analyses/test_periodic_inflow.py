@@ -43,10 +43,10 @@ def test_the_rotor_started_in_the_periodic_state_goes_through_it_again(inflow):
     """mu = 0.2, theta0 6 deg, theta1s -2 deg, 36 steps.  Four blades in a
     `RotorRuntime` started in the solution (blade k at psi_k) and stepped
     one revolution with the solve's step: at every step the rotor inflow
-    is the solution's (1e-6 of its largest, measured 5e-9 - 7e-9: the
-    inflow iteration's tolerance 1e-8), and after the revolution every blade
-    is in the state it started in, the periodic one at psi_k (all unknowns
-    and rates, scaled, 1e-6 of the largest, measured 4e-9 - 6e-9)."""
+    is the solution's (1e-7 of its largest: the inflow iteration's
+    tolerance 1e-8), and after the revolution every blade is in the state
+    it started in, the periodic one at psi_k (all unknowns and rates,
+    scaled, 1e-7 of the largest)."""
     from bearingless_ros.rotor import RotorRuntime
 
     sol = _solve(inflow)
@@ -59,19 +59,21 @@ def test_the_rotor_started_in_the_periodic_state_goes_through_it_again(inflow):
         scale = np.abs(sol.inflow).max()
         for n in range(STEPS):
             rt.advance((n + 1) * DT)           # (over step n the inflow of its start)
-            assert np.abs(rt.rotor_inflow.state - sol.inflow[n]).max() <= 1e-6 * scale, n
+            assert np.abs(rt.rotor_inflow.state - sol.inflow[n]).max() <= 1e-7 * scale, n
         assert rt.status.failures == 0
         for k, b in enumerate(rt.blades):
             want = np.concatenate([rev.xs[9 * k], rev.xds[9 * k] / OMEGA]) / np.tile(w, 2)
             got = np.concatenate([b.integrator.x, b.integrator.xdot / OMEGA]) / np.tile(w, 2)
-            assert np.abs(got - want).max() <= 1e-6 * np.abs(want).max(), k
+            assert np.abs(got - want).max() <= 1e-7 * np.abs(want).max(), k
 
 
+@pytest.mark.validation
 def test_momentum_inflow_of_every_step_is_glauerts_for_the_blades_summed_thrust():
     """Momentum inflow, the same flight: the inflow held over step n
-    satisfies Glauert's equation for the rotor thrust at the step's start,
+    satisfies Glauert's equation (Johnson, *Rotorcraft Aeromechanics* 2013,
+    Sec. 4.1) for the rotor thrust at the step's start,
     the sum of the blade's thrust (`aero_state`) at the four azimuths psi_n
-    + psi_k, i.e. at its steps n + 9 k of the revolution (1e-6 relative:
+    + psi_k, i.e. at its steps n + 9 k of the revolution (1e-7 relative:
     the inflow iteration's tolerance 1e-8); the inflow varies over the
     revolution with the 4/rev of the summed thrust (period 9 steps, 1e-12)
     and differs from the per-blade model's (its own 1/rev)."""
@@ -87,9 +89,50 @@ def test_momentum_inflow_of_every_step_is_glauerts_for_the_blades_summed_thrust(
         T = sum(thrust[(n + 9 * k) % STEPS] for k in range(4))
         v = sol.inflow[n, 0]
         glauert = 2 * RHO * math.pi * R ** 2 * v * math.sqrt(vx ** 2 + vy ** 2 + (vz + v) ** 2 + eps ** 2)
-        assert glauert == pytest.approx(T, rel=1e-6), n
+        assert glauert == pytest.approx(T, rel=1e-7), n
     assert np.abs(sol.inflow[:9] - sol.inflow[9:18]).max() <= 1e-12 * sol.inflow.max()
     assert np.ptp(sol.inflow) > 1e-4 * sol.inflow.max()
+
+
+def test_pitt_peters_inflow_of_every_step_is_the_backward_euler_step_of_the_summed_loads():
+    """Pitt-Peters, the same flight: written here from the blade's
+    element forces (`aero_state`), the rotor's thrust and moments at step
+    n sum the four blades at psi_n + psi_k (blade 0's state at step n + 9 k),
+    T = sum F_z, M_s = sum Y F_z, M_c = sum X F_z over the element centres
+    turned into the shaft frame (docs/theory.md (T59)); the inflow held over
+    step n is then the backward-Euler step R M (v_n - v_{n-1}) / dt +
+    L^-1 v_n = c_n, c = (T, M_s / R, M_c / R) / (rho pi R^2), M = diag(8 /
+    (3 pi), 16 / (45 pi), 16 / (45 pi)) (Pitt & Peters), L (the gain
+    matrix, `pitt_peters_matrix`, tested on its own) at v_{n-1}, around the
+    periodic revolution (residual 1e-7 of the largest inflow: the inflow
+    iteration's tolerance 1e-8)."""
+    from bearingless_ros.mechanics.inflow import pitt_peters_matrix
+
+    sol = _solve("pitt_peters")
+    system = sol.system
+    rev = Revolution(system, CONDITION, sol.x0, sol.xdot0, sol.q_ref, [], sol.options, inflow=sol.inflow)
+    dpsi = 2 * math.pi / STEPS
+    blade = []
+    for m in range(STEPS):
+        st = system.aero_state(rev.xs[m], rev.xds[m], CONDITION.inputs_at(m * dpsi), sol.q_ref)
+        fz, X = st.force[:, 2], system.centres[st.elements]
+        c, s = math.cos(m * dpsi), math.sin(m * dpsi)
+        blade.append((fz.sum(), ((s * X[:, 0] + c * X[:, 1]) * fz).sum(), ((c * X[:, 0] - s * X[:, 1]) * fz).sum()))
+    blade = np.array(blade)
+    RM = R * np.diag([8 / (3 * math.pi), 16 / (45 * math.pi), 16 / (45 * math.pi)]) / DT
+    vx, vy, vz = CONDITION.hub_velocity
+    vxy = math.hypot(vx, vy)
+    eps = system.aerodynamics.inflow_epsilon
+    v = sol.inflow
+    scale = np.abs(v).max()
+    for n in range(STEPS):
+        T, Ms, Mc = sum(blade[(n + 9 * k) % STEPS] for k in range(4))
+        cn = np.array([T, Ms / R, Mc / R]) / (RHO * math.pi * R ** 2)
+        L, dL = np.empty((3, 3)), np.empty((3, 3))
+        pitt_peters_matrix(vxy, vz, float(v[n - 1, 0]), eps ** 2, -vx / vxy, -vy / vxy, L, dL)
+        residual = L @ (RM @ (v[n] - v[n - 1]) - cn) + v[n]        # L times the step's equation
+        assert np.abs(residual).max() <= 1e-7 * scale, n
+    assert np.abs(v[:, 1:]).max() > 1e-3 * scale            # the cyclic states carry the moments
 
 
 def test_the_rotor_inflow_needs_every_blade_on_a_step():
@@ -105,8 +148,7 @@ def test_a_warmed_up_integrator_takes_the_prescribed_inflow_at_once():
     """Pinning the inflow rows after steps on the blade's own rows (the
     runtime's warm-up, then the rotor's first inflow) drops the Newton
     matrix: the step is not cut back and equals a fresh integrator's (1e-12
-    of the largest scaled unknown; with the stale matrix it was cut back
-    and off by 6e-4)."""
+    of the largest scaled unknown)."""
     sol = _solve("momentum")
     out = []
     for warm in (False, True):

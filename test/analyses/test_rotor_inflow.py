@@ -247,3 +247,16 @@ def test_pitt_peters_rotor_at_zero_thrust_in_still_air_steps():
             rt.advance((n + 1) * DT)
         assert rt.rotor_inflow.updates >= 2 and rt.status.failures == 0
         assert np.isfinite(rt.rotor_inflow.state).all() and np.abs(rt.rotor_inflow.state).max() <= 1e-12
+
+
+def test_the_rotor_inflow_is_updated_once_per_step_from_the_start():
+    """A rotor started from rest with the rotor inflow (momentum, interval
+    1): the start's update is the first step's, so after one step the
+    inflow has been updated once and after two steps twice, the last at
+    the second step's start (its `time`, 1e-15 s)."""
+    with _rotor(_coupled()) as rt:
+        assert rt.rotor_inflow.updates == 1
+        rt.advance(DT)
+        assert rt.rotor_inflow.updates == 1
+        rt.advance(2 * DT)
+        assert rt.rotor_inflow.updates == 2 and rt.rotor_inflow.time == pytest.approx(DT, abs=1e-15)
