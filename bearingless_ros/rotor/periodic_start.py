@@ -63,7 +63,8 @@ def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options:
     of a rotor of ``rotor_blades`` blades (default: these), at azimuth
     psi_k) in ``solution``'s periodic state at psi_k, with its rotor speed,
     controls and hub velocity (the air's freestream), warmed up for steps of
-    ``dt`` (s).  ``ValueError`` if the solution is of another model, its
+    ``dt`` (s) (with a rotor inflow history, its inflow rows held at its
+    first step's inflow).  ``ValueError`` if the solution is of another model, its
     steps per revolution do not put every psi_k on a step or its rotor
     inflow (forward flight, ``analyses.periodic_inflow``) sums another
     number of blades."""
@@ -90,6 +91,14 @@ def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options:
                                    collective=cond.collective, cyclic_cos=cond.cyclic_cos,
                                    cyclic_sin=cond.cyclic_sin)
         integ = Integrator(b.system, np.array(x), np.array(xd), solution.q_ref, inputs, b.loads, 0.0, options)
-        integ.warm_up(dt)
+        if getattr(solution, "inflow", None) is not None:
+            # warmed up with the rows pinned, as the rotor's first inflow will pin them (pinning drops the
+            # Newton matrix); the state keeps its own inflow unknowns, which that first inflow's loads take
+            own = integ.x.copy()
+            integ.prescribe_inflow(solution.inflow[0])
+            integ.warm_up(dt)
+            integ.x[:] = own
+        else:
+            integ.warm_up(dt)
         out.append(integ)
     return out

@@ -134,13 +134,24 @@ def _blade_systems(system) -> list[StructuralSystem]:
 def _start_blade(k: int, n: int, system: StructuralSystem, speed: float, dt: float, options: TimeOptions,
                  static_options: StaticOptions) -> Blade:
     """Blade k of n in the steady state at rotor speed ``speed`` (rad/s), its
-    integrator warmed up for steps of ``dt`` (s)."""
+    integrator warmed up for steps of ``dt`` (s) (with the rotor inflow once
+    its rows are pinned: ``_warm_up_pinned``)."""
     b = Blade(k, blade_azimuth(k, n), system)
     # each blade's integrator carries its own azimuth psi_k + Omega t (its cyclic pitch)
     b.integrator = Integrator.from_steady(system, Inputs(rotor_speed=speed, azimuth=b.azimuth), b.loads, options,
                                           static_options)
-    b.integrator.warm_up(dt)
+    if not InflowCoupling.wanted(system):
+        b.integrator.warm_up(dt)
     return b
+
+
+def _warm_up_pinned(blades, dt: float) -> None:
+    """Warm the blades' integrators up for steps of ``dt`` (s) after the
+    rotor inflow's first update pinned their inflow rows: pinning drops the
+    Newton matrix of the blade's own rows (``Integrator.prescribe_inflow``),
+    so a warm-up before it would leave the first real step to refactor."""
+    for b in blades:
+        b.integrator.warm_up(dt)
 
 
 class RotorRuntime(LoadIntake):
@@ -236,6 +247,8 @@ class RotorRuntime(LoadIntake):
         self.inflow_interval = check_interval(inflow_interval)
         self._inflow = (InflowCoupling(self._blades, self._hub, self.inflow_interval, self.time)
                         if InflowCoupling.wanted(systems[0]) else None)
+        if self._inflow is not None:
+            _warm_up_pinned(self._blades, self.dt)
         #: the rotor's ``RotorInflow`` (its state and ``loads``, the blades' sums); None: per-blade inflow
         self.rotor_inflow = None if self._inflow is None else self._inflow.inflow
         # blade 0, as the single-blade API had them
@@ -286,6 +299,8 @@ class RotorRuntime(LoadIntake):
             last = None if getattr(solution, "inflow", None) is None else -self.dt
             self._inflow = InflowCoupling(self._blades, self._hub, self.inflow_interval, 0.0, last)
             self.rotor_inflow = self._inflow.inflow
+            if last is None:                   # (else warmed up with the rows pinned: periodic_integrators)
+                _warm_up_pinned(self._blades, self.dt)
 
     def close(self) -> None:
         """Stop the stepping threads (a later ``advance`` steps in the caller)."""

@@ -44,7 +44,8 @@ def test_the_rotor_started_in_the_periodic_state_goes_through_it_again(inflow):
     `RotorRuntime` started in the solution (blade k at psi_k) and stepped
     one revolution with the solve's step: at every step the rotor inflow
     is the solution's (1e-7 of its largest: the inflow iteration's
-    tolerance 1e-8), and after the revolution every blade is in the state
+    tolerance 1e-8), the first step reuses the warm-up's Newton matrix
+    (no factorisation), and after the revolution every blade is in the state
     it started in, the periodic one at psi_k (all unknowns and rates,
     scaled, 1e-7 of the largest)."""
     from bearingless_ros.rotor import RotorRuntime
@@ -60,6 +61,8 @@ def test_the_rotor_started_in_the_periodic_state_goes_through_it_again(inflow):
         for n in range(STEPS):
             rt.advance((n + 1) * DT)           # (over step n the inflow of its start)
             assert np.abs(rt.rotor_inflow.state - sol.inflow[n]).max() <= 1e-7 * scale, n
+            if n == 0:                          # warmed up with the inflow rows pinned: no refactoring
+                assert rt.status.factorizations == 0
         assert rt.status.failures == 0
         for k, b in enumerate(rt.blades):
             want = np.concatenate([rev.xs[9 * k], rev.xds[9 * k] / OMEGA]) / np.tile(w, 2)

@@ -253,10 +253,12 @@ def test_the_rotor_inflow_is_updated_once_per_step_from_the_start():
     """A rotor started from rest with the rotor inflow (momentum, interval
     1): the start's update is the first step's, so after one step the
     inflow has been updated once and after two steps twice, the last at
-    the second step's start (its `time`, 1e-15 s)."""
+    the second step's start (its `time`, 1e-15 s).  The warm-up followed
+    the first update's pinning of the inflow rows: the first step reuses
+    its Newton matrix (no factorisation in the four blades)."""
     with _rotor(_coupled()) as rt:
         assert rt.rotor_inflow.updates == 1
         rt.advance(DT)
-        assert rt.rotor_inflow.updates == 1
+        assert rt.rotor_inflow.updates == 1 and rt.status.factorizations == 0
         rt.advance(2 * DT)
         assert rt.rotor_inflow.updates == 2 and rt.rotor_inflow.time == pytest.approx(DT, abs=1e-15)
