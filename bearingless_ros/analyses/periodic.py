@@ -520,7 +520,8 @@ def solve_periodic(system: StructuralSystem, condition: FlightCondition, options
         while err > options.tolerance or fresh:
             fresh = False
             if report.iterations >= budget:
-                reason = f"{options.max_iterations} Newton iterations without meeting the tolerance"
+                reason = f"{options.max_iterations} Newton iterations without meeting the tolerance" + (
+                    " under the last inflow history" if iteration is not None and iteration.iterations else "")
                 break
             delta, k = gmres(lambda v: v - rev.tangent(v), r, options.krylov_tolerance, options.max_krylov)
             linear += k

@@ -63,7 +63,8 @@ def inflow_history(loads, aero, radius: float, hub_velocity, dt: float, start) -
     periodic revolution of the rotor ``loads`` (steps, 3) (``rotor_loads``)
     with the runtime's coupling (module docstring); ``start``: the inflow
     of the step before the revolution (Newton's start of the momentum root,
-    Pitt-Peters' first state)."""
+    Pitt-Peters' first state).  ``RuntimeError`` if the Pitt-Peters states
+    are not periodic after 1000 revolutions."""
     rho, eps = float(aero.air_density), float(aero.inflow_epsilon)
     steps = loads.shape[0]
     v = np.array(start, dtype=float).ravel()
@@ -81,8 +82,8 @@ def inflow_history(loads, aero, radius: float, hub_velocity, dt: float, start) -
             v = pitt_peters_step(v, c[n], dt, radius, hub_velocity, eps)
             out[n] = v
         if np.abs(v - last).max() <= 1e-14 * (1.0 + np.abs(v).max()):
-            break
-    return out
+            return out
+    raise RuntimeError("the Pitt-Peters inflow is not periodic after 1000 revolutions of the loads")
 
 
 class InflowIteration:
