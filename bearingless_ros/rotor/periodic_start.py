@@ -23,8 +23,9 @@ import numpy as np
 
 from ..analyses.dynamics import Integrator, TimeOptions
 from ..analyses.periodic import PeriodicOptions, PeriodicSolution, Revolution
+from ..analyses.periodic_inflow import needs_rotor_inflow
 from ..analyses.static import StaticOptions
-from ..analyses.trim import TrimOptions, TrimSolution, TrimTarget, solve_trim
+from ..analyses.trim import TrimError, TrimOptions, TrimSolution, TrimTarget, solve_trim
 from ..mechanics.system import Inputs
 
 __all__ = ["start_steps", "solve_start_trim", "periodic_integrators"]
@@ -46,7 +47,11 @@ def solve_start_trim(system, condition, target: TrimTarget, dt: float, blades: i
     guess) to ``target`` with the periodic solves on the runtime's scheme:
     ``start_steps`` steps per revolution for a runtime of ``blades`` blade
     systems and ``options.rho_inf`` (the map is evaluated to the periodic
-    solve's own tight tolerance).  Raises ``TrimError``."""
+    solve's own tight tolerance).  Raises ``TrimError`` (before trimming
+    if the rotor inflow in forward flight sums other blades than these)."""
+    if needs_rotor_inflow(system, condition.hub_velocity) and int(blades) != int(system.aerodynamics.blades):
+        raise TrimError(f"the rotor inflow in forward flight sums the model's {int(system.aerodynamics.blades)} "
+                        f"blades; a rotor of {int(blades)} blade systems cannot start in its periodic state")
     steps = start_steps(condition.rotor_speed, dt, blades)
     # (the rotor's thrust and hub loads are the model's aerodynamics.blades times the blade's, as the trim
     # command has them; ``blades``, the runtime's blade systems, only place the azimuths on steps)

@@ -168,3 +168,15 @@ def test_an_unreachable_start_trim_is_one_trim_error(tmp_path):
     with pytest.raises(TrimError, match="not reachable") as err:
         _trim(cfg, TimeOptions(), ct=0.03, mu=0.0)
     assert "\n" not in str(err.value)
+
+
+def test_a_start_trim_with_the_rotor_inflow_for_other_blades_is_refused_at_once(tmp_path):
+    """``inflow_coupling: rotor`` at mu = 0.2, the model's 4 blades, a
+    start trim for a rotor of 2 blade systems: one TrimError line before
+    any periodic solve (the rotor inflow sums the model's blades)."""
+    cfg = _model(tmp_path, coupling="rotor")
+    system, _, static_options = build_system(cfg)
+    cond = FlightCondition.from_advance_ratio(OMEGA, 0.2, system.rotor_radius, collective=math.radians(6.0))
+    with pytest.raises(TrimError, match="sums the model's 4 blades; a rotor of 2 blade systems") as err:
+        solve_start_trim(system, cond, TrimTarget(thrust_coefficient=CT), DT, 2, TimeOptions(), static_options)
+    assert "\n" not in str(err.value)
