@@ -19,7 +19,7 @@ multiplier, the decay per revolution a time run ends with).
 ``--node`` times the node's ``initial_state: trim`` instead: the trim on
 the node's step (3.92e-4 s: 360 steps per revolution) and rho_inf 0.5,
 then the 4-blade runtime started in it.  ``--inflow-coupling rotor`` trims
-with one rotor inflow (its periodic solves iterate it from the blades at
+(also with ``--node``) with one rotor inflow (its periodic solves iterate it from the blades at
 their azimuths, analyses/periodic_inflow.py); ``--trim-only`` stops after
 the trim.
 
@@ -124,16 +124,17 @@ def run(steps: int = 360, max_revolutions: int = 150, coupling: str = "blade", t
     return out
 
 
-def run_node_start(dt: float = 3.92e-4) -> dict:
+def run_node_start(dt: float = 3.92e-4, coupling: str = "blade") -> dict:
     """The node's ``initial_state: trim`` on the same rotor and flight: the
     trim on the node's step and rho_inf (``solve_start_trim``), then the
     4-blade runtime started in it (``RotorRuntime.start_periodic``: one
-    revolution integrated for the blades' azimuths)."""
+    revolution integrated for the blades' azimuths); ``coupling``: the
+    ``inflow_coupling``."""
     from bearingless_ros.analyses.dynamics import TimeOptions
     from bearingless_ros.rotor import RotorRuntime
     from bearingless_ros.rotor.periodic_start import solve_start_trim
 
-    cfg = load_config(common.ROOT / "config" / "bo105_rotor.yaml")
+    cfg = _config(coupling)
     system, _, static_options = build_system(cfg)
     cond = FlightCondition.from_advance_ratio(OMEGA, MU, system.rotor_radius)
     options = TimeOptions(rho_inf=0.5, tolerance=1e-6, convergence="predicted")      # the node's defaults
@@ -167,5 +168,5 @@ if __name__ == "__main__":
     a = ap.parse_args()
     common.pin_to_one_core()
     print(common.machine())
-    common.print_values(run_node_start() if a.node else run(a.steps, a.max_revolutions, a.inflow_coupling,
+    common.print_values(run_node_start(coupling=a.inflow_coupling) if a.node else run(a.steps, a.max_revolutions, a.inflow_coupling,
                                                              a.trim_only))
