@@ -321,8 +321,12 @@ def assemble(x, xdot, rotor_speed, lf, R0, q_ref, want, model, res, jx, jxd, xe,
     k = point_identities(x, P.identities.rows, P.identities.cols, P.identities.signs, r, vx, vxd, k, want)
     k = assemble_follower_loads(res, jx, R0, lf, P.point_loads, r, vx, vxd, k, want)
     k = assemble_joints(x, R0, q_ref, lf, P.joints, r, vx, vxd, k, want)
-    k = assemble_snubbers(x, xdot, R0, P.snubbers, r, vx, vxd, k, want)
-    k = assemble_dampers(x, xdot, P.dampers, r, vx, vxd, k, want)
-    k = assemble_hinges(x, xdot, R0, P.hinges, r, vx, vxd, k, want)
+    # a term the model does not have is not called: a call costs ~0.35 us by its pack's arrays alone
+    if P.snubbers.t_cols.shape[0] > 0:
+        k = assemble_snubbers(x, xdot, R0, P.snubbers, r, vx, vxd, k, want)
+    if P.dampers.a_cols.shape[0] > 0:
+        k = assemble_dampers(x, xdot, P.dampers, r, vx, vxd, k, want)
+    if P.hinges.slave_cols.shape[0] > 0:
+        k = assemble_hinges(x, xdot, R0, P.hinges, r, vx, vxd, k, want)
     k = assemble_pitch_links(x, xdot, R0, P.pitch_links, ctl, r, vx, vxd, k, want)
     return assemble_inflow(x, xdot, A, ctl, vi, E.centres, E.cols, rotor_speed, r, vx, vxd, k, want)

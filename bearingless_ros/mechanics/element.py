@@ -286,6 +286,7 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     Mt = _v3[31]           # total moment M + mu_M * M_dot, B
     # explicit frame angular acceleration (hub motion, steady analyses)
     accelerating = alpha[0] != 0.0 or alpha[1] != 0.0 or alpha[2] != 0.0
+    weighty = gravity[0] != 0.0 or gravity[1] != 0.0 or gravity[2] != 0.0
     bet = _v3[32]          # alpha x (r + u), a
     dVa = _v3[33]          # A^T beta: velocity rate from alpha, B
     dOa = _v3[34]          # A^T alpha, B
@@ -320,30 +321,50 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
     tipF = 1.0
     tip = False
 
+    # each element's numbers are copied into these work arrays, viewed once here: a view made per
+    # element costs a reference count up and down, and the 16 views an element were half of this
+    # kernel's time on the BO-105/BMR blade (docs/decisions/032); a copy of the 132 numbers is cheap
+    xi = np.empty((2, N_ELEMENT_UNKNOWNS))
+    _m66 = np.empty((2, 6, 6))
+    _e33 = np.empty((2, 3, 3))
+    dmp = np.empty(6)
+    u = xi[0, 0:3]
+    th = xi[0, 3:6]
+    Fv = xi[0, 6:9]
+    Mv = xi[0, 9:12]
+    Pv = xi[0, 12:15]
+    Hv = xi[0, 15:18]
+    ud = xi[1, 0:3]
+    thd = xi[1, 3:6]
+    Fd = xi[1, 6:9]
+    Md = xi[1, 9:12]
+    Pd = xi[1, 12:15]
+    Hd = xi[1, 15:18]
+    Cab = _e33[0]
+    R0i = _e33[1]
+    S = _m66[0]
+    Ms = _m66[1]
+
     for i in range(n):
-        u = x[i, 0:3]
-        th = x[i, 3:6]
-        Fv = x[i, 6:9]
-        Mv = x[i, 9:12]
-        Pv = x[i, 12:15]
-        Hv = x[i, 15:18]
-        ud = xdot[i, 0:3]
-        thd = xdot[i, 3:6]
-        Pd = xdot[i, 12:15]
-        Hd = xdot[i, 15:18]
-        Cab = frames[i]
-        S = compliance[i]
-        Ms = mass[i]
+        for a in range(N_ELEMENT_UNKNOWNS):
+            xi[0, a] = x[i, a]
+            xi[1, a] = xdot[i, a]
+        for a in range(3):
+            for b in range(3):
+                Cab[a, b] = frames[i, a, b]
+                R0i[a, b] = R0[i, a, b]
+        for a in range(6):
+            dmp[a] = damping[i, a]
+            for b in range(6):
+                S[a, b] = compliance[i, a, b]
+                Ms[a, b] = mass[i, a, b]
         h = half_lengths[i]
         mu = Ms[0, 0]
-        dmp = damping[i]
         damped = False
         for a in range(6):
             if dmp[a] != 0.0:
                 damped = True
         if damped:
-            Fd = xdot[i, 6:9]
-            Md = xdot[i, 9:12]
             for a in range(3):
                 Ft[a] = Fv[a] + dmp[a] * Fd[a]
                 Mt[a] = Mv[a] + dmp[a + 3] * Md[a]
@@ -354,7 +375,6 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
 
         # --- kinematics of the rotation ------------------------------------
         rotation_into(th, Rl, dRl, want_jacobian)
-        R0i = R0[i]
         _mm(R0i, Rl, Rt)
         _mm(Rt, Cab, A)
         q_inverse_into(th, Qi, dQi, want_jacobian)
@@ -397,8 +417,9 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
         _mtv(Cab, w, Cw)
         for a in range(3):
             Om[a] += Cw[a]
-        _mv(Cab, Pv, CP)
-        _mv(Cab, Hv, CH)
+        if want_jacobian:               # C^ab P, C^ab H: only the derivatives read them
+            _mv(Cab, Pv, CP)
+            _mv(Cab, Hv, CH)
         _momentum_rate(A, Rt, Cab, omega, w, Pv, Pd, GP, t1, t2)
         _momentum_rate(A, Rt, Cab, omega, w, Hv, Hd, GH, t1, t2)
         _cross(V, Pv, VxP)
@@ -417,14 +438,23 @@ def element_residuals(x, xdot, frames, compliance, mass, half_lengths, centres,
                 GH[a] += t2[a]
 
         # --- distributed loads -----------------------------------------------
-        _mv(A, f_follower[i], t1)
-        _mv(A, m_follower[i], t2)
-        _mv(A, first_mass_moment[i], Axi)
-        _cross(Axi, gravity, t3)
         hl = h * load_factor
+        loaded = weighty
         for a in range(3):
-            fl[a] = hl * (f_dead[i, a] + mu * gravity[a] + t1[a])
-            ml[a] = hl * (m_dead[i, a] + t2[a] + t3[a])
+            if f_dead[i, a] != 0.0 or m_dead[i, a] != 0.0 or f_follower[i, a] != 0.0 or m_follower[i, a] != 0.0:
+                loaded = True
+        if loaded:
+            _mv(A, f_follower[i], t1)
+            _mv(A, m_follower[i], t2)
+            _mv(A, first_mass_moment[i], Axi)
+            _cross(Axi, gravity, t3)
+            for a in range(3):
+                fl[a] = hl * (f_dead[i, a] + mu * gravity[a] + t1[a])
+                ml[a] = hl * (m_dead[i, a] + t2[a] + t3[a])
+        else:                           # no load and no gravity: the sums above are zeros
+            for a in range(3):
+                fl[a] = 0.0
+                ml[a] = 0.0
 
         # --- air loads (T39): follower loads from the section's motion --------
         aero_on = aero_sec[i, 0] != 0.0

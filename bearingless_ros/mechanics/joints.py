@@ -32,7 +32,7 @@ from numba import njit
 
 from .beam import PointRef
 from .linalg3 import cross, mm, mv, skew_into
-from .rotations import (quaternion_conjugate, quaternion_multiply, quaternion_to_wm, rotation_matrix_and_derivatives,
+from .rotations import (quaternion_conjugate, quaternion_multiply, quaternion_to_wm, rotation_into,
                         rotation_vector_to_quaternion)
 
 __all__ = ["Joint", "Clevis", "JointPack", "pack_joints", "joint_pattern", "joint_equations", "assemble_joints"]
@@ -176,6 +176,9 @@ def joint_pattern(J: JointPack) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 # --------------------------------------------------------------------- kernels
+JOINT_WORK = 81              # float64 scratch of ``_joint_equations``
+
+
 @njit(cache=True, error_model="numpy")
 def joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt, rotation, offset,
                     grounded, c, dc, loads, dl, dthm):
@@ -189,88 +192,129 @@ def joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt,
     (us, ths, um, thm); ``loads`` (12,) on slave (f, m) and master (f, m);
     ``dl`` (12, n_rows) w.r.t. lam; ``dthm`` (12, 3) w.r.t. thm.
     """
+    return _joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt, rotation, offset,
+                            grounded, c, dc, loads, dl, dthm, np.empty(JOINT_WORK), c.size > 0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")      # a call costs ~0.35 us by its arguments alone
+def _joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt, rotation, offset,
+                     grounded, c, dc, loads, dl, dthm, wk, want):
+    """``joint_equations`` on the scratch ``wk`` (``JOINT_WORK`` floats: no
+    allocation, it runs every residual); ``want`` False leaves ``dc, dl,
+    dthm`` unwritten (the residual alone, the same arithmetic for ``c`` and
+    ``loads``)."""
     n = nt + (3 if rotation else 0)
     c[:] = 0.0
-    dc[:] = 0.0
     loads[:] = 0.0
-    dl[:] = 0.0
-    dthm[:] = 0.0
-    du = np.empty(3)
-    rd = np.zeros(3)
-    drd = np.zeros((3, 3))
+    if want:
+        dc[:] = 0.0
+        dl[:] = 0.0
+        dthm[:] = 0.0
+    du = wk[0:3]
+    rd = wk[3:6]
+    f = wk[6:9]
+    m = wk[9:12]
+    rxf = wk[12:15]
+    col = wk[15:18]
+    drd = wk[18:27].reshape(3, 3)
+    R = wk[27:36].reshape(3, 3)
+    Rt = wk[36:45].reshape(3, 3)
+    tmp = wk[45:54].reshape(3, 3)
+    dR = wk[54:81].reshape(3, 3, 3)
     if grounded:
         for a in range(3):
             du[a] = us[a] - u_ground[a]
     else:
-        R, dR = rotation_matrix_and_derivatives(thm)
-        Rt = np.empty((3, 3))
+        rotation_into(thm, R, dR, want)
         mm(R0, R, Rt)
         mv(Rt, offset, rd)
-        tmp = np.empty((3, 3))
-        col = np.empty(3)
-        for k in range(3):
-            mm(R0, dR[k], tmp)
-            mv(tmp, offset, col)
-            for a in range(3):
-                drd[a, k] = col[a]
+        if want:
+            for k in range(3):
+                mm(R0, dR[k], tmp)
+                mv(tmp, offset, col)
+                for a in range(3):
+                    drd[a, k] = col[a]
         for a in range(3):
             du[a] = us[a] - um[a] - (rd[a] - offset[a])
     for i in range(nt):
         acc = 0.0
         for a in range(3):
             acc += axes[i, a] * du[a]
-            dc[i, a] = axes[i, a]
-            if not grounded:
-                dc[i, 6 + a] = -axes[i, a]
-                t = 0.0
-                for b in range(3):
-                    t += axes[i, b] * drd[b, a]
-                dc[i, 9 + a] = -t
+            if want:
+                dc[i, a] = axes[i, a]
+                if not grounded:
+                    dc[i, 6 + a] = -axes[i, a]
+                    t = 0.0
+                    for b in range(3):
+                        t += axes[i, b] * drd[b, a]
+                    dc[i, 9 + a] = -t
         c[i] = acc
     if rotation:
         for a in range(3):
             other = theta_ground[a] if grounded else thm[a]
             c[nt + a] = ths[a] - other
-            dc[nt + a, 3 + a] = 1.0
-            if not grounded:
-                dc[nt + a, 9 + a] = -1.0
-    f = np.zeros(3)
-    m = np.zeros(3)
+            if want:
+                dc[nt + a, 3 + a] = 1.0
+                if not grounded:
+                    dc[nt + a, 9 + a] = -1.0
+    for a in range(3):
+        f[a] = 0.0
+        m[a] = 0.0
     for i in range(nt):
         for a in range(3):
             f[a] += axes[i, a] * lam[i]
-            dl[a, i] = axes[i, a]
+            if want:
+                dl[a, i] = axes[i, a]
     if rotation:
         for a in range(3):
             m[a] = lam[nt + a]
-            dl[3 + a, nt + a] = 1.0
+            if want:
+                dl[3 + a, nt + a] = 1.0
     for a in range(3):
         loads[a] = f[a]
         loads[3 + a] = m[a]
     if not grounded:
-        rxf = np.empty(3)
         cross(rd, f, rxf)
-        sr = np.empty((3, 3))
-        skew_into(rd, sr)
-        sf = np.empty((3, 3))
-        skew_into(f, sf)
         for a in range(3):
             loads[6 + a] = -f[a]
             loads[9 + a] = -m[a] - rxf[a]
-            for i in range(nt):
-                dl[6 + a, i] = -axes[i, a]
-                t = 0.0
-                for b in range(3):
-                    t += sr[a, b] * axes[i, b]
-                dl[9 + a, i] = -t
-            if rotation:
-                dl[9 + a, nt + a] = -1.0
-            for k in range(3):
-                t = 0.0
-                for b in range(3):
-                    t += sf[a, b] * drd[b, k]
-                dthm[9 + a, k] = t
+        if want:
+            sr = tmp                          # (tmp is free now)
+            skew_into(rd, sr)
+            sf = Rt
+            skew_into(f, sf)
+            for a in range(3):
+                for i in range(nt):
+                    dl[6 + a, i] = -axes[i, a]
+                    t = 0.0
+                    for b in range(3):
+                        t += sr[a, b] * axes[i, b]
+                    dl[9 + a, i] = -t
+                if rotation:
+                    dl[9 + a, nt + a] = -1.0
+                for k in range(3):
+                    t = 0.0
+                    for b in range(3):
+                        t += sf[a, b] * drd[b, k]
+                    dthm[9 + a, k] = t
     return n
+
+
+@njit(cache=True, error_model="numpy")
+def _ground_rotation(q_chart, lf, phi, out):
+    """``out`` (3,): the chart parameters of the prescribed ground rotation
+    ``lf phi`` (rotation vector, rad) in the chart of quaternion ``q_chart``,
+    ``wm(conj(q_chart) q(lf phi))``.  A zero rotation (the usual hub clamp)
+    skips the quaternion of ``lf phi``: it is exactly (1, 0, 0, 0)."""
+    if phi[0] == 0.0 and phi[1] == 0.0 and phi[2] == 0.0:
+        den = 1.0 + q_chart[0]
+        for i in range(3):
+            out[i] = 4.0 * -q_chart[i + 1] / den
+        return
+    qc = quaternion_conjugate(q_chart)
+    th = quaternion_to_wm(quaternion_multiply(qc, rotation_vector_to_quaternion(lf * phi)))
+    for i in range(3):
+        out[i] = th[i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -283,6 +327,7 @@ def assemble_joints(x, R0, q_ref, lf, J, r, vx, vxd, k, want):
                                                 J.prescribed_displacement, J.prescribed_rotation)
     eq_s, eq_m, charts = J.slave_rows, J.master_rows, J.charts
     nj = slave.shape[0]
+    wk = np.empty(JOINT_WORK)
     c = np.empty(6)
     dc = np.empty((6, 12))
     loads = np.empty(12)
@@ -294,6 +339,7 @@ def assemble_joints(x, R0, q_ref, lf, J, r, vx, vxd, k, want):
     um = np.empty(3)
     thm = np.empty(3)
     unused = np.zeros(3)
+    ground = np.empty(6)
     for j in range(nj):
         grounded = master[j, 0] < 0
         n = nt[j] + (3 if rot[j] else 0)
@@ -314,12 +360,14 @@ def assemble_joints(x, R0, q_ref, lf, J, r, vx, vxd, k, want):
         ug = unused
         th_g = unused
         if grounded:
-            ug = lf * u_pres[j]
+            for a in range(3):
+                ground[a] = lf * u_pres[j, a]
+            ug = ground
         if grounded and rot[j]:
-            qc = quaternion_conjugate(q_ref[charts[j]])
-            th_g = quaternion_to_wm(quaternion_multiply(qc, rotation_vector_to_quaternion(lf * rot_pres[j])))
-        joint_equations(us, ths, um, thm, lam, R0[charts[j]], ug, th_g, axes[j], nt[j], rot[j], offset[j], grounded,
-                        c, dc, loads, dl, dthm)
+            _ground_rotation(q_ref[charts[j]], lf, rot_pres[j], ground[3:6])
+            th_g = ground[3:6]
+        _joint_equations(us, ths, um, thm, lam, R0[charts[j]], ug, th_g, axes[j], nt[j], rot[j], offset[j], grounded,
+                         c, dc, loads, dl, dthm, wk, want)
         neq = 6 if grounded else 12
         for i in range(n):
             r[con_rows[j, i]] += c[i]

@@ -176,6 +176,13 @@ def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq
     velocity ``u_dot + R (w x h)`` with ``w = Q(p) p_dot``; force on the
     horn ``F = T n``, moment ``(R h) x F``.
     """
+    return _pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq, dqd, wk, wk.size > 0)
+
+
+@njit(cache=True, error_model="numpy")
+def _pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq, dqd, wk, want):
+    """``pitch_link_equations``; ``want`` False leaves ``dq, dqd`` unwritten
+    (the residual alone: the same arithmetic for ``loads``)."""
     Rl = wk[0:9].reshape(3, 3)
     dRl = wk[9:36].reshape(3, 3, 3)
     Q = wk[36:45].reshape(3, 3)
@@ -203,9 +210,9 @@ def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq
     p = q[3:6]
     pd = q_dot[3:6]
     damped = c != 0.0                     # the rate enters the force (and its derivatives) only through c
-    rotation_into(p, Rl, dRl, True)
-    q_inverse_into(p, Qi, dQi, damped)
-    q_into(p, Q, dQ, dQi, damped)
+    rotation_into(p, Rl, dRl, want)
+    q_inverse_into(p, Qi, dQi, damped and want)
+    q_into(p, Q, dQ, dQi, damped and want)
     mm(R0, Rl, R)
     mv(R, arm, r)
     mv(Q, pd, w)
@@ -219,6 +226,15 @@ def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq
     xb[2] += z
     vb[2] = z_dot
     st, rate, T = damper_equations(xa, xb, va, vb, L0, K, c, lab, G, Gd)
+    F0, F1, F2 = lab[0], lab[1], lab[2]
+    loads[0] = F0
+    loads[1] = F1
+    loads[2] = F2
+    loads[3] = r[1] * F2 - r[2] * F1
+    loads[4] = r[2] * F0 - r[0] * F2
+    loads[5] = r[0] * F1 - r[1] * F0
+    if not want:
+        return st, rate, T
     for k in range(3):
         mm(R0, dRl[k], dR)
         mv(dR, arm, t1)
@@ -251,13 +267,6 @@ def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq
                 b += Gd[i, m] * dvp[m, j]
             dq[i, 3 + j] = -a
             dqd[i, 3 + j] = -b
-    F0, F1, F2 = lab[0], lab[1], lab[2]
-    loads[0] = F0
-    loads[1] = F1
-    loads[2] = F2
-    loads[3] = r[1] * F2 - r[2] * F1
-    loads[4] = r[2] * F0 - r[0] * F2
-    loads[5] = r[0] * F1 - r[1] * F0
     # moment M = r x F: dM = r x dF - F x dr (dr = dx_a columns for p only)
     for j in range(6):
         a0, a1, a2 = dq[0, j], dq[1, j], dq[2, j]
@@ -298,8 +307,8 @@ def assemble_pitch_links(x, xdot, R0, L, ctl, r, vx, vxd, k, want):
             q[a] = x[cols[i, a]]
             qd[a] = xdot[cols[i, a]]
         z, zd = swashplate_height(kappa[i], az[i], ctl)
-        pitch_link_equations(q, qd, X[i], arm[i], R0[charts[i]], Xb[i], z, zd, L0[i], K[i], C[i], loads, dq, dqd,
-                             wk)
+        _pitch_link_equations(q, qd, X[i], arm[i], R0[charts[i]], Xb[i], z, zd, L0[i], K[i], C[i], loads, dq, dqd,
+                              wk, want)
         for a in range(6):
             r[eq[i, a]] += loads[a]
         if want:

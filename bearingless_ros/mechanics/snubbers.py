@@ -304,14 +304,16 @@ def assemble_snubbers(x, xdot, R0, S, r, vx, vxd, k, want):
     Pattern order: ``snubber_pattern``."""
     cols_t, cols_f, eq_t, eq_f, arm, charts = S.t_cols, S.f_cols, S.t_rows, S.f_rows, S.arm, S.charts
     Kb, Kt, Cb, Ct = S.k_u, S.k_theta, S.c_u, S.c_theta
+    if cols_t.shape[0] == 0:
+        return k
     loads = np.empty(12)
     dq = np.empty((12, 12))
     dqd = np.empty((12, 12))
+    qt = np.empty(6)
+    qf = np.empty(6)
+    vt = np.empty(6)
+    vf = np.empty(6)
     for s in range(cols_t.shape[0]):
-        qt = np.empty(6)
-        qf = np.empty(6)
-        vt = np.empty(6)
-        vf = np.empty(6)
         for a in range(6):
             qt[a] = x[cols_t[s, a]]
             qf[a] = x[cols_f[s, a]]
