@@ -192,8 +192,9 @@ def joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt,
     (us, ths, um, thm); ``loads`` (12,) on slave (f, m) and master (f, m);
     ``dl`` (12, n_rows) w.r.t. lam; ``dthm`` (12, 3) w.r.t. thm.
     """
+    want = c.size > 0          # a runtime True: a literal would be its own numba type (another compile)
     return _joint_equations(us, ths, um, thm, lam, R0, u_ground, theta_ground, axes, nt, rotation, offset,
-                            grounded, c, dc, loads, dl, dthm, np.empty(JOINT_WORK), c.size > 0)
+                            grounded, c, dc, loads, dl, dthm, np.empty(JOINT_WORK), want)
 
 
 @njit(cache=True, error_model="numpy", inline="always")      # a call costs ~0.35 us by its arguments alone

@@ -176,7 +176,8 @@ def pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq
     velocity ``u_dot + R (w x h)`` with ``w = Q(p) p_dot``; force on the
     horn ``F = T n``, moment ``(R h) x F``.
     """
-    return _pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq, dqd, wk, wk.size > 0)
+    want = wk.size > 0         # a runtime True: a literal would be its own numba type (another compile)
+    return _pitch_link_equations(q, q_dot, X, arm, R0, Xb, z, z_dot, L0, K, c, loads, dq, dqd, wk, want)
 
 
 @njit(cache=True, error_model="numpy")
