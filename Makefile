@@ -10,6 +10,11 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test test-fast test-ros venv bench lock clean
 
+# Two test processes (pytest-xdist, docs/decisions/033-two-test-workers.md): much of a node test is waiting
+# on wall-clock pacing and DDS, so two of them share 2 cores well.  TEST_WORKERS=0 runs in one process.
+TEST_WORKERS ?= 2
+PYTEST := ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist worksteal
+
 $(STAMP): requirements/lock.txt setup.py setup.cfg
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements/top.txt -c requirements/lock.txt
@@ -30,14 +35,14 @@ run: $(STAMP)
 	    -p record_path:=runs/bo105_bmr.mcap
 
 test: $(STAMP)
-	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest $(PYTEST_ARGS)
+	$(PYTEST) $(PYTEST_ARGS)
 
 # The markers are declared in pytest.ini; test/project/test_test_habits.py checks that node tests carry `ros`.
 test-fast: $(STAMP)
-	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest -m "not ros and not slow" $(PYTEST_ARGS)
+	$(PYTEST) -m "not ros and not slow" $(PYTEST_ARGS)
 
 test-ros: $(STAMP)
-	ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest -m ros $(PYTEST_ARGS)
+	$(PYTEST) -m ros $(PYTEST_ARGS)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py

@@ -130,7 +130,7 @@ def test_colcon_build_installs_executable_in_ament_layout(tmp_path):
     # the node: resolved the way `ros2 run bearingless_ros rotor_node` does, and it starts and runs
     node = _resolve(tmp_path, "rotor_node", path_env)
     assert node == prefix / "lib" / "bearingless_ros" / "rotor_node" and os.access(node, os.X_OK)
-    env = {**os.environ, "ROS_DOMAIN_ID": str(40 + os.getpid() % 50), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+    env = {**os.environ, "ROS_DOMAIN_ID": str(next(_DOMAINS)), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
            "ROS_PYTHON_CHECK_FIELDS": "1", "NUMBA_CACHE_DIR": str(cache)}
     n_cached = len(list(cache.rglob("*.nbc")))
     cfg = prefix / "share" / "bearingless_ros" / "config" / "three_beam.yaml"
