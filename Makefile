@@ -17,7 +17,9 @@ PYTEST := ROS_PYTHON_CHECK_FIELDS=1 $(BIN)/python -m pytest -n $(TEST_WORKERS) -
 
 $(STAMP): requirements/lock.txt setup.py setup.cfg
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements/top.txt -c requirements/lock.txt
+	@# --no-compile: Python byte-compiles a module when it is first imported, so the install skips the
+	@# thousands of dependency modules nothing imports (20 s of a fresh install; decision 033)
+	$(BIN)/python -m pip install --quiet --no-compile --disable-pip-version-check -r requirements/top.txt -c requirements/lock.txt
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	@# the numba kernels, compiled now rather than silently on the first run (about a minute cold)
 	$(BIN)/python -m bearingless_ros compile
