@@ -80,6 +80,8 @@ snubbers:
     stiffness_rotation: [50.0, 200.0, 200.0]
     damping_translation: [200.0, 1000.0, 1000.0]
     damping_rotation: [0.5, 2.0, 2.0]
+dampers:
+  - {name: lag_damper, point_a: {beam: blade, at: 1}, hub_point: [0.9, 0.3, 0.0], stiffness: 1.0e4, damping: 50.0}
 solver: {load_steps: 2}
 """
 

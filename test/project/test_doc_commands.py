@@ -57,7 +57,7 @@ _NODE_FOREVER = "runs until Ctrl-C; test_ros_node.py starts the same node with t
 _BENCH = "a benchmark of minutes; docs/performance.md states its figure and its probe"
 SKIP = {
     "make venv": "creates the venv this test runs in (minutes); the CI runs it",
-    "make test": "the whole suite (about 12 minutes); the CI runs it",
+    "make test": "the whole suite (about 10 minutes); the CI runs it",
     "make bench": _BENCH,
     "ros2 run bearingless_ros rotor_node --ros-args --params-file config/rotor_node.yaml":
         "needs a ROS 2 install and a colcon build; the venv's command beside it is the same node",
@@ -71,8 +71,8 @@ SKIP = {
         "rewrites the checked-in pages; test_docs.py and test_config.py check they equal the code",
     ".venv/bin/python -m pytest test/mechanics/test_element.py test/mechanics/test_system.py": "runs tests: this suite",
     "make test-fast": "runs tests: this suite's fast part (about 2 minutes)",
-    "make test-ros": "runs tests: this suite's ROS part (5 - 11 minutes)",
-    'make test-ros PYTEST_ARGS="--count 5 --repeat-scope session -x"': "runs the ROS tests five times (an hour)",
+    "make test-ros": "runs tests: this suite's ROS part (5 - 10 minutes)",
+    'make test-ros PYTEST_ARGS="--count 5 --repeat-scope session -x"': "runs the ROS tests five times (25 - 50 minutes)",
     ".venv/bin/python bench/realtime_bench.py --duration 30 --loads target,bulk": _BENCH,
     ".venv/bin/python bench/airload_bench.py": _BENCH,
     ".venv/bin/python bench/airload_bench.py --spin": _BENCH,
