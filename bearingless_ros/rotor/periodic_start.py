@@ -63,13 +63,13 @@ def solve_start_trim(system, condition, target: TrimTarget, dt: float, blades: i
 
 
 def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options: TimeOptions,
-                         rotor_blades: int | None = None) -> list[Integrator]:
+                         rotor_blades: int | None = None, warm_up: bool = True) -> list[Integrator]:
     """One integrator per blade (``rotor.Blade``, blade k = ``Blade.index``
     of a rotor of ``rotor_blades`` blades (default: these), at azimuth
     psi_k) in ``solution``'s periodic state at psi_k, with its rotor speed,
     controls and hub velocity (the air's freestream), warmed up for steps of
-    ``dt`` (s) (with a rotor inflow history, its inflow rows held at its
-    first step's inflow).  ``ValueError`` if the solution is of another model, its
+    ``dt`` (s) unless ``warm_up`` is False (a rotor inflow pins the inflow
+    rows first: ``RotorRuntime`` warms those up).  ``ValueError`` if the solution is of another model, its
     steps per revolution do not put every psi_k on a step or its rotor
     inflow (forward flight, ``analyses.periodic_inflow``) sums another
     number of blades."""
@@ -96,14 +96,7 @@ def periodic_integrators(blades, solution: PeriodicSolution, dt: float, options:
                                    collective=cond.collective, cyclic_cos=cond.cyclic_cos,
                                    cyclic_sin=cond.cyclic_sin)
         integ = Integrator(b.system, np.array(x), np.array(xd), solution.q_ref, inputs, b.loads, 0.0, options)
-        if getattr(solution, "inflow", None) is not None:
-            # warmed up with the rows pinned, as the rotor's first inflow will pin them (pinning drops the
-            # Newton matrix); the state keeps its own inflow unknowns, which that first inflow's loads take
-            own = integ.x.copy()
-            integ.prescribe_inflow(solution.inflow[0])
-            integ.warm_up(dt)
-            integ.x[:] = own
-        else:
+        if warm_up:
             integ.warm_up(dt)
         out.append(integ)
     return out

@@ -145,13 +145,23 @@ def _start_blade(k: int, n: int, system: StructuralSystem, speed: float, dt: flo
     return b
 
 
-def _warm_up_pinned(blades, dt: float) -> None:
-    """Warm the blades' integrators up for steps of ``dt`` (s) after the
-    rotor inflow's first update pinned their inflow rows: pinning drops the
+def _warm_up_pinned(blades, dt: float, held=None) -> None:
+    """Warm the blades' integrators up for steps of ``dt`` (s) with their
+    inflow rows pinned, as the rotor inflow pins them: pinning drops the
     Newton matrix of the blade's own rows (``Integrator.prescribe_inflow``),
-    so a warm-up before it would leave the first real step to refactor."""
+    so a warm-up before it would leave the first real step to refactor.
+    ``held``: the inflow to pin them at here (m/s; a periodic start's first,
+    whose coupling updates at the first step) while each state keeps its own
+    inflow unknowns, which that update's loads take; None: already pinned."""
     for b in blades:
-        b.integrator.warm_up(dt)
+        integ = b.integrator
+        if held is None:
+            integ.warm_up(dt)
+            continue
+        own = integ.x.copy()
+        integ.prescribe_inflow(held)
+        integ.warm_up(dt)
+        integ.x[:] = own
 
 
 class RotorRuntime(LoadIntake):
@@ -286,7 +296,8 @@ class RotorRuntime(LoadIntake):
         cond = solution.condition
         self.set_hub_twist(cond.hub_velocity, (0.0, 0.0, 0.0))       # (checked against max_hub_velocity)
         for b, integ in zip(self._blades, periodic_integrators(self._blades, solution, self.dt,
-                                                               self.integrator.options, self.rotor_blades)):
+                                                               self.integrator.options, self.rotor_blades,
+                                                               warm_up=self._inflow is None)):
             b.integrator = integ
         self.integrator = self._blades[0].integrator
         om, c = float(cond.rotor_speed), tuple(map(float, cond.controls))
@@ -299,8 +310,7 @@ class RotorRuntime(LoadIntake):
             last = None if getattr(solution, "inflow", None) is None else -self.dt
             self._inflow = InflowCoupling(self._blades, self._hub, self.inflow_interval, 0.0, last)
             self.rotor_inflow = self._inflow.inflow
-            if last is None:                   # (else warmed up with the rows pinned: periodic_integrators)
-                _warm_up_pinned(self._blades, self.dt)
+            _warm_up_pinned(self._blades, self.dt, None if last is None else solution.inflow[0])
 
     def close(self) -> None:
         """Stop the stepping threads (a later ``advance`` steps in the caller)."""
