@@ -97,10 +97,7 @@ class InflowIteration:
     step."""
 
     def __init__(self, system, condition, steps: int, relaxation: float, start=None, guess=None) -> None:
-        aero = system.aerodynamics
-        if aero.inflow not in ("momentum", "pitt_peters"):
-            raise ValueError(f"aerodynamics: inflow_coupling rotor needs inflow momentum or pitt_peters, "
-                             f"got {aero.inflow!r}")
+        aero = system.aerodynamics          # (its inflow momentum or pitt_peters: checked when the system was built)
         self.blades = int(aero.blades)
         if steps % self.blades:
             raise ValueError(f"the rotor inflow in forward flight needs steps_per_revolution a multiple of the "
