@@ -42,6 +42,24 @@ def _trim(cfg, options, ct=CT, mu=MU):
                             static_options)
 
 
+def _assert_one_revolution_on(rt, first, tip, cfg):
+    """A revolution of ``rt`` (four blades) on: no failed step, every
+    blade's tip where it was (``first``; 1e-6 of the periodic ``tip``'s
+    range) and the rotor's thrust averaged over the revolution at the
+    target C_T (1e-4)."""
+    rotor = []
+    for j in range(1, STEPS + 1):
+        rt.advance(j * DT)
+        rotor.append(sum(rt.snapshot(k).aero.thrust for k in range(4)))
+    assert rt.status.failures == 0
+    rng = np.ptp(tip, axis=0).max()
+    for k in range(4):
+        again = rt.snapshot(k).beams["blade"].displacements[-1]
+        assert np.allclose(again, first[k], rtol=0, atol=1e-6 * rng), (k, again - first[k])
+    area = cfg.data["aerodynamics"]["air_density"] * math.pi * 5.0 ** 2 * (OMEGA * 5.0) ** 2
+    assert np.mean(rotor) / area == pytest.approx(CT, rel=1e-4)
+
+
 def test_start_steps_put_every_blade_on_a_step():
     """A revolution over the step, rounded to a multiple of the blades (at least 16)."""
     assert start_steps(OMEGA, DT, 4) == 36
@@ -94,17 +112,7 @@ def test_a_rotor_started_trimmed_is_in_the_periodic_state_at_every_blade_azimuth
             for k in (2, 3):
                 assert np.array_equal(part.snapshot(k).beams["blade"].displacements,
                                       rt.snapshot(k).beams["blade"].displacements), k
-        rotor = []
-        for j in range(1, STEPS + 1):
-            rt.advance(j * DT)
-            rotor.append(sum(rt.snapshot(k).aero.thrust for k in range(4)))
-        assert rt.status.failures == 0
-        rng = np.ptp(tip, axis=0).max()
-        for k in range(4):
-            again = rt.snapshot(k).beams["blade"].displacements[-1]
-            assert np.allclose(again, first[k], rtol=0, atol=1e-6 * rng), (k, again - first[k])
-    area = cfg.data["aerodynamics"]["air_density"] * math.pi * 5.0 ** 2 * (OMEGA * 5.0) ** 2
-    assert np.mean(rotor) / area == pytest.approx(CT, rel=1e-4)
+        _assert_one_revolution_on(rt, first, tip, cfg)
 
 
 @pytest.mark.slow
@@ -128,17 +136,7 @@ def test_a_rotor_trimmed_with_the_rotor_inflow_in_forward_flight_meets_its_targe
     with RotorRuntime.from_config(cfg, DT, initial_speed=OMEGA, options=options, max_pitch=0.5) as rt:
         rt.start_periodic(sol)
         first = [rt.snapshot(k).beams["blade"].displacements[-1] for k in range(4)]
-        rotor = []
-        for j in range(1, STEPS + 1):
-            rt.advance(j * DT)
-            rotor.append(sum(rt.snapshot(k).aero.thrust for k in range(4)))
-        assert rt.status.failures == 0
-        rng = np.ptp(tip, axis=0).max()
-        for k in range(4):
-            again = rt.snapshot(k).beams["blade"].displacements[-1]
-            assert np.allclose(again, first[k], rtol=0, atol=1e-6 * rng), (k, again - first[k])
-    area = cfg.data["aerodynamics"]["air_density"] * math.pi * 5.0 ** 2 * (OMEGA * 5.0) ** 2
-    assert np.mean(rotor) / area == pytest.approx(CT, rel=1e-4)
+        _assert_one_revolution_on(rt, first, tip, cfg)
 
 
 def test_a_periodic_start_is_refused_after_the_first_step_or_off_the_steps(tmp_path):
