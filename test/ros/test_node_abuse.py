@@ -201,7 +201,16 @@ def test_floods_limits_stamps_and_a_second_node_of_the_same_name(tmp_path):
                     break
         rss.append(_rss_mb(proc.pid))
         flood_s = time.monotonic() - t0
-        peer.spin(2.0)                                           # let the node take what is queued
+        # let the node take what is queued: two of its reports in a row after the flood with the same
+        # counts (one report alone may predate its draining the queues on a loaded machine)
+        seen = len(peer.msgs["/diagnostics"])
+
+        def drained():
+            new = [d.status[0] for d in peer.msgs["/diagnostics"][seen:]]
+            counts = [tuple(kv.value for kv in st.values if kv.key.startswith("received_"))
+                      for st in new if st.hardware_id == "small_rotor"][-2:]
+            return len(counts) == 2 and counts[0] == counts[1]
+        assert peer.spin(120.0, drained), "the node's input counts did not settle after the flood"
         rss.append(_rss_mb(proc.pid))
         assert proc.poll() is None, "the node died"
         last = _diag(peer)
